@@ -1,0 +1,171 @@
+"""The serial arm: standard Denavit–Hartenberg rows, joint limits, a home pose, and batched kinematics.
+
+Mission files give lengths in millimetres and angles in degrees; the numerical API below takes joint
+vectors in radians (shape ``(..., n)``) and returns positions in millimetres, so that every solver works
+in one set of units.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
+
+
+class DHRow(BaseModel):
+    """One standard (distal) DH row: T = Rz(theta + offset) · Tz(d) · Tx(a) · Rx(alpha)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    a: float = Field(description="link length, mm")
+    alpha: float = Field(description="link twist, degrees")
+    d: float = Field(description="link offset, mm")
+    offset: float = Field(0.0, description="joint angle offset, degrees")
+
+
+class JointLimit(BaseModel):
+    """The range a revolute joint may take, in degrees."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    min: float
+    max: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> JointLimit:
+        if self.min > self.max:
+            raise ValueError(f"min ({self.min:g}) is greater than max ({self.max:g})")
+        return self
+
+
+class Arm(BaseModel):
+    """A serial arm of revolute joints; the default is the paper's 6-DOF PD detection manipulator."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = "luo2025-pd"
+    dh: list[DHRow] = Field(min_length=1)
+    limits: list[JointLimit]
+    home: list[float] = Field(description="home pose, degrees")
+
+    _a: np.ndarray = PrivateAttr()
+    _d: np.ndarray = PrivateAttr()
+    _ca: np.ndarray = PrivateAttr()
+    _sa: np.ndarray = PrivateAttr()
+    _offset: np.ndarray = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Arm:
+        n = len(self.dh)
+        if len(self.limits) != n:
+            raise ValueError(f"limits has {len(self.limits)} entries but dh has {n} joints")
+        if len(self.home) != n:
+            raise ValueError(f"home has {len(self.home)} entries but dh has {n} joints")
+        for i, (value, limit) in enumerate(zip(self.home, self.limits)):
+            if not limit.min <= value <= limit.max:
+                raise ValueError(f"home[{i}] = {value:g} is outside [{limit.min:g}, {limit.max:g}]")
+        return self
+
+    def model_post_init(self, __context: object) -> None:
+        alpha = np.radians([row.alpha for row in self.dh])
+        self._a = np.array([row.a for row in self.dh], dtype=float)
+        self._d = np.array([row.d for row in self.dh], dtype=float)
+        self._ca, self._sa = np.cos(alpha), np.sin(alpha)
+        self._offset = np.radians([row.offset for row in self.dh])
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.dh)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits, radians."""
+        return np.radians([limit.min for limit in self.limits])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper joint limits, radians."""
+        return np.radians([limit.max for limit in self.limits])
+
+    @property
+    def home_rad(self) -> np.ndarray:
+        return np.radians(self.home)
+
+    def within_limits(self, q: np.ndarray, atol: float = 1e-9) -> np.ndarray:
+        """Whether each joint vector of ``q`` (radians, shape (..., n)) lies inside the limits."""
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.lower - atol) & (q <= self.upper + atol), axis=-1)
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Project joint vectors onto the joint limits."""
+        return np.clip(q, self.lower, self.upper)
+
+    def frames(self, q: np.ndarray) -> np.ndarray:
+        """Homogeneous transforms of frames 0..n in the base frame, shape (..., n+1, 4, 4), mm."""
+        q = np.asarray(q, dtype=float)
+        if q.shape[-1] != self.n_joints:
+            raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.n_joints}")
+        theta = q + self._offset
+        ct, st = np.cos(theta), np.sin(theta)
+        links = np.zeros(q.shape + (4, 4))
+        links[..., 0, 0] = ct
+        links[..., 0, 1] = -st * self._ca
+        links[..., 0, 2] = st * self._sa
+        links[..., 0, 3] = self._a * ct
+        links[..., 1, 0] = st
+        links[..., 1, 1] = ct * self._ca
+        links[..., 1, 2] = -ct * self._sa
+        links[..., 1, 3] = self._a * st
+        links[..., 2, 1] = self._sa
+        links[..., 2, 2] = self._ca
+        links[..., 2, 3] = self._d
+        links[..., 3, 3] = 1.0
+        out = np.empty(q.shape[:-1] + (self.n_joints + 1, 4, 4))
+        out[..., 0, :, :] = np.eye(4)
+        for i in range(self.n_joints):
+            out[..., i + 1, :, :] = out[..., i, :, :] @ links[..., i, :, :]
+        return out
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Tool-point positions in the base frame, shape (..., 3), mm."""
+        return self.frames(q)[..., -1, :3, 3]
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Geometric Jacobian in the base frame, shape (..., 6, n): rows 0-2 in mm/rad, rows 3-5 in 1/1."""
+        frames = self.frames(q)
+        z = frames[..., :-1, :3, 2]
+        origins = frames[..., :-1, :3, 3]
+        tool = frames[..., -1:, :3, 3]
+        linear = np.cross(z, tool - origins)
+        return np.concatenate([np.swapaxes(linear, -1, -2), np.swapaxes(z, -1, -2)], axis=-2)
+
+
+def paper_arm() -> Arm:
+    """The manipulator of Luo et al. (2025), Tables 1 and 2, in mm and degrees (NOTES.md)."""
+    return Arm(
+        name="luo2025-pd",
+        dh=[
+            DHRow(a=0, alpha=-90, d=895),
+            DHRow(a=658, alpha=0, d=0),
+            DHRow(a=35, alpha=-90, d=0),
+            DHRow(a=0, alpha=90, d=477),
+            DHRow(a=0, alpha=-90, d=0),
+            DHRow(a=0, alpha=0, d=68),
+        ],
+        limits=[
+            JointLimit(min=-160, max=160),
+            JointLimit(min=-150, max=15),
+            JointLimit(min=-200, max=80),
+            JointLimit(min=-180, max=180),
+            JointLimit(min=-120, max=120),
+            JointLimit(min=-180, max=180),
+        ],
+        home=[0, -90, 0, 180, -90, 0],
+    )
+
+
+def latin_hypercube(arm: Arm, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` joint vectors (radians) by Latin-hypercube sampling of the joint limits (Section 3.3)."""
+    from scipy.stats import qmc
+
+    unit = qmc.LatinHypercube(d=arm.n_joints, rng=rng).random(n)
+    return arm.lower + unit * (arm.upper - arm.lower)

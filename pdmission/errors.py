@@ -1,0 +1,29 @@
+"""The one error type for bad input, and the CLI's documented exit codes."""
+
+from __future__ import annotations
+
+EXIT_OK = 0
+"""Every target was reached within its tolerance and every trajectory passed its checks."""
+EXIT_OUT_OF_TOLERANCE = 1
+"""The mission was planned, but a target is outside its tolerance or a trajectory failed a check."""
+EXIT_BAD_INPUT = 2
+"""The input was rejected: a mission file, a field, a plugin name or a command-line option."""
+
+
+class MissionError(Exception):
+    """Bad input, told in one line: the file, the field path inside it, and the reason."""
+
+    def __init__(self, reason: str, *, file: str | None = None, field: str | None = None) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.file = file
+        self.field = field
+
+    def with_file(self, file: str) -> MissionError:
+        """The same error, attributed to ``file`` if it names none yet."""
+        return self if self.file else MissionError(self.reason, file=file, field=self.field)
+
+    def __str__(self) -> str:
+        parts = [p for p in (self.file, self.field) if p]
+        one_line = " ".join(self.reason.split())
+        return ": ".join([*parts, one_line])

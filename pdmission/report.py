@@ -1,0 +1,270 @@
+"""MissionResult → text: a rich table laid out like the paper's Table 12, markdown, CSV and JSON.
+
+The report knows :mod:`pdmission.results` and nothing of the runner. Every number is read from the
+result; none is stored here.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from typing import Any
+
+from .results import PAPER_TOLERANCE_MM, MissionResult, SurfaceRun
+
+FORMATS = ("table", "markdown", "csv", "json")
+
+
+def error_unit(result: MissionResult) -> tuple[str, float]:
+    """The unit that shows the worst error with digits: mm for a learned IK, µm or nm for an exact one."""
+    worst = max((t.error_mm for t in result.targets), default=0.0)
+    if worst >= 1.0:
+        return "mm", 1.0
+    return ("µm", 1e3) if worst >= 1e-3 else ("nm", 1e6)
+
+
+def features_in_order(result: MissionResult) -> list[str]:
+    """Feature names from top to bottom (by their highest target), each once, as Table 12 lists them."""
+    height: dict[str, float] = {}
+    for t in result.targets:
+        height[t.feature] = max(height.get(t.feature, t.target_mm[2]), t.target_mm[2])
+    return sorted(height, key=lambda name: -height[name])
+
+
+def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
+    """The grid of Table 12: a header (method · surface columns) and labelled rows of formatted cells."""
+    unit, scale = error_unit(result)
+    runs = result.runs
+    header = ["", *(f"{run.method.upper()} {run.surface}" for run in runs)]
+    features = features_in_order(result)
+
+    def cells(value) -> list[str]:
+        return [value(run) for run in runs]
+
+    def per_feature(run: SurfaceRun, feature: str, of) -> str:
+        targets = [t for t in run.targets if t.feature == feature]
+        return of(targets) if targets else ""
+
+    def first_of_method(run: SurfaceRun, text: str) -> str:
+        return text if result.runs_of(run.method)[0] is run else ""
+
+    rows: list[list[str]] = []
+    for feature in features:
+        rows.append(
+            [
+                f"{feature} error /{unit}",
+                *cells(lambda r, f=feature: per_feature(r, f, lambda ts: f"{scale * _mean(t.error_mm for t in ts):.3f}")),
+            ]
+        )
+    rows.append([f"Average error per surface /{unit}", *cells(lambda r: f"{scale * r.avg_error_mm:.3f}")])
+    rows.append(
+        [
+            f"Total average error /{unit}",
+            *cells(lambda r: first_of_method(r, f"{scale * result.method_avg_error_mm(r.method):.3f}")),
+        ]
+    )
+    for feature in features:
+        rows.append(
+            [
+                f"{feature} energy /J",
+                *cells(lambda r, f=feature: per_feature(r, f, lambda ts: f"{sum(t.energy.total for t in ts):.2f}")),
+            ]
+        )
+    rows.append(["Total energy per surface /J", *cells(lambda r: f"{r.energy.total:.2f}")])
+    rows.append(["Total energy /J", *cells(lambda r: first_of_method(r, f"{result.method_energy(r.method).total:.2f}"))])
+    rows.append(["Return move energy /J", *cells(lambda r: f"{r.return_energy.total:.2f}")])
+    rows.append(
+        ["Within tolerance", *cells(lambda r: f"{len(r.targets) - r.failures}/{len(r.targets)}")]
+    )
+    rows.append(
+        [
+            f"Within the paper's {PAPER_TOLERANCE_MM:g} mm",
+            *cells(lambda r: f"{sum(t.within_paper_tolerance for t in r.targets)}/{len(r.targets)}"),
+        ]
+    )
+    rows.append(["Trajectory (limits, C2)", *cells(_trajectory_cell)])
+    return header, rows
+
+
+def _trajectory_cell(run: SurfaceRun) -> str:
+    check = run.trajectory
+    if check.ok:
+        return "ok"
+    return ", ".join(p for p, bad in (("limits", not check.within_limits), ("not C2", not check.c2)) if bad)
+
+
+def _mean(values) -> float:
+    values = list(values)
+    return sum(values) / len(values)
+
+
+def title(result: MissionResult) -> str:
+    return (
+        f"{result.mission}: {result.cabinet}, arm {result.arm}, pipeline {' → '.join(result.pipeline)}, "
+        f"energy model {result.energy_model}, seed {result.seed}"
+    )
+
+
+def summary_lines(result: MissionResult) -> list[str]:
+    """What a reader wants after the table: totals, the worst error, and every failure with its reason."""
+    unit, scale = error_unit(result)
+    targets = result.targets
+    passed = sum(t.within_tolerance for t in targets)
+    worst = max(targets, key=lambda t: t.error_mm)
+    energy = sum(run.energy.total for run in result.runs)
+    returning = sum(run.return_energy.total for run in result.runs)
+    by_method = ", ".join(f"{m.upper()} {len(r)}" for m in result.methods if (r := [t for t in targets if t.method == m]))
+    lines = [
+        f"{len(targets)} targets ({by_method}): {passed} within tolerance; worst error {scale * worst.error_mm:.4g} {unit} "
+        f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
+    ]
+    for t in targets:
+        if not t.within_tolerance:
+            lines.append(
+                f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point + 1}: error {t.error_mm:.3f} mm > "
+                f"{t.tolerance_mm:g} mm ({t.solver_reason})"
+            )
+    for run in result.runs:
+        for violation in run.trajectory.limit_violations:
+            lines.append(f"FAIL {run.method.upper()} {run.surface} trajectory: {violation}")
+        if not run.trajectory.c2:
+            lines.append(f"FAIL {run.method.upper()} {run.surface} trajectory: not C2 (jump {run.trajectory.c2_jump:.3g})")
+    return lines
+
+
+def to_rich(result: MissionResult):
+    """A rich renderable: Table 12 with a caption of totals and failures."""
+    from rich.table import Table
+
+    header, rows = table12(result)
+    table = Table(title=title(result), caption="\n".join(summary_lines(result)), caption_justify="left")
+    table.add_column(header[0], no_wrap=True)
+    for name in header[1:]:
+        method, surface = name.split(" ", 1)
+        table.add_column(f"{method}\n{surface}", justify="right")
+    energy_starts = next(i for i, row in enumerate(rows) if row[0].endswith("energy /J"))
+    for i, row in enumerate(rows):
+        table.add_row(*row, end_section=i in (energy_starts - 1, len(rows) - 4))
+    return table
+
+
+def to_markdown(result: MissionResult) -> str:
+    header, rows = table12(result)
+    lines = [f"# {title(result)}", "", "| " + " | ".join(header) + " |", "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    lines += [""] + [f"- {line}" for line in summary_lines(result)]
+    return "\n".join(lines) + "\n"
+
+
+CSV_COLUMNS = [
+    "method", "surface", "feature", "kind", "point",
+    "target_x_mm", "target_y_mm", "target_z_mm",
+    "target_base_x_mm", "target_base_y_mm", "target_base_z_mm",
+    "reached_base_x_mm", "reached_base_y_mm", "reached_base_z_mm",
+    "error_mm", "tolerance_mm", "within_tolerance", "within_paper_tolerance",
+    "energy_rot_j", "energy_pot_j", "energy_trans_j", "energy_fric_j", "energy_j",
+    "path_mm", "duration_s",
+]  # fmt: skip
+
+
+def to_csv(result: MissionResult) -> str:
+    """One row per target, joints as q1_deg … qn_deg."""
+    n = len(result.targets[0].joints_deg) if result.targets else 0
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS + [f"q{i + 1}_deg" for i in range(n)])
+    for t in result.targets:
+        e = t.energy
+        writer.writerow(
+            [t.method, t.surface, t.feature, t.kind, t.point + 1, *t.target_mm, *t.target_base_mm, *t.reached_base_mm,
+             repr(t.error_mm), t.tolerance_mm, t.within_tolerance, t.within_paper_tolerance,
+             e.rot, e.pot, e.trans, e.fric, e.total, t.path_mm, t.duration_s, *t.joints_deg]
+        )  # fmt: skip
+    return out.getvalue()
+
+
+def to_dict(result: MissionResult) -> dict[str, Any]:
+    """The whole result as plain JSON-ready data."""
+    return {
+        "mission": result.mission,
+        "cabinet": result.cabinet,
+        "arm": result.arm,
+        "pipeline": result.pipeline,
+        "energy_model": result.energy_model,
+        "seed": result.seed,
+        "ok": result.ok,
+        "targets": [
+            {
+                "method": t.method,
+                "surface": t.surface,
+                "feature": t.feature,
+                "kind": t.kind,
+                "point": t.point + 1,
+                "target_mm": list(t.target_mm),
+                "target_base_mm": list(t.target_base_mm),
+                "joints_deg": list(t.joints_deg),
+                "reached_base_mm": list(t.reached_base_mm),
+                "error_mm": t.error_mm,
+                "energy_j": t.energy.as_dict(),
+                "path_mm": t.path_mm,
+                "duration_s": t.duration_s,
+                "tolerance_mm": t.tolerance_mm,
+                "within_tolerance": t.within_tolerance,
+                "within_paper_tolerance": t.within_paper_tolerance,
+                "solver_reason": t.solver_reason,
+            }
+            for t in result.targets
+        ],
+        "summary": [
+            {
+                "method": run.method,
+                "surface": run.surface,
+                "station": {"x_mm": run.station[0], "y_mm": run.station[1], "heading_deg": run.station[2]},
+                "targets": len(run.targets),
+                "within_tolerance": len(run.targets) - run.failures,
+                "avg_error_mm": run.avg_error_mm,
+                "energy_j": run.energy.total,
+                "energy_parts_j": run.energy.as_dict(),
+                "return_energy_j": run.return_energy.total,
+                "return_path_mm": run.return_path_mm,
+                "trajectory": {
+                    "duration_s": run.trajectory.duration_s,
+                    "path_mm": run.trajectory.path_mm,
+                    "within_limits": run.trajectory.within_limits,
+                    "limit_violations": run.trajectory.limit_violations,
+                    "c2": run.trajectory.c2,
+                    "c2_jump": run.trajectory.c2_jump,
+                    "max_speed_deg_s": run.trajectory.max_speed_deg_s,
+                    "max_acceleration_deg_s2": run.trajectory.max_acceleration_deg_s2,
+                },
+            }
+            for run in result.runs
+        ],
+        "methods": [
+            {
+                "method": method,
+                "targets": sum(len(run.targets) for run in result.runs_of(method)),
+                "avg_error_mm": result.method_avg_error_mm(method),
+                "energy_j": result.method_energy(method).total,
+            }
+            for method in result.methods
+        ],
+    }
+
+
+def render(result: MissionResult, fmt: str, width: int = 200) -> str:
+    """The report as text in one of :data:`FORMATS`."""
+    if fmt == "json":
+        return json.dumps(to_dict(result), indent=2) + "\n"
+    if fmt == "csv":
+        return to_csv(result)
+    if fmt == "markdown":
+        return to_markdown(result)
+    if fmt == "table":
+        from rich.console import Console
+
+        console = Console(file=io.StringIO(), width=width, record=True, color_system=None)
+        console.print(to_rich(result))
+        return console.export_text()
+    raise ValueError(f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")

@@ -1,0 +1,124 @@
+"""The plain results a run makes and a report reads: per target, per method × surface, per mission."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .energy import ZERO, EnergyParts
+
+PAPER_TOLERANCE_MM = 15.0
+"""Section 4.5: the paper applies the gap tolerance to every target."""
+
+
+@dataclass(frozen=True)
+class TargetResult:
+    """One target: where it is, the joints the pipeline chose, where the tool went, and the move's cost."""
+
+    method: str
+    surface: str
+    feature: str
+    kind: str
+    point: int
+    target_mm: tuple[float, float, float]
+    target_base_mm: tuple[float, float, float]
+    joints_deg: tuple[float, ...]
+    reached_base_mm: tuple[float, float, float]
+    error_mm: float
+    energy: EnergyParts
+    path_mm: float
+    duration_s: float
+    tolerance_mm: float
+    solver_reason: str
+
+    @property
+    def within_tolerance(self) -> bool:
+        return self.error_mm <= self.tolerance_mm
+
+    @property
+    def within_paper_tolerance(self) -> bool:
+        return self.error_mm <= PAPER_TOLERANCE_MM
+
+
+@dataclass(frozen=True)
+class TrajectoryCheck:
+    """What the trajectory planner measured for one method × surface."""
+
+    duration_s: float
+    path_mm: float
+    within_limits: bool
+    limit_violations: list[str]
+    c2: bool
+    c2_jump: float
+    max_speed_deg_s: float
+    max_acceleration_deg_s2: float
+
+    @property
+    def ok(self) -> bool:
+        return self.within_limits and self.c2
+
+
+@dataclass(frozen=True)
+class SurfaceRun:
+    """One method on one surface: its targets in visit order, the return move apart."""
+
+    method: str
+    surface: str
+    station: tuple[float, float, float]
+    """Base station: x, y (mm, cabinet frame) and heading (degrees)."""
+    targets: list[TargetResult]
+    return_energy: EnergyParts
+    return_path_mm: float
+    trajectory: TrajectoryCheck
+
+    @property
+    def avg_error_mm(self) -> float:
+        return sum(t.error_mm for t in self.targets) / len(self.targets)
+
+    @property
+    def energy(self) -> EnergyParts:
+        """Energy of the moves into the targets; the return move is apart, as in Table 12."""
+        return sum((t.energy for t in self.targets), ZERO)
+
+    @property
+    def failures(self) -> int:
+        return sum(not t.within_tolerance for t in self.targets)
+
+
+@dataclass(frozen=True)
+class MissionResult:
+    """A planned mission: every method × surface run, and what produced it."""
+
+    mission: str
+    cabinet: str
+    arm: str
+    pipeline: list[str]
+    energy_model: str
+    seed: int
+    runs: list[SurfaceRun] = field(default_factory=list)
+
+    @property
+    def targets(self) -> list[TargetResult]:
+        return [t for run in self.runs for t in run.targets]
+
+    @property
+    def methods(self) -> list[str]:
+        return list(dict.fromkeys(run.method for run in self.runs))
+
+    @property
+    def surfaces(self) -> list[str]:
+        return list(dict.fromkeys(run.surface for run in self.runs))
+
+    def runs_of(self, method: str) -> list[SurfaceRun]:
+        return [run for run in self.runs if run.method == method]
+
+    def method_avg_error_mm(self, method: str) -> float:
+        errors = [t.error_mm for run in self.runs_of(method) for t in run.targets]
+        return sum(errors) / len(errors)
+
+    def method_energy(self, method: str) -> EnergyParts:
+        return sum((run.energy for run in self.runs_of(method)), ZERO)
+
+    @property
+    def ok(self) -> bool:
+        """Every target within its tolerance and every trajectory within limits and C2."""
+        return all(t.within_tolerance for t in self.targets) and all(run.trajectory.ok for run in self.runs)

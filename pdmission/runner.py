@@ -1,0 +1,180 @@
+"""Mission × pipeline → :class:`~pdmission.results.MissionResult`: place the base, solve, plan, cost.
+
+For each detection method and surface: the base stands at the surface's station; the method's targets
+are taken to the base frame; the first layer solves each target seeded from the pose before it, the
+refiners improve that answer, and the trajectory planner joins home → targets → home. Each move is then
+costed by the energy model over the planned tool path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import ValidationError
+
+from .energy import EnergyModel, EnergyParts
+from .errors import MissionError
+from .methods import DetectionMethod
+from .mission import Mission, Stage, field_path
+from .plugins import Registry
+from .results import MissionResult, SurfaceRun, TargetResult, TrajectoryCheck
+from .solvers import IKSolver, Refiner, Role, Solver, TrajectoryPlanner
+from .stations import Pose, station_for, targets_for
+
+DEFAULT_TRAJECTORY = "spline"
+
+
+@dataclass
+class Pipeline:
+    """The solvers of one run, built with their settings and seeds: one IK, any refiners, one trajectory."""
+
+    ik: IKSolver
+    refiners: list[Refiner]
+    trajectory: TrajectoryPlanner
+
+    @property
+    def names(self) -> list[str]:
+        return [self.ik.name, *(r.name for r in self.refiners), self.trajectory.name]
+
+
+def build_pipeline(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> Pipeline:
+    """Build the mission's pipeline, or the one named by ``solvers`` (the CLI's ``--solver``).
+
+    Named solvers take their settings from the mission's pipeline where it lists them; when they name
+    no trajectory solver, the mission's (or ``spline``) closes the pipeline.
+    """
+    stages, origin = list(mission.pipeline), "pipeline"
+    if solvers:
+        listed = {stage.solver: stage for stage in mission.pipeline}
+        stages = [listed.get(name, Stage(solver=name)) for name in solvers]
+        origin = "--solver"
+        roles = [registry.solver(s.solver, field_path="--solver").role for s in stages]
+        if Role.TRAJECTORY not in roles:
+            trajectory = [s for s in mission.pipeline if _role_of(registry, s) is Role.TRAJECTORY]
+            stages += trajectory[-1:] or [Stage(solver=DEFAULT_TRAJECTORY)]
+    built = [_build(mission, registry, stage, i, origin) for i, stage in enumerate(stages)]
+    roles = [solver.role for solver in built]
+    expected = "one ik solver first, then any refine solvers, then one trajectory solver last"
+    if (
+        not built
+        or roles[0] is not Role.IK
+        or roles[-1] is not Role.TRAJECTORY
+        or any(role is not Role.REFINE for role in roles[1:-1])
+    ):
+        listing = ", ".join(f"{s.name} ({s.role.value})" for s in built)
+        raise MissionError(f"expected {expected}; got {listing or 'nothing'}", field=origin)
+    return Pipeline(built[0], built[1:-1], built[-1])  # type: ignore[arg-type]
+
+
+def _role_of(registry: Registry, stage: Stage) -> Role | None:
+    solver = registry.solvers.get(stage.solver)
+    return solver.role if solver else None
+
+
+def _build(mission: Mission, registry: Registry, stage: Stage, index: int, origin: str) -> Solver:
+    where = f"{origin}[{index}]" if origin == "pipeline" else origin
+    cls = registry.solver(stage.solver, field_path=f"{where}.solver" if origin == "pipeline" else where)
+    try:
+        settings = cls.Settings.model_validate(stage.settings)
+    except ValidationError as exc:
+        first = exc.errors(include_url=False)[0]
+        reason = "unknown setting" if first["type"] == "extra_forbidden" else first["msg"]
+        raise MissionError(
+            f"{cls.name}: {reason}", field=f"{where}.settings.{field_path(tuple(first['loc']))}"
+        ) from None
+    seed = int(np.random.SeedSequence([mission.seed, index]).generate_state(1)[0])
+    return cls(mission.arm, settings, seed)
+
+
+def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:
+    """The mission's detection methods, or a :class:`MissionError` naming the unknown one."""
+    return [registry.method(name, field_path=f"methods[{i}]") for i, name in enumerate(mission.methods)]
+
+
+def run_mission(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> MissionResult:
+    """Plan every method on every surface of the mission and cost every move."""
+    methods = resolve_methods(mission, registry)
+    pipeline = build_pipeline(mission, registry, solvers)
+    energy = EnergyModel(mission.energy)
+    runs = [
+        run
+        for method in methods
+        for surface in mission.surfaces
+        if (run := _run_surface(mission, method, surface, pipeline, energy)) is not None
+    ]
+    return MissionResult(
+        mission=mission.name,
+        cabinet=mission.cabinet.name,
+        arm=mission.arm.name,
+        pipeline=pipeline.names,
+        energy_model=energy.name,
+        seed=mission.seed,
+        runs=runs,
+    )
+
+
+def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyModel) -> SurfaceRun | None:
+    station = station_for(mission, surface)
+    pose = Pose.from_station(station)
+    targets = targets_for(surface, method, pose)
+    if not targets:
+        return None
+    arm = mission.arm
+    previous = arm.home_rad
+    joints, reasons = [], []
+    for target in targets:
+        goal, start = target.base_mm[None], previous[None]
+        answer = pipeline.ik.solve(goal, start)
+        for refiner in pipeline.refiners:
+            answer = refiner.refine(goal, start, answer, energy, method.sensor_mass)
+        previous = answer.q[0]
+        joints.append(previous)
+        reasons.append(answer.reason[0])
+    waypoints = np.vstack([arm.home_rad, *joints, arm.home_rad])
+    durations = energy.duration(waypoints[:-1], waypoints[1:])
+    trajectory = pipeline.trajectory.plan(waypoints, durations)
+    tool = arm.fk(waypoints)
+    parts = energy.parts(waypoints[:-1], waypoints[1:], np.diff(tool[:, 2]), trajectory.path_length, method.sensor_mass)
+    results = [
+        TargetResult(
+            method=method.name,
+            surface=surface.name,
+            feature=target.feature.name,
+            kind=target.feature.kind,
+            point=target.index,
+            target_mm=_triple(target.cabinet_mm),
+            target_base_mm=_triple(target.base_mm),
+            joints_deg=tuple(float(v) for v in np.degrees(q)),
+            reached_base_mm=_triple(tool[k + 1]),
+            error_mm=float(np.linalg.norm(tool[k + 1] - target.base_mm)),
+            energy=EnergyParts(*map(float, parts[k])),
+            path_mm=float(trajectory.path_length[k]),
+            duration_s=float(durations[k]),
+            tolerance_mm=target.tolerance_mm,
+            solver_reason=reason,
+        )
+        for k, (target, q, reason) in enumerate(zip(targets, joints, reasons))
+    ]
+    return SurfaceRun(
+        method=method.name,
+        surface=surface.name,
+        station=(station.x, station.y, station.heading),
+        targets=results,
+        return_energy=EnergyParts(*map(float, parts[-1])),
+        return_path_mm=float(trajectory.path_length[-1]),
+        trajectory=TrajectoryCheck(
+            duration_s=float(trajectory.times[-1]),
+            path_mm=float(trajectory.path_length.sum()),
+            within_limits=trajectory.within_limits,
+            limit_violations=trajectory.limit_violations,
+            c2=trajectory.c2,
+            c2_jump=trajectory.c2_jump,
+            max_speed_deg_s=float(np.degrees(trajectory.max_speed)),
+            max_acceleration_deg_s2=float(np.degrees(trajectory.max_acceleration)),
+        ),
+    )
+
+
+def _triple(values: np.ndarray) -> tuple[float, float, float]:
+    return (float(values[0]), float(values[1]), float(values[2]))

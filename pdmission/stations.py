@@ -1,0 +1,79 @@
+"""Frames: where the base stands for each surface, and the targets of a method in the base frame.
+
+The base frame has its origin on the floor under the arm's first joint, x towards the surface and z up
+(NOTES.md). A derived station stands on the surface's horizontal midline, far enough out along the
+outward normal that the home-pose tool point is ``station_clearance`` mm from the surface.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .methods import DetectionMethod
+from .mission import Feature, Mission, Station, Surface
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A base station as a rigid transform: cabinet point p ↦ base point Rᵀ (p − origin)."""
+
+    origin: np.ndarray
+    rotation: np.ndarray
+
+    @classmethod
+    def from_station(cls, station: Station) -> Pose:
+        c, s = math.cos(math.radians(station.heading)), math.sin(math.radians(station.heading))
+        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return cls(np.array([station.x, station.y, 0.0]), rotation)
+
+    def to_base(self, points: np.ndarray) -> np.ndarray:
+        return (np.asarray(points, dtype=float) - self.origin) @ self.rotation
+
+    def to_cabinet(self, points: np.ndarray) -> np.ndarray:
+        return np.asarray(points, dtype=float) @ self.rotation.T + self.origin
+
+
+def derived_station(mission: Mission, surface: Surface) -> Station:
+    """The station of NOTES.md: on the surface's midline, home tool point ``station_clearance`` mm out."""
+    lower, upper = mission.cabinet.bounds()
+    normal = np.asarray(surface.normal, dtype=float)
+    centre = (np.asarray(lower) + np.asarray(upper)) / 2
+    axis = "xy".index(surface.plane.axis)
+    centre[axis] = surface.plane.value
+    home_reach = float(mission.arm.fk(mission.arm.home_rad)[0])
+    origin = centre + (home_reach + mission.station_clearance) * normal
+    heading = math.degrees(math.atan2(-normal[1], -normal[0]))
+    return Station(x=float(origin[0]), y=float(origin[1]), heading=heading)
+
+
+def station_for(mission: Mission, surface: Surface) -> Station:
+    """The surface's station as given in the mission, or derived."""
+    return surface.station if surface.station is not None else derived_station(mission, surface)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One point a method must reach on one surface."""
+
+    feature: Feature
+    index: int
+    """Which of the feature's points (a gap has two)."""
+    cabinet_mm: np.ndarray
+    base_mm: np.ndarray
+    tolerance_mm: float
+
+
+def targets_for(surface: Surface, method: DetectionMethod, pose: Pose) -> list[Target]:
+    """The method's targets on a surface in visit order: features from top to bottom, points as listed."""
+    features = [f for f in surface.features if f.kind in method.inspects]
+    features.sort(key=lambda f: -max(p[2] for p in f.points))
+    normal = np.asarray(surface.normal, dtype=float)
+    out = []
+    for feature in features:
+        for i, point in enumerate(feature.points):
+            cabinet = np.asarray(point, dtype=float) + method.standoff * normal
+            out.append(Target(feature, i, cabinet, pose.to_base(cabinet), method.tolerance[feature.kind]))
+    return out

@@ -1,0 +1,35 @@
+"""The reachability study of Section 3.3: Latin-hypercube joint samples and the tool's workspace ranges."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .arm import Arm, latin_hypercube
+
+PAPER_RANGES_MM = {"x": (-1107.0, 1167.0), "y": (-1169.0, 1175.0), "z": (213.0, 2070.0)}
+"""Figure 3 of the paper, as quoted in Sections 4.5 and 7.1."""
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """The tool point's range along each base axis over ``samples`` joint vectors."""
+
+    samples: int
+    seed: int
+    ranges_mm: dict[str, tuple[float, float]]
+
+    def difference_mm(self) -> dict[str, tuple[float, float]]:
+        """Ours minus the paper's, per axis: (lower, upper)."""
+        return {
+            axis: (lo - PAPER_RANGES_MM[axis][0], hi - PAPER_RANGES_MM[axis][1])
+            for axis, (lo, hi) in self.ranges_mm.items()
+        }
+
+
+def sample_workspace(arm: Arm, samples: int, seed: int) -> Workspace:
+    """Forward kinematics of ``samples`` LHS joint vectors; the ranges of the tool point."""
+    points = arm.fk(latin_hypercube(arm, samples, np.random.default_rng(seed)))
+    ranges = {axis: (float(points[:, i].min()), float(points[:, i].max())) for i, axis in enumerate("xyz")}
+    return Workspace(samples, seed, ranges)

@@ -1,0 +1,14 @@
+"""pdmission's solver plugins, registered through the ``pdmission`` entry-point group like any other."""
+
+from __future__ import annotations
+
+from pdmission import hookimpl
+
+from .lm import LevenbergMarquardt
+from .spline import CubicSplinePlanner
+
+
+@hookimpl
+def register_solvers(register):
+    register(LevenbergMarquardt)
+    register(CubicSplinePlanner)

@@ -1,0 +1,138 @@
+"""``spline``: a C2 cubic spline in joint space through home → targets → home, sampled densely and checked.
+
+Waypoint k is reached at the cumulative sum of the move durations (the energy model's synchronised
+durations). Two shapes, both piecewise cubic and C2:
+
+- ``rest`` (default): the arm stops at every waypoint, where a sensor takes its measurement. Each move
+  is the C2 cubic spline with knots at thirds of the move that starts and ends with zero velocity and
+  zero acceleration: q(t) = q_k + Δq_k s(τ), with s(τ) = 4.5 τ³ on the first third, its mirror image
+  on the last, and the one cubic that joins them. s is monotone, so every joint moves monotonically
+  between waypoints and cannot overshoot a joint limit.
+- ``pass``: one clamped cubic spline through all waypoints (the arm passes the targets without
+  stopping). It can overshoot between waypoints, which the limit check then reports.
+
+Either way the samples are checked against the joint limits, and continuity of position, velocity and
+acceleration is measured at every breakpoint from the two polynomial pieces that meet there.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+from scipy.interpolate import CubicSpline, PPoly
+
+from pdmission.solvers import SolverSettings, Trajectory, TrajectoryPlanner
+
+LIMIT_TOLERANCE = 1e-9
+_A = 4.5
+# s(τ) on the thirds of a rest-to-rest move, as cubic coefficients in the local variable u = τ - τ_start
+_REST_PIECES = np.array(
+    [
+        [_A, 0.0, 0.0, 0.0],
+        [-2 * _A, _A, _A / 3, _A / 27],
+        [_A, -_A, _A / 3, 1 - _A / 27],
+    ]
+)
+
+
+class SplineSettings(SolverSettings):
+    shape: Literal["rest", "pass"] = Field("rest", description="stop at every waypoint, or pass through them")
+    samples_per_move: int = Field(200, ge=2, description="samples per move (waypoint to waypoint)")
+    min_duration: float = Field(1e-3, gt=0, description="s: the shortest move, for waypoints that coincide")
+    c2_tolerance: float = Field(1e-6, gt=0, description="largest relative jump still counted as continuous")
+
+
+class CubicSplinePlanner(TrajectoryPlanner):
+    """C2 cubic spline in joint space, resting at each waypoint by default."""
+
+    name = "spline"
+    description = "C2 cubic spline in joint space (rest at each target, or pass through), limit- and C2-checked"
+    Settings = SplineSettings
+
+    def plan(self, waypoints: np.ndarray, durations: np.ndarray) -> Trajectory:
+        s: SplineSettings = self.settings  # type: ignore[assignment]
+        waypoints = np.asarray(waypoints, dtype=float)
+        knot_times = np.concatenate([[0.0], np.cumsum(np.maximum(durations, s.min_duration))])
+        if s.shape == "rest":
+            spline = rest_to_rest(knot_times, waypoints)
+        else:
+            spline = CubicSpline(knot_times, waypoints, bc_type="clamped", axis=0)
+        per = s.samples_per_move
+        times = np.concatenate(
+            [np.linspace(a, b, per, endpoint=False) for a, b in zip(knot_times[:-1], knot_times[1:])]
+            + [knot_times[-1:]]
+        )
+        knots = np.arange(len(waypoints)) * per
+        q = spline(times)
+        q[knots] = waypoints
+        tool = self.arm.fk(q)
+        steps = np.linalg.norm(np.diff(tool, axis=0), axis=-1)
+        path = np.add.reduceat(steps, knots[:-1])
+        speed, acceleration = np.abs(spline(times, 1)), np.abs(spline(times, 2))
+        jump = continuity_jump(spline, [np.abs(q).max(), speed.max(), acceleration.max()])
+        violations = limit_violations(q, times, self.arm.lower, self.arm.upper)
+        return Trajectory(
+            times=times,
+            q=q,
+            knots=knots,
+            path_length=path,
+            within_limits=not violations,
+            limit_violations=violations,
+            c2=jump <= s.c2_tolerance,
+            c2_jump=jump,
+            max_speed=float(speed.max()),
+            max_acceleration=float(acceleration.max()),
+        )
+
+
+def rest_to_rest(knot_times: np.ndarray, waypoints: np.ndarray) -> PPoly:
+    """The piecewise cubic that rests (zero velocity and acceleration) at every waypoint; C2 throughout."""
+    durations = np.diff(knot_times)
+    starts = knot_times[:-1, None] + durations[:, None] * np.array([0.0, 1 / 3, 2 / 3])
+    breaks = np.append(starts.ravel(), knot_times[-1])
+    powers = np.array([3, 2, 1, 0])
+    # coefficient of u^p in seconds: divide the τ-coefficient by T^p
+    scaled = _REST_PIECES[None, :, :] / durations[:, None, None] ** powers  # (moves, 3, 4)
+    delta = np.diff(waypoints, axis=0)  # (moves, n)
+    coefficients = scaled[..., None] * delta[:, None, None, :]  # (moves, 3, 4, n)
+    coefficients[:, :, 3, :] += waypoints[:-1, None, :]
+    return PPoly(np.moveaxis(coefficients.reshape(-1, 4, waypoints.shape[1]), 1, 0), breaks)
+
+
+def continuity_jump(spline: PPoly, scales: list[float]) -> float:
+    """Largest jump of q, q̇, q̈ across interior breakpoints, relative to each one's largest magnitude."""
+    c, x = spline.c, spline.x
+    if len(x) < 3:
+        return 0.0
+    order = c.shape[0] - 1
+    h = np.diff(x)[:-1].reshape((-1,) + (1,) * (c.ndim - 2))
+    worst = 0.0
+    for derivative, scale in enumerate(scales):
+        left = sum(
+            c[order - p, :-1] * _falling(p, derivative) * h ** (p - derivative) for p in range(derivative, order + 1)
+        )
+        right = c[order - derivative, 1:] * _falling(derivative, derivative)
+        worst = max(worst, float(np.abs(left - right).max()) / (scale + 1e-12))
+    return worst
+
+
+def _falling(p: int, k: int) -> float:
+    """p (p-1) … (p-k+1): the factor d^k/du^k brings down from u^p."""
+    out = 1.0
+    for i in range(k):
+        out *= p - i
+    return out
+
+
+def limit_violations(q: np.ndarray, times: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[str]:
+    """One line per joint that leaves its limits on the samples: by how much and when."""
+    out = []
+    excess = np.maximum(lower - q, q - upper)
+    for joint in np.flatnonzero(excess.max(axis=0) > LIMIT_TOLERANCE):
+        i = int(np.argmax(excess[:, joint]))
+        out.append(
+            f"joint {joint + 1} leaves its limits by {np.degrees(excess[i, joint]):.3f}° at t = {times[i]:.2f} s"
+        )
+    return out
