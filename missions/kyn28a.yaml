@@ -9,7 +9,7 @@ cabinet: {name: KYN28A-12, width: 650, depth: 1500, height: 2300}
 methods: [ae, tev, uhf]
 pipeline:
   - solver: lm
-    settings: {tolerance: 1.0e-6, max_iterations: 100, restarts: 20}
+    settings: {tolerance: 1.0e-6, max_iterations: 100, restarts: 64}
   - solver: spline
     settings: {samples_per_move: 200}
 energy:            # Table 7 and Section 5

@@ -21,6 +21,10 @@ if TYPE_CHECKING:
     from .energy import EnergyModel
 
 
+STALL_GAIN = 1e-3
+"""The relative fall in residual that counts as progress for :attr:`IKSettings.patience`."""
+
+
 class Role(str, enum.Enum):
     """Where a solver sits in the pipeline."""
 
@@ -79,7 +83,9 @@ class IKSettings(SolverSettings):
 
     tolerance: float = Field(1e-6, gt=0, description="mm: a solve succeeds when the residual is below this")
     max_iterations: int = Field(100, ge=1, description="iterations per search")
-    restarts: int = Field(20, ge=0, description="extra searches from random poses when the seed pose fails")
+    restarts: int = Field(64, ge=0, description="most searches from random poses when the seed pose fails")
+    restart_batch: int = Field(8, ge=1, description="random poses searched at once per unconverged target")
+    patience: int = Field(15, ge=1, description="iterations without a 0.1 % gain before a search gives up")
 
 
 class IKSolver(Solver):
@@ -100,27 +106,45 @@ class IKSolver(Solver):
         return np.linalg.norm(self.arm.fk(q) - targets, axis=-1)
 
     def solve(self, targets: np.ndarray, q0: np.ndarray | None = None) -> IKResult:
-        """Solve B targets (B, 3) mm in the base frame, each seeded from its row of ``q0`` (default: home)."""
+        """Solve B targets (B, 3) mm in the base frame, each seeded from its row of ``q0`` (default: home).
+
+        Each target is first searched from its seed. Targets still outside the tolerance are searched
+        again from random poses, ``restart_batch`` at a time for all of them at once, until they converge
+        or ``restarts`` poses are spent; of the searches that converge, the one closest to the seed wins,
+        so that a restart does not swing the arm further than it must.
+        """
         settings: IKSettings = self.settings  # type: ignore[assignment]
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         batch = len(targets)
-        seeds = np.broadcast_to(self.arm.home_rad if q0 is None else q0, (batch, self.arm.n_joints))
-        best_q = self.arm.clip(np.array(seeds, dtype=float))
+        start = self.arm.home_rad if q0 is None else q0
+        seeds = self.arm.clip(np.array(np.broadcast_to(start, (batch, self.arm.n_joints)), dtype=float))
+        best_q, iterations = self._search(targets, seeds)
         best = self.residual(targets, best_q)
-        iterations = np.zeros(batch, dtype=int)
-        searches = np.zeros(batch, dtype=int)
-        for search in range(settings.restarts + 1):
-            rows = np.flatnonzero(best > settings.tolerance)
-            if rows.size == 0:
+        searches = np.ones(batch, dtype=int)
+        spent_restarts = 0
+        while spent_restarts < settings.restarts:
+            failed = np.flatnonzero(best > settings.tolerance)
+            if failed.size == 0:
                 break
-            start = best_q[rows] if search == 0 else self._random_poses(rows.size)
-            q, spent = self._search(targets[rows], start)
-            residual = self.residual(targets[rows], q)
-            better = residual < best[rows]
-            best_q[rows[better]] = q[better]
-            best[rows[better]] = residual[better]
-            iterations[rows] += spent
-            searches[rows] += 1
+            tries = min(settings.restart_batch, settings.restarts - spent_restarts)
+            spent_restarts += tries
+            goals = np.repeat(targets[failed], tries, axis=0)
+            q, spent = self._search(goals, self._random_poses(len(goals)))
+            residual = self.residual(goals, q).reshape(failed.size, tries)
+            q = q.reshape(failed.size, tries, -1)
+            motion = np.linalg.norm(q - seeds[failed, None, :], axis=-1)
+            converged = residual <= settings.tolerance
+            pick = np.where(
+                converged.any(axis=1),
+                np.argmin(np.where(converged, motion, np.inf), axis=1),
+                np.argmin(residual, axis=1),
+            )
+            rows = np.arange(failed.size)
+            better = residual[rows, pick] < best[failed]
+            best_q[failed[better]] = q[rows, pick][better]
+            best[failed[better]] = residual[rows, pick][better]
+            iterations[failed] += spent.reshape(failed.size, tries).sum(axis=1)
+            searches[failed] += tries
         success = (best <= settings.tolerance) & self.arm.within_limits(best_q)
         reason = [
             "converged"
@@ -134,11 +158,14 @@ class IKSolver(Solver):
         return self.rng.uniform(self.arm.lower, self.arm.upper, size=(count, self.arm.n_joints))
 
     def _search(self, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Iterate ``step`` from ``q``, freezing each row once it is within tolerance; never keeps a NaN."""
+        """Iterate ``step`` from ``q``; a row stops once within tolerance or once it stalls. Never keeps a NaN."""
         settings: IKSettings = self.settings  # type: ignore[assignment]
         state = self.start(targets, q)
         spent = np.zeros(len(q), dtype=int)
-        live = self.residual(targets, q) > settings.tolerance
+        residual = self.residual(targets, q)
+        best = residual.copy()
+        stalled = np.zeros(len(q), dtype=int)
+        live = residual > settings.tolerance
         for _ in range(settings.max_iterations):
             if not live.any():
                 break
@@ -146,7 +173,11 @@ class IKSolver(Solver):
             keep = live & np.all(np.isfinite(proposed), axis=-1)
             q = np.where(keep[:, None], proposed, q)
             spent += live
-            live &= self.residual(targets, q) > settings.tolerance
+            residual = self.residual(targets, q)
+            improved = residual < best * (1 - STALL_GAIN)
+            stalled = np.where(improved, 0, stalled + 1)
+            best = np.minimum(best, residual)
+            live &= (residual > settings.tolerance) & (stalled < settings.patience)
         return q, spent
 
 

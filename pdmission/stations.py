@@ -45,7 +45,7 @@ def derived_station(mission: Mission, surface: Surface) -> Station:
     centre[axis] = surface.plane.value
     home_reach = float(mission.arm.fk(mission.arm.home_rad)[0])
     origin = centre + (home_reach + mission.station_clearance) * normal
-    heading = math.degrees(math.atan2(-normal[1], -normal[0]))
+    heading = math.degrees(math.atan2(0.0 - normal[1], 0.0 - normal[0]))  # 0.0 - : no -0.0, so front is +180°
     return Station(x=float(origin[0]), y=float(origin[1]), heading=heading)
 
 

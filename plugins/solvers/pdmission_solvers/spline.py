@@ -114,7 +114,7 @@ def continuity_jump(spline: PPoly, scales: list[float]) -> float:
             c[order - p, :-1] * _falling(p, derivative) * h ** (p - derivative) for p in range(derivative, order + 1)
         )
         right = c[order - derivative, 1:] * _falling(derivative, derivative)
-        worst = max(worst, float(np.abs(left - right).max()) / (scale + 1e-12))
+        worst = max(worst, float(np.abs(left - right).max() / (scale + 1e-12)))
     return worst
 
 

@@ -1,0 +1,86 @@
+"""The exact IK solver ``lm`` and the IK base class it builds on."""
+
+import numpy as np
+import pytest
+
+from pdmission.arm import paper_arm
+from pdmission.solvers import IKSolver
+from pdmission_solvers.lm import LevenbergMarquardt
+
+ARM = paper_arm()
+
+
+def solver(**settings) -> LevenbergMarquardt:
+    return LevenbergMarquardt(ARM, LevenbergMarquardt.Settings(**settings), seed=7)
+
+
+def random_targets(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    q = np.random.default_rng(seed).uniform(ARM.lower, ARM.upper, size=(n, 6))
+    return ARM.fk(q), q
+
+
+def test_reaches_random_reachable_targets_in_one_batch():
+    targets, _ = random_targets(300, seed=0)
+    result = solver().solve(targets)
+    assert result.success.all(), [r for r in result.reason if r != "converged"][:3]
+    assert result.residual.max() < 1e-6
+    np.testing.assert_allclose(ARM.fk(result.q), targets, atol=1e-6)
+    assert ARM.within_limits(result.q, atol=0).all()
+
+
+@pytest.mark.parametrize("joint, bound", [(1, "upper"), (4, "upper"), (4, "lower"), (2, "lower"), (0, "upper")])
+def test_targets_that_need_a_joint_at_its_limit(joint, bound):
+    rng = np.random.default_rng(joint)
+    q = rng.uniform(ARM.lower, ARM.upper, size=(20, 6))
+    q[:, joint] = getattr(ARM, bound)[joint]
+    result = solver().solve(ARM.fk(q))
+    assert result.success.all()
+    assert ARM.within_limits(result.q, atol=0).all()
+
+
+def test_seeded_from_the_previous_pose_moves_little():
+    start = ARM.home_rad
+    goal = ARM.fk(start) + np.array([0.0, 20.0, -30.0])
+    result = solver().solve(goal[None], start[None])
+    assert result.success[0] and result.searches[0] == 1
+    assert np.abs(result.q[0] - start).max() < np.radians(10)
+
+
+def test_unreachable_target_is_marked_with_its_residual():
+    result = solver(restarts=3).solve(np.array([[5000.0, 0.0, 0.0], [477.0, 0.0, 1520.0]]))
+    assert not result.success[0] and result.success[1]
+    assert "unreachable" in result.reason[0] and result.reason[1] == "converged"
+    assert np.isfinite(result.q).all() and ARM.within_limits(result.q, atol=0).all()
+    # the closest reachable point is about 5000 - max reach away: the residual says so, not NaN
+    assert 3000 < result.residual[0] < 5000
+    np.testing.assert_allclose(result.residual[0], np.linalg.norm(ARM.fk(result.q[0]) - [5000, 0, 0]))
+    assert result.searches[0] == 4
+
+
+def test_same_seed_same_answer():
+    targets, _ = random_targets(50, seed=3)
+    far = np.vstack([targets, [[0.0, 0.0, 4000.0]]])
+    a, b = solver(restarts=2).solve(far), solver(restarts=2).solve(far)
+    np.testing.assert_array_equal(a.q, b.q)
+
+
+class _Broken(IKSolver):
+    """An IK whose steps are NaN: the base class must never hand the NaN back."""
+
+    name = "broken"
+
+    def step(self, targets, q, state):
+        return np.full_like(q, np.nan)
+
+
+def test_base_class_never_returns_nan_and_counts_its_searches():
+    broken = _Broken(ARM, _Broken.Settings(restarts=2, max_iterations=5), seed=0)
+    result = broken.solve(np.array([[600.0, 100.0, 1000.0]]))
+    assert np.isfinite(result.q).all() and ARM.within_limits(result.q).all()
+    assert not result.success[0] and result.searches[0] == 3
+    assert result.iterations[0] == 15
+
+
+def test_lm_settings_are_validated():
+    with pytest.raises(ValueError):
+        LevenbergMarquardt.Settings(damping=-1)

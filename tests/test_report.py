@@ -1,0 +1,103 @@
+"""Reports: the Table 12 grid, the JSON contract, CSV and markdown, and atomic writes."""
+
+import csv
+import io
+import json
+import os
+
+import pytest
+
+from pdmission.atomic import write_atomic
+from pdmission.mission import load_mission
+from pdmission.plugins import load_registry
+from pdmission.report import features_in_order, render, table12, to_dict
+from pdmission.runner import run_mission
+
+TARGET_KEYS = {
+    "method", "surface", "feature", "target_mm", "target_base_mm", "joints_deg", "reached_base_mm",
+    "error_mm", "energy_j", "tolerance_mm", "within_tolerance",
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def result():
+    return run_mission(load_mission("missions/kyn28a.yaml"), load_registry())
+
+
+def test_json_contract(result):
+    data = json.loads(render(result, "json"))
+    assert len(data["targets"]) == 42
+    for target in data["targets"]:
+        assert TARGET_KEYS <= set(target)
+        assert set(target["energy_j"]) == {"rot", "pot", "trans", "fric", "total"}
+        assert target["energy_j"]["total"] == pytest.approx(
+            sum(target["energy_j"][k] for k in ("rot", "pot", "trans", "fric"))
+        )
+        assert len(target["joints_deg"]) == 6 and target["within_tolerance"] is True
+    assert len(data["summary"]) == 9
+    for cell in data["summary"]:
+        mine = [t for t in data["targets"] if (t["method"], t["surface"]) == (cell["method"], cell["surface"])]
+        assert cell["avg_error_mm"] == pytest.approx(sum(t["error_mm"] for t in mine) / len(mine))
+        assert cell["energy_j"] == pytest.approx(sum(t["energy_j"]["total"] for t in mine))
+    assert data["pipeline"] == ["lm", "spline"] and data["energy_model"] == "paper" and data["ok"] is True
+
+
+def test_table12_layout(result):
+    header, rows = table12(result)
+    assert header[1:] == [f"{m} {s}" for m in ("AE", "TEV", "UHF") for s in ("front", "lateral", "back")]
+    assert features_in_order(result) == [
+        "upper observation window",
+        "upper-middle cabinet gap",
+        "middle observation window",
+        "middle-lower cabinet gap",
+        "lower observation window",
+    ]
+    labels = [row[0] for row in rows]
+    assert labels[0].startswith("upper observation window error")
+    window_row = rows[0]
+    assert window_row[1:4] == ["", "", ""]  # AE does not inspect windows
+    totals = dict((row[0], row[1:]) for row in rows)
+    per_surface = [float(v) for v in totals["Total energy per surface /J"]]
+    assert float(totals["Total energy /J"][0]) == pytest.approx(sum(per_surface[:3]), abs=0.02)
+    assert totals["Within tolerance"][3] == "7/7"
+
+
+def test_csv_has_one_row_per_target(result):
+    rows = list(csv.DictReader(io.StringIO(render(result, "csv"))))
+    assert len(rows) == 42
+    assert float(rows[0]["energy_j"]) == pytest.approx(result.targets[0].energy.total)
+    assert rows[0]["q6_deg"] != ""
+
+
+def test_markdown_and_table_show_the_grid(result):
+    markdown = render(result, "markdown")
+    assert "| upper-middle cabinet gap energy /J |" in markdown
+    assert "42 targets (AE 12, TEV 21, UHF 9): 42 within tolerance" in markdown
+    table = render(result, "table")
+    assert "Total energy per surface /J" in table and "lm → spline" in table
+
+
+def test_failures_are_listed_with_their_reason(result):
+    failing = result.runs[0].targets[0]
+    object.__setattr__(failing, "tolerance_mm", -1.0)
+    try:
+        text = render(result, "markdown")
+        assert "FAIL AE front upper-middle cabinet gap #1" in text and "converged" in text
+        assert to_dict(result)["ok"] is False
+    finally:
+        object.__setattr__(failing, "tolerance_mm", 15.0)
+
+
+def test_atomic_write_replaces_whole_or_not_at_all(tmp_path, monkeypatch):
+    path = tmp_path / "out" / "report.json"
+    write_atomic(path, "first")
+    assert path.read_text() == "first"
+
+    def fail(*args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", fail)
+    with pytest.raises(OSError):
+        write_atomic(path, "second")
+    assert path.read_text() == "first"
+    assert sorted(p.name for p in path.parent.iterdir()) == ["report.json"]
