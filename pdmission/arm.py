@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 class DHRow(BaseModel):
     """One standard (distal) DH row: T = Rz(theta + offset) · Tz(d) · Tx(a) · Rx(alpha)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     a: float = Field(description="link length, mm")
     alpha: float = Field(description="link twist, degrees")
@@ -25,7 +25,7 @@ class DHRow(BaseModel):
 class JointLimit(BaseModel):
     """The range a revolute joint may take, in degrees."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     min: float
     max: float
@@ -40,7 +40,7 @@ class JointLimit(BaseModel):
 class Arm(BaseModel):
     """A serial arm of revolute joints; the default is the paper's 6-DOF PD detection manipulator."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     name: str = "luo2025-pd"
     dh: list[DHRow] = Field(min_length=1)

@@ -162,4 +162,23 @@ def workspace(
 
 
 def main() -> None:
-    app()
+    """Run the CLI; a usage error (unknown option, bad value) is one line on stderr and exit code 2."""
+    try:  # typer >= 0.26 vendors click
+        from typer._click.exceptions import NoArgsIsHelpError, UsageError
+    except ImportError:  # pragma: no cover - older typer on plain click
+        from click.exceptions import NoArgsIsHelpError, UsageError
+
+    command = typer.main.get_command(app)
+    try:
+        code = command.main(standalone_mode=False)
+    except NoArgsIsHelpError as shown:
+        typer.echo(shown.ctx.get_help() if shown.ctx else "")
+        code = EXIT_OK
+    except UsageError as error:
+        where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
+        typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
+        code = EXIT_BAD_INPUT
+    except typer.Abort:
+        typer.echo("error: interrupted", err=True)
+        code = 130
+    sys.exit(code or EXIT_OK)

@@ -24,6 +24,6 @@ class MissionError(Exception):
         return self if self.file else MissionError(self.reason, file=file, field=self.field)
 
     def __str__(self) -> str:
-        parts = [p for p in (self.file, self.field) if p]
+        parts = [" ".join(p.splitlines()) for p in (self.file, self.field) if p]
         one_line = " ".join(self.reason.split())
         return ": ".join([*parts, one_line])

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import types
 import typing
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Any, Literal
 
@@ -26,7 +27,7 @@ Point = tuple[float, float, float]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Cabinet(_Strict):
@@ -187,17 +188,42 @@ def _unique(names: list[str], field: str, what: str) -> None:
 class _UniqueKeyLoader(yaml.SafeLoader):
     """A safe YAML loader that rejects a key given twice in one mapping instead of keeping the last."""
 
+    def construct_document(self, node: yaml.Node) -> Any:
+        self._locations = _node_locations(node)
+        return super().construct_document(node)
+
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: set[Any] = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # '<<' merges another mapping; SafeConstructor flattens it
             key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, Hashable):
+                continue  # SafeConstructor rejects it as an unhashable key
             if key in seen:
                 mark = key_node.start_mark
                 raise MissionError(
-                    f"line {mark.line + 1}, column {mark.column + 1}: key '{key}' appears twice", field=str(key)
+                    f"line {mark.line + 1}, column {mark.column + 1}: key '{key}' appears twice",
+                    field=field_path((*self._locations.get(id(node), ()), key_node.value)),
                 )
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+def _node_locations(root: yaml.Node) -> dict[int, tuple[Any, ...]]:
+    """The keys and indices that lead to each node of a composed YAML document, by node id."""
+    locations: dict[int, tuple[Any, ...]] = {}
+    stack: list[tuple[yaml.Node, tuple[Any, ...]]] = [(root, ())]
+    while stack:
+        node, loc = stack.pop()
+        if id(node) in locations:
+            continue  # an alias: keep the first place it was reached
+        locations[id(node)] = loc
+        if isinstance(node, yaml.MappingNode):
+            stack += [(value, (*loc, key.value)) for key, value in node.value]
+        elif isinstance(node, yaml.SequenceNode):
+            stack += [(item, (*loc, i)) for i, item in enumerate(node.value)]
+    return locations
 
 
 def parse_mission(data: Any) -> Mission:
@@ -231,6 +257,8 @@ def load_mission(path: str | Path) -> Mission:
         raise exc.with_file(file) from None
     except yaml.YAMLError as exc:
         raise MissionError(_yaml_reason(exc), file=file) from None
+    except RecursionError:
+        raise MissionError("YAML nests too deeply to read", file=file) from None
     if data is None:
         raise MissionError("the file holds no mission (only comments or blank lines)", file=file)
     try:

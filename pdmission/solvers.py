@@ -39,7 +39,7 @@ class Role(str, enum.Enum):
 class SolverSettings(BaseModel):
     """Base of every solver's settings model: unknown keys are errors."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Solver:

@@ -1,0 +1,125 @@
+"""The command line: validate, schema and plugins in process, and ``python -m pdmission`` as a real process."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from pdmission.cli import app
+from pdmission.errors import EXIT_BAD_INPUT
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSION = ROOT / "missions" / "kyn28a.yaml"
+ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
+"""CliRunner environment: unset the plugin filter, so every installed plugin loads."""
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(app, list(args), env=ALL_PLUGINS)
+
+
+def run_module(*args: str) -> subprocess.CompletedProcess[str]:
+    env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
+    return subprocess.run(
+        [sys.executable, "-m", "pdmission", *args], capture_output=True, text=True, cwd=ROOT, env=env, timeout=120
+    )
+
+
+def test_validate_the_paper_mission():
+    result = invoke("validate", str(MISSION))
+    assert result.exit_code == 0, result.output
+    assert result.stderr == ""
+    assert result.stdout.startswith(f"{MISSION}: ok: KYN28A-12 PD inspection, 3 surfaces, 42 targets ")
+    assert "(AE 12, TEV 21, UHF 9)" in result.stdout
+    assert "pipeline lm → spline" in result.stdout
+
+
+def test_unknown_solver_on_the_command_line():
+    result = invoke("run", "--solver", "nope", str(MISSION))
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    assert isinstance(result.exception, SystemExit)
+    assert result.stdout == ""
+    assert result.stderr.splitlines() == ["error: --solver: unknown solver 'nope' (known: lm, spline)"]
+
+
+def test_command_line_solvers_in_the_wrong_order():
+    result = invoke("run", "--solver", "spline", "--solver", "lm", str(MISSION))
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: --solver: expected one ik solver first"), result.stderr
+    assert "Traceback" not in result.output
+
+
+def test_schema_is_json_with_the_mission_fields():
+    result = invoke("schema")
+    assert result.exit_code == 0, result.output
+    schema = json.loads(result.stdout)
+    assert {"cabinet", "surfaces", "methods", "pipeline"} <= set(schema["properties"])
+    assert {"name", "cabinet", "surfaces", "methods"} <= set(schema["required"])
+
+
+def test_plugins_lists_methods_and_solvers_with_their_distributions():
+    result = invoke("plugins")
+    assert result.exit_code == 0, result.output
+    assert "FAILED" not in result.stdout
+    lines = result.stdout.splitlines()
+
+    def row(*words: str) -> bool:
+        return any(all(re.search(rf"(?<![\w-]){re.escape(w)}(?![\w-])", line) for w in words) for line in lines)
+
+    for method in ("ae", "tev", "uhf"):
+        assert row(method, f"pdmission-{method}", f"method {method}"), result.stdout
+    assert row("solvers", "pdmission-solvers", "solver lm (ik)"), result.stdout
+    assert row("solver spline (trajectory)"), result.stdout
+
+
+def test_module_entry_point_rejects_a_bad_file(tmp_path):
+    data = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
+    data["cabinet"]["width"] = -650
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    done = run_module("run", str(path))
+    assert done.returncode == EXIT_BAD_INPUT, done.stderr
+    assert "Traceback" not in done.stdout + done.stderr
+    assert done.stdout == ""
+    assert done.stderr.splitlines() == [f"error: {path}: cabinet.width: Input should be greater than 0"]
+
+
+def test_module_entry_point_validates_the_paper_mission():
+    done = run_module("validate", "missions/kyn28a.yaml")
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    assert done.stdout.startswith("missions/kyn28a.yaml: ok: KYN28A-12 PD inspection, 3 surfaces, 42 targets")
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["run", "missions/kyn28a.yaml", "--format", "nope"], "Invalid value for '--format'"),
+        (["run"], "Missing argument"),
+        (["run", "missions/kyn28a.yaml", "--seed", "-1"], "'--seed'"),
+        (["launch"], "No such command 'launch'"),
+    ],
+)
+def test_usage_errors_are_one_line_with_exit_2(args, words):
+    done = run_module(*args)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0], done.stderr
+
+
+def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
+    out = tmp_path / "reports" / "kyn28a.json"
+    done = run_module("run", "missions/kyn28a.yaml", "--format", "json", "--output", str(out))
+    assert done.returncode == 0, done.stderr
+    assert json.loads(out.read_text())["ok"] is True
+    assert [p.name for p in out.parent.iterdir()] == ["kyn28a.json"]
