@@ -41,14 +41,17 @@ class TargetResult:
 
 @dataclass(frozen=True)
 class TrajectoryCheck:
-    """What the trajectory planner measured for one method × surface."""
+    """What a trajectory planner measured on its samples."""
 
     duration_s: float
     path_mm: float
     within_limits: bool
     limit_violations: list[str]
+    """One line per joint that leaves its limits: by how much and when."""
     c2: bool
+    """Whether position, velocity and acceleration are continuous at every breakpoint."""
     c2_jump: float
+    """Largest relative jump of position, velocity or acceleration across a breakpoint."""
     max_speed_deg_s: float
     max_acceleration_deg_s2: float
 

@@ -18,7 +18,7 @@ from .errors import MissionError
 from .methods import DetectionMethod
 from .mission import Mission, Stage, field_path
 from .plugins import Registry
-from .results import MissionResult, SurfaceRun, TargetResult, TrajectoryCheck
+from .results import MissionResult, SurfaceRun, TargetResult
 from .solvers import IKSolver, Refiner, Role, Solver, TrajectoryPlanner
 from .stations import Pose, station_for, targets_for
 
@@ -163,16 +163,7 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
         targets=results,
         return_energy=EnergyParts(*map(float, parts[-1])),
         return_path_mm=float(trajectory.path_length[-1]),
-        trajectory=TrajectoryCheck(
-            duration_s=float(trajectory.times[-1]),
-            path_mm=float(trajectory.path_length.sum()),
-            within_limits=bool(trajectory.within_limits),
-            limit_violations=list(trajectory.limit_violations),
-            c2=bool(trajectory.c2),
-            c2_jump=float(trajectory.c2_jump),
-            max_speed_deg_s=float(np.degrees(trajectory.max_speed)),
-            max_acceleration_deg_s2=float(np.degrees(trajectory.max_acceleration)),
-        ),
+        trajectory=trajectory.check,
     )
 
 

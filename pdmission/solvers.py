@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arm import Arm
+from .results import TrajectoryCheck
 
 if TYPE_CHECKING:
     from .energy import EnergyModel
@@ -205,20 +206,12 @@ class Trajectory:
     """(K,) indices into the samples where each waypoint is reached."""
     path_length: np.ndarray
     """(K-1,) tool-point path length of each move, mm."""
-    within_limits: bool
-    limit_violations: list[str]
-    c2: bool
-    """Whether position, velocity and acceleration are continuous at every interior waypoint."""
-    c2_jump: float
-    """Largest relative jump of position, velocity or acceleration across a waypoint."""
-    max_speed: float
-    """Largest joint speed on the samples, rad/s."""
-    max_acceleration: float
-    """Largest joint acceleration on the samples, rad/s²."""
+    check: TrajectoryCheck
+    """What the planner measured on the samples: limits, continuity, speeds."""
 
     @property
     def ok(self) -> bool:
-        return self.within_limits and self.c2
+        return self.check.ok
 
 
 class TrajectoryPlanner(Solver):

@@ -47,15 +47,15 @@ def test_rest_shape_never_leaves_the_limits_even_with_waypoints_on_them():
     w[2] = ARM.upper
     w[3] = ARM.lower
     traj = planner().plan(w, np.full(len(w) - 1, 0.7))
-    assert traj.within_limits and traj.limit_violations == [] and traj.c2
+    assert traj.check.within_limits and traj.check.limit_violations == [] and traj.check.c2
 
 
 def test_pass_shape_overshoot_is_reported():
     w = np.vstack([ARM.home_rad, ARM.upper, ARM.lower, ARM.upper, ARM.home_rad])
     traj = planner(shape="pass").plan(w, np.full(4, 0.5))
-    assert traj.c2
-    assert not traj.within_limits
-    assert any("leaves its limits" in v for v in traj.limit_violations)
+    assert traj.check.c2
+    assert not traj.check.within_limits
+    assert any("leaves its limits" in v for v in traj.check.limit_violations)
 
 
 def test_a_discontinuous_spline_is_caught():

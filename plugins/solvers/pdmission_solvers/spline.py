@@ -23,6 +23,7 @@ import numpy as np
 from pydantic import Field
 from scipy.interpolate import CubicSpline, PPoly
 
+from pdmission.results import TrajectoryCheck
 from pdmission.solvers import SolverSettings, Trajectory, TrajectoryPlanner
 
 LIMIT_TOLERANCE = 1e-9
@@ -78,12 +79,16 @@ class CubicSplinePlanner(TrajectoryPlanner):
             q=q,
             knots=knots,
             path_length=path,
-            within_limits=not violations,
-            limit_violations=violations,
-            c2=jump <= s.c2_tolerance,
-            c2_jump=jump,
-            max_speed=float(speed.max()),
-            max_acceleration=float(acceleration.max()),
+            check=TrajectoryCheck(
+                duration_s=float(times[-1]),
+                path_mm=float(path.sum()),
+                within_limits=not violations,
+                limit_violations=violations,
+                c2=jump <= s.c2_tolerance,
+                c2_jump=jump,
+                max_speed_deg_s=float(np.degrees(speed.max())),
+                max_acceleration_deg_s2=float(np.degrees(acceleration.max())),
+            ),
         )
 
 
