@@ -2,7 +2,26 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from .approach import Approach
+
+
+def check_axis_tolerance(value: float) -> float:
+    """An axis tolerance is an angle strictly between 0° (unreachable exactness) and 90° (no constraint)."""
+    if not 0 < value < 90:
+        raise ValueError(f"axis tolerance {value:g}° must be greater than 0° and less than 90°")
+    return value
+
+
+def check_standoff(value: float) -> float:
+    """A standoff is measured outward from the surface; below zero it puts the tool inside the cabinet."""
+    if value < 0:
+        raise ValueError(
+            f"standoff {value:g} mm puts the tool {-value:g} mm inside the cabinet "
+            "(measured outward from the surface; use 0 for contact)"
+        )
+    return value
 
 
 class DetectionMethod(BaseModel):
@@ -16,7 +35,23 @@ class DetectionMethod(BaseModel):
     sensor_mass: float = Field(ge=0, description="kg, added to the arm's mass in the energy model")
     inspects: tuple[str, ...] = Field(min_length=1, description="feature kinds this method inspects")
     tolerance: dict[str, float] = Field(description="positioning tolerance ΔL per feature kind, mm")
-    standoff: float = Field(0.0, ge=0, description="mm from the surface along its outward normal; 0 = contact")
+    standoff: float = Field(0.0, description="mm from the surface along its outward normal; 0 = contact")
+    approach: Approach = Field(
+        "free", description="free: position only (the paper's task); normal: tool axis along the inward normal"
+    )
+    axis_tolerance: float = Field(
+        2.0, description="degrees between the tool axis and the inward normal still accepted (normal approach)"
+    )
+
+    @field_validator("standoff")
+    @classmethod
+    def _outside(cls, value: float) -> float:
+        return check_standoff(value)
+
+    @field_validator("axis_tolerance")
+    @classmethod
+    def _an_angle(cls, value: float) -> float:
+        return check_axis_tolerance(value)
 
     @model_validator(mode="after")
     def _tolerance_for_each_kind(self) -> DetectionMethod:

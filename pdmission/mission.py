@@ -17,8 +17,10 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from .approach import Approach
 from .arm import Arm, paper_arm
 from .errors import MissionError
+from .methods import check_axis_tolerance, check_standoff
 
 ON_SURFACE_MM = 1e-6
 """How far a feature point may sit off its surface's plane (and outside the face) and still count as on it."""
@@ -107,6 +109,28 @@ class EnergyParameters(_Strict):
         return values
 
 
+class MethodOverride(_Strict):
+    """A mission's own choice of how one detection method meets the surface; unset fields keep the plugin's."""
+
+    approach: Approach | None = Field(None, description="free (position only) or normal (facing the surface)")
+    axis_tolerance: float | None = Field(None, description="degrees, greater than 0 and less than 90")
+    standoff: float | None = Field(None, description="mm out from the surface along its outward normal, >= 0")
+
+    @field_validator("axis_tolerance")
+    @classmethod
+    def _an_angle(cls, value: float | None) -> float | None:
+        return None if value is None else check_axis_tolerance(value)
+
+    @field_validator("standoff")
+    @classmethod
+    def _outside(cls, value: float | None) -> float | None:
+        return None if value is None else check_standoff(value)
+
+    def changes(self) -> dict[str, Any]:
+        """The fields this override sets."""
+        return self.model_dump(exclude_none=True)
+
+
 def _default_pipeline() -> list[Stage]:
     return [Stage(solver="lm"), Stage(solver="spline")]
 
@@ -118,6 +142,14 @@ class Mission(_Strict):
     cabinet: Cabinet
     surfaces: list[Surface] = Field(min_length=1)
     methods: list[str] = Field(min_length=1, description="detection-method plugin names, in run order")
+    method_overrides: dict[str, MethodOverride] = Field(
+        default_factory=dict, description="per method name: approach, axis_tolerance or standoff for this mission"
+    )
+    branch_rule: Literal["motion", "energy"] = Field(
+        "motion",
+        description="where the IK solver offers several exact branches: least joint motion from the previous "
+        "pose, or least energy of the move under the energy model",
+    )
     pipeline: list[Stage] = Field(default_factory=_default_pipeline, description="solver plugins, in order")
     energy: EnergyParameters = Field(default_factory=EnergyParameters)
     arm: Arm = Field(default_factory=paper_arm)
@@ -133,6 +165,12 @@ def check_geometry(mission: Mission) -> None:
     axis_index = {"x": 0, "y": 1}
     _unique([s.name for s in mission.surfaces], "surfaces", "surface name")
     _unique(mission.methods, "methods", "method")
+    for name in mission.method_overrides:
+        if name not in mission.methods:
+            raise MissionError(
+                f"overrides method '{name}', which the mission does not use (methods: {', '.join(mission.methods)})",
+                field=f"method_overrides.{name}",
+            )
     for i, surface in enumerate(mission.surfaces):
         where = f"surfaces[{i}]"
         k = axis_index[surface.plane.axis]
@@ -301,22 +339,26 @@ def _from_validation(exc: ValidationError) -> MissionError:
 def _allowed_keys(loc: tuple[Any, ...]) -> list[str]:
     """The field names of the model found at ``loc`` inside a Mission, for 'unknown key' errors."""
     model: Any = Mission
+    keyed = False  # the previous field was a mapping, so this part is one of its keys
     for part in loc:
-        if isinstance(part, int):
+        if isinstance(part, int) or keyed:
+            keyed = False
             continue
         if not (isinstance(model, type) and issubclass(model, BaseModel)) or part not in model.model_fields:
             return []
-        model = _model_in(model.model_fields[part].annotation)
+        annotation = model.model_fields[part].annotation
+        keyed = typing.get_origin(annotation) is dict
+        model = _model_in(annotation)
     if isinstance(model, type) and issubclass(model, BaseModel):
         return list(model.model_fields)
     return []
 
 
 def _model_in(annotation: Any) -> Any:
-    """The first pydantic model inside an annotation such as ``list[Surface]`` or ``Station | None``."""
+    """The first pydantic model inside an annotation such as ``list[Surface]``, ``Station | None`` or a dict's values."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
-    if typing.get_origin(annotation) in (list, tuple, typing.Union, types.UnionType):
+    if typing.get_origin(annotation) in (list, tuple, dict, typing.Union, types.UnionType):
         for arg in typing.get_args(annotation):
             found = _model_in(arg)
             if found is not None:

@@ -64,6 +64,15 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
             *cells(lambda r: first_of_method(r, f"{scale * result.method_avg_error_mm(r.method):.3f}")),
         ]
     )
+    if result.faces_surfaces:
+        for feature in features:
+            rows.append(
+                [
+                    f"{feature} axis error /°",
+                    *cells(lambda r, f=feature: per_feature(r, f, lambda ts: f"{_mean(t.axis_error_deg for t in ts):.4f}")),
+                ]
+            )
+        rows.append(["Worst axis error per surface /°", *cells(lambda r: f"{r.max_axis_error_deg:.4f}")])
     for feature in features:
         rows.append(
             [
@@ -119,11 +128,26 @@ def summary_lines(result: MissionResult) -> list[str]:
         f"{len(targets)} targets ({by_method}): {passed} within tolerance; worst error {scale * worst.error_mm:.4g} {unit} "
         f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
     ]
+    facing = [t for t in targets if t.axis_tolerance_deg is not None]
+    if facing:
+        tilted = max(facing, key=lambda t: t.axis_error_deg)
+        lines.append(
+            f"{len(facing)} targets face their surface: worst axis error {tilted.axis_error_deg:.4g}° "
+            f"({tilted.method.upper()} {tilted.surface}, {tilted.feature})"
+        )
+    named = [t.branch for t in targets if t.branch]
+    if named:
+        counts = ", ".join(f"{name} ×{named.count(name)}" for name in sorted(set(named), key=lambda n: -named.count(n)))
+        lines.append(f"branches (rule: least {result.branch_rule}): {counts}")
     for t in targets:
         if not t.within_tolerance:
+            misses = []
+            if not t.within_position_tolerance:
+                misses.append(f"error {t.error_mm:.3f} mm > {t.tolerance_mm:g} mm")
+            if not t.within_axis_tolerance:
+                misses.append(f"axis error {t.axis_error_deg:.3f}° > {t.axis_tolerance_deg:g}°")
             lines.append(
-                f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point + 1}: error {t.error_mm:.3f} mm > "
-                f"{t.tolerance_mm:g} mm ({t.solver_reason})"
+                f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point + 1}: {', '.join(misses)} ({t.solver_reason})"
             )
     for run in result.runs:
         for violation in run.trajectory.limit_violations:
@@ -162,10 +186,14 @@ CSV_COLUMNS = [
     "target_x_mm", "target_y_mm", "target_z_mm",
     "target_base_x_mm", "target_base_y_mm", "target_base_z_mm",
     "reached_base_x_mm", "reached_base_y_mm", "reached_base_z_mm",
-    "error_mm", "tolerance_mm", "within_tolerance", "within_paper_tolerance",
+    "error_mm", "tolerance_mm", "axis_error_deg", "axis_tolerance_deg", "within_tolerance", "within_paper_tolerance",
     "energy_rot_j", "energy_pot_j", "energy_trans_j", "energy_fric_j", "energy_j",
-    "path_mm", "duration_s",
+    "path_mm", "duration_s", "approach", "branch",
 ]  # fmt: skip
+
+
+def _blank_none(value: float | None) -> float | str:
+    return "" if value is None else value
 
 
 def to_csv(result: MissionResult) -> str:
@@ -178,8 +206,9 @@ def to_csv(result: MissionResult) -> str:
         e = t.energy
         writer.writerow(
             [t.method, t.surface, t.feature, t.kind, t.point + 1, *t.target_mm, *t.target_base_mm, *t.reached_base_mm,
-             repr(t.error_mm), t.tolerance_mm, t.within_tolerance, t.within_paper_tolerance,
-             e.rot, e.pot, e.trans, e.fric, e.total, t.path_mm, t.duration_s, *t.joints_deg]
+             repr(t.error_mm), t.tolerance_mm, repr(t.axis_error_deg), _blank_none(t.axis_tolerance_deg),
+             t.within_tolerance, t.within_paper_tolerance,
+             e.rot, e.pot, e.trans, e.fric, e.total, t.path_mm, t.duration_s, t.approach, t.branch, *t.joints_deg]
         )  # fmt: skip
     return out.getvalue()
 
@@ -193,6 +222,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "pipeline": result.pipeline,
         "energy_model": result.energy_model,
         "seed": result.seed,
+        "branch_rule": result.branch_rule,
         "ok": result.ok,
         "targets": [
             {
@@ -210,8 +240,14 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "path_mm": t.path_mm,
                 "duration_s": t.duration_s,
                 "tolerance_mm": t.tolerance_mm,
+                "approach": t.approach,
+                "axis_error_deg": t.axis_error_deg,
+                "axis_tolerance_deg": t.axis_tolerance_deg,
+                "within_position_tolerance": t.within_position_tolerance,
+                "within_axis_tolerance": t.within_axis_tolerance,
                 "within_tolerance": t.within_tolerance,
                 "within_paper_tolerance": t.within_paper_tolerance,
+                "branch": t.branch,
                 "solver_reason": t.solver_reason,
             }
             for t in result.targets
@@ -224,6 +260,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "targets": len(run.targets),
                 "within_tolerance": len(run.targets) - run.failures,
                 "avg_error_mm": run.avg_error_mm,
+                "max_axis_error_deg": run.max_axis_error_deg,
                 "energy_j": run.energy.total,
                 "energy_parts_j": run.energy.as_dict(),
                 "return_energy_j": run.return_energy.total,

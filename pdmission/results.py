@@ -29,10 +29,26 @@ class TargetResult:
     duration_s: float
     tolerance_mm: float
     solver_reason: str
+    axis_error_deg: float = 0.0
+    """Angle between the tool axis and the surface's inward normal (informative for a free approach)."""
+    axis_tolerance_deg: float | None = None
+    """The method's axis tolerance for a normal approach; None for a free one."""
+    approach: str = "free"
+    branch: str = ""
+    """The IK configuration the pipeline chose, e.g. 'shoulder-front/elbow-up/wrist-noflip'; '' if unnamed."""
+
+    @property
+    def within_position_tolerance(self) -> bool:
+        return self.error_mm <= self.tolerance_mm
+
+    @property
+    def within_axis_tolerance(self) -> bool:
+        return self.axis_tolerance_deg is None or self.axis_error_deg <= self.axis_tolerance_deg
 
     @property
     def within_tolerance(self) -> bool:
-        return self.error_mm <= self.tolerance_mm
+        """Position within the feature's tolerance and, for a normal approach, the axis within the method's."""
+        return self.within_position_tolerance and self.within_axis_tolerance
 
     @property
     def within_paper_tolerance(self) -> bool:
@@ -83,6 +99,10 @@ class SurfaceRun:
         return sum((t.energy for t in self.targets), ZERO)
 
     @property
+    def max_axis_error_deg(self) -> float:
+        return max(t.axis_error_deg for t in self.targets)
+
+    @property
     def failures(self) -> int:
         return sum(not t.within_tolerance for t in self.targets)
 
@@ -98,10 +118,17 @@ class MissionResult:
     energy_model: str
     seed: int
     runs: list[SurfaceRun] = field(default_factory=list)
+    branch_rule: str = "motion"
+    """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.branches`)."""
 
     @property
     def targets(self) -> list[TargetResult]:
         return [t for run in self.runs for t in run.targets]
+
+    @property
+    def faces_surfaces(self) -> bool:
+        """Whether any target has a normal approach, so that its axis error is checked."""
+        return any(t.axis_tolerance_deg is not None for t in self.targets)
 
     @property
     def methods(self) -> list[str]:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import ValidationError
 
+from .approach import axis_angle, tool_axis
+from .branches import choose_branch
 from .energy import EnergyModel, EnergyParts
 from .errors import MissionError
 from .methods import DetectionMethod
@@ -64,7 +66,21 @@ def build_pipeline(mission: Mission, registry: Registry, solvers: list[str] | No
     ):
         listing = ", ".join(f"{s.name} ({s.role.value})" for s in built)
         raise MissionError(f"expected {expected}; got {listing or 'nothing'}", field=origin)
+    _check_axis_support(mission, registry, built[:-1], origin)
     return Pipeline(built[0], built[1:-1], built[-1])  # type: ignore[arg-type]
+
+
+def _check_axis_support(mission: Mission, registry: Registry, solvers: list[Solver], origin: str) -> None:
+    """A method that faces its surface needs an IK solver and refiners that meet a tool axis."""
+    facing = [m.name for m in resolve_methods(mission, registry) if m.approach == "normal"]
+    for i, solver in enumerate(solvers):
+        if facing and not solver.supports_axis:
+            where = f"{origin}[{i}].solver" if origin == "pipeline" else origin
+            raise MissionError(
+                f"solver '{solver.name}' meets positions only, but method {', '.join(facing)} has approach normal "
+                "(the tool axis must face the surface)",
+                field=where,
+            )
 
 
 def _role_of(registry: Registry, stage: Stage) -> Role | None:
@@ -88,8 +104,12 @@ def _build(mission: Mission, registry: Registry, stage: Stage, index: int, origi
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:
-    """The mission's detection methods, or a :class:`MissionError` naming the unknown one."""
-    return [registry.method(name, field_path=f"methods[{i}]") for i, name in enumerate(mission.methods)]
+    """The mission's detection methods with its ``method_overrides`` applied, or a :class:`MissionError`."""
+    methods = [registry.method(name, field_path=f"methods[{i}]") for i, name in enumerate(mission.methods)]
+    return [
+        m.model_copy(update=mission.method_overrides[m.name].changes()) if m.name in mission.method_overrides else m
+        for m in methods
+    ]
 
 
 def run_mission(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> MissionResult:
@@ -111,6 +131,7 @@ def run_mission(mission: Mission, registry: Registry, solvers: list[str] | None 
         energy_model=energy.name,
         seed=mission.seed,
         runs=runs,
+        branch_rule=mission.branch_rule,
     )
 
 
@@ -124,8 +145,9 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     previous = arm.home_rad
     joints, reasons = [], []
     for target in targets:
-        goal, start = target.base_mm[None], previous[None]
+        goal, start = target.goal[None], previous[None]
         answer = pipeline.ik.solve(goal, start)
+        answer = choose_branch(answer, goal, start, mission.branch_rule, arm, energy, method.sensor_mass)
         for refiner in pipeline.refiners:
             answer = refiner.refine(goal, start, answer, energy, method.sensor_mass)
         previous = answer.q[0]
@@ -135,6 +157,8 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     durations = energy.duration(waypoints[:-1], waypoints[1:])
     trajectory = pipeline.trajectory.plan(waypoints, durations)
     tool = arm.fk(waypoints)
+    axis_error = np.degrees(axis_angle(tool_axis(arm, waypoints[1:-1]), np.array([t.axis_base for t in targets])))
+    branches = pipeline.ik.branch_of(waypoints[1:-1])
     parts = energy.parts(waypoints[:-1], waypoints[1:], np.diff(tool[:, 2]), trajectory.path_length, method.sensor_mass)
     results = [
         TargetResult(
@@ -153,6 +177,10 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
             duration_s=float(durations[k]),
             tolerance_mm=target.tolerance_mm,
             solver_reason=reason,
+            axis_error_deg=float(axis_error[k]),
+            axis_tolerance_deg=target.axis_tolerance_deg,
+            approach=target.approach,
+            branch=branches[k],
         )
         for k, (target, q, reason) in enumerate(zip(targets, joints, reasons))
     ]

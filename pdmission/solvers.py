@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from .approach import goal_residual, has_axis, pose_errors
 from .arm import Arm
 from .results import TrajectoryCheck
 
@@ -50,12 +51,24 @@ class Solver:
     role: ClassVar[Role]
     description: ClassVar[str] = ""
     Settings: ClassVar[type[SolverSettings]] = SolverSettings
+    supports_axis: ClassVar[bool] = False
+    """Whether an IK solver or refiner meets goals with a tool axis (rows of 6, see :mod:`pdmission.approach`)."""
 
     def __init__(self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0) -> None:
         self.arm = arm
         self.settings = settings if settings is not None else self.Settings()
         self.seed = seed
         self.rng = np.random.default_rng(seed)
+
+
+@dataclass
+class Branches:
+    """The exact IK answers offered for B targets, K per target (a closed form's branches)."""
+
+    q: np.ndarray
+    """(B, K, n) joint vectors, radians, each inside the joint limits where ``feasible``."""
+    feasible: np.ndarray
+    """(B, K) whether the answer reaches its goal within the solver's tolerance, inside the limits."""
 
 
 @dataclass
@@ -74,6 +87,8 @@ class IKResult:
     """(B,) searches started (1 = the seed pose was enough)."""
     reason: list[str] = field(default_factory=list)
     """(B,) 'converged', or why not."""
+    branches: Branches | None = None
+    """Every exact answer the solver found per target, for a pipeline that picks among them by a rule."""
 
     def __len__(self) -> int:
         return len(self.success)
@@ -95,6 +110,10 @@ class IKSolver(Solver):
     role = Role.IK
     Settings: ClassVar[type[SolverSettings]] = IKSettings
 
+    def branch_of(self, q: np.ndarray) -> list[str]:
+        """A name for the configuration of each joint vector (B, n), e.g. elbow up; '' where not named."""
+        return [""] * len(q)
+
     def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, Any]:
         """Per-search state (for example a damping factor per row); empty by default."""
         return {}
@@ -104,10 +123,14 @@ class IKSolver(Solver):
         raise NotImplementedError
 
     def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
-        return np.linalg.norm(self.arm.fk(q) - targets, axis=-1)
+        """Distance to the goal, mm; for a goal with an axis, the axis error counts too."""
+        return goal_residual(self.arm, targets, q)
 
     def solve(self, targets: np.ndarray, q0: np.ndarray | None = None) -> IKResult:
-        """Solve B targets (B, 3) mm in the base frame, each seeded from its row of ``q0`` (default: home).
+        """Solve B goals in the base frame, each seeded from its row of ``q0`` (default: home).
+
+        A goal is a position (B, 3) mm, or a position and a unit tool axis (B, 6) for a solver that
+        ``supports_axis``.
 
         Each target is first searched from its seed. Targets still outside the tolerance are searched
         again from random poses, ``restart_batch`` at a time for all of them at once, until they converge
@@ -148,12 +171,19 @@ class IKSolver(Solver):
             searches[failed] += tries
         success = (best <= settings.tolerance) & self.arm.within_limits(best_q)
         reason = [
-            "converged"
-            if ok
-            else f"unreachable: the closest point found is {res:.4g} mm from the target after {s} searches"
-            for ok, res, s in zip(success, best, searches)
+            "converged" if ok else f"unreachable: {miss} after {s} searches"
+            for ok, miss, s in zip(success, self._misses(targets, best_q), searches)
         ]
         return IKResult(best_q, success, best, iterations, searches, reason)
+
+    def _misses(self, targets: np.ndarray, q: np.ndarray) -> list[str]:
+        """How far each answer is from its goal, in words."""
+        position, angle = pose_errors(self.arm, targets, q)
+        if not has_axis(targets):
+            return [f"the closest point found is {p:.4g} mm from the target" for p in position]
+        return [
+            f"the closest pose found is {p:.4g} mm and {np.degrees(a):.4g}° from the goal" for p, a in zip(position, angle)
+        ]
 
     def _random_poses(self, count: int) -> np.ndarray:
         return self.rng.uniform(self.arm.lower, self.arm.upper, size=(count, self.arm.n_joints))
@@ -190,7 +220,11 @@ class Refiner(Solver):
     def refine(
         self, targets: np.ndarray, previous: np.ndarray, first: IKResult, energy: EnergyModel, mass: float
     ) -> IKResult:
-        """Improve ``first`` for B targets; ``previous`` (B, n) is the pose each move starts from."""
+        """Improve ``first`` for B targets; ``previous`` (B, n) is the pose each move starts from.
+
+        ``targets`` are the IK's goal rows: positions (B, 3), or positions and tool axes (B, 6) for a
+        refiner that ``supports_axis``.
+        """
         raise NotImplementedError
 
 

@@ -35,6 +35,10 @@ class Pose:
     def to_cabinet(self, points: np.ndarray) -> np.ndarray:
         return np.asarray(points, dtype=float) @ self.rotation.T + self.origin
 
+    def direction_to_base(self, directions: np.ndarray) -> np.ndarray:
+        """Directions (not points) from the cabinet frame to the base frame: rotation only."""
+        return np.asarray(directions, dtype=float) @ self.rotation
+
 
 def derived_station(mission: Mission, surface: Surface) -> Station:
     """The station of NOTES.md: on the surface's midline, home tool point ``station_clearance`` mm out."""
@@ -64,6 +68,17 @@ class Target:
     cabinet_mm: np.ndarray
     base_mm: np.ndarray
     tolerance_mm: float
+    axis_base: np.ndarray
+    """The tool axis that faces the surface: its inward unit normal, base frame."""
+    approach: str
+    """The method's approach: 'free' (position only) or 'normal' (facing the surface)."""
+    axis_tolerance_deg: float | None
+    """Largest accepted angle between the tool axis and ``axis_base``; None for a free approach."""
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The IK goal row: the position, and for a normal approach the axis too (see :mod:`pdmission.approach`)."""
+        return np.concatenate([self.base_mm, self.axis_base]) if self.approach == "normal" else self.base_mm
 
 
 def targets_for(surface: Surface, method: DetectionMethod, pose: Pose) -> list[Target]:
@@ -71,9 +86,16 @@ def targets_for(surface: Surface, method: DetectionMethod, pose: Pose) -> list[T
     features = [f for f in surface.features if f.kind in method.inspects]
     features.sort(key=lambda f: -max(p[2] for p in f.points))
     normal = np.asarray(surface.normal, dtype=float)
+    inward = pose.direction_to_base(-normal)
+    axis_tolerance = method.axis_tolerance if method.approach == "normal" else None
     out = []
     for feature in features:
         for i, point in enumerate(feature.points):
             cabinet = np.asarray(point, dtype=float) + method.standoff * normal
-            out.append(Target(feature, i, cabinet, pose.to_base(cabinet), method.tolerance[feature.kind]))
+            out.append(
+                Target(
+                    feature, i, cabinet, pose.to_base(cabinet), method.tolerance[feature.kind],
+                    inward, method.approach, axis_tolerance,
+                )  # fmt: skip
+            )
     return out

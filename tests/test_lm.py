@@ -84,3 +84,21 @@ def test_base_class_never_returns_nan_and_counts_its_searches():
 def test_lm_settings_are_validated():
     with pytest.raises(ValueError):
         LevenbergMarquardt.Settings(damping=-1)
+
+
+def test_goals_with_a_tool_axis_are_met_in_position_and_axis():
+    from pdmission.approach import goals, pose_errors, tool_axis
+
+    q = np.random.default_rng(11).uniform(ARM.lower, ARM.upper, size=(100, 6))
+    goal = goals(ARM.fk(q), tool_axis(ARM, q))
+    result = solver().solve(goal)
+    assert result.success.mean() >= 0.97, [r for r in result.reason if r != "converged"][:3]
+    position, angle = pose_errors(ARM, goal[result.success], result.q[result.success])
+    assert position.max() < 1e-6 and angle.max() < 1e-9
+    assert ARM.within_limits(result.q, atol=0).all()
+
+
+def test_an_unreachable_axis_goal_says_how_far_in_mm_and_degrees():
+    result = solver(restarts=2).solve(np.array([[5000.0, 0.0, 0.0, 1.0, 0.0, 0.0]]))
+    assert not result.success[0]
+    assert result.reason[0].startswith("unreachable: the closest pose found is ") and "° from the goal" in result.reason[0]

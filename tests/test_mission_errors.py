@@ -81,6 +81,13 @@ def _reversed_pipeline(data: dict[str, Any]) -> None:
     data["pipeline"].reverse()
 
 
+def _facing(**override: Any) -> Callable[[dict[str, Any]], None]:
+    def mutate(data: dict[str, Any]) -> None:
+        data["method_overrides"] = {"tev": {"approach": "normal", **override}}
+
+    return mutate
+
+
 def _from_dict(mutate: Callable[[dict[str, Any]], None]) -> Callable[[Path], Path]:
     def make(tmp_path: Path) -> Path:
         data = copy.deepcopy(VALID)
@@ -218,6 +225,24 @@ CASES: list[tuple[str, Callable[[Path], Path], str | None, tuple[str, ...]]] = [
         "surfaces[0].features[4].kind",
         ("appears twice",),
     ),
+    *(
+        (f"axis-tolerance-{value:g}", _from_dict(_facing(axis_tolerance=value)), "method_overrides.tev.axis_tolerance",
+         ("axis tolerance", "greater than 0° and less than 90°"))
+        for value in (0, -1, 90, 95)
+    ),  # fmt: skip
+    (
+        "negative-standoff",
+        _from_dict(_facing(standoff=-5)),
+        "method_overrides.tev.standoff",
+        ("standoff -5 mm puts the tool 5 mm inside the cabinet",),
+    ),
+    (
+        "override-unused-method",
+        _from_dict(_set(("method_overrides",), {"hfct": {"approach": "normal"}})),
+        "method_overrides.hfct",
+        ("does not use",),
+    ),
+    ("unknown-approach", _from_dict(_facing(approach="tilted")), "method_overrides.tev.approach", ("'free' or 'normal'",)),
     ("unhashable-key", _from_text("name: x\n? [a, b]\n: 1\n"), None, ("YAML syntax error", "unhashable")),
     ("nested-too-deep", _from_text("name: " + "[" * 2000 + "]" * 2000 + "\n"), None, ("nests too deeply",)),
 ]
