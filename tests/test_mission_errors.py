@@ -88,6 +88,14 @@ def _facing(**override: Any) -> Callable[[dict[str, Any]], None]:
     return mutate
 
 
+def _analytic_on(table: str, row: int, key: str, value: float) -> Callable[[dict[str, Any]], None]:
+    def mutate(data: dict[str, Any]) -> None:
+        _arm_with(table, row, key, value)(data)
+        data["pipeline"][0] = {"solver": "analytic"}
+
+    return mutate
+
+
 def _from_dict(mutate: Callable[[dict[str, Any]], None]) -> Callable[[Path], Path]:
     def make(tmp_path: Path) -> Path:
         data = copy.deepcopy(VALID)
@@ -243,6 +251,18 @@ CASES: list[tuple[str, Callable[[Path], Path], str | None, tuple[str, ...]]] = [
         ("does not use",),
     ),
     ("unknown-approach", _from_dict(_facing(approach="tilted")), "method_overrides.tev.approach", ("'free' or 'normal'",)),
+    (
+        "analytic-without-spherical-wrist",
+        _from_dict(_analytic_on("dh", 3, "a", 12.5)),
+        "arm.dh[3].a",
+        ("solver 'analytic' declines", "no spherical wrist", "a4 = 0", "use 'lm'"),
+    ),
+    (
+        "analytic-wrist-offset",
+        _from_dict(_analytic_on("dh", 4, "d", 30)),
+        "arm.dh[4].d",
+        ("no spherical wrist", "d5 = 0"),
+    ),
     ("unhashable-key", _from_text("name: x\n? [a, b]\n: 1\n"), None, ("YAML syntax error", "unhashable")),
     ("nested-too-deep", _from_text("name: " + "[" * 2000 + "]" * 2000 + "\n"), None, ("nests too deeply",)),
 ]

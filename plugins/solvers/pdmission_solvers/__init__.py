@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pdmission import hookimpl
 
+from .analytic import Analytic
 from .lm import LevenbergMarquardt
 from .spline import CubicSplinePlanner
 
@@ -11,4 +12,5 @@ from .spline import CubicSplinePlanner
 @hookimpl
 def register_solvers(register):
     register(LevenbergMarquardt)
+    register(Analytic)
     register(CubicSplinePlanner)
