@@ -1,0 +1,54 @@
+# KYN28A-12 inspected with every sensor facing its surface: the mission of kyn28a.yaml (Table 11), but
+# the AE and TEV contact sensors sit flat on the panel and the UHF antenna faces the window — the tool
+# axis (z of the arm's last DH frame) along the surface's inward normal within 2°. The paper solves for
+# the tool point only; this asks for position and axis, so the IK is the closed form `analytic`, which
+# returns every branch and lets the branch rule pick one. Stations are derived as in kyn28a.yaml.
+name: KYN28A-12 PD inspection, sensors facing the surface
+seed: 2025
+cabinet: {name: KYN28A-12, width: 650, depth: 1500, height: 2300}
+methods: [ae, tev, uhf]
+method_overrides:  # every sensor faces its surface: the tool axis along the inward normal, within 2°
+  ae: {approach: normal, axis_tolerance: 2}
+  tev: {approach: normal, axis_tolerance: 2}
+  uhf: {approach: normal, axis_tolerance: 2}
+branch_rule: motion  # of the exact branches, the one with the least joint motion from the pose before
+pipeline:
+  - solver: analytic
+    settings: {tolerance: 1.0e-6}
+  - solver: spline
+    settings: {samples_per_move: 200}
+energy:            # Table 7 and Section 5
+  inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]        # kg·m²
+  mean_speed: [2.0, 1.5, 1.0, 2.5, 3.0, 2.0]     # rad/s
+  arm_mass: 35                                   # kg, without the sensor
+  friction: 0.05
+  g: 9.81
+station_clearance: 100
+surfaces:
+  - name: front
+    plane: {axis: x, value: 0}
+    normal: [1, 0, 0]
+    features:
+      - {name: upper observation window, kind: window, points: [[0, 0, 1878.33]]}
+      - {name: upper-middle cabinet gap, kind: gap, points: [[0, -325, 1562.08], [0, 325, 1562.08]]}
+      - {name: middle observation window, kind: window, points: [[0, 0, 1159.58]]}
+      - {name: middle-lower cabinet gap, kind: gap, points: [[0, -325, 737.92], [0, 325, 737.92]]}
+      - {name: lower observation window, kind: window, points: [[0, 0, 354.58]]}
+  - name: lateral
+    plane: {axis: y, value: 325}
+    normal: [0, 1, 0]
+    features:
+      - {name: upper observation window, kind: window, points: [[-750, 325, 1878.33]]}
+      - {name: upper-middle cabinet gap, kind: gap, points: [[0, 325, 1562.08], [-1500, 325, 1562.08]]}
+      - {name: middle observation window, kind: window, points: [[-750, 325, 1159.58]]}
+      - {name: middle-lower cabinet gap, kind: gap, points: [[0, 325, 737.92], [-1500, 325, 737.92]]}
+      - {name: lower observation window, kind: window, points: [[-750, 325, 354.58]]}
+  - name: back
+    plane: {axis: x, value: -1500}
+    normal: [-1, 0, 0]
+    features:
+      - {name: upper observation window, kind: window, points: [[-1500, 0, 1878.33]]}
+      - {name: upper-middle cabinet gap, kind: gap, points: [[-1500, -325, 1562.08], [-1500, 325, 1562.08]]}
+      - {name: middle observation window, kind: window, points: [[-1500, 0, 1159.58]]}
+      - {name: middle-lower cabinet gap, kind: gap, points: [[-1500, -325, 737.92], [-1500, 325, 737.92]]}
+      - {name: lower observation window, kind: window, points: [[-1500, 0, 354.58]]}

@@ -1,0 +1,155 @@
+"""Approach constraints: method overrides, goals with a tool axis, the normal mission, branch rules, reports."""
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from pdmission import IKSolver, MissionError, hookimpl
+from pdmission.approach import axis_angle, tool_axis
+from pdmission.branches import choose_branch, move_energy
+from pdmission.energy import EnergyModel
+from pdmission.mission import load_mission, parse_mission
+from pdmission.plugins import load_registry
+from pdmission.report import render, table12, to_dict
+from pdmission.runner import resolve_methods, run_mission
+from pdmission.stations import Pose, station_for, targets_for
+from pdmission_solvers.analytic import Analytic
+from pdmission_solvers.spline import CubicSplinePlanner
+
+NORMAL = "missions/kyn28a-normal.yaml"
+KYN28A = "missions/kyn28a.yaml"
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return load_registry()
+
+
+@pytest.fixture(scope="module")
+def normal(registry):
+    return run_mission(load_mission(NORMAL), registry)
+
+
+def test_every_target_faces_its_surface_exactly(normal):
+    assert len(normal.targets) == 42
+    assert all(t.approach == "normal" and t.axis_tolerance_deg == 2 for t in normal.targets)
+    assert max(t.error_mm for t in normal.targets) < 1e-3
+    assert max(t.axis_error_deg for t in normal.targets) < 1e-2
+    assert normal.ok
+
+
+def test_reported_axis_error_is_recomputed_from_the_joints(normal, registry):
+    mission = load_mission(NORMAL)
+    arm = mission.arm
+    inward = {s.name: Pose.from_station(station_for(mission, s)).direction_to_base(-np.array(s.normal)) for s in mission.surfaces}
+    for t in normal.targets:
+        axis = tool_axis(arm, np.radians(t.joints_deg))
+        assert t.axis_error_deg == pytest.approx(np.degrees(axis_angle(axis, inward[t.surface])), abs=1e-9)
+        assert t.branch.startswith("shoulder-")
+
+
+def test_the_paper_mission_stays_free_and_reports_how_far_off_the_normal_it_is(registry):
+    result = run_mission(load_mission(KYN28A), registry)
+    assert all(t.approach == "free" and t.axis_tolerance_deg is None for t in result.targets)
+    assert result.ok and max(t.axis_error_deg for t in result.targets) > 2  # informative only
+    assert not any("axis error" in row[0] for row in table12(result)[1])
+
+
+def test_a_target_out_of_axis_tolerance_fails_and_says_so(normal):
+    target = normal.runs[0].targets[0]
+    object.__setattr__(target, "axis_error_deg", 3.0)
+    try:
+        assert not target.within_tolerance and target.within_position_tolerance
+        text = render(normal, "markdown")
+        assert "FAIL AE front upper-middle cabinet gap #1: axis error 3.000° > 2°" in text
+        assert to_dict(normal)["ok"] is False
+    finally:
+        object.__setattr__(target, "axis_error_deg", 0.0)
+
+
+def test_report_formats_carry_the_axis_error(normal):
+    data = json.loads(render(normal, "json"))
+    for target in data["targets"]:
+        assert target["axis_error_deg"] < 1e-2 and target["axis_tolerance_deg"] == 2
+        assert target["within_axis_tolerance"] is True and target["branch"]
+    assert "axis_error_deg" in render(normal, "csv").splitlines()[0]
+    table = render(normal, "table")
+    assert "upper observation window axis error /°" in table and "branches (rule: least motion)" in table
+
+
+def test_overrides_change_the_method_for_this_mission_only(registry):
+    data = yaml.safe_load(Path(KYN28A).read_text())
+    data["method_overrides"] = {"uhf": {"approach": "normal", "axis_tolerance": 5, "standoff": 20}}
+    mission = parse_mission(data)
+    uhf = {m.name: m for m in resolve_methods(mission, registry)}["uhf"]
+    assert (uhf.approach, uhf.axis_tolerance, uhf.standoff) == ("normal", 5, 20)
+    assert registry.methods["uhf"].approach == "free"
+    front = mission.surfaces[0]
+    pose = Pose.from_station(station_for(mission, front))
+    target = targets_for(front, uhf, pose)[0]
+    assert target.cabinet_mm[0] == pytest.approx(20.0)  # 20 mm out along the front's +x normal
+    np.testing.assert_allclose(target.goal, [*target.base_mm, 1.0, 0.0, 0.0], atol=1e-12)
+
+
+class _PositionOnly(IKSolver):
+    name = "position-only"
+
+    def step(self, targets, q, state):
+        return q
+
+
+class _PositionOnlyPlugin:
+    @hookimpl
+    def register_solvers(self, register):
+        register(_PositionOnly)
+
+
+def test_a_position_only_solver_is_refused_for_a_facing_method():
+    registry = load_registry(extra=[_PositionOnlyPlugin()])
+    with pytest.raises(MissionError) as caught:
+        run_mission(load_mission(NORMAL), registry, ["position-only"])
+    assert caught.value.field == "--solver"
+    assert "'position-only' meets positions only" in caught.value.reason and "ae, tev, uhf" in caught.value.reason
+
+
+def test_lm_meets_the_normal_mission_too(registry):
+    mission = load_mission(NORMAL).model_copy(update={"methods": ["uhf"]})
+    result = run_mission(mission, registry, ["lm"])
+    assert result.ok
+    assert max(t.axis_error_deg for t in result.targets) < 1e-2 and max(t.error_mm for t in result.targets) < 1e-3
+
+
+def test_energy_rule_picks_the_cheapest_branch_as_the_spline_moves_it():
+    mission = load_mission(NORMAL)
+    arm, energy = mission.arm, EnergyModel(mission.energy)
+    start = arm.home_rad[None]
+    goal = np.array([[577.0, 325.0, 737.92, 1.0, 0.0, 0.0]])
+    answer = Analytic(arm).solve(goal, start)
+    chosen = choose_branch(answer, goal, start, "energy", arm, energy, 0.1)
+    spline = CubicSplinePlanner(arm)
+    costs = []
+    for q in answer.branches.q[0][answer.branches.feasible[0]]:
+        waypoints = np.vstack([start, q])
+        durations = energy.duration(waypoints[:-1], waypoints[1:])
+        path = spline.plan(waypoints, durations).path_length[0]
+        rise = arm.fk(q)[2] - arm.fk(start[0])[2]
+        costs.append((energy.move(start[0], q, rise, path, 0.1).total, q))
+    assert len(costs) > 1
+    cheapest = min(costs, key=lambda c: c[0])
+    np.testing.assert_allclose(chosen.q[0], cheapest[1])
+    assert move_energy(arm, energy, 0.1, start[0], chosen.q[0]) == pytest.approx(cheapest[0], rel=1e-2)
+
+
+def test_energy_rule_runs_the_whole_mission_and_costs_no_more_on_the_first_moves(registry):
+    data = yaml.safe_load(Path(NORMAL).read_text())
+    by_motion = run_mission(parse_mission(data), registry)
+    data = copy.deepcopy(data)
+    data["branch_rule"] = "energy"
+    by_energy = run_mission(parse_mission(data), registry)
+    assert by_energy.ok and by_energy.branch_rule == "energy"
+    for a, b in zip(by_motion.runs, by_energy.runs):
+        assert b.targets[0].energy.total <= a.targets[0].energy.total + 1e-6
