@@ -108,6 +108,28 @@ def validate(mission: MissionArg) -> None:
 
 
 @app.command()
+def stations(
+    mission: MissionArg,
+    write: Annotated[Optional[str], typer.Option("--write", help="write a copy of the mission with the stations")] = None,
+    step: Annotated[float, typer.Option("--step", min=1.0, help="grid step of distance and offset, mm")] = 25.0,
+) -> None:
+    """Place each surface's base station: every target reachable, least energy (exit 1 if a surface has none)."""
+    from .mission import load_mission
+    from .placement import default_grid, place_stations, render_placements, write_with_stations
+
+    try:
+        plan = load_mission(mission)
+        placements = place_stations(plan, _registry(), default_grid(plan, step))
+    except MissionError as error:
+        _fail(error.with_file(mission))
+    sys.stdout.write(render_placements(placements))
+    if write:
+        write_with_stations(mission, write, placements)
+        typer.echo(f"wrote {write}")
+    raise typer.Exit(EXIT_OK if all(p.station is not None for p in placements) else EXIT_OUT_OF_TOLERANCE)
+
+
+@app.command()
 def plugins() -> None:
     """List every loaded plugin with its distribution, version and what it provides."""
     from rich.console import Console
