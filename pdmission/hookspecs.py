@@ -28,8 +28,9 @@ def register_detection_methods(register: Callable[[DetectionMethod], None]) -> N
     """Call ``register(method)`` for each :class:`~pdmission.methods.DetectionMethod` this plugin provides.
 
     A method names its instrument and sensor mass (added to the arm's mass in the energy model), the
-    feature kinds it inspects, its positioning tolerance for each of them, and its standoff from the
-    surface. Missions refer to it by ``method.name``.
+    feature kinds it inspects, its positioning tolerance for each of them, its standoff from the
+    surface, and its approach: ``free`` (position only) or ``normal`` (the tool axis along the surface's
+    inward normal within ``axis_tolerance`` degrees). Missions refer to it by ``method.name``.
     """
 
 
