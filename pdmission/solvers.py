@@ -66,7 +66,7 @@ class Branches:
     """The exact IK answers offered for B targets, K per target (a closed form's branches)."""
 
     q: np.ndarray
-    """(B, K, n) joint vectors, radians, each inside the joint limits where ``feasible``."""
+    """(B, K, n) joint vectors, radians: inside the joint limits where ``feasible``, NaN where a branch does not exist."""
     feasible: np.ndarray
     """(B, K) whether the answer reaches its goal within the solver's tolerance, inside the limits."""
 
