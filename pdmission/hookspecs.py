@@ -40,5 +40,5 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
     The class subclasses :class:`~pdmission.solvers.IKSolver`, :class:`~pdmission.solvers.Refiner` or
     :class:`~pdmission.solvers.TrajectoryPlanner`, and declares ``name``, ``role`` and ``Settings`` (a
     :class:`~pdmission.solvers.SolverSettings` model) as class attributes. It is built as
-    ``SolverClass(arm, settings, seed)``.
+    ``SolverClass(arm, settings, seed, context)``.
     """

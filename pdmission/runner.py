@@ -1,9 +1,10 @@
 """Mission × pipeline → :class:`~pdmission.results.MissionResult`: place the base, solve, plan, cost.
 
 For each detection method and surface: the base stands at the surface's station; the method's targets
-are taken to the base frame; the first layer solves each target seeded from the pose before it, the
-refiners improve that answer, and the trajectory planner joins home → targets → home. Each move is then
-costed by the energy model over the planned tool path.
+are taken to the base frame; the first layer solves each target seeded from the pose before it; each
+later layer improves that answer (an IK solver is seeded with it, as ``lm`` after a learned solver; a
+refiner gets it whole); and the trajectory planner joins home → targets → home. Each move is then costed
+by the energy model over the planned tool path.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from .methods import DetectionMethod
 from .mission import Mission, Stage, field_path
 from .plugins import Registry
 from .results import MissionResult, SurfaceRun, TargetResult
-from .solvers import IKSolver, Refiner, Role, Solver, TrajectoryPlanner
+from .solvers import IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner
 from .stations import Pose, station_for, targets_for
 
 DEFAULT_TRAJECTORY = "spline"
@@ -27,18 +28,34 @@ DEFAULT_TRAJECTORY = "spline"
 
 @dataclass
 class Pipeline:
-    """The solvers of one run, built with their settings and seeds: one IK, any refiners, one trajectory."""
+    """The solvers of one run, built with their settings and seeds: an IK first, then IK or refinement
+    layers, then one trajectory solver."""
 
-    ik: IKSolver
-    refiners: list[Refiner]
+    layers: list[IKSolver | Refiner]
     trajectory: TrajectoryPlanner
 
     @property
     def names(self) -> list[str]:
-        return [self.ik.name, *(r.name for r in self.refiners), self.trajectory.name]
+        return [*(layer.name for layer in self.layers), self.trajectory.name]
+
+    def solve(
+        self, goals: np.ndarray, starts: np.ndarray, energy: EnergyModel, sensor_mass: float
+    ) -> IKResult:
+        """Run the layers on B targets (B, 3), each move starting from its row of ``starts``."""
+        answer: IKResult | None = None
+        for layer in self.layers:
+            if isinstance(layer, Refiner):
+                assert answer is not None  # build_pipeline puts an IK solver first
+                answer = layer.refine(goals, starts, answer, energy, sensor_mass)
+            else:
+                answer = layer.solve(goals, starts if answer is None else answer.q)
+        assert answer is not None
+        return answer
 
 
-def build_pipeline(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> Pipeline:
+def build_pipeline(
+    mission: Mission, registry: Registry, solvers: list[str] | None = None, context: SolverContext | None = None
+) -> Pipeline:
     """Build the mission's pipeline, or the one named by ``solvers`` (the CLI's ``--solver``).
 
     Named solvers take their settings from the mission's pipeline where it lists them; when they name
@@ -53,18 +70,18 @@ def build_pipeline(mission: Mission, registry: Registry, solvers: list[str] | No
         if Role.TRAJECTORY not in roles:
             trajectory = [s for s in mission.pipeline if _role_of(registry, s) is Role.TRAJECTORY]
             stages += trajectory[-1:] or [Stage(solver=DEFAULT_TRAJECTORY)]
-    built = [_build(mission, registry, stage, i, origin) for i, stage in enumerate(stages)]
+    built = [_build(mission, registry, stage, i, origin, context) for i, stage in enumerate(stages)]
     roles = [solver.role for solver in built]
-    expected = "one ik solver first, then any refine solvers, then one trajectory solver last"
+    expected = "an ik solver first, then ik or refine solvers, then one trajectory solver last"
     if (
         not built
         or roles[0] is not Role.IK
         or roles[-1] is not Role.TRAJECTORY
-        or any(role is not Role.REFINE for role in roles[1:-1])
+        or Role.TRAJECTORY in roles[1:-1]
     ):
         listing = ", ".join(f"{s.name} ({s.role.value})" for s in built)
         raise MissionError(f"expected {expected}; got {listing or 'nothing'}", field=origin)
-    return Pipeline(built[0], built[1:-1], built[-1])  # type: ignore[arg-type]
+    return Pipeline(built[:-1], built[-1])  # type: ignore[arg-type]
 
 
 def _role_of(registry: Registry, stage: Stage) -> Role | None:
@@ -72,7 +89,9 @@ def _role_of(registry: Registry, stage: Stage) -> Role | None:
     return solver.role if solver else None
 
 
-def _build(mission: Mission, registry: Registry, stage: Stage, index: int, origin: str) -> Solver:
+def _build(
+    mission: Mission, registry: Registry, stage: Stage, index: int, origin: str, context: SolverContext | None
+) -> Solver:
     where = f"{origin}[{index}]" if origin == "pipeline" else origin
     cls = registry.solver(stage.solver, field_path=f"{where}.solver" if origin == "pipeline" else where)
     try:
@@ -84,7 +103,7 @@ def _build(mission: Mission, registry: Registry, stage: Stage, index: int, origi
             f"{cls.name}: {reason}", field=f"{where}.settings.{field_path(tuple(first['loc']))}"
         ) from None
     seed = int(np.random.SeedSequence([mission.seed, index]).generate_state(1)[0])
-    return cls(mission.arm, settings, seed)
+    return cls(mission.arm, settings, seed, context)
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:
@@ -92,10 +111,12 @@ def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMetho
     return [registry.method(name, field_path=f"methods[{i}]") for i, name in enumerate(mission.methods)]
 
 
-def run_mission(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> MissionResult:
+def run_mission(
+    mission: Mission, registry: Registry, solvers: list[str] | None = None, context: SolverContext | None = None
+) -> MissionResult:
     """Plan every method on every surface of the mission and cost every move."""
     methods = resolve_methods(mission, registry)
-    pipeline = build_pipeline(mission, registry, solvers)
+    pipeline = build_pipeline(mission, registry, solvers, context)
     energy = EnergyModel(mission.energy)
     runs = [
         run
@@ -124,10 +145,7 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     previous = arm.home_rad
     joints, reasons = [], []
     for target in targets:
-        goal, start = target.base_mm[None], previous[None]
-        answer = pipeline.ik.solve(goal, start)
-        for refiner in pipeline.refiners:
-            answer = refiner.refine(goal, start, answer, energy, method.sensor_mass)
+        answer = pipeline.solve(target.base_mm[None], previous[None], energy, method.sensor_mass)
         previous = answer.q[0]
         joints.append(previous)
         reasons.append(answer.reason[0])

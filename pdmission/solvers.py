@@ -3,14 +3,16 @@
 Following robotics-toolbox-python's ``IKSolver``, the base class :class:`IKSolver` owns what every
 inverse-kinematics solver shares (seeds, restarts, tolerance, joint limits, the result and its reason);
 a solver writes only :meth:`IKSolver.step`. Every solver is built the same way,
-``SolverClass(arm, settings, seed)``, and declares its ``name``, ``role`` and ``Settings`` model.
+``SolverClass(arm, settings, seed, context)``, and declares its ``name``, ``role`` and ``Settings`` model.
 """
 
 from __future__ import annotations
 
 import enum
+import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -43,6 +45,24 @@ class SolverSettings(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+def _warn(message: str) -> None:
+    warnings.warn(message, stacklevel=3)
+
+
+@dataclass
+class SolverContext:
+    """What a run lends its solvers besides settings: where to cache, which device, how to show progress."""
+
+    cache_dir: Path | None = None
+    """Where trained models are kept; None keeps nothing."""
+    device: str = "cpu"
+    """torch device for solvers that use torch: 'cpu' or 'cuda'."""
+    progress: Callable[[str, int, int, float], None] | None = None
+    """Called as progress(phase, step, total, error_mm) while a solver trains."""
+    warn: Callable[[str], None] = _warn
+    """Where a solver reports a problem it recovered from (a corrupt cache file, say)."""
+
+
 class Solver:
     """What every solver plugin declares."""
 
@@ -51,11 +71,14 @@ class Solver:
     description: ClassVar[str] = ""
     Settings: ClassVar[type[SolverSettings]] = SolverSettings
 
-    def __init__(self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
+    ) -> None:
         self.arm = arm
         self.settings = settings if settings is not None else self.Settings()
         self.seed = seed
         self.rng = np.random.default_rng(seed)
+        self.context = context if context is not None else SolverContext()
 
 
 @dataclass

@@ -54,7 +54,7 @@ def test_command_line_solvers_in_the_wrong_order():
     result = invoke("run", "--solver", "spline", "--solver", "lm", str(MISSION))
     assert result.exit_code == EXIT_BAD_INPUT, result.output
     lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: --solver: expected one ik solver first"), result.stderr
+    assert len(lines) == 1 and lines[0].startswith("error: --solver: expected an ik solver first"), result.stderr
     assert "Traceback" not in result.output
 
 

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from pdmission import DetectionMethod, MissionError, Refiner, hookimpl
-from pdmission.mission import load_mission
+from pdmission.mission import Stage, load_mission
 from pdmission.plugins import LOAD_ENV, load_registry
-from pdmission.runner import run_mission
+from pdmission.energy import EnergyModel
+from pdmission.runner import build_pipeline, run_mission
 
 KYN28A = "missions/kyn28a.yaml"
 
@@ -146,8 +147,27 @@ def test_refinement_solvers_run_between_the_layers():
     assert [t.joints_deg[5] for t in nudged.targets] != [t.joints_deg[5] for t in plain.targets]
 
 
-@pytest.mark.parametrize("names", [["spline"], ["lm", "lm"], ["nudge", "lm"]])
+@pytest.mark.parametrize("names", [["spline"], ["lm", "spline", "spline"], ["nudge", "lm"]])
 def test_pipeline_shape_is_checked(names):
     registry = load_registry(extra=[_NudgePlugin()])
-    with pytest.raises(MissionError, match="one ik solver first"):
+    with pytest.raises(MissionError, match="an ik solver first"):
         run_mission(load_mission(KYN28A), registry, names)
+
+
+def test_an_ik_layer_after_another_is_seeded_with_its_answer():
+    mission = load_mission(KYN28A)
+    coarse = Stage(solver="lm", settings={"tolerance": 5.0})
+    exact = Stage(solver="lm", settings={"tolerance": 1e-6})
+    registry = load_registry()
+    one = build_pipeline(mission.model_copy(update={"pipeline": [coarse, Stage(solver="spline")]}), registry)
+    two = build_pipeline(mission.model_copy(update={"pipeline": [coarse, exact, Stage(solver="spline")]}), registry)
+    assert two.names == ["lm", "lm", "spline"]
+    arm = mission.arm
+    goals = arm.fk(arm.home_rad) + np.random.default_rng(0).uniform(-300, 300, size=(20, 3))
+    starts = np.tile(arm.home_rad, (20, 1))
+    energy = EnergyModel(mission.energy)
+    first = one.solve(goals, starts, energy, 0.1)
+    both = two.solve(goals, starts, energy, 0.1)
+    assert first.residual.max() > 1e-3 and both.residual.max() < 1e-6
+    # the exact layer starts from the coarse answer and keeps its arm configuration
+    assert np.abs(both.q - first.q).max() < np.radians(5)
