@@ -33,6 +33,32 @@ class Format(str, enum.Enum):
 
 
 MissionArg = Annotated[str, typer.Argument(help="mission file (YAML)", show_default=False)]
+CacheOption = Annotated[
+    Optional[str], typer.Option("--cache-dir", help="where trained models are kept [default: $PDMISSION_CACHE or ~/.cache/pdmission]")
+]
+DeviceOption = Annotated[str, typer.Option("--device", help="torch device for learned solvers: cpu, cuda or cuda:N")]
+
+
+def _context(cache_dir: str | None, device: str, retrain: bool = False):
+    """The solvers' context from the command line; a CUDA device must exist."""
+    from pathlib import Path
+
+    from .cache import default_cache_dir
+    from .solvers import SolverContext
+
+    if device != "cpu" and not device.startswith("cuda"):
+        raise MissionError(f"unknown device '{device}' (use cpu, cuda or cuda:N)", field="--device")
+    if device.startswith("cuda"):
+        import torch
+
+        if not torch.cuda.is_available():
+            raise MissionError("CUDA was asked for but no CUDA device is available", field="--device")
+    return SolverContext(
+        cache_dir=Path(cache_dir) if cache_dir else default_cache_dir(),
+        device=device,
+        warn=lambda message: typer.echo(f"warning: {message}", err=True),
+        retrain=retrain,
+    )
 
 
 def _fail(error: MissionError) -> None:
@@ -59,20 +85,26 @@ def run(
     format: Annotated[Format, typer.Option("--format", "-f", help="report format")] = Format.table,
     output: Annotated[Optional[str], typer.Option("--output", "-o", help="write the report here (atomically)")] = None,
     seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    cache_dir: CacheOption = None,
+    device: DeviceOption = "cpu",
 ) -> None:
-    """Plan a mission and print its Table 12 report."""
+    """Plan a mission and print its Table 12 report (learned solvers train on first use)."""
     from .atomic import write_atomic
     from .mission import load_mission
+    from .progress import TrainingProgress
     from .report import render
     from .runner import run_mission
 
     try:
+        context = _context(cache_dir, device)
         plan = load_mission(mission)
         if seed is not None:
             plan = plan.model_copy(update={"seed": seed})
-        result = run_mission(plan, _registry(), solver or None)
+        with TrainingProgress("training") as progress:
+            context.progress = progress.update
+            result = run_mission(plan, _registry(), solver or None, context)
     except MissionError as error:
-        _fail(error.with_file(mission) if error.field != "--solver" else error)
+        _fail(error if error.field in ("--solver", "--device") else error.with_file(mission))
     text = render(result, format.value)
     if output:
         write_atomic(output, text)
@@ -80,6 +112,90 @@ def run(
     else:
         sys.stdout.write(text)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
+
+
+@app.command()
+def train(
+    solver: Annotated[str, typer.Argument(help="learned solver plugin, e.g. stpso-bp", show_default=False)],
+    mission: MissionArg,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    cache_dir: CacheOption = None,
+    device: DeviceOption = "cpu",
+    force: Annotated[bool, typer.Option("--force", help="train again even if the cache holds the model")] = False,
+) -> None:
+    """Train a learned solver for a mission's arm and keep it in the cache."""
+    from .mission import Stage, load_mission
+    from .progress import TrainingProgress
+    from .runner import solver_from_stage
+    from .solvers import solver_seed
+
+    try:
+        context = _context(cache_dir, device, retrain=force)
+        plan = load_mission(mission)
+        if seed is not None:
+            plan = plan.model_copy(update={"seed": seed})
+        stage = next((s for s in plan.pipeline if s.solver == solver), Stage(solver=solver))
+        learner = solver_from_stage(plan, _registry(), stage, "solver", solver_seed(plan.seed, solver), context)
+        if not hasattr(learner, "fit"):
+            raise MissionError(f"'{solver}' does not learn; there is nothing to train", field="solver")
+        with TrainingProgress(solver) as progress:
+            context.progress = progress.update
+            learner.fit()
+    except MissionError as error:
+        _fail(error if error.field in ("solver", "--device") else error.with_file(mission))
+    typer.echo(learner.describe_training())
+
+
+@app.command()
+def compare(
+    mission: MissionArg,
+    solvers: Annotated[str, typer.Option("--solvers", help="comma-separated IK solvers")] = "bp,pso-bp,stpso-bp",
+    points: Annotated[int, typer.Option("--points", min=1, help="random reachable points")] = 50,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="repeats, each with its own seeds")] = 10,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="processes running repeats in parallel")] = 1,
+    output: Annotated[str, typer.Option("--output", "-o", help="folder for the JSON and the figures")] = "compare-out",
+    cache_dir: CacheOption = None,
+    device: DeviceOption = "cpu",
+) -> None:
+    """Compare IK solvers on the same random reachable points (Section 4.6: Tables 5 and 6, Figures 8 and 9)."""
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from .atomic import write_atomic
+    from .compare import compare as run_comparison
+    from .compare_report import to_dict, to_rich
+    from .figures import figure8, figure9
+    from .mission import load_mission
+    from .progress import TrainingProgress
+
+    names = [name.strip() for name in solvers.split(",") if name.strip()]
+    try:
+        if not names:
+            raise MissionError("name at least one solver", field="--solvers")
+        context = _context(cache_dir, device)
+        plan = load_mission(mission)
+        _registry()
+        finished: list[int] = []
+        with TrainingProgress() as progress:
+            if workers == 1:
+                context.progress = progress.update
+
+            def on_repeat(repeat: int) -> None:
+                finished.append(repeat)
+                progress.update("repeats done", len(finished), repeats, None)
+
+            comparison = run_comparison(
+                plan, names, points, repeats, plan.seed if seed is None else seed, context, workers, on_repeat
+            )
+    except MissionError as error:
+        _fail(error if error.field in ("--solvers", "--device") else error.with_file(mission))
+    folder = Path(output)
+    write_atomic(folder / "comparison.json", json.dumps(to_dict(comparison), indent=2) + "\n")
+    written = [folder / "comparison.json", figure8(comparison, folder / "figure8.png"), figure9(comparison, folder / "figure9.png")]
+    Console(width=170).print(to_rich(comparison))
+    typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
 @app.command()

@@ -20,7 +20,7 @@ from .methods import DetectionMethod
 from .mission import Mission, Stage, field_path
 from .plugins import Registry
 from .results import MissionResult, SurfaceRun, TargetResult
-from .solvers import IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner
+from .solvers import IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner, solver_seed
 from .stations import Pose, station_for, targets_for
 
 DEFAULT_TRAJECTORY = "spline"
@@ -93,7 +93,15 @@ def _build(
     mission: Mission, registry: Registry, stage: Stage, index: int, origin: str, context: SolverContext | None
 ) -> Solver:
     where = f"{origin}[{index}]" if origin == "pipeline" else origin
-    cls = registry.solver(stage.solver, field_path=f"{where}.solver" if origin == "pipeline" else where)
+    return solver_from_stage(mission, registry, stage, where, solver_seed(mission.seed, stage.solver), context)
+
+
+def solver_from_stage(
+    mission: Mission, registry: Registry, stage: Stage, where: str, seed: int, context: SolverContext | None
+) -> Solver:
+    """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option)."""
+    in_file = where.startswith("pipeline")
+    cls = registry.solver(stage.solver, field_path=f"{where}.solver" if in_file else where)
     try:
         settings = cls.Settings.model_validate(stage.settings)
     except ValidationError as exc:
@@ -102,7 +110,6 @@ def _build(
         raise MissionError(
             f"{cls.name}: {reason}", field=f"{where}.settings.{field_path(tuple(first['loc']))}"
         ) from None
-    seed = int(np.random.SeedSequence([mission.seed, index]).generate_state(1)[0])
     return cls(mission.arm, settings, seed, context)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import warnings
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, ClassVar
@@ -57,10 +58,21 @@ class SolverContext:
     """Where trained models are kept; None keeps nothing."""
     device: str = "cpu"
     """torch device for solvers that use torch: 'cpu' or 'cuda'."""
-    progress: Callable[[str, int, int, float], None] | None = None
+    progress: Callable[[str, int, int, float | None], None] | None = None
     """Called as progress(phase, step, total, error_mm) while a solver trains."""
     warn: Callable[[str], None] = _warn
     """Where a solver reports a problem it recovered from (a corrupt cache file, say)."""
+    retrain: bool = False
+    """Train again even where the cache holds a model."""
+
+
+def solver_seed(seed: int, name: str, repeat: int = 0) -> int:
+    """The seed of solver ``name`` in a run (repeat 0) or a comparison's repeat, from the mission's seed.
+
+    It does not depend on the solver's place in the pipeline, so ``run``, ``train`` and ``compare`` share
+    trained models through the cache.
+    """
+    return int(np.random.SeedSequence([seed, zlib.crc32(name.encode()), repeat]).generate_state(1)[0])
 
 
 class Solver:

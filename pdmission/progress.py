@@ -1,0 +1,51 @@
+"""A rich progress display for training: one bar per solver and phase, with the current error."""
+
+from __future__ import annotations
+
+from types import TracebackType
+
+
+class TrainingProgress:
+    """Use as ``with TrainingProgress() as progress: context.progress = progress.update``."""
+
+    def __init__(self, label: str = "") -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self.label = label
+        self._progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[error]}"),
+            TimeElapsedColumn(),
+            TextColumn("left"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=False,
+        )
+        self._tasks: dict[str, int] = {}
+
+    def update(self, phase: str, step: int, total: int, error_mm: float | None) -> None:
+        """The callback a solver calls: ``phase`` names the bar, ``step`` of ``total`` is done."""
+        name = f"{self.label} {phase}".strip()
+        if not self._tasks:
+            self._progress.start()  # only once there is something to show
+        if name not in self._tasks:
+            self._tasks[name] = self._progress.add_task(name, total=total, error="")
+        error = "" if error_mm is None else f"error {error_mm:.4g} mm"
+        self._progress.update(self._tasks[name], completed=step, total=total, error=error)
+
+    def __enter__(self) -> TrainingProgress:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, tb: TracebackType | None) -> None:
+        if self._tasks:
+            self._progress.stop()

@@ -1,0 +1,68 @@
+"""Comparison runs: the same reachable points for every solver, seeded repeats, workers, JSON and figures."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from pdmission.cli import app
+from pdmission.compare import compare, comparison_points
+from pdmission.compare_report import table5_rows, to_dict
+from pdmission.errors import MissionError
+from pdmission.mission import load_mission
+from pdmission.solvers import SolverContext
+
+MISSION = load_mission("missions/kyn28a.yaml")
+
+
+def test_points_are_reachable_and_seeded():
+    points = comparison_points(MISSION, 30, seed=4)
+    assert points.shape == (30, 3)
+    np.testing.assert_array_equal(points, comparison_points(MISSION, 30, seed=4))
+    assert not np.array_equal(points, comparison_points(MISSION, 30, seed=5))
+
+
+def test_lm_comparison_in_process_and_in_two_workers_agree():
+    here = compare(MISSION, ["lm"], points=8, repeats=2, seed=1, context=SolverContext())
+    there = compare(MISSION, ["lm"], points=8, repeats=2, seed=1, context=SolverContext(), workers=2)
+    np.testing.assert_array_equal(here.errors("lm"), there.errors("lm"))
+    assert here.errors("lm").shape == (2, 8) and here.errors("lm").max() < 1e-6
+    assert [r.repeat for r in here.of("lm")] == [0, 1] and here.of("lm")[0].seed != here.of("lm")[1].seed
+    data = to_dict(here)
+    assert data["summary"][0]["solver"] == "lm" and len(data["runs"]) == 2
+    assert data["summary"][0]["mean_error_mm"] == pytest.approx(here.errors("lm").mean())
+    row = table5_rows(here)[0]
+    assert row[0] == "lm" and row[-4] == "—"  # the paper has no lm row
+
+
+def test_only_ik_solvers_can_be_compared():
+    with pytest.raises(MissionError, match="trajectory solver, not an ik solver"):
+        compare(MISSION, ["spline"], points=2, repeats=1, seed=0, context=SolverContext())
+
+
+def test_compare_command_writes_json_and_figures(tmp_path):
+    out = tmp_path / "cmp"
+    result = CliRunner().invoke(
+        app, ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--points", "5", "--repeats", "1", "-o", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    assert "Table 5" in result.stdout and "Table 6" in result.stdout
+    assert json.loads((out / "comparison.json").read_text())["repeats"] == 1
+    for name in ("figure8.png", "figure9.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--solvers", "nope"], "--solvers: unknown solver 'nope'"),
+        (["--solvers", ","], "--solvers: name at least one solver"),
+        (["--device", "tpu"], "--device: unknown device 'tpu'"),
+    ],
+)
+def test_compare_bad_options(args, words):
+    result = CliRunner().invoke(app, ["compare", "missions/kyn28a.yaml", *args])
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {words}"), result.stderr
