@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arm import Arm
 from .mission import EnergyParameters
 
 MM = 1e-3
@@ -77,6 +78,22 @@ class EnergyModel:
         trans = np.where(moving, 0.5 * mass * (path / safe) ** 2, 0.0)
         fric = p.friction * mass * p.g * path
         return np.stack(np.broadcast_arrays(rot, pot, trans, fric), axis=-1)
+
+    def straight_move(
+        self, arm: Arm, q_a: np.ndarray, q_b: np.ndarray, sensor_mass: float, samples: int = 64
+    ) -> np.ndarray:
+        """Energy parts (..., 4) of moves along straight joint-space lines q_a → q_b, vectorised.
+
+        That is the path the ``spline`` planner's ``rest`` shape follows between two stops, so a
+        refiner that scores candidates with it scores the move the mission will make; the tool's path
+        length is measured on ``samples`` points of the line.
+        """
+        q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
+        s = np.linspace(0.0, 1.0, samples)[:, None]
+        line = q_a[..., None, :] + s * (q_b - q_a)[..., None, :]
+        tool = arm.fk(line)
+        path = np.linalg.norm(np.diff(tool, axis=-2), axis=-1).sum(axis=-1)
+        return self.parts(q_a, q_b, tool[..., -1, 2] - tool[..., 0, 2], path, sensor_mass)
 
     def move(self, q_a: np.ndarray, q_b: np.ndarray, dh_mm: float, path_mm: float, sensor_mass: float) -> EnergyParts:
         """The energy of one move, as :class:`EnergyParts`."""

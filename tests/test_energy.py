@@ -58,3 +58,21 @@ def test_parts_add_up():
     a, b = EnergyParts(1, 2, 3, 4), EnergyParts(0.5, 0.5, 0.5, 0.5)
     assert (a + b).total == pytest.approx(12.0)
     assert (a + b).as_dict()["fric"] == 4.5
+
+
+def test_straight_move_matches_the_rest_spline_the_mission_flies():
+    from pdmission.arm import paper_arm
+    from pdmission_solvers.spline import CubicSplinePlanner
+
+    arm = paper_arm()
+    q_a = arm.home_rad
+    q_b = q_a + np.radians([30, -20, 15, -40, 25, 60])
+    straight = MODEL.straight_move(arm, q_a, q_b, 0.1, samples=400)
+    traj = CubicSplinePlanner(arm, CubicSplinePlanner.Settings(samples_per_move=400)).plan(
+        np.vstack([q_a, q_b]), MODEL.duration(q_a, q_b)[None]
+    )
+    dh = arm.fk(q_b)[2] - arm.fk(q_a)[2]
+    planned = MODEL.parts(q_a, q_b, dh, traj.path_length[0], 0.1)
+    np.testing.assert_allclose(straight, planned, rtol=1e-4)
+    batch = MODEL.straight_move(arm, np.tile(q_a, (5, 1)), np.tile(q_b, (5, 1)), 0.1, samples=400)
+    np.testing.assert_allclose(batch, np.tile(straight, (5, 1)))
