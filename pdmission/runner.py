@@ -39,14 +39,14 @@ class Pipeline:
         return [*(layer.name for layer in self.layers), self.trajectory.name]
 
     def solve(
-        self, goals: np.ndarray, starts: np.ndarray, energy: EnergyModel, sensor_mass: float
+        self, goals: np.ndarray, starts: np.ndarray, energy: EnergyModel, sensor_mass: float, tolerance: np.ndarray
     ) -> IKResult:
         """Run the layers on B targets (B, 3), each move starting from its row of ``starts``."""
         answer: IKResult | None = None
         for layer in self.layers:
             if isinstance(layer, Refiner):
                 assert answer is not None  # build_pipeline puts an IK solver first
-                answer = layer.refine(goals, starts, answer, energy, sensor_mass)
+                answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance)
             else:
                 answer = layer.solve(goals, starts if answer is None else answer.q)
         assert answer is not None
@@ -152,7 +152,8 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     previous = arm.home_rad
     joints, reasons = [], []
     for target in targets:
-        answer = pipeline.solve(target.base_mm[None], previous[None], energy, method.sensor_mass)
+        tolerance = np.array([target.tolerance_mm])
+        answer = pipeline.solve(target.base_mm[None], previous[None], energy, method.sensor_mass, tolerance)
         previous = answer.q[0]
         joints.append(previous)
         reasons.append(answer.reason[0])

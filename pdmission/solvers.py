@@ -223,9 +223,19 @@ class Refiner(Solver):
     role = Role.REFINE
 
     def refine(
-        self, targets: np.ndarray, previous: np.ndarray, first: IKResult, energy: EnergyModel, mass: float
+        self,
+        targets: np.ndarray,
+        previous: np.ndarray,
+        first: IKResult,
+        energy: EnergyModel,
+        sensor_mass: float,
+        tolerance: np.ndarray,
     ) -> IKResult:
-        """Improve ``first`` for B targets; ``previous`` (B, n) is the pose each move starts from."""
+        """Improve ``first`` for B targets (B, 3) mm; ``previous`` (B, n) is the pose each move starts from.
+
+        ``energy`` scores a move (see :meth:`EnergyModel.straight_move`), ``sensor_mass`` is the method's
+        sensor, and ``tolerance`` (B,) mm is how far each target's answer may stay from it.
+        """
         raise NotImplementedError
 
 

@@ -124,7 +124,7 @@ class _Nudge(Refiner):
 
     name = "nudge"
 
-    def refine(self, targets, previous, first, energy, mass):
+    def refine(self, targets, previous, first, energy, sensor_mass, tolerance):
         q = first.q.copy()
         q[:, 5] = np.clip(q[:, 5] + 0.1, self.arm.lower[5], self.arm.upper[5])
         first.q = q
@@ -166,8 +166,8 @@ def test_an_ik_layer_after_another_is_seeded_with_its_answer():
     goals = arm.fk(arm.home_rad) + np.random.default_rng(0).uniform(-300, 300, size=(20, 3))
     starts = np.tile(arm.home_rad, (20, 1))
     energy = EnergyModel(mission.energy)
-    first = one.solve(goals, starts, energy, 0.1)
-    both = two.solve(goals, starts, energy, 0.1)
+    first = one.solve(goals, starts, energy, 0.1, np.full(20, 15.0))
+    both = two.solve(goals, starts, energy, 0.1, np.full(20, 15.0))
     assert first.residual.max() > 1e-3 and both.residual.max() < 1e-6
     # the exact layer starts from the coarse answer and keeps its arm configuration
     assert np.abs(both.q - first.q).max() < np.radians(5)
