@@ -25,22 +25,9 @@ PATH_SAMPLES = 33
 """Samples of a straight joint-space move when measuring its tool path for the energy rule."""
 
 
-def straight_path_mm(arm: Arm, q_a: np.ndarray, q_b: np.ndarray, samples: int = PATH_SAMPLES) -> np.ndarray:
-    """Tool-point path length (mm) of the straight joint-space moves q_a → q_b, shape (...)."""
-    s = np.linspace(0.0, 1.0, samples)
-    q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
-    poses = q_a[..., None, :] + s[:, None] * (q_b - q_a)[..., None, :]
-    tool = arm.fk(poses)
-    return np.linalg.norm(np.diff(tool, axis=-2), axis=-1).sum(axis=-1)
-
-
-def move_energy(
-    arm: Arm, energy: EnergyModel, mass: float, q_a: np.ndarray, q_b: np.ndarray
-) -> np.ndarray:
+def move_energy(arm: Arm, energy: EnergyModel, mass: float, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
     """Total energy (J) of straight joint-space moves q_a → q_b carrying a sensor of ``mass`` kg, shape (...)."""
-    q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
-    rise = arm.fk(q_b)[..., 2] - arm.fk(q_a)[..., 2]
-    return energy.parts(q_a, q_b, rise, straight_path_mm(arm, q_a, q_b), mass).sum(axis=-1)
+    return energy.straight_move(arm, q_a, q_b, mass, samples=PATH_SAMPLES).sum(axis=-1)
 
 
 def branch_costs(

@@ -63,7 +63,7 @@ class Placement:
 def place_stations(mission: Mission, registry: Registry, grid: Grid) -> list[Placement]:
     """Search every surface of the mission (see the module's docstring)."""
     methods = resolve_methods(mission, registry)
-    ik = build_pipeline(mission, registry).ik
+    ik = build_pipeline(mission, registry).layers[0]
     energy = EnergyModel(mission.energy)
     return [_place(mission, surface, methods, ik, energy, grid) for surface in mission.surfaces]
 

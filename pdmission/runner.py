@@ -1,9 +1,10 @@
 """Mission × pipeline → :class:`~pdmission.results.MissionResult`: place the base, solve, plan, cost.
 
 For each detection method and surface: the base stands at the surface's station; the method's targets
-are taken to the base frame; the first layer solves each target seeded from the pose before it, the
-refiners improve that answer, and the trajectory planner joins home → targets → home. Each move is then
-costed by the energy model over the planned tool path.
+are taken to the base frame; the first layer solves each target seeded from the pose before it; each
+later layer improves that answer (an IK solver is seeded with it, as ``lm`` after a learned solver; a
+refiner gets it whole); and the trajectory planner joins home → targets → home. Each move is then costed
+by the energy model over the planned tool path.
 """
 
 from __future__ import annotations
@@ -14,14 +15,15 @@ import numpy as np
 from pydantic import ValidationError
 
 from .approach import axis_angle, tool_axis
-from .branches import choose_branch
+from .arm import Arm
+from .branches import BranchRule, choose_branch
 from .energy import EnergyModel, EnergyParts
 from .errors import MissionError
 from .methods import DetectionMethod
 from .mission import Mission, Stage, field_path
 from .plugins import Registry
 from .results import MissionResult, SurfaceRun, TargetResult
-from .solvers import IKSolver, Refiner, Role, Solver, TrajectoryPlanner
+from .solvers import IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner, solver_seed
 from .stations import Pose, station_for, targets_for
 
 DEFAULT_TRAJECTORY = "spline"
@@ -29,18 +31,46 @@ DEFAULT_TRAJECTORY = "spline"
 
 @dataclass
 class Pipeline:
-    """The solvers of one run, built with their settings and seeds: one IK, any refiners, one trajectory."""
+    """The solvers of one run, built with their settings and seeds: an IK first, then IK or refinement
+    layers, then one trajectory solver."""
 
-    ik: IKSolver
-    refiners: list[Refiner]
+    layers: list[IKSolver | Refiner]
     trajectory: TrajectoryPlanner
+    arm: Arm
+    branch_rule: BranchRule = "motion"
+    """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.branches`)."""
 
     @property
     def names(self) -> list[str]:
-        return [self.ik.name, *(r.name for r in self.refiners), self.trajectory.name]
+        return [*(layer.name for layer in self.layers), self.trajectory.name]
+
+    def branch_of(self, q: np.ndarray) -> list[str]:
+        """Each joint vector's branch, as the first IK layer that names branches calls it ('' if none does)."""
+        names = [""] * len(q)
+        for layer in self.layers:
+            if isinstance(layer, IKSolver):
+                names = [mine or theirs for mine, theirs in zip(names, layer.branch_of(q))]
+        return names
+
+    def solve(
+        self, goals: np.ndarray, starts: np.ndarray, energy: EnergyModel, sensor_mass: float, tolerance: np.ndarray
+    ) -> IKResult:
+        """Run the layers on B goal rows (B, 3 or 6), each move starting from its row of ``starts``."""
+        answer: IKResult | None = None
+        for layer in self.layers:
+            if isinstance(layer, Refiner):
+                assert answer is not None  # build_pipeline puts an IK solver first
+                answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance)
+            else:
+                answer = layer.solve(goals, starts if answer is None else answer.q)
+                answer = choose_branch(answer, goals, starts, self.branch_rule, self.arm, energy, sensor_mass)
+        assert answer is not None
+        return answer
 
 
-def build_pipeline(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> Pipeline:
+def build_pipeline(
+    mission: Mission, registry: Registry, solvers: list[str] | None = None, context: SolverContext | None = None
+) -> Pipeline:
     """Build the mission's pipeline, or the one named by ``solvers`` (the CLI's ``--solver``).
 
     Named solvers take their settings from the mission's pipeline where it lists them; when they name
@@ -55,19 +85,19 @@ def build_pipeline(mission: Mission, registry: Registry, solvers: list[str] | No
         if Role.TRAJECTORY not in roles:
             trajectory = [s for s in mission.pipeline if _role_of(registry, s) is Role.TRAJECTORY]
             stages += trajectory[-1:] or [Stage(solver=DEFAULT_TRAJECTORY)]
-    built = [_build(mission, registry, stage, i, origin) for i, stage in enumerate(stages)]
+    built = [_build(mission, registry, stage, i, origin, context) for i, stage in enumerate(stages)]
     roles = [solver.role for solver in built]
-    expected = "one ik solver first, then any refine solvers, then one trajectory solver last"
+    expected = "an ik solver first, then ik or refine solvers, then one trajectory solver last"
     if (
         not built
         or roles[0] is not Role.IK
         or roles[-1] is not Role.TRAJECTORY
-        or any(role is not Role.REFINE for role in roles[1:-1])
+        or Role.TRAJECTORY in roles[1:-1]
     ):
         listing = ", ".join(f"{s.name} ({s.role.value})" for s in built)
         raise MissionError(f"expected {expected}; got {listing or 'nothing'}", field=origin)
     _check_axis_support(mission, registry, built[:-1], origin)
-    return Pipeline(built[0], built[1:-1], built[-1])  # type: ignore[arg-type]
+    return Pipeline(built[:-1], built[-1], mission.arm, mission.branch_rule)  # type: ignore[arg-type]
 
 
 def _check_axis_support(mission: Mission, registry: Registry, solvers: list[Solver], origin: str) -> None:
@@ -88,9 +118,19 @@ def _role_of(registry: Registry, stage: Stage) -> Role | None:
     return solver.role if solver else None
 
 
-def _build(mission: Mission, registry: Registry, stage: Stage, index: int, origin: str) -> Solver:
+def _build(
+    mission: Mission, registry: Registry, stage: Stage, index: int, origin: str, context: SolverContext | None
+) -> Solver:
     where = f"{origin}[{index}]" if origin == "pipeline" else origin
-    cls = registry.solver(stage.solver, field_path=f"{where}.solver" if origin == "pipeline" else where)
+    return solver_from_stage(mission, registry, stage, where, solver_seed(mission.seed, stage.solver), context)
+
+
+def solver_from_stage(
+    mission: Mission, registry: Registry, stage: Stage, where: str, seed: int, context: SolverContext | None
+) -> Solver:
+    """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option)."""
+    in_file = where.startswith("pipeline")
+    cls = registry.solver(stage.solver, field_path=f"{where}.solver" if in_file else where)
     try:
         settings = cls.Settings.model_validate(stage.settings)
     except ValidationError as exc:
@@ -99,8 +139,7 @@ def _build(mission: Mission, registry: Registry, stage: Stage, index: int, origi
         raise MissionError(
             f"{cls.name}: {reason}", field=f"{where}.settings.{field_path(tuple(first['loc']))}"
         ) from None
-    seed = int(np.random.SeedSequence([mission.seed, index]).generate_state(1)[0])
-    return cls(mission.arm, settings, seed)
+    return cls(mission.arm, settings, seed, context)
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:
@@ -112,10 +151,12 @@ def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMetho
     ]
 
 
-def run_mission(mission: Mission, registry: Registry, solvers: list[str] | None = None) -> MissionResult:
+def run_mission(
+    mission: Mission, registry: Registry, solvers: list[str] | None = None, context: SolverContext | None = None
+) -> MissionResult:
     """Plan every method on every surface of the mission and cost every move."""
     methods = resolve_methods(mission, registry)
-    pipeline = build_pipeline(mission, registry, solvers)
+    pipeline = build_pipeline(mission, registry, solvers, context)
     energy = EnergyModel(mission.energy)
     runs = [
         run
@@ -145,11 +186,8 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     previous = arm.home_rad
     joints, reasons = [], []
     for target in targets:
-        goal, start = target.goal[None], previous[None]
-        answer = pipeline.ik.solve(goal, start)
-        answer = choose_branch(answer, goal, start, mission.branch_rule, arm, energy, method.sensor_mass)
-        for refiner in pipeline.refiners:
-            answer = refiner.refine(goal, start, answer, energy, method.sensor_mass)
+        tolerance = np.array([target.tolerance_mm])
+        answer = pipeline.solve(target.goal[None], previous[None], energy, method.sensor_mass, tolerance)
         previous = answer.q[0]
         joints.append(previous)
         reasons.append(answer.reason[0])
@@ -158,7 +196,7 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     trajectory = pipeline.trajectory.plan(waypoints, durations)
     tool = arm.fk(waypoints)
     axis_error = np.degrees(axis_angle(tool_axis(arm, waypoints[1:-1]), np.array([t.axis_base for t in targets])))
-    branches = pipeline.ik.branch_of(waypoints[1:-1])
+    branches = pipeline.branch_of(waypoints[1:-1])
     parts = energy.parts(waypoints[:-1], waypoints[1:], np.diff(tool[:, 2]), trajectory.path_length, method.sensor_mass)
     results = [
         TargetResult(

@@ -3,14 +3,17 @@
 Following robotics-toolbox-python's ``IKSolver``, the base class :class:`IKSolver` owns what every
 inverse-kinematics solver shares (seeds, restarts, tolerance, joint limits, the result and its reason);
 a solver writes only :meth:`IKSolver.step`. Every solver is built the same way,
-``SolverClass(arm, settings, seed)``, and declares its ``name``, ``role`` and ``Settings`` model.
+``SolverClass(arm, settings, seed, context)``, and declares its ``name``, ``role`` and ``Settings`` model.
 """
 
 from __future__ import annotations
 
 import enum
+import warnings
+import zlib
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -44,6 +47,35 @@ class SolverSettings(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+def _warn(message: str) -> None:
+    warnings.warn(message, stacklevel=3)
+
+
+@dataclass
+class SolverContext:
+    """What a run lends its solvers besides settings: where to cache, which device, how to show progress."""
+
+    cache_dir: Path | None = None
+    """Where trained models are kept; None keeps nothing."""
+    device: str = "cpu"
+    """torch device for solvers that use torch: 'cpu' or 'cuda'."""
+    progress: Callable[[str, int, int, float | None], None] | None = None
+    """Called as progress(phase, step, total, error_mm) while a solver trains."""
+    warn: Callable[[str], None] = _warn
+    """Where a solver reports a problem it recovered from (a corrupt cache file, say)."""
+    retrain: bool = False
+    """Train again even where the cache holds a model."""
+
+
+def solver_seed(seed: int, name: str, repeat: int = 0) -> int:
+    """The seed of solver ``name`` in a run (repeat 0) or a comparison's repeat, from the mission's seed.
+
+    It does not depend on the solver's place in the pipeline, so ``run``, ``train`` and ``compare`` share
+    trained models through the cache.
+    """
+    return int(np.random.SeedSequence([seed, zlib.crc32(name.encode()), repeat]).generate_state(1)[0])
+
+
 class Solver:
     """What every solver plugin declares."""
 
@@ -54,11 +86,14 @@ class Solver:
     supports_axis: ClassVar[bool] = False
     """Whether an IK solver or refiner meets goals with a tool axis (rows of 6, see :mod:`pdmission.approach`)."""
 
-    def __init__(self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
+    ) -> None:
         self.arm = arm
         self.settings = settings if settings is not None else self.Settings()
         self.seed = seed
         self.rng = np.random.default_rng(seed)
+        self.context = context if context is not None else SolverContext()
 
 
 @dataclass
@@ -218,12 +253,20 @@ class Refiner(Solver):
     role = Role.REFINE
 
     def refine(
-        self, targets: np.ndarray, previous: np.ndarray, first: IKResult, energy: EnergyModel, mass: float
+        self,
+        targets: np.ndarray,
+        previous: np.ndarray,
+        first: IKResult,
+        energy: EnergyModel,
+        sensor_mass: float,
+        tolerance: np.ndarray,
     ) -> IKResult:
         """Improve ``first`` for B targets; ``previous`` (B, n) is the pose each move starts from.
 
-        ``targets`` are the IK's goal rows: positions (B, 3), or positions and tool axes (B, 6) for a
-        refiner that ``supports_axis``.
+        ``targets`` are the IK's goal rows: positions (B, 3) mm, or positions and tool axes (B, 6) for a
+        refiner that ``supports_axis``. ``energy`` scores a move (see :meth:`EnergyModel.straight_move`),
+        ``sensor_mass`` is the method's sensor, and ``tolerance`` (B,) mm is how far each target's answer
+        may stay from it.
         """
         raise NotImplementedError
 

@@ -33,7 +33,7 @@ from pydantic import Field
 from pdmission.approach import goal_residual, goals, has_axis, pose_errors, tool_axis
 from pdmission.arm import Arm
 from pdmission.errors import MissionError
-from pdmission.solvers import Branches, IKResult, IKSolver, SolverSettings
+from pdmission.solvers import Branches, IKResult, IKSolver, SolverContext, SolverSettings
 
 EXACT = 1e-9
 """How close a DH constant must be to the value the closed form needs (mm or degrees)."""
@@ -126,8 +126,10 @@ class Analytic(IKSolver):
     Settings = AnalyticSettings
     supports_axis = True
 
-    def __init__(self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0) -> None:
-        super().__init__(arm, settings, seed)
+    def __init__(
+        self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
+    ) -> None:
+        super().__init__(arm, settings, seed, context)
         self.geometry = spherical_wrist_geometry(arm)
         home = self.arm.home_rad + self.geometry.offsets
         self._home_flip = 1.0 if math.sin(home[4]) >= 0 else -1.0
