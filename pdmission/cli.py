@@ -138,7 +138,7 @@ def train(
         learner = solver_from_stage(plan, _registry(), stage, "solver", solver_seed(plan.seed, solver), context)
         if not hasattr(learner, "fit"):
             raise MissionError(f"'{solver}' does not learn; there is nothing to train", field="solver")
-        with TrainingProgress(solver) as progress:
+        with TrainingProgress() as progress:
             context.progress = progress.update
             learner.fit()
     except MissionError as error:

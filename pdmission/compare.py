@@ -1,9 +1,12 @@
-"""Comparison runs (Section 4.6): IK solvers on the same random reachable points, over seeded repeats.
+"""Comparison runs (Sections 4.6 and 6.3): solvers on the same random reachable points, over seeded repeats.
 
 The points are the forward kinematics of Latin-hypercube joint samples drawn from the comparison's
-seed, so every one is reachable and none is hand-picked; each repeat builds every solver with its own
-seed (a learned solver trains, or loads its cached model, for that seed). Each point is solved alone,
-seeded from the home pose, and timed alone, as an online query would be.
+seed, so every one is reachable and none is hand-picked. Each repeat builds every solver with its own
+seed (a learned solver trains, or loads its cached model, for that seed). Each point is one move from
+the home pose, solved alone and timed alone, as an online query would be: first by the first layer
+alone (refinement ``none``), then by the first layer followed by each refinement. Every answer is
+costed by the mission's energy model over the move the mission would fly (a rest-to-rest straight
+joint-space move, :meth:`~pdmission.energy.EnergyModel.straight_move`), carrying no sensor.
 """
 
 from __future__ import annotations
@@ -16,16 +19,21 @@ from typing import Callable
 import numpy as np
 
 from .arm import latin_hypercube
+from .energy import EnergyModel
 from .errors import MissionError
 from .mission import Mission, Stage
 from .plugins import Registry, load_registry
+from .results import PAPER_TOLERANCE_MM
 from .runner import solver_from_stage
-from .solvers import IKSolver, Role, SolverContext, solver_seed
+from .solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
+
+NO_REFINEMENT = "none"
+_ROLE_NAMES = {Role.IK: "an ik solver", Role.REFINE: "a refinement", Role.TRAJECTORY: "a trajectory solver"}
 
 
 @dataclass
 class SolverRun:
-    """One solver in one repeat: per point errors and online times, and how it trained."""
+    """One first layer (with one refinement, or none) in one repeat: per point errors, energies, times."""
 
     solver: str
     repeat: int
@@ -35,7 +43,12 @@ class SolverRun:
     axis_errors_mm: np.ndarray
     """(P, 3) |Δx|, |Δy|, |Δz|."""
     times_ms: np.ndarray
-    """(P,) online time per target."""
+    """(P,) online time per target, both layers."""
+    energy_j: np.ndarray
+    """(P, 4) energy parts (rot, pot, trans, fric) of the move from home."""
+    path_mm: np.ndarray
+    """(P,) tool path length of the move from home."""
+    refine: str = NO_REFINEMENT
     history_mm: list[float] = field(default_factory=list)
     """Best mean positioning error per training iteration (Figure 9); empty for solvers that do not train."""
     train_time_s: float | None = None
@@ -43,7 +56,7 @@ class SolverRun:
 
 @dataclass
 class Comparison:
-    """Every solver × repeat on the same points."""
+    """Every first layer × refinement × repeat on the same points."""
 
     mission: str
     solvers: list[str]
@@ -51,19 +64,31 @@ class Comparison:
     repeats: int
     seed: int
     runs: list[SolverRun]
+    refinements: list[str] = field(default_factory=lambda: [NO_REFINEMENT])
 
-    def of(self, solver: str) -> list[SolverRun]:
-        return sorted((r for r in self.runs if r.solver == solver), key=lambda r: r.repeat)
+    def of(self, solver: str, refine: str = NO_REFINEMENT) -> list[SolverRun]:
+        runs = (r for r in self.runs if r.solver == solver and r.refine == refine)
+        return sorted(runs, key=lambda r: r.repeat)
 
-    def errors(self, solver: str) -> np.ndarray:
-        """(repeats, P) errors of one solver."""
-        return np.stack([r.errors_mm for r in self.of(solver)])
+    def _stack(self, solver: str, refine: str, attribute: str) -> np.ndarray:
+        return np.stack([getattr(r, attribute) for r in self.of(solver, refine)])
 
-    def axis_errors(self, solver: str) -> np.ndarray:
-        return np.stack([r.axis_errors_mm for r in self.of(solver)])
+    def errors(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
+        """(repeats, P) errors."""
+        return self._stack(solver, refine, "errors_mm")
 
-    def times(self, solver: str) -> np.ndarray:
-        return np.stack([r.times_ms for r in self.of(solver)])
+    def axis_errors(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
+        return self._stack(solver, refine, "axis_errors_mm")
+
+    def times(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
+        return self._stack(solver, refine, "times_ms")
+
+    def energy(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
+        """(repeats, P) total energy of each move."""
+        return self._stack(solver, refine, "energy_j").sum(axis=-1)
+
+    def paths(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
+        return self._stack(solver, refine, "path_mm")
 
 
 def comparison_points(mission: Mission, count: int, seed: int) -> np.ndarray:
@@ -72,57 +97,83 @@ def comparison_points(mission: Mission, count: int, seed: int) -> np.ndarray:
     return arm.fk(latin_hypercube(arm, count, np.random.default_rng([seed, 0xC0DE])))
 
 
-def build_ik(
-    mission: Mission, registry: Registry, name: str, seed: int, context: SolverContext, repeat: int = 0
-) -> IKSolver:
-    """The IK solver ``name`` with the mission's settings for it (or its defaults), seeded for ``repeat``."""
+def build_solver(
+    mission: Mission, registry: Registry, name: str, role: Role, seed: int, context: SolverContext, repeat: int = 0
+) -> Solver:
+    """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``."""
+    option = "--solvers" if role is Role.IK else "--refine"
     listed = {stage.solver: stage for stage in mission.pipeline}
     stage = listed.get(name, Stage(solver=name))
-    solver = solver_from_stage(mission, registry, stage, "--solvers", solver_seed(seed, name, repeat), context)
-    if solver.role is not Role.IK:
-        raise MissionError(f"solver '{name}' is a {solver.role.value} solver, not an ik solver", field="--solvers")
-    return solver  # type: ignore[return-value]
+    solver = solver_from_stage(mission, registry, stage, option, solver_seed(seed, name, repeat), context)
+    if solver.role is not role:
+        raise MissionError(
+            f"solver '{name}' is a {solver.role.value} solver, not {_ROLE_NAMES[role]}", field=option
+        )
+    return solver
 
 
 def run_repeat(
     mission: Mission, solvers: list[str], points: np.ndarray, seed: int, repeat: int, context: SolverContext,
-    registry: Registry | None = None,
+    registry: Registry | None = None, refinements: list[str] | None = None,
 ) -> list[SolverRun]:  # fmt: skip
-    """Every solver of one repeat on every point."""
+    """Every first layer, alone and followed by each refinement, of one repeat on every point."""
     registry = registry or load_registry()
-    home = mission.arm.home_rad[None]
+    refinements = refinements or [NO_REFINEMENT]
+    arm, energy = mission.arm, EnergyModel(mission.energy)
+    home = arm.home_rad[None]
+    tolerance = np.array([PAPER_TOLERANCE_MM])
     out = []
     for name in solvers:
-        solver = build_ik(mission, registry, name, seed, context, repeat)
-        fit = getattr(solver, "fit", None)
+        first: IKSolver = build_solver(mission, registry, name, Role.IK, seed, context, repeat)  # type: ignore[assignment]
+        fit = getattr(first, "fit", None)
         if fit is not None:
             fit()
-        errors, axes, times = [], [], []
+        second = {
+            r: build_solver(mission, registry, r, Role.REFINE, seed, context, repeat)
+            for r in refinements
+            if r != NO_REFINEMENT
+        }
+        q = {r: [] for r in refinements}
+        times = {r: [] for r in refinements}
         for point in points:
             start = time.perf_counter()
-            answer = solver.solve(point[None], home)
-            times.append((time.perf_counter() - start) * 1e3)
-            delta = mission.arm.fk(answer.q[0]) - point
-            errors.append(float(np.linalg.norm(delta)))
-            axes.append(np.abs(delta))
-        out.append(
-            SolverRun(
-                solver=name,
-                repeat=repeat,
-                seed=solver.seed,
-                errors_mm=np.array(errors),
-                axis_errors_mm=np.array(axes),
-                times_ms=np.array(times),
-                history_mm=list(getattr(solver, "history_", [])),
-                train_time_s=getattr(solver, "fit_time_", None),
+            answer = first.solve(point[None], home)
+            single = (time.perf_counter() - start) * 1e3
+            for r in refinements:
+                refined, spent = answer, single
+                if r != NO_REFINEMENT:
+                    start = time.perf_counter()
+                    refiner: Refiner = second[r]  # type: ignore[assignment]
+                    refined = refiner.refine(point[None], home, answer, energy, 0.0, tolerance)
+                    spent += (time.perf_counter() - start) * 1e3
+                q[r].append(refined.q[0])
+                times[r].append(spent)
+        for r in refinements:
+            joints = np.array(q[r])
+            delta = arm.fk(joints) - points
+            tool = arm.fk(np.linspace(0, 1, 64)[:, None, None] * (joints - home) + home)
+            out.append(
+                SolverRun(
+                    solver=name,
+                    repeat=repeat,
+                    seed=first.seed,
+                    errors_mm=np.linalg.norm(delta, axis=-1),
+                    axis_errors_mm=np.abs(delta),
+                    times_ms=np.array(times[r]),
+                    energy_j=energy.straight_move(arm, np.broadcast_to(home, joints.shape), joints, 0.0),
+                    path_mm=np.linalg.norm(np.diff(tool, axis=0), axis=-1).sum(axis=0),
+                    refine=r,
+                    history_mm=list(getattr(first, "history_", [])),
+                    train_time_s=getattr(first, "fit_time_", None),
+                )
             )
-        )
     return out
 
 
 def _repeat_in_worker(mission: Mission, solvers: list[str], points: np.ndarray, seed: int, repeat: int,
-                      cache_dir, device: str) -> list[SolverRun]:  # fmt: skip
-    return run_repeat(mission, solvers, points, seed, repeat, SolverContext(cache_dir=cache_dir, device=device))
+                      cache_dir, device: str, refinements: list[str]) -> list[SolverRun]:  # fmt: skip
+    context = SolverContext(cache_dir=cache_dir, device=device)
+    return run_repeat(mission, solvers, points, seed, repeat, context, refinements=refinements)
 
 
 def compare(
@@ -134,27 +185,34 @@ def compare(
     context: SolverContext,
     workers: int = 1,
     on_repeat: Callable[[int], None] | None = None,
+    refinements: list[str] | None = None,
 ) -> Comparison:
     """Run every repeat, in this process or in ``workers`` processes; the result does not depend on which."""
+    refinements = list(dict.fromkeys([NO_REFINEMENT, *(refinements or [])]))
     registry = load_registry()
     for name in solvers:  # fail on a bad name before any work starts
-        build_ik(mission, registry, name, seed, SolverContext())
+        build_solver(mission, registry, name, Role.IK, seed, SolverContext())
+    for name in refinements:
+        if name != NO_REFINEMENT:
+            build_solver(mission, registry, name, Role.REFINE, seed, SolverContext())
     where = comparison_points(mission, points, seed)
     runs: list[SolverRun] = []
     if workers <= 1:
         for repeat in range(repeats):
-            runs += run_repeat(mission, solvers, where, seed, repeat, context, registry)
+            runs += run_repeat(mission, solvers, where, seed, repeat, context, registry, refinements)
             if on_repeat:
                 on_repeat(repeat)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {
-                pool.submit(_repeat_in_worker, mission, solvers, where, seed, r, context.cache_dir, context.device): r
+                pool.submit(
+                    _repeat_in_worker, mission, solvers, where, seed, r, context.cache_dir, context.device, refinements
+                ): r
                 for r in range(repeats)
             }
             for future in as_completed(futures):
                 runs += future.result()
                 if on_repeat:
                     on_repeat(futures[future])
-    runs.sort(key=lambda r: (solvers.index(r.solver), r.repeat))
-    return Comparison(mission.name, solvers, where, repeats, seed, runs)
+    runs.sort(key=lambda r: (solvers.index(r.solver), refinements.index(r.refine), r.repeat))
+    return Comparison(mission.name, solvers, where, repeats, seed, runs, refinements)

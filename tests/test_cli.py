@@ -47,7 +47,9 @@ def test_unknown_solver_on_the_command_line():
     assert result.exit_code == EXIT_BAD_INPUT, result.output
     assert isinstance(result.exception, SystemExit)
     assert result.stdout == ""
-    assert result.stderr.splitlines() == ["error: --solver: unknown solver 'nope' (known: analytic, lm, spline)"]
+    (line,) = result.stderr.splitlines()
+    assert line.startswith("error: --solver: unknown solver 'nope' (known: ")
+    assert {"lm", "spline", "analytic", "stpso-bp"} <= set(line.split("(known: ")[1].rstrip(")").split(", "))
 
 
 def test_command_line_solvers_in_the_wrong_order():

@@ -37,7 +37,8 @@ def test_installed_plugins_load_from_entry_points():
     assert {"ae", "tev", "uhf"} <= set(registry.methods)
     assert {"lm", "spline"} <= set(registry.solvers)
     assert registry.plugins["ae"].distribution == "pdmission-ae"
-    assert registry.plugins["solvers"].provides == ["solver lm (ik)", "solver analytic (ik)", "solver spline (trajectory)"]
+    provides = registry.plugins["solvers"].provides
+    assert {"solver lm (ik)", "solver analytic (ik)", "solver stpso-bp (ik)", "solver spline (trajectory)"} <= set(provides)
     assert registry.methods["uhf"].sensor_mass == 0.46
 
 

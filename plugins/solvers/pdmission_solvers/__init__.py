@@ -5,6 +5,7 @@ from __future__ import annotations
 from pdmission import hookimpl
 
 from .analytic import Analytic
+from .learned_ik import BP, PSOBP, STPSOBP
 from .lm import LevenbergMarquardt
 from .spline import CubicSplinePlanner
 
@@ -13,4 +14,7 @@ from .spline import CubicSplinePlanner
 def register_solvers(register):
     register(LevenbergMarquardt)
     register(Analytic)
+    register(BP)
+    register(PSOBP)
+    register(STPSOBP)
     register(CubicSplinePlanner)

@@ -14,7 +14,8 @@ from pdmission.arm import Arm, latin_hypercube
 class Dataset:
     """Positions ``x_*`` (rows of (x, y, z), mm, base frame) and their joint vectors ``q_*`` (radians).
 
-    The arrays are read-only: a dataset is a value, shared safely between estimators.
+    Frozen: the attributes cannot be reassigned (the arrays themselves stay ordinary, writable numpy
+    arrays, since torch warns about read-only ones).
     """
 
     x_train: np.ndarray
@@ -23,10 +24,6 @@ class Dataset:
     q_val: np.ndarray
     x_test: np.ndarray
     q_test: np.ndarray
-
-    def __post_init__(self) -> None:
-        for name in ("x_train", "q_train", "x_val", "q_val", "x_test", "q_test"):
-            getattr(self, name).setflags(write=False)
 
 
 def check_split(split: tuple[float, float, float]) -> tuple[float, float, float]:

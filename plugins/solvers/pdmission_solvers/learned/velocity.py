@@ -15,18 +15,19 @@ personal-best motion.** When it is (re)trained:
    divided by its RMS so the LSTM sees unit-scale numbers.
 3. One LSTM, shared by all particles (the N sequences of Eq. 7), reads a particle's last ``window``
    feature vectors z_{t−window} … z_{t−1} and its output layer gives ẑ_t (5 numbers); training
-   minimises the mean squared error against z_t (Eq. 8) with full-batch Adam (the paper's trainlm
-   optimiser and batch size of 10 do not fit a recurrent network in torch; the learning rate is
-   the paper's 0.01).
+   minimises the mean squared error against z_t (Eq. 8) with full-batch Adam at the paper's learning
+   rate of 0.01 (torch has no Levenberg–Marquardt (trainlm) optimiser, and minibatches of 10 would
+   make each fit about a hundred times slower).
 4. In use, v_LSTM = (ẑ_t · RMS) Uᵀ, a D-vector in the parameter space, for every particle at once.
 
-So the 5 input and 5 output neurons are literal, the D parameters are all covered (through their 5
-dominant joint directions of motion), and one small model serves the whole swarm. Inputs are the
+So the 5 input and 5 output neurons are literal, v_LSTM can reach every one of the D parameters
+(the 5 dominant directions of motion mix all of them), and one small model serves the whole swarm. Inputs are the
 trajectory differenced (velocities, not positions): positions differ between particles by far more
 than they move, and the velocity form makes the map the same wherever a particle is.
 
-The LSTM is written functionally (explicit weight tensors, initialised from a ``torch.Generator``) so
-that it never touches torch's global random state and its state is plain tensors.
+The LSTM is torch's own (``torch.nn.LSTM``), built on the meta device as a shape only and run with
+explicit weight tensors (``torch.func.functional_call``) drawn from a ``torch.Generator``, so that it
+never touches torch's global random state and its weights are plain tensors.
 """
 
 from __future__ import annotations
@@ -67,30 +68,23 @@ class LSTMVelocityModel:
     # -- the network ---------------------------------------------------------------------------------
 
     def _init_weights(self, n_in: int) -> None:
+        """PyTorch's LSTM initialisation, U(−1/√H, 1/√H) for every weight and bias, from our generator."""
         h, bound = self.hidden, 1.0 / math.sqrt(self.hidden)
+        self._lstm = torch.nn.LSTM(n_in, h, batch_first=True, device="meta")  # a shape only: no RNG, no memory
+        shapes = {name: p.shape for name, p in self._lstm.named_parameters()}
+        shapes.update({"out.weight": torch.Size((n_in, h)), "out.bias": torch.Size((n_in,))})
 
-        def uniform(*shape: int) -> torch.Tensor:
-            values = (torch.rand(*shape, generator=self.generator, dtype=self.dtype) * 2 - 1) * bound
+        def uniform(shape: torch.Size) -> torch.Tensor:
+            values = (torch.rand(shape, generator=self.generator, dtype=self.dtype) * 2 - 1) * bound
             return values.to(self.device).requires_grad_(True)
 
-        self.weights = {
-            "w_ih": uniform(4 * h, n_in), "w_hh": uniform(4 * h, h), "b": uniform(4 * h),
-            "w_out": uniform(n_in, h), "b_out": uniform(n_in),
-        }
+        self.weights = {name: uniform(shape) for name, shape in shapes.items()}
 
     def _forward(self, sequences: torch.Tensor) -> torch.Tensor:
-        """(B, window, k) feature sequences → (B, k) predicted next features (the last step's output)."""
-        w = self.weights
-        batch = sequences.shape[0]
-        h = sequences.new_zeros(batch, self.hidden)
-        c = sequences.new_zeros(batch, self.hidden)
-        inputs = sequences @ w["w_ih"].T + w["b"]  # (B, window, 4H): every step's input part at once
-        for step in range(sequences.shape[1]):
-            gates = inputs[:, step] + h @ w["w_hh"].T
-            i, f, g, o = gates.chunk(4, dim=1)
-            c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
-            h = torch.sigmoid(o) * torch.tanh(c)
-        return h @ w["w_out"].T + w["b_out"]
+        """(B, window, k) feature sequences → (B, k) predicted next features (from the last step's state)."""
+        lstm_weights = {name: w for name, w in self.weights.items() if not name.startswith("out.")}
+        outputs, _ = torch.func.functional_call(self._lstm, lstm_weights, (sequences,))
+        return outputs[:, -1] @ self.weights["out.weight"].T + self.weights["out.bias"]
 
     # -- data ----------------------------------------------------------------------------------------
 

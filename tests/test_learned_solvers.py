@@ -1,0 +1,112 @@
+"""The learned solver plugins: training on first use, the model cache, pipelines, and bad settings."""
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from pdmission.cli import app
+from pdmission.mission import Stage, load_mission
+from pdmission.plugins import load_registry
+from pdmission.runner import run_mission
+from pdmission.solvers import SolverContext
+from pdmission_solvers.learned_ik import BP, STPSOBP
+
+TINY = {"pool": 300, "draw": 200, "n_particles": 6, "n_iterations": 4, "finetune_epochs": 5, "lstm_epochs": 2}
+TINY_BP = {"pool": 300, "draw": 200, "max_epochs": 20}
+MISSION = load_mission("missions/kyn28a.yaml")
+
+
+def tiny(cls, cache_dir, seed=3, warnings=None, **extra):
+    settings = cls.Settings(**(TINY_BP if cls is BP else TINY), **extra)
+    context = SolverContext(cache_dir=cache_dir, warn=(warnings.append if warnings is not None else print))
+    return cls(MISSION.arm, settings, seed, context)
+
+
+def test_trains_on_first_use_and_answers_inside_the_limits(tmp_path):
+    solver = tiny(BP, tmp_path)
+    targets = MISSION.arm.fk(MISSION.arm.home_rad)[None] + np.array([[0.0, 0, 0], [50, 50, -200]])
+    answer = solver.solve(targets)
+    assert MISSION.arm.within_limits(answer.q).all()
+    np.testing.assert_allclose(answer.residual, np.linalg.norm(MISSION.arm.fk(answer.q) - targets, axis=-1))
+    assert answer.success.tolist() == (answer.residual <= 15.0).tolist()
+    assert len(solver.history_) > 1 and solver.fit_time_ > 0
+
+
+def test_the_cache_is_reused_only_for_the_same_model(tmp_path):
+    first = tiny(STPSOBP, tmp_path).fit()
+    again = tiny(STPSOBP, tmp_path).fit()
+    assert not first.from_cache_ and again.from_cache_
+    x = MISSION.arm.fk(MISSION.arm.home_rad)[None]
+    np.testing.assert_array_equal(first.solve(x).q, again.solve(x).q)
+    assert not tiny(STPSOBP, tmp_path, seed=4).fit().from_cache_
+    assert not tiny(STPSOBP, tmp_path, gamma=0.8).fit().from_cache_
+    other = STPSOBP(MISSION.arm.model_copy(update={"home": [0, -90, 0, 170, -90, 0]}), STPSOBP.Settings(**TINY), 3,
+                    SolverContext(cache_dir=tmp_path))  # fmt: skip
+    assert not other.fit().from_cache_
+    assert len(list(tmp_path.iterdir())) == 4
+
+
+def test_a_corrupt_cache_entry_is_retrained_with_a_warning(tmp_path):
+    tiny(BP, tmp_path).fit()
+    (entry,) = tmp_path.iterdir()
+    entry.write_bytes(b"not a model")
+    said: list[str] = []
+    solver = tiny(BP, tmp_path, warnings=said).fit()
+    assert not solver.from_cache_ and len(said) == 1 and "unreadable" in said[0] and "retraining" in said[0]
+    assert tiny(BP, tmp_path).fit().from_cache_  # the retrained model replaced the corrupt entry
+
+
+def test_same_seed_same_model_without_a_cache():
+    a, b = tiny(BP, None).fit(), tiny(BP, None).fit()
+    np.testing.assert_array_equal(a.model_.params_.numpy(), b.model_.params_.numpy())
+
+
+def test_learned_first_layer_then_lm_reaches_every_target_exactly(tmp_path):
+    plan = MISSION.model_copy(update={"methods": ["uhf"], "pipeline": [Stage(solver="stpso-bp", settings=TINY), Stage(solver="spline")]})
+    context = SolverContext(cache_dir=tmp_path)
+    single = run_mission(plan, load_registry(), None, context)
+    dual = run_mission(plan, load_registry(), ["stpso-bp", "lm"], context)
+    assert single.pipeline == ["stpso-bp", "spline"] and dual.pipeline == ["stpso-bp", "lm", "spline"]
+    assert max(t.error_mm for t in single.targets) > 1.0  # the learned layer alone is coarse
+    assert max(t.error_mm for t in dual.targets) < 1e-3
+
+
+@pytest.mark.parametrize(
+    "settings, words",
+    [
+        ({"n_particles": 0}, "n_particles: pso-bp: Input should be greater than or equal to 2"),
+        ({"learning_rate": -0.1}, "learning_rate: pso-bp: Input should be greater than 0"),
+        ({"split": [0.5, 0.3, 0.3]}, "must be three positive fractions that sum to 1"),
+        ({"particles": 10}, "particles: pso-bp: unknown setting"),
+    ],
+)
+def test_impossible_settings_exit_2_with_one_line(tmp_path, settings, words):
+    data = MISSION.model_dump(mode="json")
+    data["pipeline"] = [{"solver": "pso-bp", "settings": settings}, {"solver": "spline"}]
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = CliRunner().invoke(app, ["run", str(path), "--cache-dir", str(tmp_path / "cache")])
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {path}: pipeline[0].settings"), result.stderr
+    assert words in lines[0], lines[0]
+
+
+def test_cuda_without_a_gpu_is_bad_input():
+    result = CliRunner().invoke(app, ["run", "missions/kyn28a.yaml", "--solver", "bp", "--device", "cuda"])
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == ["error: --device: CUDA was asked for but no CUDA device is available"]
+
+
+def test_train_command_trains_then_loads(tmp_path):
+    data = MISSION.model_dump(mode="json")
+    data["pipeline"] = [{"solver": "bp", "settings": TINY_BP}, {"solver": "spline"}]
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(data))
+    args = ["train", "bp", str(path), "--cache-dir", str(tmp_path / "cache")]
+    first, second = CliRunner().invoke(app, args), CliRunner().invoke(app, args)
+    assert first.exit_code == 0 and "bp: trained in" in first.stdout and "test split: mean error" in first.stdout
+    assert second.exit_code == 0 and "loaded from the cache" in second.stdout
+    forced = CliRunner().invoke(app, [*args, "--force"])
+    assert "bp: trained in" in forced.stdout
