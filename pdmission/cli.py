@@ -150,6 +150,9 @@ def train(
 def compare(
     mission: MissionArg,
     solvers: Annotated[str, typer.Option("--solvers", help="comma-separated IK solvers")] = "bp,pso-bp,stpso-bp",
+    refine: Annotated[
+        str, typer.Option("--refine", help="comma-separated refinements after each first layer; 'none' is the single layer")
+    ] = "none",
     points: Annotated[int, typer.Option("--points", min=1, help="random reachable points")] = 50,
     repeats: Annotated[int, typer.Option("--repeats", min=1, help="repeats, each with its own seeds")] = 10,
     seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
@@ -158,7 +161,7 @@ def compare(
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:
-    """Compare IK solvers on the same random reachable points (Section 4.6: Tables 5 and 6, Figures 8 and 9)."""
+    """Compare solvers on the same random reachable points: Tables 5, 6, 8, 9 and 13, Figures 8 to 12."""
     from pathlib import Path
 
     from rich.console import Console
@@ -166,11 +169,12 @@ def compare(
     from .atomic import write_atomic
     from .compare import compare as run_comparison
     from .compare_report import to_dict, to_rich
-    from .figures import figure8, figure9
+    from .figures import figure8, figure9, figure10, figure11, figure12
     from .mission import load_mission
     from .progress import TrainingProgress
 
     names = [name.strip() for name in solvers.split(",") if name.strip()]
+    refinements = [name.strip() for name in refine.split(",") if name.strip()] or ["none"]
     try:
         if not names:
             raise MissionError("name at least one solver", field="--solvers")
@@ -187,13 +191,15 @@ def compare(
                 progress.update("repeats done", len(finished), repeats, None)
 
             comparison = run_comparison(
-                plan, names, points, repeats, plan.seed if seed is None else seed, context, workers, on_repeat
-            )
+                plan, names, points, repeats, plan.seed if seed is None else seed, context, workers, on_repeat,
+                refinements,
+            )  # fmt: skip
     except MissionError as error:
-        _fail(error if error.field in ("--solvers", "--device") else error.with_file(mission))
+        _fail(error if error.field in ("--solvers", "--refine", "--device") else error.with_file(mission))
     folder = Path(output)
     write_atomic(folder / "comparison.json", json.dumps(to_dict(comparison), indent=2) + "\n")
-    written = [folder / "comparison.json", figure8(comparison, folder / "figure8.png"), figure9(comparison, folder / "figure9.png")]
+    figures = [figure8, figure9] + ([figure10, figure11, figure12] if len(comparison.refinements) > 1 else [])
+    written = [folder / "comparison.json"] + [f(comparison, folder / f"{f.__name__}.png") for f in figures]
     Console(width=170).print(to_rich(comparison))
     typer.echo("wrote " + ", ".join(str(p) for p in written))
 

@@ -24,7 +24,7 @@ from .errors import MissionError
 from .mission import Mission, Stage
 from .plugins import Registry, load_registry
 from .results import PAPER_TOLERANCE_MM
-from .runner import solver_from_stage
+from .runner import run_mission, solver_from_stage
 from .solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
 
 NO_REFINEMENT = "none"
@@ -65,6 +65,8 @@ class Comparison:
     seed: int
     runs: list[SolverRun]
     refinements: list[str] = field(default_factory=lambda: [NO_REFINEMENT])
+    detection_errors_mm: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    """(first layer, refinement) → the error at each of the mission's targets (Table 13's detection points)."""
 
     def of(self, solver: str, refine: str = NO_REFINEMENT) -> list[SolverRun]:
         runs = (r for r in self.runs if r.solver == solver and r.refine == refine)
@@ -215,4 +217,18 @@ def compare(
                 if on_repeat:
                     on_repeat(futures[future])
     runs.sort(key=lambda r: (solvers.index(r.solver), refinements.index(r.refine), r.repeat))
-    return Comparison(mission.name, solvers, where, repeats, seed, runs, refinements)
+    detection = detection_errors(mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context)
+    return Comparison(mission.name, solvers, where, repeats, seed, runs, refinements, detection)
+
+
+def detection_errors(
+    mission: Mission, registry: Registry, solvers: list[str], refinements: list[str], context: SolverContext
+) -> dict[tuple[str, str], np.ndarray]:
+    """Each pipeline's errors at the mission's own targets, with the seeds of the comparison's first repeat."""
+    out = {}
+    for name in solvers:
+        for refine in refinements:
+            layers = [name] if refine == NO_REFINEMENT else [name, refine]
+            result = run_mission(mission, registry, layers, context)
+            out[(name, refine)] = np.array([t.error_mm for t in result.targets])
+    return out

@@ -6,9 +6,18 @@ from typing import Any
 
 import numpy as np
 
-from .compare import Comparison
-from .paper import TABLE5_ERROR_MM, TABLE6_ONLINE_MS
+from .compare import NO_REFINEMENT, Comparison
+from .paper import (
+    SECTION63_ENERGY_J,
+    SECTION63_ERROR_MM,
+    TABLE5_ERROR_MM,
+    TABLE6_ONLINE_MS,
+    TABLE8_PATH_MM,
+    TABLE9_DUAL_MS,
+    TABLE13,
+)
 from .results import PAPER_TOLERANCE_MM
+from .statistics import compare_samples
 
 
 def _paper(value: float | None) -> str:
@@ -63,8 +72,82 @@ TABLE6_HEADER = [
 ]  # fmt: skip
 
 
+def dual_rows(comparison: Comparison) -> list[list[str]]:
+    """Section 6.3 and Tables 8–9: each first layer alone and with each refinement, on the same points."""
+    rows = []
+    for name in comparison.solvers:
+        single = comparison.energy(name).mean()
+        for refine in comparison.refinements:
+            errors, energy = comparison.errors(name, refine), comparison.energy(name, refine)
+            times = comparison.times(name, refine)
+            dual = refine != NO_REFINEMENT
+            paper_energy = SECTION63_ENERGY_J.get(name, {}) if refine in (NO_REFINEMENT, "cm-sa") else {}
+            paper_error = SECTION63_ERROR_MM.get(name, {}) if refine in (NO_REFINEMENT, "cm-sa") else {}
+            paper_time = TABLE9_DUAL_MS.get(name, {}) if refine == "cm-sa" else {}
+            key = "dual" if dual else "single"
+            rows.append(
+                [
+                    name,
+                    refine,
+                    f"{errors.mean():.4g}",
+                    f"{100 * (errors > PAPER_TOLERANCE_MM).mean():.0f} %",
+                    f"{energy.mean():.1f}",
+                    f"{100 * (energy.mean() / single - 1):+.1f} %" if dual else "",
+                    f"{comparison.paths(name, refine).mean():.0f}",
+                    f"{times.mean():.3g} ± {times.std():.2g} ({times.min():.2g}–{times.max():.3g})",
+                    _paper(paper_error.get(key)),
+                    _paper(paper_energy.get(key)),
+                    _paper(paper_energy.get("change_pct")) if dual else "",
+                    _paper(TABLE8_PATH_MM.get(name)) if refine == "cm-sa" else "",
+                    _paper(paper_time.get("mean")) if paper_time else "",
+                ]
+            )
+    return rows
+
+
+DUAL_HEADER = [
+    "first layer", "refinement", "ΔL / mm", f"> {PAPER_TOLERANCE_MM:g} mm", "energy / J", "change",
+    "path / mm", "time / ms (mean ± sd, min–max)", "paper ΔL", "paper J", "paper change %", "paper path",
+    "paper ms",
+]  # fmt: skip
+
+
+def table13_rows(comparison: Comparison) -> list[list[str]]:
+    """Table 13 per pipeline: random points (every repeat) against the mission's detection points."""
+    rows = []
+    for (name, refine), detection in comparison.detection_errors_mm.items():
+        test = compare_samples(comparison.errors(name, refine).ravel(), detection)
+        paper = TABLE13 if (name, refine) == ("stpso-bp", NO_REFINEMENT) else {}
+        rows.append(
+            [
+                name if refine == NO_REFINEMENT else f"{name} + {refine}",
+                f"{test.n_random} / {test.n_detection}",
+                _p(test.shapiro_random_p),
+                _p(test.shapiro_detection_p),
+                f"{test.mann_whitney_u:.4g}",
+                _p(test.mann_whitney_p),
+                f"{test.median_difference_mm:.4g}",
+                f"{test.cohens_d:.3g}",
+                _paper(paper.get("p")),
+                _paper(paper.get("median_difference_mm")),
+                _paper(paper.get("cohens_d")),
+            ]
+        )
+    return rows
+
+
+TABLE13_HEADER = [
+    "pipeline", "n random / detection", "Shapiro p (random)", "Shapiro p (detection)", "Mann–Whitney U", "p",
+    "median difference / mm", "Cohen's d", "paper p", "paper median diff", "paper d",
+]  # fmt: skip
+
+
+def _p(value: float | None) -> str:
+    return "—" if value is None else f"{value:.3g}"
+
+
 def to_rich(comparison: Comparison):
-    """Table 5 and Table 6 as rich tables, one above the other."""
+    """Tables 5 and 6, the dual-layer table when there are refinements, and Table 13, one above the other."""
     from rich.console import Group
     from rich.table import Table
 
@@ -72,11 +155,18 @@ def to_rich(comparison: Comparison):
         f"{comparison.mission}: {len(comparison.points_mm)} random reachable points (LHS, seed {comparison.seed}), "
         f"{comparison.repeats} repeats"
     )
+    sections = [
+        ("Table 5: mean positioning error (first layer alone)", TABLE5_HEADER, table5_rows(comparison)),
+        ("Table 6: online time per target (first layer alone)", TABLE6_HEADER, table6_rows(comparison)),
+    ]
+    if len(comparison.refinements) > 1:
+        title = "Section 6.3, Tables 8 and 9: single against dual layer (moves from home, no sensor)"
+        sections.append((title, DUAL_HEADER, dual_rows(comparison)))
+    if comparison.detection_errors_mm:
+        title = "Table 13: errors at random points against the mission's detection points"
+        sections.append((title, TABLE13_HEADER, table13_rows(comparison)))
     tables = []
-    for title, header, rows in (
-        ("Table 5: mean positioning error", TABLE5_HEADER, table5_rows(comparison)),
-        ("Table 6: online time per target", TABLE6_HEADER, table6_rows(comparison)),
-    ):
+    for title, header, rows in sections:
         table = Table(title=title, caption=caption if not tables else None)
         for i, column in enumerate(header):
             table.add_column(column, justify="left" if i == 0 else "right")
@@ -111,14 +201,23 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
             }
             for name in comparison.solvers
         ],
+        "dual_layer": [dict(zip(DUAL_HEADER, row)) for row in dual_rows(comparison)],
+        "table13": [dict(zip(TABLE13_HEADER, row)) for row in table13_rows(comparison)],
+        "detection_errors_mm": [
+            {"solver": name, "refine": refine, "errors_mm": errors.tolist()}
+            for (name, refine), errors in comparison.detection_errors_mm.items()
+        ],
         "runs": [
             {
                 "solver": run.solver,
+                "refine": run.refine,
                 "repeat": run.repeat,
                 "seed": run.seed,
                 "errors_mm": run.errors_mm.tolist(),
                 "axis_errors_mm": run.axis_errors_mm.tolist(),
                 "times_ms": run.times_ms.tolist(),
+                "energy_j": run.energy_j.tolist(),
+                "path_mm": run.path_mm.tolist(),
                 "history_mm": run.history_mm,
                 "train_time_s": run.train_time_s,
             }

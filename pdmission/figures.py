@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import write_atomic
-from .compare import Comparison
+from .compare import NO_REFINEMENT, Comparison
 
 
 FLOOR_MM = 1e-9
@@ -70,6 +70,62 @@ def figure9(comparison: Comparison, path: Path) -> Path:
     if ax.lines:
         ax.legend()
     ax.grid(alpha=0.3, which="both")
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def _per_first_layer(comparison: Comparison, path: Path, title: str, ylabel: str, values) -> Path:
+    """One panel per first layer: each refinement's per-point value (mean over repeats)."""
+    plt = _pyplot()
+    count = len(comparison.solvers)
+    fig, axes = plt.subplots(count, 1, figsize=(9, 3.2 * count), squeeze=False, sharex=True)
+    index = np.arange(1, len(comparison.points_mm) + 1)
+    for ax, name in zip(axes[:, 0], comparison.solvers):
+        for refine in comparison.refinements:
+            series = values(name, refine).mean(axis=0)
+            label = "single layer" if refine == NO_REFINEMENT else f"+ {refine}"
+            ax.plot(index, series, marker="o", markersize=3, label=f"{label} (mean {series.mean():.3g})")
+        ax.set_title(f"{name}")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1, 0].set_xlabel("test point")
+    fig.suptitle(title)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def figure10(comparison: Comparison, path: Path) -> Path:
+    """Error per point, single against dual layer, per first layer (log scale; floor 1e-9 mm)."""
+    out = _per_first_layer(
+        comparison, path, "Figure 10: positioning error per point", "ΔL / mm",
+        lambda s, r: np.maximum(comparison.errors(s, r), FLOOR_MM),
+    )  # fmt: skip
+    return out
+
+
+def figure11(comparison: Comparison, path: Path) -> Path:
+    """Energy per point, single against dual layer, per first layer."""
+    return _per_first_layer(comparison, path, "Figure 11: energy per move", "energy / J", comparison.energy)
+
+
+def figure12(comparison: Comparison, path: Path) -> Path:
+    """Error against energy, every point of every repeat, one colour per pipeline."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for name in comparison.solvers:
+        for refine in comparison.refinements:
+            label = name if refine == NO_REFINEMENT else f"{name} + {refine}"
+            errors = np.maximum(comparison.errors(name, refine).ravel(), FLOOR_MM)
+            ax.scatter(errors, comparison.energy(name, refine).ravel(), s=8, alpha=0.5, label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("positioning error ΔL / mm")
+    ax.set_ylabel("energy of the move / J")
+    ax.set_title("Figure 12: error against energy")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
     out = _save(fig, path)
     plt.close(fig)
     return out
