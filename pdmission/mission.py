@@ -156,6 +156,12 @@ class Mission(_Strict):
     station_clearance: float = Field(
         100.0, gt=0, description="mm between the home-pose tool point and the surface, for derived stations"
     )
+    retract: float = Field(
+        0.0, ge=0, description="mm the sensor backs off along the surface normal before and after each target; 0: none"
+    )
+    collisions: Literal["report", "fail"] = Field(
+        "report", description="whether a move that enters the cabinet is listed only, or fails the mission too"
+    )
     seed: int = Field(0, ge=0, description="seed of every random choice")
 
 

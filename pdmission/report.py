@@ -83,9 +83,8 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
     rows.append(["Total energy per surface /J", *cells(lambda r: f"{r.energy.total:.2f}")])
     rows.append(["Total energy /J", *cells(lambda r: first_of_method(r, f"{result.method_energy(r.method).total:.2f}"))])
     rows.append(["Return move energy /J", *cells(lambda r: f"{r.return_energy.total:.2f}")])
-    rows.append(
-        ["Within tolerance", *cells(lambda r: f"{len(r.targets) - r.failures}/{len(r.targets)}")]
-    )
+    rows.append(["Within tolerance", *cells(lambda r: f"{sum(t.within_tolerance for t in r.targets)}/{len(r.targets)}")])
+    rows.append(["Clear of the cabinet", *cells(lambda r: f"{sum(not t.collision for t in r.targets)}/{len(r.targets)}")])
     rows.append(
         [
             f"Within the paper's {PAPER_TOLERANCE_MM:g} mm",
@@ -98,9 +97,8 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
 
 def _trajectory_cell(run: SurfaceRun) -> str:
     check = run.trajectory
-    if check.ok:
-        return "ok"
-    return ", ".join(p for p, bad in (("limits", not check.within_limits), ("not C2", not check.c2)) if bad)
+    problems = (("limits", not check.within_limits), ("not C2", not check.c2), ("return hits", bool(run.return_collision)))  # noqa: E501
+    return ", ".join(p for p, bad in problems if bad) or "ok"
 
 
 def _mean(values) -> float:
@@ -120,12 +118,13 @@ def summary_lines(result: MissionResult) -> list[str]:
     unit, scale = error_unit(result)
     targets = result.targets
     passed = sum(t.within_tolerance for t in targets)
+    clear = sum(not t.collision for t in targets)
     worst = max(targets, key=lambda t: t.error_mm)
     energy = sum(run.energy.total for run in result.runs)
     returning = sum(run.return_energy.total for run in result.runs)
     by_method = ", ".join(f"{m.upper()} {len(r)}" for m in result.methods if (r := [t for t in targets if t.method == m]))
     lines = [
-        f"{len(targets)} targets ({by_method}): {passed} within tolerance; worst error {scale * worst.error_mm:.4g} {unit} "
+        f"{len(targets)} targets ({by_method}): {passed} within tolerance, {clear} clear of the cabinet; worst error {scale * worst.error_mm:.4g} {unit} "
         f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
     ]
     facing = [t for t in targets if t.axis_tolerance_deg is not None]
@@ -149,7 +148,10 @@ def summary_lines(result: MissionResult) -> list[str]:
             lines.append(
                 f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point + 1}: {', '.join(misses)} ({t.solver_reason})"
             )
+    label = "FAIL" if result.collisions == "fail" else "HITS"
     for run in result.runs:
+        for hit in run.collisions:
+            lines.append(f"{label} {run.method.upper()} {run.surface} {hit} (the pose or the move into it)")
         for violation in run.trajectory.limit_violations:
             lines.append(f"FAIL {run.method.upper()} {run.surface} trajectory: {violation}")
         if not run.trajectory.c2:
@@ -224,6 +226,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "seed": result.seed,
         "branch_rule": result.branch_rule,
         "ok": result.ok,
+        "collisions": result.collisions,
         "targets": [
             {
                 "method": t.method,
@@ -249,6 +252,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "within_paper_tolerance": t.within_paper_tolerance,
                 "branch": t.branch,
                 "solver_reason": t.solver_reason,
+                "collision": t.collision,
             }
             for t in result.targets
         ],
@@ -265,6 +269,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "energy_parts_j": run.energy.as_dict(),
                 "return_energy_j": run.return_energy.total,
                 "return_path_mm": run.return_path_mm,
+                "return_collision": run.return_collision,
                 "trajectory": {
                     "duration_s": run.trajectory.duration_s,
                     "path_mm": run.trajectory.path_mm,

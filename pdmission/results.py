@@ -35,6 +35,8 @@ class TargetResult:
     """The method's axis tolerance for a normal approach; None for a free one."""
     approach: str = "free"
     branch: str = ""
+    collision: str = ""
+    """'' when the pose and the move into it keep every link out of the cabinet, else what enters it."""
     """The IK configuration the pipeline chose, e.g. 'shoulder-front/elbow-up/wrist-noflip'; '' if unnamed."""
 
     @property
@@ -88,6 +90,8 @@ class SurfaceRun:
     return_energy: EnergyParts
     return_path_mm: float
     trajectory: TrajectoryCheck
+    return_collision: str = ""
+    """'' when the move back home stays out of the cabinet."""
 
     @property
     def avg_error_mm(self) -> float:
@@ -106,6 +110,12 @@ class SurfaceRun:
     def failures(self) -> int:
         return sum(not t.within_tolerance for t in self.targets)
 
+    @property
+    def collisions(self) -> list[str]:
+        """Every move of this run that enters the cabinet, the return included: what enters it and where."""
+        named = [f"{t.feature} #{t.point + 1}: {t.collision}" for t in self.targets if t.collision]
+        return named + ([f"return move: {self.return_collision}"] if self.return_collision else [])
+
 
 @dataclass(frozen=True)
 class MissionResult:
@@ -119,6 +129,8 @@ class MissionResult:
     seed: int
     runs: list[SurfaceRun] = field(default_factory=list)
     branch_rule: str = "motion"
+    collisions: str = "report"
+    """'report': moves that enter the cabinet are listed; 'fail': they also fail the mission."""
     """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.branches`)."""
 
     @property
@@ -150,5 +162,7 @@ class MissionResult:
 
     @property
     def ok(self) -> bool:
-        """Every target within its tolerance and every trajectory within limits and C2."""
-        return all(t.within_tolerance for t in self.targets) and all(run.trajectory.ok for run in self.runs)
+        """Every target within tolerance, every trajectory within limits and C2, and, where the mission
+        makes collisions failures, every move clear of the cabinet."""
+        clear = self.collisions == "report" or not any(run.collisions for run in self.runs)
+        return all(t.within_tolerance for t in self.targets) and all(run.trajectory.ok for run in self.runs) and clear

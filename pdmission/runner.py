@@ -17,13 +17,15 @@ from pydantic import ValidationError
 from .approach import axis_angle, tool_axis
 from .arm import Arm
 from .branches import BranchRule, choose_branch
+from .clearance import ALLOWED_MM, collision
+from .clearance import depth as cabinet_depth
 from .energy import EnergyModel, EnergyParts
 from .errors import MissionError
 from .methods import DetectionMethod
 from .mission import Mission, Stage, field_path
 from .plugins import Registry
 from .results import MissionResult, SurfaceRun, TargetResult
-from .solvers import IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner, solver_seed
+from .solvers import Accept, IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner, solver_seed
 from .stations import Pose, station_for, targets_for
 
 DEFAULT_TRAJECTORY = "spline"
@@ -53,16 +55,23 @@ class Pipeline:
         return names
 
     def solve(
-        self, goals: np.ndarray, starts: np.ndarray, energy: EnergyModel, sensor_mass: float, tolerance: np.ndarray
+        self,
+        goals: np.ndarray,
+        starts: np.ndarray,
+        energy: EnergyModel,
+        sensor_mass: float,
+        tolerance: np.ndarray,
+        accept: Accept | None = None,
     ) -> IKResult:
-        """Run the layers on B goal rows (B, 3 or 6), each move starting from its row of ``starts``."""
+        """Run the layers on B goal rows (B, 3 or 6), each move starting from its row of ``starts``;
+        IK layers prefer the joint vectors ``accept`` allows."""
         answer: IKResult | None = None
         for layer in self.layers:
             if isinstance(layer, Refiner):
                 assert answer is not None  # build_pipeline puts an IK solver first
                 answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance)
             else:
-                answer = layer.solve(goals, starts if answer is None else answer.q)
+                answer = layer.solve(goals, starts if answer is None else answer.q, accept)
                 answer = choose_branch(answer, goals, starts, self.branch_rule, self.arm, energy, sensor_mass)
         assert answer is not None
         return answer
@@ -173,6 +182,7 @@ def run_mission(
         seed=mission.seed,
         runs=runs,
         branch_rule=mission.branch_rule,
+        collisions=mission.collisions,
     )
 
 
@@ -183,21 +193,42 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
     if not targets:
         return None
     arm = mission.arm
+
+    def clear(q: np.ndarray) -> np.ndarray:
+        return cabinet_depth(arm, pose, mission.cabinet, q) <= ALLOWED_MM
+
     previous = arm.home_rad
-    joints, reasons = [], []
+    stops, touches, joints, reasons = [arm.home_rad], [], [], []
     for target in targets:
         tolerance = np.array([target.tolerance_mm])
-        answer = pipeline.solve(target.goal[None], previous[None], energy, method.sensor_mass, tolerance)
+        goal = target.goal[None]
+        answer = pipeline.solve(goal, previous[None], energy, method.sensor_mass, tolerance, clear)
         previous = answer.q[0]
         joints.append(previous)
         reasons.append(answer.reason[0])
-    waypoints = np.vstack([arm.home_rad, *joints, arm.home_rad])
+        if mission.retract > 0:
+            away = goal.copy()
+            away[0, :3] -= mission.retract * target.axis_base
+            backed = pipeline.solve(away, answer.q, energy, method.sensor_mass, tolerance, clear).q[0]
+            stops += [backed, previous, backed]
+        else:
+            stops.append(previous)
+        touches.append(len(stops) - (2 if mission.retract > 0 else 1))
+    waypoints = np.vstack([*stops, arm.home_rad])
     durations = energy.duration(waypoints[:-1], waypoints[1:])
     trajectory = pipeline.trajectory.plan(waypoints, durations)
     tool = arm.fk(waypoints)
-    axis_error = np.degrees(axis_angle(tool_axis(arm, waypoints[1:-1]), np.array([t.axis_base for t in targets])))
-    branches = pipeline.branch_of(waypoints[1:-1])
+    touched = waypoints[touches]
+    axis_error = np.degrees(axis_angle(tool_axis(arm, touched), np.array([t.axis_base for t in targets])))
+    branches = pipeline.branch_of(touched)
     parts = energy.parts(waypoints[:-1], waypoints[1:], np.diff(tool[:, 2]), trajectory.path_length, method.sensor_mass)
+    knots = trajectory.knots
+    hits = [collision(arm, pose, mission.cabinet, trajectory.q[a : b + 1]) for a, b in zip(knots[:-1], knots[1:])]
+    # the move into target k is every segment from the stop before it (home, or target k-1) to it
+    bounds = [0, *touches, len(waypoints) - 1]
+    moves = [slice(start, end) for start, end in zip(bounds[:-1], bounds[1:])]
+    move_parts = [parts[m].sum(axis=0) for m in moves]
+    move_hits = [next((h for h in hits[m] if h), "") for m in moves]
     results = [
         TargetResult(
             method=method.name,
@@ -208,17 +239,18 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
             target_mm=_triple(target.cabinet_mm),
             target_base_mm=_triple(target.base_mm),
             joints_deg=tuple(float(v) for v in np.degrees(q)),
-            reached_base_mm=_triple(tool[k + 1]),
-            error_mm=float(np.linalg.norm(tool[k + 1] - target.base_mm)),
-            energy=EnergyParts(*map(float, parts[k])),
-            path_mm=float(trajectory.path_length[k]),
-            duration_s=float(durations[k]),
+            reached_base_mm=_triple(tool[touches[k]]),
+            error_mm=float(np.linalg.norm(tool[touches[k]] - target.base_mm)),
+            energy=EnergyParts(*map(float, move_parts[k])),
+            path_mm=float(trajectory.path_length[moves[k]].sum()),
+            duration_s=float(durations[moves[k]].sum()),
             tolerance_mm=target.tolerance_mm,
             solver_reason=reason,
             axis_error_deg=float(axis_error[k]),
             axis_tolerance_deg=target.axis_tolerance_deg,
             approach=target.approach,
             branch=branches[k],
+            collision=move_hits[k],
         )
         for k, (target, q, reason) in enumerate(zip(targets, joints, reasons))
     ]
@@ -227,9 +259,10 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
         surface=surface.name,
         station=(station.x, station.y, station.heading),
         targets=results,
-        return_energy=EnergyParts(*map(float, parts[-1])),
-        return_path_mm=float(trajectory.path_length[-1]),
+        return_energy=EnergyParts(*map(float, move_parts[-1])),
+        return_path_mm=float(trajectory.path_length[moves[-1]].sum()),
         trajectory=trajectory.check,
+        return_collision=move_hits[-1],
     )
 
 

@@ -26,6 +26,11 @@ if TYPE_CHECKING:
     from .energy import EnergyModel
 
 
+Accept = Callable[[np.ndarray], np.ndarray]
+"""Which joint vectors (N, n) a mission can use: (N,) bool."""
+_CONVERGED_ONLY = 1e9
+_UNCONVERGED = 2e9
+
 STALL_GAIN = 1e-3
 """The relative fall in residual that counts as progress for :attr:`IKSettings.patience`."""
 
@@ -161,16 +166,18 @@ class IKSolver(Solver):
         """Distance to the goal, mm; for a goal with an axis, the axis error counts too."""
         return goal_residual(self.arm, targets, q)
 
-    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None) -> IKResult:
+    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, accept: Accept | None = None) -> IKResult:
         """Solve B goals in the base frame, each seeded from its row of ``q0`` (default: home).
 
         A goal is a position (B, 3) mm, or a position and a unit tool axis (B, 6) for a solver that
-        ``supports_axis``.
+        ``supports_axis``. ``accept`` (optional) says which joint vectors (N, n) the mission can use, e.g.
+        those that keep the arm out of the cabinet.
 
-        Each target is first searched from its seed. Targets still outside the tolerance are searched
-        again from random poses, ``restart_batch`` at a time for all of them at once, until they converge
-        or ``restarts`` poses are spent; of the searches that converge, the one closest to the seed wins,
-        so that a restart does not swing the arm further than it must.
+        Each target is first searched from its seed. Targets without an accepted answer within the
+        tolerance are searched again from random poses, ``restart_batch`` at a time for all of them at
+        once, until they have one or ``restarts`` poses are spent. Answers rank: accepted and converged by
+        least motion from the seed (so a restart does not swing the arm further than it must), then
+        converged but not accepted, then by residual.
         """
         settings: IKSettings = self.settings  # type: ignore[assignment]
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
@@ -179,29 +186,26 @@ class IKSolver(Solver):
         seeds = self.arm.clip(np.array(np.broadcast_to(start, (batch, self.arm.n_joints)), dtype=float))
         best_q, iterations = self._search(targets, seeds)
         best = self.residual(targets, best_q)
+        rank = self._rank(best, best_q, seeds, accept)
         searches = np.ones(batch, dtype=int)
         spent_restarts = 0
         while spent_restarts < settings.restarts:
-            failed = np.flatnonzero(best > settings.tolerance)
+            failed = np.flatnonzero(rank >= _CONVERGED_ONLY)
             if failed.size == 0:
                 break
             tries = min(settings.restart_batch, settings.restarts - spent_restarts)
             spent_restarts += tries
             goals = np.repeat(targets[failed], tries, axis=0)
             q, spent = self._search(goals, self._random_poses(len(goals)))
-            residual = self.residual(goals, q).reshape(failed.size, tries)
-            q = q.reshape(failed.size, tries, -1)
-            motion = np.linalg.norm(q - seeds[failed, None, :], axis=-1)
-            converged = residual <= settings.tolerance
-            pick = np.where(
-                converged.any(axis=1),
-                np.argmin(np.where(converged, motion, np.inf), axis=1),
-                np.argmin(residual, axis=1),
-            )
+            residual = self.residual(goals, q)
+            ranks = self._rank(residual, q, np.repeat(seeds[failed], tries, axis=0), accept).reshape(failed.size, tries)
+            pick = np.argmin(ranks, axis=1)
             rows = np.arange(failed.size)
-            better = residual[rows, pick] < best[failed]
-            best_q[failed[better]] = q[rows, pick][better]
-            best[failed[better]] = residual[rows, pick][better]
+            better = ranks[rows, pick] < rank[failed]
+            chosen = rows * tries + pick
+            best_q[failed[better]] = q[chosen][better]
+            best[failed[better]] = residual[chosen][better]
+            rank[failed[better]] = ranks[rows, pick][better]
             iterations[failed] += spent.reshape(failed.size, tries).sum(axis=1)
             searches[failed] += tries
         success = (best <= settings.tolerance) & self.arm.within_limits(best_q)
@@ -219,6 +223,13 @@ class IKSolver(Solver):
         return [
             f"the closest pose found is {p:.4g} mm and {np.degrees(a):.4g}° from the goal" for p, a in zip(position, angle)
         ]
+
+    def _rank(self, residual: np.ndarray, q: np.ndarray, seeds: np.ndarray, accept: Accept | None) -> np.ndarray:
+        """Lower is better: accepted and converged by motion, then converged by motion, then by residual."""
+        converged = residual <= self.settings.tolerance  # type: ignore[attr-defined]
+        accepted = converged & (accept(q) if accept is not None else True)
+        motion = np.linalg.norm(q - seeds, axis=-1)
+        return np.where(accepted, motion, np.where(converged, _CONVERGED_ONLY + motion, _UNCONVERGED + residual))
 
     def _random_poses(self, count: int) -> np.ndarray:
         return self.rng.uniform(self.arm.lower, self.arm.upper, size=(count, self.arm.n_joints))

@@ -33,7 +33,7 @@ from pydantic import Field
 from pdmission.approach import goal_residual, goals, has_axis, pose_errors, tool_axis
 from pdmission.arm import Arm
 from pdmission.errors import MissionError
-from pdmission.solvers import Branches, IKResult, IKSolver, SolverContext, SolverSettings
+from pdmission.solvers import Accept, Branches, IKResult, IKSolver, SolverContext, SolverSettings
 
 EXACT = 1e-9
 """How close a DH constant must be to the value the closed form needs (mm or degrees)."""
@@ -134,8 +134,12 @@ class Analytic(IKSolver):
         home = self.arm.home_rad + self.geometry.offsets
         self._home_flip = 1.0 if math.sin(home[4]) >= 0 else -1.0
 
-    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None) -> IKResult:
-        """Every branch for B goals (B, 3) or (B, 6); the answer is the feasible one nearest the seed pose."""
+    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, accept: Accept | None = None) -> IKResult:
+        """Every branch for B goals (B, 3) or (B, 6); the answer is the feasible one nearest the seed pose.
+
+        Where ``accept`` rejects some of a goal's branches (an arm in the cabinet, say), only the others
+        are offered, unless it rejects them all.
+        """
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         batch, n = len(targets), self.arm.n_joints
         start = self.arm.home_rad if q0 is None else q0
@@ -146,6 +150,10 @@ class Analytic(IKSolver):
         parts = [self._branches(targets[i : i + chunk], previous[i : i + chunk], axes) for i in range(0, batch, chunk)]
         q = np.concatenate([p[0] for p in parts])
         feasible = np.concatenate([p[1] for p in parts])
+        if accept is not None:
+            poses = np.where(feasible[..., None], q, previous[:, None, :]).reshape(-1, n)
+            accepted = feasible & accept(poses).reshape(feasible.shape)
+            feasible = np.where(accepted.any(axis=1, keepdims=True), accepted, feasible)
         motion = np.where(feasible, np.linalg.norm(q - previous[:, None, :], axis=-1), np.inf)
         found = feasible.any(axis=1)
         pick = np.argmin(motion, axis=1)

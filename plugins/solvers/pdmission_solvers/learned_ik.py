@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from pdmission.cache import ModelCache, cache_key
-from pdmission.solvers import IKResult, IKSolver, SolverSettings
+from pdmission.solvers import Accept, IKResult, IKSolver, SolverSettings
 
 FORMAT = 1
 """Bump when what a cached model means changes, so older entries are not reused."""
@@ -131,8 +131,9 @@ class LearnedIK(IKSolver):
             return None
         return lambda phase, step, total, error: report(f"{self.name} {phase}", step, total, error)
 
-    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None) -> IKResult:
-        """The network's answer for B targets (B, 3) mm; ``q0`` is not needed (the map has no seed)."""
+    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, accept: Accept | None = None) -> IKResult:
+        """The network's answer for B targets (B, 3) mm; a learned map has one answer, so it needs no seed
+        and cannot choose by ``accept``: the mission's checks report what it gets wrong."""
         if self.model_ is None:
             self.fit()
         s: LearnedSettings = self.settings  # type: ignore[assignment]
