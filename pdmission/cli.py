@@ -87,6 +87,7 @@ def run(
     seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
+    figures: Annotated[Optional[str], typer.Option("--figures", help="write Figures 18, 19 and 20 (PNG) here")] = None,
 ) -> None:
     """Plan a mission and print its Table 12 report (learned solvers train on first use)."""
     from .atomic import write_atomic
@@ -108,9 +109,19 @@ def run(
     text = render(result, format.value)
     if output:
         write_atomic(output, text)
-        typer.echo(f"wrote {output}")
+        typer.echo(f"wrote {output}", err=True)
     else:
         sys.stdout.write(text)
+    if figures:
+        from pathlib import Path
+
+        from .figures import mission_figures
+
+        try:
+            written = mission_figures(result, plan.cabinet, Path(figures))
+        except OSError as error:
+            _fail(MissionError(f"cannot write figures: {error.strerror or error}", field="--figures"))
+        typer.echo("wrote " + ", ".join(str(p) for p in written), err=True)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
 
 

@@ -9,6 +9,8 @@ import numpy as np
 
 from .atomic import write_atomic
 from .compare import NO_REFINEMENT, Comparison
+from .mission import Cabinet
+from .results import MissionResult
 
 
 FLOOR_MM = 1e-9
@@ -126,6 +128,109 @@ def figure12(comparison: Comparison, path: Path) -> Path:
     ax.set_title("Figure 12: error against energy")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def mission_figures(result: MissionResult, cabinet: Cabinet, folder: Path) -> list[Path]:
+    """Figures 18 (heatmaps), 19 (error against energy) and 20 (3-D tool paths) of a planned mission."""
+    return [
+        figure18(result, folder / "figure18.png"),
+        figure19(result, folder / "figure19.png"),
+        figure20(result, cabinet, folder / "figure20.png"),
+    ]
+
+
+def _grid(result: MissionResult, value) -> tuple[list[str], list[str], np.ndarray]:
+    """Feature rows × (method, surface) columns of ``value(targets)``; NaN where a method skips a feature."""
+    from .report import features_in_order
+
+    features = features_in_order(result)
+    columns = [f"{run.method.upper()}\n{run.surface}" for run in result.runs]
+    grid = np.full((len(features), len(result.runs)), np.nan)
+    for j, run in enumerate(result.runs):
+        for i, feature in enumerate(features):
+            targets = [t for t in run.targets if t.feature == feature]
+            if targets:
+                grid[i, j] = value(targets)
+    return features, columns, grid
+
+
+def figure18(result: MissionResult, path: Path) -> Path:
+    """Heatmaps of error and energy per feature × method × surface (Figure 18)."""
+    from .report import error_unit
+
+    plt = _pyplot()
+    unit, scale = error_unit(result)
+    fig, axes = plt.subplots(1, 2, figsize=(16, 5))
+    panels = (
+        (f"positioning error / {unit}", lambda ts: scale * np.mean([t.error_mm for t in ts]), "viridis"),
+        ("energy / J", lambda ts: sum(t.energy.total for t in ts), "magma"),
+    )
+    for ax, (label, value, cmap) in zip(axes, panels):
+        features, columns, grid = _grid(result, value)
+        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
+        ax.set_xticks(range(len(columns)), columns, fontsize=8)
+        ax.set_yticks(range(len(features)), features, fontsize=8)
+        for (i, j), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
+        fig.colorbar(image, ax=ax)
+        ax.set_title(label)
+    fig.suptitle(f"Figure 18: {result.mission} ({' → '.join(result.pipeline)})")
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def figure19(result: MissionResult, path: Path) -> Path:
+    """Average error against total energy for each method and surface (Figure 19)."""
+    from .report import error_unit
+
+    plt = _pyplot()
+    unit, scale = error_unit(result)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for method in result.methods:
+        runs = result.runs_of(method)
+        ax.plot([r.energy.total for r in runs], [scale * r.avg_error_mm for r in runs], marker="o", label=method.upper())
+        for run in runs:
+            ax.annotate(run.surface, (run.energy.total, scale * run.avg_error_mm), fontsize=8)
+    ax.set_xlabel("total energy of the surface's moves / J")
+    ax.set_ylabel(f"average positioning error / {unit}")
+    ax.set_title("Figure 19: error against energy per surface")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def figure20(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
+    """The tool's path for each method (rows) and surface (columns), drawn with the cabinet box."""
+    plt = _pyplot()
+    methods, surfaces = result.methods, result.surfaces
+    fig = plt.figure(figsize=(5 * len(surfaces), 4.5 * len(methods)))
+    (x0, y0, z0), (x1, y1, z1) = cabinet.bounds()
+    corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+    edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if np.count_nonzero(corners[a] != corners[b]) == 1]
+    for i, method in enumerate(methods):
+        for j, surface in enumerate(surfaces):
+            ax = fig.add_subplot(len(methods), len(surfaces), i * len(surfaces) + j + 1, projection="3d")
+            for a, b in edges:
+                ax.plot(*corners[[a, b]].T, color="0.6", linewidth=0.8)
+            run = next((r for r in result.runs if r.method == method and r.surface == surface), None)
+            if run is not None and run.tool_path_mm:
+                tool = np.array(run.tool_path_mm)
+                ax.plot(*tool.T, linewidth=1.2)
+                targets = np.array([t.target_mm for t in run.targets])
+                ax.scatter(*targets.T, color="red", s=12)
+            ax.set_title(f"{method.upper()} {surface}", fontsize=9)
+            ax.set_xlabel("x / mm", fontsize=7)
+            ax.set_ylabel("y / mm", fontsize=7)
+            ax.set_zlabel("z / mm", fontsize=7)
+            ax.tick_params(labelsize=6)
+    fig.suptitle("Figure 20: tool trajectories (targets in red, cabinet in grey)")
     out = _save(fig, path)
     plt.close(fig)
     return out

@@ -92,6 +92,8 @@ class SurfaceRun:
     trajectory: TrajectoryCheck
     return_collision: str = ""
     """'' when the move back home stays out of the cabinet."""
+    tool_path_mm: tuple[tuple[float, float, float], ...] = ()
+    """The tool point along the planned trajectory, cabinet frame (for Figure 20)."""
 
     @property
     def avg_error_mm(self) -> float:

@@ -29,6 +29,8 @@ from .solvers import Accept, IKResult, IKSolver, Refiner, Role, Solver, SolverCo
 from .stations import Pose, station_for, targets_for
 
 DEFAULT_TRAJECTORY = "spline"
+PATH_STRIDE = 4
+"""Every how many trajectory samples the tool path is kept for figures."""
 
 
 @dataclass
@@ -263,6 +265,7 @@ def _run_surface(mission, method, surface, pipeline: Pipeline, energy: EnergyMod
         return_path_mm=float(trajectory.path_length[moves[-1]].sum()),
         trajectory=trajectory.check,
         return_collision=move_hits[-1],
+        tool_path_mm=tuple(map(_triple, pose.to_cabinet(arm.fk(trajectory.q[::PATH_STRIDE])))),
     )
 
 

@@ -125,3 +125,20 @@ def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
     assert done.returncode == 0, done.stderr
     assert json.loads(out.read_text())["ok"] is True
     assert [p.name for p in out.parent.iterdir()] == ["kyn28a.json"]
+
+
+def test_run_writes_the_mission_figures(tmp_path):
+    result = invoke("run", str(MISSION), "--figures", str(tmp_path / "figs"))
+    assert result.exit_code == 0, result.output
+    for name in ("figure18.png", "figure19.png", "figure20.png"):
+        assert (tmp_path / "figs" / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_figures_into_a_folder_that_cannot_be_made(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = invoke("run", str(MISSION), "--figures", str(blocker / "figs"))
+    assert result.exit_code == EXIT_BAD_INPUT
+    (line,) = result.stderr.splitlines()
+    assert line.startswith("error: --figures: cannot write figures")
+    assert list(tmp_path.iterdir()) == [blocker]
