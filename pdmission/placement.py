@@ -6,7 +6,8 @@ grid: its distance from the surface along the outward normal, and its offset alo
 the horizontal midline. The grid always holds the NOTES.md station (distance = home reach + clearance,
 offset 0), so the search can only do better than it. At each station every method's targets are
 solved by the mission's IK solver in visit order, each from the pose before it, the branch picked by
-the mission's ``branch_rule``; a station is feasible when every target is reached. Its energy is that
+the mission's ``branch_rule``; a station is feasible when every target is reached (and, for a mission
+with ``collisions: fail``, reached with the arm out of the cabinet). Its energy is that
 of every move, returns home included, with the tool path of the straight joint-space move (the path
 of the ``spline`` planner's rest shape); refiners are not run. The search is vectorised over stations.
 """
@@ -22,6 +23,7 @@ import yaml
 
 from .atomic import write_atomic
 from .branches import choose_branch, move_energy
+from .clearance import ALLOWED_MM, depth
 from .energy import EnergyModel
 from .methods import DetectionMethod
 from .mission import Mission, Station, Surface
@@ -144,8 +146,14 @@ def _cost(
         cost += move_energy(arm, energy, method.sensor_mass, previous, answer.q)
         target = per_station[0][k]
         name = f"{method.name.upper()} {surface.name} {target.feature.name} #{target.index + 1}"
-        reached[name] = reached.get(name, np.ones(len(stations), dtype=bool)) & answer.success
-        ok &= answer.success
+        reachable = answer.success
+        if mission.collisions == "fail":  # the pose must keep the arm out of the cabinet, too
+            poses = [Pose.from_station(station) for station in stations]
+            reachable = reachable & np.array(
+                [depth(arm, pose, mission.cabinet, q) <= ALLOWED_MM for pose, q in zip(poses, answer.q)]
+            )
+        reached[name] = reached.get(name, np.ones(len(stations), dtype=bool)) & reachable
+        ok &= reachable
         previous = answer.q
     if count:
         cost += move_energy(arm, energy, method.sensor_mass, previous, arm.home_rad)

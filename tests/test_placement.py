@@ -64,3 +64,12 @@ def test_a_surface_no_station_serves_names_the_targets_that_block_it(tmp_path):
     assert "no feasible station, blocked by: TEV front roof vent #1 (reached from 0 of" in front
     assert "UHF front roof vent #1 (reached from 0 of" in front
     assert result.stdout.count("best x =") == 2  # lateral and back are still served
+
+
+def test_with_collisions_failing_a_station_must_also_keep_the_arm_out_of_the_cabinet(registry, placements):
+    mission = load_mission(NORMAL)
+    strict = mission.model_copy(update={"collisions": "fail", "surfaces": mission.surfaces[:1]})
+    (front,) = place_stations(strict, registry, default_grid(strict, STEP))
+    loose = placements[0]
+    assert loose.notes_feasible and not front.notes_feasible  # the NOTES station's poses enter the cabinet
+    assert front.feasible < loose.feasible
