@@ -151,7 +151,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     label = "FAIL" if result.collisions == "fail" else "HITS"
     for run in result.runs:
         for hit in run.collisions:
-            lines.append(f"{label} {run.method.upper()} {run.surface} {hit} (the pose or the move into it)")
+            lines.append(f"{label} {run.method.upper()} {run.surface} {hit}")
         for violation in run.trajectory.limit_violations:
             lines.append(f"FAIL {run.method.upper()} {run.surface} trajectory: {violation}")
         if not run.trajectory.c2:

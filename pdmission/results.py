@@ -115,7 +115,7 @@ class SurfaceRun:
     @property
     def collisions(self) -> list[str]:
         """Every move of this run that enters the cabinet, the return included: what enters it and where."""
-        named = [f"{t.feature} #{t.point + 1}: {t.collision}" for t in self.targets if t.collision]
+        named = [f"{t.feature} #{t.point + 1}: {t.collision} (its pose or the move into it)" for t in self.targets if t.collision]
         return named + ([f"return move: {self.return_collision}"] if self.return_collision else [])
 
 
