@@ -5,6 +5,8 @@ from __future__ import annotations
 from pdmission import hookimpl
 
 from .analytic import Analytic
+from .cmsa import CMSA
+from .energy_opt import EnergyOpt
 from .learned_ik import BP, PSOBP, STPSOBP
 from .lm import LevenbergMarquardt
 from .spline import CubicSplinePlanner
@@ -18,3 +20,5 @@ def register_solvers(register):
     register(PSOBP)
     register(STPSOBP)
     register(CubicSplinePlanner)
+    register(CMSA)
+    register(EnergyOpt)

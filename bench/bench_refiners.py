@@ -1,0 +1,157 @@
+"""Benchmark the refinement solvers ``cm-sa`` and ``energy-opt`` after ``lm`` (Section 6.3, Table 9).
+
+Why: the paper's dual layer (STPSO-BP + CM-SA) takes 51.6 ms per target (Table 9). This script times
+each refiner per target on the same random reachable targets, in the comparison run's setting (each
+target a move from the home pose, solved alone, first layer ``lm``, no sensor, the paper's 15 mm
+tolerance), with ``lm`` alone as the baseline measured in the same run, and reports the energy each
+reaches (the model's straight-line move) and its change against ``lm`` alone.
+
+It also splits the energy saved into the kinetic parts (E_rot + E_trans, which fall when a move is
+slowed) and the rest (E_pot + E_fric), and counts the moves that a wrist joint (4 or 6) now limits
+where a joint 1 to 3 limited ``lm``'s: swings that barely move the tool but lengthen the move, which the
+paper's model does not charge for.
+
+Run: ``python bench/bench_refiners.py [--targets N] [--seed S]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy
+
+from pdmission.arm import latin_hypercube
+from pdmission.energy import EnergyModel
+from pdmission.mission import load_mission
+from pdmission.solvers import IKResult, Refiner, solver_seed
+from pdmission_solvers.cmsa import CMSA
+from pdmission_solvers.energy_opt import EnergyOpt
+from pdmission_solvers.lm import LevenbergMarquardt
+
+MISSION = "missions/kyn28a.yaml"
+PAPER_MS = 51.6
+"""Table 9: the dual-layer model's mean time per target."""
+TOLERANCE_MM = 15.0
+SENSOR_KG = 0.0
+WRIST = (3, 5)
+"""Joints 4 and 6 (0-based): they move the tool point little (joint 4) or not at all (joint 6)."""
+
+
+@dataclass
+class Run:
+    """One pipeline on every target: the answers, the time per target and the energy parts."""
+
+    label: str
+    q: np.ndarray
+    ms: np.ndarray
+    error: np.ndarray
+    parts: np.ndarray
+    """(N, 4) rot, pot, trans, fric, J."""
+
+    @property
+    def energy(self) -> np.ndarray:
+        return self.parts.sum(axis=-1)
+
+    def report(self, baseline: Run) -> str:
+        change = 100 * (self.energy.mean() / baseline.energy.mean() - 1)
+        return (
+            f"{self.label:<24} {self.ms.mean():8.1f} ms/target (max {self.ms.max():7.1f}, paper {PAPER_MS} ms)  "
+            f"energy {self.energy.mean():7.2f} J ({change:+6.2f} % vs lm)  "
+            f"error mean {self.error.mean():7.3g} mm, max {self.error.max():7.3g} mm"
+        )
+
+
+def timed_lm(solver: LevenbergMarquardt, targets: np.ndarray, home: np.ndarray) -> tuple[list[IKResult], np.ndarray]:
+    answers, ms = [], []
+    for target in targets:
+        start = time.perf_counter()
+        answers.append(solver.solve(target[None], home[None]))
+        ms.append(1e3 * (time.perf_counter() - start))
+    return answers, np.array(ms)
+
+
+def timed_refiner(
+    refiner: Refiner, targets: np.ndarray, home: np.ndarray, firsts: list[IKResult], energy: EnergyModel
+) -> tuple[np.ndarray, np.ndarray]:
+    q, ms = [], []
+    tolerance = np.array([TOLERANCE_MM])
+    for target, first in zip(targets, firsts):
+        start = time.perf_counter()
+        q.append(refiner.refine(target[None], home[None], first, energy, SENSOR_KG, tolerance).q[0])
+        ms.append(1e3 * (time.perf_counter() - start))
+    return np.array(q), np.array(ms)
+
+
+def make_run(label: str, q: np.ndarray, ms: np.ndarray, targets: np.ndarray, home, arm, energy) -> Run:
+    error = np.linalg.norm(arm.fk(q) - targets, axis=-1)
+    return Run(label, q, ms, error, energy.straight_move(arm, home, q, SENSOR_KG))
+
+
+def limiting(q: np.ndarray, home: np.ndarray, energy: EnergyModel) -> np.ndarray:
+    """(N,) the joint that sets each move's duration."""
+    return np.argmax(np.abs(q - home) / energy.mean_speed, axis=-1)
+
+
+def savings(run: Run, baseline: Run, home: np.ndarray, energy: EnergyModel) -> str:
+    """Where the energy saved against ``lm`` comes from: kinetic parts, and moves a wrist swing slowed."""
+    saved = baseline.energy - run.energy
+    total = saved.sum()
+    kinetic = (baseline.parts[:, [0, 2]].sum(axis=1) - run.parts[:, [0, 2]].sum(axis=1)).sum()
+    swung = np.isin(limiting(run.q, home, energy), WRIST) & ~np.isin(limiting(baseline.q, home, energy), WRIST)
+    return (
+        f"{run.label:<24} saves {total / len(saved):6.2f} J/target: "
+        f"{100 * kinetic / total:5.1f} % in E_rot + E_trans, "
+        f"{100 * (total - kinetic) / total:5.1f} % in E_pot + E_fric; {int(swung.sum())}/{len(saved)} moves "
+        f"now limited by a wrist joint (4 or 6), {100 * saved[swung].sum() / total:5.1f} % of the savings"
+    )
+
+
+def parse_args() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--targets", type=int, default=50, help="number of random reachable targets")
+    parser.add_argument("--seed", type=int, default=0, help="seed for the targets and the solvers")
+    return parser.parse_args()
+
+
+def main() -> None:
+    args = parse_args()
+    mission = load_mission(MISSION)
+    arm, energy, home = mission.arm, EnergyModel(mission.energy), mission.arm.home_rad
+    targets = arm.fk(latin_hypercube(arm, args.targets, np.random.default_rng(args.seed)))
+    print(f"numpy {np.__version__}, scipy {scipy.__version__}, N = {args.targets}, seed = {args.seed}")
+    print(
+        f"each target alone, a move from home, first layer lm, sensor {SENSOR_KG} kg, tolerance {TOLERANCE_MM} mm; "
+        "refiners at default settings; times exclude lm's"
+    )
+    lm = LevenbergMarquardt(arm, seed=solver_seed(args.seed, "lm"))
+    firsts, lm_ms = timed_lm(lm, targets, home)
+    baseline = make_run("lm alone", np.vstack([f.q for f in firsts]), lm_ms, targets, home, arm, energy)
+    refiners = {
+        "lm, cm-sa": CMSA(arm, seed=solver_seed(args.seed, "cm-sa")),
+        "lm, energy-opt": EnergyOpt(arm, seed=solver_seed(args.seed, "energy-opt")),
+        "lm, energy-opt @15 mm": EnergyOpt(
+            arm, EnergyOpt.Settings(error_budget_mm=TOLERANCE_MM), seed=solver_seed(args.seed, "energy-opt")
+        ),
+    }
+    runs = [
+        make_run(label, *timed_refiner(refiner, targets, home, firsts, energy), targets, home, arm, energy)
+        for label, refiner in refiners.items()
+    ]
+    print(baseline.report(baseline))
+    for run in runs:
+        print(run.report(baseline))
+    annealed, exact, budget = runs
+    margin = annealed.energy - budget.energy
+    print(
+        f"energy-opt @15 mm at or below cm-sa on {int(np.sum(margin >= 0))}/{args.targets} targets (smallest "
+        f"margin {margin.min():.3f} J); exact energy-opt on {int(np.sum(exact.energy <= annealed.energy))}"
+    )
+    for run in runs:
+        print(savings(run, baseline, home, energy))
+
+
+if __name__ == "__main__":
+    main()

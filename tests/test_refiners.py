@@ -1,0 +1,292 @@
+"""The refinement solvers ``cm-sa`` (the paper's Section 6) and ``energy-opt`` (ours)."""
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from pdmission import MissionError
+from pdmission.energy import EnergyModel
+from pdmission.mission import Stage, load_mission
+from pdmission.plugins import load_registry
+from pdmission.runner import build_pipeline, run_mission
+from pdmission.solvers import IKResult
+from pdmission_solvers.cmsa import CMSA
+from pdmission_solvers.energy_opt import EnergyOpt
+from pdmission_solvers.lm import LevenbergMarquardt
+
+KYN28A = "missions/kyn28a.yaml"
+MISSION = load_mission(KYN28A)
+ARM = MISSION.arm
+ENERGY = EnergyModel(MISSION.energy)
+HOME = ARM.home_rad
+FAST_CMSA = {"iterations": 20, "chains": 10, "stop_temperature": 1.0}
+"""A short anneal for the tests that do not measure cm-sa's quality."""
+
+
+def points(count: int, seed: int) -> np.ndarray:
+    """Reachable targets: FK of joint vectors drawn uniformly within the limits."""
+    return ARM.fk(np.random.default_rng(seed).uniform(ARM.lower, ARM.upper, size=(count, ARM.n_joints)))
+
+
+def first_layer(targets: np.ndarray, start: np.ndarray = HOME) -> IKResult:
+    starts = np.array(np.broadcast_to(start, (len(targets), ARM.n_joints)))
+    return LevenbergMarquardt(ARM, seed=1).solve(targets, starts)
+
+
+def move_energy(previous: np.ndarray, q: np.ndarray, sensor_mass: float = 0.1) -> np.ndarray:
+    return ENERGY.straight_move(ARM, previous, q, sensor_mass).sum(axis=-1)
+
+
+def refine(refiner, targets, first, tolerance, previous=HOME, sensor_mass=0.1) -> IKResult:
+    previous = np.broadcast_to(previous, (len(targets), ARM.n_joints))
+    return refiner.refine(targets, previous, first, ENERGY, sensor_mass, np.full(len(targets), tolerance))
+
+
+def cmsa(seed: int = 3, **settings) -> CMSA:
+    return CMSA(ARM, CMSA.Settings(**settings), seed=seed)
+
+
+def energy_opt(seed: int = 3, **settings) -> EnergyOpt:
+    return EnergyOpt(ARM, EnergyOpt.Settings(**settings), seed=seed)
+
+
+def one_by_one(refiner, targets: np.ndarray, firsts: list[IKResult], tolerance: float) -> np.ndarray:
+    """Each target refined alone from the home pose, as the comparison run does: the answers' q."""
+    return np.vstack([refine(refiner, t[None], f, tolerance, sensor_mass=0.0).q for t, f in zip(targets, firsts)])
+
+
+# --- settings -------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"delta": -0.1},
+        {"delta": 1.5},
+        {"temperature": 0},
+        {"temperature": -5},
+        {"iterations": 0},
+        {"chains": 0},
+        {"stop_temperature": 200},
+        {"decay": 1.0},
+        {"weight_min": 0.8, "weight_max": 0.2},
+        {"cooling": 0.9},
+    ],
+)
+def test_bad_cmsa_settings_are_refused(settings):
+    with pytest.raises(ValidationError):
+        CMSA.Settings(**settings)
+
+
+@pytest.mark.parametrize("settings", [{"error_budget_mm": 0}, {"error_budget_mm": -1}, {"starts": 0}, {"box_delta": 2}])
+def test_bad_energy_opt_settings_are_refused(settings):
+    with pytest.raises(ValidationError):
+        EnergyOpt.Settings(**settings)
+
+
+def test_a_bad_setting_in_a_mission_names_its_field():
+    bad = MISSION.model_copy(
+        update={"pipeline": [Stage(solver="lm"), Stage(solver="cm-sa", settings={"delta": 2}), Stage(solver="spline")]}
+    )
+    with pytest.raises(MissionError) as caught:
+        build_pipeline(bad, load_registry())
+    assert caught.value.field == "pipeline[1].settings.delta"
+
+
+# --- cm-sa ----------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def typical():
+    """12 random reachable targets, their lm answers from home, and cm-sa's (default settings) batch answer."""
+    targets = points(12, seed=5)
+    first = first_layer(targets)
+    return targets, first, refine(cmsa(), targets, first, 15.0)
+
+
+def test_cmsa_answers_are_within_limits_and_tolerance(typical):
+    targets, _, answer = typical
+    assert answer.success.all() and ARM.within_limits(answer.q, atol=0).all()
+    assert answer.residual.max() <= 15.0
+    np.testing.assert_allclose(np.linalg.norm(ARM.fk(answer.q) - targets, axis=-1), answer.residual)
+
+
+def test_cmsa_lowers_the_energy_of_typical_moves(typical):
+    _, first, answer = typical
+    before, after = move_energy(HOME, first.q), move_energy(HOME, answer.q)
+    assert np.all(after <= before)
+    assert np.mean(after < before - 0.5) >= 0.9  # nearly every move gains over half a joule
+    assert np.mean(before - after) > 2.0
+
+
+class Recording(EnergyModel):
+    """The mission's energy model, keeping every joint vector it is asked to score."""
+
+    def __init__(self, parameters):
+        super().__init__(parameters)
+        self.scored: list[np.ndarray] = []
+
+    def straight_move(self, arm, q_a, q_b, sensor_mass, samples=64):
+        self.scored.append(np.array(q_b))
+        return super().straight_move(arm, q_a, q_b, sensor_mass, samples)
+
+
+def test_every_cmsa_candidate_stays_in_its_box_and_the_limits():
+    targets = points(4, seed=8)
+    first = first_layer(targets)
+    energy = Recording(MISSION.energy)
+    answer = cmsa(delta=0.05, **FAST_CMSA).refine(targets, np.tile(HOME, (4, 1)), first, energy, 0.1, np.full(4, 15.0))
+    lower = np.maximum(first.q - 0.05 * np.abs(first.q), ARM.lower)[:, None, :]
+    upper = np.minimum(first.q + 0.05 * np.abs(first.q), ARM.upper)[:, None, :]
+    for q in energy.scored[:-1]:  # the last call scores the answer against the first layer's
+        assert np.all((q >= lower) & (q <= upper))
+    assert np.all((answer.q >= lower[:, 0]) & (answer.q <= upper[:, 0])) and answer.success.all()
+
+
+def test_cmsa_makes_one_straight_move_call_per_step_for_all_targets_and_chains():
+    targets = points(3, seed=9)
+    first = first_layer(targets)
+    energy = Recording(MISSION.energy)
+    answer = cmsa(**FAST_CMSA).refine(targets, np.tile(HOME, (3, 1)), first, energy, 0.1, np.full(3, 15.0))
+    steps = answer.iterations.max() // FAST_CMSA["chains"]
+    # the initial set, the chains' starts, one per step, and the final check against the first answer
+    assert len(energy.scored) == steps + 3
+    assert all(q.shape == (3, FAST_CMSA["chains"], ARM.n_joints) for q in energy.scored[1:-1])
+
+
+def test_cmsa_is_deterministic_for_a_seed():
+    targets = points(3, seed=4)
+    first = first_layer(targets)
+    one = refine(cmsa(seed=11, **FAST_CMSA), targets, first, 15.0)
+    two = refine(cmsa(seed=11, **FAST_CMSA), targets, first, 15.0)
+    other = refine(cmsa(seed=12, **FAST_CMSA), targets, first, 15.0)
+    np.testing.assert_array_equal(one.q, two.q)
+    assert one.reason == two.reason
+    assert not np.array_equal(one.q, other.q)
+
+
+def test_cmsa_repairs_a_first_layer_outside_the_tolerance():
+    targets = points(4, seed=6)
+    exact = first_layer(targets)
+    q = ARM.clip(exact.q + np.array([0.02, -0.02, 0.02, 0.0, 0.0, 0.0]))
+    residual = np.linalg.norm(ARM.fk(q) - targets, axis=-1)
+    assert residual.min() > 10.0
+    coarse = IKResult(q, np.zeros(4, bool), residual, exact.iterations, exact.searches, ["coarse"] * 4)
+    answer = refine(cmsa(seed=2), targets, coarse, 10.0)
+    assert np.all(answer.residual < residual)
+    assert answer.success.all(), answer.reason
+    assert ARM.within_limits(answer.q, atol=0).all()
+
+
+# --- energy-opt -----------------------------------------------------------------------------------------
+
+
+def test_energy_opt_is_exact_by_default_and_never_costs_more_than_the_first_layer():
+    targets = points(10, seed=12)
+    first = first_layer(targets)
+    answer = refine(energy_opt(), targets, first, 15.0)
+    assert answer.success.all() and answer.residual.max() < 1e-3
+    assert ARM.within_limits(answer.q, atol=0).all()
+    before, after = move_energy(HOME, first.q), move_energy(HOME, answer.q)
+    assert np.all(after <= before)
+    assert np.mean(before - after) > 2.0
+
+
+def test_energy_opt_from_another_pose_and_a_coarse_first_layer():
+    targets = points(4, seed=13)
+    previous = np.random.default_rng(14).uniform(ARM.lower, ARM.upper, size=(4, ARM.n_joints))
+    exact = first_layer(targets, previous)
+    q = ARM.clip(exact.q + 0.01)
+    residual = np.linalg.norm(ARM.fk(q) - targets, axis=-1)
+    assert residual.min() > 1.0
+    coarse = IKResult(q, residual < 15, residual, exact.iterations, exact.searches, ["coarse"] * 4)
+    answer = refine(energy_opt(), targets, coarse, 15.0, previous=previous)
+    assert answer.residual.max() < 1e-3 and answer.success.all()
+    assert ARM.within_limits(answer.q, atol=0).all()
+
+
+def test_a_move_to_where_the_arm_already_is_costs_nothing():
+    previous = np.random.default_rng(16).uniform(ARM.lower, ARM.upper, size=(3, ARM.n_joints))
+    targets = ARM.fk(previous)
+    first = first_layer(targets, HOME)
+    answer = refine(energy_opt(), targets, first, 15.0, previous=previous)
+    np.testing.assert_allclose(move_energy(previous, answer.q), 0.0, atol=1e-9)
+
+
+def test_energy_opt_clamps_a_budget_above_the_tolerance_and_says_so():
+    targets = points(3, seed=14)
+    first = first_layer(targets)
+    answer = refine(energy_opt(error_budget_mm=100), targets, first, 10.0)
+    assert answer.success.all() and answer.residual.max() <= 10.0
+    assert all("clamped from 100 to the tolerance 10 mm" in reason for reason in answer.reason)
+
+
+def test_energy_opt_is_deterministic_for_a_seed():
+    targets = points(2, seed=15)
+    first = first_layer(targets)
+    one, two = (refine(energy_opt(seed=4), targets, first, 15.0) for _ in range(2))
+    np.testing.assert_array_equal(one.q, two.q)
+
+
+def test_energy_opt_at_15_mm_reaches_at_most_cmsas_energy_on_every_point():
+    """The comparison run's setting: each point a move from home, first layer lm, no sensor, 15 mm."""
+    targets = points(20, seed=2025)
+    firsts = [first_layer(t[None]) for t in targets]
+    annealed = one_by_one(cmsa(), targets, firsts, 15.0)
+    optimal = one_by_one(energy_opt(error_budget_mm=15), targets, firsts, 15.0)
+    assert np.linalg.norm(ARM.fk(optimal) - targets, axis=-1).max() <= 15.0
+    e_cmsa, e_opt = move_energy(HOME, annealed, 0.0), move_energy(HOME, optimal, 0.0)
+    assert np.all(e_opt <= e_cmsa), np.flatnonzero(e_opt > e_cmsa)
+
+
+# --- missions -------------------------------------------------------------------------------------------
+
+
+def with_refiner(name: str, settings: dict, methods: list[str] | None = None):
+    stages = [Stage(solver="lm"), Stage(solver=name, settings=settings), Stage(solver="spline")]
+    return MISSION.model_copy(update={"pipeline": stages, "methods": methods or MISSION.methods})
+
+
+def per_surface(result) -> dict[tuple[str, str], float]:
+    """Table 12's cells: the energy of each method's moves on each surface, without the return move."""
+    return {(run.method, run.surface): sum(t.energy.total for t in run.targets) for run in result.runs}
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return load_registry()
+
+
+@pytest.fixture(scope="module")
+def with_cmsa(registry):
+    return run_mission(MISSION, registry, ["lm", "cm-sa"])
+
+
+def test_a_mission_with_energy_opt_reaches_every_target_exactly(registry):
+    result = run_mission(MISSION, registry, ["lm", "energy-opt"])
+    assert result.pipeline == ["lm", "energy-opt", "spline"]
+    assert len(result.targets) == 42
+    assert max(t.error_mm for t in result.targets) < 1e-3
+
+
+def test_a_mission_with_cmsa_stays_within_every_tolerance(with_cmsa):
+    assert with_cmsa.pipeline == ["lm", "cm-sa", "spline"]
+    assert len(with_cmsa.targets) == 42
+    assert all(t.error_mm <= t.tolerance_mm for t in with_cmsa.targets)
+
+
+def test_energy_opt_within_cmsas_tolerance_costs_at_most_cmsa_on_every_surface(registry, with_cmsa):
+    # cm-sa works within each target's tolerance (15 mm at a gap, 75 mm at a window): a budget of 75 mm is
+    # clamped to exactly that, target by target
+    optimal = run_mission(with_refiner("energy-opt", {"error_budget_mm": 75}), registry)
+    assert all(t.error_mm <= t.tolerance_mm for t in optimal.targets)
+    annealed, ours = per_surface(with_cmsa), per_surface(optimal)
+    assert all(ours[cell] <= annealed[cell] for cell in annealed), (ours, annealed)
+
+
+def test_energy_opt_at_15_mm_costs_at_most_cmsa_where_cmsa_works_within_15_mm(registry, with_cmsa):
+    # AE inspects only the gaps, whose tolerance is 15 mm; at a window cm-sa may miss by 75 mm
+    optimal = run_mission(with_refiner("energy-opt", {"error_budget_mm": 15}, ["ae"]), registry)
+    assert max(t.error_mm for t in optimal.targets) <= 15.0
+    annealed, ours = per_surface(with_cmsa), per_surface(optimal)
+    assert all(ours[cell] <= annealed[cell] for cell in ours), (ours, annealed)
