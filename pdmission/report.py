@@ -91,7 +91,7 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
             *cells(lambda r: f"{sum(t.within_paper_tolerance for t in r.targets)}/{len(r.targets)}"),
         ]
     )
-    rows.append(["Trajectory (limits, C2)", *cells(_trajectory_cell)])
+    rows.append(["Trajectory (limits, C2, return move)", *cells(_trajectory_cell)])
     return header, rows
 
 
@@ -170,8 +170,9 @@ def to_rich(result: MissionResult):
         method, surface = name.split(" ", 1)
         table.add_column(f"{method}\n{surface}", justify="right")
     energy_starts = next(i for i, row in enumerate(rows) if row[0].endswith("energy /J"))
+    returns = next(i for i, row in enumerate(rows) if row[0].startswith("Return move energy"))
     for i, row in enumerate(rows):
-        table.add_row(*row, end_section=i in (energy_starts - 1, len(rows) - 4))
+        table.add_row(*row, end_section=i in (energy_starts - 1, returns))
     return table
 
 
