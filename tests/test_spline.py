@@ -77,3 +77,19 @@ def test_coincident_waypoints_are_allowed():
     w = np.vstack([ARM.home_rad, ARM.home_rad, ARM.home_rad])
     traj = planner().plan(w, np.zeros(2))
     assert traj.ok and traj.path_length.sum() == pytest.approx(0.0, abs=1e-9)
+
+
+def test_c2_is_also_measured_on_the_samples():
+    from pdmission_solvers.spline import sampled_acceleration_jump
+
+    w = waypoints(4)
+    traj = planner(samples_per_move=200).plan(w, np.full(len(w) - 1, 0.8))
+    jump, allowed = sampled_acceleration_jump(traj.times, traj.q, traj.knots)
+    assert jump <= allowed and traj.check.c2
+    # moves that each start and end at rest with a plain cubic: the acceleration jumps at every stop
+    times = np.linspace(0.0, 2.0, 401)
+    local = np.where(times <= 1.0, times, times - 1.0)
+    s = 3 * local**2 - 2 * local**3
+    q = np.where(times <= 1.0, s, 1.0 + s)[:, None]
+    jump, allowed = sampled_acceleration_jump(times, q, np.array([0, 200, 400]))
+    assert jump > 10 * allowed

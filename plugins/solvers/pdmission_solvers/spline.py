@@ -11,8 +11,10 @@ durations). Two shapes, both piecewise cubic and C2:
 - ``pass``: one clamped cubic spline through all waypoints (the arm passes the targets without
   stopping). It can overshoot between waypoints, which the limit check then reports.
 
-Either way the samples are checked against the joint limits, and continuity of position, velocity and
-acceleration is measured at every breakpoint from the two polynomial pieces that meet there.
+Either way the samples are checked against the joint limits, and the trajectory is C2 when continuity
+of position, velocity and acceleration holds at every breakpoint between the two polynomial pieces that
+meet there, and, measured on the samples themselves, the one-sided acceleration estimates at every
+waypoint agree within what the sampled jerk allows.
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ class CubicSplinePlanner(TrajectoryPlanner):
         path = np.add.reduceat(steps, knots[:-1])
         speed, acceleration = np.abs(spline(times, 1)), np.abs(spline(times, 2))
         jump = continuity_jump(spline, [np.abs(q).max(), speed.max(), acceleration.max()])
+        sampled, allowed = sampled_acceleration_jump(times, q, knots)
         violations = limit_violations(q, times, self.arm.lower, self.arm.upper)
         return Trajectory(
             times=times,
@@ -84,7 +87,7 @@ class CubicSplinePlanner(TrajectoryPlanner):
                 path_mm=float(path.sum()),
                 within_limits=not violations,
                 limit_violations=violations,
-                c2=jump <= s.c2_tolerance,
+                c2=jump <= s.c2_tolerance and sampled <= allowed,
                 c2_jump=jump,
                 max_speed_deg_s=float(np.degrees(speed.max())),
                 max_acceleration_deg_s2=float(np.degrees(acceleration.max())),
@@ -121,6 +124,29 @@ def continuity_jump(spline: PPoly, scales: list[float]) -> float:
         right = c[order - derivative, 1:] * _falling(derivative, derivative)
         worst = max(worst, float(np.abs(left - right).max() / (scale + 1e-12)))
     return worst
+
+
+def sampled_acceleration_jump(times: np.ndarray, q: np.ndarray, knots: np.ndarray) -> tuple[float, float]:
+    """C2 measured on the samples: the largest jump between one-sided acceleration estimates at the
+    interior waypoints (rad/s²), and the jump a C2 curve can show at this sampling (4 h · max jerk,
+    the jerk itself estimated from the samples)."""
+    inner = knots[1:-1]
+    if len(inner) == 0 or len(times) < 5:
+        return 0.0, 0.0
+
+    def acceleration(i: np.ndarray, j: np.ndarray, k: np.ndarray) -> np.ndarray:
+        slope_a = (q[j] - q[i]) / (times[j] - times[i])[:, None]
+        slope_b = (q[k] - q[j]) / (times[k] - times[j])[:, None]
+        return 2 * (slope_b - slope_a) / (times[k] - times[i])[:, None]
+
+    jump = np.abs(acceleration(inner - 2, inner - 1, inner) - acceleration(inner, inner + 1, inner + 2)).max()
+    middle = np.arange(1, len(times) - 1)
+    estimates = acceleration(middle - 1, middle, middle + 1)
+    dt = np.diff(times[middle])[:, None]
+    jerk = np.abs(np.diff(estimates, axis=0) / dt)
+    jerk = np.delete(jerk, np.concatenate([inner - 2, inner - 1]), axis=0)  # not the differences that straddle a waypoint
+    step = float(np.diff(times).max())
+    return float(jump), 4 * step * float(jerk.max()) + 1e-9
 
 
 def _falling(p: int, k: int) -> float:
