@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 
 from .arm import latin_hypercube
-from .energy import EnergyModel
+from .energy import EnergyModel, straight_line
 from .errors import MissionError
 from .mission import Mission, Stage
 from .plugins import Registry, load_registry
@@ -153,7 +153,8 @@ def run_repeat(
         for r in refinements:
             joints = np.array(q[r])
             delta = arm.fk(joints) - points
-            tool = arm.fk(np.linspace(0, 1, 64)[:, None, None] * (joints - home) + home)
+            starts = np.broadcast_to(home, joints.shape)
+            rise, path = straight_line(arm, starts, joints)
             out.append(
                 SolverRun(
                     solver=name,
@@ -162,8 +163,8 @@ def run_repeat(
                     errors_mm=np.linalg.norm(delta, axis=-1),
                     axis_errors_mm=np.abs(delta),
                     times_ms=np.array(times[r]),
-                    energy_j=energy.straight_move(arm, np.broadcast_to(home, joints.shape), joints, 0.0),
-                    path_mm=np.linalg.norm(np.diff(tool, axis=0), axis=-1).sum(axis=0),
+                    energy_j=energy.parts(starts, joints, rise, path, 0.0),
+                    path_mm=path,
                     refine=r,
                     history_mm=list(getattr(first, "history_", [])),
                     train_time_s=getattr(first, "fit_time_", None),

@@ -44,6 +44,16 @@ class EnergyParts:
 ZERO = EnergyParts(0.0, 0.0, 0.0, 0.0)
 
 
+def straight_line(arm: Arm, q_a: np.ndarray, q_b: np.ndarray, samples: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's height change and path length (mm), shapes (...), along straight joint-space lines
+    q_a → q_b, the path measured on ``samples`` points of each line."""
+    q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    tool = arm.fk(q_a[..., None, :] + s * (q_b - q_a)[..., None, :])
+    path = np.linalg.norm(np.diff(tool, axis=-2), axis=-1).sum(axis=-1)
+    return tool[..., -1, 2] - tool[..., 0, 2], path
+
+
 class EnergyModel:
     """The paper's model with a mission's constants; vectorised over moves."""
 
@@ -85,15 +95,10 @@ class EnergyModel:
         """Energy parts (..., 4) of moves along straight joint-space lines q_a → q_b, vectorised.
 
         That is the path the ``spline`` planner's ``rest`` shape follows between two stops, so a
-        refiner that scores candidates with it scores the move the mission will make; the tool's path
-        length is measured on ``samples`` points of the line.
+        refiner that scores candidates with it scores the move the mission will make.
         """
-        q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
-        s = np.linspace(0.0, 1.0, samples)[:, None]
-        line = q_a[..., None, :] + s * (q_b - q_a)[..., None, :]
-        tool = arm.fk(line)
-        path = np.linalg.norm(np.diff(tool, axis=-2), axis=-1).sum(axis=-1)
-        return self.parts(q_a, q_b, tool[..., -1, 2] - tool[..., 0, 2], path, sensor_mass)
+        rise, path = straight_line(arm, q_a, q_b, samples)
+        return self.parts(q_a, q_b, rise, path, sensor_mass)
 
     def move(self, q_a: np.ndarray, q_b: np.ndarray, dh_mm: float, path_mm: float, sensor_mass: float) -> EnergyParts:
         """The energy of one move, as :class:`EnergyParts`."""

@@ -97,7 +97,11 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
 
 def _trajectory_cell(run: SurfaceRun) -> str:
     check = run.trajectory
-    problems = (("limits", not check.within_limits), ("not C2", not check.c2), ("return hits", bool(run.return_collision)))  # noqa: E501
+    problems = (
+        ("limits", not check.within_limits),
+        ("not C2", not check.c2),
+        ("return hits", bool(run.return_collision)),
+    )
     return ", ".join(p for p, bad in problems if bad) or "ok"
 
 

@@ -116,8 +116,8 @@ class LearnedIK(IKSolver):
 
         s: LearnedSettings = self.settings  # type: ignore[assignment]
         data = make_dataset(self.arm, pool=s.pool, draw=s.draw, split=s.split, seed=self.seed)
-        kept = set(LearnedSettings.model_fields) - {"hidden", "learning_rate", "patience"}
-        params = s.model_dump(exclude=kept)
+        not_the_estimators = {"tolerance", "pool", "draw", "split"}
+        params = s.model_dump(exclude=not_the_estimators)
         model = ESTIMATORS[self.estimator](**params, random_state=self.seed, device=self.context.device)
         start = time.perf_counter()
         model.fit_dataset(data, self.arm, progress=self._progress())
