@@ -15,12 +15,12 @@ import argparse
 import time
 
 import numpy as np
-
-from pdmission.approach import goals, pose_errors, tool_axis
-from pdmission.arm import paper_arm
-from pdmission.solvers import IKSolver
 from pdmission_solvers.analytic import Analytic
 from pdmission_solvers.lm import LevenbergMarquardt
+
+from pdmission.model.approach import goals, pose_errors, tool_axis
+from pdmission.model.arm import paper_arm
+from pdmission.plan.solvers import IKSolver
 
 
 def timed(label: str, solver: IKSolver, goal_rows: np.ndarray, repeats: int) -> float:

@@ -24,13 +24,13 @@ from collections.abc import Callable
 import dask
 import distributed
 
-from pdmission.compare import compare
-from pdmission.executor import DaskExecutor, Executor
-from pdmission.lineup import load_plan, plan_lineup
-from pdmission.mission import load_mission
+from pdmission.model.loader import load_mission, load_plan
+from pdmission.output.report import render_lineup
+from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
-from pdmission.report import render_lineup
-from pdmission.solvers import SolverContext
+from pdmission.studies.compare import compare
+from pdmission.studies.executor import DaskExecutor, Executor
+from pdmission.studies.lineup import plan_lineup
 
 LINEUP = "missions/substation-20.yaml"
 SWEEP_MISSION = "missions/kyn28a.yaml"

@@ -21,15 +21,15 @@ import argparse
 import time
 
 import numpy as np
-
-from pdmission.arm import latin_hypercube
-from pdmission.mission import load_mission
-from pdmission.plugins import load_registry
-from pdmission.runner import build_energy
-from pdmission.slow_moves import slow_moves
-from pdmission.solvers import solver_seed
 from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
+
+from pdmission.model.arm import latin_hypercube
+from pdmission.model.loader import load_mission
+from pdmission.plan.runner import build_energy
+from pdmission.plan.slow_moves import slow_moves
+from pdmission.plan.solvers import solver_seed
+from pdmission.plugins import load_registry
 
 MISSION = "missions/kyn28a.yaml"
 SCALES = np.linspace(1.0, 8.0, 29)

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy
+from pdmission_solvers.lm import LevenbergMarquardt
 from scipy.optimize import least_squares
 
-from pdmission.arm import Arm, paper_arm
-from pdmission_solvers.lm import LevenbergMarquardt
+from pdmission.model.arm import Arm, paper_arm
 
 SUCCESS_MM = 1e-6
 """Residual below which a scipy solve counts as a success (the ``lm`` default tolerance)."""

@@ -22,15 +22,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy
-
-from pdmission.arm import latin_hypercube
-from pdmission.energy import EnergyModel
-from pdmission.mission import load_mission
 from pdmission_energy.paper import PaperEnergy
-from pdmission.solvers import IKResult, Refiner, solver_seed
 from pdmission_solvers.cmsa import CMSA
 from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
+
+from pdmission.energy.base import EnergyModel
+from pdmission.model.arm import latin_hypercube
+from pdmission.model.loader import load_mission
+from pdmission.plan.solvers import Refiner, solver_seed
+from pdmission.records import IKResult
 
 MISSION = "missions/kyn28a.yaml"
 PAPER_MS = 51.6

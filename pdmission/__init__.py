@@ -1,28 +1,96 @@
-"""pdmission: plan partial-discharge inspection missions for manipulators on high-voltage switchgear."""
+"""pdmission: plan partial-discharge inspection missions for manipulators on high-voltage switchgear.
 
-from .arm import Arm, DHRow, JointLimit, paper_arm
+This module is the public surface: every type and helper a plugin or a script touches is importable
+from ``pdmission`` itself, and the built-in plugins import nothing else of the core (a test checks it).
+The hooks a plugin implements, and the methods each role's class writes, are in :mod:`pdmission.hookspecs`.
+"""
+
+from .energy.base import MM, EnergyModel, EnergySettings, straight_line
+from .energy.motion_profile import REST_PIECES, rest_profile
 from .errors import MissionError
 from .hookspecs import hookimpl
-from .methods import DetectionMethod
-from .mission import Mission, load_mission
-from .solvers import IKResult, IKSettings, IKSolver, Refiner, Role, SolverSettings, Trajectory, TrajectoryPlanner
+from .model.approach import (
+    axis_angle,
+    goal_error,
+    goal_jacobian,
+    goal_residual,
+    goals,
+    has_axis,
+    pose_errors,
+    tool_axis,
+)
+from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from .model.loader import load_mission
+from .model.methods import DetectionMethod
+from .model.mission import EnergyParameters, Mission
+from .plan.solvers import (
+    IKSettings,
+    IKSolver,
+    Refiner,
+    Role,
+    Solver,
+    SolverContext,
+    SolverSettings,
+    TrajectoryPlanner,
+    accepted,
+)
+from .records import (
+    Accept,
+    Branches,
+    EnergyParts,
+    IKResult,
+    MissionResult,
+    SurfaceRun,
+    TargetResult,
+    Trajectory,
+    TrajectoryCheck,
+)
+from .storage.cache import ModelCache, cache_key
 
 __all__ = [
+    "MM",
+    "REST_PIECES",
+    "Accept",
     "Arm",
+    "Branches",
     "DHRow",
     "DetectionMethod",
+    "EnergyModel",
+    "EnergyParameters",
+    "EnergyParts",
+    "EnergySettings",
     "IKResult",
     "IKSettings",
     "IKSolver",
     "JointLimit",
     "Mission",
     "MissionError",
+    "MissionResult",
+    "ModelCache",
     "Refiner",
     "Role",
+    "Solver",
+    "SolverContext",
     "SolverSettings",
+    "SurfaceRun",
+    "TargetResult",
     "Trajectory",
+    "TrajectoryCheck",
     "TrajectoryPlanner",
+    "accepted",
+    "axis_angle",
+    "cache_key",
+    "goal_error",
+    "goal_jacobian",
+    "goal_residual",
+    "goals",
+    "has_axis",
     "hookimpl",
+    "latin_hypercube",
     "load_mission",
     "paper_arm",
+    "pose_errors",
+    "rest_profile",
+    "straight_line",
+    "tool_axis",
 ]

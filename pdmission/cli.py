@@ -14,7 +14,13 @@ from typing import Annotated, Optional
 
 import typer
 
-from .errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_OUT_OF_TOLERANCE, MissionError
+from .errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_OUT_OF_TOLERANCE,
+    MissionError,
+)
 
 app = typer.Typer(
     name="pdmission",
@@ -53,8 +59,8 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     """The solvers' context from the command line; a CUDA device must exist."""
     from pathlib import Path
 
-    from .cache import default_cache_dir
-    from .solvers import SolverContext
+    from .plan.solvers import SolverContext
+    from .storage.cache import default_cache_dir
 
     if device != "cpu" and not device.startswith("cuda"):
         raise MissionError(f"unknown device '{device}' (use cpu, cuda or cuda:N)", field="--device")
@@ -125,13 +131,15 @@ def run(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
-    from .atomic import write_atomic
-    from .executor import open_executor
-    from .lineup import Lineup, load_plan, plan_lineup, plan_mission
-    from .mission import Mission
-    from .progress import TrainingProgress
-    from .report import render, render_lineup
-    from .runner import run_mission
+    from .model.lineup import Lineup
+    from .model.loader import load_plan
+    from .model.mission import Mission
+    from .output.progress import TrainingProgress
+    from .output.report import render, render_lineup
+    from .plan.runner import run_mission
+    from .storage.atomic import write_atomic
+    from .studies.executor import open_executor
+    from .studies.lineup import plan_lineup, plan_mission
 
     with _told(mission):
         context = _context(cache_dir, device)
@@ -179,7 +187,7 @@ def run(
     if figures:
         from pathlib import Path
 
-        from .figures import mission_figures
+        from .output.figures import mission_figures
 
         with _writing("--figures", "figures"):
             written = mission_figures(result, plan.cabinet, Path(figures))
@@ -197,10 +205,11 @@ def train(
     force: Annotated[bool, typer.Option("--force", help="train again even if the cache holds the model")] = False,
 ) -> None:
     """Train a learned solver for a mission's arm and keep it in the cache."""
-    from .mission import Stage, load_mission
-    from .progress import TrainingProgress
-    from .runner import solver_from_stage
-    from .solvers import solver_seed
+    from .model.loader import load_mission
+    from .model.mission import Stage
+    from .output.progress import TrainingProgress
+    from .plan.runner import solver_from_stage
+    from .plan.solvers import solver_seed
 
     with _told(mission, "solver"):
         context = _context(cache_dir, device, retrain=force)
@@ -245,14 +254,14 @@ def compare(
 
     from rich.console import Console
 
-    from .atomic import write_atomic
-    from .compare import SweepIncomplete, sweep_folder
-    from .compare import compare as run_comparison
-    from .compare_report import to_dict, to_rich
-    from .executor import open_executor
-    from .figures import figure8, figure9, figure10, figure11, figure12
-    from .mission import load_mission
-    from .progress import TrainingProgress
+    from .model.loader import load_mission
+    from .output.compare_report import to_dict, to_rich
+    from .output.figures import figure8, figure9, figure10, figure11, figure12
+    from .output.progress import TrainingProgress
+    from .storage.atomic import write_atomic
+    from .studies.compare import SweepIncomplete, sweep_folder
+    from .studies.compare import compare as run_comparison
+    from .studies.executor import open_executor
 
     names = [name.strip() for name in solvers.split(",") if name.strip()]
     refinements = [name.strip() for name in refine.split(",") if name.strip()]
@@ -308,9 +317,10 @@ def _kept(folder) -> str:
 @app.command()
 def validate(mission: MissionArg) -> None:
     """Check a mission file or a line-up, its methods, its pipeline and its energy model, without planning it."""
-    from .lineup import Lineup, load_plan
-    from .runner import check_mission, resolve_methods
-    from .stations import Pose, station_for, targets_for
+    from .model.frames import Pose, station_for, targets_for
+    from .model.lineup import Lineup
+    from .model.loader import load_plan
+    from .plan.runner import check_mission, resolve_methods
 
     with _told(mission):
         plan = load_plan(mission)
@@ -344,8 +354,13 @@ def stations(
     device: DeviceOption = "cpu",
 ) -> None:
     """Place each surface's base station: every target reachable, least energy (exit 1 if a surface has none)."""
-    from .mission import load_mission
-    from .placement import default_grid, place_stations, render_placements, write_with_stations
+    from .model.loader import load_mission
+    from .studies.placement import (
+        default_grid,
+        place_stations,
+        render_placements,
+        write_with_stations,
+    )
 
     with _told(mission):
         context = _context(cache_dir, device)
@@ -382,11 +397,11 @@ def schema(
 ) -> None:
     """Print the JSON Schema of a mission file (or, with --lineup, of a line-up file), for editors."""
     if lineup:
-        from .lineup import LineupMission
+        from .model.lineup import LineupMission
 
         document = LineupMission.model_json_schema()
     else:
-        from .mission import mission_schema
+        from .model.mission import mission_schema
 
         document = mission_schema()
     typer.echo(json.dumps(document, indent=2))
@@ -402,9 +417,9 @@ def workspace(
     from rich.console import Console
     from rich.table import Table
 
-    from .arm import paper_arm
-    from .mission import load_mission
-    from .workspace import PAPER_RANGES_MM, sample_workspace
+    from .model.arm import paper_arm
+    from .model.loader import load_mission
+    from .studies.workspace import PAPER_RANGES_MM, sample_workspace
 
     try:
         arm = load_mission(mission).arm if mission else paper_arm()

@@ -16,9 +16,9 @@ from typing import Callable
 
 import pluggy
 
-from .energy import EnergyModel
-from .methods import DetectionMethod
-from .solvers import Solver
+from .energy.base import EnergyModel
+from .model.methods import DetectionMethod
+from .plan.solvers import Solver
 
 hookspec = pluggy.HookspecMarker("pdmission")
 hookimpl = pluggy.HookimplMarker("pdmission")
@@ -26,7 +26,7 @@ hookimpl = pluggy.HookimplMarker("pdmission")
 
 @hookspec
 def register_detection_methods(register: Callable[[DetectionMethod], None]) -> None:
-    """Call ``register(method)`` for each :class:`~pdmission.methods.DetectionMethod` this plugin provides.
+    """Call ``register(method)`` for each :class:`~pdmission.model.methods.DetectionMethod` this plugin provides.
 
     A method names its instrument and sensor mass (added to the arm's mass in the energy model), the
     feature kinds it inspects, its positioning tolerance for each of them, its standoff from the
@@ -39,9 +39,9 @@ def register_detection_methods(register: Callable[[DetectionMethod], None]) -> N
 def register_solvers(register: Callable[[type[Solver]], None]) -> None:
     """Call ``register(SolverClass)`` for each solver this plugin provides.
 
-    The class subclasses :class:`~pdmission.solvers.IKSolver`, :class:`~pdmission.solvers.Refiner` or
-    :class:`~pdmission.solvers.TrajectoryPlanner`, and declares ``name``, ``role`` and ``Settings`` (a
-    :class:`~pdmission.solvers.SolverSettings` model) as class attributes. It is built as
+    The class subclasses :class:`~pdmission.plan.solvers.IKSolver`, :class:`~pdmission.plan.solvers.Refiner` or
+    :class:`~pdmission.plan.solvers.TrajectoryPlanner`, and declares ``name``, ``role`` and ``Settings`` (a
+    :class:`~pdmission.plan.solvers.SolverSettings` model) as class attributes. It is built as
     ``SolverClass(arm, settings, seed, context)``.
     """
 
@@ -50,11 +50,11 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
 def register_energy_models(register: Callable[[type[EnergyModel]], None]) -> None:
     """Call ``register(ModelClass)`` for each energy model this plugin provides.
 
-    The class subclasses :class:`~pdmission.energy.EnergyModel` and declares ``name``, ``description``,
+    The class subclasses :class:`~pdmission.energy.base.EnergyModel` and declares ``name``, ``description``,
     ``part_names`` (the parts a report lists, e.g. ``("rot", "pot", "trans", "fric")``) and ``Settings``
-    (an :class:`~pdmission.energy.EnergySettings` model, read from the mission's
+    (an :class:`~pdmission.energy.base.EnergySettings` model, read from the mission's
     ``energy.models.<name>``). It is built as ``ModelClass(arm, parameters, settings)`` and writes
-    :meth:`~pdmission.energy.EnergyModel.timed_move` (candidate moves, for optimisers) and
-    :meth:`~pdmission.energy.EnergyModel.along` (a planned trajectory's moves, for reports). Missions
+    :meth:`~pdmission.energy.base.EnergyModel.timed_move` (candidate moves, for optimisers) and
+    :meth:`~pdmission.energy.base.EnergyModel.along` (a planned trajectory's moves, for reports). Missions
     choose a model with ``energy.model``; the command line with ``--energy``.
     """

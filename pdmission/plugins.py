@@ -16,10 +16,10 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .energy import EnergyModel
+from .energy.base import EnergyModel
 from .errors import MissionError
-from .methods import DetectionMethod
-from .solvers import Role, Solver
+from .model.methods import DetectionMethod
+from .plan.solvers import Role, Solver
 
 ENTRY_POINT_GROUP = "pdmission"
 LOAD_ENV = "PDMISSION_LOAD_PLUGINS"

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
-
-from pdmission.approach import goals, pose_errors, tool_axis
-from pdmission.arm import paper_arm
-from pdmission.errors import MissionError
 from pdmission_solvers.analytic import BRANCHES, Analytic
 from pdmission_solvers.lm import LevenbergMarquardt
+
+from pdmission.errors import MissionError
+from pdmission.model.approach import goals, pose_errors, tool_axis
+from pdmission.model.arm import paper_arm
 
 ARM = paper_arm()
 

@@ -7,18 +7,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-
-from pdmission import IKSolver, MissionError, hookimpl
-from pdmission.approach import axis_angle, tool_axis
-from pdmission.branches import choose_branch, move_energy
 from pdmission_energy.paper import PaperEnergy
-from pdmission.mission import load_mission, parse_mission
-from pdmission.plugins import load_registry
-from pdmission.report import render, table12, to_dict
-from pdmission.runner import resolve_methods, run_mission
-from pdmission.stations import Pose, station_for, targets_for
 from pdmission_solvers.analytic import Analytic
 from pdmission_solvers.spline import CubicSplinePlanner
+
+from pdmission import IKSolver, MissionError, hookimpl
+from pdmission.model.approach import axis_angle, tool_axis
+from pdmission.model.frames import Pose, station_for, targets_for
+from pdmission.model.loader import load_mission, parse_mission
+from pdmission.output.report import render, table12, to_dict
+from pdmission.plan.branches import choose_branch, move_energy
+from pdmission.plan.runner import resolve_methods, run_mission
+from pdmission.plugins import load_registry
 
 NORMAL = "missions/kyn28a-normal.yaml"
 KYN28A = "missions/kyn28a.yaml"

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from pdmission.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
-from pdmission.workspace import PAPER_RANGES_MM, sample_workspace
+from pdmission.model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from pdmission.studies.workspace import PAPER_RANGES_MM, sample_workspace
 
 
 @pytest.fixture(scope="module")

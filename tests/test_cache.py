@@ -1,7 +1,7 @@
 """The model cache: keys that change with what was learned, atomic entries, a missing entry is None."""
 
-from pdmission.arm import paper_arm
-from pdmission.cache import CACHE_ENV, ModelCache, cache_key, default_cache_dir
+from pdmission.model.arm import paper_arm
+from pdmission.storage.cache import CACHE_ENV, ModelCache, cache_key, default_cache_dir
 
 
 def test_keys_depend_on_every_part():

@@ -1,13 +1,12 @@
 """Clearance: links entering the cabinet, and what the runner does with it (retract, report or fail)."""
 
 import numpy as np
-import pytest
 
-from pdmission.clearance import ALLOWED_MM, collision, depth, link_depths
-from pdmission.mission import load_mission
+from pdmission.model.frames import Pose, derived_station
+from pdmission.model.loader import load_mission
+from pdmission.plan.clearance import ALLOWED_MM, collision, depth, link_depths
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
-from pdmission.runner import run_mission
-from pdmission.stations import Pose, derived_station
 
 MISSION = load_mission("missions/kyn28a.yaml")
 FRONT = MISSION.surfaces[0]
@@ -52,7 +51,8 @@ def test_retract_backs_off_along_the_normal_and_costs_its_moves():
 
 
 def test_a_blocked_line_is_re_routed_through_clear_via_poses():
-    from pdmission.detours import FINE_SAMPLES, Clearance, route
+    from pdmission.plan.clearance import Clearance
+    from pdmission.plan.detours import FINE_SAMPLES, route
 
     arm, clearance = MISSION.arm, Clearance(MISSION.arm, POSE, MISSION.cabinet)
     a = arm.home_rad
@@ -80,7 +80,7 @@ def test_detours_clear_most_of_the_papers_moves_and_the_rest_fail_by_default():
     assert all(t.error_mm < 1e-3 for t in detoured.targets)
     assert all(run.trajectory.ok for run in detoured.runs)
     assert not detoured.ok  # the lower observation window cannot be touched clear from the derived station
-    from pdmission.report import summary_lines
+    from pdmission.output.report import summary_lines
 
     failing = [line for line in summary_lines(detoured) if line.startswith("FAIL") and "enters the cabinet" in line]
     assert any("lower observation window" in line for line in failing)
@@ -88,6 +88,6 @@ def test_detours_clear_most_of_the_papers_moves_and_the_rest_fail_by_default():
 
 
 def test_collisions_fail_unless_a_mission_asks_only_to_list_them():
-    from pdmission.mission import Mission
+    from pdmission.model.mission import Mission
 
     assert Mission.model_fields["collisions"].default == "fail" and Mission.model_fields["detours"].default is True

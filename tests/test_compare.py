@@ -7,11 +7,11 @@ import pytest
 from typer.testing import CliRunner
 
 from pdmission.cli import app
-from pdmission.compare import compare, comparison_points
-from pdmission.compare_report import table5_rows, to_dict
 from pdmission.errors import MissionError
-from pdmission.mission import load_mission
-from pdmission.solvers import SolverContext
+from pdmission.model.loader import load_mission
+from pdmission.output.compare_report import table5_rows, to_dict
+from pdmission.plan.solvers import SolverContext
+from pdmission.studies.compare import compare, comparison_points
 
 MISSION = load_mission("missions/kyn28a.yaml")
 
@@ -67,7 +67,7 @@ def test_compare_bad_options(args, words):
 
 
 def test_each_refinement_optimises_under_each_energy_model_and_is_costed_under_all():
-    from pdmission.compare_report import energy_header, energy_rows
+    from pdmission.output.compare_report import energy_header, energy_rows
 
     run = compare(
         MISSION, ["lm"], points=3, repeats=1, seed=2, context=SolverContext(), refinements=["energy-opt"],
@@ -91,7 +91,7 @@ def test_a_kept_unit_comes_back_from_json_exactly():
     """What a resumed sweep reads is what the unit computed: every field, arrays as arrays, bit for bit."""
     from dataclasses import fields
 
-    from pdmission.compare import _runs_from_json, _runs_to_json
+    from pdmission.studies.compare import _runs_from_json, _runs_to_json
 
     runs = compare(MISSION, ["lm"], points=3, repeats=1, seed=5, context=SolverContext(), refinements=["cm-sa"]).runs
     back = _runs_from_json(json.loads(json.dumps(_runs_to_json(runs))))

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
-
-from pdmission.arm import paper_arm
-from pdmission.energy import ZERO, EnergyParts
-from pdmission.mission import EnergyParameters
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.spline import CubicSplinePlanner
+
+from pdmission.model.arm import paper_arm
+from pdmission.model.mission import EnergyParameters
+from pdmission.records import ZERO, EnergyParts
 
 ARM = paper_arm()
 MODEL = PaperEnergy(ARM, EnergyParameters())

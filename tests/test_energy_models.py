@@ -9,20 +9,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from pdmission_solvers.spline import CubicSplinePlanner
+from test_mission_errors import ALL_PLUGINS, assert_one_line_error
 from typer.testing import CliRunner
 
 from pdmission import hookimpl
 from pdmission.cli import app
-from pdmission.energy import EnergyModel
-from pdmission.mission import load_mission
+from pdmission.energy.base import EnergyModel
+from pdmission.energy.motion_profile import rest_profile
+from pdmission.model.loader import load_mission
+from pdmission.output.report import render
+from pdmission.plan.runner import build_energy, run_mission
+from pdmission.plan.slow_moves import slow_moves
 from pdmission.plugins import load_registry
-from pdmission.profile import rest_profile
-from pdmission.report import render
-from pdmission.runner import build_energy, run_mission
-from pdmission.slow_moves import slow_moves
-from pdmission_solvers.spline import CubicSplinePlanner
-
-from test_mission_errors import ALL_PLUGINS, assert_one_line_error
 
 KYN28A = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
 MISSION = load_mission(KYN28A)

@@ -12,21 +12,21 @@ from pathlib import Path
 import distributed
 import numpy as np
 import pytest
+from test_lineup import small_lineup
 from typer.testing import CliRunner
 
-import pdmission.compare as compare_module
-from pdmission import executor as executor_module
+import pdmission.studies.compare as compare_module
+import pdmission.studies.executor as executor_module
 from pdmission.cli import app
-from pdmission.compare import compare, sweep_folder
 from pdmission.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
-from pdmission.executor import DaskExecutor, Executor, Unit, local_cluster
-from pdmission.lineup import parse_lineup, plan_lineup
-from pdmission.mission import load_mission
+from pdmission.model.lineup import parse_lineup
+from pdmission.model.loader import load_mission
+from pdmission.output.report import render_lineup
+from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
-from pdmission.report import render_lineup
-from pdmission.solvers import SolverContext
-
-from test_lineup import small_lineup
+from pdmission.studies.compare import compare, sweep_folder
+from pdmission.studies.executor import DaskExecutor, Executor, Unit, local_cluster
+from pdmission.studies.lineup import plan_lineup
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = load_mission(ROOT / "missions" / "kyn28a.yaml")

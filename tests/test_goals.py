@@ -3,8 +3,16 @@
 import numpy as np
 import pytest
 
-from pdmission.approach import AXIS_SCALE_MM, axis_angle, goal_error, goal_jacobian, goal_residual, goals, tool_axis
-from pdmission.arm import paper_arm
+from pdmission.model.approach import (
+    AXIS_SCALE_MM,
+    axis_angle,
+    goal_error,
+    goal_jacobian,
+    goal_residual,
+    goals,
+    tool_axis,
+)
+from pdmission.model.arm import paper_arm
 
 ARM = paper_arm()
 

@@ -6,8 +6,6 @@ import math
 import numpy as np
 import pytest
 import torch
-
-from pdmission.arm import latin_hypercube, paper_arm
 from pdmission_solvers.learned import (
     BPRegressor,
     LearnedIKEstimator,
@@ -21,6 +19,8 @@ from pdmission_solvers.learned import (
 from pdmission_solvers.learned.repulsion import beta, repulsion
 from pdmission_solvers.learned.swarm import Swarm, SwarmSettings
 from pdmission_solvers.learned.velocity import LSTMVelocityModel
+
+from pdmission.model.arm import latin_hypercube, paper_arm
 
 ARM = paper_arm()
 DATA = make_dataset(ARM, pool=600, draw=200, seed=3)

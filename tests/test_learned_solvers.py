@@ -3,14 +3,15 @@
 import numpy as np
 import pytest
 import yaml
+from pdmission_solvers.learned_ik import BP, STPSOBP
 from typer.testing import CliRunner
 
 from pdmission.cli import app
-from pdmission.mission import Stage, load_mission
+from pdmission.model.loader import load_mission
+from pdmission.model.mission import Stage
+from pdmission.plan.runner import run_mission
+from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
-from pdmission.runner import run_mission
-from pdmission.solvers import SolverContext
-from pdmission_solvers.learned_ik import BP, STPSOBP
 
 TINY = {"pool": 300, "draw": 200, "n_particles": 6, "n_iterations": 4, "finetune_epochs": 5, "lstm_epochs": 2}
 TINY_BP = {"pool": 300, "draw": 200, "max_epochs": 20}

@@ -13,11 +13,13 @@ from typer.testing import CliRunner
 
 from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT
-from pdmission.executor import Executor
-from pdmission.lineup import Lineup, load_plan, parse_lineup, plan_lineup
+from pdmission.model.lineup import Lineup, parse_lineup
+from pdmission.model.loader import load_plan
+from pdmission.output.report import render_lineup, to_dict
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
-from pdmission.report import render_lineup, to_dict
-from pdmission.runner import run_mission
+from pdmission.studies.executor import Executor
+from pdmission.studies.lineup import plan_lineup
 
 ROOT = Path(__file__).resolve().parents[1]
 KYN28A: dict[str, Any] = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text(encoding="utf-8"))

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-
-from pdmission.arm import paper_arm
-from pdmission.solvers import IKSolver
 from pdmission_solvers.lm import LevenbergMarquardt
+
+from pdmission.model.arm import paper_arm
+from pdmission.plan.solvers import IKSolver
 
 ARM = paper_arm()
 
@@ -87,7 +87,7 @@ def test_lm_settings_are_validated():
 
 
 def test_goals_with_a_tool_axis_are_met_in_position_and_axis():
-    from pdmission.approach import goals, pose_errors, tool_axis
+    from pdmission.model.approach import goals, pose_errors, tool_axis
 
     q = np.random.default_rng(11).uniform(ARM.lower, ARM.upper, size=(100, 6))
     goal = goals(ARM.fk(q), tool_axis(ARM, q))

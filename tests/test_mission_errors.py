@@ -14,10 +14,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from pdmission.arm import paper_arm
 from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT, MissionError
-from pdmission.mission import Mission, load_mission, parse_mission
+from pdmission.model.arm import paper_arm
+from pdmission.model.loader import load_mission, parse_mission
+from pdmission.model.mission import Mission
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
 VALID: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))

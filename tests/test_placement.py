@@ -8,10 +8,10 @@ import yaml
 from typer.testing import CliRunner
 
 from pdmission.cli import app
-from pdmission.mission import load_mission, parse_mission
-from pdmission.placement import default_grid, place_stations
+from pdmission.model.loader import load_mission, parse_mission
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
-from pdmission.runner import run_mission
+from pdmission.studies.placement import default_grid, place_stations
 
 NORMAL = Path("missions/kyn28a-normal.yaml")
 STEP = 100.0

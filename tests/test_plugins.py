@@ -4,12 +4,13 @@ import importlib.metadata
 
 import numpy as np
 import pytest
+from pdmission_energy.paper import PaperEnergy
 
 from pdmission import DetectionMethod, MissionError, Refiner, hookimpl
-from pdmission.mission import Stage, load_mission
+from pdmission.model.loader import load_mission
+from pdmission.model.mission import Stage
+from pdmission.plan.runner import build_pipeline, run_mission
 from pdmission.plugins import LOAD_ENV, load_registry
-from pdmission_energy.paper import PaperEnergy
-from pdmission.runner import build_pipeline, run_mission
 
 KYN28A = "missions/kyn28a.yaml"
 

@@ -2,17 +2,18 @@
 
 import numpy as np
 import pytest
-from pydantic import ValidationError
-
-from pdmission import MissionError
 from pdmission_energy.paper import PaperEnergy
-from pdmission.mission import Stage, load_mission
-from pdmission.plugins import load_registry
-from pdmission.runner import build_pipeline, run_mission
-from pdmission.solvers import IKResult
 from pdmission_solvers.cmsa import CMSA
 from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
+from pydantic import ValidationError
+
+from pdmission import MissionError
+from pdmission.model.loader import load_mission
+from pdmission.model.mission import Stage
+from pdmission.plan.runner import build_pipeline, run_mission
+from pdmission.plugins import load_registry
+from pdmission.records import IKResult
 
 KYN28A = "missions/kyn28a.yaml"
 MISSION = load_mission(KYN28A)

@@ -7,11 +7,11 @@ import os
 
 import pytest
 
-from pdmission.atomic import write_atomic
-from pdmission.mission import load_mission
+from pdmission.model.loader import load_mission
+from pdmission.output.report import features_in_order, render, table12, to_dict
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
-from pdmission.report import features_in_order, render, table12, to_dict
-from pdmission.runner import run_mission
+from pdmission.storage.atomic import write_atomic
 
 TARGET_KEYS = {
     "method", "surface", "feature", "target_mm", "target_base_mm", "joints_deg", "reached_base_mm",

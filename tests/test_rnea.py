@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from pdmission.arm import Arm, DHRow, JointLimit, paper_arm
 from pdmission_energy.rnea import RigidBodies, default_bodies, inverse_dynamics
+
+from pdmission.model.arm import Arm, DHRow, JointLimit, paper_arm
 
 G = 9.81
 

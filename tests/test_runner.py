@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from pdmission.mission import Station, load_mission
+from pdmission.model.frames import Pose, derived_station, targets_for
+from pdmission.model.loader import load_mission
+from pdmission.model.mission import Station
+from pdmission.output.report import to_dict
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
-from pdmission.report import to_dict
-from pdmission.runner import run_mission
-from pdmission.stations import Pose, derived_station, targets_for
 
 KYN28A = "missions/kyn28a.yaml"
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-
-from pdmission.arm import paper_arm
 from pdmission_solvers.spline import CubicSplinePlanner, continuity_jump, rest_to_rest
+
+from pdmission.model.arm import paper_arm
 
 ARM = paper_arm()
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.stats import mannwhitneyu, shapiro
 
-from pdmission.statistics import compare_samples
+from pdmission.studies.significance import compare_samples
 
 
 def test_matches_scipy_and_hand_computed_effect_sizes():

@@ -1,7 +1,7 @@
 """``dynamics``: the electrical energy of a move from rigid-body inverse dynamics and motor losses.
 
 Along the time-parametrised move q(t), q̇(t), q̈(t) (the ``spline`` planner's samples, or the shared
-rest-to-rest profile of :mod:`pdmission.profile` for a candidate move), the joint torques τ(t) come
+rest-to-rest profile of :mod:`pdmission.energy.motion_profile` for a candidate move), the joint torques τ(t) come
 from the recursive Newton–Euler algorithm (:mod:`pdmission_energy.rnea`; checked against pinocchio
 and against Lagrange's equations in the tests). Per joint i, with gear ratio N_i, winding resistance
 R_i and torque constant k_t,i:
@@ -33,12 +33,16 @@ from dataclasses import replace
 import numpy as np
 from pydantic import Field, field_validator
 
-from pdmission.arm import Arm
-from pdmission.energy import MM, EnergyModel, EnergySettings
-from pdmission.errors import MissionError
-from pdmission.mission import EnergyParameters
-from pdmission.profile import rest_profile
-from pdmission.solvers import Trajectory
+from pdmission import (
+    MM,
+    Arm,
+    EnergyModel,
+    EnergyParameters,
+    EnergySettings,
+    MissionError,
+    Trajectory,
+    rest_profile,
+)
 
 from .rnea import RigidBodies, default_bodies, inverse_dynamics
 from .timing import move_samples

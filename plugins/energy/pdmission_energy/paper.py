@@ -16,8 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pdmission.energy import MM, EnergyModel, straight_line
-from pdmission.solvers import Trajectory
+from pdmission import MM, EnergyModel, Trajectory, straight_line
 
 from .timing import move_ends
 

@@ -5,7 +5,7 @@ Formulation
 Every vector is expressed in the base frame (frame 0, z up), which keeps the recursion free of per-link
 rotations: the only frame-dependent data are the link inertias, rotated once per link as
 ``R_i I_i R_iᵀ``. Joint ``i`` turns link ``i`` about ``z_{i-1}``, the z axis of DH frame ``i-1``, through
-``o_{i-1}``, its origin (the frames come from :meth:`pdmission.arm.Arm.frames`).
+``o_{i-1}``, its origin (the frames come from :meth:`pdmission.model.arm.Arm.frames`).
 
 Forward pass (base to tool), with ``ω_0 = ω̇_0 = 0`` and ``a_{o_0} = (0, 0, +g)`` so that gravity enters as a
 fictitious upward acceleration of the base::
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pdmission.arm import Arm
+from pdmission import Arm
 
 __all__ = ["RigidBodies", "default_bodies", "inverse_dynamics"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pdmission.solvers import Trajectory
+from pdmission import Trajectory
 
 
 def move_ends(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

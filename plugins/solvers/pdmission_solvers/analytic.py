@@ -16,7 +16,7 @@ That is up to 2 × 2 × 2 = 8 branches per goal. Each angle is taken to its repr
 inside the joint's limits that lies closest to the previous pose (joint 3 spans [−200°, 80°], more than
 a half-turn on one side). Every branch is checked by forward kinematics; ``Branches`` carries them all,
 and the answer is the feasible branch with the least joint motion from the previous pose (a pipeline
-may pick another by its rule, :mod:`pdmission.branches`).
+may pick another by its rule, :mod:`pdmission.plan.branches`).
 
 A goal without an axis (a free approach) is solved over a family of axes: the previous pose's tool
 axis and ``axis_samples`` axes spread evenly over the sphere (a Fibonacci lattice), 8 branches each.
@@ -30,10 +30,21 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
-from pdmission.approach import goal_residual, goals, has_axis, pose_errors, tool_axis
-from pdmission.arm import Arm
-from pdmission.errors import MissionError
-from pdmission.solvers import Accept, Branches, IKResult, IKSolver, SolverContext, SolverSettings
+from pdmission import (
+    Accept,
+    Arm,
+    Branches,
+    IKResult,
+    IKSolver,
+    MissionError,
+    SolverContext,
+    SolverSettings,
+    goal_residual,
+    goals,
+    has_axis,
+    pose_errors,
+    tool_axis,
+)
 
 EXACT = 1e-9
 """How close a DH constant must be to the value the closed form needs (mm or degrees)."""

@@ -46,15 +46,11 @@ paper's count.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from pdmission.solvers import Accept, IKResult, Refiner, SolverSettings, accepted
-
-if TYPE_CHECKING:
-    from pdmission.energy import EnergyModel
+from pdmission import Accept, EnergyModel, IKResult, Refiner, SolverSettings, accepted
 
 CHAOS_EPS = 1e-9
 """The logistic sequences are kept this far from 0 and 1, where r = 4 would stick."""

@@ -4,7 +4,7 @@ For each move ``previous → q`` it solves
 
     min_q  E(previous, q)   s.t.   ‖fk(q) − target‖ ≤ b,   lower ≤ q ≤ upper,
 
-with E the energy model's straight-line move (:meth:`~pdmission.energy.EnergyModel.straight_move`, the
+with E the energy model's straight-line move (:meth:`~pdmission.energy.base.EnergyModel.straight_move`, the
 move the ``spline`` planner's ``rest`` shape flies) and b = ``error_budget_mm``, by default 0.001 mm: the
 target is reached exactly. A budget above a target's tolerance is clamped to the tolerance (the reason
 string says so).
@@ -27,7 +27,7 @@ How it works:
    has kinks exactly where the optimiser wants to go; E_pot = m g |Δh| has one more where a move keeps
    its height (the two ends of a gap). Each start therefore fixes its limiting joint j (the argmax at
    the start) and its direction s, and minimises F(q) = the model's
-   :meth:`~pdmission.energy.EnergyModel.timed_move` of duration T_j = s Δθ_j / ω̄_j; outside exact mode,
+   :meth:`~pdmission.energy.base.EnergyModel.timed_move` of duration T_j = s Δθ_j / ω̄_j; outside exact mode,
    a model's part that is c·|Δh| (``height_part``; E_pot under ``paper``) is replaced by c·w with w ≥ |Δh|
    an epigraph variable. The linear constraints ω̄_i T_j ≥ |Δθ_i| keep j limiting, and on that set F is
    the model's energy. This works for any energy model (``dynamics`` too: there slower costs more).
@@ -50,7 +50,7 @@ How it works:
 The ``paper`` model charges nothing for time, so slowing a move with a joint that hardly moves the tool
 (joint 6 does not move it at all on the paper's arm, joint 4 only through the 68 mm wrist offset) lowers
 E_trans and E_rot: the seeds look for that loophole on purpose and the optimiser uses it under that
-model (reports flag such moves, :mod:`pdmission.slow_moves`); under ``dynamics`` the same seeds lose.
+model (reports flag such moves, :mod:`pdmission.plan.slow_moves`); under ``dynamics`` the same seeds lose.
 With ``error_budget_mm`` at ``cm-sa``'s tolerance the search contains ``cm-sa``'s (the box seeds, the
 first layer's answer, the same budget, the whole joint range instead of the box), which is how
 ``energy-opt`` reaches at most ``cm-sa``'s energy on the comparison points; this is measured (tests,
@@ -59,19 +59,21 @@ bench), not proved: SLSQP is a local method.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from pydantic import Field
 from scipy.optimize import LinearConstraint, minimize
 
-from pdmission.arm import Arm
-from pdmission.solvers import Accept, IKResult, Refiner, SolverSettings, accepted
+from pdmission import (
+    Accept,
+    Arm,
+    EnergyModel,
+    IKResult,
+    Refiner,
+    SolverSettings,
+    accepted,
+)
 
 from .lm import LevenbergMarquardt, LMSettings
-
-if TYPE_CHECKING:
-    from pdmission.energy import EnergyModel
 
 EXACT_MM = 0.01
 """Budgets below this are met with equality constraints (the energy a 0.01 mm miss could save is ~3 mJ)."""
@@ -250,7 +252,7 @@ class _Subproblem:
     """One move with joint j limiting, as a smooth NLP; its objective is the model's energy where j limits.
 
     Variables: q, and outside exact mode also the offset u (3) and w ≥ |Δh| (1). Objective: the model's
-    :meth:`~pdmission.energy.EnergyModel.timed_move` at T_j(q); outside exact mode, a model's part that is
+    :meth:`~pdmission.energy.base.EnergyModel.timed_move` at T_j(q); outside exact mode, a model's part that is
     c·|Δh| (its ``height_part``, E_pot under ``paper``) is replaced by c·w.
     """
 

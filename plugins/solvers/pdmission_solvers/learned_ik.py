@@ -16,8 +16,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field, model_validator
 
-from pdmission.cache import ModelCache, cache_key
-from pdmission.solvers import Accept, IKResult, IKSolver, SolverSettings
+from pdmission import Accept, IKResult, IKSolver, ModelCache, SolverSettings, cache_key
 
 FORMAT = 2
 """Bump when what a cached model means changes, so older entries are not reused (the estimator's own

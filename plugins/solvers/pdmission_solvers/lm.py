@@ -6,7 +6,7 @@ gradient descent). Joints sitting on a limit that the step would push further ou
 step, so that a target needing a joint near its limit is still reached by the others.
 A goal with a tool axis (a normal approach) stacks the axis error under the position error, with the
 angular rows of the geometric Jacobian projected perpendicular to the tool axis
-(:func:`pdmission.approach.goal_error`). The base class owns restarts, tolerance and the joint-limit
+(:func:`pdmission.model.approach.goal_error`). The base class owns restarts, tolerance and the joint-limit
 guarantee.
 """
 
@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from pdmission.approach import goal_error, goal_jacobian
-from pdmission.solvers import IKSettings, IKSolver
+from pdmission import IKSettings, IKSolver, goal_error, goal_jacobian
 
 LIMIT_EPS = 1e-12
 

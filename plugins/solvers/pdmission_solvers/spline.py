@@ -4,7 +4,7 @@ Waypoint k is reached at the cumulative sum of the move durations (the energy mo
 durations). Two shapes, both piecewise cubic and C2:
 
 - ``rest`` (default): the arm stops at every waypoint, where a sensor takes its measurement. Each move
-  is q(t) = q_k + Δq_k s(τ), with s the rest-to-rest profile of :mod:`pdmission.profile` (the C2 cubic
+  is q(t) = q_k + Δq_k s(τ), with s the rest-to-rest profile of :mod:`pdmission.energy.motion_profile` (the C2 cubic
   with knots at the thirds of the move, zero velocity and acceleration at both ends). s is monotone, so
   every joint moves monotonically between waypoints and cannot overshoot a joint limit.
 - ``pass``: one clamped cubic spline through all waypoints (the arm passes the targets without
@@ -25,9 +25,13 @@ import numpy as np
 from pydantic import Field
 from scipy.interpolate import CubicSpline, PPoly
 
-from pdmission.profile import REST_PIECES
-from pdmission.results import TrajectoryCheck
-from pdmission.solvers import SolverSettings, Trajectory, TrajectoryPlanner
+from pdmission import (
+    REST_PIECES,
+    SolverSettings,
+    Trajectory,
+    TrajectoryCheck,
+    TrajectoryPlanner,
+)
 
 LIMIT_TOLERANCE = 1e-9
 

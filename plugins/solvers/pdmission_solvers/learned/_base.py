@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 import torch
 
-from pdmission.arm import Arm
+from pdmission import Arm
 
 from . import gradient, losses
 from .gradient import Progress

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pdmission.arm import Arm, latin_hypercube
+from pdmission import Arm, latin_hypercube
 
 
 @dataclass(frozen=True)

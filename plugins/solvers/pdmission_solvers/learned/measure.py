@@ -12,7 +12,7 @@ import argparse
 
 import numpy as np
 
-from pdmission.arm import paper_arm
+from pdmission import paper_arm
 
 from .data import make_dataset
 from .estimators import BPRegressor, PSOBPRegressor, STPSOBPRegressor

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from pdmission.arm import Arm
+from pdmission import Arm
 
 N_INPUTS = 3
 

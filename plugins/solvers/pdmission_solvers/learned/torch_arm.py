@@ -1,4 +1,4 @@
-"""Differentiable, batched forward kinematics of an :class:`~pdmission.arm.Arm` in torch.
+"""Differentiable, batched forward kinematics of an :class:`~pdmission.model.arm.Arm` in torch.
 
 Same convention as ``Arm.fk`` (standard DH, T = Rz(θ + offset) · Tz(d) · Tx(a) · Rx(α)), but only the
 tool point is computed: it is carried from the last frame back to the base, one joint at a time, so each
@@ -12,7 +12,7 @@ import math
 
 import torch
 
-from pdmission.arm import Arm
+from pdmission import Arm
 
 
 class TorchArm:

@@ -3,12 +3,12 @@
 A model prices one move of the arm between two stops. Every model shares the paper's timing (Section 5,
 NOTES.md): a move from q_a to q_b is synchronised and lasts T = max_i |Δθ_i| / ω̄_i, with ω̄ the
 mission's ``energy.mean_speed``; the joints follow the ``spline`` planner's rest-to-rest profile
-q(t) = q_a + Δq s(t / T) (:mod:`pdmission.profile`). A model then answers three questions:
+q(t) = q_a + Δq s(t / T) (:mod:`pdmission.energy.motion_profile`). A model then answers three questions:
 
 - :meth:`EnergyModel.timed_move`: the parts of straight joint-space moves of a given duration, vectorised;
   what refiners and branch rules score candidates with (an optimiser may hold T to a smooth function of q);
 - :meth:`EnergyModel.straight_move`: the same at the synchronised duration;
-- :meth:`EnergyModel.along`: the parts of every move of a planned, sampled :class:`~pdmission.solvers.Trajectory`,
+- :meth:`EnergyModel.along`: the parts of every move of a planned, sampled :class:`~pdmission.plan.solvers.Trajectory`,
   which is what a mission's report shows.
 
 Models are plugins (``register_energy_models``); the built-in ``paper`` and ``dynamics`` live in
@@ -17,51 +17,16 @@ Models are plugins (``register_energy_models``); the built-in ``paper`` and ``dy
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from .arm import Arm
-from .mission import EnergyParameters
-
-if TYPE_CHECKING:
-    from .solvers import Trajectory
+from ..model.arm import Arm
+from ..model.mission import EnergyParameters
+from ..records import EnergyParts, Trajectory
 
 MM = 1e-3
-
-
-@dataclass(frozen=True)
-class EnergyParts:
-    """One move's energy in the parts its model names, joules."""
-
-    names: tuple[str, ...]
-    values: tuple[float, ...]
-
-    @classmethod
-    def of(cls, names: tuple[str, ...], values: np.ndarray) -> EnergyParts:
-        return cls(tuple(names), tuple(float(v) for v in values))
-
-    @property
-    def total(self) -> float:
-        return float(sum(self.values))
-
-    def __add__(self, other: EnergyParts) -> EnergyParts:
-        if not other.names:
-            return self
-        if not self.names:
-            return other
-        if self.names != other.names:
-            raise ValueError(f"cannot add energies of parts {self.names} and {other.names}")
-        return EnergyParts(self.names, tuple(a + b for a, b in zip(self.values, other.values)))
-
-    def as_dict(self) -> dict[str, float]:
-        return {**dict(zip(self.names, self.values)), "total": self.total}
-
-
-ZERO = EnergyParts((), ())
-"""No energy, of no model: the start of a sum."""
 
 
 class EnergySettings(BaseModel):

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arm import Arm
-from .mission import Cabinet
-from .stations import Pose
+from ..model.arm import Arm
+from ..model.frames import Pose
+from ..model.mission import Cabinet
 
 LINK_SAMPLES = 12
 ALLOWED_MM = 1.0
@@ -40,3 +40,23 @@ def collision(arm: Arm, pose: Pose, cabinet: Cabinet, q: np.ndarray) -> str:
         return ""
     sample, link = np.unravel_index(np.argmax(depths), depths.shape)
     return f"link {link + 1} enters the cabinet by {depths[sample, link]:.1f} mm"
+
+
+SEGMENT_SAMPLES = 24
+
+
+class Clearance:
+    """Whether poses and straight joint-space lines keep the arm out of one cabinet, seen from one station."""
+
+    def __init__(self, arm: Arm, pose: Pose, cabinet: Cabinet) -> None:
+        self.arm, self.pose, self.cabinet = arm, pose, cabinet
+
+    def poses(self, q: np.ndarray) -> np.ndarray:
+        """(...) whether each joint vector is clear."""
+        return depth(self.arm, self.pose, self.cabinet, q) <= ALLOWED_MM
+
+    def lines(self, a: np.ndarray, b: np.ndarray, samples: int = SEGMENT_SAMPLES) -> np.ndarray:
+        """(P,) whether each straight line a → b (P, n) is clear at each of ``samples`` points."""
+        s = np.linspace(0.0, 1.0, samples)[:, None]
+        points = a[:, None, :] + s * (b - a)[:, None, :]
+        return self.poses(points).all(axis=-1)

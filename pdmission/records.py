@@ -1,10 +1,109 @@
-"""The plain results a run makes and a report reads: per target, per method × surface, per mission."""
+"""The plain data that passes between layers: IK answers, trajectories, energy parts, checks and the
+results a run makes and a report reads (per target, per method × surface, per mission).
+
+The bottom floor of the house: it imports nothing of pdmission's, and every layer may import it.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
-from .energy import ZERO, EnergyParts
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EnergyParts:
+    """One move's energy in the parts its model names, joules."""
+
+    names: tuple[str, ...]
+    values: tuple[float, ...]
+
+    @classmethod
+    def of(cls, names: tuple[str, ...], values: np.ndarray) -> EnergyParts:
+        return cls(tuple(names), tuple(float(v) for v in values))
+
+    @property
+    def total(self) -> float:
+        return float(sum(self.values))
+
+    def __add__(self, other: EnergyParts) -> EnergyParts:
+        if not other.names:
+            return self
+        if not self.names:
+            return other
+        if self.names != other.names:
+            raise ValueError(f"cannot add energies of parts {self.names} and {other.names}")
+        return EnergyParts(self.names, tuple(a + b for a, b in zip(self.values, other.values)))
+
+    def as_dict(self) -> dict[str, float]:
+        return {**dict(zip(self.names, self.values)), "total": self.total}
+
+
+ZERO = EnergyParts((), ())
+"""No energy, of no model: the start of a sum."""
+
+
+Accept = Callable[[np.ndarray], np.ndarray]
+"""Which joint vectors (N, n) a mission can use: (N,) bool."""
+
+
+@dataclass
+class Branches:
+    """The exact IK answers offered for B targets, K per target (a closed form's branches)."""
+
+    q: np.ndarray
+    """(B, K, n) joint vectors, radians: inside the joint limits where ``feasible``, NaN where a branch does not exist."""
+    feasible: np.ndarray
+    """(B, K) whether the answer reaches its goal within the solver's tolerance, inside the limits."""
+
+
+@dataclass
+class IKResult:
+    """The answer for a batch of B targets; ``q`` is always finite and inside the joint limits."""
+
+    q: np.ndarray
+    """(B, n) joint vectors, radians."""
+    success: np.ndarray
+    """(B,) whether the residual is within the solver's tolerance."""
+    residual: np.ndarray
+    """(B,) distance from the reached point to the target, mm."""
+    iterations: np.ndarray
+    """(B,) iterations spent over all searches."""
+    searches: np.ndarray
+    """(B,) searches started (1 = the seed pose was enough)."""
+    reason: list[str] = field(default_factory=list)
+    """(B,) 'converged', or why not."""
+    branches: Branches | None = None
+    """Every exact answer the solver found per target, for a pipeline that picks among them by a rule."""
+
+    def __len__(self) -> int:
+        return len(self.success)
+
+
+@dataclass
+class Trajectory:
+    """A sampled joint-space trajectory through K waypoints, with the checks it passed or failed."""
+
+    times: np.ndarray
+    """(S,) seconds."""
+    q: np.ndarray
+    """(S, n) joint vectors, radians."""
+    knots: np.ndarray
+    """(K,) indices into the samples where each waypoint is reached."""
+    path_length: np.ndarray
+    """(K-1,) tool-point path length of each move, mm."""
+    check: TrajectoryCheck
+    """What the planner measured on the samples: limits, continuity, speeds."""
+    qd: np.ndarray | None = None
+    """(S, n) joint velocities at the samples, rad/s, where the planner knows them."""
+    qdd: np.ndarray | None = None
+    """(S, n) joint accelerations at the samples, rad/s²."""
+
+    @property
+    def ok(self) -> bool:
+        return self.check.ok
+
 
 PAPER_TOLERANCE_MM = 15.0
 """Section 4.5: the paper applies the gap tolerance to every target."""
@@ -39,7 +138,7 @@ class TargetResult:
     collision: str = ""
     """'' when the pose and the move into it keep every link out of the cabinet, else what enters it."""
     slow_move: str = ""
-    """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.slow_moves`)."""
+    """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
 
     @property
     def within_position_tolerance(self) -> bool:
@@ -140,7 +239,7 @@ class MissionResult:
     seed: int
     runs: list[SurfaceRun] = field(default_factory=list)
     branch_rule: str = "motion"
-    """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.branches`)."""
+    """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.plan.branches`)."""
     collisions: str = "report"
     """'report': moves that enter the cabinet are listed; 'fail': they also fail the mission."""
     energy_parts: tuple[str, ...] = ()

@@ -8,7 +8,7 @@ pipeline, energy, arm, seed, …) is the line-up's and applies to every cabinet.
 Row frame: every cabinet faces the same aisle; the row frame is a cabinet frame (NOTES.md) shifted so that
 cabinet k's frame is the row frame moved ``position`` mm along y. Each cabinet is planned exactly as the
 single-cabinet mission of its type would be, with the line-up's seed, so it is one independent unit of
-work (:mod:`pdmission.executor`). The base travels along the row between consecutive cabinets of the path
+work (:mod:`pdmission.studies.executor`). The base travels along the row between consecutive cabinets of the path
 (the distance between their positions); its moves between one cabinet's own stations are not priced, as
 in a single-cabinet mission.
 """
@@ -16,30 +16,22 @@ in a single-cabinet mission.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any, Callable
 
 from pydantic import Field, ValidationError, field_validator
 
-from .errors import MissionError
-from .executor import Executor, OnDone, Outcome, Unit
+from ..errors import MissionError
+from .field_errors import from_validation
+from .frames import station_for
 from .mission import (
     ON_SURFACE_MM,
     Cabinet,
     Mission,
     Surface,
-    _from_validation,
     _Strict,
     _unique,
     check_geometry,
-    parse_mission,
-    read_mission_data,
 )
-from .plugins import Registry, load_registry
-from .results import CabinetPlan, LineupResult, MissionResult
-from .runner import check_mission, run_mission
-from .solvers import SolverContext
-from .stations import station_for
 
 
 class CabinetType(_Strict):
@@ -102,21 +94,12 @@ class Lineup:
         return sum(abs(b - a) for a, b in zip(positions[:-1], positions[1:])) / 1000.0
 
 
-def load_plan(path: str | Path) -> Mission | Lineup:
-    """A mission file, read as a single-cabinet :class:`Mission` or, if it has ``lineup``, a :class:`Lineup`."""
-    data = read_mission_data(path)
-    try:
-        return parse_lineup(data) if isinstance(data, dict) and "lineup" in data else parse_mission(data)
-    except MissionError as exc:
-        raise exc.with_file(str(path)) from None
-
-
 def parse_lineup(data: dict[str, Any]) -> Lineup:
     """Validate a line-up's data: every type as a mission, names, the path, no overlaps, stations clear of neighbours."""
     try:
         plan = LineupMission.model_validate(data)
     except ValidationError as exc:
-        raise _from_validation(exc, LineupMission) from None
+        raise from_validation(exc, LineupMission) from None
     spec = plan.lineup
     shared = {name: getattr(plan, name) for name in Mission.model_fields if name not in ("cabinet", "surfaces")}
     types = {name: _type_mission(shared, name, kind) for name, kind in spec.cabinet_types.items()}
@@ -201,46 +184,3 @@ def _path(spec: LineupSpec, rows: dict[str, RowCabinet]) -> list[str]:
     return list(spec.path)
 
 
-def plan_cabinet(
-    mission: Mission, registry: Registry | None, solvers: list[str] | None, context: SolverContext
-) -> MissionResult:
-    """One cabinet's plan: the unit of work a worker runs (it loads the plugins itself when given none)."""
-    return run_mission(mission, registry or load_registry(), solvers, context)
-
-
-def mission_units(
-    missions: list[tuple[str, str, Mission]], registry: Registry, solvers: list[str] | None, context: SolverContext,
-    executor: Executor,
-) -> list[Unit]:  # fmt: skip
-    """One unit per (key, label, mission), in order, carrying what ``executor`` can send to where it runs."""
-    plugins, carried = executor.carry(registry, context)
-    return [Unit(key, label, plan_cabinet, (mission, plugins, solvers, carried)) for key, label, mission in missions]
-
-
-def plan_mission(
-    mission: Mission, registry: Registry, executor: Executor, solvers: list[str] | None, context: SolverContext
-) -> Outcome:
-    """One cabinet's mission as one unit on ``executor``, its plugins checked before it is sent."""
-    check_mission(mission, registry, solvers, context)
-    (outcome,) = executor.run(mission_units([("mission", "the mission", mission)], registry, solvers, context, executor))
-    return outcome
-
-
-def plan_lineup(
-    lineup: Lineup,
-    registry: Registry,
-    executor: Executor,
-    solvers: list[str] | None = None,
-    context: SolverContext | None = None,
-    on_done: OnDone | None = None,
-) -> LineupResult:
-    """Plan every cabinet on ``executor``; a cabinet whose planning raises is reported, the others still are."""
-    context = context or SolverContext()
-    check_mission(lineup.cabinets[0][1], registry, solvers, context)
-    missions = [(f"cabinet-{row.name}", f"cabinet {row.name}", mission) for row, mission in lineup.cabinets]
-    outcomes = executor.run(mission_units(missions, registry, solvers, context, executor), on_done)
-    plans = [
-        CabinetPlan(row.name, row.type, row.position, outcome.value if outcome.ok else None, outcome.error)
-        for (row, _), outcome in zip(lineup.cabinets, outcomes)
-    ]
-    return LineupResult(lineup.name, plans, lineup.travel_m, lineup.travel_energy_per_metre)

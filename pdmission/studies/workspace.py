@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arm import Arm, latin_hypercube
+from ..model.arm import Arm, latin_hypercube
 
 PAPER_RANGES_MM = {"x": (-1107.0, 1167.0), "y": (-1169.0, 1175.0), "z": (213.0, 2070.0)}
 """Figure 3 of the paper, as quoted in Sections 4.5 and 7.1."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arm import Arm
+from ..model.arm import Arm
 
 SLOW_MOVE_MM = 1.0
 """A move is flagged when its timing joint alone moves the tool point less than this."""

@@ -1,4 +1,4 @@
-"""Mission × pipeline → :class:`~pdmission.results.MissionResult`: place the base, solve, plan, cost.
+"""Mission × pipeline → :class:`~pdmission.records.MissionResult`: place the base, solve, plan, cost.
 
 For each detection method and surface: the base stands at the surface's station; the method's targets
 are taken to the base frame; the first layer solves each target seeded from the pose before it; each
@@ -15,20 +15,29 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ValidationError
 
-from .approach import axis_angle, tool_axis
-from .arm import Arm
+from ..energy.base import EnergyModel
+from ..errors import MissionError
+from ..model.approach import axis_angle, tool_axis
+from ..model.arm import Arm
+from ..model.field_errors import field_path
+from ..model.frames import Pose, station_for, targets_for
+from ..model.methods import DetectionMethod
+from ..model.mission import Mission, Stage
+from ..plugins import Registry
+from ..records import Accept, IKResult, MissionResult, SurfaceRun, TargetResult
 from .branches import BranchRule, choose_branch
-from .clearance import collision
-from .detours import Clearance, with_detours
-from .energy import EnergyModel
-from .errors import MissionError
-from .methods import DetectionMethod
-from .mission import Mission, Stage, field_path
-from .plugins import Registry
-from .results import MissionResult, SurfaceRun, TargetResult
+from .clearance import Clearance, collision
+from .detours import with_detours
 from .slow_moves import slow_moves
-from .solvers import Accept, IKResult, IKSolver, Refiner, Role, Solver, SolverContext, TrajectoryPlanner, solver_seed
-from .stations import Pose, station_for, targets_for
+from .solvers import (
+    IKSolver,
+    Refiner,
+    Role,
+    Solver,
+    SolverContext,
+    TrajectoryPlanner,
+    solver_seed,
+)
 
 DEFAULT_TRAJECTORY = "spline"
 PATH_STRIDE = 4
@@ -44,7 +53,7 @@ class Pipeline:
     trajectory: TrajectoryPlanner
     arm: Arm
     branch_rule: BranchRule = "motion"
-    """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.branches`)."""
+    """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.plan.branches`)."""
 
     @property
     def names(self) -> list[str]:

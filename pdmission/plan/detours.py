@@ -17,38 +17,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arm import Arm
-from .clearance import ALLOWED_MM, depth
-from .mission import Cabinet
-from .stations import Pose
+from .clearance import Clearance
 
 CANDIDATES = 192
 """Random via poses drawn per colliding move."""
 STEPS_RAD = np.array([0.2, 0.5, 1.0])
 """Scales of the Gaussian steps that move a point of the blocked line to a candidate via pose."""
-SEGMENT_SAMPLES = 24
 FINE_SAMPLES = 200
 TRIES = 8
 """Routes, shortest first, checked on the fine samples before the search gives up."""
 NEAREST = 24
 """For two-via routes: the candidates nearest a (and b) whose line from a (to b) is clear."""
-
-
-class Clearance:
-    """Whether poses and straight joint-space lines keep the arm out of one cabinet, seen from one station."""
-
-    def __init__(self, arm: Arm, pose: Pose, cabinet: Cabinet) -> None:
-        self.arm, self.pose, self.cabinet = arm, pose, cabinet
-
-    def poses(self, q: np.ndarray) -> np.ndarray:
-        """(...) whether each joint vector is clear."""
-        return depth(self.arm, self.pose, self.cabinet, q) <= ALLOWED_MM
-
-    def lines(self, a: np.ndarray, b: np.ndarray, samples: int = SEGMENT_SAMPLES) -> np.ndarray:
-        """(P,) whether each straight line a → b (P, n) is clear at each of ``samples`` points."""
-        s = np.linspace(0.0, 1.0, samples)[:, None]
-        points = a[:, None, :] + s * (b - a)[:, None, :]
-        return self.poses(points).all(axis=-1)
 
 
 def route(clearance: Clearance, a: np.ndarray, b: np.ndarray, home: np.ndarray, rng: np.random.Generator) -> list[np.ndarray] | None:

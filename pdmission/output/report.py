@@ -1,6 +1,6 @@
 """MissionResult → text: a rich table laid out like the paper's Table 12, markdown, CSV and JSON.
 
-The report knows :mod:`pdmission.results` and nothing of the runner. Every number is read from the
+The report knows :mod:`pdmission.records` and nothing of the runner. Every number is read from the
 result; none is stored here.
 """
 
@@ -11,8 +11,14 @@ import io
 import json
 from typing import Any
 
-from .results import PAPER_TOLERANCE_MM, CabinetPlan, LineupResult, MissionResult, SurfaceRun
-from .slow_moves import SLOW_MOVE_MM
+from ..plan.slow_moves import SLOW_MOVE_MM
+from ..records import (
+    PAPER_TOLERANCE_MM,
+    CabinetPlan,
+    LineupResult,
+    MissionResult,
+    SurfaceRun,
+)
 
 FORMATS = ("table", "markdown", "csv", "json")
 

@@ -77,7 +77,7 @@ class Target:
 
     @property
     def goal(self) -> np.ndarray:
-        """The IK goal row: the position, and for a normal approach the axis too (see :mod:`pdmission.approach`)."""
+        """The IK goal row: the position, and for a normal approach the axis too (see :mod:`pdmission.model.approach`)."""
         return np.concatenate([self.base_mm, self.axis_base]) if self.approach == "normal" else self.base_mm
 
 

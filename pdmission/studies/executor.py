@@ -20,8 +20,8 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from .atomic import write_atomic
-from .errors import MissionError
+from ..errors import MissionError
+from ..storage.atomic import write_atomic
 
 CONNECT_TIMEOUT_S = 10.0
 """How long to try an existing scheduler's address before calling it unreachable."""

@@ -7,7 +7,7 @@ the home pose, solved alone and timed alone, as an online query would be: first 
 alone (refinement ``none``), then by the first layer followed by each refinement, once per energy
 model the comparison names (``--energy``): each refinement optimises under that model. Every answer
 is then costed under every named model, over the move the mission would fly (a rest-to-rest straight
-joint-space move, :meth:`~pdmission.energy.EnergyModel.straight_move`), carrying no sensor, so that a
+joint-space move, :meth:`~pdmission.energy.base.EnergyModel.straight_move`), carrying no sensor, so that a
 saving found under one model can be checked under another.
 """
 
@@ -22,15 +22,15 @@ from typing import Any
 
 import numpy as np
 
-from .arm import latin_hypercube
-from .energy import straight_line
-from .errors import MissionError
+from ..energy.base import straight_line
+from ..errors import MissionError
+from ..model.arm import latin_hypercube
+from ..model.mission import Mission, Stage
+from ..plan.runner import build_energy, run_mission, solver_from_stage
+from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
+from ..plugins import Registry, load_registry
+from ..records import PAPER_TOLERANCE_MM
 from .executor import Checkpoint, Executor, OnDone, Outcome, Unit, run_resumable
-from .mission import Mission, Stage
-from .plugins import Registry, load_registry
-from .results import PAPER_TOLERANCE_MM
-from .runner import build_energy, run_mission, solver_from_stage
-from .solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
 
 NO_REFINEMENT = "none"
 _ROLE_NAMES = {Role.IK: "an ik solver", Role.REFINE: "a refinement", Role.TRAJECTORY: "a trajectory solver"}

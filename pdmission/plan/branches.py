@@ -1,6 +1,6 @@
 """Branch rules: which of an IK solver's exact answers the pipeline takes for each target.
 
-A closed-form solver offers every branch that reaches the goal (:class:`~pdmission.solvers.Branches`).
+A closed-form solver offers every branch that reaches the goal (:class:`~pdmission.plan.solvers.Branches`).
 The mission's ``branch_rule`` picks one per target, greedily, from the pose the move starts at:
 
 - ``motion`` (default): the least joint motion, ‖Δq‖ in radians;
@@ -15,10 +15,10 @@ from typing import Literal
 
 import numpy as np
 
-from .approach import goal_residual
-from .arm import Arm
-from .energy import EnergyModel
-from .solvers import IKResult
+from ..energy.base import EnergyModel
+from ..model.approach import goal_residual
+from ..model.arm import Arm
+from ..records import IKResult
 
 BranchRule = Literal["motion", "energy"]
 PATH_SAMPLES = 33

@@ -6,8 +6,9 @@ from typing import Any
 
 import numpy as np
 
-from .compare import NO_REFINEMENT, Comparison
-from .paper import (
+from ..records import PAPER_TOLERANCE_MM
+from ..studies.compare import NO_REFINEMENT, Comparison
+from ..studies.published import (
     SECTION63_ENERGY_J,
     SECTION63_ERROR_MM,
     TABLE5_ERROR_MM,
@@ -16,8 +17,7 @@ from .paper import (
     TABLE9_DUAL_MS,
     TABLE13,
 )
-from .results import PAPER_TOLERANCE_MM
-from .statistics import compare_samples
+from ..studies.significance import compare_samples
 
 
 def _paper(value: float | None) -> str:

@@ -11,23 +11,17 @@ from __future__ import annotations
 import enum
 import warnings
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .approach import goal_residual, has_axis, pose_errors
-from .arm import Arm
-from .results import TrajectoryCheck
-
-if TYPE_CHECKING:
-    from .energy import EnergyModel
-
-
-Accept = Callable[[np.ndarray], np.ndarray]
-"""Which joint vectors (N, n) a mission can use: (N,) bool."""
+from ..energy.base import EnergyModel
+from ..model.approach import goal_residual, has_axis, pose_errors
+from ..model.arm import Arm
+from ..records import Accept, IKResult, Trajectory
 
 
 def accepted(accept: Accept | None, q: np.ndarray) -> np.ndarray:
@@ -102,7 +96,7 @@ class Solver:
     description: ClassVar[str] = ""
     Settings: ClassVar[type[SolverSettings]] = SolverSettings
     supports_axis: ClassVar[bool] = False
-    """Whether an IK solver or refiner meets goals with a tool axis (rows of 6, see :mod:`pdmission.approach`)."""
+    """Whether an IK solver or refiner meets goals with a tool axis (rows of 6, see :mod:`pdmission.model.approach`)."""
 
     def __init__(
         self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
@@ -112,39 +106,6 @@ class Solver:
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.context = context if context is not None else SolverContext()
-
-
-@dataclass
-class Branches:
-    """The exact IK answers offered for B targets, K per target (a closed form's branches)."""
-
-    q: np.ndarray
-    """(B, K, n) joint vectors, radians: inside the joint limits where ``feasible``, NaN where a branch does not exist."""
-    feasible: np.ndarray
-    """(B, K) whether the answer reaches its goal within the solver's tolerance, inside the limits."""
-
-
-@dataclass
-class IKResult:
-    """The answer for a batch of B targets; ``q`` is always finite and inside the joint limits."""
-
-    q: np.ndarray
-    """(B, n) joint vectors, radians."""
-    success: np.ndarray
-    """(B,) whether the residual is within the solver's tolerance."""
-    residual: np.ndarray
-    """(B,) distance from the reached point to the target, mm."""
-    iterations: np.ndarray
-    """(B,) iterations spent over all searches."""
-    searches: np.ndarray
-    """(B,) searches started (1 = the seed pose was enough)."""
-    reason: list[str] = field(default_factory=list)
-    """(B,) 'converged', or why not."""
-    branches: Branches | None = None
-    """Every exact answer the solver found per target, for a pipeline that picks among them by a rule."""
-
-    def __len__(self) -> int:
-        return len(self.success)
 
 
 class IKSettings(SolverSettings):
@@ -295,30 +256,6 @@ class Refiner(Solver):
         keep the arm out of the cabinet): a refiner must not trade an accepted answer for one that is not.
         """
         raise NotImplementedError
-
-
-@dataclass
-class Trajectory:
-    """A sampled joint-space trajectory through K waypoints, with the checks it passed or failed."""
-
-    times: np.ndarray
-    """(S,) seconds."""
-    q: np.ndarray
-    """(S, n) joint vectors, radians."""
-    knots: np.ndarray
-    """(K,) indices into the samples where each waypoint is reached."""
-    path_length: np.ndarray
-    """(K-1,) tool-point path length of each move, mm."""
-    check: TrajectoryCheck
-    """What the planner measured on the samples: limits, continuity, speeds."""
-    qd: np.ndarray | None = None
-    """(S, n) joint velocities at the samples, rad/s, where the planner knows them."""
-    qdd: np.ndarray | None = None
-    """(S, n) joint accelerations at the samples, rad/s²."""
-
-    @property
-    def ok(self) -> bool:
-        return self.check.ok
 
 
 class TrajectoryPlanner(Solver):

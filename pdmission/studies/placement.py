@@ -21,16 +21,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .atomic import write_atomic
-from .branches import choose_branch, move_energy
-from .clearance import ALLOWED_MM, depth
-from .energy import EnergyModel
-from .methods import DetectionMethod
-from .mission import Mission, Station, Surface, read_mission_data
-from .plugins import Registry
-from .runner import check_mission, resolve_methods
-from .solvers import IKSolver, SolverContext
-from .stations import Pose, derived_station, targets_for
+from ..energy.base import EnergyModel
+from ..model.frames import Pose, derived_station, targets_for
+from ..model.loader import read_mission_data
+from ..model.methods import DetectionMethod
+from ..model.mission import Mission, Station, Surface
+from ..plan.branches import choose_branch, move_energy
+from ..plan.clearance import ALLOWED_MM, depth
+from ..plan.runner import check_mission, resolve_methods
+from ..plan.solvers import IKSolver, SolverContext
+from ..plugins import Registry
+from ..storage.atomic import write_atomic
 
 
 @dataclass(frozen=True)

@@ -8,18 +8,13 @@ and the reason. Checks that need several fields at once (a point must lie on its
 
 from __future__ import annotations
 
-import types
-import typing
-from collections.abc import Hashable
-from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from ..errors import MissionError
 from .approach import Approach
 from .arm import Arm, paper_arm
-from .errors import MissionError
 from .methods import check_axis_tolerance, check_standoff
 
 ON_SURFACE_MM = 1e-6
@@ -239,158 +234,6 @@ def _unique(names: list[str], field: str, what: str) -> None:
         if name in seen:
             raise MissionError(f"{what} '{name}' appears twice", field=f"{field}[{i}]")
         seen.add(name)
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe YAML loader that rejects a key given twice in one mapping instead of keeping the last."""
-
-    def construct_document(self, node: yaml.Node) -> Any:
-        self._locations = _node_locations(node)
-        return super().construct_document(node)
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
-                continue  # '<<' merges another mapping; SafeConstructor flattens it
-            key = self.construct_object(key_node, deep=deep)
-            if not isinstance(key, Hashable):
-                continue  # SafeConstructor rejects it as an unhashable key
-            if key in seen:
-                mark = key_node.start_mark
-                raise MissionError(
-                    f"line {mark.line + 1}, column {mark.column + 1}: key '{key}' appears twice",
-                    field=field_path((*self._locations.get(id(node), ()), key_node.value)),
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-def _node_locations(root: yaml.Node) -> dict[int, tuple[Any, ...]]:
-    """The keys and indices that lead to each node of a composed YAML document, by node id."""
-    locations: dict[int, tuple[Any, ...]] = {}
-    stack: list[tuple[yaml.Node, tuple[Any, ...]]] = [(root, ())]
-    while stack:
-        node, loc = stack.pop()
-        if id(node) in locations:
-            continue  # an alias: keep the first place it was reached
-        locations[id(node)] = loc
-        if isinstance(node, yaml.MappingNode):
-            stack += [(value, (*loc, key.value)) for key, value in node.value]
-        elif isinstance(node, yaml.SequenceNode):
-            stack += [(item, (*loc, i)) for i, item in enumerate(node.value)]
-    return locations
-
-
-def parse_mission(data: Any) -> Mission:
-    """Validate already-parsed mission data; raises :class:`MissionError` without a file name."""
-    if not isinstance(data, dict):
-        raise MissionError(f"expected a mapping of mission fields, got {type(data).__name__}")
-    try:
-        mission = Mission.model_validate(data)
-    except ValidationError as exc:
-        raise _from_validation(exc) from None
-    check_geometry(mission)
-    return mission
-
-
-def load_mission(path: str | Path) -> Mission:
-    """Read and validate a mission file; every problem becomes one :class:`MissionError`."""
-    data = read_mission_data(path)
-    if isinstance(data, dict) and "lineup" in data:
-        raise MissionError("this is a line-up; this command takes one cabinet's mission", file=str(path), field="lineup")
-    try:
-        return parse_mission(data)
-    except MissionError as exc:
-        raise exc.with_file(str(path)) from None
-
-
-def read_mission_data(path: str | Path) -> Any:
-    """A mission file's YAML as plain data, not yet validated; a file that cannot be read raises :class:`MissionError`."""
-    file = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MissionError("no such file", file=file) from None
-    except IsADirectoryError:
-        raise MissionError("is a directory, not a mission file", file=file) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError(f"cannot be read: {exc}", file=file) from None
-    if not text.strip():
-        raise MissionError("the file is empty", file=file)
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
-    except MissionError as exc:
-        raise exc.with_file(file) from None
-    except yaml.YAMLError as exc:
-        raise MissionError(_yaml_reason(exc), file=file) from None
-    except RecursionError:
-        raise MissionError("YAML nests too deeply to read", file=file) from None
-    if data is None:
-        raise MissionError("the file holds no mission (only comments or blank lines)", file=file)
-    return data
-
-
-def _yaml_reason(exc: yaml.YAMLError) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc)
-    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-    return f"YAML syntax error: {where}{problem}"
-
-
-def field_path(loc: tuple[Any, ...]) -> str:
-    """``('surfaces', 0, 'plane')`` → ``surfaces[0].plane``."""
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
-
-
-def _from_validation(exc: ValidationError, root: type[BaseModel] = Mission) -> MissionError:
-    """The first problem pydantic found, as one MissionError; ``root`` is the model validated (for allowed keys)."""
-    errors = exc.errors(include_url=False)
-    first = errors[0]
-    loc = tuple(first["loc"])
-    if first["type"] == "extra_forbidden":
-        allowed = _allowed_keys(loc[:-1], root)
-        reason = "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "")
-    elif first["type"] == "missing":
-        reason = "missing field"
-    else:
-        reason = first["msg"].removeprefix("Value error, ")
-    if len(errors) > 1:
-        reason += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
-    return MissionError(reason, field=field_path(loc) or "(top level)")
-
-
-def _allowed_keys(loc: tuple[Any, ...], root: type[BaseModel] = Mission) -> list[str]:
-    """The field names of the model found at ``loc`` inside ``root``, for 'unknown key' errors."""
-    model: Any = root
-    keyed = False  # the previous field was a mapping, so this part is one of its keys
-    for part in loc:
-        if isinstance(part, int) or keyed:
-            keyed = False
-            continue
-        if not (isinstance(model, type) and issubclass(model, BaseModel)) or part not in model.model_fields:
-            return []
-        annotation = model.model_fields[part].annotation
-        keyed = typing.get_origin(annotation) is dict
-        model = _model_in(annotation)
-    if isinstance(model, type) and issubclass(model, BaseModel):
-        return list(model.model_fields)
-    return []
-
-
-def _model_in(annotation: Any) -> Any:
-    """The first pydantic model inside an annotation such as ``list[Surface]``, ``Station | None`` or a dict's values."""
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    if typing.get_origin(annotation) in (list, tuple, dict, typing.Union, types.UnionType):
-        for arg in typing.get_args(annotation):
-            found = _model_in(arg)
-            if found is not None:
-                return found
-    return None
 
 
 def mission_schema() -> dict[str, Any]:

@@ -7,11 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_atomic
-from .compare import NO_REFINEMENT, Comparison
-from .mission import Cabinet
-from .results import MissionResult
-
+from ..model.mission import Cabinet
+from ..records import MissionResult
+from ..storage.atomic import write_atomic
+from ..studies.compare import NO_REFINEMENT, Comparison
 
 FLOOR_MM = 1e-9
 

@@ -1,0 +1,122 @@
+"""Reading mission files: YAML as plain data (duplicate keys refused), then a :class:`Mission` or a
+:class:`Lineup`; every problem becomes one :class:`~pdmission.errors.MissionError` naming the file."""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from ..errors import MissionError
+from .field_errors import field_path, from_validation
+from .lineup import Lineup, parse_lineup
+from .mission import Mission, check_geometry
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe YAML loader that rejects a key given twice in one mapping instead of keeping the last."""
+
+    def construct_document(self, node: yaml.Node) -> Any:
+        self._locations = _node_locations(node)
+        return super().construct_document(node)
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # '<<' merges another mapping; SafeConstructor flattens it
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, Hashable):
+                continue  # SafeConstructor rejects it as an unhashable key
+            if key in seen:
+                mark = key_node.start_mark
+                raise MissionError(
+                    f"line {mark.line + 1}, column {mark.column + 1}: key '{key}' appears twice",
+                    field=field_path((*self._locations.get(id(node), ()), key_node.value)),
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _node_locations(root: yaml.Node) -> dict[int, tuple[Any, ...]]:
+    """The keys and indices that lead to each node of a composed YAML document, by node id."""
+    locations: dict[int, tuple[Any, ...]] = {}
+    stack: list[tuple[yaml.Node, tuple[Any, ...]]] = [(root, ())]
+    while stack:
+        node, loc = stack.pop()
+        if id(node) in locations:
+            continue  # an alias: keep the first place it was reached
+        locations[id(node)] = loc
+        if isinstance(node, yaml.MappingNode):
+            stack += [(value, (*loc, key.value)) for key, value in node.value]
+        elif isinstance(node, yaml.SequenceNode):
+            stack += [(item, (*loc, i)) for i, item in enumerate(node.value)]
+    return locations
+
+
+def parse_mission(data: Any) -> Mission:
+    """Validate already-parsed mission data; raises :class:`MissionError` without a file name."""
+    if not isinstance(data, dict):
+        raise MissionError(f"expected a mapping of mission fields, got {type(data).__name__}")
+    try:
+        mission = Mission.model_validate(data)
+    except ValidationError as exc:
+        raise from_validation(exc, Mission) from None
+    check_geometry(mission)
+    return mission
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and validate a mission file; every problem becomes one :class:`MissionError`."""
+    data = read_mission_data(path)
+    if isinstance(data, dict) and "lineup" in data:
+        raise MissionError("this is a line-up; this command takes one cabinet's mission", file=str(path), field="lineup")
+    try:
+        return parse_mission(data)
+    except MissionError as exc:
+        raise exc.with_file(str(path)) from None
+
+
+def read_mission_data(path: str | Path) -> Any:
+    """A mission file's YAML as plain data, not yet validated; a file that cannot be read raises :class:`MissionError`."""
+    file = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MissionError("no such file", file=file) from None
+    except IsADirectoryError:
+        raise MissionError("is a directory, not a mission file", file=file) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionError(f"cannot be read: {exc}", file=file) from None
+    if not text.strip():
+        raise MissionError("the file is empty", file=file)
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except MissionError as exc:
+        raise exc.with_file(file) from None
+    except yaml.YAMLError as exc:
+        raise MissionError(_yaml_reason(exc), file=file) from None
+    except RecursionError:
+        raise MissionError("YAML nests too deeply to read", file=file) from None
+    if data is None:
+        raise MissionError("the file holds no mission (only comments or blank lines)", file=file)
+    return data
+
+
+def _yaml_reason(exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return f"YAML syntax error: {where}{problem}"
+
+
+def load_plan(path: str | Path) -> Mission | Lineup:
+    """A mission file, read as a single-cabinet :class:`Mission` or, if it has ``lineup``, a :class:`Lineup`."""
+    data = read_mission_data(path)
+    try:
+        return parse_lineup(data) if isinstance(data, dict) and "lineup" in data else parse_mission(data)
+    except MissionError as exc:
+        raise exc.with_file(str(path)) from None

@@ -1,0 +1,1 @@
+"""Report formats, figures and progress: they read results and never plan."""

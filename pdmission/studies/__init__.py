@@ -1,0 +1,1 @@
+"""What is built on plans: comparisons, line-ups, station placement, the workspace, statistics."""
