@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from pdmission_solvers.analytic import BRANCHES, Analytic
+from pdmission_solvers.analytic import BRANCHES, CHUNK_POSES, Analytic
 from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.errors import MissionError
@@ -128,3 +128,16 @@ def test_declines_an_arm_without_a_spherical_wrist(row, key, value, field):
         Analytic(arm)
     assert caught.value.field == field
     assert "analytic" in caught.value.reason and "use 'lm'" in caught.value.reason
+
+
+def test_free_goals_beyond_one_chunk_match_goal_by_goal_solves():
+    """More free goals than one chunk of candidate poses holds: every chunk gets its own axes and seeds."""
+    solver = Analytic(ARM, Analytic.Settings(axis_samples=16))
+    per_chunk = max(1, CHUNK_POSES // (BRANCHES * 17))
+    q = random_poses(per_chunk + 7, seed=6)
+    seeds = random_poses(len(q), seed=7)
+    result = solver.solve(ARM.fk(q), seeds)
+    one_by_one = [solver.solve(ARM.fk(q[i : i + 1]), seeds[i : i + 1]) for i in (0, per_chunk - 1, per_chunk, len(q) - 1)]
+    for i, alone in zip((0, per_chunk - 1, per_chunk, len(q) - 1), one_by_one):
+        assert result.success[i] == alone.success[0]
+        np.testing.assert_array_equal(result.q[i], alone.q[0])

@@ -158,7 +158,10 @@ class Analytic(IKSolver):
         axes = None if has_axis(targets) else self._axis_family(previous)
         per_goal = BRANCHES * (1 if axes is None else axes.shape[1])
         chunk = max(1, CHUNK_POSES // per_goal)
-        parts = [self._branches(targets[i : i + chunk], previous[i : i + chunk], axes) for i in range(0, batch, chunk)]
+        parts = [
+            self._branches(targets[i : i + chunk], previous[i : i + chunk], None if axes is None else axes[i : i + chunk])
+            for i in range(0, batch, chunk)
+        ]
         q = np.concatenate([p[0] for p in parts])
         feasible = np.concatenate([p[1] for p in parts])
         if accept is not None:
