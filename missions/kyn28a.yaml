@@ -1,8 +1,8 @@
 # KYN28A-12 metal-clad switchgear inspected by AE, TEV and UHF (Luo et al. 2025, Section 7, Table 11).
 # Cabinet frame: origin at the midpoint of the front face at floor level; x along the depth (front face
 # x = 0, back face x = -1500), y along the width, z up. Millimetres and degrees throughout.
-# Stations are omitted: each is derived by the rule of NOTES.md (base on the surface's midline, the
-# home-pose tool point 100 mm from the surface). A gap lists its start first (visit order).
+# Stations are omitted: each is derived by the rule of docs/paper-reading.md#stations (base on the
+# surface's midline, the home-pose tool point 100 mm from the surface). A gap lists its start first (visit order).
 name: KYN28A-12 PD inspection
 seed: 2025
 cabinet: {name: KYN28A-12, width: 650, depth: 1500, height: 2300}

@@ -2,7 +2,7 @@
 # and the back (the sides face their neighbours, so the type lists no lateral surface). One cabinet type,
 # defined once under lineup.cabinet_types and reused; everything outside `lineup` (methods, pipeline,
 # energy, seed) applies to every cabinet, as in missions/kyn28a.yaml. Row frame: a cabinet frame
-# (NOTES.md) shifted along y; each cabinet's `position` is the y of its front face's midpoint, mm.
+# (docs/paper-reading.md#frames) shifted along y; each cabinet's `position` is the y of its front face's midpoint, mm.
 name: Substation row of 20 KYN28A-12
 seed: 2025
 methods: [ae, tev, uhf]

@@ -1,4 +1,4 @@
-"""The paper's energy model of one move (NOTES.md), checked against hand computation."""
+"""The paper's energy model of one move (docs/paper-reading.md#energy-model), checked by hand computation."""
 
 import numpy as np
 import pytest

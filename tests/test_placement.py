@@ -1,4 +1,4 @@
-"""Station placement: feasible stations no worse than NOTES.md's, written back, and surfaces that cannot be served."""
+"""Station placement: feasible stations no worse than the derived ones, written back, and unservable surfaces."""
 
 import copy
 from pathlib import Path
@@ -71,5 +71,5 @@ def test_with_collisions_failing_a_station_must_also_keep_the_arm_out_of_the_cab
     strict = mission.model_copy(update={"collisions": "fail", "surfaces": mission.surfaces[:1]})
     (front,) = place_stations(strict, registry, default_grid(strict, STEP))
     loose = placements[0]
-    assert loose.notes_feasible and not front.notes_feasible  # the NOTES station's poses enter the cabinet
+    assert loose.notes_feasible and not front.notes_feasible  # the derived station's poses enter the cabinet
     assert front.feasible < loose.feasible

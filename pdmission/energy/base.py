@@ -1,9 +1,10 @@
 """What an energy model is: the base class every energy-model plugin subclasses, and the result it gives.
 
 A model prices one move of the arm between two stops. Every model shares the paper's timing (Section 5,
-NOTES.md): a move from q_a to q_b is synchronised and lasts T = max_i |Δθ_i| / ω̄_i, with ω̄ the
-mission's ``energy.mean_speed``; the joints follow the ``spline`` planner's rest-to-rest profile
-q(t) = q_a + Δq s(t / T) (:mod:`pdmission.energy.motion_profile`). A model then answers three questions:
+docs/paper-reading.md#energy-model): a move from q_a to q_b is synchronised and lasts
+T = max_i |Δθ_i| / ω̄_i, with ω̄ the mission's ``energy.mean_speed``; the joints follow the ``spline`` planner's
+rest-to-rest profile q(t) = q_a + Δq s(t / T) (:mod:`pdmission.energy.motion_profile`). A model then
+answers three questions:
 
 - :meth:`EnergyModel.timed_move`: the parts of straight joint-space moves of a given duration, vectorised;
   what refiners and branch rules score candidates with (an optimiser may hold T to a smooth function of q);

@@ -140,7 +140,7 @@ class Arm(BaseModel):
 
 
 def paper_arm() -> Arm:
-    """The manipulator of Luo et al. (2025), Tables 1 and 2, in mm and degrees (NOTES.md)."""
+    """The manipulator of Luo et al. (2025), Tables 1 and 2, in mm and degrees (docs/paper-reading.md#the-arm)."""
     return Arm(
         name="luo2025-pd",
         dh=[

@@ -1,7 +1,7 @@
 """Frames: where the base stands for each surface, and the targets of a method in the base frame.
 
 The base frame has its origin on the floor under the arm's first joint, x towards the surface and z up
-(NOTES.md). A derived station stands on the surface's horizontal midline, far enough out along the
+(docs/paper-reading.md#frames). A derived station stands on the surface's horizontal midline, far enough out along the
 outward normal that the home-pose tool point is ``station_clearance`` mm from the surface.
 """
 
@@ -41,7 +41,8 @@ class Pose:
 
 
 def derived_station(mission: Mission, surface: Surface) -> Station:
-    """The station of NOTES.md: on the surface's midline, home tool point ``station_clearance`` mm out."""
+    """The derived station (docs/paper-reading.md#stations): on the surface's midline, the home tool point
+    ``station_clearance`` mm out."""
     lower, upper = mission.cabinet.bounds()
     normal = np.asarray(surface.normal, dtype=float)
     centre = (np.asarray(lower) + np.asarray(upper)) / 2

@@ -5,12 +5,12 @@ A line-up file is a mission file whose ``cabinet`` and ``surfaces`` move under `
 the row), the robot's ``path`` through them and the base's travel cost. Everything else (methods,
 pipeline, energy, arm, seed, …) is the line-up's and applies to every cabinet.
 
-Row frame: every cabinet faces the same aisle; the row frame is a cabinet frame (NOTES.md) shifted so that
-cabinet k's frame is the row frame moved ``position`` mm along y. Each cabinet is planned exactly as the
-single-cabinet mission of its type would be, with the line-up's seed, so it is one independent unit of
-work (:mod:`pdmission.studies.executor`). The base travels along the row between consecutive cabinets of the path
-(the distance between their positions); its moves between one cabinet's own stations are not priced, as
-in a single-cabinet mission.
+Row frame: every cabinet faces the same aisle; the row frame is a cabinet frame
+(docs/paper-reading.md#frames) shifted so that cabinet k's frame is the row frame moved ``position`` mm
+along y. Each cabinet is planned exactly as the single-cabinet mission of its type would be, with the
+line-up's seed, so it is one independent unit of work (:mod:`pdmission.studies.executor`). The base
+travels along the row between consecutive cabinets of the path (the distance between their positions);
+its moves between one cabinet's own stations are not priced, as in a single-cabinet mission.
 """
 
 from __future__ import annotations

@@ -28,7 +28,10 @@ class _Strict(BaseModel):
 
 
 class Cabinet(_Strict):
-    """The switchgear cabinet as a box in the cabinet frame (NOTES.md): x ∈ [-depth, 0], y ∈ ±width/2, z ∈ [0, height]."""
+    """The switchgear cabinet as a box in the cabinet frame (docs/paper-reading.md#frames).
+
+    x ∈ [-depth, 0], y ∈ ±width/2, z ∈ [0, height].
+    """
 
     name: str
     width: float = Field(gt=0, description="mm, along y")
@@ -69,7 +72,7 @@ class Surface(_Strict):
     name: str = Field(min_length=1)
     plane: Plane
     normal: Point = Field(description="outward unit normal, cabinet frame")
-    station: Station | None = Field(None, description="omit to derive it by the rule of NOTES.md")
+    station: Station | None = Field(None, description="omit to derive it by the rule of docs/paper-reading.md#stations")
     features: list[Feature] = Field(min_length=1)
 
 
@@ -84,8 +87,8 @@ class EnergyParameters(_Strict):
     """Which energy model prices the moves, and its constants, SI units.
 
     ``mean_speed`` (the move timing), ``arm_mass`` and ``g`` are every model's; ``inertia`` and
-    ``friction`` are the ``paper`` model's (Table 7, Section 5; NOTES.md); any other model reads its own
-    settings from ``models.<name>``.
+    ``friction`` are the ``paper`` model's (Table 7, Section 5; docs/paper-reading.md#energy-model); any
+    other model reads its own settings from ``models.<name>``.
     """
 
     model: str = Field("paper", description="the energy model, by plugin name (paper, dynamics, ...)")

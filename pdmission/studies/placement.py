@@ -1,10 +1,10 @@
 """Station placement: per surface, the base position from which every target of every method is reachable
 under its approach constraint, and among those the one with the least energy.
 
-The base faces the surface (its x axis along the inward normal, as NOTES.md parks it) and moves on a
-grid: its distance from the surface along the outward normal, and its offset along the surface from
-the horizontal midline. The grid always holds the NOTES.md station (distance = home reach + clearance,
-offset 0), so the search can only do better than it. At each station every method's targets are
+The base faces the surface (its x axis along the inward normal, as docs/paper-reading.md#stations parks
+it) and moves on a grid: its distance from the surface along the outward normal, and its offset along
+the surface from the horizontal midline. The grid always holds the paper's derived station (distance =
+home reach + clearance, offset 0), so the search can only do better than it. At each station every method's targets are
 solved by the mission's IK solver in visit order, each from the pose before it, the branch picked by
 the mission's ``branch_rule``; a station is feasible when every target is reached (and, for a mission
 with ``collisions: fail``, reached with the arm out of the cabinet). Its energy is that
@@ -165,7 +165,7 @@ def _cost(
 
 
 def render_placements(placements: list[Placement]) -> str:
-    """One block per surface: the best station against the NOTES.md one, or the targets that block it."""
+    """One block per surface: the best station against the paper's derived one, or the targets that block it."""
     lines = []
     for p in placements:
         notes = p.notes_station
@@ -177,7 +177,7 @@ def render_placements(placements: list[Placement]) -> str:
         lines.append(
             f"{head}; best x = {p.station.x:.1f}, y = {p.station.y:.1f}, heading {p.station.heading:g}° "
             f"({p.distance:.0f} mm out, {p.offset:+.0f} mm along): {p.energy_j:.2f} J; "
-            f"NOTES.md station x = {notes.x:.1f}, y = {notes.y:.1f}: {notes_text}"
+            f"paper's station (docs/paper-reading.md#stations) x = {notes.x:.1f}, y = {notes.y:.1f}: {notes_text}"
         )
     return "\n".join(lines) + "\n"
 

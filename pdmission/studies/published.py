@@ -1,4 +1,7 @@
-"""The paper's headline figures (Luo et al. 2025; NOTES.md), to print beside ours — never to copy."""
+"""The paper's headline figures (Luo et al. 2025; docs/paper-reading.md#headline-figures), to print beside ours.
+
+Never to copy into our results.
+"""
 
 TABLE5_ERROR_MM = {
     "bp": {"total": 17.48, "x": 0.90, "y": 1.31, "z": 0.21},

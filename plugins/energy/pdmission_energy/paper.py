@@ -1,4 +1,4 @@
-"""``paper``: the energy model of Luo et al. (2025), Section 5, Eq. 18–25, as NOTES.md corrects it.
+"""``paper``: the energy model of Luo et al. (2025), Section 5, Eq. 18–25, read as docs/paper-reading.md#energy-model.
 
 A move from joint vector q_a to q_b lasting T turns joint i at ω_i = |Δθ_i| / T. With m the arm's mass
 plus the sensor's and d the tool's path length:

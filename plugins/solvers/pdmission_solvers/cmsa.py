@@ -1,7 +1,7 @@
 """``cm-sa``: the paper's second layer, chaotic-map simulated annealing around the first layer's answer.
 
-Luo et al. (2025), Section 6, Eq. 27–32, as NOTES.md reads them, for B targets × ``chains`` chains at
-once (every step is one ``straight_move`` call for all of them):
+Luo et al. (2025), Section 6, Eq. 27–32, as docs/paper-reading.md#cm-sa reads them, for B targets ×
+``chains`` chains at once (every step is one ``straight_move`` call for all of them):
 
 - **Box** (Eq. 27): joint i stays in [θ_i − δ|θ_i|, θ_i + δ|θ_i|] ∩ its limits, θ the first layer's
   answer. Read literally, a joint at θ_i = 0 (joint 6 after ``lm`` from the home pose, joint 1 in front

@@ -1,0 +1,68 @@
+"""The documentation stays inside the repository: no file cites the paper notes a clone does not have, and
+every citation of a ``docs/`` page names a page and a heading that exist."""
+
+import re
+import subprocess
+import unicodedata
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+OUTSIDE_NOTES = "NOTES" + ".md"  # spelled apart so that this file does not cite it either
+CITATION = re.compile(r"docs/([\w./-]+\.md)(?:#([\w-]+))?")
+
+
+def _tracked_text_files() -> list[Path]:
+    try:
+        listed = subprocess.run(
+            ["git", "ls-files", "-z"], cwd=ROOT, check=True, capture_output=True, text=True
+        ).stdout.split("\0")
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout")
+    files = []
+    for name in filter(None, listed):
+        path = ROOT / name
+        if path.is_file():
+            try:
+                path.read_text(encoding="utf-8")
+            except UnicodeDecodeError:
+                continue
+            files.append(path)
+    return files
+
+
+def _slug(heading: str) -> str:
+    """The anchor MkDocs (Python-Markdown's toc) gives a heading."""
+    text = unicodedata.normalize("NFKD", heading).encode("ascii", "ignore").decode()
+    text = re.sub(r"[^\w\s-]", "", text).strip().lower()
+    return re.sub(r"[-\s]+", "-", text)
+
+
+def _anchors(page: Path) -> set[str]:
+    text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)
+    return {_slug(m.group(1)) for m in re.finditer(r"^#{1,6}\s+(.+?)\s*#*\s*$", text, flags=re.M)}
+
+
+def test_no_tracked_file_cites_the_outside_notes():
+    citing = [str(p.relative_to(ROOT)) for p in _tracked_text_files() if OUTSIDE_NOTES in p.read_text("utf-8")]
+    assert citing == []
+
+
+def test_every_docs_citation_names_a_page_and_a_heading_that_exist():
+    broken = []
+    for path in _tracked_text_files():
+        for number, line in enumerate(path.read_text("utf-8").splitlines(), 1):
+            for match in CITATION.finditer(line):
+                page, anchor = ROOT / "docs" / match.group(1), match.group(2)
+                if not page.is_file():
+                    broken.append(f"{path.relative_to(ROOT)}:{number}: no page {match.group(0)}")
+                elif anchor and anchor not in _anchors(page):
+                    broken.append(f"{path.relative_to(ROOT)}:{number}: no heading {match.group(0)}")
+    assert broken == []
+
+
+def test_slug_follows_the_table_of_contents_rule():
+    assert _slug("CM-SA") == "cm-sa"
+    assert _slug("The paper's headline figures") == "the-papers-headline-figures"
+    assert _slug("Which method inspects what") == "which-method-inspects-what"
