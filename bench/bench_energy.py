@@ -26,7 +26,7 @@ from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
-from pdmission.plan.runner import build_energy
+from pdmission.plan.pipeline import build_energy
 from pdmission.plan.slow_moves import slow_moves
 from pdmission.plan.solvers import solver_seed
 from pdmission.plugins import load_registry

@@ -208,7 +208,7 @@ def train(
     from .model.loader import load_mission
     from .model.mission import Stage
     from .output.progress import TrainingProgress
-    from .plan.runner import solver_from_stage
+    from .plan.pipeline import solver_from_stage
     from .plan.solvers import solver_seed
 
     with _told(mission, "solver"):
@@ -320,17 +320,16 @@ def validate(mission: MissionArg) -> None:
     from .model.frames import Pose, station_for, targets_for
     from .model.lineup import Lineup
     from .model.loader import load_plan
-    from .plan.runner import check_mission, resolve_methods
+    from .plan.pipeline import check_mission
 
     with _told(mission):
         plan = load_plan(mission)
         registry = _registry()
         cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
-        methods = resolve_methods(cabinets[0], registry)
-        pipeline, energy = check_mission(cabinets[0], registry)
+        checked = check_mission(cabinets[0], registry)
     counts = {
         m.name: sum(len(targets_for(s, m, Pose.from_station(station_for(c, s)))) for c in cabinets for s in c.surfaces)
-        for m in methods
+        for m in checked.methods
     }
     listing = ", ".join(f"{name.upper()} {n}" for name, n in counts.items())
     if isinstance(plan, Lineup):
@@ -341,7 +340,7 @@ def validate(mission: MissionArg) -> None:
         what = f"{len(plan.surfaces)} surfaces"
     typer.echo(
         f"{mission}: ok: {plan.name}, {what}, {sum(counts.values())} targets ({listing}), "
-        f"pipeline {' → '.join(pipeline.names)}, energy model {energy.name}"
+        f"pipeline {' → '.join(checked.pipeline.names)}, energy model {checked.energy.name}"
     )
 
 

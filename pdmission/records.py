@@ -83,7 +83,7 @@ class IKResult:
 
 @dataclass
 class Trajectory:
-    """A sampled joint-space trajectory through K waypoints, with the checks it passed or failed."""
+    """A sampled joint-space trajectory through K waypoints, as a planner returns it (the core checks it)."""
 
     times: np.ndarray
     """(S,) seconds."""
@@ -93,16 +93,15 @@ class Trajectory:
     """(K,) indices into the samples where each waypoint is reached."""
     path_length: np.ndarray
     """(K-1,) tool-point path length of each move, mm."""
-    check: TrajectoryCheck
-    """What the planner measured on the samples: limits, continuity, speeds."""
     qd: np.ndarray | None = None
     """(S, n) joint velocities at the samples, rad/s, where the planner knows them."""
     qdd: np.ndarray | None = None
     """(S, n) joint accelerations at the samples, rad/s²."""
-
-    @property
-    def ok(self) -> bool:
-        return self.check.ok
+    breakpoint_jump: float | None = None
+    """The planner's own measure of C2, where it is built of polynomial pieces: the largest relative jump of
+    position, velocity or acceleration across their breakpoints."""
+    breakpoints_c2: bool = True
+    """Whether that jump is within the planner's own tolerance."""
 
 
 PAPER_TOLERANCE_MM = 15.0

@@ -17,7 +17,8 @@ from pdmission.model.frames import Pose, station_for, targets_for
 from pdmission.model.loader import load_mission, parse_mission
 from pdmission.output.report import render, table12, to_dict
 from pdmission.plan.branches import choose_branch, move_energy
-from pdmission.plan.runner import resolve_methods, run_mission
+from pdmission.plan.pipeline import resolve_methods
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
 
 NORMAL = "missions/kyn28a-normal.yaml"

@@ -19,7 +19,8 @@ from pdmission.energy.base import EnergyModel
 from pdmission.energy.motion_profile import rest_profile
 from pdmission.model.loader import load_mission
 from pdmission.output.report import render
-from pdmission.plan.runner import build_energy, run_mission
+from pdmission.plan.pipeline import build_energy
+from pdmission.plan.runner import run_mission
 from pdmission.plan.slow_moves import slow_moves
 from pdmission.plugins import load_registry
 

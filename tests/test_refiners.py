@@ -11,7 +11,8 @@ from pydantic import ValidationError
 from pdmission import MissionError
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
-from pdmission.plan.runner import build_pipeline, run_mission
+from pdmission.plan.pipeline import build_pipeline
+from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
 from pdmission.records import IKResult
 

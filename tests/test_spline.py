@@ -1,10 +1,11 @@
-"""The ``spline`` trajectory: C2 everywhere, rests at waypoints, checked against the joint limits."""
+"""The ``spline`` trajectory: C2 everywhere, rests at waypoints; the core's check of its samples agrees."""
 
 import numpy as np
 import pytest
 from pdmission_solvers.spline import CubicSplinePlanner, continuity_jump, rest_to_rest
 
 from pdmission.model.arm import paper_arm
+from pdmission.plan.checks import check_trajectory, sampled_acceleration_jump
 
 ARM = paper_arm()
 
@@ -47,15 +48,15 @@ def test_rest_shape_never_leaves_the_limits_even_with_waypoints_on_them():
     w[2] = ARM.upper
     w[3] = ARM.lower
     traj = planner().plan(w, np.full(len(w) - 1, 0.7))
-    assert traj.check.within_limits and traj.check.limit_violations == [] and traj.check.c2
+    assert check_trajectory(ARM, traj).within_limits and check_trajectory(ARM, traj).limit_violations == [] and check_trajectory(ARM, traj).c2
 
 
 def test_pass_shape_overshoot_is_reported():
     w = np.vstack([ARM.home_rad, ARM.upper, ARM.lower, ARM.upper, ARM.home_rad])
     traj = planner(shape="pass").plan(w, np.full(4, 0.5))
-    assert traj.check.c2
-    assert not traj.check.within_limits
-    assert any("leaves its limits" in v for v in traj.check.limit_violations)
+    assert check_trajectory(ARM, traj).c2
+    assert not check_trajectory(ARM, traj).within_limits
+    assert any("leaves its limits" in v for v in check_trajectory(ARM, traj).limit_violations)
 
 
 def test_a_discontinuous_spline_is_caught():
@@ -76,16 +77,14 @@ def test_path_length_is_the_tool_path():
 def test_coincident_waypoints_are_allowed():
     w = np.vstack([ARM.home_rad, ARM.home_rad, ARM.home_rad])
     traj = planner().plan(w, np.zeros(2))
-    assert traj.ok and traj.path_length.sum() == pytest.approx(0.0, abs=1e-9)
+    assert check_trajectory(ARM, traj).ok and traj.path_length.sum() == pytest.approx(0.0, abs=1e-9)
 
 
 def test_c2_is_also_measured_on_the_samples():
-    from pdmission_solvers.spline import sampled_acceleration_jump
-
     w = waypoints(4)
     traj = planner(samples_per_move=200).plan(w, np.full(len(w) - 1, 0.8))
     jump, allowed = sampled_acceleration_jump(traj.times, traj.q, traj.knots)
-    assert jump <= allowed and traj.check.c2
+    assert jump <= allowed and check_trajectory(ARM, traj).c2
     # moves that each start and end at rest with a plain cubic: the acceleration jumps at every stop
     times = np.linspace(0.0, 2.0, 401)
     local = np.where(times <= 1.0, times, times - 1.0)

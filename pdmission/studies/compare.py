@@ -26,7 +26,8 @@ from ..energy.base import straight_line
 from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
-from ..plan.runner import build_energy, run_mission, solver_from_stage
+from ..plan.pipeline import build_energy, solver_from_stage
+from ..plan.runner import run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
 from ..plugins import Registry, load_registry
 from ..records import PAPER_TOLERANCE_MM

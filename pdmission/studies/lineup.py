@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from ..model.lineup import Lineup
 from ..model.mission import Mission
-from ..plan.runner import check_mission, run_mission
+from ..plan.pipeline import check_mission
+from ..plan.runner import run_mission
 from ..plan.solvers import SolverContext
 from ..plugins import Registry, load_registry
 from ..records import CabinetPlan, LineupResult, MissionResult

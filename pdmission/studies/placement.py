@@ -28,7 +28,7 @@ from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Station, Surface
 from ..plan.branches import choose_branch, move_energy
 from ..plan.clearance import ALLOWED_MM, depth
-from ..plan.runner import check_mission, resolve_methods
+from ..plan.pipeline import check_mission
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
 from ..storage.atomic import write_atomic
@@ -68,10 +68,9 @@ def place_stations(
 ) -> list[Placement]:
     """Search every surface of the mission (see the module's docstring); ``context`` lends a learned first
     layer its model cache, so that it is loaded rather than trained again."""
-    methods = resolve_methods(mission, registry)
-    pipeline, energy = check_mission(mission, registry, context=context)
-    ik = pipeline.layers[0]
-    return [_place(mission, surface, methods, ik, energy, grid) for surface in mission.surfaces]
+    plan = check_mission(mission, registry, context=context)
+    ik = plan.pipeline.layers[0]
+    return [_place(mission, surface, plan.methods, ik, plan.energy, grid) for surface in mission.surfaces]
 
 
 def _place(

@@ -10,11 +10,10 @@ durations). Two shapes, both piecewise cubic and C2:
 - ``pass``: one clamped cubic spline through all waypoints (the arm passes the targets without
   stopping). It can overshoot between waypoints, which the limit check then reports.
 
-The trajectory carries q̇ and q̈ at its samples, which the ``dynamics`` energy model integrates.
-Either way the samples are checked against the joint limits, and the trajectory is C2 when continuity
-of position, velocity and acceleration holds at every breakpoint between the two polynomial pieces that
-meet there, and, measured on the samples themselves, the one-sided acceleration estimates at every
-waypoint agree within what the sampled jerk allows.
+The trajectory carries q̇ and q̈ at its samples, which the ``dynamics`` energy model integrates, and
+its own measure of C2: the largest relative jump of position, velocity or acceleration across the
+breakpoints between its polynomial pieces. The core then checks the samples as it checks every
+planner's (:mod:`pdmission.plan.checks`): joint limits, and C2 measured on the samples themselves.
 """
 
 from __future__ import annotations
@@ -29,11 +28,8 @@ from pdmission import (
     REST_PIECES,
     SolverSettings,
     Trajectory,
-    TrajectoryCheck,
     TrajectoryPlanner,
 )
-
-LIMIT_TOLERANCE = 1e-9
 
 
 class SplineSettings(SolverSettings):
@@ -72,8 +68,6 @@ class CubicSplinePlanner(TrajectoryPlanner):
         velocity, acceleration = spline(times, 1), spline(times, 2)
         speed, magnitude = np.abs(velocity), np.abs(acceleration)
         jump = continuity_jump(spline, [np.abs(q).max(), speed.max(), magnitude.max()])
-        sampled, allowed = sampled_acceleration_jump(times, q, knots)
-        violations = limit_violations(q, times, self.arm.lower, self.arm.upper)
         return Trajectory(
             times=times,
             q=q,
@@ -81,16 +75,8 @@ class CubicSplinePlanner(TrajectoryPlanner):
             path_length=path,
             qd=velocity,
             qdd=acceleration,
-            check=TrajectoryCheck(
-                duration_s=float(times[-1]),
-                path_mm=float(path.sum()),
-                within_limits=not violations,
-                limit_violations=violations,
-                c2=jump <= s.c2_tolerance and sampled <= allowed,
-                c2_jump=jump,
-                max_speed_deg_s=float(np.degrees(speed.max())),
-                max_acceleration_deg_s2=float(np.degrees(magnitude.max())),
-            ),
+            breakpoint_jump=jump,
+            breakpoints_c2=jump <= s.c2_tolerance,
         )
 
 
@@ -125,44 +111,9 @@ def continuity_jump(spline: PPoly, scales: list[float]) -> float:
     return worst
 
 
-def sampled_acceleration_jump(times: np.ndarray, q: np.ndarray, knots: np.ndarray) -> tuple[float, float]:
-    """C2 measured on the samples: the largest jump between one-sided acceleration estimates at the
-    interior waypoints (rad/s²), and the jump a C2 curve can show at this sampling (4 h · max jerk,
-    the jerk itself estimated from the samples)."""
-    inner = knots[1:-1]
-    if len(inner) == 0 or len(times) < 5:
-        return 0.0, 0.0
-
-    def acceleration(i: np.ndarray, j: np.ndarray, k: np.ndarray) -> np.ndarray:
-        slope_a = (q[j] - q[i]) / (times[j] - times[i])[:, None]
-        slope_b = (q[k] - q[j]) / (times[k] - times[j])[:, None]
-        return 2 * (slope_b - slope_a) / (times[k] - times[i])[:, None]
-
-    jump = np.abs(acceleration(inner - 2, inner - 1, inner) - acceleration(inner, inner + 1, inner + 2)).max()
-    middle = np.arange(1, len(times) - 1)
-    estimates = acceleration(middle - 1, middle, middle + 1)
-    dt = np.diff(times[middle])[:, None]
-    jerk = np.abs(np.diff(estimates, axis=0) / dt)
-    jerk = np.delete(jerk, np.concatenate([inner - 2, inner - 1]), axis=0)  # not the differences that straddle a waypoint
-    step = float(np.diff(times).max())
-    return float(jump), 4 * step * float(jerk.max()) + 1e-9
-
-
 def _falling(p: int, k: int) -> float:
     """p (p-1) … (p-k+1): the factor d^k/du^k brings down from u^p."""
     out = 1.0
     for i in range(k):
         out *= p - i
-    return out
-
-
-def limit_violations(q: np.ndarray, times: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[str]:
-    """One line per joint that leaves its limits on the samples: by how much and when."""
-    out = []
-    excess = np.maximum(lower - q, q - upper)
-    for joint in np.flatnonzero(excess.max(axis=0) > LIMIT_TOLERANCE):
-        i = int(np.argmax(excess[:, joint]))
-        out.append(
-            f"joint {joint + 1} leaves its limits by {np.degrees(excess[i, joint]):.3f}° at t = {times[i]:.2f} s"
-        )
     return out

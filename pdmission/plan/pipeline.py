@@ -1,0 +1,211 @@
+"""The pipeline of one run, and a mission checked and built once into a :class:`Plan`.
+
+:func:`check_mission` is the one place where a mission's plugins are looked up and built with their
+settings checked: its detection methods (with ``method_overrides``), its solvers in pipeline order (or
+the command line's ``--solver``), its energy model (or ``--energy``). ``run``, ``validate``, line-ups,
+``compare`` and ``stations`` all start from the :class:`Plan` it returns, so bad input is told as such
+(exit 2) before any work starts, and nothing is built twice.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ValidationError
+
+from ..energy.base import EnergyModel
+from ..errors import MissionError
+from ..model.arm import Arm
+from ..model.field_errors import field_path
+from ..model.methods import DetectionMethod
+from ..model.mission import Mission, Stage
+from ..plugins import Registry
+from ..records import Accept, IKResult
+from .branches import BranchRule, choose_branch
+from .solvers import (
+    IKSolver,
+    Refiner,
+    Role,
+    Solver,
+    SolverContext,
+    TrajectoryPlanner,
+    solver_seed,
+)
+
+DEFAULT_TRAJECTORY = "spline"
+
+
+@dataclass
+class Pipeline:
+    """The solvers of one run, built with their settings and seeds: an IK first, then IK or refinement
+    layers, then one trajectory solver."""
+
+    layers: list[IKSolver | Refiner]
+    trajectory: TrajectoryPlanner
+    arm: Arm
+    branch_rule: BranchRule = "motion"
+    """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.plan.branches`)."""
+
+    @property
+    def names(self) -> list[str]:
+        return [*(layer.name for layer in self.layers), self.trajectory.name]
+
+    def branch_of(self, q: np.ndarray) -> list[str]:
+        """Each joint vector's branch, as the first IK layer that names branches calls it ('' if none does)."""
+        names = [""] * len(q)
+        for layer in self.layers:
+            if isinstance(layer, IKSolver):
+                names = [mine or theirs for mine, theirs in zip(names, layer.branch_of(q))]
+        return names
+
+    def solve(
+        self,
+        goals: np.ndarray,
+        starts: np.ndarray,
+        energy: EnergyModel,
+        sensor_mass: float,
+        tolerance: np.ndarray,
+        accept: Accept | None = None,
+    ) -> IKResult:
+        """Run the layers on B goal rows (B, 3 or 6), each move starting from its row of ``starts``;
+        IK layers prefer the joint vectors ``accept`` allows, and refiners keep to them."""
+        answer: IKResult | None = None
+        for layer in self.layers:
+            if isinstance(layer, Refiner):
+                assert answer is not None  # build_pipeline puts an IK solver first
+                answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept)
+            else:
+                answer = layer.solve(goals, starts if answer is None else answer.q, accept)
+                answer = choose_branch(answer, goals, starts, self.branch_rule, self.arm, energy, sensor_mass)
+        assert answer is not None
+        return answer
+
+
+def build_pipeline(
+    mission: Mission,
+    registry: Registry,
+    solvers: list[str] | None = None,
+    context: SolverContext | None = None,
+    methods: list[DetectionMethod] | None = None,
+) -> Pipeline:
+    """Build the mission's pipeline, or the one named by ``solvers`` (the CLI's ``--solver``).
+
+    Named solvers take their settings from the mission's pipeline where it lists them; when they name
+    no trajectory solver, the mission's (or ``spline``) closes the pipeline.
+    """
+    stages, origin = list(mission.pipeline), "pipeline"
+    if solvers:
+        listed = {stage.solver: stage for stage in mission.pipeline}
+        stages = [listed.get(name, Stage(solver=name)) for name in solvers]
+        origin = "--solver"
+        roles = [registry.solver(s.solver, field_path="--solver").role for s in stages]
+        if Role.TRAJECTORY not in roles:
+            trajectory = [s for s in mission.pipeline if _role_of(registry, s) is Role.TRAJECTORY]
+            stages += trajectory[-1:] or [Stage(solver=DEFAULT_TRAJECTORY)]
+    built = [_build(mission, registry, stage, i, origin, context) for i, stage in enumerate(stages)]
+    roles = [solver.role for solver in built]
+    expected = "an ik solver first, then ik or refine solvers, then one trajectory solver last"
+    if (
+        not built
+        or roles[0] is not Role.IK
+        or roles[-1] is not Role.TRAJECTORY
+        or Role.TRAJECTORY in roles[1:-1]
+    ):
+        listing = ", ".join(f"{s.name} ({s.role.value})" for s in built)
+        raise MissionError(f"expected {expected}; got {listing or 'nothing'}", field=origin)
+    _check_axis_support(methods if methods is not None else resolve_methods(mission, registry), built[:-1], origin)
+    return Pipeline(built[:-1], built[-1], mission.arm, mission.branch_rule)  # type: ignore[arg-type]
+
+
+def _check_axis_support(methods: list[DetectionMethod], solvers: list[Solver], origin: str) -> None:
+    """A method that faces its surface needs an IK solver and refiners that meet a tool axis."""
+    facing = [m.name for m in methods if m.approach == "normal"]
+    for i, solver in enumerate(solvers):
+        if facing and not solver.supports_axis:
+            where = f"{origin}[{i}].solver" if origin == "pipeline" else origin
+            raise MissionError(
+                f"solver '{solver.name}' meets positions only, but method {', '.join(facing)} has approach normal "
+                "(the tool axis must face the surface)",
+                field=where,
+            )
+
+
+def _role_of(registry: Registry, stage: Stage) -> Role | None:
+    solver = registry.solvers.get(stage.solver)
+    return solver.role if solver else None
+
+
+def _build(
+    mission: Mission, registry: Registry, stage: Stage, index: int, origin: str, context: SolverContext | None
+) -> Solver:
+    where = f"{origin}[{index}]" if origin == "pipeline" else origin
+    return solver_from_stage(mission, registry, stage, where, solver_seed(mission.seed, stage.solver), context)
+
+
+def solver_from_stage(
+    mission: Mission, registry: Registry, stage: Stage, where: str, seed: int, context: SolverContext | None
+) -> Solver:
+    """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option)."""
+    in_file = where.startswith("pipeline")
+    cls = registry.solver(stage.solver, field_path=f"{where}.solver" if in_file else where)
+    settings = _settings(cls.name, cls.Settings, stage.settings, f"{where}.settings")
+    return cls(mission.arm, settings, seed, context)
+
+
+def _settings(name: str, model: type[BaseModel], data: dict, where: str) -> BaseModel:
+    """``data`` checked against a plugin's settings model; a :class:`MissionError` at ``where.<field>`` if not."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors(include_url=False)[0]
+        reason = "unknown setting" if first["type"] == "extra_forbidden" else first["msg"]
+        raise MissionError(f"{name}: {reason}", field=f"{where}.{field_path(tuple(first['loc']))}") from None
+
+
+def build_energy(mission: Mission, registry: Registry, name: str | None = None) -> EnergyModel:
+    """The mission's energy model (``energy.model``), or the one ``name`` (the CLI's ``--energy``) names,
+    built with its settings from ``energy.models.<name>`` checked."""
+    chosen = name or mission.energy.model
+    cls = registry.energy_model(chosen, field_path="--energy" if name else "energy.model")
+    for listed in mission.energy.models:
+        registry.energy_model(listed, field_path=f"energy.models.{listed}")
+    where = f"energy.models.{chosen}"
+    settings = _settings(chosen, cls.Settings, mission.energy.models.get(chosen, {}), where)
+    try:
+        return cls(mission.arm, mission.energy, settings)
+    except ValueError as exc:
+        raise MissionError(f"{chosen}: {exc}", field=where) from None
+
+
+@dataclass
+class Plan:
+    """A mission checked and built once: its methods (overrides applied), its pipeline, its energy model."""
+
+    mission: Mission
+    methods: list[DetectionMethod]
+    pipeline: Pipeline
+    energy: EnergyModel
+
+
+def check_mission(
+    mission: Mission,
+    registry: Registry,
+    solvers: list[str] | None = None,
+    context: SolverContext | None = None,
+    energy_model: str | None = None,
+) -> Plan:
+    """Every plugin the mission (or ``--solver``, ``--energy``) names, and its settings, built once before any
+    work starts, so that bad input is told as such (exit 2) and not as a failure of the work."""
+    methods = resolve_methods(mission, registry)
+    pipeline = build_pipeline(mission, registry, solvers, context, methods)
+    return Plan(mission, methods, pipeline, build_energy(mission, registry, energy_model))
+
+
+def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:
+    """The mission's detection methods with its ``method_overrides`` applied, or a :class:`MissionError`."""
+    methods = [registry.method(name, field_path=f"methods[{i}]") for i, name in enumerate(mission.methods)]
+    return [
+        m.model_copy(update=mission.method_overrides[m.name].changes()) if m.name in mission.method_overrides else m
+        for m in methods
+    ]
