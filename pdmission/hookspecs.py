@@ -39,10 +39,34 @@ def register_detection_methods(register: Callable[[DetectionMethod], None]) -> N
 def register_solvers(register: Callable[[type[Solver]], None]) -> None:
     """Call ``register(SolverClass)`` for each solver this plugin provides.
 
-    The class subclasses :class:`~pdmission.plan.solvers.IKSolver`, :class:`~pdmission.plan.solvers.Refiner` or
-    :class:`~pdmission.plan.solvers.TrajectoryPlanner`, and declares ``name``, ``role`` and ``Settings`` (a
-    :class:`~pdmission.plan.solvers.SolverSettings` model) as class attributes. It is built as
-    ``SolverClass(arm, settings, seed, context)``.
+    Every solver class declares ``name``, ``role``, ``description`` and ``Settings`` (a
+    :class:`~pdmission.SolverSettings` model, read from the mission's ``pipeline[i].settings``) as class
+    attributes, and ``supports_axis = True`` if it meets goals with a tool axis. The core builds it as
+    ``SolverClass(arm, settings, seed, context)`` (:class:`~pdmission.Arm`, its settings, an int seed from
+    the mission's, a :class:`~pdmission.SolverContext`) and then calls the one method its role writes:
+
+    ``ik`` — subclass :class:`~pdmission.IKSolver` and write
+        ``step(targets, q, state) -> q_next``: one iteration for every row. ``targets`` (B, 3) mm, or
+        (B, 6) position and unit tool axis; ``q`` (B, n) radians; ``state`` the dict from ``start(targets,
+        q)`` (optional, e.g. a damping factor per row). The base class owns ``solve``: seeds, restarts
+        from random poses, the tolerance, joint limits, ranking by the mission's ``accept`` rule (poses
+        clear of the cabinet first), and the :class:`~pdmission.IKResult` with a reason per target. A
+        closed-form solver may override ``solve(targets, q0, accept) -> IKResult`` instead and offer every
+        exact branch in ``IKResult.branches`` (the mission's ``branch_rule`` picks one).
+    ``refine`` — subclass :class:`~pdmission.Refiner` and write
+        ``refine(targets, previous, first, energy, sensor_mass, tolerance, accept) -> IKResult``: improve
+        the first layer's answer ``first`` for B targets; ``previous`` (B, n) is the pose each move starts
+        from, ``energy`` the mission's :class:`~pdmission.EnergyModel` (score candidates with its
+        ``timed_move``/``straight_move``), ``sensor_mass`` kg, ``tolerance`` (B,) mm how far each answer
+        may stay from its target, and ``accept`` which joint vectors the mission can use. A refiner never
+        trades an accepted answer for one that is not (:func:`~pdmission.accepted`).
+    ``trajectory`` — subclass :class:`~pdmission.TrajectoryPlanner` and write
+        ``plan(waypoints, durations) -> Trajectory``: samples through the (K, n) waypoints, move k taking
+        ``durations[k]`` s; a :class:`~pdmission.Trajectory` with ``times``, ``q``, ``knots`` (the sample
+        index of each waypoint), ``path_length`` (K-1,) mm and, where known, ``qd``, ``qdd`` and the
+        planner's own C2 measure. The core checks the samples whoever wrote the planner (joint limits, C1
+        and C2 at the waypoints, clearance of every move: :mod:`pdmission.plan.checks`), so a planner
+        reports nothing about itself that the samples do not show.
     """
 
 
