@@ -23,6 +23,7 @@ from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
 from .model.loader import load_mission
 from .model.methods import DetectionMethod
 from .model.mission import EnergyParameters, Mission
+from .model.ranges import MAX_COUNT, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
 from .plan.solvers import (
     IKSettings,
     IKSolver,
@@ -48,6 +49,10 @@ from .records import (
 from .storage.cache import ModelCache, cache_key
 
 __all__ = [
+    "MAX_COUNT",
+    "MAX_INERTIA_KGM2",
+    "MAX_LENGTH_MM",
+    "MAX_MASS_KG",
     "MM",
     "REST_PIECES",
     "Accept",

@@ -21,19 +21,26 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from ..model.arm import Arm
 from ..model.mission import EnergyParameters
+from ..model.ranges import check_magnitude
 from ..records import EnergyParts, Trajectory
 
 MM = 1e-3
 
 
 class EnergySettings(BaseModel):
-    """Base of every model's own settings (``energy.models.<name>`` in a mission): unknown keys are errors."""
+    """Base of every model's own settings (``energy.models.<name>`` in a mission): unknown keys are errors, and no
+    number is beyond the range every setting keeps (:func:`~pdmission.model.ranges.check_magnitude`)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*")
+    @classmethod
+    def _in_range(cls, value: object) -> object:
+        return check_magnitude(value)
 
 
 def straight_line(arm: Arm, q_a: np.ndarray, q_b: np.ndarray, samples: int = 64) -> tuple[np.ndarray, np.ndarray]:

@@ -10,16 +10,18 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
+from .ranges import Angle, Length
+
 
 class DHRow(BaseModel):
     """One standard (distal) DH row: T = Rz(theta + offset) · Tz(d) · Tx(a) · Rx(alpha)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    a: float = Field(description="link length, mm")
-    alpha: float = Field(description="link twist, degrees")
-    d: float = Field(description="link offset, mm")
-    offset: float = Field(0.0, description="joint angle offset, degrees")
+    a: Length = Field(description="link length, mm")
+    alpha: Angle = Field(description="link twist, degrees")
+    d: Length = Field(description="link offset, mm")
+    offset: Angle = Field(0.0, description="joint angle offset, degrees")
 
 
 class JointLimit(BaseModel):
@@ -27,8 +29,8 @@ class JointLimit(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    min: float
-    max: float
+    min: Angle = Field(description="degrees")
+    max: Angle = Field(description="degrees")
 
     @model_validator(mode="after")
     def _ordered(self) -> JointLimit:
@@ -45,7 +47,7 @@ class Arm(BaseModel):
     name: str = "luo2025-pd"
     dh: list[DHRow] = Field(min_length=1)
     limits: list[JointLimit]
-    home: list[float] = Field(description="home pose, degrees")
+    home: list[Angle] = Field(description="home pose, degrees")
 
     _a: np.ndarray = PrivateAttr()
     _d: np.ndarray = PrivateAttr()

@@ -32,6 +32,7 @@ from .mission import (
     _unique,
     check_geometry,
 )
+from .ranges import MAX_ROW_MM, MAX_TRAVEL_J_PER_M
 
 
 class CabinetType(_Strict):
@@ -46,7 +47,7 @@ class RowCabinet(_Strict):
 
     name: str = Field(min_length=1)
     type: str = Field(min_length=1, description="a key of lineup.cabinet_types")
-    position: float = Field(description="mm along the row (y) of the cabinet frame's origin, its front face's midpoint")
+    position: float = Field(ge=-MAX_ROW_MM, le=MAX_ROW_MM, description="mm along the row (y) of the cabinet frame's origin, its front face's midpoint")
 
 
 class LineupSpec(_Strict):
@@ -56,7 +57,7 @@ class LineupSpec(_Strict):
     cabinets: list[RowCabinet] = Field(min_length=1)
     path: list[str] | None = Field(None, description="cabinet names in visit order; default: the order of cabinets")
     travel_energy_per_metre: float | None = Field(
-        None, ge=0, description="J per metre the base travels between cabinets; omit to leave the travel unpriced"
+        None, ge=0, le=MAX_TRAVEL_J_PER_M, description="J per metre the base travels between cabinets; omit to leave the travel unpriced"
     )
 
 

@@ -1,5 +1,8 @@
-"""Reading mission files: YAML as plain data (duplicate keys refused), then a :class:`Mission` or a
-:class:`Lineup`; every problem becomes one :class:`~pdmission.errors.MissionError` naming the file."""
+"""Reading mission files: YAML as plain data (duplicate keys and tags refused), then a :class:`Mission` or a
+:class:`Lineup`; every problem becomes one :class:`~pdmission.errors.MissionError` naming the file.
+
+A file over :data:`MAX_MISSION_BYTES`, or one that holds more than :data:`MAX_NODES` values, is refused
+before it is read as a mission, so that no file takes long to reject (see ``docs/robustness.md``)."""
 
 from __future__ import annotations
 
@@ -16,11 +19,32 @@ from .lineup import Lineup, parse_lineup
 from .mission import Mission, check_geometry
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe YAML loader that rejects a key given twice in one mapping instead of keeping the last."""
+MAX_MISSION_BYTES = 1_000_000
+"""The largest mission file read, bytes (a cabinet's mission is a few kB, a line-up of 20 cabinets 10 kB)."""
+MAX_NODES = 50_000
+"""The most YAML values (scalars, lists and maps) a mission file may hold."""
+MAX_DEPTH = 64
+"""The deepest a mission file's lists and maps may nest (a mission needs 6 levels)."""
+PLAIN_TAGS = frozenset(
+    f"tag:yaml.org,2002:{name}" for name in ("str", "int", "float", "bool", "null", "seq", "map", "merge")
+)
+"""The tags of plain data; any other (``!!set``, ``!!binary``, ``!!timestamp``, a Python tag) is refused."""
+
+_BaseLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser where installed: 5-10× faster
+
+
+class _UniqueKeyLoader(_BaseLoader):  # type: ignore[misc, valid-type]
+    """A safe YAML loader of plain data: it rejects a key given twice in one mapping instead of keeping the
+    last, and any tag but the plain ones; an unquoted date stays a string."""
+
+    yaml_implicit_resolvers = {
+        first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:timestamp"]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
 
     def construct_document(self, node: yaml.Node) -> Any:
         self._locations = _node_locations(node)
+        _check_plain(node, self._locations)
         return super().construct_document(node)
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
@@ -57,6 +81,47 @@ def _node_locations(root: yaml.Node) -> dict[int, tuple[Any, ...]]:
     return locations
 
 
+def _check_plain(root: yaml.Node, locations: dict[int, tuple[Any, ...]]) -> None:
+    """Every node of the document carries a plain-data tag and nests at most :data:`MAX_DEPTH` deep, or a
+    :class:`MissionError` names the first that does not."""
+    stack = [root]
+    seen: set[int] = set()
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if len(locations.get(id(node), ())) > MAX_DEPTH:
+            raise MissionError(f"YAML nests too deeply to read (more than {MAX_DEPTH} levels)")
+        if node.tag not in PLAIN_TAGS:
+            mark = node.start_mark
+            raise MissionError(
+                f"line {mark.line + 1}, column {mark.column + 1}: tag {node.tag.replace('tag:yaml.org,2002:', '!!')} "
+                "is not plain data (use plain scalars, lists and mappings)",
+                field=field_path(locations.get(id(node), ())) or None,
+            )
+        if isinstance(node, yaml.MappingNode):
+            stack += [part for pair in node.value for part in pair]
+        elif isinstance(node, yaml.SequenceNode):
+            stack += node.value
+
+
+def _check_count(text: str, file: str) -> None:
+    """A file holding too many values to be a mission: refused while it is parsed, before it is composed."""
+    events = 0
+    try:
+        for event in yaml.parse(text, Loader=_BaseLoader):
+            events += isinstance(event, yaml.NodeEvent)
+            if events > MAX_NODES:
+                mark = event.start_mark
+                raise MissionError(
+                    f"holds more than {MAX_NODES:,} values (line {mark.line + 1}); a mission file may hold at most that",
+                    file=file,
+                )
+    except yaml.YAMLError:
+        return  # the full read below reports the syntax error with its place
+
+
 def parse_mission(data: Any) -> Mission:
     """Validate already-parsed mission data; raises :class:`MissionError` without a file name."""
     if not isinstance(data, dict):
@@ -84,7 +149,11 @@ def read_mission_data(path: str | Path) -> Any:
     """A mission file's YAML as plain data, not yet validated; a file that cannot be read raises :class:`MissionError`."""
     file = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with Path(path).open("rb") as handle:
+            raw = handle.read(MAX_MISSION_BYTES + 1)  # never more, whatever the file (even /dev/zero)
+        if len(raw) > MAX_MISSION_BYTES:
+            raise MissionError(f"is larger than {MAX_MISSION_BYTES:,} bytes, the most a mission file may hold", file=file)
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise MissionError("no such file", file=file) from None
     except IsADirectoryError:
@@ -93,6 +162,7 @@ def read_mission_data(path: str | Path) -> Any:
         raise MissionError(f"cannot be read: {exc}", file=file) from None
     if not text.strip():
         raise MissionError("the file is empty", file=file)
+    _check_count(text, file)
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except MissionError as exc:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .approach import Approach
+from .ranges import MAX_LENGTH_MM, MAX_MASS_KG, Tolerance
 
 
 def check_axis_tolerance(value: float) -> float:
@@ -32,10 +33,10 @@ class DetectionMethod(BaseModel):
     name: str = Field(pattern=r"^[a-z0-9][a-z0-9_-]*$", description="the name missions use")
     title: str = Field(description="human name, e.g. 'Acoustic emission'")
     instrument: str = Field(description="the sensor the arm carries")
-    sensor_mass: float = Field(ge=0, description="kg, added to the arm's mass in the energy model")
+    sensor_mass: float = Field(ge=0, le=MAX_MASS_KG, description="kg, added to the arm's mass in the energy model")
     inspects: tuple[str, ...] = Field(min_length=1, description="feature kinds this method inspects")
-    tolerance: dict[str, float] = Field(description="positioning tolerance ΔL per feature kind, mm")
-    standoff: float = Field(0.0, description="mm from the surface along its outward normal; 0 = contact")
+    tolerance: dict[str, Tolerance] = Field(description="positioning tolerance ΔL per feature kind, mm")
+    standoff: float = Field(0.0, le=MAX_LENGTH_MM, json_schema_extra={"minimum": 0}, description="mm from the surface along its outward normal; 0 = contact")
     approach: Approach = Field(
         "free", description="free: position only (the paper's task); normal: tool axis along the inward normal"
     )
@@ -58,6 +59,4 @@ class DetectionMethod(BaseModel):
         missing = [kind for kind in self.inspects if kind not in self.tolerance]
         if missing:
             raise ValueError(f"no tolerance for feature kind(s) {', '.join(missing)}")
-        if any(value <= 0 for value in self.tolerance.values()):
-            raise ValueError("every tolerance must be > 0 mm")
         return self

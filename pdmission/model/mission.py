@@ -8,7 +8,7 @@ and the reason. Checks that need several fields at once (a point must lie on its
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -16,11 +16,23 @@ from ..errors import MissionError
 from .approach import Approach
 from .arm import Arm, paper_arm
 from .methods import check_axis_tolerance, check_standoff
+from .ranges import (
+    MAX_FRICTION,
+    MAX_GRAVITY_M_S2,
+    MAX_LENGTH_MM,
+    MAX_MASS_KG,
+    MAX_SEED,
+    Angle,
+    Inertia,
+    Length,
+    Speed,
+    UnitComponent,
+)
 
 ON_SURFACE_MM = 1e-6
 """How far a feature point may sit off its surface's plane (and outside the face) and still count as on it."""
 
-Point = tuple[float, float, float]
+Point = tuple[Length, Length, Length]
 
 
 class _Strict(BaseModel):
@@ -34,9 +46,9 @@ class Cabinet(_Strict):
     """
 
     name: str
-    width: float = Field(gt=0, description="mm, along y")
-    depth: float = Field(gt=0, description="mm, along x; the front face is x = 0")
-    height: float = Field(gt=0, description="mm, along z; the floor is z = 0")
+    width: float = Field(gt=0, le=MAX_LENGTH_MM, description="mm, along y")
+    depth: float = Field(gt=0, le=MAX_LENGTH_MM, description="mm, along x; the front face is x = 0")
+    height: float = Field(gt=0, le=MAX_LENGTH_MM, description="mm, along z; the floor is z = 0")
 
     def bounds(self) -> tuple[Point, Point]:
         """The box's lower and upper corners in the cabinet frame, mm."""
@@ -47,15 +59,15 @@ class Plane(_Strict):
     """An axis-aligned plane, ``axis = value`` in the cabinet frame (mm)."""
 
     axis: Literal["x", "y"]
-    value: float
+    value: Length = Field(description="mm, cabinet frame")
 
 
 class Station(_Strict):
     """Where the arm's base stands to inspect a surface: origin on the floor and the heading of its x axis."""
 
-    x: float = Field(description="mm, cabinet frame")
-    y: float = Field(description="mm, cabinet frame")
-    heading: float = Field(description="degrees from the cabinet's +x axis, about +z, of the base's x axis")
+    x: Length = Field(description="mm, cabinet frame")
+    y: Length = Field(description="mm, cabinet frame")
+    heading: Angle = Field(description="degrees from the cabinet's +x axis, about +z, of the base's x axis")
 
 
 class Feature(_Strict):
@@ -71,7 +83,7 @@ class Surface(_Strict):
 
     name: str = Field(min_length=1)
     plane: Plane
-    normal: Point = Field(description="outward unit normal, cabinet frame")
+    normal: tuple[UnitComponent, UnitComponent, UnitComponent] = Field(description="outward unit normal, cabinet frame")
     station: Station | None = Field(None, description="omit to derive it by the rule of docs/paper-reading.md#stations")
     features: list[Feature] = Field(min_length=1)
 
@@ -95,33 +107,24 @@ class EnergyParameters(_Strict):
     models: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="each model's own settings, by model name (see `pdmission plugins`)"
     )
-    inertia: list[float] = Field([0.5, 0.3, 0.4, 0.6, 0.2, 0.4], description="kg·m², per joint")
-    mean_speed: list[float] = Field([2.0, 1.5, 1.0, 2.5, 3.0, 2.0], description="rad/s, per joint")
-    arm_mass: float = Field(35.0, gt=0, description="kg, without the sensor")
-    friction: float = Field(0.05, ge=0, description="friction coefficient k")
-    g: float = Field(9.81, gt=0, description="m/s²")
+    inertia: list[Inertia] = Field([0.5, 0.3, 0.4, 0.6, 0.2, 0.4], description="kg·m², per joint")
+    mean_speed: list[Speed] = Field([2.0, 1.5, 1.0, 2.5, 3.0, 2.0], description="rad/s, per joint")
+    arm_mass: float = Field(35.0, gt=0, le=MAX_MASS_KG, description="kg, without the sensor")
+    friction: float = Field(0.05, ge=0, le=MAX_FRICTION, description="friction coefficient k")
+    g: float = Field(9.81, gt=0, le=MAX_GRAVITY_M_S2, description="m/s²")
 
-    @field_validator("inertia")
-    @classmethod
-    def _non_negative(cls, values: list[float]) -> list[float]:
-        if any(v < 0 for v in values):
-            raise ValueError("every moment of inertia must be >= 0")
-        return values
 
-    @field_validator("mean_speed")
-    @classmethod
-    def _positive(cls, values: list[float]) -> list[float]:
-        if any(v <= 0 for v in values):
-            raise ValueError("every mean angular speed must be > 0")
-        return values
+_AxisTolerance = Annotated[float, Field(json_schema_extra={"exclusiveMinimum": 0, "exclusiveMaximum": 90})]
+_Standoff = Annotated[float, Field(le=MAX_LENGTH_MM, json_schema_extra={"minimum": 0})]
+"""Their lower bounds are checked by :func:`check_axis_tolerance` and :func:`check_standoff`, which say why."""
 
 
 class MethodOverride(_Strict):
     """A mission's own choice of how one detection method meets the surface; unset fields keep the plugin's."""
 
     approach: Approach | None = Field(None, description="free (position only) or normal (facing the surface)")
-    axis_tolerance: float | None = Field(None, description="degrees, greater than 0 and less than 90")
-    standoff: float | None = Field(None, description="mm out from the surface along its outward normal, >= 0")
+    axis_tolerance: _AxisTolerance | None = Field(None, description="degrees, greater than 0 and less than 90")
+    standoff: _Standoff | None = Field(None, description="mm out from the surface along its outward normal, >= 0")
 
     @field_validator("axis_tolerance")
     @classmethod
@@ -161,10 +164,10 @@ class Mission(_Strict):
     energy: EnergyParameters = Field(default_factory=EnergyParameters)
     arm: Arm = Field(default_factory=paper_arm)
     station_clearance: float = Field(
-        100.0, gt=0, description="mm between the home-pose tool point and the surface, for derived stations"
+        100.0, gt=0, le=MAX_LENGTH_MM, description="mm between the home-pose tool point and the surface, for derived stations"
     )
     retract: float = Field(
-        0.0, ge=0, description="mm the sensor backs off along the surface normal before and after each target; 0: none"
+        0.0, ge=0, le=MAX_LENGTH_MM, description="mm the sensor backs off along the surface normal before and after each target; 0: none"
     )
     detours: bool = Field(
         True, description="re-route a move that would enter the cabinet through up to two clear via poses"
@@ -172,7 +175,7 @@ class Mission(_Strict):
     collisions: Literal["report", "fail"] = Field(
         "fail", description="whether a pose or move that enters the cabinet fails its target (fail), or is only listed"
     )
-    seed: int = Field(0, ge=0, description="seed of every random choice")
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="seed of every random choice")
 
 
 def check_geometry(mission: Mission) -> None:

@@ -159,8 +159,9 @@ def _settings(name: str, model: type[BaseModel], data: dict, where: str) -> Base
         return model.model_validate(data)
     except ValidationError as exc:
         first = exc.errors(include_url=False)[0]
-        reason = "unknown setting" if first["type"] == "extra_forbidden" else first["msg"]
-        raise MissionError(f"{name}: {reason}", field=f"{where}.{field_path(tuple(first['loc']))}") from None
+        reason = "unknown setting" if first["type"] == "extra_forbidden" else first["msg"].removeprefix("Value error, ")
+        inside = field_path(tuple(first["loc"]))
+        raise MissionError(f"{name}: {reason}", field=f"{where}.{inside}" if inside else where) from None
 
 
 def build_energy(mission: Mission, registry: Registry, name: str | None = None) -> EnergyModel:
@@ -168,8 +169,9 @@ def build_energy(mission: Mission, registry: Registry, name: str | None = None) 
     built with its settings from ``energy.models.<name>`` checked."""
     chosen = name or mission.energy.model
     cls = registry.energy_model(chosen, field_path="--energy" if name else "energy.model")
-    for listed in mission.energy.models:
-        registry.energy_model(listed, field_path=f"energy.models.{listed}")
+    for listed, listed_settings in mission.energy.models.items():  # every model's settings, used or not
+        other = registry.energy_model(listed, field_path=f"energy.models.{listed}")
+        _settings(listed, other.Settings, listed_settings, f"energy.models.{listed}")
     where = f"energy.models.{chosen}"
     settings = _settings(chosen, cls.Settings, mission.energy.models.get(chosen, {}), where)
     try:

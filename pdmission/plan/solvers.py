@@ -16,11 +16,12 @@ from pathlib import Path
 from typing import Any, Callable, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..energy.base import EnergyModel
 from ..model.approach import goal_residual, has_axis, pose_errors
 from ..model.arm import Arm
+from ..model.ranges import MAX_COUNT, MAX_TOLERANCE_MM, check_magnitude
 from ..records import Accept, IKResult, Trajectory
 
 
@@ -50,9 +51,15 @@ class Role(str, enum.Enum):
 
 
 class SolverSettings(BaseModel):
-    """Base of every solver's settings model: unknown keys are errors."""
+    """Base of every solver's settings model: unknown keys are errors, and no number is beyond the range
+    every setting keeps (:func:`~pdmission.model.ranges.check_magnitude`), whatever tighter one a field declares."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*")
+    @classmethod
+    def _in_range(cls, value: object) -> object:
+        return check_magnitude(value)
 
 
 def _warn(message: str) -> None:
@@ -111,11 +118,13 @@ class Solver:
 class IKSettings(SolverSettings):
     """Settings every inverse-kinematics solver has."""
 
-    tolerance: float = Field(1e-6, gt=0, description="mm: a solve succeeds when the residual is below this")
-    max_iterations: int = Field(100, ge=1, description="iterations per search")
-    restarts: int = Field(64, ge=0, description="most searches from random poses when the seed pose fails")
-    restart_batch: int = Field(8, ge=1, description="random poses searched at once per unconverged target")
-    patience: int = Field(15, ge=1, description="iterations without a 0.1 % gain before a search gives up")
+    tolerance: float = Field(
+        1e-6, gt=0, le=MAX_TOLERANCE_MM, description="mm: a solve succeeds when the residual is below this"
+    )
+    max_iterations: int = Field(100, ge=1, le=MAX_COUNT, description="iterations per search")
+    restarts: int = Field(64, ge=0, le=MAX_COUNT, description="most searches from random poses when the seed pose fails")
+    restart_batch: int = Field(8, ge=1, le=10_000, description="random poses searched at once per unconverged target")
+    patience: int = Field(15, ge=1, le=MAX_COUNT, description="iterations without a 0.1 % gain before a search gives up")
 
 
 class IKSolver(Solver):

@@ -29,11 +29,15 @@ reports as copper loss rather than hides.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Annotated
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from pdmission import (
+    MAX_INERTIA_KGM2,
+    MAX_LENGTH_MM,
+    MAX_MASS_KG,
     MM,
     Arm,
     EnergyModel,
@@ -54,9 +58,12 @@ DEFAULT_LINK_MASSES = (8.0, 11.0, 6.0, 5.0, 3.0, 2.0)
 class Link(EnergySettings):
     """One link's inertial data; unset fields keep the default estimate."""
 
-    mass: float = Field(ge=0, description="kg")
-    com: list[float] | None = Field(None, min_length=3, max_length=3, description="mm, centre of mass in DH frame i")
-    inertia: list[list[float]] | None = Field(None, description="kg·m², 3×3 about the centre of mass, frame i axes")
+    mass: float = Field(ge=0, le=MAX_MASS_KG, description="kg")
+    com: list[Annotated[float, Field(ge=-MAX_LENGTH_MM, le=MAX_LENGTH_MM)]] | None = Field(
+        None, min_length=3, max_length=3, description="mm, centre of mass in DH frame i"
+    )
+    inertia: list[list[Annotated[float, Field(ge=-MAX_INERTIA_KGM2, le=MAX_INERTIA_KGM2)]]] | None = Field(
+        None, description="kg·m², 3×3 about the centre of mass, frame i axes")
 
     @field_validator("inertia")
     @classmethod
@@ -77,11 +84,11 @@ class Drive(EnergySettings):
     """One joint's motor and gear."""
 
     motor: str = Field("", description="the motor's name, for reports")
-    gear_ratio: float = Field(gt=0, description="motor turns per joint turn")
-    resistance: float = Field(gt=0, description="Ω, winding resistance")
-    torque_constant: float = Field(gt=0, description="N·m/A at the motor shaft")
-    rotor_inertia: float = Field(0.0, ge=0, description="kg·m² at the motor shaft")
-    standby_w: float = Field(4.0, ge=0, description="W the drive draws while the arm moves")
+    gear_ratio: float = Field(gt=0, le=100_000, description="motor turns per joint turn")
+    resistance: float = Field(gt=0, le=1_000, description="Ω, winding resistance")
+    torque_constant: float = Field(gt=0, le=1_000, description="N·m/A at the motor shaft")
+    rotor_inertia: float = Field(0.0, ge=0, le=MAX_INERTIA_KGM2, description="kg·m² at the motor shaft")
+    standby_w: float = Field(4.0, ge=0, le=1e6, description="W the drive draws while the arm moves")
 
 
 DEFAULT_DRIVES = (
@@ -97,7 +104,7 @@ DEFAULT_DRIVES = (
 class DynamicsSettings(EnergySettings):
     links: list[Link] | None = Field(None, description="per link; default: the estimates above")
     drives: list[Drive] | None = Field(None, description="per joint; default: Table 3's motor families")
-    link_radius: float = Field(60.0, gt=0, description="mm: the rod radius of the default link inertias")
+    link_radius: float = Field(60.0, gt=0, le=1_000, description="mm: the rod radius of the default link inertias")
 
 
 class DynamicsEnergy(EnergyModel):
