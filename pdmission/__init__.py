@@ -5,6 +5,9 @@ from ``pdmission`` itself, and the built-in plugins import nothing else of the c
 The hooks a plugin implements, and the methods each role's class writes, are in :mod:`pdmission.hookspecs`.
 """
 
+import sys
+import types
+
 from .energy.base import MM, EnergyModel, EnergySettings, straight_line
 from .energy.motion_profile import REST_PIECES, rest_profile
 from .errors import MissionError
@@ -48,6 +51,30 @@ from .records import (
 )
 from .storage.cache import ModelCache, cache_key
 
+
+class _PlanPackage(types.ModuleType):
+    """``pdmission.plan`` is the planner's subpackage and, called, the Python API's :func:`pdmission.api.plan`:
+    ``pdmission.plan("missions/kyn28a.yaml")`` plans a mission (the subpackage keeps its name for imports)."""
+
+    def __call__(self, mission, **options):
+        from .api import plan
+
+        return plan(mission, **options)
+
+
+sys.modules[f"{__name__}.plan"].__class__ = _PlanPackage
+
+_API = ("PlannedMission", "solver", "energy_model")
+"""The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 __all__ = [
     "MAX_COUNT",
     "MAX_INERTIA_KGM2",
@@ -72,6 +99,7 @@ __all__ = [
     "MissionError",
     "MissionResult",
     "ModelCache",
+    "PlannedMission",
     "Refiner",
     "Role",
     "Solver",
@@ -85,6 +113,7 @@ __all__ = [
     "accepted",
     "axis_angle",
     "cache_key",
+    "energy_model",
     "goal_error",
     "goal_jacobian",
     "goal_residual",
@@ -96,6 +125,7 @@ __all__ = [
     "paper_arm",
     "pose_errors",
     "rest_profile",
+    "solver",
     "straight_line",
     "tool_axis",
 ]

@@ -51,7 +51,10 @@ WorkersOption = Annotated[
 SchedulerOption = Annotated[
     Optional[str], typer.Option("--scheduler", help="run the units on an existing Dask scheduler, tcp://HOST:PORT")
 ]
-OPTION_FIELDS = ("--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy")
+OPTION_FIELDS = (
+    "--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy", "--html",
+    "--timing", "--rate",
+)  # fmt: skip
 """Errors in these name a command-line option, not a field of the mission file."""
 
 
@@ -129,6 +132,9 @@ def run(
     ] = None,
     workers: WorkersOption = None,
     scheduler: SchedulerOption = None,
+    html: Annotated[
+        Optional[str], typer.Option("--html", help="write the 3-D plan viewer here: one self-contained HTML page")
+    ] = None,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
     from .model.lineup import Lineup
@@ -158,6 +164,8 @@ def run(
         plan = plan.map(chosen) if isinstance(plan, Lineup) else chosen(plan)
         if isinstance(plan, Lineup) and figures:
             raise MissionError("figures are drawn for one cabinet; run a cabinet's own mission for them", field="--figures")
+        if isinstance(plan, Lineup) and html:
+            raise MissionError("the viewer draws one cabinet; run a cabinet's own mission for it", field="--html")
         with open_executor(workers, scheduler) as executor, TrainingProgress("training") as progress:
             if executor.local:
                 context.progress = progress.update
@@ -192,6 +200,12 @@ def run(
         with _writing("--figures", "figures"):
             written = mission_figures(result, plan.cabinet, Path(figures))
         typer.echo("wrote " + ", ".join(str(p) for p in written), err=True)
+    if html:
+        from .output.viewer import write_page
+
+        with _writing("--html", "the viewer"):
+            write_page(result, plan, html)
+        typer.echo(f"wrote {html}", err=True)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
 
 

@@ -179,6 +179,27 @@ class TrajectoryCheck:
 
 
 @dataclass(frozen=True)
+class TourMotion:
+    """A tour's planned joint motion, base frame: the samples the trajectory planner made (and the timing
+    gave them), the stops and which stops touch the targets. What a viewer draws and an export resamples."""
+
+    times: np.ndarray
+    """(S,) seconds from the start of the tour."""
+    q: np.ndarray
+    """(S, n) joint vectors, radians."""
+    qd: np.ndarray | None
+    """(S, n) joint velocities, rad/s, where the planner knows them."""
+    qdd: np.ndarray | None
+    """(S, n) joint accelerations, rad/s²."""
+    knots: np.ndarray
+    """(K,) sample index of each stop (home, targets, retract and via poses, home)."""
+    touches: tuple[int, ...]
+    """The stop index at which each target, in visit order, is touched."""
+    timing: str = "paper"
+    """How the samples are timed: 'paper' (synchronised durations) or 'topp' (time-optimal)."""
+
+
+@dataclass(frozen=True)
 class SurfaceRun:
     """One method on one surface: its targets in visit order, the return move apart."""
 
@@ -195,6 +216,8 @@ class SurfaceRun:
     return_slow_move: str = ""
     tool_path_mm: tuple[tuple[float, float, float], ...] = ()
     """The tool point along the planned trajectory, cabinet frame (for Figure 20)."""
+    motion: TourMotion | None = field(default=None, compare=False, repr=False)
+    """The planned joint motion, for the viewer and the export; None where a result was made without it."""
 
     @property
     def avg_error_mm(self) -> float:

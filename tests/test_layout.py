@@ -23,6 +23,7 @@ LAYERS = [
     "plan",
     "studies",
     "output",
+    "api",
     "cli",
 ]
 """Bottom to top: a module may import its own layer and those below it. The solver roles (the contract a

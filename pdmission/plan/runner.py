@@ -30,6 +30,7 @@ from ..records import (
     MissionResult,
     SurfaceRun,
     TargetResult,
+    TourMotion,
     Trajectory,
     TrajectoryCheck,
 )
@@ -252,6 +253,7 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
         return_collision=move_hits[-1],
         return_slow_move=move_slow[-1],
         tool_path_mm=tuple(map(_triple, tour.pose.to_cabinet(arm.fk(trajectory.q[:: PATH_STRIDE])))),
+        motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches)),
     )
 
 
