@@ -147,10 +147,15 @@ def solver_from_stage(
     mission: Mission, registry: Registry, stage: Stage, where: str, seed: int, context: SolverContext | None
 ) -> Solver:
     """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option)."""
+    cls, settings = check_stage(registry, stage, where)
+    return cls(mission.arm, settings, seed, context)
+
+
+def check_stage(registry: Registry, stage: Stage, where: str) -> tuple[type[Solver], BaseModel]:
+    """A stage's solver class and its settings, checked without building it; errors name ``where``."""
     in_file = where.startswith("pipeline")
     cls = registry.solver(stage.solver, field_path=f"{where}.solver" if in_file else where)
-    settings = _settings(cls.name, cls.Settings, stage.settings, f"{where}.settings")
-    return cls(mission.arm, settings, seed, context)
+    return cls, _settings(cls.name, cls.Settings, stage.settings, f"{where}.settings")
 
 
 def _settings(name: str, model: type[BaseModel], data: dict, where: str) -> BaseModel:

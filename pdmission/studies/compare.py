@@ -26,7 +26,7 @@ from ..energy.base import straight_line
 from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
-from ..plan.pipeline import build_energy, solver_from_stage
+from ..plan.pipeline import build_energy, check_stage, solver_from_stage
 from ..plan.runner import run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
 from ..plugins import Registry, load_registry
@@ -118,15 +118,19 @@ def build_solver(
     mission: Mission, registry: Registry, name: str, role: Role, seed: int, context: SolverContext, repeat: int = 0
 ) -> Solver:
     """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``."""
+    stage, option = check_compared(mission, registry, name, role)
+    return solver_from_stage(mission, registry, stage, option, solver_seed(seed, name, repeat), context)
+
+
+def check_compared(mission: Mission, registry: Registry, name: str, role: Role) -> tuple[Stage, str]:
+    """The stage of a compared solver (the mission's settings for it, or its defaults) and the option that
+    names it, its class, role and settings checked without building it."""
     option = "--solvers" if role is Role.IK else "--refine"
-    listed = {stage.solver: stage for stage in mission.pipeline}
-    stage = listed.get(name, Stage(solver=name))
-    solver = solver_from_stage(mission, registry, stage, option, solver_seed(seed, name, repeat), context)
-    if solver.role is not role:
-        raise MissionError(
-            f"solver '{name}' is a {solver.role.value} solver, not {_ROLE_NAMES[role]}", field=option
-        )
-    return solver
+    stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
+    cls, _ = check_stage(registry, stage, option)
+    if cls.role is not role:
+        raise MissionError(f"solver '{name}' is a {cls.role.value} solver, not {_ROLE_NAMES[role]}", field=option)
+    return stage, option
 
 
 def run_repeat(
@@ -287,11 +291,11 @@ def compare(
     energy_models = list(dict.fromkeys(energy_models or [mission.energy.model]))
     for name in energy_models:  # a bad model name or setting fails before any work starts
         build_energy(mission, registry, name)
-    for name in solvers:  # fail on a bad name before any work starts
-        build_solver(mission, registry, name, Role.IK, seed, SolverContext())
+    for name in solvers:  # fail on a bad name or setting before any work starts
+        check_compared(mission, registry, name, Role.IK)
     for name in refinements:
         if name != NO_REFINEMENT:
-            build_solver(mission, registry, name, Role.REFINE, seed, SolverContext())
+            check_compared(mission, registry, name, Role.REFINE)
     where = comparison_points(mission, points, seed)
     executor = executor or Executor()
     units = sweep_units(mission, solvers, where, seed, repeats, context, registry, refinements, executor, energy_models)
