@@ -30,6 +30,7 @@ from .model.ranges import MAX_COUNT, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_K
 from .plan.solvers import (
     IKSettings,
     IKSolver,
+    IterativeIK,
     Refiner,
     Role,
     Solver,
@@ -94,6 +95,7 @@ __all__ = [
     "IKResult",
     "IKSettings",
     "IKSolver",
+    "IterativeIK",
     "JointLimit",
     "Mission",
     "MissionError",

@@ -11,7 +11,7 @@ from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.analytic import Analytic
 from pdmission_solvers.spline import CubicSplinePlanner
 
-from pdmission import IKSolver, MissionError, hookimpl
+from pdmission import IterativeIK, MissionError, hookimpl
 from pdmission.model.approach import axis_angle, tool_axis
 from pdmission.model.frames import Pose, station_for, targets_for
 from pdmission.model.loader import load_mission, parse_mission
@@ -96,7 +96,7 @@ def test_overrides_change_the_method_for_this_mission_only(registry):
     np.testing.assert_allclose(target.goal, [*target.base_mm, 1.0, 0.0, 0.0], atol=1e-12)
 
 
-class _PositionOnly(IKSolver):
+class _PositionOnly(IterativeIK):
     name = "position-only"
 
     def step(self, targets, q, state):

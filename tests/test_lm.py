@@ -5,7 +5,7 @@ import pytest
 from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.arm import paper_arm
-from pdmission.plan.solvers import IKSolver
+from pdmission.plan.solvers import IterativeIK
 
 ARM = paper_arm()
 
@@ -64,7 +64,7 @@ def test_same_seed_same_answer():
     np.testing.assert_array_equal(a.q, b.q)
 
 
-class _Broken(IKSolver):
+class _Broken(IterativeIK):
     """An IK whose steps are NaN: the base class must never hand the NaN back."""
 
     name = "broken"
@@ -102,3 +102,30 @@ def test_an_unreachable_axis_goal_says_how_far_in_mm_and_degrees():
     result = solver(restarts=2).solve(np.array([[5000.0, 0.0, 0.0, 1.0, 0.0, 0.0]]))
     assert not result.success[0]
     assert result.reason[0].startswith("unreachable: the closest pose found is ") and "° from the goal" in result.reason[0]
+
+
+def test_restarts_trade_a_rejected_exact_answer_for_an_accepted_one():
+    """Ranking: converged and accepted beats converged and rejected, whatever the motion from the seed."""
+    targets, _ = random_targets(30, seed=12)
+    free = solver().solve(targets)
+    elbow = np.median(free.q[:, 2])
+
+    def accept(q):  # the other side of the elbow from where the free answers lie
+        return q[:, 2] < elbow
+
+    rejected = ~accept(free.q)
+    assert rejected.sum() >= 10
+    result = solver().solve(targets, accept=accept)
+    assert result.success.all()
+    assert (result.searches[rejected] > 1).all()
+    assert accept(result.q[rejected]).mean() >= 0.5  # some have no exact answer on the other side in the limits
+    np.testing.assert_array_equal(result.q[~rejected], free.q[~rejected])
+
+
+def test_rows_leave_the_batch_when_they_converge():
+    """Active set: a row's iterations do not grow with the batch it is solved in."""
+    targets, _ = random_targets(40, seed=13)
+    alone = [solver(restarts=0).solve(targets[i : i + 1]) for i in range(len(targets))]
+    together = solver(restarts=0).solve(targets)
+    np.testing.assert_array_equal(together.iterations, [r.iterations[0] for r in alone])
+    np.testing.assert_allclose(together.q, np.vstack([r.q for r in alone]), atol=1e-12)

@@ -1,8 +1,9 @@
 """Solver roles, their base classes and result types.
 
-Following robotics-toolbox-python's ``IKSolver``, the base class :class:`IKSolver` owns what every
-inverse-kinematics solver shares (seeds, restarts, tolerance, joint limits, the result and its reason);
-a solver writes only :meth:`IKSolver.step`. Every solver is built the same way,
+Split as robotics-toolbox-python's ``IK.py`` splits it: :class:`IKSolver` is the interface (``solve`` →
+one :class:`IKResult` with a reason per target), and :class:`IterativeIK` owns what every searching
+solver shares (seeds, restarts, tolerance, joint limits, ranking), so that such a solver writes only
+:meth:`IterativeIK.step`. Every solver is built the same way,
 ``SolverClass(arm, settings, seed, context)``, and declares its ``name``, ``role`` and ``Settings`` model.
 """
 
@@ -13,7 +14,7 @@ import warnings
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, ClassVar
+from typing import Callable, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -31,9 +32,6 @@ def accepted(accept: Accept | None, q: np.ndarray) -> np.ndarray:
     if accept is None:
         return np.ones(q.shape[:-1], dtype=bool)
     return np.asarray(accept(q.reshape(-1, q.shape[-1]))).reshape(q.shape[:-1])
-
-_CONVERGED_ONLY = 1e9
-_UNCONVERGED = 2e9
 
 STALL_GAIN = 1e-3
 """The relative fall in residual that counts as progress for :attr:`IKSettings.patience`."""
@@ -115,8 +113,42 @@ class Solver:
         self.context = context if context is not None else SolverContext()
 
 
+class IKSolver(Solver):
+    """The interface of inverse kinematics: :meth:`solve` B goals → one :class:`IKResult`, a reason per target.
+
+    A closed form or a learned map writes :meth:`solve` itself; a search writes only ``step`` on
+    :class:`IterativeIK`, which owns seeds, restarts, tolerance and the joint limits.
+    """
+
+    role = Role.IK
+
+    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, accept: Accept | None = None) -> IKResult:
+        """Solve B goals in the base frame, each seeded from its row of ``q0`` (default: home).
+
+        A goal is a position (B, 3) mm, or a position and a unit tool axis (B, 6) for a solver that
+        ``supports_axis``. ``accept`` (optional) says which joint vectors (N, n) the mission can use, e.g.
+        those that keep the arm out of the cabinet; a solver prefers accepted answers where it has a choice.
+        The result's ``q`` is finite and inside the joint limits on every row, ``reason`` says per target
+        'converged' or why not.
+        """
+        raise NotImplementedError
+
+    def branch_of(self, q: np.ndarray) -> list[str]:
+        """A name for the configuration of each joint vector (B, n), e.g. elbow up; '' where not named."""
+        return [""] * len(q)
+
+    def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Distance to the goal, mm; for a goal with an axis, the axis error counts too."""
+        return goal_residual(self.arm, targets, q)
+
+    def seeds(self, batch: int, q0: np.ndarray | None) -> np.ndarray:
+        """(B, n) seed poses inside the limits: the rows of ``q0``, or home for every goal."""
+        start = self.arm.home_rad if q0 is None else q0
+        return self.arm.clip(np.array(np.broadcast_to(start, (batch, self.arm.n_joints)), dtype=float))
+
+
 class IKSettings(SolverSettings):
-    """Settings every inverse-kinematics solver has."""
+    """Settings every iterative inverse-kinematics solver has."""
 
     tolerance: float = Field(
         1e-6, gt=0, le=MAX_TOLERANCE_MM, description="mm: a solve succeeds when the residual is below this"
@@ -127,68 +159,70 @@ class IKSettings(SolverSettings):
     patience: int = Field(15, ge=1, le=MAX_COUNT, description="iterations without a 0.1 % gain before a search gives up")
 
 
-class IKSolver(Solver):
-    """Base of position inverse kinematics: owns restarts, tolerance and joint limits; subclasses write ``step``."""
+class IterativeIK(IKSolver):
+    """Base of searching inverse kinematics: owns restarts, tolerance, ranking and joint limits; write ``step``.
 
-    role = Role.IK
+    Searches run as an active set: only the rows still searching take a step, and a row leaves the batch
+    as soon as it is within tolerance or stalls, so a batch costs the iterations its rows need, not its
+    slowest row's times the batch.
+    """
+
     Settings: ClassVar[type[SolverSettings]] = IKSettings
 
-    def branch_of(self, q: np.ndarray) -> list[str]:
-        """A name for the configuration of each joint vector (B, n), e.g. elbow up; '' where not named."""
-        return [""] * len(q)
+    def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Per-search state, arrays with one row per search (e.g. a damping factor); empty by default.
 
-    def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, Any]:
-        """Per-search state (for example a damping factor per row); empty by default."""
+        The base keeps each array's rows with their search as finished rows leave the batch.
+        """
         return {}
 
-    def step(self, targets: np.ndarray, q: np.ndarray, state: dict[str, Any]) -> np.ndarray:
-        """One iteration for every row: return the next joint vectors (inside the limits)."""
+    def step(
+        self, targets: np.ndarray, q: np.ndarray, state: dict[str, np.ndarray]
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """One iteration for every row: the next joint vectors (inside the limits).
+
+        A step that has measured them may return ``(q, residual)`` to spare the base a forward kinematics.
+        """
         raise NotImplementedError
 
-    def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Distance to the goal, mm; for a goal with an axis, the axis error counts too."""
-        return goal_residual(self.arm, targets, q)
-
     def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, accept: Accept | None = None) -> IKResult:
-        """Solve B goals in the base frame, each seeded from its row of ``q0`` (default: home).
+        """Search each goal from its seed, then from random poses until it has an accepted exact answer.
 
-        A goal is a position (B, 3) mm, or a position and a unit tool axis (B, 6) for a solver that
-        ``supports_axis``. ``accept`` (optional) says which joint vectors (N, n) the mission can use, e.g.
-        those that keep the arm out of the cabinet.
-
-        Each target is first searched from its seed. Targets without an accepted answer within the
-        tolerance are searched again from random poses, ``restart_batch`` at a time for all of them at
-        once, until they have one or ``restarts`` poses are spent. Answers rank: accepted and converged by
-        least motion from the seed (so a restart does not swing the arm further than it must), then
-        converged but not accepted, then by residual.
+        Targets without an accepted answer within the tolerance are searched again from random poses,
+        ``restart_batch`` at a time for all of them at once, until they have one or ``restarts`` poses are
+        spent. Answers rank (:meth:`rank`): accepted and converged by least motion from the seed (so a
+        restart does not swing the arm further than it must), then converged but not accepted, then by
+        residual; of equals, the earlier search stays.
         """
         settings: IKSettings = self.settings  # type: ignore[assignment]
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         batch = len(targets)
-        start = self.arm.home_rad if q0 is None else q0
-        seeds = self.arm.clip(np.array(np.broadcast_to(start, (batch, self.arm.n_joints)), dtype=float))
-        best_q, iterations = self._search(targets, seeds)
+        seeds = self.seeds(batch, q0)
+        best_q, iterations = self.search(targets, seeds)
         best = self.residual(targets, best_q)
-        rank = self._rank(best, best_q, seeds, accept)
+        tier, key = self.rank(best, best_q, seeds, accept)
         searches = np.ones(batch, dtype=int)
         spent_restarts = 0
         while spent_restarts < settings.restarts:
-            failed = np.flatnonzero(rank >= _CONVERGED_ONLY)
+            failed = np.flatnonzero(tier > 0)
             if failed.size == 0:
                 break
             tries = min(settings.restart_batch, settings.restarts - spent_restarts)
             spent_restarts += tries
             goals = np.repeat(targets[failed], tries, axis=0)
-            q, spent = self._search(goals, self._random_poses(len(goals)))
+            q, spent = self.search(goals, self._random_poses(len(goals)))
             residual = self.residual(goals, q)
-            ranks = self._rank(residual, q, np.repeat(seeds[failed], tries, axis=0), accept).reshape(failed.size, tries)
-            pick = np.argmin(ranks, axis=1)
-            rows = np.arange(failed.size)
-            better = ranks[rows, pick] < rank[failed]
-            chosen = rows * tries + pick
-            best_q[failed[better]] = q[chosen][better]
-            best[failed[better]] = residual[chosen][better]
-            rank[failed[better]] = ranks[rows, pick][better]
+            tiers, keys = self.rank(residual, q, np.repeat(seeds[failed], tries, axis=0), accept)
+            # each failed target's options: its best so far first, then its tries; the first of the best stays
+            all_tiers = np.concatenate([tier[failed, None], tiers.reshape(failed.size, tries)], axis=1)
+            all_keys = np.concatenate([key[failed, None], keys.reshape(failed.size, tries)], axis=1)
+            group = np.repeat(np.arange(failed.size), tries + 1)
+            order = np.lexsort((all_keys.ravel(), all_tiers.ravel(), group))
+            pick = order[:: tries + 1] - np.arange(failed.size) * (tries + 1)
+            better = pick > 0
+            rows, chosen = failed[better], np.flatnonzero(better) * tries + pick[better] - 1
+            best_q[rows], best[rows] = q[chosen], residual[chosen]
+            tier[rows], key[rows] = tiers[chosen], keys[chosen]
             iterations[failed] += spent.reshape(failed.size, tries).sum(axis=1)
             searches[failed] += tries
         success = (best <= settings.tolerance) & self.arm.within_limits(best_q)
@@ -197,6 +231,58 @@ class IKSolver(Solver):
             for ok, miss, s in zip(success, self._misses(targets, best_q), searches)
         ]
         return IKResult(best_q, success, best, iterations, searches, reason)
+
+    def rank(
+        self, residual: np.ndarray, q: np.ndarray, seeds: np.ndarray, accept: Accept | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(tier, key) per answer, lower is better, tier first (for ``np.lexsort``).
+
+        Tier 0: converged and accepted; 1: converged, not accepted; 2: not converged. The key is the
+        joint motion from the seed for a converged answer and the residual otherwise.
+        """
+        converged = residual <= self.settings.tolerance  # type: ignore[attr-defined]
+        usable = converged & accepted(accept, q)
+        motion = np.linalg.norm(q - seeds, axis=-1)
+        return np.where(usable, 0, np.where(converged, 1, 2)), np.where(converged, motion, residual)
+
+    def search(self, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Iterate ``step`` from ``q`` on the rows still searching; (answers, iterations spent) per row.
+
+        A row stops once within tolerance or once it stalls for ``patience`` iterations; a step's NaN
+        row keeps its previous joints.
+        """
+        settings: IKSettings = self.settings  # type: ignore[assignment]
+        q = np.array(q, dtype=float)
+        spent = np.zeros(len(q), dtype=int)
+        residual = self.residual(targets, q)
+        live = np.flatnonzero(residual > settings.tolerance)
+        # the working batch: the live rows' goals, joints, best residual, stall count and state
+        goals, now, best = targets[live], q[live], residual[live]
+        stalled = np.zeros(live.size, dtype=int)
+        state = self.start(goals, now)
+        for _ in range(settings.max_iterations):
+            if live.size == 0:
+                break
+            stepped = self.step(goals, now, state)
+            proposed, measured = stepped if isinstance(stepped, tuple) else (stepped, None)
+            proposed = self.arm.clip(proposed)
+            finite = np.all(np.isfinite(proposed), axis=-1)
+            if not finite.all():
+                proposed[~finite] = now[~finite]
+                measured = None
+            now = proposed
+            spent[live] += 1
+            residual = self.residual(goals, now) if measured is None else measured
+            improved = residual < best * (1 - STALL_GAIN)
+            stalled = np.where(improved, 0, stalled + 1)
+            best = np.minimum(best, residual)
+            going = (residual > settings.tolerance) & (stalled < settings.patience)
+            if not going.all():
+                q[live[~going]] = now[~going]
+                live, goals, now, best, stalled = live[going], goals[going], now[going], best[going], stalled[going]
+                state = {name: value[going] for name, value in state.items()}
+        q[live] = now
+        return q, spent
 
     def _misses(self, targets: np.ndarray, q: np.ndarray) -> list[str]:
         """How far each answer is from its goal, in words."""
@@ -207,38 +293,8 @@ class IKSolver(Solver):
             f"the closest pose found is {p:.4g} mm and {np.degrees(a):.4g}° from the goal" for p, a in zip(position, angle)
         ]
 
-    def _rank(self, residual: np.ndarray, q: np.ndarray, seeds: np.ndarray, accept: Accept | None) -> np.ndarray:
-        """Lower is better: accepted and converged by motion, then converged by motion, then by residual."""
-        converged = residual <= self.settings.tolerance  # type: ignore[attr-defined]
-        usable = converged & accepted(accept, q)
-        motion = np.linalg.norm(q - seeds, axis=-1)
-        return np.where(usable, motion, np.where(converged, _CONVERGED_ONLY + motion, _UNCONVERGED + residual))
-
     def _random_poses(self, count: int) -> np.ndarray:
         return self.rng.uniform(self.arm.lower, self.arm.upper, size=(count, self.arm.n_joints))
-
-    def _search(self, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Iterate ``step`` from ``q``; a row stops once within tolerance or once it stalls. Never keeps a NaN."""
-        settings: IKSettings = self.settings  # type: ignore[assignment]
-        state = self.start(targets, q)
-        spent = np.zeros(len(q), dtype=int)
-        residual = self.residual(targets, q)
-        best = residual.copy()
-        stalled = np.zeros(len(q), dtype=int)
-        live = residual > settings.tolerance
-        for _ in range(settings.max_iterations):
-            if not live.any():
-                break
-            proposed = self.arm.clip(self.step(targets, q, state))
-            keep = live & np.all(np.isfinite(proposed), axis=-1)
-            q = np.where(keep[:, None], proposed, q)
-            spent += live
-            residual = self.residual(targets, q)
-            improved = residual < best * (1 - STALL_GAIN)
-            stalled = np.where(improved, 0, stalled + 1)
-            best = np.minimum(best, residual)
-            live &= (residual > settings.tolerance) & (stalled < settings.patience)
-        return q, spent
 
 
 class Refiner(Solver):

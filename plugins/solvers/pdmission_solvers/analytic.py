@@ -153,8 +153,7 @@ class Analytic(IKSolver):
         """
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         batch, n = len(targets), self.arm.n_joints
-        start = self.arm.home_rad if q0 is None else q0
-        previous = self.arm.clip(np.array(np.broadcast_to(start, (batch, n)), dtype=float))
+        previous = self.seeds(batch, q0)
         axes = None if has_axis(targets) else self._axis_family(previous)
         per_goal = BRANCHES * (1 if axes is None else axes.shape[1])
         chunk = max(1, CHUNK_POSES // per_goal)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from pdmission import IKSettings, IKSolver, goal_error, goal_jacobian
+from pdmission import IKSettings, IterativeIK, goal_error, goal_jacobian
 
 LIMIT_EPS = 1e-12
 
@@ -26,7 +26,7 @@ class LMSettings(IKSettings):
     damping: float = Field(1e-3, gt=0, description="initial λ, relative to the scale of J Jᵀ")
 
 
-class LevenbergMarquardt(IKSolver):
+class LevenbergMarquardt(IterativeIK):
     """Damped least squares / Levenberg–Marquardt inside the joint limits, vectorised over targets."""
 
     name = "lm"
