@@ -119,7 +119,8 @@ def test_restarts_trade_a_rejected_exact_answer_for_an_accepted_one():
     assert result.success.all()
     assert (result.searches[rejected] > 1).all()
     assert accept(result.q[rejected]).mean() >= 0.5  # some have no exact answer on the other side in the limits
-    np.testing.assert_array_equal(result.q[~rejected], free.q[~rejected])
+    from_seed = ~rejected & (free.searches == 1)  # accepted from the seed: no restart, the same answer
+    np.testing.assert_array_equal(result.q[from_seed], free.q[from_seed])
 
 
 def test_rows_leave_the_batch_when_they_converge():
