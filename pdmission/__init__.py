@@ -15,6 +15,7 @@ from .hookspecs import hookimpl
 from .model.approach import (
     axis_angle,
     goal_error,
+    goal_error_jacobian,
     goal_jacobian,
     goal_residual,
     goals,
@@ -117,6 +118,7 @@ __all__ = [
     "cache_key",
     "energy_model",
     "goal_error",
+    "goal_error_jacobian",
     "goal_jacobian",
     "goal_residual",
     "goals",

@@ -45,14 +45,17 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
     ``SolverClass(arm, settings, seed, context)`` (:class:`~pdmission.Arm`, its settings, an int seed from
     the mission's, a :class:`~pdmission.SolverContext`) and then calls the one method its role writes:
 
-    ``ik`` — subclass :class:`~pdmission.IKSolver` and write
-        ``step(targets, q, state) -> q_next``: one iteration for every row. ``targets`` (B, 3) mm, or
-        (B, 6) position and unit tool axis; ``q`` (B, n) radians; ``state`` the dict from ``start(targets,
-        q)`` (optional, e.g. a damping factor per row). The base class owns ``solve``: seeds, restarts
-        from random poses, the tolerance, joint limits, ranking by the mission's ``accept`` rule (poses
-        clear of the cabinet first), and the :class:`~pdmission.IKResult` with a reason per target. A
-        closed-form solver may override ``solve(targets, q0, accept) -> IKResult`` instead and offer every
-        exact branch in ``IKResult.branches`` (the mission's ``branch_rule`` picks one).
+    ``ik`` — subclass :class:`~pdmission.IterativeIK` and write
+        ``step(targets, q, state) -> q_next`` (or ``(q_next, residual)`` where the step has measured it):
+        one iteration for every row still searching. ``targets`` (B, 3) mm, or (B, 6) position and unit
+        tool axis; ``q`` (B, n) radians; ``state`` the dict of per-row arrays from ``start(targets, q)``
+        (optional, e.g. a damping factor per row; rows leave it with their search). The base class owns
+        ``solve``: seeds, restarts from random poses, the tolerance, joint limits, ranking by the mission's
+        ``accept`` rule (poses clear of the cabinet first), and the :class:`~pdmission.IKResult` with a
+        reason per target. A closed-form or learned solver subclasses the interface
+        :class:`~pdmission.IKSolver` instead and writes ``solve(targets, q0, accept) -> IKResult``, offering
+        every exact branch in ``IKResult.branches`` where it has several (the mission's ``branch_rule``
+        picks one).
     ``refine`` — subclass :class:`~pdmission.Refiner` and write
         ``refine(targets, previous, first, energy, sensor_mass, tolerance, accept) -> IKResult``: improve
         the first layer's answer ``first`` for B targets; ``previous`` (B, n) is the pose each move starts

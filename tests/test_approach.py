@@ -153,3 +153,16 @@ def test_energy_rule_runs_the_whole_mission_and_costs_no_more_on_the_first_moves
     assert by_energy.ok and by_energy.branch_rule == "energy"
     for a, b in zip(by_motion.runs, by_energy.runs):
         assert b.targets[0].energy.total <= a.targets[0].energy.total + 1e-6
+
+
+@pytest.mark.parametrize("with_axis", [False, True])
+def test_fused_goal_error_and_jacobian_match_the_separate_ones(with_axis):
+    from pdmission import goal_error, goal_error_jacobian, goal_jacobian, goals, paper_arm, tool_axis
+
+    arm = paper_arm()
+    rng = np.random.default_rng(8)
+    q, made = rng.uniform(arm.lower, arm.upper, size=(2, 40, 6))
+    rows = goals(arm.fk(made), tool_axis(arm, made) if with_axis else None)
+    error, jacobian = goal_error_jacobian(arm, rows, q)
+    np.testing.assert_allclose(error, goal_error(arm, rows, q), atol=1e-9)
+    np.testing.assert_allclose(jacobian, goal_jacobian(arm, rows, q), atol=1e-9)

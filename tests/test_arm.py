@@ -97,3 +97,21 @@ def test_inconsistent_arms_are_rejected(change, message):
     data = paper_arm().model_dump() | change
     with pytest.raises(ValidationError, match=message):
         Arm.model_validate(data)
+
+
+def _skewed_arm() -> Arm:
+    """A 7-joint arm with twists, offsets and lengths the paper's does not have (no zero DH terms)."""
+    rows = [DHRow(a=40.0 * i + 10, alpha=17.0 * i - 50, d=30.0 - 11 * i, offset=9.0 * i - 20) for i in range(7)]
+    return Arm(name="skewed", dh=rows, limits=[JointLimit(min=-170, max=170)] * 7, home=[0.0] * 7)
+
+
+@pytest.mark.parametrize("make", [paper_arm, _skewed_arm])
+def test_fused_kinematics_match_the_frames_and_jacobian(make):
+    arm = make()
+    q = np.random.default_rng(3).uniform(arm.lower, arm.upper, size=(50, arm.n_joints))
+    point, axis, jacobian = arm.tool_kinematics(q)
+    frames = arm.frames(q)
+    np.testing.assert_allclose(point, frames[:, -1, :3, 3], atol=1e-9)
+    np.testing.assert_allclose(axis, frames[:, -1, :3, 2], atol=1e-12)
+    np.testing.assert_allclose(jacobian, arm.jacobian(q), atol=1e-9)
+    np.testing.assert_array_equal(arm.tool_kinematics(q, jacobian=False)[0], point)

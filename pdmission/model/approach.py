@@ -103,6 +103,36 @@ def goal_jacobian(arm: Arm, goal_rows: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.concatenate([jacobian[:, :3, :], AXIS_SCALE_MM * project @ jacobian[:, 3:, :]], axis=-2)
 
 
+def goal_error_jacobian(
+    arm: Arm, goal_rows: np.ndarray, q: np.ndarray, jacobian: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`goal_error` (B, m) and, if asked, :func:`goal_jacobian` (B, m, n) from one forward kinematics.
+
+    Both are views of component-major arrays (``.T`` of the error and ``np.moveaxis(J, 0, -1)`` are
+    contiguous), the layout a solver's inner loop works in (:meth:`Arm.tool_kinematics`).
+    """
+    point, z, full = arm.tool_kinematics(q, jacobian)
+    position = goal_rows[:, :3].T - point.T
+    if not has_axis(goal_rows):
+        return position.T, None if full is None else np.moveaxis(np.moveaxis(full, 0, -1)[:3], -1, 0)
+    zc, wanted = z.T, goal_rows[:, 3:].T
+    cross = np.stack(
+        [zc[1] * wanted[2] - zc[2] * wanted[1], zc[2] * wanted[0] - zc[0] * wanted[2], zc[0] * wanted[1] - zc[1] * wanted[0]]
+    )
+    norm = np.sqrt(np.sum(cross * cross, axis=0))
+    angle = np.arctan2(norm, np.sum(zc * wanted, axis=0))
+    direction = np.where(norm > 1e-12, cross / np.maximum(norm, 1e-300), _perpendicular(z).T)
+    error = np.concatenate([position, AXIS_SCALE_MM * angle * direction])
+    if full is None:
+        return error.T, None
+    cm = np.moveaxis(full, 0, -1)  # (6, n, B)
+    angular = cm[3:]
+    # (I − z zᵀ) J_ω: the angular rows without their part along the tool axis
+    along = np.sum(zc[:, None, :] * angular, axis=0)
+    projected = AXIS_SCALE_MM * (angular - zc[:, None, :] * along[None])
+    return error.T, np.moveaxis(np.concatenate([cm[:3], projected]), -1, 0)
+
+
 def _perpendicular(z: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to each row of ``z`` (for an axis exactly opposite the wanted one)."""
     helper = np.where(np.abs(z[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])

@@ -127,6 +127,43 @@ class Arm(BaseModel):
             out[..., i + 1, :, :] = out[..., i, :, :] @ links[..., i, :, :]
         return out
 
+    def tool_kinematics(self, q: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Tool point (B, 3) mm, tool axis (B, 3) and, if asked, the geometric Jacobian (B, 6, n) in one pass.
+
+        The same quantities as :meth:`fk`, :meth:`frames` and :meth:`jacobian` for joint vectors (B, n),
+        fused for a solver's inner loop: the chain runs over the joints on arrays of B numbers per
+        component (no 4 × 4 products), skipping the DH terms that are zero, and the results are views of
+        component-major arrays (``np.moveaxis`` back to (3, B) and (6, n, B) is free).
+        """
+        a, d, cos_alpha, sin_alpha = self._a, self._d, self._ca, self._sa  # once: pydantic's private attributes are slow
+        theta = np.asarray(q, dtype=float).T + self._offset[:, None]
+        ct, st = np.cos(theta), np.sin(theta)
+        batch = theta.shape[1]
+        x, y, z = (np.zeros((3, batch)) for _ in range(3))
+        x[0], y[1], z[2] = 1.0, 1.0, 1.0
+        p = np.zeros((3, batch))
+        n = self.n_joints
+        out = np.empty((6, n, batch)) if jacobian else None  # rows 3-5 hold the joint axes, 0-2 their origins first
+        for i in range(n):
+            if out is not None:
+                out[3:, i], out[:3, i] = z, p
+            x, y = x * ct[i] + y * st[i], y * ct[i] - x * st[i]  # Rz(θ)
+            if d[i]:
+                p = p + d[i] * z  # Tz(d)
+            if a[i]:
+                p = p + a[i] * x  # Tx(a)
+            ca, sa = cos_alpha[i], sin_alpha[i]
+            if abs(sa) > 1e-15 or ca != 1.0:  # Rx(α)
+                y, z = y * ca + z * sa, z * ca - y * sa
+        if out is None:
+            return p.T, z.T, None
+        reach = p[:, None, :] - out[:3]  # from each joint's origin to the tool point
+        w = out[3:]
+        out[0] = w[1] * reach[2] - w[2] * reach[1]
+        out[1] = w[2] * reach[0] - w[0] * reach[2]
+        out[2] = w[0] * reach[1] - w[1] * reach[0]
+        return p.T, z.T, np.moveaxis(out, -1, 0)
+
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Tool-point positions in the base frame, shape (..., 3), mm."""
         return self.frames(q)[..., -1, :3, 3]

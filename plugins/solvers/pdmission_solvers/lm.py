@@ -6,18 +6,21 @@ gradient descent). Joints sitting on a limit that the step would push further ou
 step, so that a target needing a joint near its limit is still reached by the others.
 A goal with a tool axis (a normal approach) stacks the axis error under the position error, with the
 angular rows of the geometric Jacobian projected perpendicular to the tool axis
-(:func:`pdmission.model.approach.goal_error`). The base class owns restarts, tolerance and the joint-limit
-guarantee.
+(:func:`pdmission.model.approach.goal_error`). The base class owns restarts, tolerance, the active set
+and the joint-limit guarantee.
+
+The step works component-major (arrays of B numbers per matrix entry, from one fused forward
+kinematics and Jacobian, :func:`pdmission.goal_error_jacobian`) and solves its small symmetric systems
+by elimination written out over the batch, which for 3 × 3 systems is several times faster than a
+batched ``np.linalg.solve``.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from pydantic import Field
 
-from pdmission import IKSettings, IterativeIK, goal_error, goal_jacobian
+from pdmission import Arm, IKSettings, IterativeIK, SolverContext, SolverSettings, goal_error_jacobian
 
 LIMIT_EPS = 1e-12
 
@@ -34,26 +37,57 @@ class LevenbergMarquardt(IterativeIK):
     Settings = LMSettings
     supports_axis = True
 
-    def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, Any]:
+    def __init__(
+        self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
+    ) -> None:
+        super().__init__(arm, settings, seed, context)
+        self._lower, self._upper = arm.lower, arm.upper
+
+    def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The norm of the step's own error vector: the base's residual, from the fused kinematics."""
+        return np.linalg.norm(goal_error_jacobian(self.arm, targets, q, jacobian=False)[0], axis=-1)
+
+    def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
         return {"damping": np.full(len(q), self.settings.damping)}
 
-    def step(self, targets: np.ndarray, q: np.ndarray, state: dict[str, Any]) -> np.ndarray:
+    def step(
+        self, targets: np.ndarray, q: np.ndarray, state: dict[str, np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray]:
         damping = state["damping"]
-        error, jacobian = goal_error(self.arm, targets, q), goal_jacobian(self.arm, targets, q)
-        dq = _damped_step(jacobian, error, damping)
-        blocked = ((q <= self.arm.lower + LIMIT_EPS) & (dq < 0)) | ((q >= self.arm.upper - LIMIT_EPS) & (dq > 0))
-        if blocked.any():
-            dq = _damped_step(jacobian * ~blocked[:, None, :], error, damping)
-        candidate = self.arm.clip(q + dq)
-        better = np.linalg.norm(goal_error(self.arm, targets, candidate), axis=-1) < np.linalg.norm(error, axis=-1)
+        error, jacobian = goal_error_jacobian(self.arm, targets, q)
+        e, jac, qc = error.T, np.moveaxis(jacobian, 0, -1), q.T  # component-major: (m, B), (m, n, B), (n, B)
+        dq = _damped_step(jac, e, damping)
+        lower, upper = self._lower[:, None] + LIMIT_EPS, self._upper[:, None] - LIMIT_EPS
+        blocked = ((qc <= lower) & (dq < 0)) | ((qc >= upper) & (dq > 0))
+        rows = np.flatnonzero(blocked.any(axis=0))
+        if rows.size:
+            dq[:, rows] = _damped_step(jac[:, :, rows] * ~blocked[None, :, rows], e[:, rows], damping[rows])
+        candidate = np.clip(q + dq.T, self._lower, self._upper)
+        now = np.sqrt(np.sum(e * e, axis=0))
+        reached = np.linalg.norm(goal_error_jacobian(self.arm, targets, candidate, jacobian=False)[0], axis=-1)
+        better = reached < now
         state["damping"] = np.clip(np.where(better, damping / 3, damping * 4), 1e-15, 1e6)
-        return np.where(better[:, None], candidate, q)
+        return np.where(better[:, None], candidate, q), np.where(better, reached, now)
 
 
 def _damped_step(jacobian: np.ndarray, error: np.ndarray, damping: np.ndarray) -> np.ndarray:
-    """Δq = Jᵀ (J Jᵀ + λ s I)⁻¹ e for each row, s = trace(J Jᵀ)/m."""
-    jjt = jacobian @ np.swapaxes(jacobian, -1, -2)
-    m = jjt.shape[-1]
-    scale = np.trace(jjt, axis1=-2, axis2=-1) / m + 1e-12
-    system = jjt + (damping * scale)[:, None, None] * np.eye(m)
-    return np.einsum("bmn,bm->bn", jacobian, np.linalg.solve(system, error[..., None])[..., 0])
+    """Δq (n, B) = Jᵀ (J Jᵀ + λ s I)⁻¹ e per column, s = trace(J Jᵀ)/m; J (m, n, B), e (m, B)."""
+    m = len(jacobian)
+    system = np.einsum("inb,jnb->ijb", jacobian, jacobian)
+    scale = np.trace(system) / m + 1e-12
+    system[np.arange(m), np.arange(m)] += damping * scale
+    return np.einsum("mnb,mb->nb", jacobian, _solve_symmetric(system, error))
+
+
+def _solve_symmetric(system: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """x (m, B) with A x = b for positive definite A (m, m, B): elimination without pivoting, over the batch."""
+    a, b = system.copy(), rhs.copy()
+    m = len(b)
+    for k in range(m - 1):
+        factor = a[k + 1 :, k] / a[k, k]
+        a[k + 1 :, k + 1 :] -= factor[:, None] * a[k, None, k + 1 :]
+        b[k + 1 :] -= factor * b[k]
+    x = np.empty_like(b)
+    for k in range(m - 1, -1, -1):
+        x[k] = (b[k] - np.sum(a[k, k + 1 :] * x[k + 1 :], axis=0)) / a[k, k]
+    return x

@@ -1,0 +1,110 @@
+"""`lm` against robotics-toolbox-python's C++ `ik_LM` on the same reachable targets, in one run.
+
+The targets are the tool points of N joint vectors drawn uniformly within the paper arm's limits (so
+each is reachable). The reference runs as robotics-toolbox-python's own benchmark settings do: one
+`ets.ik_LM` call per target, `tol=1e-15`, `slimit=100`, `joint_limits=True`, a position-only mask, seeded
+from the home pose. `lm` runs at its default settings, all targets in one `solve` call, seeded from home.
+Success for both is judged here, by forward kinematics written out in this script (not either
+solver's): error under 1e-4 mm and every joint inside its limits. Then `lm`'s throughput for growing
+batches, and the time of one call per target as the runner makes it.
+
+Command: `python bench/bench_peers.py [--targets N] [--seed S]` (defaults 10000 and 0); needs
+`pip install -r requirements-bench.txt`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from pdmission import paper_arm
+from pdmission_solvers.lm import LevenbergMarquardt
+
+SUCCESS_MM = 1e-4
+
+
+def independent_fk(arm, q: np.ndarray) -> np.ndarray:
+    """Tool points (B, 3) mm by the standard DH product, one 4 × 4 matrix per joint and row."""
+    out = np.zeros((len(q), 3))
+    for b, row in enumerate(q):
+        t = np.eye(4)
+        for theta, dh in zip(row, arm.dh):
+            th, al = theta + np.radians(dh.offset), np.radians(dh.alpha)
+            ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
+            t = t @ np.array([[ct, -st * ca, st * sa, dh.a * ct], [st, ct * ca, -ct * sa, dh.a * st],
+                              [0, sa, ca, dh.d], [0, 0, 0, 1]])  # fmt: skip
+        out[b] = t[:3, 3]
+    return out
+
+
+def judged(arm, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    error = np.linalg.norm(independent_fk(arm, q) - targets, axis=-1)
+    return (error < SUCCESS_MM) & arm.within_limits(q, atol=0), error
+
+
+def reference(arm, targets: np.ndarray) -> tuple[float, np.ndarray]:
+    import roboticstoolbox as rtb
+
+    links = [
+        rtb.RevoluteDH(d=dh.d / 1000, a=dh.a / 1000, alpha=np.radians(dh.alpha), offset=np.radians(dh.offset),
+                       qlim=[np.radians(lim.min), np.radians(lim.max)])  # fmt: skip
+        for dh, lim in zip(arm.dh, arm.limits)
+    ]
+    ets = rtb.DHRobot(links, name=arm.name).ets()
+    poses = np.tile(np.eye(4), (len(targets), 1, 1))
+    poses[:, :3, 3] = targets / 1000
+    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    home = arm.home_rad
+    started = time.perf_counter()
+    q = [ets.ik_LM(pose, q0=home, tol=1e-15, slimit=100, joint_limits=True, mask=mask).q for pose in poses]
+    return time.perf_counter() - started, np.array(q)
+
+
+def line(label: str, count: int, seconds: float, ok: np.ndarray, error: np.ndarray) -> None:
+    print(f"{label:<34} {count:>6} targets {seconds:8.3f} s {count / seconds:10.0f} solves/s  "
+          f"success {ok.sum():>6}/{count} ({100 * ok.mean():.2f} %)  median error {np.median(error):.2e} mm")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--targets", type=int, default=10_000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    import roboticstoolbox
+
+    arm = paper_arm()
+    rng = np.random.default_rng(args.seed)
+    targets = arm.fk(rng.uniform(arm.lower, arm.upper, size=(args.targets, arm.n_joints)))
+    print(f"numpy {np.__version__}, robotics-toolbox-python {roboticstoolbox.__version__}, N = {args.targets}, "
+          f"seed = {args.seed}, success: error < {SUCCESS_MM:g} mm by an independent FK and joints in limits")  # fmt: skip
+    ref_seconds, ref_q = reference(arm, targets)
+    ref_ok, ref_error = judged(arm, targets, ref_q)
+    line("rtb ik_LM (C++), one call/target", len(targets), ref_seconds, ref_ok, ref_error)
+    lm = LevenbergMarquardt(arm, seed=args.seed)
+    started = time.perf_counter()
+    result = lm.solve(targets)
+    seconds = time.perf_counter() - started
+    ok, error = judged(arm, targets, result.q)
+    line("lm, one batched call", len(targets), seconds, ok, error)
+    print(f"speed ratio lm/rtb (solves/s, same {len(targets)} targets): {ref_seconds / seconds:.2f}x; "
+          f"row-iterations {result.iterations.sum()} ({result.iterations.mean():.1f} per target)")  # fmt: skip
+    for size in (1000, 3000, len(targets)):
+        lm = LevenbergMarquardt(arm, seed=args.seed)
+        started = time.perf_counter()
+        lm.solve(targets[:size])
+        elapsed = time.perf_counter() - started
+        print(f"lm batch {size:>6}: {size / elapsed:10.0f} solves/s")
+    lm = LevenbergMarquardt(arm, seed=args.seed)
+    times = []
+    for target in targets[:300]:
+        started = time.perf_counter()
+        lm.solve(target[None])
+        times.append(time.perf_counter() - started)
+    print(f"lm one call per target (300 targets): median {1e3 * np.median(times):.2f} ms, "
+          f"mean {1e3 * np.mean(times):.2f} ms")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
