@@ -24,6 +24,27 @@ energy:            # Table 7 and Section 5
   friction: 0.05
   g: 9.81
 station_clearance: 100
+arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limits for `--timing topp`
+  name: luo2025-pd
+  dh:
+    - {a: 0, alpha: -90, d: 895}
+    - {a: 658, alpha: 0, d: 0}
+    - {a: 35, alpha: -90, d: 0}
+    - {a: 0, alpha: 90, d: 477}
+    - {a: 0, alpha: -90, d: 0}
+    - {a: 0, alpha: 0, d: 68}
+  limits:
+    - {min: -160, max: 160}
+    - {min: -150, max: 15}
+    - {min: -200, max: 80}
+    - {min: -180, max: 180}
+    - {min: -120, max: 120}
+    - {min: -180, max: 180}
+  home: [0, -90, 0, 180, -90, 0]
+  # The paper gives no speed or acceleration limits. max_speed is 2.25 × Table 7's mean speeds, the peak of
+  # the rest-to-rest profile, so the paper's own timing never exceeds it; max_acceleration is assumed.
+  max_speed: [257.8, 193.4, 128.9, 322.3, 386.7, 257.8]        # deg/s
+  max_acceleration: [180, 180, 180, 360, 360, 360]              # deg/s²
 # Moves are re-routed clear of the cabinet (detours, the default); the lower observation windows cannot
 # be touched from the derived stations without a link inside the cabinet, so hits are listed, not failed.
 collisions: report

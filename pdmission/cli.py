@@ -51,6 +51,25 @@ WorkersOption = Annotated[
 SchedulerOption = Annotated[
     Optional[str], typer.Option("--scheduler", help="run the units on an existing Dask scheduler, tcp://HOST:PORT")
 ]
+class Timing(str, enum.Enum):
+    paper = "paper"
+    topp = "topp"
+
+
+class ExportFormat(str, enum.Enum):
+    csv = "csv"
+    json = "json"
+    ros2 = "ros2"
+
+
+TimingOption = Annotated[
+    Optional[Timing],
+    typer.Option(
+        "--timing",
+        help="paper: the paper's synchronised durations; topp: time-optimal under arm.max_speed and "
+        "arm.max_acceleration [default: the mission's timing]",
+    ),
+]
 OPTION_FIELDS = (
     "--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy", "--html",
     "--timing", "--rate",
@@ -135,6 +154,7 @@ def run(
     html: Annotated[
         Optional[str], typer.Option("--html", help="write the 3-D plan viewer here: one self-contained HTML page")
     ] = None,
+    timing: TimingOption = None,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
     from .model.lineup import Lineup
@@ -157,6 +177,8 @@ def run(
         def chosen(cabinet: Mission) -> Mission:
             """A cabinet's mission with the command line's seed and energy model."""
             changes: dict = {} if seed is None else {"seed": seed}
+            if timing:
+                changes["timing"] = timing.value
             if energy:
                 changes["energy"] = cabinet.energy.model_copy(update={"model": energy})
             return cabinet.model_copy(update=changes)
@@ -206,6 +228,55 @@ def run(
         with _writing("--html", "the viewer"):
             write_page(result, plan, html)
         typer.echo(f"wrote {html}", err=True)
+    raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
+
+
+@app.command()
+def export(
+    mission: MissionArg,
+    output: Annotated[str, typer.Option("--output", "-o", help="write the trajectories here (atomically)")],
+    rate: Annotated[float, typer.Option("--rate", min=1.0, max=100_000.0, help="samples per second")] = 250.0,
+    format: Annotated[ExportFormat, typer.Option("--format", "-f", help="csv, json or ros2 (JointTrajectory YAML)")] = ExportFormat.csv,
+    timing: TimingOption = None,
+    solver: Annotated[
+        Optional[list[str]],
+        typer.Option("--solver", help="solver plugin, in pipeline order (repeat); replaces the mission's pipeline"),
+    ] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    energy: Annotated[Optional[str], typer.Option("--energy", help="energy model; replaces the mission's energy.model")] = None,
+    cache_dir: CacheOption = None,
+    device: DeviceOption = "cpu",
+) -> None:
+    """Plan a mission and write every tour's joint positions, velocities and accelerations at a fixed rate."""
+    from .model.loader import load_mission
+    from .output.export import render_export
+    from .output.progress import TrainingProgress
+    from .plan.runner import run_mission
+    from .storage.atomic import write_atomic
+
+    with _told(mission):
+        context = _context(cache_dir, device)
+        plan = load_mission(mission)
+        changes: dict = {} if seed is None else {"seed": seed}
+        if timing:
+            changes["timing"] = timing.value
+        plan = plan.model_copy(update=changes)
+        with TrainingProgress("training") as progress:
+            context.progress = progress.update
+            result = run_mission(plan, _registry(), solver or None, context, energy)
+    text = render_export(result, plan, rate, format.value)
+    with _writing("--output", "the trajectories"):
+        write_atomic(output, text)
+    samples = sum(len(run.motion.times) for run in result.runs if run.motion is not None)
+    worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
+    limits = "every sample within the joint limits" + (" and the speed and acceleration limits" if result.timing == "topp" else "")
+    broken = [f"{run.method} {run.surface}: {line}" for run in result.runs for line in run.trajectory.limit_violations]
+    typer.echo(
+        f"wrote {output}: {len(result.runs)} tours at {rate:g} Hz, timing {result.timing}, "
+        f"{sum(r.trajectory.duration_s for r in result.runs):.2f} s in all (planned on {samples} samples), "
+        f"peak joint speed {worst.max_speed_deg_s:.1f}°/s; " + ("; ".join(broken) if broken else limits),
+        err=True,
+    )
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
 
 

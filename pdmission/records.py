@@ -172,10 +172,15 @@ class TrajectoryCheck:
     """Largest relative jump of position, velocity or acceleration across a breakpoint."""
     max_speed_deg_s: float
     max_acceleration_deg_s2: float
+    c1: bool = True
+    """Whether position and velocity are continuous at every waypoint."""
+    timing: str = "paper"
+    """'paper': synchronised durations, C2 required; 'topp': time-optimal, bang-bang in acceleration, so C1
+    is required, and ``within_limits`` covers the arm's speed and acceleration limits too."""
 
     @property
     def ok(self) -> bool:
-        return self.within_limits and self.c2
+        return self.within_limits and (self.c2 if self.timing == "paper" else self.c1)
 
 
 @dataclass(frozen=True)
@@ -266,6 +271,8 @@ class MissionResult:
     """'report': moves that enter the cabinet are listed; 'fail': they also fail the mission."""
     energy_parts: tuple[str, ...] = ()
     """The parts the energy model names, e.g. ('rot', 'pot', 'trans', 'fric')."""
+    timing: str = "paper"
+    """How the moves were timed, and so costed: 'paper' (synchronised durations) or 'topp' (time-optimal)."""
 
     @property
     def targets(self) -> list[TargetResult]:

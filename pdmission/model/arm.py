@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
-from .ranges import Angle, Length
+from .ranges import Angle, JointAcceleration, JointSpeed, Length
 
 
 class DHRow(BaseModel):
@@ -48,6 +48,13 @@ class Arm(BaseModel):
     dh: list[DHRow] = Field(min_length=1)
     limits: list[JointLimit]
     home: list[Angle] = Field(description="home pose, degrees")
+    max_speed: list[JointSpeed] | None = Field(
+        None, description="deg/s per joint: the joints' speed limits (time-optimal timing needs them)"
+    )
+    max_acceleration: list[JointAcceleration] | None = Field(
+        None, description="deg/s² per joint: the joints' acceleration limits (time-optimal timing needs them)"
+    )
+    joint_names: list[str] | None = Field(None, description="the controller's joint names; default joint_1 … joint_n")
 
     _a: np.ndarray = PrivateAttr()
     _d: np.ndarray = PrivateAttr()
@@ -62,6 +69,10 @@ class Arm(BaseModel):
             raise ValueError(f"limits has {len(self.limits)} entries but dh has {n} joints")
         if len(self.home) != n:
             raise ValueError(f"home has {len(self.home)} entries but dh has {n} joints")
+        for name in ("max_speed", "max_acceleration", "joint_names"):
+            values = getattr(self, name)
+            if values is not None and len(values) != n:
+                raise ValueError(f"{name} has {len(values)} entries but dh has {n} joints")
         for i, (value, limit) in enumerate(zip(self.home, self.limits)):
             if not limit.min <= value <= limit.max:
                 raise ValueError(f"home[{i}] = {value:g} is outside [{limit.min:g}, {limit.max:g}]")
@@ -77,6 +88,11 @@ class Arm(BaseModel):
     @property
     def n_joints(self) -> int:
         return len(self.dh)
+
+    @property
+    def names(self) -> list[str]:
+        """The joints' names: ``joint_names``, or joint_1 … joint_n."""
+        return list(self.joint_names) if self.joint_names else [f"joint_{i + 1}" for i in range(self.n_joints)]
 
     @property
     def lower(self) -> np.ndarray:

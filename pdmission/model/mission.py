@@ -175,6 +175,11 @@ class Mission(_Strict):
     collisions: Literal["report", "fail"] = Field(
         "fail", description="whether a pose or move that enters the cabinet fails its target (fail), or is only listed"
     )
+    timing: Literal["paper", "topp"] = Field(
+        "paper",
+        description="how moves are timed: the paper's synchronised durations, or time-optimal under the arm's "
+        "max_speed and max_acceleration (rest at every stop)",
+    )
     seed: int = Field(0, ge=0, le=MAX_SEED, description="seed of every random choice")
 
 

@@ -47,6 +47,10 @@ Inertia = Annotated[float, Field(ge=0, le=MAX_INERTIA_KGM2)]
 """kg·m², not negative."""
 Speed = Annotated[float, Field(ge=MIN_SPEED_RAD_S, le=MAX_SPEED_RAD_S)]
 """rad/s."""
+JointSpeed = Annotated[float, Field(gt=0, le=36_000.0)]
+"""deg/s, a joint speed limit, greater than 0 (at most 100 turns a second)."""
+JointAcceleration = Annotated[float, Field(gt=0, le=3_600_000.0)]
+"""deg/s², a joint acceleration limit, greater than 0."""
 Tolerance = Annotated[float, Field(gt=0, le=MAX_TOLERANCE_MM)]
 """mm, greater than 0."""
 Count = Annotated[int, Field(ge=0, le=MAX_COUNT)]

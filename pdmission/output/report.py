@@ -121,7 +121,7 @@ def _mean(values) -> float:
 def title(result: MissionResult) -> str:
     return (
         f"{result.mission}: {result.cabinet}, arm {result.arm}, pipeline {' → '.join(result.pipeline)}, "
-        f"energy model {result.energy_model}, seed {result.seed}"
+        f"energy model {result.energy_model}, timing {result.timing}, seed {result.seed}"
     )
 
 
@@ -252,6 +252,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "pipeline": result.pipeline,
         "energy_model": result.energy_model,
         "energy_parts": list(result.energy_parts),
+        "timing": result.timing,
         "seed": result.seed,
         "branch_rule": result.branch_rule,
         "ok": result.ok,

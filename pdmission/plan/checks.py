@@ -41,6 +41,7 @@ def check_trajectory(arm: Arm, trajectory: Trajectory) -> TrajectoryCheck:
         within_limits=not violations,
         limit_violations=violations,
         c2=trajectory.breakpoints_c2 and sampled <= allowed and kink <= kink_allowed,
+        c1=kink <= kink_allowed,
         c2_jump=float(jump),
         max_speed_deg_s=float(np.degrees(np.abs(velocity).max())),
         max_acceleration_deg_s2=float(np.degrees(magnitude.max())),

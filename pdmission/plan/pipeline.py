@@ -23,6 +23,7 @@ from ..model.mission import Mission, Stage
 from ..plugins import Registry
 from ..records import Accept, IKResult
 from .branches import BranchRule, choose_branch
+from .timing import limits as timing_limits
 from .solvers import (
     IKSolver,
     Refiner,
@@ -205,6 +206,8 @@ def check_mission(
     """Every plugin the mission (or ``--solver``, ``--energy``) names, and its settings, built once before any
     work starts, so that bad input is told as such (exit 2) and not as a failure of the work."""
     methods = resolve_methods(mission, registry)
+    if mission.timing == "topp":
+        timing_limits(mission.arm)  # the limits it needs are there
     pipeline = build_pipeline(mission, registry, solvers, context, methods)
     return Plan(mission, methods, pipeline, build_energy(mission, registry, energy_model))
 

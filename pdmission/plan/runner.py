@@ -40,6 +40,7 @@ from .detours import with_detours
 from .pipeline import Plan, check_mission
 from .slow_moves import slow_moves
 from .solvers import SolverContext
+from .timing import time_optimal, with_speed_limits
 
 PATH_STRIDE = 4
 """Every how many trajectory samples the tool path is kept for figures."""
@@ -119,6 +120,7 @@ def run_plan(plan: Plan) -> MissionResult:
         runs=runs,
         branch_rule=mission.branch_rule,
         collisions=mission.collisions,
+        timing=mission.timing,
     )
 
 
@@ -178,10 +180,15 @@ def route(plan: Plan, tour: Tour, solved: Solved) -> tuple[list[np.ndarray], lis
 
 
 def time(plan: Plan, stops: list[np.ndarray], touches: list[int]) -> Timed:
-    """Step 3: each move's synchronised duration, and the trajectory planner's samples through the stops."""
+    """Step 3: each move's synchronised duration, and the trajectory planner's samples through the stops;
+    with ``timing: topp``, those samples' path re-timed time-optimally (:mod:`pdmission.plan.timing`)."""
     waypoints = np.vstack(stops)
     durations = plan.energy.duration(waypoints[:-1], waypoints[1:])
-    return Timed(waypoints, touches, durations, plan.pipeline.trajectory.plan(waypoints, durations))
+    trajectory = plan.pipeline.trajectory.plan(waypoints, durations)
+    if plan.mission.timing == "topp":
+        trajectory = time_optimal(plan.mission.arm, trajectory)
+        durations = np.diff(trajectory.times[trajectory.knots])
+    return Timed(waypoints, touches, durations, trajectory)
 
 
 def cost(plan: Plan, tour: Tour, timed: Timed) -> np.ndarray:
@@ -197,7 +204,10 @@ def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
         collision(arm, tour.pose, plan.mission.cabinet, trajectory.q[a : b + 1]) for a, b in zip(knots[:-1], knots[1:])
     ]
     slow = slow_moves(arm, plan.energy.mean_speed, timed.waypoints[:-1], timed.waypoints[1:])
-    return Checked(check_trajectory(arm, trajectory), collisions, slow)
+    verdict = check_trajectory(arm, trajectory)
+    if plan.mission.timing == "topp":
+        verdict = with_speed_limits(arm, trajectory, verdict)
+    return Checked(verdict, collisions, slow)
 
 
 def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndarray, checked: Checked) -> SurfaceRun:
@@ -253,7 +263,8 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
         return_collision=move_hits[-1],
         return_slow_move=move_slow[-1],
         tool_path_mm=tuple(map(_triple, tour.pose.to_cabinet(arm.fk(trajectory.q[:: PATH_STRIDE])))),
-        motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches)),
+        motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
+                          plan.mission.timing),
     )
 
 

@@ -1,0 +1,178 @@
+"""Trajectories a controller can run: every tour's joint positions, velocities and accelerations at a fixed
+rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML.
+
+The samples are the planned ones (:class:`~pdmission.records.TourMotion`, timed as the mission says:
+``paper`` or ``topp``), resampled at ``rate`` Hz from the start of each tour to its end (the end
+included): positions by the cubic Hermite curve through the planned positions and velocities (exact on
+the planner's cubic pieces), velocities and accelerations linearly between the planned ones (so no
+resampled value leaves the range of its two neighbours, and a limit the plan keeps, the export keeps).
+Units: seconds, radians, rad/s, rad/s²; joints in the base frame's order, named by ``arm.joint_names``.
+
+ROS 2: one ``JointTrajectory`` message per tour, as the YAML that ``ros2 topic pub`` accepts, each tour
+its own YAML document (``---``), headed by a comment naming the tour; no ROS installation is needed to
+write it.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.mission import Mission
+from ..records import MissionResult, SurfaceRun
+from ..storage.atomic import write_atomic
+
+FORMATS = ("csv", "json", "ros2")
+
+
+@dataclass(frozen=True)
+class Samples:
+    """One tour at a fixed rate."""
+
+    method: str
+    surface: str
+    times: np.ndarray
+    """(S,) s from the tour's start."""
+    q: np.ndarray
+    """(S, n) rad."""
+    qd: np.ndarray
+    """(S, n) rad/s."""
+    qdd: np.ndarray
+    """(S, n) rad/s²."""
+
+
+def at_rate(run: SurfaceRun, rate: float) -> Samples:
+    """The tour's planned motion resampled at ``rate`` Hz (see the module's docstring)."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    motion = run.motion
+    if motion is None:
+        raise ValueError(f"the result of {run.method} {run.surface} carries no motion to export")
+    times, keep = np.unique(motion.times, return_index=True)
+    q = motion.q[keep]
+    qd = motion.qd[keep] if motion.qd is not None else np.gradient(q, times, axis=0)
+    qdd = motion.qdd[keep] if motion.qdd is not None else np.gradient(qd, times, axis=0)
+    end = float(times[-1])
+    at = np.arange(0.0, end, 1.0 / rate)
+    at = np.append(at, end) if end - at[-1] > 1e-9 else at
+    positions = CubicHermiteSpline(times, q, qd, axis=0)(at)
+    return Samples(
+        run.method, run.surface, at, positions,
+        np.stack([np.interp(at, times, qd[:, j]) for j in range(q.shape[1])], axis=1),
+        np.stack([np.interp(at, times, qdd[:, j]) for j in range(q.shape[1])], axis=1),
+    )  # fmt: skip
+
+
+def to_csv(tours: list[Samples], names: list[str]) -> str:
+    """One row per sample: tour, method, surface, t_s, then each joint's position, velocity, acceleration."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(
+        ["tour", "method", "surface", "t_s"]
+        + [f"{j}_rad" for j in names] + [f"{j}_rad_s" for j in names] + [f"{j}_rad_s2" for j in names]
+    )  # fmt: skip
+    for k, tour in enumerate(tours):
+        for i, t in enumerate(tour.times):
+            writer.writerow(
+                [k + 1, tour.method, tour.surface, f"{t:.6f}"]
+                + [f"{v:.9g}" for v in (*tour.q[i], *tour.qd[i], *tour.qdd[i])]
+            )
+    return buffer.getvalue()
+
+
+def to_json(tours: list[Samples], names: list[str], rate: float, result: MissionResult) -> str:
+    document = {
+        "mission": result.mission,
+        "arm": result.arm,
+        "timing": result.timing,
+        "rate_hz": rate,
+        "joint_names": names,
+        "units": {"time": "s", "position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2"},
+        "tours": [
+            {
+                "method": tour.method,
+                "surface": tour.surface,
+                "times": tour.times.tolist(),
+                "positions": tour.q.tolist(),
+                "velocities": tour.qd.tolist(),
+                "accelerations": tour.qdd.tolist(),
+            }
+            for tour in tours
+        ],
+    }
+    return json.dumps(document, indent=1) + "\n"
+
+
+def _duration(t: float) -> dict[str, int]:
+    nanoseconds = int(round(t * 1e9))
+    return {"sec": nanoseconds // 1_000_000_000, "nanosec": nanoseconds % 1_000_000_000}
+
+
+def joint_trajectory(tour: Samples, names: list[str], frame_id: str = "base_link") -> dict[str, Any]:
+    """One tour as a ``trajectory_msgs/msg/JointTrajectory`` message, as plain data."""
+    return {
+        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": frame_id},
+        "joint_names": list(names),
+        "points": [
+            {
+                "positions": tour.q[i].tolist(),
+                "velocities": tour.qd[i].tolist(),
+                "accelerations": tour.qdd[i].tolist(),
+                "effort": [],
+                "time_from_start": _duration(float(t)),
+            }
+            for i, t in enumerate(tour.times)
+        ],
+    }
+
+
+def _flow(values: np.ndarray) -> str:
+    return "[" + ", ".join(map(repr, values.tolist())) + "]"
+
+
+def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link") -> str:
+    """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line)."""
+    documents = []
+    for k, tour in enumerate(tours):
+        lines = [
+            f"# tour {k + 1} of {len(tours)}: {tour.method} {tour.surface}, {result.mission}, timing {result.timing}",
+            '# ros2 topic pub --once /joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            "header:",
+            "  stamp: {sec: 0, nanosec: 0}",
+            f"  frame_id: {json.dumps(frame_id)}",
+            "joint_names: [" + ", ".join(json.dumps(n) for n in names) + "]",
+            "points:",
+        ]
+        for i, t in enumerate(tour.times):
+            stamp = _duration(float(t))
+            lines.append(
+                f"- {{positions: {_flow(tour.q[i])}, velocities: {_flow(tour.qd[i])}, accelerations: {_flow(tour.qdd[i])}, "
+                f"effort: [], time_from_start: {{sec: {stamp['sec']}, nanosec: {stamp['nanosec']}}}}}"
+            )
+        documents.append("\n".join(lines) + "\n")
+    return "---\n".join(documents)
+
+
+def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv") -> str:
+    """Every tour of ``result`` at ``rate`` Hz in format ``fmt``."""
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown export format '{fmt}' (use {', '.join(FORMATS)})")
+    tours = [at_rate(run, rate) for run in result.runs]
+    names = mission.arm.names
+    if fmt == "csv":
+        return to_csv(tours, names)
+    if fmt == "json":
+        return to_json(tours, names, rate, result)
+    return to_ros2(tours, names, result)
+
+
+def write_export(result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv") -> Path:
+    """Write the export atomically."""
+    write_atomic(path, render_export(result, mission, rate, fmt))
+    return Path(path)

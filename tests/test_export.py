@@ -1,0 +1,122 @@
+"""Controller trajectories: every exported sample within the arm's joint, speed and acceleration limits;
+the ROS 2 YAML is a JointTrajectory message; the time-optimal timing is costed and reported."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import pdmission
+from pdmission.model.loader import parse_mission
+from pdmission.output.export import at_rate, joint_trajectory, render_export
+from pdmission.output.report import to_dict, title
+
+ROOT = Path(__file__).resolve().parents[1]
+RATE = 250.0
+pytestmark = pytest.mark.slow  # each fixture plans two tours
+
+
+def small_mission(**changes):
+    """The sensors-facing mission (whose arm has speed and acceleration limits), front surface, AE and UHF."""
+    data = yaml.safe_load((ROOT / "missions" / "kyn28a-normal.yaml").read_text())
+    data["surfaces"] = data["surfaces"][:1]
+    data["methods"] = ["ae", "uhf"]
+    data["method_overrides"] = {k: v for k, v in data["method_overrides"].items() if k in data["methods"]}
+    return parse_mission({**data, **changes})
+
+
+@pytest.fixture(scope="module")
+def topp():
+    return pdmission.plan(small_mission(timing="topp"))
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return pdmission.plan(small_mission())
+
+
+def within(values: np.ndarray, low: np.ndarray, high: np.ndarray, slack: float = 1e-9) -> bool:
+    return bool(np.all(values >= low - slack * np.abs(low) - 1e-12) and np.all(values <= high + slack * np.abs(high) + 1e-12))
+
+
+def test_every_time_optimal_sample_is_within_every_limit(topp):
+    arm = topp.mission.arm
+    speed, acceleration = np.radians(arm.max_speed), np.radians(arm.max_acceleration)
+    for run in topp.runs:
+        assert run.trajectory.ok and run.trajectory.timing == "topp" and not run.trajectory.limit_violations
+        tour = at_rate(run, RATE)
+        assert np.allclose(np.diff(tour.times)[:-1], 1 / RATE)
+        assert within(tour.q, arm.lower, arm.upper)
+        assert within(tour.qd, -speed, speed)
+        assert within(tour.qdd, -acceleration, acceleration)
+        # time-optimal: some joint runs at one of its limits somewhere on the tour
+        assert max(np.max(np.abs(tour.qd) / speed), np.max(np.abs(tour.qdd) / acceleration)) > 0.99
+
+
+def test_time_optimal_keeps_the_path_and_the_stops(topp, paper):
+    for fast, slow in zip(topp.runs, paper.runs):
+        np.testing.assert_allclose(fast.motion.q[fast.motion.knots], slow.motion.q[slow.motion.knots], atol=1e-12)
+        assert [t.error_mm for t in fast.targets] == pytest.approx([t.error_mm for t in slow.targets], abs=1e-9)
+        assert np.all(fast.motion.qd[fast.motion.knots] == 0)  # it rests at every stop
+
+
+def test_the_energy_model_costs_the_timed_trajectory_and_the_report_says_which(topp, paper):
+    assert topp.result.timing == "topp" and paper.result.timing == "paper"
+    assert to_dict(topp.result)["timing"] == "topp" and "timing topp" in title(topp.result)
+    model = pdmission.energy_model("paper", topp.mission)
+    arm = topp.mission.arm
+    for fast, slow in zip(topp.runs, paper.runs):
+        m = fast.motion
+        steps = np.linalg.norm(np.diff(arm.fk(m.q), axis=0), axis=-1)
+        timed = pdmission.Trajectory(m.times, m.q, m.knots, np.add.reduceat(steps, m.knots[:-1]), m.qd, m.qdd)
+        priced = model.along(timed, _sensor_mass(fast.method))
+        assert fast.energy.total + fast.return_energy.total == pytest.approx(priced.sum(), rel=1e-9)
+        assert sum(t.duration_s for t in fast.targets) == pytest.approx(m.times[m.knots[m.touches[-1]]], rel=1e-12)
+        assert fast.energy.total != pytest.approx(slow.energy.total, rel=1e-3)
+
+
+def _sensor_mass(method: str) -> float:
+    from pdmission.plugins import load_registry
+
+    return load_registry().method(method).sensor_mass
+
+
+def test_the_ros2_yaml_is_a_joint_trajectory_message(topp):
+    text = render_export(topp.result, topp.mission, RATE, "ros2")
+    documents = list(yaml.safe_load_all(text))
+    assert len(documents) == len(topp.runs)
+    for message, run in zip(documents, topp.runs):
+        assert set(message) == {"header", "joint_names", "points"}
+        assert message["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "base_link"}
+        assert message["joint_names"] == [f"joint_{i + 1}" for i in range(6)]
+        stamps = [p["time_from_start"]["sec"] + p["time_from_start"]["nanosec"] * 1e-9 for p in message["points"]]
+        assert all(0 <= p["time_from_start"]["nanosec"] < 10**9 for p in message["points"])
+        assert np.all(np.diff(stamps) > 0) and stamps[-1] == pytest.approx(run.trajectory.duration_s, abs=1e-9)
+        for point in message["points"]:
+            assert set(point) == {"positions", "velocities", "accelerations", "effort", "time_from_start"}
+            assert len(point["positions"]) == len(point["velocities"]) == len(point["accelerations"]) == 6
+        assert message == json.loads(json.dumps(joint_trajectory(at_rate(run, RATE), message["joint_names"])))
+
+
+def test_csv_and_json_hold_the_same_samples(paper):
+    rows = list(csv.reader(io.StringIO(render_export(paper.result, paper.mission, 100.0, "csv"))))
+    document = json.loads(render_export(paper.result, paper.mission, 100.0, "json"))
+    assert rows[0][:4] == ["tour", "method", "surface", "t_s"] and len(rows[0]) == 4 + 3 * 6
+    assert len(rows) - 1 == sum(len(t["times"]) for t in document["tours"])
+    first = document["tours"][0]
+    np.testing.assert_allclose([float(v) for v in rows[1][4:10]], first["positions"][0], rtol=1e-8)
+    arm = paper.mission.arm
+    for tour in document["tours"]:
+        assert within(np.array(tour["positions"]), arm.lower, arm.upper)
+
+
+def test_topp_without_the_limits_is_bad_input():
+    data = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text())
+    with pytest.raises(pdmission.MissionError, match="arm.max_speed"):
+        pdmission.plan(parse_mission({**data, "timing": "topp"}))
