@@ -55,6 +55,11 @@ class Arm(BaseModel):
         None, description="deg/s² per joint: the joints' acceleration limits (time-optimal timing needs them)"
     )
     joint_names: list[str] | None = Field(None, description="the controller's joint names; default joint_1 … joint_n")
+    urdf: str | None = Field(
+        None, description="a URDF file (relative to the mission) to read the arm from instead of dh: see docs/urdf-arms.md"
+    )
+    base_link: str | None = Field(None, description="with urdf: the link the chain starts from (the base frame)")
+    tip_link: str | None = Field(None, description="with urdf: the link whose origin is the tool point, its z the tool axis")
 
     _a: np.ndarray = PrivateAttr()
     _d: np.ndarray = PrivateAttr()

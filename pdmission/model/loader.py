@@ -17,6 +17,7 @@ from ..errors import MissionError
 from .field_errors import field_path, from_validation
 from .lineup import Lineup, parse_lineup
 from .mission import Mission, check_geometry
+from .urdf import expand as expand_urdf
 
 
 MAX_MISSION_BYTES = 1_000_000
@@ -122,10 +123,12 @@ def _check_count(text: str, file: str) -> None:
         return  # the full read below reports the syntax error with its place
 
 
-def parse_mission(data: Any) -> Mission:
-    """Validate already-parsed mission data; raises :class:`MissionError` without a file name."""
+def parse_mission(data: Any, folder: str | Path | None = None) -> Mission:
+    """Validate already-parsed mission data; raises :class:`MissionError` without a file name. An arm read
+    from a URDF (``arm.urdf``) is read here, its path relative to ``folder`` (else the working folder)."""
     if not isinstance(data, dict):
         raise MissionError(f"expected a mapping of mission fields, got {type(data).__name__}")
+    data = expand_urdf(data, Path(folder) if folder is not None else None)
     try:
         mission = Mission.model_validate(data)
     except ValidationError as exc:
@@ -140,7 +143,7 @@ def load_mission(path: str | Path) -> Mission:
     if isinstance(data, dict) and "lineup" in data:
         raise MissionError("this is a line-up; this command takes one cabinet's mission", file=str(path), field="lineup")
     try:
-        return parse_mission(data)
+        return parse_mission(data, Path(path).parent)
     except MissionError as exc:
         raise exc.with_file(str(path)) from None
 
@@ -187,6 +190,6 @@ def load_plan(path: str | Path) -> Mission | Lineup:
     """A mission file, read as a single-cabinet :class:`Mission` or, if it has ``lineup``, a :class:`Lineup`."""
     data = read_mission_data(path)
     try:
-        return parse_lineup(data) if isinstance(data, dict) and "lineup" in data else parse_mission(data)
+        return parse_lineup(data) if isinstance(data, dict) and "lineup" in data else parse_mission(data, Path(path).parent)
     except MissionError as exc:
         raise exc.with_file(str(path)) from None

@@ -216,10 +216,26 @@ def check_geometry(mission: Mission) -> None:
             for p, point in enumerate(feature.points):
                 _check_on_face(point, surface, lower, upper, k, f"{where}.features[{j}].points[{p}]")
     n = mission.arm.n_joints
+    if mission.arm.dh != paper_arm().dh:
+        for name in PER_ARM_ENERGY:
+            if name not in mission.energy.model_fields_set:
+                raise MissionError(
+                    f"arm '{mission.arm.name}' is not the paper's arm: give its {PER_ARM_ENERGY[name]} here (the "
+                    "default is the paper's Table 7 value for its own arm, see docs/urdf-arms.md)",
+                    field=f"energy.{name}",
+                )
     for name in ("inertia", "mean_speed"):
         values = getattr(mission.energy, name)
         if len(values) != n:
             raise MissionError(f"has {len(values)} entries but the arm has {n} joints", field=f"energy.{name}")
+
+
+PER_ARM_ENERGY = {
+    "inertia": "moments of inertia (kg·m², per joint)",
+    "mean_speed": "mean joint speeds (rad/s, per joint)",
+    "arm_mass": "mass (kg, without the sensor)",
+}
+"""The energy section's fields whose defaults belong to the paper's arm: an other arm must give them."""
 
 
 def _check_on_face(point: Point, surface: Surface, lower: Point, upper: Point, k: int, field: str) -> None:

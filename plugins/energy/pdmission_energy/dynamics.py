@@ -45,6 +45,7 @@ from pdmission import (
     EnergySettings,
     MissionError,
     Trajectory,
+    paper_arm,
     rest_profile,
 )
 
@@ -119,6 +120,13 @@ class DynamicsEnergy(EnergyModel):
         super().__init__(arm, parameters, settings)
         s: DynamicsSettings = self.settings  # type: ignore[assignment]
         n = arm.n_joints
+        if arm.dh != paper_arm().dh:
+            missing = [name for name in ("links", "drives") if getattr(s, name) is None]
+            if missing:
+                raise ValueError(
+                    f"arm '{arm.name}' is not the paper's arm: give its {' and '.join(missing)} (the defaults are "
+                    "estimates for the paper's arm only)"
+                )
         links = s.links if s.links is not None else [Link(mass=m) for m in DEFAULT_LINK_MASSES[:n]]
         drives = s.drives if s.drives is not None else list(DEFAULT_DRIVES[:n])
         for name, values in (("links", links), ("drives", drives)):

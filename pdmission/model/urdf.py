@@ -1,0 +1,239 @@
+"""Arms from URDF: a serial chain of revolute joints from ``base_link`` to ``tip_link``, written as the
+standard DH rows every solver of pdmission works with.
+
+``arm: {urdf: PATH, base_link: NAME, tip_link: NAME}`` in a mission (PATH relative to the mission file)
+is read with ``yourdfpy``: the chain's joints (fixed joints folded into their neighbours), their limits
+(``limit lower/upper``; a continuous joint gets ±180°), speed limits (``limit velocity``), names, and,
+where a link's collision geometry is a cylinder, capsule or sphere, its radius. Every other arm field
+given beside ``urdf`` (``home``, ``max_acceleration``, a ``name`` …) wins over the URDF's.
+
+The chain is then written as standard DH rows by the common-normal construction (frame i's z is joint
+i+1's axis, its x the common normal of joints i and i+1; parallel axes take the normal through the frame
+before), with the tip link's origin as the tool point and its z axis as the tool axis. That needs joint
+1's axis to be base_link's z axis (up) through its origin, and the tip's origin to lie in the plane of
+the last joint's axis and the tip's z axis; a chain that does not fit is refused in one line. The rows are
+checked against the URDF's own chain on random joint vectors (:data:`CHECK_MM`), and pinocchio's
+forward kinematics of the same file agrees to 1e-9 mm (a test).
+
+Home: the URDF has none; the mission's ``home`` is used, else the zero pose where the limits allow it,
+else the middle of each joint's range.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import MissionError
+
+EPS = 1e-12
+"""Unit-vector tolerance: axes whose cross product is shorter than this are parallel."""
+CHECK_MM = 1e-9
+"""How far the DH rows' tool point may be from the URDF chain's on the check's random joint vectors."""
+CHECK_SAMPLES = 64
+REVOLUTE = ("revolute", "continuous")
+
+
+def expand(data: Any, folder: Path | None) -> Any:
+    """Mission data whose ``arm`` names a URDF, with the arm's fields read from it (paths relative to ``folder``)."""
+    arm = data.get("arm") if isinstance(data, dict) else None
+    if not isinstance(arm, dict) or arm.get("urdf") is None:
+        return data
+    if not isinstance(arm["urdf"], str) or not arm["urdf"]:
+        raise MissionError("must be the path of a URDF file", field="arm.urdf")
+    path = Path(arm["urdf"])
+    path = path if path.is_absolute() or folder is None else folder / path
+    return {**data, "arm": arm_fields(path, arm.get("base_link"), arm.get("tip_link"), arm)}
+
+
+def arm_fields(path: str | Path, base_link: str, tip_link: str, given: dict[str, Any]) -> dict[str, Any]:
+    """The arm's fields read from the URDF at ``path``, with the mission's own ``given`` fields on top."""
+    if given.get("dh") is not None:
+        raise MissionError("give either urdf or dh, not both", field="arm.dh")
+    for name in ("base_link", "tip_link"):
+        if not isinstance(given.get(name), str) or not given[name]:
+            raise MissionError("with urdf, name the chain's base_link and tip_link", field=f"arm.{name}")
+    from .arm import Arm
+
+    chain = _chain(path, base_link, tip_link)
+    dh, origins = dh_rows(chain["axes"], chain["points"], chain["tip"])
+    _check(chain, dh)
+    lower, upper = np.degrees(chain["lower"]), np.degrees(chain["upper"])
+    home = np.where((lower <= 0) & (upper >= 0), 0.0, (lower + upper) / 2)
+    fields: dict[str, Any] = {
+        "name": chain["name"],
+        "dh": dh,
+        "limits": [{"min": float(lo), "max": float(hi)} for lo, hi in zip(lower, upper)],
+        "home": [float(v) for v in home],
+        "joint_names": chain["names"],
+    }
+    if np.all(chain["velocity"] > 0):
+        fields["max_speed"] = [float(v) for v in np.degrees(chain["velocity"])]
+    if chain["radii"] and all(r is not None for r in chain["radii"]) and "link_radii" in Arm.model_fields:
+        fields["link_radii"] = chain["radii"]
+    fields.update({k: v for k, v in given.items() if k not in ("urdf", "base_link", "tip_link") and v is not None})
+    fields.update(urdf=str(given["urdf"]), base_link=base_link, tip_link=tip_link)
+    return fields
+
+
+def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
+    """The joints from ``base_link`` to ``tip_link`` at the zero pose, in base_link's frame (mm)."""
+    import yourdfpy
+
+    if not Path(path).is_file():
+        raise MissionError(f"no such URDF file: {path}", field="arm.urdf")
+    try:
+        robot = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
+    except Exception as exc:  # the parser's own errors are many kinds; each is bad input
+        raise MissionError(f"cannot read the URDF {path}: {type(exc).__name__}: {exc}", field="arm.urdf") from None
+    for name, where in ((base_link, "arm.base_link"), (tip_link, "arm.tip_link")):
+        if name not in robot.link_map:
+            raise MissionError(f"the URDF has no link '{name}' (links: {', '.join(robot.link_map)})", field=where)
+    into = {joint.child: joint for joint in robot.joint_map.values()}
+    joints, link = [], tip_link
+    while link != base_link:
+        if link not in into:
+            raise MissionError(f"'{tip_link}' does not hang from '{base_link}' in the URDF", field="arm.tip_link")
+        joints.append(into[link])
+        link = into[link].parent
+    joints.reverse()
+    pose = np.eye(4)
+    axes, points, names, lower, upper, velocity, radii = [], [], [], [], [], [], []
+    for joint in joints:
+        pose = pose @ (joint.origin if joint.origin is not None else np.eye(4))
+        if joint.type == "fixed":
+            continue
+        if joint.type not in REVOLUTE:
+            raise MissionError(
+                f"joint '{joint.name}' is {joint.type}; pdmission plans serial chains of revolute joints", field="arm.urdf"
+            )
+        axis = np.asarray(joint.axis if joint.axis is not None else [1.0, 0.0, 0.0], dtype=float)
+        axes.append(pose[:3, :3] @ (axis / np.linalg.norm(axis)))
+        points.append(pose[:3, 3] * 1000.0)
+        names.append(joint.name)
+        limit = joint.limit
+        continuous = joint.type == "continuous" or limit is None or limit.lower is None or limit.upper is None
+        lower.append(-np.pi if continuous else float(limit.lower))
+        upper.append(np.pi if continuous else float(limit.upper))
+        velocity.append(float(limit.velocity) if limit is not None and limit.velocity else 0.0)
+        radii.append(_radius(robot.link_map[joint.child]))
+    if not axes:
+        raise MissionError(f"no revolute joint between '{base_link}' and '{tip_link}'", field="arm.tip_link")
+    tip = pose.copy()
+    tip[:3, 3] *= 1000.0
+    return {
+        "name": robot.robot.name or Path(path).stem, "joints": joints, "axes": np.array(axes),
+        "points": np.array(points), "tip": tip, "names": names, "lower": np.array(lower), "upper": np.array(upper),
+        "velocity": np.array(velocity), "radii": radii,
+    }  # fmt: skip
+
+
+def _radius(link) -> float | None:
+    """The radius (mm) of a link's first round collision shape, if it has one."""
+    for collision in link.collisions or []:
+        geometry = collision.geometry
+        for shape in (geometry.cylinder, getattr(geometry, "capsule", None), geometry.sphere):
+            if shape is not None and getattr(shape, "radius", None):
+                return float(shape.radius) * 1000.0
+    return None
+
+
+def dh_rows(axes: np.ndarray, points: np.ndarray, tip: np.ndarray) -> tuple[list[dict[str, float]], np.ndarray]:
+    """Standard DH rows (a, alpha, d, offset; mm and degrees) of joints with ``axes`` (n, 3) through
+    ``points`` (n, 3, mm) at the zero pose, the tool at ``tip`` (4×4, mm); and the frame origins (n+1, 3)."""
+    z_up, origin = np.array([0.0, 0.0, 1.0]), np.zeros(3)
+    if np.linalg.norm(axes[0] - z_up) > 1e-9 or np.linalg.norm(np.cross(points[0], z_up)) > 1e-6:
+        raise MissionError(
+            "joint 1's axis must be base_link's z axis (pointing up) through its origin, as the base frame of a "
+            "mission is (re-root the URDF at a link under joint 1)",
+            field="arm.base_link",
+        )
+    z_prev, x_prev, o_prev = z_up, np.array([1.0, 0.0, 0.0]), origin
+    rows, origins = [], [origin]
+    n = len(axes)
+    for i in range(n):
+        if i + 1 < n:
+            z, x, o, d, a = _common_normal(z_prev, x_prev, o_prev, axes[i + 1], points[i + 1])
+        else:
+            z, x, o, d, a = _tool_frame(z_prev, x_prev, o_prev, tip)
+        offset = np.arctan2(np.cross(x_prev, x) @ z_prev, x_prev @ x)
+        twist = np.arctan2(np.cross(z_prev, z) @ x, z_prev @ z)
+        rows.append({"a": float(a), "alpha": float(np.degrees(twist)), "d": float(d), "offset": float(np.degrees(offset))})
+        z_prev, x_prev, o_prev = z, x, o
+        origins.append(o)
+    return rows, np.array(origins)
+
+
+def _common_normal(z_prev, x_prev, o_prev, z, point):
+    """Frame i from frame i-1 and joint i+1's axis line: (z, x, origin, d, a)."""
+    cross = np.cross(z_prev, z)
+    if np.linalg.norm(cross) > EPS:
+        x = cross / np.linalg.norm(cross)
+        w = o_prev - point
+        b, dz, ez = z_prev @ z, z_prev @ w, z @ w
+        denominator = 1.0 - b * b
+        t_prev, t_next = (b * ez - dz) / denominator, (ez - b * dz) / denominator
+        foot, o = o_prev + t_prev * z_prev, point + t_next * z
+        return z, x, o, t_prev, (o - foot) @ x
+    o = point + ((o_prev - point) @ z) * z  # parallel: the normal through the frame before
+    span = o - o_prev
+    if np.linalg.norm(span) > 1e-9:
+        return z, span / np.linalg.norm(span), o, 0.0, float(np.linalg.norm(span))
+    return z, x_prev, o, 0.0, 0.0
+
+
+def _tool_frame(z_prev, x_prev, o_prev, tip):
+    """Frame n: origin at the tip, z along the tip's z; its x must be normal to both z axes."""
+    z, o = tip[:3, 2], tip[:3, 3]
+    span = o - o_prev
+    cross = np.cross(z_prev, z)
+    if np.linalg.norm(cross) > EPS:
+        x = cross / np.linalg.norm(cross)
+    else:
+        across = span - (span @ z_prev) * z_prev
+        x = across / np.linalg.norm(across) if np.linalg.norm(across) > 1e-9 else tip[:3, 0]
+    off_plane = span - (span @ z_prev) * z_prev - (span @ x) * x
+    if np.linalg.norm(off_plane) > 1e-6:
+        raise MissionError(
+            f"the tip link's origin is {np.linalg.norm(off_plane):.3g} mm off the plane of the last joint's axis "
+            "and the tip's z axis, which DH rows cannot reach; choose a tip link on the last joint's axis",
+            field="arm.tip_link",
+        )
+    return z, x, o, span @ z_prev, span @ x
+
+
+def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> None:
+    """The DH rows' tool point against the URDF chain's own product of transforms on random joint vectors."""
+    from .arm import Arm, JointLimit
+
+    n = len(dh)
+    arm = Arm(dh=dh, limits=[JointLimit(min=-360, max=360)] * n, home=[0.0] * n)
+    q = np.random.default_rng(0).uniform(-np.pi, np.pi, (CHECK_SAMPLES, n))
+    gap = np.abs(arm.fk(q) - chain_fk(chain, q)).max()
+    if gap > CHECK_MM * 1e3:
+        raise MissionError(f"the chain cannot be written as DH rows (they miss the URDF's tip by {gap:.3g} mm)", field="arm.urdf")
+
+
+def chain_fk(chain: dict[str, Any], q: np.ndarray) -> np.ndarray:
+    """The URDF chain's tip position (mm), for joint vectors q (B, n): the product of its joints' transforms."""
+    out = np.empty((len(q), 3))
+    for b, angles in enumerate(q):
+        pose, k = np.eye(4), 0
+        for joint in chain["joints"]:
+            pose = pose @ (joint.origin if joint.origin is not None else np.eye(4))
+            if joint.type != "fixed":
+                pose = pose @ _rotation(np.asarray(joint.axis, dtype=float), angles[k])
+                k += 1
+        out[b] = pose[:3, 3] * 1000.0
+    return out
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues: a 4×4 rotation by ``angle`` about the unit ``axis``."""
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    out = np.eye(4)
+    out[:3, :3] = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+    return out
