@@ -3,6 +3,7 @@ every citation of a ``docs/`` page names a page and a heading that exist."""
 
 import re
 import subprocess
+import sys
 import unicodedata
 from pathlib import Path
 
@@ -66,3 +67,12 @@ def test_slug_follows_the_table_of_contents_rule():
     assert _slug("CM-SA") == "cm-sa"
     assert _slug("The paper's headline figures") == "the-papers-headline-figures"
     assert _slug("Which method inspects what") == "which-method-inspects-what"
+
+
+@pytest.mark.slow
+def test_every_quoted_figure_is_what_the_commands_print_now():
+    """``docs/figures.py --check`` reruns every quoted command; a stale block names itself."""
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "docs" / "figures.py"), "--check"], cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stdout + done.stderr

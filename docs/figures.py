@@ -1,0 +1,288 @@
+"""Rerun every command whose output the README and the docs pages quote, and rewrite the quoted blocks.
+
+A quoted block sits between ``<!-- figures:NAME -->`` and ``<!-- /figures:NAME -->`` in ``README.md`` or a
+page under ``docs/``; NAME is one of :data:`BLOCKS`, each a function that runs what it quotes and returns
+the block's Markdown. Nothing in a block is typed by hand, so a figure cannot drift from what the code does.
+
+    python docs/figures.py                 # rewrite every block (atomically, file by file)
+    python docs/figures.py --check         # exit 1, naming each stale block; change nothing
+    python docs/figures.py --only dynamics # only these blocks
+
+Every command runs as a user would run it (``python -m pdmission …`` in the repository root); missions
+that a block varies (``branch_rule: energy`` added, detours switched) are written to a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import functools
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from statistics import mean
+
+import yaml
+
+from pdmission.storage.atomic import write_atomic
+
+ROOT = Path(__file__).resolve().parent.parent
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+BLOCK = re.compile(r"(<!-- figures:([\w-]+) -->\n)(.*?)(<!-- /figures:\2 -->)", re.S)
+COLUMNS = "250"
+"""The terminal width the quoted tables are printed at: wide enough for Table 12 on one line."""
+KEEP_LINES = 2
+"""Of each kind of listed line (``HITS``, ``SLOW``, ``FAIL``), the sample report keeps this many."""
+TMP = Path(tempfile.mkdtemp(prefix="pdmission-figures-"))
+
+
+def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
+    """``pdmission ARGS`` in the repository root, its stdout with trailing blanks stripped from each line."""
+    env = {**os.environ, "COLUMNS": COLUMNS, "NO_COLOR": "1", "TERM": "dumb"}
+    done = subprocess.run(
+        [sys.executable, "-m", "pdmission", *args], cwd=ROOT, env=env, capture_output=True, text=True
+    )
+    if done.returncode not in expect:
+        raise SystemExit(f"pdmission {' '.join(args)}: exit {done.returncode}\n{done.stderr}")
+    return "\n".join(line.rstrip() for line in done.stdout.splitlines())
+
+
+@functools.cache
+def report(mission: str, *args: str, expect: tuple[int, ...] = (0,)) -> dict:
+    """The JSON report of ``pdmission run MISSION ARGS``, run once per distinct command."""
+    return json.loads(pdmission("run", mission, *args, "--format", "json", expect=expect))
+
+
+@functools.cache
+def variant(mission: str, **changes: object) -> str:
+    """A copy of ``mission`` with top-level keys changed, in a temporary folder; its path."""
+    data = yaml.safe_load((ROOT / mission).read_text())
+    data.update(changes)
+    name = Path(mission).stem + "".join(f"-{k}-{v}" for k, v in sorted(changes.items())) + ".yaml"
+    path = TMP / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+    return str(path)
+
+
+def energy(result: dict) -> float:
+    """The Table 12 total: every method's moves, the return moves excluded."""
+    return sum(m["energy_j"] for m in result["methods"])
+
+
+def returns(result: dict) -> float:
+    return sum(s["return_energy_j"] for s in result["summary"])
+
+
+def code(text: str, language: str = "") -> str:
+    return f"```{language}\n{text.strip()}\n```\n"
+
+
+def kyn28a_report() -> str:
+    """The sample report: the table and its summary, each kind of listed line cut to its first few."""
+    lines, seen, counts = [], {}, {}
+    out = pdmission("run", "missions/kyn28a.yaml").splitlines()
+    for line in out:
+        kind = line.split(" ", 1)[0]
+        counts[kind] = counts.get(kind, 0) + 1
+    for line in out:
+        kind = line.split(" ", 1)[0]
+        if kind in ("HITS", "SLOW", "FAIL") and counts[kind] > KEEP_LINES:
+            seen[kind] = seen.get(kind, 0) + 1
+            if seen[kind] <= KEEP_LINES:
+                lines.append(line)
+            if seen[kind] == KEEP_LINES:
+                lines.append(f"… ({counts[kind]} {kind} lines in all)")
+            continue
+        lines.append(line)
+    return code("\n".join(lines))
+
+
+def free_axis() -> str:
+    targets = report("missions/kyn28a.yaml")["targets"]
+    axis = [t["axis_error_deg"] for t in targets]
+    return (
+        f"on `missions/kyn28a.yaml` the paper's position-only task leaves the sensors {min(axis):.1f}° to "
+        f"{max(axis):.1f}° off the surface's normal.\n"
+    )
+
+
+def kyn28a_normal() -> str:
+    normal = report("missions/kyn28a-normal.yaml")
+    straight = report(variant("missions/kyn28a-normal.yaml", detours=False))
+    free = report("missions/kyn28a.yaml")
+    targets = normal["targets"]
+    clear = sum(1 for t in targets if not t["collision"])
+    facing = sum(1 for t in targets if t["within_tolerance"])
+    worst_mm = max(t["error_mm"] for t in targets)
+    worst_deg = max(t["axis_error_deg"] for t in targets)
+    return (
+        f"From the derived stations {facing} of the {len(targets)} targets are reached facing the surface, "
+        f"the lower window at z = 354.58 mm included (worst errors {worst_mm:.1e} mm and {worst_deg:.1e}°); "
+        f"{clear} of them are clear of the cabinet, with their moves. The plan costs {energy(normal):.2f} J, "
+        f"returns {returns(normal):.2f} J apart. With straight moves (`detours: false`, as "
+        f"`missions/kyn28a.yaml` plans), it costs {energy(straight):.2f} J (returns {returns(straight):.2f} J), "
+        f"against {energy(free):.2f} J (returns {returns(free):.2f} J) for the position-only mission.\n"
+    )
+
+
+def branch_rule() -> str:
+    normal = report("missions/kyn28a-normal.yaml")
+    normal_energy = report(variant("missions/kyn28a-normal.yaml", branch_rule="energy"))
+    analytic = report("missions/kyn28a.yaml", "--solver", "analytic", "--solver", "spline")
+    analytic_energy = report(
+        variant("missions/kyn28a.yaml", branch_rule="energy"), "--solver", "analytic", "--solver", "spline"
+    )
+    lm = report("missions/kyn28a.yaml")
+    return (
+        f"`missions/kyn28a-normal.yaml` costs {energy(normal_energy):.2f} J (returns "
+        f"{returns(normal_energy):.2f} J) by the energy rule against {energy(normal):.2f} J by motion; the "
+        f"free `missions/kyn28a.yaml` with `--solver analytic --solver spline` costs "
+        f"{energy(analytic_energy):.2f} J (returns {returns(analytic_energy):.2f} J) by the energy rule and "
+        f"{energy(analytic):.2f} J by motion, against {energy(lm):.2f} J for `lm`.\n"
+    )
+
+
+def dynamics() -> str:
+    paper = report("missions/kyn28a.yaml")
+    result = report("missions/kyn28a.yaml", "--energy", "dynamics")
+    moves = result["targets"]
+    totals = [t["energy_j"]["total"] for t in moves]
+    watts = sorted(t["energy_j"]["total"] / t["duration_s"] for t in moves)
+    parts = {name: mean(t["energy_j"][name] for t in moves) for name in result["energy_parts"]}
+    lowering = [
+        (after, index)
+        for index, (before, after) in enumerate(zip(paper["targets"], paper["targets"][1:]), 1)
+        if (before["method"], before["surface"]) == (after["method"], after["surface"])
+        and after["target_base_mm"][2] < before["target_base_mm"][2]
+    ]
+    down, down_index = max(lowering, key=lambda pair: pair[0]["energy_j"]["pot"])
+    level_index = max(
+        (i for i, t in enumerate(paper["targets"]) if t["energy_j"]["pot"] < 0.01),  # a move along a gap: no height change
+        key=lambda i: paper["targets"][i]["path_mm"],
+    )
+    level = paper["targets"][level_index]
+
+    def where(t: dict) -> str:
+        return f"{t['method'].upper()} {t['surface']}, {t['feature']} point {t['point']}"
+
+    names = ", ".join(f"{value:.0f} J of {name}" for name, value in parts.items())
+    return (
+        f"- the same {len(moves)} moves, {mean(t['duration_s'] for t in moves):.2f} s each on average, cost "
+        f"{min(totals):.0f}–{max(totals):.0f} J each, {mean(totals):.0f} J on average: {names};\n"
+        f"- a move draws {watts[len(watts) // 2]:.0f} W on average over its duration (the median move; "
+        f"{watts[0]:.0f}–{watts[-1]:.0f} W in all);\n"
+        f"- the lowering move with the most E_pot under `paper` ({where(down)}, down "
+        f"{paper['targets'][down_index - 1]['target_base_mm'][2] - down['target_base_mm'][2]:.0f} mm) costs "
+        f"{down['energy_j']['pot']:.0f} J of E_pot there, as a lift would; under `dynamics` its motor work "
+        f"is {moves[down_index]['energy_j']['work']:.0f} J and it costs {moves[down_index]['energy_j']['total']:.0f} J "
+        f"in all;\n"
+        f"- the longest level move ({where(level)}, {level['path_mm']:.0f} mm of tool path) costs "
+        f"{level['energy_j']['total']:.0f} J under `paper` and {moves[level_index]['energy_j']['total']:.0f} J "
+        f"under `dynamics`.\n"
+    )
+
+
+def defaults() -> str:
+    paper_plan = report("missions/kyn28a.yaml")
+    result = report(variant("missions/kyn28a.yaml", detours=True, collisions="fail"), expect=(0, 1))
+    targets = result["targets"]
+    failing = [t for t in targets if t["collision"] or not t["within_tolerance"]]
+    hit_before = sum(1 for t in paper_plan["targets"] if t["collision"])
+    listed = "; ".join(f"{t['method'].upper()} {t['surface']} {t['feature']}" for t in failing)
+    return (
+        f"Without detours {hit_before} of the {len(targets)} targets or their moves enter the cabinet. With "
+        f"detours, {len(targets) - len(failing)} of the {len(targets)} targets and their moves are clear, at "
+        f"{energy(result) / energy(paper_plan):.1f} times the energy ({energy(result):.2f} J against "
+        f"{energy(paper_plan):.2f} J); {len(failing)} fail (exit code 1): {listed}.\n"
+    )
+
+
+def stations() -> str:
+    return code(pdmission("stations", "missions/kyn28a-normal.yaml"))
+
+
+def substation_20() -> str:
+    out = pdmission("run", "missions/substation-20.yaml").splitlines()
+    start = max(i for i, line in enumerate(out) if line.startswith("line-up "))
+    return code("\n".join(out[start:]))
+
+
+def _job(path: Path) -> str:
+    """The first sentence of a module's docstring, in Markdown."""
+    doc = ast.get_docstring(ast.parse(path.read_text())) or ""
+    paragraph = " ".join(doc.split("\n\n")[0].split())
+    sentence = re.split(r"(?<=\.)\s(?=[A-Z`])", paragraph)[0]
+    sentence = re.sub(r":\w+:`~?(?:[\w.]+\.)?(\w+)`", r"`\1`", sentence)
+    return sentence.replace("``", "`").replace("|", "\\|")
+
+
+def layout() -> str:
+    """One row per module of the core, bottom layer first, each with its docstring's first sentence."""
+    order = ["records", "errors", "storage", "model", "energy", "plan", "hookspecs", "plugins", "studies",
+             "output", "cli", "__init__", "__main__"]
+    core = ROOT / "pdmission"
+
+    def rank(path: Path) -> tuple:
+        parts = path.relative_to(core).with_suffix("").parts
+        top = order.index(parts[0]) if parts[0] in order else len(order)
+        return top, parts[-1] != "__init__", parts
+
+    rows = ["| module | its job |", "| --- | --- |"]
+    for path in sorted(core.rglob("*.py"), key=rank):
+        rows.append(f"| `{path.relative_to(ROOT)}` | {_job(path)} |")
+    return "\n".join(rows) + "\n"
+
+
+BLOCKS: dict[str, Callable[[], str]] = {
+    "kyn28a-report": kyn28a_report,
+    "free-axis": free_axis,
+    "kyn28a-normal": kyn28a_normal,
+    "branch-rule": branch_rule,
+    "dynamics": dynamics,
+    "defaults": defaults,
+    "stations": stations,
+    "substation-20": substation_20,
+    "layout": layout,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 naming each stale block; write nothing")
+    parser.add_argument("--only", nargs="+", choices=sorted(BLOCKS), help="only these blocks")
+    args = parser.parse_args(argv)
+    wanted = set(args.only or BLOCKS)
+
+    found = {page: list(BLOCK.finditer(page.read_text())) for page in PAGES}
+    unknown = sorted({m.group(2) for ms in found.values() for m in ms} - set(BLOCKS))
+    if unknown:
+        print(f"unknown figures blocks: {', '.join(unknown)}", file=sys.stderr)
+        return 2
+    quoted = {m.group(2) for ms in found.values() for m in ms}
+    text = {name: BLOCKS[name]() for name in sorted(wanted & quoted)}
+
+    stale = []
+    for page, matches in found.items():
+        source = page.read_text()
+        new = BLOCK.sub(lambda m: m.group(1) + text.get(m.group(2), m.group(3)) + m.group(4), source)
+        for m in matches:
+            if m.group(2) in text and m.group(3) != text[m.group(2)]:
+                stale.append(f"{page.relative_to(ROOT)}: figures:{m.group(2)}")
+        if new != source and not args.check:
+            write_atomic(page, new)
+    if args.check:
+        for line in stale:
+            print(f"stale {line}")
+        return 1 if stale else 0
+    for line in stale:
+        print(f"rewrote {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+site_name: pdmission
+site_description: Plan partial-discharge inspection missions for manipulators on high-voltage switchgear
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - toc:
+      permalink: true
+  - tables
+  - admonition
+  - pymdownx.superfences
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+exclude_docs: |
+  figures.py
+nav:
+  - Home: index.md
+  - Mission files: mission-files.md
+  - Solvers: solvers.md
+  - Learned solvers: learned.md
+  - Energy models: energy-models.md
+  - Clearance and stations: clearance.md
+  - Line-ups and Dask: lineups.md
+  - Comparisons: compare.md
+  - Writing plugins: plugins.md
+  - Command line: cli.md
+  - How the paper is read: paper-reading.md
+  - Report changes: changes.md
