@@ -35,5 +35,7 @@ nav:
   - Comparisons: compare.md
   - Writing plugins: plugins.md
   - Command line: cli.md
+  - Python API: python-api.md
+  - The 3-D viewer: viewer-and-export.md
   - How the paper is read: paper-reading.md
   - Report changes: changes.md

@@ -79,7 +79,9 @@ def returns(result: dict) -> float:
 
 
 def code(text: str, language: str = "") -> str:
-    return f"```{language}\n{text.strip()}\n```\n"
+    """A fenced block, the text's own indentation kept (rich centres titles)."""
+    body = text.strip("\n")
+    return f"```{language}\n{body}\n```\n"
 
 
 def kyn28a_report() -> str:
@@ -202,6 +204,10 @@ def defaults() -> str:
     )
 
 
+def workspace() -> str:
+    return code(pdmission("workspace"))
+
+
 def stations() -> str:
     return code(pdmission("stations", "missions/kyn28a-normal.yaml"))
 
@@ -246,6 +252,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "dynamics": dynamics,
     "defaults": defaults,
     "stations": stations,
+    "workspace": workspace,
     "substation-20": substation_20,
     "layout": layout,
 }
