@@ -36,6 +36,6 @@ nav:
   - Writing plugins: plugins.md
   - Command line: cli.md
   - Python API: python-api.md
-  - The 3-D viewer: viewer-and-export.md
+  - The 3-D viewer and the export: viewer-and-export.md
   - How the paper is read: paper-reading.md
   - Report changes: changes.md
