@@ -27,6 +27,7 @@ exclude_docs: |
 nav:
   - Home: index.md
   - Mission files: mission-files.md
+  - Arms from URDF: urdf-arms.md
   - Solvers: solvers.md
   - Learned solvers: learned.md
   - Energy models: energy-models.md
