@@ -21,6 +21,7 @@ from .errors import (
     EXIT_OUT_OF_TOLERANCE,
     MissionError,
 )
+from .model.ranges import MAX_LENGTH_MM, MAX_SEED
 
 app = typer.Typer(
     name="pdmission",
@@ -39,6 +40,12 @@ class Format(str, enum.Enum):
     json = "json"
 
 
+MAX_POINTS = 100_000
+"""The most random points a comparison takes (each is solved by every solver in every repeat)."""
+MAX_REPEATS = 1_000
+MAX_WORKERS = 256
+MAX_SAMPLES = 1_000_000
+"""The most joint samples of the workspace study."""
 MissionArg = Annotated[str, typer.Argument(help="mission file (YAML)", show_default=False)]
 CacheOption = Annotated[
     Optional[str], typer.Option("--cache-dir", help="where trained models are kept [default: $PDMISSION_CACHE or ~/.cache/pdmission]")
@@ -46,7 +53,7 @@ CacheOption = Annotated[
 DeviceOption = Annotated[str, typer.Option("--device", help="torch device for learned solvers: cpu, cuda or cuda:N")]
 WorkersOption = Annotated[
     Optional[int],
-    typer.Option("--workers", help="run the units on a local Dask cluster of N worker processes, started and stopped here"),
+    typer.Option("--workers", max=MAX_WORKERS, help="run the units on a local Dask cluster of N worker processes, started and stopped here"),
 ]
 SchedulerOption = Annotated[
     Optional[str], typer.Option("--scheduler", help="run the units on an existing Dask scheduler, tcp://HOST:PORT")
@@ -72,7 +79,7 @@ TimingOption = Annotated[
 ]
 OPTION_FIELDS = (
     "--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy", "--html",
-    "--timing", "--rate",
+    "--timing", "--rate", "--cache-dir",
 )  # fmt: skip
 """Errors in these name a command-line option, not a field of the mission file."""
 
@@ -91,12 +98,27 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
 
         if not torch.cuda.is_available():
             raise MissionError("CUDA was asked for but no CUDA device is available", field="--device")
+    folder = Path(cache_dir) if cache_dir else default_cache_dir()
+    _check_cache_dir(folder)
     return SolverContext(
-        cache_dir=Path(cache_dir) if cache_dir else default_cache_dir(),
+        cache_dir=folder,
         device=device,
         warn=lambda message: typer.echo(f"warning: {message}", err=True),
         retrain=retrain,
     )
+
+
+def _check_cache_dir(folder) -> None:
+    """The cache folder is a folder, or can be made one where it would go, before any work starts."""
+    import os
+
+    if folder.exists() and not folder.is_dir():
+        raise MissionError(f"{folder} is a file, not a folder", field="--cache-dir")
+    existing = next(p for p in (folder, *folder.parents) if p.exists())
+    if not existing.is_dir():
+        raise MissionError(f"{existing} is a file, so {folder} cannot be a folder", field="--cache-dir")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise MissionError(f"{existing} cannot be written", field="--cache-dir")
 
 
 def _fail(error: MissionError) -> None:
@@ -124,12 +146,12 @@ def _writing(option: str, what: str):
         _fail(MissionError(f"cannot write {what}{where}: {error.strerror or error}", field=option))
 
 
-def _registry():
+def _registry(warn: bool = True):
     from .plugins import load_registry
 
     registry = load_registry()
-    for failure in registry.failures:
-        typer.echo(f"warning: plugin '{failure.plugin}' skipped: {failure.reason}", err=True)
+    for failure in registry.failures if warn else []:
+        typer.echo(f"warning: {failure.line()}", err=True)
     return registry
 
 
@@ -142,7 +164,7 @@ def run(
     ] = None,
     format: Annotated[Format, typer.Option("--format", "-f", help="report format")] = Format.table,
     output: Annotated[Optional[str], typer.Option("--output", "-o", help="write the report here (atomically)")] = None,
-    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=MAX_SEED, help="override the mission's seed")] = None,
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
     figures: Annotated[Optional[str], typer.Option("--figures", help="write Figures 18, 19 and 20 (PNG) here")] = None,
@@ -163,7 +185,7 @@ def run(
     from .output.progress import TrainingProgress
     from .output.report import render, render_lineup
     from .plan.runner import run_mission
-    from .storage.atomic import write_atomic
+    from .storage.atomic import make_folder, writable_target, write_atomic
     from .studies.executor import open_executor
     from .studies.lineup import plan_lineup, plan_mission
 
@@ -188,6 +210,12 @@ def run(
             raise MissionError("figures are drawn for one cabinet; run a cabinet's own mission for them", field="--figures")
         if isinstance(plan, Lineup) and html:
             raise MissionError("the viewer draws one cabinet; run a cabinet's own mission for it", field="--html")
+        if output:
+            with _writing("--output", "the report"):
+                writable_target(output)
+        if figures:
+            with _writing("--figures", "figures"):
+                make_folder(figures)
         with open_executor(workers, scheduler) as executor, TrainingProgress("training") as progress:
             if executor.local:
                 context.progress = progress.update
@@ -207,7 +235,8 @@ def run(
                     typer.echo(f"FAIL {outcome.unit.label}: {outcome.error}", err=True)
                     raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
                 result = outcome.value
-    text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
+    with _told(mission):
+        text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
     if output:
         with _writing("--output", "the report"):
             write_atomic(output, text)
@@ -284,7 +313,7 @@ def export(
 def train(
     solver: Annotated[str, typer.Argument(help="learned solver plugin, e.g. stpso-bp", show_default=False)],
     mission: MissionArg,
-    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=MAX_SEED, help="override the mission's seed")] = None,
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
     force: Annotated[bool, typer.Option("--force", help="train again even if the cache holds the model")] = False,
@@ -318,9 +347,9 @@ def compare(
     refine: Annotated[
         str, typer.Option("--refine", help="comma-separated refinements after each first layer; 'none' is the single layer")
     ] = "none",
-    points: Annotated[int, typer.Option("--points", min=1, help="random reachable points")] = 50,
-    repeats: Annotated[int, typer.Option("--repeats", min=1, help="repeats, each with its own seeds")] = 10,
-    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="override the mission's seed")] = None,
+    points: Annotated[int, typer.Option("--points", min=1, max=MAX_POINTS, help="random reachable points")] = 50,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, max=MAX_REPEATS, help="repeats, each with its own seeds")] = 10,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=MAX_SEED, help="override the mission's seed")] = None,
     energy: Annotated[
         Optional[str],
         typer.Option("--energy", help="comma-separated energy models: each refinement optimises under each, every answer is costed under all [default: the mission's]"),
@@ -341,9 +370,10 @@ def compare(
 
     from .model.loader import load_mission
     from .output.compare_report import to_dict, to_rich
+    from .output.report import to_json
     from .output.figures import figure8, figure9, figure10, figure11, figure12
     from .output.progress import TrainingProgress
-    from .storage.atomic import write_atomic
+    from .storage.atomic import make_folder, write_atomic
     from .studies.compare import SweepIncomplete, sweep_folder
     from .studies.compare import compare as run_comparison
     from .studies.executor import open_executor
@@ -358,6 +388,8 @@ def compare(
                 raise MissionError("name at least one solver", field="--solvers")
             context = _context(cache_dir, device)
             plan = load_mission(mission)
+            with _writing("--output", "the comparison"):
+                make_folder(folder)
             registry = _registry()
             seed = plan.seed if seed is None else seed
             models = [name.strip() for name in (energy or "").split(",") if name.strip()]
@@ -386,8 +418,8 @@ def compare(
         typer.echo(f"interrupted: {_kept(kept)}; run the same command again to resume without redoing them", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
     figures = [figure8, figure9] + ([figure10, figure11, figure12] if len(comparison.refinements) > 1 else [])
-    with _writing("--output", "the comparison"):
-        write_atomic(folder / "comparison.json", json.dumps(to_dict(comparison), indent=2) + "\n")
+    with _told(mission), _writing("--output", "the comparison"):
+        write_atomic(folder / "comparison.json", to_json(to_dict(comparison)))
         written = [folder / "comparison.json"] + [f(comparison, folder / f"{f.__name__}.png") for f in figures]
     Console(width=170).print(to_rich(comparison))
     typer.echo("wrote " + ", ".join(str(p) for p in written))
@@ -433,12 +465,13 @@ def validate(mission: MissionArg) -> None:
 def stations(
     mission: MissionArg,
     write: Annotated[Optional[str], typer.Option("--write", help="write a copy of the mission with the stations")] = None,
-    step: Annotated[float, typer.Option("--step", min=1.0, help="grid step of distance and offset, mm")] = 25.0,
+    step: Annotated[float, typer.Option("--step", min=1.0, max=MAX_LENGTH_MM, help="grid step of distance and offset, mm")] = 25.0,
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:
     """Place each surface's base station: every target reachable, least energy (exit 1 if a surface has none)."""
     from .model.loader import load_mission
+    from .storage.atomic import writable_target
     from .studies.placement import (
         default_grid,
         place_stations,
@@ -449,6 +482,9 @@ def stations(
     with _told(mission):
         context = _context(cache_dir, device)
         plan = load_mission(mission)
+        if write:
+            with _writing("--write", "the placed mission"):
+                writable_target(write)
         placements = place_stations(plan, _registry(), default_grid(plan, step), context)
     sys.stdout.write(render_placements(placements))
     if write:
@@ -460,19 +496,24 @@ def stations(
 
 @app.command()
 def plugins() -> None:
-    """List every loaded plugin with its distribution, version and what it provides."""
+    """List every loaded plugin with its distribution, version and what it provides; each failure once, with its
+    distribution (exit 1 if any plugin failed or a name was refused)."""
     from rich.console import Console
     from rich.table import Table
 
-    registry = _registry()
+    registry = _registry(warn=False)
     table = Table(title="pdmission plugins (entry-point group 'pdmission')")
     for column in ("plugin", "distribution", "version", "provides"):
         table.add_column(column)
+    loaded = [f for f in registry.failures if f.plugin in registry.plugins]  # shown on the plugin's own row
     for info in registry.plugins.values():
-        table.add_row(info.name, info.distribution, info.version, "\n".join(info.provides) or "(nothing)")
-    for failure in registry.failures:
-        table.add_row(failure.plugin, "", "", f"FAILED: {failure.reason}")
+        lines = info.provides + [f"FAILED: {f.reason}" for f in loaded if f.plugin == info.name]
+        table.add_row(info.name, info.distribution, info.version, "\n".join(lines) or "(nothing)")
+    for failure in (f for f in registry.failures if f not in loaded):
+        label = "REFUSED" if failure.conflict else "FAILED"
+        table.add_row(failure.plugin, failure.distribution, "", f"{label}: {failure.reason}")
     Console(width=160).print(table)
+    raise typer.Exit(EXIT_OUT_OF_TOLERANCE if registry.failures else EXIT_OK)
 
 
 @app.command()
@@ -488,13 +529,13 @@ def schema(
         from .model.mission import mission_schema
 
         document = mission_schema()
-    typer.echo(json.dumps(document, indent=2))
+    typer.echo(json.dumps(document, indent=2, allow_nan=False))
 
 
 @app.command()
 def workspace(
-    samples: Annotated[int, typer.Option("--samples", min=1, help="Latin-hypercube joint samples")] = 10_000,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="sampling seed")] = 0,
+    samples: Annotated[int, typer.Option("--samples", min=1, max=MAX_SAMPLES, help="Latin-hypercube joint samples")] = 10_000,
+    seed: Annotated[int, typer.Option("--seed", min=0, max=MAX_SEED, help="sampling seed")] = 0,
     mission: Annotated[Optional[str], typer.Option("--mission", help="use this mission's arm")] = None,
 ) -> None:
     """The LHS reachability study of Section 3.3, beside the paper's Figure 3 ranges."""

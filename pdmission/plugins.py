@@ -1,7 +1,9 @@
 """The plugin manager: loads every plugin from the ``pdmission`` entry-point group, failures isolated.
 
 A plugin that fails to import, or whose hook raises or registers something invalid, is recorded as a
-:class:`PluginFailure` (name and reason) and skipped; the others keep working. Set
+:class:`PluginFailure` (name, reason and distribution) and skipped; the others keep working. A name that
+two plugins register is refused for both, so that no plugin silently replaces another's; which plugin
+(distribution and version) supplied each name is kept, for reports (see ``docs/robustness.md``). Set
 ``PDMISSION_LOAD_PLUGINS`` to a comma-separated list of entry-point names to load only those (an empty
 value loads none), as tests do to switch installed plugins off.
 """
@@ -27,10 +29,19 @@ LOAD_ENV = "PDMISSION_LOAD_PLUGINS"
 
 @dataclass(frozen=True)
 class PluginFailure:
-    """A plugin that was skipped, and why."""
+    """A plugin that was skipped (or a name refused), why, and the distribution it came from."""
 
     plugin: str
     reason: str
+    distribution: str = ""
+    conflict: bool = False
+    """Whether this is a name two plugins registered (``plugin`` then lists both), not a plugin that failed."""
+
+    def line(self) -> str:
+        """The failure in one line, naming the distribution."""
+        if self.conflict:
+            return f"name refused: {self.reason}"
+        return f"plugin '{self.plugin}' ({self.distribution or 'unknown distribution'}) skipped: {self.reason}"
 
 
 @dataclass
@@ -42,34 +53,55 @@ class PluginInfo:
     version: str
     provides: list[str] = field(default_factory=list)
 
+    @property
+    def origin(self) -> str:
+        """``distribution version``, as reports record it."""
+        return f"{self.distribution} {self.version}"
+
+
+KINDS = {"methods": "detection method", "solvers": "solver", "energy_models": "energy model"}
+"""The registry's tables and what each holds."""
+
 
 @dataclass
 class Registry:
-    """Everything the loaded plugins provided, by name."""
+    """Everything the loaded plugins provided, by name, and which plugin provided each."""
 
     methods: dict[str, DetectionMethod] = field(default_factory=dict)
     solvers: dict[str, type[Solver]] = field(default_factory=dict)
     energy_models: dict[str, type[EnergyModel]] = field(default_factory=dict)
     plugins: dict[str, PluginInfo] = field(default_factory=dict)
     failures: list[PluginFailure] = field(default_factory=list)
+    providers: dict[tuple[str, str], str] = field(default_factory=dict)
+    """(table, name) → the plugin that registered it."""
+    conflicts: dict[tuple[str, str], str] = field(default_factory=dict)
+    """(table, name) → why the name is refused: two plugins registered it."""
 
     def method(self, name: str, field_path: str = "methods") -> DetectionMethod:
         """The detection method ``name``, or a :class:`MissionError` that lists the known ones."""
-        if name not in self.methods:
-            raise MissionError(self._unknown("detection method", name, self.methods), field=field_path)
-        return self.methods[name]
+        return self._lookup("methods", name, field_path)
 
     def solver(self, name: str, field_path: str = "pipeline") -> type[Solver]:
         """The solver class ``name``, or a :class:`MissionError` that lists the known ones."""
-        if name not in self.solvers:
-            raise MissionError(self._unknown("solver", name, self.solvers), field=field_path)
-        return self.solvers[name]
+        return self._lookup("solvers", name, field_path)
 
     def energy_model(self, name: str, field_path: str = "energy.model") -> type[EnergyModel]:
         """The energy model class ``name``, or a :class:`MissionError` that lists the known ones."""
-        if name not in self.energy_models:
-            raise MissionError(self._unknown("energy model", name, self.energy_models), field=field_path)
-        return self.energy_models[name]
+        return self._lookup("energy_models", name, field_path)
+
+    def origin(self, table: str, name: str) -> str:
+        """``distribution version`` of the plugin that supplied ``name`` in ``table`` (``methods``, ``solvers``,
+        ``energy_models``)."""
+        plugin = self.providers.get((table, name))
+        return self.plugins[plugin].origin if plugin in self.plugins else "(unknown)"
+
+    def _lookup(self, table: str, name: str, field_path: str) -> Any:
+        known: dict[str, Any] = getattr(self, table)
+        if name in known:
+            return known[name]
+        if (table, name) in self.conflicts:
+            raise MissionError(self.conflicts[table, name], field=field_path)
+        raise MissionError(self._unknown(KINDS[table], name, known), field=field_path)
 
     def _unknown(self, what: str, name: str, known: dict[str, Any]) -> str:
         reason = f"unknown {what} '{name}' (known: {', '.join(sorted(known)) or 'none'})"
@@ -100,57 +132,75 @@ def load_entry_points(pm: pluggy.PluginManager) -> tuple[dict[str, PluginInfo], 
         try:
             pm.register(ep.load(), name=ep.name)
         except Exception as exc:  # noqa: BLE001 - any import error is the plugin's, not ours
-            failures.append(PluginFailure(ep.name, f"import failed: {type(exc).__name__}: {exc}"))
+            failures.append(PluginFailure(ep.name, f"import failed: {type(exc).__name__}: {exc}", info.origin))
             continue
         infos[ep.name] = info
     return infos, failures
 
 
 def collect(pm: pluggy.PluginManager, infos: dict[str, PluginInfo] | None = None) -> Registry:
-    """Call every plugin's hooks, one plugin at a time, so that one that raises cannot hide the others."""
+    """Call every plugin's hooks, one plugin at a time, so that one that raises cannot hide the others; a name two
+    plugins register is refused for both (neither can be used until one is removed), whichever loaded first."""
     registry = Registry(plugins=dict(infos or {}))
+    claims: dict[tuple[str, str], list[tuple[str, Any, str]]] = {}
     for plugin_name, plugin in pm.list_name_plugin():
-        registry.plugins.setdefault(plugin_name, PluginInfo(plugin_name, "(in process)", "-"))
-        for hook_name, add in (
-            ("register_detection_methods", lambda obj, p=plugin_name: _add_method(registry, p, obj)),
-            ("register_solvers", lambda obj, p=plugin_name: _add_solver(registry, p, obj)),
-            ("register_energy_models", lambda obj, p=plugin_name: _add_energy_model(registry, p, obj)),
+        info = registry.plugins.setdefault(plugin_name, PluginInfo(plugin_name, "(in process)", "-"))
+        for hook_name, check in (
+            ("register_detection_methods", _method),
+            ("register_solvers", _solver),
+            ("register_energy_models", _energy_model),
         ):
             for impl in getattr(pm.hook, hook_name).get_hookimpls():
                 if impl.plugin is not plugin:
                     continue
+
+                def add(obj: object, p: str = plugin_name, check: Any = check) -> None:
+                    table, name, value, line = check(obj)
+                    claims.setdefault((table, name), []).append((p, value, line))
+
                 try:
                     impl.function(register=add)
                 except Exception as exc:  # noqa: BLE001 - isolate the plugin
                     registry.failures.append(
-                        PluginFailure(plugin_name, f"{hook_name} raised {type(exc).__name__}: {exc}")
+                        PluginFailure(plugin_name, f"{hook_name} raised {type(exc).__name__}: {exc}", info.origin)
                     )
+    for (table, name), claimants in claims.items():
+        if len(claimants) > 1:
+            _refuse(registry, table, name, [p for p, _, _ in claimants])
+            continue
+        plugin, value, line = claimants[0]
+        getattr(registry, table)[name] = value
+        registry.providers[table, name] = plugin
+        registry.plugins[plugin].provides.append(line)
     return registry
 
 
-def _add_method(registry: Registry, plugin: str, method: object) -> None:
+def _refuse(registry: Registry, table: str, name: str, plugins: list[str]) -> None:
+    """``name`` is registered by every one of ``plugins``: refused for all, in one line naming each."""
+    who = " and ".join(f"{registry.plugins[p].origin} (plugin '{p}')" for p in plugins)
+    reason = f"{KINDS[table]} '{name}' is registered by both {who}; neither is used until one is uninstalled"
+    registry.conflicts[table, name] = reason
+    registry.failures.append(
+        PluginFailure(", ".join(plugins), reason, ", ".join(registry.plugins[p].origin for p in plugins), conflict=True)
+    )
+
+
+def _method(method: object) -> tuple[str, str, Any, str]:
     if not isinstance(method, DetectionMethod):
         raise TypeError(f"expected a DetectionMethod, got {type(method).__name__}")
-    if method.name in registry.methods:
-        raise ValueError(f"detection method '{method.name}' is already registered by another plugin")
-    registry.methods[method.name] = method
-    registry.plugins[plugin].provides.append(f"method {method.name} ({method.title}, {method.sensor_mass:g} kg)")
+    return "methods", method.name, method, f"method {method.name} ({method.title}, {method.sensor_mass:g} kg)"
 
 
-def _add_solver(registry: Registry, plugin: str, solver: object) -> None:
+def _solver(solver: object) -> tuple[str, str, Any, str]:
     solver = _declared(solver, Solver, "solver", ("name", "role"))
     if not isinstance(solver.role, Role):
         raise TypeError(f"solver {solver.name} has role {solver.role!r}, not a Role")
-    _unclaimed(registry.solvers, solver.name, "solver")
-    registry.solvers[solver.name] = solver
-    registry.plugins[plugin].provides.append(f"solver {solver.name} ({solver.role.value})")
+    return "solvers", solver.name, solver, f"solver {solver.name} ({solver.role.value})"
 
 
-def _add_energy_model(registry: Registry, plugin: str, model: object) -> None:
+def _energy_model(model: object) -> tuple[str, str, Any, str]:
     model = _declared(model, EnergyModel, "energy model", ("name", "part_names"))
-    _unclaimed(registry.energy_models, model.name, "energy model")
-    registry.energy_models[model.name] = model
-    registry.plugins[plugin].provides.append(f"energy model {model.name} ({', '.join(model.part_names)})")
+    return "energy_models", model.name, model, f"energy model {model.name} ({', '.join(model.part_names)})"
 
 
 def _declared(obj: object, base: type, what: str, attributes: tuple[str, ...]) -> Any:
@@ -162,11 +212,6 @@ def _declared(obj: object, base: type, what: str, attributes: tuple[str, ...]) -
         if not hasattr(obj, attribute):
             raise TypeError(f"{what} {obj.__name__} declares no {attribute}")
     return obj
-
-
-def _unclaimed(table: dict[str, Any], name: str, what: str) -> None:
-    if name in table:
-        raise ValueError(f"{what} '{name}' is already registered by another plugin")
 
 
 def load_registry(extra: list[Any] | None = None, pm: pluggy.PluginManager | None = None) -> Registry:

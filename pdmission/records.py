@@ -273,6 +273,8 @@ class MissionResult:
     """The parts the energy model names, e.g. ('rot', 'pot', 'trans', 'fric')."""
     timing: str = "paper"
     """How the moves were timed, and so costed: 'paper' (synchronised durations) or 'topp' (time-optimal)."""
+    plugins: dict[str, dict[str, str]] = field(default_factory=dict)
+    """Per table (methods, solvers, energy_models), each name used → 'distribution version' that supplied it."""
 
     @property
     def targets(self) -> list[TargetResult]:

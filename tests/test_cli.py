@@ -131,6 +131,7 @@ def test_usage_errors_are_one_line_with_exit_2(args, words):
 
 def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
     out = tmp_path / "reports" / "kyn28a.json"
+    out.parent.mkdir()  # a missing folder is bad input (docs/robustness.md)
     done = run_module("run", "missions/kyn28a.yaml", "--format", "json", "--output", str(out))
     assert done.returncode == 0, done.stderr
     assert json.loads(out.read_text())["ok"] is True

@@ -111,7 +111,9 @@ def test_a_second_plugin_cannot_take_a_registered_name():
             register(HFCT.METHOD.model_copy(update={"name": "ae"}))
 
     registry = load_registry(extra=[Impostor()])
-    assert any("already registered" in f.reason for f in registry.failures)
+    refused = [f for f in registry.failures if f.conflict]
+    assert len(refused) == 1 and "detection method 'ae' is registered by both" in refused[0].reason
+    assert "ae" not in registry.methods  # refused for both, whichever loaded first (docs/robustness.md)
 
 
 def test_a_mission_that_needs_a_missing_plugin_fails_clearly(monkeypatch):

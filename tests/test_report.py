@@ -89,7 +89,7 @@ def test_failures_are_listed_with_their_reason(result):
 
 
 def test_atomic_write_replaces_whole_or_not_at_all(tmp_path, monkeypatch):
-    path = tmp_path / "out" / "report.json"
+    path = tmp_path / "report.json"
     write_atomic(path, "first")
     assert path.read_text() == "first"
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 import json
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -186,3 +188,237 @@ def test_a_settings_check_across_fields_names_the_settings_without_a_trailing_do
     line = one_line(invoke("validate", str(file)), f"{file}: pipeline[0].settings: bp: split")
     assert "Value error" not in line
     assert ".:" not in line
+
+
+# ---------------------------------------------------------------- item 7: atomic writes keep what they replace
+
+
+def test_an_atomic_write_keeps_the_mode_of_the_file_it_replaces(tmp_path):
+    from pdmission.storage.atomic import write_atomic
+
+    path = tmp_path / "report.txt"
+    path.write_text("old")
+    path.chmod(0o644)
+    write_atomic(path, "new")
+    assert path.read_text() == "new"
+    assert path.stat().st_mode & 0o777 == 0o644
+
+
+def test_a_new_file_follows_the_umask(tmp_path):
+    import os
+
+    from pdmission.storage.atomic import write_atomic
+
+    old = os.umask(0o027)
+    try:
+        write_atomic(tmp_path / "new.txt", "x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "new.txt").stat().st_mode & 0o777 == 0o640
+
+
+def test_an_atomic_write_goes_through_a_symlink_to_its_target(tmp_path):
+    from pdmission.storage.atomic import write_atomic
+
+    target = tmp_path / "real.txt"
+    target.write_text("old")
+    link = tmp_path / "link.txt"
+    link.symlink_to(target)
+    write_atomic(link, "new")
+    assert link.is_symlink()
+    assert target.read_text() == "new"
+
+
+def test_an_atomic_write_never_replaces_a_special_file(tmp_path):
+    import os
+
+    from pdmission.storage.atomic import write_atomic
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="not a regular file"):
+        write_atomic(fifo, "x")
+    assert fifo.is_fifo()
+
+
+def test_a_missing_folder_is_bad_input_not_created(tmp_path):
+    from pdmission.storage.atomic import write_atomic
+
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        write_atomic(tmp_path / "nowhere" / "report.txt", "x")
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_run_refuses_an_output_in_a_missing_folder_before_planning(tmp_path, monkeypatch):
+    import pdmission.plan.runner as runner
+
+    def never(*args, **kwargs):
+        raise AssertionError("planned before the output was checked")
+
+    monkeypatch.setattr(runner, "run_mission", never)
+    out = tmp_path / "nowhere" / "report.json"
+    one_line(invoke("run", str(MISSION), "-o", str(out)), "--output", "does not exist")
+    assert not out.parent.exists()
+
+
+# ---------------------------------------------------------------- item 6: every path checked before work starts
+
+
+def test_compare_refuses_an_output_that_is_a_file(tmp_path):
+    file = tmp_path / "taken"
+    file.write_text("x")
+    one_line(invoke("compare", str(MISSION), "--solvers", "lm", "--points", "2", "--repeats", "1", "-o", str(file)),
+             "--output", "not a folder")  # fmt: skip
+
+
+def test_a_cache_dir_that_is_a_file_is_bad_input_before_training(tmp_path):
+    file = tmp_path / "cache"
+    file.write_text("x")
+    one_line(invoke("train", "bp", str(MISSION), "--cache-dir", str(file)), "--cache-dir", "is a file")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("compare", str(MISSION), "--points", "99999999999999"),
+        ("compare", str(MISSION), "--repeats", "99999999999999"),
+        ("workspace", "--samples", "99999999999999"),
+        ("run", str(MISSION), "--workers", "99999999"),
+        ("run", str(MISSION), "--seed", str(2**80)),
+    ],
+    ids=["points", "repeats", "samples", "workers", "seed"],
+)
+def test_a_count_beyond_its_range_is_a_usage_error(args):
+    result = subprocess.run([sys.executable, "-m", "pdmission", *args], capture_output=True, text=True, timeout=120)
+    assert result.returncode == EXIT_BAD_INPUT, result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.splitlines()) == 1, result.stderr
+
+
+# ---------------------------------------------------------------- item 2: no NaN or Infinity in any report
+
+
+def test_reports_refuse_a_number_that_is_not_finite():
+    from pdmission.errors import MissionError
+    from pdmission.output.report import to_json
+
+    assert json.loads(to_json({"a": [1.0, 2.5]})) == {"a": [1.0, 2.5]}
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(MissionError, match=r"report\.a\[1\]"):
+            to_json({"a": [1.0, bad]})
+
+
+# ---------------------------------------------------------------- item 9: plugins cannot replace each other
+
+
+class _FakeDist:
+    """What importlib.metadata tells of a distribution: its name and version."""
+
+    def __init__(self, name: str, version: str) -> None:
+        self.name, self.version = name, version
+
+
+def _with_entry_point(monkeypatch, name: str, value: str, dist: _FakeDist) -> None:
+    """Add an entry point of a third-party distribution to the group the plugin manager reads."""
+    import importlib.metadata
+
+    real = importlib.metadata.entry_points
+
+    def entry_points(group):
+        extra = importlib.metadata.EntryPoint(name, value, group)
+        object.__setattr__(extra, "dist", dist)
+        return [*real(group=group), extra]
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+
+
+class RivalUHF:
+    """A third party's plugin that registers the name 'uhf' again, with another mass."""
+
+    @staticmethod
+    def register_detection_methods(register):
+        from pdmission.model.methods import DetectionMethod
+
+        register(DetectionMethod(name="uhf", title="Rival UHF", instrument="big antenna", sensor_mass=5.0,
+                                 inspects=("window",), tolerance={"window": 75.0}))  # fmt: skip
+
+
+def _rival_module(monkeypatch):
+    """An importable module holding a :class:`RivalUHF` plugin, as its entry point names it."""
+    import types
+
+    from pdmission import hookimpl
+
+    module = types.ModuleType("rival_uhf_plugin")
+
+    class Plugin:
+        register_detection_methods = staticmethod(hookimpl(RivalUHF.register_detection_methods))
+
+    module.plugin = Plugin()
+    monkeypatch.setitem(sys.modules, "rival_uhf_plugin", module)
+
+
+def test_a_name_two_distributions_register_is_refused_for_both(monkeypatch):
+    from pdmission.errors import MissionError
+    from pdmission.plugins import load_registry
+
+    _rival_module(monkeypatch)
+    _with_entry_point(monkeypatch, "a-rival", "rival_uhf_plugin:plugin", _FakeDist("rival-uhf", "9.9"))
+    registry = load_registry()
+    assert "uhf" not in registry.methods
+    conflicts = [f for f in registry.failures if f.conflict]
+    assert len(conflicts) == 1
+    assert "pdmission-uhf" in conflicts[0].reason and "rival-uhf 9.9" in conflicts[0].reason
+    with pytest.raises(MissionError, match="registered by both"):
+        registry.method("uhf", "methods[2]")
+    assert {"ae", "tev"} <= set(registry.methods)
+
+
+def test_a_mission_that_uses_a_refused_name_is_bad_input_naming_both(monkeypatch, tmp_path):
+    _rival_module(monkeypatch)
+    _with_entry_point(monkeypatch, "a-rival", "rival_uhf_plugin:plugin", _FakeDist("rival-uhf", "9.9"))
+    result = CliRunner().invoke(app, ["validate", str(MISSION)], env=ALL_PLUGINS)
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "methods[2]" in errors[0]
+    assert "rival-uhf 9.9" in errors[0] and "pdmission-uhf" in errors[0]
+    assert "Traceback" not in result.output
+
+
+def test_plugins_exits_1_and_shows_each_failure_once_with_its_distribution(monkeypatch):
+    _with_entry_point(monkeypatch, "broken", "pdmission_no_such_module_xyz", _FakeDist("broken-dist", "1.2"))
+    result = CliRunner().invoke(app, ["plugins"], env=ALL_PLUGINS)
+    assert result.exit_code == 1, result.output
+    assert result.output.count("pdmission_no_such_module_xyz") == 1
+    assert "broken-dist 1.2" in result.output
+    assert "warning:" not in result.output
+
+
+def test_plugins_exits_0_when_every_plugin_loaded():
+    result = CliRunner().invoke(app, ["plugins"], env=ALL_PLUGINS)
+    assert result.exit_code == 0, result.output
+
+
+def test_every_report_records_the_distribution_of_each_plugin():
+    result = invoke("run", str(MISSION), "--format", "json")
+    report = json.loads(result.stdout)
+    assert report["plugins"]["methods"] == {m: f"pdmission-{m} 0.1.0" for m in ("ae", "tev", "uhf")}
+    assert set(report["plugins"]["solvers"]) == {"lm", "spline"}
+    assert report["plugins"]["energy_models"] == {"paper": "pdmission-energy 0.1.0"}
+    table = invoke("run", str(MISSION)).stdout
+    assert "pdmission-uhf 0.1.0 (method uhf)" in " ".join(table.split())
+
+
+# ---------------------------------------------------------------- item 10: each cell its own unit
+
+
+def test_one_large_error_does_not_hide_the_small_ones():
+    from pdmission.output.report import length
+
+    assert length(1e-7) == "0.1 nm"
+    assert length(3.2e-9) == "0.0032 nm"
+    assert length(2.02e-11) == "2.02e-05 nm"
+    assert length(2.5e-4) == "250.000 nm"
+    assert length(0.0042) == "4.200 µm"
+    assert length(52.0) == "52.000 mm"
+    assert length(0.0) == "0 mm"

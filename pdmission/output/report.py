@@ -9,8 +9,10 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from typing import Any
 
+from ..errors import MissionError
 from ..plan.slow_moves import SLOW_MOVE_MM
 from ..records import (
     PAPER_TOLERANCE_MM,
@@ -31,6 +33,21 @@ def error_unit(result: MissionResult) -> tuple[str, float]:
     return ("µm", 1e3) if worst >= 1e-3 else ("nm", 1e6)
 
 
+def length(mm: float) -> str:
+    """A length with the unit that shows it with digits, chosen for this one value: a table's cells each carry
+    their own, so that one error of 50 mm does not print every nanometre error beside it as 0.000."""
+    size = abs(mm)
+    if size == 0:
+        return "0 mm"
+    if size >= 1.0:
+        return f"{mm:.3f} mm"
+    if size >= 1e-3:
+        return f"{mm * 1e3:.3f} µm"
+    if size >= 1e-6:
+        return f"{mm * 1e6:.3f} nm"
+    return f"{mm * 1e6:.3g} nm"  # three significant digits however small: never 0.000
+
+
 def features_in_order(result: MissionResult) -> list[str]:
     """Feature names from top to bottom (by their highest target), each once, as Table 12 lists them."""
     height: dict[str, float] = {}
@@ -40,8 +57,8 @@ def features_in_order(result: MissionResult) -> list[str]:
 
 
 def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
-    """The grid of Table 12: a header (method · surface columns) and labelled rows of formatted cells."""
-    unit, scale = error_unit(result)
+    """The grid of Table 12: a header (method · surface columns) and labelled rows of formatted cells; each error
+    cell carries its own unit (:func:`length`)."""
     runs = result.runs
     header = ["", *(f"{run.method.upper()} {run.surface}" for run in runs)]
     features = features_in_order(result)
@@ -60,16 +77,13 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
     for feature in features:
         rows.append(
             [
-                f"{feature} error /{unit}",
-                *cells(lambda r, f=feature: per_feature(r, f, lambda ts: f"{scale * _mean(t.error_mm for t in ts):.3f}")),
+                f"{feature} error",
+                *cells(lambda r, f=feature: per_feature(r, f, lambda ts: length(_mean(t.error_mm for t in ts)))),
             ]
         )
-    rows.append([f"Average error per surface /{unit}", *cells(lambda r: f"{scale * r.avg_error_mm:.3f}")])
+    rows.append(["Average error per surface", *cells(lambda r: length(r.avg_error_mm))])
     rows.append(
-        [
-            f"Total average error /{unit}",
-            *cells(lambda r: first_of_method(r, f"{scale * result.method_avg_error_mm(r.method):.3f}")),
-        ]
+        ["Total average error", *cells(lambda r: first_of_method(r, length(result.method_avg_error_mm(r.method))))]
     )
     if result.faces_surfaces:
         for feature in features:
@@ -127,7 +141,6 @@ def title(result: MissionResult) -> str:
 
 def summary_lines(result: MissionResult) -> list[str]:
     """What a reader wants after the table: totals, the worst error, and every failure with its reason."""
-    unit, scale = error_unit(result)
     targets = result.targets
     passed = sum(t.within_tolerance for t in targets)
     clear = sum(not t.collision for t in targets)
@@ -136,7 +149,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     returning = sum(run.return_energy.total for run in result.runs)
     by_method = ", ".join(f"{m.upper()} {len(r)}" for m in result.methods if (r := [t for t in targets if t.method == m]))
     lines = [
-        f"{len(targets)} targets ({by_method}): {passed} within tolerance, {clear} clear of the cabinet; worst error {scale * worst.error_mm:.4g} {unit} "
+        f"{len(targets)} targets ({by_method}): {passed} within tolerance, {clear} clear of the cabinet; worst error {length(worst.error_mm)} "
         f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
     ]
     facing = [t for t in targets if t.axis_tolerance_deg is not None]
@@ -154,7 +167,7 @@ def summary_lines(result: MissionResult) -> list[str]:
         if not t.within_tolerance:
             misses = []
             if not t.within_position_tolerance:
-                misses.append(f"error {t.error_mm:.3f} mm > {t.tolerance_mm:g} mm")
+                misses.append(f"error {length(t.error_mm)} > {t.tolerance_mm:g} mm")
             if not t.within_axis_tolerance:
                 misses.append(f"axis error {t.axis_error_deg:.3f}° > {t.axis_tolerance_deg:g}°")
             lines.append(
@@ -171,7 +184,23 @@ def summary_lines(result: MissionResult) -> list[str]:
     for run in result.runs:
         for slow in run.slow_moves:
             lines.append(f"SLOW {run.method.upper()} {run.surface} {slow}")
+    if result.plugins:
+        lines.append(f"plugins: {plugin_origins(result.plugins)}")
     return lines
+
+
+def plugin_origins(plugins: dict[str, dict[str, str]]) -> str:
+    """Which distribution supplied what: 'pdmission-ae 0.1.0 (method ae), pdmission-solvers 0.1.0 (solvers lm, spline)'."""
+    words = {"methods": ("method", "methods"), "solvers": ("solver", "solvers"), "energy_models": ("energy model", "energy models")}
+    by_origin: dict[str, dict[str, list[str]]] = {}
+    for table, names in plugins.items():
+        for name, origin in names.items():
+            by_origin.setdefault(origin, {}).setdefault(table, []).append(name)
+    parts = []
+    for origin, tables in by_origin.items():
+        what = "; ".join(words[table][len(names) > 1] + " " + ", ".join(names) for table, names in tables.items())
+        parts.append(f"{origin} ({what})")
+    return ", ".join(parts)
 
 
 def to_rich(result: MissionResult):
@@ -257,6 +286,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "branch_rule": result.branch_rule,
         "ok": result.ok,
         "collisions": result.collisions,
+        "plugins": result.plugins,
         "targets": [
             {
                 "method": t.method,
@@ -327,10 +357,32 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
     }
 
 
+def finite(data: Any, where: str = "report") -> Any:
+    """``data`` (a report as JSON-ready data) if every number in it is finite, else a :class:`MissionError` naming
+    the first that is not: no report ever holds NaN or Infinity, in any format (docs/robustness.md)."""
+    if isinstance(data, float) and not math.isfinite(data):
+        raise MissionError(
+            f"{where} came out as {data}: the mission's numbers, each within its range, are too extreme together"
+        )
+    if isinstance(data, dict):
+        for key, value in data.items():
+            finite(value, f"{where}.{key}")
+    elif isinstance(data, (list, tuple)):
+        for i, value in enumerate(data):
+            finite(value, f"{where}[{i}]")
+    return data
+
+
+def to_json(data: Any) -> str:
+    """JSON text of finite data; NaN and Infinity are refused (``allow_nan=False``), never written."""
+    return json.dumps(finite(data), indent=2, allow_nan=False) + "\n"
+
+
 def render(result: MissionResult, fmt: str, width: int = 200) -> str:
-    """The report as text in one of :data:`FORMATS`."""
+    """The report as text in one of :data:`FORMATS`; a :class:`MissionError` if a number of it is not finite."""
+    data = finite(to_dict(result))
     if fmt == "json":
-        return json.dumps(to_dict(result), indent=2) + "\n"
+        return to_json(data)
     if fmt == "csv":
         return to_csv(result)
     if fmt == "markdown":
@@ -367,7 +419,9 @@ def _cabinet_heading(cabinet: CabinetPlan) -> str:
 
 
 def render_lineup(result: LineupResult, fmt: str, width: int = 200) -> str:
-    """A line-up's report in one of :data:`FORMATS`: each cabinet's Table 12 in path order, then the totals."""
+    """A line-up's report in one of :data:`FORMATS`: each cabinet's Table 12 in path order, then the totals; a
+    :class:`MissionError` if a number of it is not finite."""
+    finite([result.energy_j, result.return_energy_j, result.travel_m, result.travel_energy_j, result.total_energy_j])
     if fmt == "json":
         data = {
             "lineup": result.lineup,
@@ -395,7 +449,7 @@ def render_lineup(result: LineupResult, fmt: str, width: int = 200) -> str:
                 for c in result.cabinets
             ],
         }
-        return json.dumps(data, indent=2) + "\n"
+        return to_json(data)
     if fmt == "csv":
         planned = [c for c in result.cabinets if c.result is not None]
         if not planned:

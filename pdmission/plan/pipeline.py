@@ -9,7 +9,7 @@ the command line's ``--solver``), its energy model (or ``--energy``). ``run``, `
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
@@ -194,6 +194,9 @@ class Plan:
     methods: list[DetectionMethod]
     pipeline: Pipeline
     energy: EnergyModel
+    plugins: dict[str, dict[str, str]] = field(default_factory=dict)
+    """Per table (methods, solvers, energy_models), each name the plan uses → the distribution and version that
+    supplied it, for the report."""
 
 
 def check_mission(
@@ -209,7 +212,10 @@ def check_mission(
     if mission.timing == "topp":
         timing_limits(mission.arm)  # the limits it needs are there
     pipeline = build_pipeline(mission, registry, solvers, context, methods)
-    return Plan(mission, methods, pipeline, build_energy(mission, registry, energy_model))
+    energy = build_energy(mission, registry, energy_model)
+    used = {"methods": [m.name for m in methods], "solvers": pipeline.names, "energy_models": [energy.name]}
+    plugins = {table: {name: registry.origin(table, name) for name in names} for table, names in used.items()}
+    return Plan(mission, methods, pipeline, energy, plugins)
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:

@@ -121,6 +121,7 @@ def run_plan(plan: Plan) -> MissionResult:
         branch_rule=mission.branch_rule,
         collisions=mission.collisions,
         timing=mission.timing,
+        plugins=plan.plugins,
     )
 
 

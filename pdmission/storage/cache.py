@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from .atomic import write_atomic
+from .atomic import make_folder, write_atomic
 
 CACHE_ENV = "PDMISSION_CACHE"
 
@@ -30,7 +30,7 @@ def default_cache_dir() -> Path:
 def cache_key(**parts: Any) -> str:
     """A stable digest of JSON-able parts (pydantic models are dumped first)."""
     plain = {name: value.model_dump(mode="json") if hasattr(value, "model_dump") else value for name, value in parts.items()}
-    text = json.dumps(plain, sort_keys=True, separators=(",", ":"), default=str)
+    text = json.dumps(plain, sort_keys=True, separators=(",", ":"), default=str, allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:24]
 
 
@@ -52,5 +52,6 @@ class ModelCache:
 
     def store(self, solver: str, key: str, data: bytes) -> Path:
         path = self.path(solver, key)
+        make_folder(self.directory)
         write_atomic(path, data)
         return path

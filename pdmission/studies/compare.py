@@ -246,7 +246,8 @@ def sweep_folder(
     besides its own solver and repeat, so that a rerun with other settings never reuses them."""
     models = energy_models or [mission.energy.model]
     fingerprint = json.dumps(
-        [mission.model_dump(mode="json"), points, seed, with_single_layer(refinements), models], sort_keys=True
+        [mission.model_dump(mode="json"), points, seed, with_single_layer(refinements), models], sort_keys=True,
+        allow_nan=False,
     )
     return output / "units" / hashlib.sha256(fingerprint.encode()).hexdigest()[:12]
 

@@ -21,7 +21,7 @@ from types import TracebackType
 from typing import Any
 
 from ..errors import MissionError
-from ..storage.atomic import write_atomic
+from ..storage.atomic import make_folder, write_atomic
 
 CONNECT_TIMEOUT_S = 10.0
 """How long to try an existing scheduler's address before calling it unreachable."""
@@ -186,7 +186,8 @@ class Checkpoint:
 
     def save(self, outcome: Outcome) -> None:
         if outcome.ok:
-            write_atomic(self._file(outcome.unit.key), json.dumps(self._encode(outcome.value)) + "\n")
+            make_folder(self.folder)
+            write_atomic(self._file(outcome.unit.key), json.dumps(self._encode(outcome.value), allow_nan=False) + "\n")
 
 
 def run_resumable(

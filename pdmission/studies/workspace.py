@@ -27,9 +27,15 @@ class Workspace:
             for axis, (lo, hi) in self.ranges_mm.items()
         }
 
+CHUNK = 50_000
+"""Joint samples taken through the kinematics at once."""
+
 
 def sample_workspace(arm: Arm, samples: int, seed: int) -> Workspace:
     """Forward kinematics of ``samples`` LHS joint vectors; the ranges of the tool point."""
-    points = arm.fk(latin_hypercube(arm, samples, np.random.default_rng(seed)))
-    ranges = {axis: (float(points[:, i].min()), float(points[:, i].max())) for i, axis in enumerate("xyz")}
+    joints = latin_hypercube(arm, samples, np.random.default_rng(seed))
+    chunks = [arm.fk(joints[i : i + CHUNK]) for i in range(0, samples, CHUNK)]  # bounded memory for any count
+    low = np.min([c.min(axis=0) for c in chunks], axis=0)
+    high = np.max([c.max(axis=0) for c in chunks], axis=0)
+    ranges = {axis: (float(low[i]), float(high[i])) for i, axis in enumerate("xyz")}
     return Workspace(samples, seed, ranges)
