@@ -37,6 +37,7 @@ from .plan.solvers import (
     Solver,
     SolverContext,
     SolverSettings,
+    Trainable,
     TrajectoryPlanner,
     accepted,
 )
@@ -110,6 +111,7 @@ __all__ = [
     "SolverSettings",
     "SurfaceRun",
     "TargetResult",
+    "Trainable",
     "Trajectory",
     "TrajectoryCheck",
     "TrajectoryPlanner",

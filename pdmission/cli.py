@@ -323,7 +323,7 @@ def train(
     from .model.mission import Stage
     from .output.progress import TrainingProgress
     from .plan.pipeline import solver_from_stage
-    from .plan.solvers import solver_seed
+    from .plan.solvers import Trainable, solver_seed
 
     with _told(mission, "solver"):
         context = _context(cache_dir, device, retrain=force)
@@ -332,7 +332,7 @@ def train(
             plan = plan.model_copy(update={"seed": seed})
         stage = next((s for s in plan.pipeline if s.solver == solver), Stage(solver=solver))
         learner = solver_from_stage(plan, _registry(), stage, "solver", solver_seed(plan.seed, solver), context)
-        if not hasattr(learner, "fit"):
+        if not isinstance(learner, Trainable):
             raise MissionError(f"'{solver}' does not learn; there is nothing to train", field="solver")
         with TrainingProgress() as progress:
             context.progress = progress.update

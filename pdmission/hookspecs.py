@@ -70,6 +70,12 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
         planner's own C2 measure. The core checks the samples whoever wrote the planner (joint limits, C1
         and C2 at the waypoints, clearance of every move: :mod:`pdmission.plan.checks`), so a planner
         reports nothing about itself that the samples do not show.
+
+    A solver that learns before it solves also subclasses :class:`~pdmission.Trainable` and writes
+    ``fit()`` (train, or load from ``context.cache_dir``; returns self), ``describe_training()`` (one line
+    for ``pdmission train``) and the properties ``history_`` (validation error per training step, mm) and
+    ``fit_time_`` (seconds). Before ``fit`` the core sets ``mission_points_mm``, the mission's target
+    points in the base frames of their stations, for a solver that learns only there.
     """
 
 

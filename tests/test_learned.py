@@ -26,18 +26,18 @@ ARM = paper_arm()
 DATA = make_dataset(ARM, pool=600, draw=200, seed=3)
 
 TINY = {
-    BPRegressor: dict(max_epochs=60, patience=20),
-    PSOBPRegressor: dict(n_particles=8, n_iterations=12, finetune_epochs=15, patience=10),
+    BPRegressor: dict(max_epochs=60, patience=20, finetune_epochs=15, starts=2),
+    PSOBPRegressor: dict(n_particles=8, n_iterations=12, finetune_epochs=15, patience=10, starts=2),
     STPSOBPRegressor: dict(
-        n_particles=8, n_iterations=16, finetune_epochs=10, patience=10, k_neighbours=3,
+        n_particles=8, n_iterations=16, finetune_epochs=10, patience=10, k_neighbours=3, starts=2,
         lstm_hidden=8, lstm_window=3, lstm_epochs=15, lstm_warmup=5, lstm_retrain=6, lstm_memory=8,
     ),
 }
 ESTIMATORS = list(TINY)
 
 
-def tiny(cls, **extra):
-    return cls(**{**TINY[cls], **extra})
+def tiny(cls, random_state=0, **extra):
+    return cls(cls.Settings(**{**TINY[cls], **extra}), random_state=random_state)
 
 
 @pytest.fixture(scope="module")
@@ -155,6 +155,7 @@ def test_fit_returns_self_and_learned_state_ends_in_underscore(cls):
     settings = dict(TINY[cls], random_state=4)
     model = cls(**settings)
     assert model.get_params() == {**cls().get_params(), **settings}
+    assert model.settings == cls.Settings(**TINY[cls])  # keywords and a settings model build the same
     before = set(vars(model))
     assert model.fit_dataset(DATA, ARM) is model
     learned = set(vars(model)) - before
@@ -238,13 +239,12 @@ def test_unfitted_model_and_bad_inputs():
      (BPRegressor, {"max_epochs": 0}, "max_epochs"), (PSOBPRegressor, {"w_min": 1.0, "w_max": 0.5}, "w_min"),
      (STPSOBPRegressor, {"n_particles": 5, "k_neighbours": 5}, "k_neighbours"),
      (STPSOBPRegressor, {"gamma": 1.5}, "gamma"), (BPRegressor, {"hidden": 2.5}, "hidden"),
-     (BPRegressor, {"device": "tpu"}, "device")],
+     (PSOBPRegressor, {"n_particles": 3, "starts": 4}, "starts"), (BPRegressor, {"epochs": 3}, "epochs"),
+     (BPRegressor, {"device": "tpu"}, "device"), (BPRegressor, {"random_state": 1.5}, "random_state")],
 )
-def test_impossible_settings_are_value_errors(cls, settings, name):
+def test_impossible_settings_are_value_errors_at_construction(cls, settings, name):
     with pytest.raises(ValueError, match=name):
-        cls(**settings).validate_params()
-    with pytest.raises(ValueError, match=name):
-        cls(**settings).fit_dataset(DATA, ARM)
+        cls(**settings)
 
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="a GPU is present")
@@ -283,7 +283,7 @@ def test_swarm_best_fitness_never_rises_and_finetuning_never_hurts(cls, fitted):
     model = fitted[cls]
     name, start, stop = model.phases_[0]
     fitness = model.loss_curve_[start:stop]
-    assert len(fitness) == model.n_iterations
+    assert len(fitness) == model.settings.n_iterations
     assert np.all(np.diff(fitness) <= 0) and fitness[-1] < fitness[0]
     assert model.gbest_fitness_ == fitness[-1]
     swarm_end = model.history_[stop]  # validation error of the swarm's final gbest
@@ -292,7 +292,38 @@ def test_swarm_best_fitness_never_rises_and_finetuning_never_hurts(cls, fitted):
 
 def test_finetune_off_returns_gbest():
     model = tiny(PSOBPRegressor, finetune_epochs=0).fit_dataset(DATA, ARM)
-    assert model.phases_ == [("pso", 0, model.n_iterations)]
+    assert model.phases_ == [("pso", 0, model.settings.n_iterations)]
+    assert model.val_error_ == pytest.approx(model.history_[-1], rel=1e-5)  # gbest is the best personal best
+
+
+@pytest.mark.parametrize("cls", ESTIMATORS)
+def test_phase_contributions_follow_the_history(cls, fitted):
+    model = fitted[cls]
+    contributions = model.phase_contributions()
+    assert [c[0] for c in contributions] == list(cls.phases)
+    assert contributions[0][1] == model.history_[0]
+    assert all(after <= before for _, before, after in contributions)
+    assert contributions[-1][2] == pytest.approx(model.val_error_, rel=1e-5)
+
+
+@pytest.mark.parametrize("finetune", [0, 15])
+def test_several_starts_keep_the_best_on_validation(finetune):
+    model = tiny(BPRegressor, starts=3, finetune_epochs=finetune).fit_dataset(DATA, ARM)
+    # history_ is the best of the starts at every step, so the kept start is the lowest any start reached
+    assert model.val_error_ == pytest.approx(model.history_.min(), rel=1e-5)
+
+
+def test_a_region_keeps_every_sample_inside_its_box():
+    low, high = np.array([380.0, -400.0, 500.0]), np.array([680.0, 400.0, 1500.0])
+    data = make_dataset(ARM, pool=2000, draw=150, seed=2, box=(low, high))
+    for part in ("train", "val", "test"):
+        x = getattr(data, f"x_{part}")
+        assert ((x >= low) & (x <= high)).all()
+        np.testing.assert_allclose(x, ARM.fk(getattr(data, f"q_{part}")))
+    again = make_dataset(ARM, pool=2000, draw=150, seed=2, box=(low, high))
+    assert np.array_equal(again.q_train, data.q_train)
+    with pytest.raises(ValueError, match="too few reachable points"):
+        make_dataset(ARM, pool=50, draw=10, seed=2, box=(np.full(3, 5000.0), np.full(3, 5001.0)))
 
 
 # -- STPSO's pieces -------------------------------------------------------------------------------------
@@ -422,4 +453,4 @@ def test_stpso_trains_and_uses_its_lstm(fitted):
     without = tiny(STPSOBPRegressor, lstm_epochs=0).fit_dataset(DATA, ARM)
     assert without.lstm_fits_ == []
     assert not torch.equal(without.params_, model.params_)
-    assert model.alpha(0) == 0.5 and model.alpha(model.n_iterations) == pytest.approx(0.1)
+    assert model.alpha(0) == 0.5 and model.alpha(model.settings.n_iterations) == pytest.approx(0.1)

@@ -13,13 +13,14 @@ from pdmission.plan.runner import run_mission
 from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
 
-TINY = {"pool": 300, "draw": 200, "n_particles": 6, "n_iterations": 4, "finetune_epochs": 5, "lstm_epochs": 2}
-TINY_BP = {"pool": 300, "draw": 200, "max_epochs": 20}
+TINY = {"pool": 300, "draw": 200, "n_particles": 6, "n_iterations": 4, "finetune_epochs": 5, "lstm_epochs": 2,
+        "starts": 2, "region": "workspace"}
+TINY_BP = {"pool": 300, "draw": 200, "max_epochs": 20, "finetune_epochs": 5, "starts": 2, "region": "workspace"}
 MISSION = load_mission("missions/kyn28a.yaml")
 
 
 def tiny(cls, cache_dir, seed=3, warnings=None, **extra):
-    settings = cls.Settings(**(TINY_BP if cls is BP else TINY), **extra)
+    settings = cls.Settings(**{**(TINY_BP if cls is BP else TINY), **extra})
     context = SolverContext(cache_dir=cache_dir, warn=(warnings.append if warnings is not None else print))
     return cls(MISSION.arm, settings, seed, context)
 
@@ -118,3 +119,37 @@ def test_train_command_trains_then_loads(tmp_path):
     assert second.exit_code == 0 and "loaded from the cache" in second.stdout
     forced = CliRunner().invoke(app, [*args, "--force"])
     assert "bp: trained in" in forced.stdout
+
+
+def test_learned_solvers_are_trainable_and_default_to_the_mission_region():
+    from pdmission import Trainable
+    from pdmission.model.frames import mission_points_base
+    from pdmission.plan.pipeline import solver_from_stage
+
+    solver = solver_from_stage(MISSION, load_registry(), Stage(solver="stpso-bp"), "--solver", 1, SolverContext())
+    assert isinstance(solver, Trainable) and solver.settings.region == "mission"
+    low, high = solver.region_box()
+    points = mission_points_base(MISSION)
+    np.testing.assert_allclose(low, points.min(axis=0) - 100.0)
+    np.testing.assert_allclose(high, points.max(axis=0) + 100.0)
+    # every station's targets sit on its face, 577 mm in front of the base: the home tool point is 100 mm off
+    np.testing.assert_allclose(points[:, 0], 577.0)
+    with pytest.raises(ValueError, match="region 'mission' needs the mission's targets"):
+        STPSOBP(MISSION.arm, STPSOBP.Settings(), 1).region_box()
+
+
+def test_a_mission_region_trains_there_and_is_its_own_cache_entry(tmp_path):
+    from pdmission.model.frames import mission_points_base
+
+    points = mission_points_base(MISSION)
+    mission = tiny(BP, tmp_path, region="mission", pool=2000)
+    mission.mission_points_mm = points
+    mission.fit()
+    workspace = tiny(BP, tmp_path).fit()
+    assert not mission.from_cache_ and not workspace.from_cache_ and len(list(tmp_path.iterdir())) == 2
+    low, high = mission.region_box()
+    assert (np.array(mission.model_.network_.x_low) >= low).all() and (np.array(mission.model_.network_.x_high) <= high).all()
+    moved = tiny(BP, tmp_path, region="mission", pool=2000)
+    moved.mission_points_mm = points + [0.0, 0.0, 50.0]  # other targets: another region, another model
+    assert not moved.fit().from_cache_
+    assert "region mission" in mission.describe_training() and "bp " in mission.describe_training()

@@ -100,3 +100,15 @@ def targets_for(surface: Surface, method: DetectionMethod, pose: Pose) -> list[T
                 )  # fmt: skip
             )
     return out
+
+
+def mission_points_base(mission: Mission) -> np.ndarray:
+    """(N, 3) every feature point of every surface, mm, in the base frame of that surface's station: where
+    the mission needs the arm (a learned solver's ``region: mission`` is drawn around these)."""
+    return np.vstack(
+        [
+            Pose.from_station(station_for(mission, surface)).to_base(np.asarray(feature.points, dtype=float))
+            for surface in mission.surfaces
+            for feature in surface.features
+        ]
+    )

@@ -18,6 +18,7 @@ from ..energy.base import EnergyModel
 from ..errors import MissionError
 from ..model.arm import Arm
 from ..model.field_errors import field_path
+from ..model.frames import mission_points_base
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Stage
 from ..plugins import Registry
@@ -30,6 +31,7 @@ from .solvers import (
     Role,
     Solver,
     SolverContext,
+    Trainable,
     TrajectoryPlanner,
     solver_seed,
 )
@@ -147,9 +149,13 @@ def _build(
 def solver_from_stage(
     mission: Mission, registry: Registry, stage: Stage, where: str, seed: int, context: SolverContext | None
 ) -> Solver:
-    """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option)."""
+    """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option).
+    A :class:`Trainable` solver is told where the mission's targets are."""
     cls, settings = check_stage(registry, stage, where)
-    return cls(mission.arm, settings, seed, context)
+    solver = cls(mission.arm, settings, seed, context)
+    if isinstance(solver, Trainable):
+        solver.mission_points_mm = mission_points_base(mission)
+    return solver
 
 
 def check_stage(registry: Registry, stage: Stage, where: str) -> tuple[type[Solver], BaseModel]:

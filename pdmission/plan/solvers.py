@@ -9,6 +9,7 @@ solver shares (seeds, restarts, tolerance, joint limits, ranking), so that such 
 
 from __future__ import annotations
 
+import abc
 import enum
 import warnings
 import zlib
@@ -331,3 +332,36 @@ class TrajectoryPlanner(Solver):
     def plan(self, waypoints: np.ndarray, durations: np.ndarray) -> Trajectory:
         """Plan through ``waypoints`` (K, n) radians, move k taking ``durations[k]`` seconds."""
         raise NotImplementedError
+
+
+class Trainable(abc.ABC):
+    """What a solver that learns before it solves writes besides its role's methods (the paper's learned
+    first layers: ``class MySolver(IKSolver, Trainable)``). ``run``, ``train`` and ``compare`` find such
+    solvers by ``isinstance(solver, Trainable)``, train them once and report how.
+
+    Before :meth:`fit`, whoever builds the solver for a mission sets :attr:`mission_points_mm`: every
+    target point of the mission in the base frame of its station, for a solver that learns only where
+    the mission works (a learned solver's ``region: mission``).
+    """
+
+    mission_points_mm: np.ndarray | None = None
+    """(N, 3) the mission's target points in the base frames of their stations, mm; None outside a mission."""
+
+    @abc.abstractmethod
+    def fit(self) -> Trainable:
+        """Train (or load the trained model from ``context.cache_dir``); return self. ``solve`` calls it
+        on first use if nobody did."""
+
+    @abc.abstractmethod
+    def describe_training(self) -> str:
+        """One line on how the model was obtained and what it reaches, for ``pdmission train``."""
+
+    @property
+    @abc.abstractmethod
+    def history_(self) -> list[float]:
+        """Validation mean positioning error per training step, mm (Figure 9); empty before :meth:`fit`."""
+
+    @property
+    @abc.abstractmethod
+    def fit_time_(self) -> float | None:
+        """Seconds the training took (also when the model came from the cache); None before :meth:`fit`."""

@@ -28,7 +28,7 @@ from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
 from ..plan.pipeline import build_energy, check_stage, solver_from_stage
 from ..plan.runner import run_mission
-from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, solver_seed
+from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable, solver_seed
 from ..plugins import Registry, load_registry
 from ..records import PAPER_TOLERANCE_MM
 from .executor import Checkpoint, Executor, OnDone, Outcome, Unit, run_resumable
@@ -148,9 +148,8 @@ def run_repeat(
     pipelines = [(NO_REFINEMENT, "")] + [(r, m) for r in refinements if r != NO_REFINEMENT for m in models]
     out = []
     first: IKSolver = build_solver(mission, registry, solver, Role.IK, seed, context, repeat)  # type: ignore[assignment]
-    fit = getattr(first, "fit", None)
-    if fit is not None:
-        fit()
+    if isinstance(first, Trainable):
+        first.fit()
     second = {
         r: build_solver(mission, registry, r, Role.REFINE, seed, context, repeat)
         for r in refinements
@@ -187,8 +186,8 @@ def run_repeat(
                 path_mm=straight_line(arm, starts, joints)[1],
                 refine=r,
                 objective=m,
-                history_mm=list(getattr(first, "history_", [])),
-                train_time_s=getattr(first, "fit_time_", None),
+                history_mm=first.history_ if isinstance(first, Trainable) else [],
+                train_time_s=first.fit_time_ if isinstance(first, Trainable) else None,
             )
         )
     return out

@@ -1,85 +1,95 @@
 """``bp``, ``pso-bp``, ``stpso-bp``: the paper's learned first layer as IK solver plugins.
 
 Each wraps an estimator of :mod:`pdmission_solvers.learned` (torch, imported only when a model is
-trained or loaded). A solver trains on first use, or loads the model that the cache holds for the same
-arm, settings, seed and device; a corrupt cache entry is retrained with a warning. Its answer is the
-network's prediction, inside the joint limits, with its real positioning error: a learned answer
-succeeds when it is within ``tolerance`` (15 mm, the paper's), and an exact layer after it (pipeline
-``stpso-bp,lm``) starts from it and keeps its arm configuration.
+trained or loaded); its settings are the estimator's (:mod:`pdmission_solvers.learned.settings`) plus
+the training data's and the tolerance. A solver trains on first use, or loads the model that the cache
+holds for the same arm, settings, training region, seed and device; a corrupt cache entry is retrained
+with a warning. Its answer is the network's prediction, inside the joint limits, with its real
+positioning error: a learned answer succeeds when it is within ``tolerance`` (15 mm, the paper's), and
+an exact layer after it (pipeline ``stpso-bp,lm``) starts from it and keeps its arm configuration.
+
+**Training region** (``docs/learned.md``): ``workspace`` draws the samples over the whole reachable
+workspace (Section 4.4 as written); ``mission`` (the default) keeps only samples whose tool point lies in
+the box around the mission's targets, in the base frames of their stations, grown by ``margin`` on every
+side: Section 7.2.1's detection range (x 0–100 mm from the face, the face's width and the features'
+heights) for every station. 76 weights hold that region to millimetres; they hold the whole workspace
+only to about a hundred.
 """
 
 from __future__ import annotations
 
 import io
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from pdmission import Accept, IKResult, IKSolver, ModelCache, SolverSettings, cache_key
+from pdmission import Accept, IKResult, IKSolver, ModelCache, SolverSettings, Trainable, cache_key
 
-FORMAT = 2
+from .learned.settings import BPSettings, PSOBPSettings, STPSOBPSettings, TrainingSettings
+
+FORMAT = 3
 """Bump when what a cached model means changes, so older entries are not reused (the estimator's own
 ``STATE_VERSION``, the layout of a saved model, is part of the key too)."""
-TRAINING_DATA = ("pool", "draw", "split")
-"""The settings that choose the training data rather than the estimator."""
+Region = Literal["workspace", "mission"]
 
 
-class LearnedSettings(SolverSettings):
-    """Settings every learned solver has: its tolerance and its training data (Sections 3.3, 4.4)."""
+class DataSettings(SolverSettings):
+    """Settings every learned solver has besides its estimator's: its tolerance and its training data
+    (Sections 3.3, 4.4)."""
 
     tolerance: float = Field(15.0, gt=0, description="mm: a learned answer within this succeeds")
-    pool: int = Field(10_000, ge=10, description="Latin-hypercube joint samples")
-    draw: int = Field(3_000, ge=10, description="samples drawn from the pool for training")
+    pool: int = Field(10_000, ge=10, description="Latin-hypercube joint samples (per batch, for a region)")
+    draw: int = Field(3_000, ge=10, description="samples drawn for training, validation and test")
     split: tuple[float, float, float] = Field((0.70, 0.15, 0.15), description="train, validation, test")
-    hidden: int = Field(7, ge=1, description="sigmoid hidden units")
-    learning_rate: float = Field(0.01, gt=0, description="Adam's learning rate")
-    patience: int = Field(500, ge=1, description="epochs without a better validation error before stopping")
+    region: Region = Field("mission", description="where the samples are drawn: the whole workspace, or around the mission's targets")
+    margin: float = Field(100.0, ge=0, description="mm added on every side of the mission's targets' box (region: mission)")
 
     @model_validator(mode="after")
-    def _data(self) -> LearnedSettings:
+    def _data(self) -> DataSettings:
         if any(part <= 0 for part in self.split) or abs(sum(self.split) - 1.0) > 1e-9:
             raise ValueError(f"split {list(self.split)} must be three positive fractions that sum to 1")
-        if self.draw > self.pool:
+        if self.region == "workspace" and self.draw > self.pool:
             raise ValueError(f"draw ({self.draw}) cannot exceed pool ({self.pool})")
         return self
 
 
-class BPSettings(LearnedSettings):
-    max_epochs: int = Field(10_000, ge=1, description="Table 4: at most 10,000 epochs")
+DATA_FIELDS = set(DataSettings.model_fields) - {"tolerance"}
+"""The settings that choose the training data rather than the estimator (the tolerance only judges answers)."""
 
 
-class PSOBPSettings(LearnedSettings):
-    n_particles: int = Field(40, ge=2)
-    n_iterations: int = Field(200, ge=1)
-    c1: float = Field(2.0, ge=0)
-    c2: float = Field(2.0, ge=0)
-    w_max: float = Field(0.9, ge=0)
-    w_min: float = Field(0.4, ge=0)
-    finetune_epochs: int = Field(2000, ge=0, description="gradient fine-tuning of gbest after the swarm")
-
-    @model_validator(mode="after")
-    def _inertia(self) -> PSOBPSettings:
-        if self.w_min > self.w_max:
-            raise ValueError(f"w_min ({self.w_min:g}) cannot exceed w_max ({self.w_max:g})")
-        return self
+class BPSolverSettings(DataSettings, BPSettings):
+    pass
 
 
-class STPSOBPSettings(PSOBPSettings):
-    velocity_clip: float = Field(0.2, gt=0, le=1, description="Eq. 14: fraction of each parameter's range")
-    k_neighbours: int = Field(5, ge=1, description="Eq. 12")
-    gamma: float = Field(0.9, gt=-1, lt=1, description="Eq. 12: similarity threshold")
-    lstm_hidden: int = Field(50, ge=1)
-    lstm_epochs: int = Field(100, ge=1)
+class PSOBPSolverSettings(DataSettings, PSOBPSettings):
+    pass
 
 
-class LearnedIK(IKSolver):
+class STPSOBPSolverSettings(DataSettings, STPSOBPSettings):
+    pass
+
+
+class LearnedIK(IKSolver, Trainable):
     """A learned position → joints map as the first layer; ``fit`` trains it or loads it from the cache."""
 
     estimator: ClassVar[str]
     """The estimator class's name in :data:`pdmission_solvers.learned.ESTIMATORS`."""
+    estimator_settings: ClassVar[type[TrainingSettings]]
 
     model_: Any = None
+    from_cache_: bool = False
+
+    def region_box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The training region's lower and upper corner, mm, base frame; None for the whole workspace."""
+        s: DataSettings = self.settings  # type: ignore[assignment]
+        if s.region == "workspace":
+            return None
+        if self.mission_points_mm is None:
+            raise ValueError(f"{self.name}: region 'mission' needs the mission's targets; build it for a mission "
+                             "or set region: workspace")  # fmt: skip
+        points = np.asarray(self.mission_points_mm, dtype=float)
+        return points.min(axis=0) - s.margin, points.max(axis=0) + s.margin
 
     def fit(self) -> LearnedIK:
         """Load the cached model for this arm, estimator, training data and device, or train one and cache it."""
@@ -87,12 +97,12 @@ class LearnedIK(IKSolver):
 
         model = self._estimator()
         cache = ModelCache(self.context.cache_dir) if self.context.cache_dir else None
-        s: LearnedSettings = self.settings  # type: ignore[assignment]
+        box = self.region_box()
         # the key holds what the model depends on: the arm's geometry (not its name or home), every
-        # estimator parameter (seed and device among them) and the training data; not the tolerance,
-        # which only judges the answers
+        # estimator parameter (seed and device among them), the training data and its region's box
         key = cache_key(arm=self.arm.model_dump(include={"dh", "limits"}), solver=self.name,
-                        estimator=model.get_params(), data=s.model_dump(include=set(TRAINING_DATA)),
+                        estimator=model.get_params(), data=self.settings.model_dump(include=DATA_FIELDS),
+                        box=None if box is None else [np.round(c, 6).tolist() for c in box],
                         format=FORMAT, state=STATE_VERSION)  # fmt: skip
         if cache is not None and not self.context.retrain:
             stored = cache.load(self.name, key)
@@ -105,7 +115,7 @@ class LearnedIK(IKSolver):
                     self.context.warn(
                         f"cached model {cache.path(self.name, key)} is unreadable ({type(error).__name__}); retraining"
                     )
-        self.model_ = self._train(model)
+        self.model_ = self._train(model, box)
         self.from_cache_ = False
         if cache is not None:
             cache.store(self.name, key, _to_bytes(self.model_))
@@ -124,14 +134,16 @@ class LearnedIK(IKSolver):
         """The untrained estimator these settings describe."""
         from .learned import ESTIMATORS
 
-        params = self.settings.model_dump(exclude={"tolerance", *TRAINING_DATA})
-        return ESTIMATORS[self.estimator](**params, random_state=self.seed, device=self.context.device)
+        settings = self.estimator_settings.model_validate(
+            self.settings.model_dump(include=set(self.estimator_settings.model_fields))
+        )
+        return ESTIMATORS[self.estimator](settings, random_state=self.seed, device=self.context.device)
 
-    def _train(self, model):
+    def _train(self, model, box):
         from .learned import make_dataset
 
-        s: LearnedSettings = self.settings  # type: ignore[assignment]
-        data = make_dataset(self.arm, pool=s.pool, draw=s.draw, split=s.split, seed=self.seed)
+        s: DataSettings = self.settings  # type: ignore[assignment]
+        data = make_dataset(self.arm, pool=s.pool, draw=s.draw, split=s.split, seed=self.seed, box=box)
         model.fit_dataset(data, self.arm, progress=self._progress())
         self.test_error_mm_ = model.positioning_error(data.x_test)
         return model
@@ -147,7 +159,7 @@ class LearnedIK(IKSolver):
         and cannot choose by ``accept``: the mission's checks report what it gets wrong."""
         if self.model_ is None:
             self.fit()
-        s: LearnedSettings = self.settings  # type: ignore[assignment]
+        s: DataSettings = self.settings  # type: ignore[assignment]
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         q = self.model_.predict(targets)  # inside the joint limits: the estimator clips its answers
         residual = self.residual(targets, q)
@@ -160,13 +172,18 @@ class LearnedIK(IKSolver):
         return IKResult(q, success, residual, ones, ones, reason)
 
     def describe_training(self) -> str:
-        """One line on how the model was obtained, for ``pdmission train``."""
-        if getattr(self, "from_cache_", False):
-            return f"{self.name}: loaded from the cache (trained in {self.fit_time_:.1f} s, seed {self.seed})"
-        errors, s = self.test_error_mm_, self.settings
+        """How the model was obtained, what each phase brought (validation mean error, mm) and, after a
+        training here, the test split's errors."""
+        s: DataSettings = self.settings  # type: ignore[assignment]
+        phases = ", ".join(f"{name} {a:.1f} → {b:.1f}" for name, a, b in self.model_.phase_contributions())
+        where = f"region {s.region}"
+        if self.from_cache_:
+            return (f"{self.name}: loaded from the cache (trained in {self.fit_time_:.1f} s, seed {self.seed}, "
+                    f"{where}); validation mm by phase: {phases}")  # fmt: skip
+        errors = self.test_error_mm_
         return (
-            f"{self.name}: trained in {self.fit_time_:.1f} s (seed {self.seed}); test split: mean error "
-            f"{errors.mean():.1f} mm, median {np.median(errors):.1f} mm, "
+            f"{self.name}: trained in {self.fit_time_:.1f} s (seed {self.seed}, {where}); validation mm by phase: "
+            f"{phases}; test split: mean error {errors.mean():.1f} mm, median {np.median(errors):.1f} mm, "
             f"{100 * (errors <= s.tolerance).mean():.0f} % within {s.tolerance:g} mm"
         )
 
@@ -189,20 +206,23 @@ def _from_bytes(data: bytes):
 
 class BP(LearnedIK):
     name = "bp"
-    description = "BP network 3-7-6 trained by backpropagation on joint labels (Section 4.1)"
-    Settings = BPSettings
+    description = "BP network 3-7-6 trained by backpropagation on joint labels, then on the positioning error (Section 4.1)"
+    Settings = BPSolverSettings
+    estimator_settings = BPSettings
     estimator = "BPRegressor"
 
 
 class PSOBP(LearnedIK):
     name = "pso-bp"
     description = "BP network whose weights PSO searches on the positioning error, then fine-tunes (Section 4.2)"
-    Settings = PSOBPSettings
+    Settings = PSOBPSolverSettings
+    estimator_settings = PSOBPSettings
     estimator = "PSOBPRegressor"
 
 
 class STPSOBP(LearnedIK):
     name = "stpso-bp"
     description = "PSO-BP with LSTM velocity memory and similarity repulsion (Section 4.3)"
-    Settings = STPSOBPSettings
+    Settings = STPSOBPSolverSettings
+    estimator_settings = STPSOBPSettings
     estimator = "STPSOBPRegressor"

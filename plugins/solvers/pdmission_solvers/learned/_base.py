@@ -1,11 +1,10 @@
-"""What the three learned-IK estimators share: scikit-learn-style parameters, device and thread choice,
-input checks, prediction, and a state of plain tensors and numbers for caching."""
+"""What the three learned-IK estimators share: settings (one pydantic model, :mod:`.settings`), device and
+thread choice, input checks, several starts, fine-tuning, prediction, and a state of plain tensors and
+numbers for caching."""
 
 from __future__ import annotations
 
 import contextlib
-import inspect
-import math
 import time
 from collections.abc import Iterator
 from typing import Any, ClassVar
@@ -18,10 +17,11 @@ from pdmission import Arm
 from . import gradient, losses
 from .gradient import Progress
 from .network import Network
+from .settings import TrainingSettings
 from .torch_arm import TorchArm
 
 STATE_FORMAT = "pdmission-learned-ik"
-STATE_VERSION = 1
+STATE_VERSION = 2
 DTYPE = torch.float32
 """Training precision. Prediction runs in float64 on the CPU, from the same (float32) weights."""
 
@@ -71,69 +71,61 @@ def _joints(q: Any, n_rows: int, arm: Arm, name: str) -> np.ndarray:
     return q
 
 
-def check_positive(name: str, value: Any, *, integer: bool = False, allow_zero: bool = False) -> None:
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    ok = ok and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if integer:
-        ok = ok and float(value) == int(value)
-    if not ok:
-        kind = "integer" if integer else "number"
-        raise ValueError(f"{name} must be a {'non-negative' if allow_zero else 'positive'} {kind}, got {value!r}")
-
-
 class LearnedIKEstimator:
     """Base of the learned inverse-kinematics regressors: positions (N, 3) mm → joint vectors (N, n) rad.
 
-    Settings are the keyword arguments of ``__init__``, stored unchanged (validated in :meth:`fit` or
-    :meth:`validate_params`). Learned state ends in ``_``:
+    Built from its :attr:`Settings` model (``BPRegressor(BPSettings(max_epochs=100))``), or from keywords
+    that model checks (``BPRegressor(max_epochs=100)``), plus ``random_state`` and ``device``; a bad
+    setting is a ValueError naming it, raised at construction. Learned state ends in ``_``:
 
     - ``params_``: (n_params,) float32 CPU tensor, the trained network's weights and biases;
     - ``network_``: its :class:`Network` (shape and input/output scaling), ``arm_``: the arm;
-    - ``history_``: (steps + 1,) validation mean positioning error, mm, of the model current at each
-      step (entry 0: before training), over all phases in order;
+    - ``history_``: (steps + 1,) validation mean positioning error, mm, of the best of the starts current
+      at each step (entry 0: before training), over all phases in order;
     - ``loss_curve_``: (steps,) the training objective at each step (units per phase, see the class);
     - ``phases_``: list of (phase name, first step, last step + 1) slices of ``loss_curve_`` and of
       ``history_[1:]``;
     - ``n_iter_``: steps run in total; ``fit_time_``: seconds; ``val_error_``: the validation mean
       positioning error of the returned model, mm.
+
+    Every estimator ends with the same phase, ``finetune``: Adam on the training positioning MSE through
+    the differentiable FK, for ``starts`` networks side by side, early-stopped on the validation error;
+    the start with the lowest validation error is kept (``finetune_epochs: 0`` skips it and keeps the best
+    start the method's own phase left).
     """
 
+    Settings: ClassVar[type[TrainingSettings]] = TrainingSettings
     phases: ClassVar[tuple[str, ...]] = ()
 
-    # -- scikit-learn conventions ---------------------------------------------------------------------
+    def __init__(
+        self, settings: TrainingSettings | None = None, *, random_state: int = 0, device: str = "cpu", **overrides: Any
+    ) -> None:
+        if settings is not None and not isinstance(settings, self.Settings):
+            raise TypeError(f"{type(self).__name__} takes {self.Settings.__name__}, got {type(settings).__name__}")
+        base = settings.model_dump() if settings is not None else {}
+        self.settings = self.Settings.model_validate({**base, **overrides})
+        if isinstance(random_state, bool) or not isinstance(random_state, (int, np.integer)):
+            raise ValueError(f"random_state must be an integer, got {random_state!r}")
+        self.random_state = int(random_state)
+        resolve_device(device)
+        self.device = device
 
-    @classmethod
-    def _param_names(cls) -> list[str]:
-        signature = inspect.signature(cls.__init__)
-        return [name for name in signature.parameters if name != "self"]
-
-    def get_params(self, deep: bool = True) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in self._param_names()}
-
-    def set_params(self, **params: Any) -> LearnedIKEstimator:
-        valid = set(self._param_names())
-        for name, value in params.items():
-            if name not in valid:
-                raise ValueError(f"{type(self).__name__} has no setting {name!r}; valid: {sorted(valid)}")
-            setattr(self, name, value)
-        return self
+    def get_params(self) -> dict[str, Any]:
+        """Every setting, ``random_state`` and ``device``: what the model depends on besides its data."""
+        return {**self.settings.model_dump(), "random_state": self.random_state, "device": self.device}
 
     def __repr__(self) -> str:
-        defaults = {
-            name: p.default for name, p in inspect.signature(type(self).__init__).parameters.items() if name != "self"
-        }
-        changed = [f"{k}={v!r}" for k, v in self.get_params().items() if defaults.get(k) != v]
-        return f"{type(self).__name__}({', '.join(changed)})"
+        default = self.Settings().model_dump()
+        changed = [f"{k}={v!r}" for k, v in self.settings.model_dump().items() if default[k] != v]
+        return f"{type(self).__name__}({', '.join([*changed, f'random_state={self.random_state}'])})"
 
-    def validate_params(self) -> None:
-        """Raise ValueError, naming the setting, for any impossible setting (and an unusable device)."""
-        check_positive("hidden", self.hidden, integer=True)
-        check_positive("learning_rate", self.learning_rate)
-        if self.n_threads is not None:
-            check_positive("n_threads", self.n_threads, integer=True)
-        if not isinstance(self.random_state, (int, np.integer)) or isinstance(self.random_state, bool):
-            raise ValueError(f"random_state must be an integer, got {self.random_state!r}")
-        resolve_device(self.device)
+    def phase_contributions(self) -> list[tuple[str, float, float]]:
+        """Per phase: (name, validation error before it, best validation error by its end), mm."""
+        self._check_fitted()
+        return [
+            (name, float(self.history_[start]), float(self.history_[: stop + 1].min()))
+            for name, start, stop in self.phases_
+        ]
 
     # -- fitting --------------------------------------------------------------------------------------
 
@@ -153,7 +145,6 @@ class LearnedIKEstimator:
         The swarm estimators do not use the joint labels (their objective is the positioning error), but
         take them for one signature.
         """
-        self.validate_params()
         if not isinstance(arm, Arm):
             raise TypeError(f"arm must be a pdmission Arm, got {type(arm).__name__}")
         x_train = _points(x_train, "x_train")
@@ -161,16 +152,16 @@ class LearnedIKEstimator:
         q_train = _joints(q_train, len(x_train), arm, "q_train")
         q_val = _joints(q_val, len(x_val), arm, "q_val")
         device = resolve_device(self.device)
-        with torch_threads(self.n_threads):
+        with torch_threads(self.settings.n_threads):
             started = time.perf_counter()
-            network = Network.for_data(arm, x_train, hidden=int(self.hidden))
+            network = Network.for_data(arm, x_train, hidden=self.settings.hidden)
             tensors = {
                 name: torch.as_tensor(value, dtype=DTYPE, device=device)
                 for name, value in (("x_train", x_train), ("q_train", q_train), ("x_val", x_val))
             }
             generator = torch.Generator().manual_seed(int(self.random_state))
             run = _Run(network, TorchArm(arm, device=device, dtype=DTYPE), tensors, generator, progress)
-            params = self._fit(run)
+            params = run.keep_best(self._finetune(run, self._fit(run)))
             self.fit_time_ = time.perf_counter() - started
         self.arm_ = arm
         self.network_ = network
@@ -187,8 +178,19 @@ class LearnedIKEstimator:
         return self.fit(dataset.x_train, dataset.q_train, dataset.x_val, dataset.q_val, arm, progress=progress)
 
     def _fit(self, run: _Run) -> torch.Tensor:
-        """Train; record steps in ``run``; return the (1, n_params) parameters to keep."""
+        """The method's own phases; record steps in ``run``; return (starts, n_params) parameters."""
         raise NotImplementedError
+
+    def _finetune(self, run: _Run, starts: torch.Tensor) -> torch.Tensor:
+        """The shared last phase: every start fine-tuned on the positioning error (each keeps its best epoch,
+        so it never ends worse than it began)."""
+        s = self.settings
+        if s.finetune_epochs == 0:
+            return starts
+        return run.gradient_phase(
+            "finetune", starts, lambda p: losses.positioning_mse(run.network, run.arm, p, run.x_train),
+            learning_rate=s.learning_rate, epochs=s.finetune_epochs, patience=s.patience,
+        )  # fmt: skip
 
     # -- prediction -----------------------------------------------------------------------------------
 
@@ -258,7 +260,7 @@ class LearnedIKEstimator:
         if target is None or (cls is not LearnedIKEstimator and target is not cls):
             raise ValueError(f"the state holds a {name!r}, not a {cls.__name__}")
         try:
-            model = target(**state["settings"])
+            model = target(**state["settings"])  # random_state and device are among them
             model.arm_ = Arm.model_validate(state["arm"])
             model.network_ = Network.from_state(state["network"])
             params = torch.as_tensor(state["params"], dtype=DTYPE).reshape(-1).clone()
@@ -301,15 +303,21 @@ class _Run:
         """Mean validation positioning error, mm, of each of P networks (P,)."""
         return losses.mean_positioning_error(self.network, self.arm, params, self.x_val)
 
+    def keep_best(self, params: torch.Tensor) -> torch.Tensor:
+        """The (1, n_params) row of ``params`` with the lowest validation error."""
+        with torch.no_grad():
+            i = int(torch.argmin(self.val_error(params)))
+        return params[i : i + 1]
+
     def gradient_phase(
         self, name: str, start: torch.Tensor, loss, *, learning_rate: float, epochs: int, patience: int
     ) -> torch.Tensor:
-        """Adam on ``loss`` from ``start``, early-stopped on the validation error and recorded as phase
-        ``name``; the parameters of its best epoch."""
+        """Adam on ``loss`` ((S,) from (S, n_params)) from the S rows of ``start``, early-stopped on the
+        validation error and recorded as phase ``name``; each row's parameters at its best epoch."""
         result = gradient.train(
             start,
             loss=loss,
-            val_error=lambda p: self.val_error(p)[0],
+            val_error=self.val_error,
             learning_rate=learning_rate,
             max_epochs=epochs,
             patience=patience,

@@ -1,4 +1,5 @@
-"""Training data of Sections 3.3 and 4.4: Latin-hypercube joint samples, forward kinematics, a 70/15/15 split."""
+"""Training data of Sections 3.3 and 4.4: Latin-hypercube joint samples, forward kinematics, a 70/15/15 split,
+over the whole workspace or inside a region."""
 
 from __future__ import annotations
 
@@ -51,29 +52,52 @@ def split_sizes(n: int, split: tuple[float, float, float]) -> tuple[int, int, in
     return sizes
 
 
+MAX_BATCHES = 1000
+"""Most batches of ``pool`` samples drawn to fill a region before giving up."""
+
+
 def make_dataset(
     arm: Arm,
     pool: int = 10_000,
     draw: int = 3_000,
     split: tuple[float, float, float] = (0.70, 0.15, 0.15),
     seed: int = 0,
+    box: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Dataset:
     """``pool`` Latin-hypercube joint samples within the limits, ``draw`` of them drawn without replacement,
     their tool points by forward kinematics, shuffled and split into train / validation / test.
 
-    Everything comes from one ``numpy.random.Generator`` seeded with ``seed``: the same arguments give
-    the same arrays.
+    With ``box`` (lower and upper corner, mm, base frame) only samples whose tool point lies in it are
+    kept: batches of ``pool`` samples are drawn until ``draw`` are inside (a ValueError if the box holds
+    too few reachable points), and ``draw`` of those are taken. Everything comes from one
+    ``numpy.random.Generator`` seeded with ``seed``: the same arguments give the same arrays.
     """
     if int(pool) != pool or pool < 1:
         raise ValueError(f"pool must be a positive integer, got {pool!r}")
     if int(draw) != draw or draw < 3:
         raise ValueError(f"draw must be an integer of at least 3 (one sample a part), got {draw!r}")
-    if draw > pool:
+    if box is None and draw > pool:
         raise ValueError(f"cannot draw {draw} samples from a pool of {pool}")
     n_train, n_val, _ = split_sizes(int(draw), split)
     rng = np.random.default_rng(seed)
-    q_pool = latin_hypercube(arm, int(pool), rng)
-    q = q_pool[rng.choice(int(pool), size=int(draw), replace=False)]
+    if box is None:
+        q_pool = latin_hypercube(arm, int(pool), rng)
+    else:
+        low, high = (np.asarray(corner, dtype=float) for corner in box)
+        kept, count = [], 0
+        for _ in range(MAX_BATCHES):
+            batch = latin_hypercube(arm, int(pool), rng)
+            x = arm.fk(batch)
+            batch = batch[((x >= low) & (x <= high)).all(axis=1)]
+            kept.append(batch)
+            count += len(batch)
+            if count >= draw:
+                break
+        else:
+            raise ValueError(f"the region {low.tolist()}–{high.tolist()} mm holds too few reachable points "
+                             f"({count} in {MAX_BATCHES} batches of {pool})")
+        q_pool = np.concatenate(kept)
+    q = q_pool[rng.choice(len(q_pool), size=int(draw), replace=False)]
     q = q[rng.permutation(len(q))]
     x = arm.fk(q)
     cut = (n_train, n_train + n_val)

@@ -3,14 +3,17 @@
 All three learn the same 3–H–n network (:mod:`.network`) and differ in how:
 
 - :class:`BPRegressor` — backpropagation on the joint-space MSE against the training labels (the
-  paper's BP, Section 4.1), full-batch Adam (:mod:`.gradient`), early stopping on the validation set's
-  mean positioning error.
-- :class:`PSOBPRegressor` — PSO over the flat weights (Eq. 3–5, :mod:`.swarm`), fitness the mean
-  squared positioning error FK(network(x)) vs x over the training set, every particle at every point
-  in one batched pass; then gradient fine-tuning of gbest on the same positioning loss through the
-  differentiable FK, with early stopping on the validation set.
+  paper's BP, Section 4.1), full-batch Adam (:mod:`.gradient`) for ``starts`` Xavier-initialised nets
+  side by side, early stopping on the validation set's mean positioning error.
+- :class:`PSOBPRegressor` — PSO over the flat weights (Eq. 3–5, :mod:`.swarm`), each particle starting
+  from its own Xavier draw, fitness the mean squared positioning error FK(network(x)) vs x over the
+  training set, every particle at every point in one batched pass; the ``starts`` best personal bests
+  go on.
 - :class:`STPSOBPRegressor` — PSO-BP plus the LSTM velocity term (Eq. 6–10, 16, :mod:`.velocity`),
   the similarity repulsion (Eq. 11–13, :mod:`.repulsion`) and velocity clipping (Eq. 14): Eq. 15.
+
+All three end with the shared ``finetune`` phase of :class:`~._base.LearnedIKEstimator` (the positioning
+error through the differentiable FK) and keep the start that is best on the validation split.
 
 Units of ``loss_curve_``: BP, rad² (joint MSE); swarm phases, mm² (gbest's fitness after each
 iteration); fine-tuning, mm² (training positioning MSE before each step).
@@ -23,8 +26,9 @@ from typing import Any
 import torch
 
 from . import losses
-from ._base import LearnedIKEstimator, _Run, check_positive
+from ._base import LearnedIKEstimator, _Run
 from .repulsion import beta, repulsion
+from .settings import BPSettings, PSOBPSettings, STPSOBPSettings
 from .swarm import Swarm, SwarmSettings
 from .velocity import LSTMVelocityModel
 
@@ -32,135 +36,54 @@ from .velocity import LSTMVelocityModel
 class BPRegressor(LearnedIKEstimator):
     """The paper's BP network: backpropagation on the joint-space MSE (Table 4: ≤ 10,000 epochs, lr 0.01).
 
-    Early stopping keeps the epoch with the lowest validation mean positioning error and stops after
-    ``patience`` epochs without a lower one. ``history_``: that validation error after each epoch, mm.
+    Early stopping keeps each start's epoch with the lowest validation mean positioning error and stops
+    after ``patience`` epochs without a lower one. ``history_``: that validation error after each epoch, mm.
     """
 
-    phases = ("bp",)
-
-    def __init__(
-        self,
-        hidden: int = 7,
-        learning_rate: float = 0.01,
-        max_epochs: int = 10_000,
-        patience: int = 500,
-        random_state: int = 0,
-        device: str = "cpu",
-        n_threads: int | None = 1,
-    ) -> None:
-        self.hidden = hidden
-        self.learning_rate = learning_rate
-        self.max_epochs = max_epochs
-        self.patience = patience
-        self.random_state = random_state
-        self.device = device
-        self.n_threads = n_threads
-
-    def validate_params(self) -> None:
-        super().validate_params()
-        check_positive("max_epochs", self.max_epochs, integer=True)
-        check_positive("patience", self.patience, integer=True)
+    Settings = BPSettings
+    settings: BPSettings
+    phases = ("bp", "finetune")
 
     def _fit(self, run: _Run) -> torch.Tensor:
-        start = run.network.init(1, run.generator).to(run.x_train.device)
+        s = self.settings
+        start = run.network.init(s.starts, run.generator).to(run.x_train.device)
         return run.gradient_phase(
-            "bp", start, lambda p: losses.joint_mse(run.network, p, run.x_train, run.q_train)[0],
-            learning_rate=float(self.learning_rate), epochs=int(self.max_epochs), patience=int(self.patience),
+            "bp", start, lambda p: losses.joint_mse(run.network, p, run.x_train, run.q_train),
+            learning_rate=s.learning_rate, epochs=s.max_epochs, patience=s.patience,
         )  # fmt: skip
 
 
 class PSOBPRegressor(LearnedIKEstimator):
-    """PSO over the network's weights and biases (Eq. 3–5), then gradient fine-tuning of gbest.
+    """PSO over the network's weights and biases (Eq. 3–5); its ``starts`` best personal bests go on to
+    the fine-tuning.
 
-    The swarm searches the box [−bound, bound] in every parameter, starting uniformly inside
-    [−init_scale·bound, init_scale·bound]; velocities start at zero. ``velocity_clip`` (None: off, as
-    in plain PSO) is Eq. 14's fraction. Fine-tuning: full-batch Adam on the training positioning MSE
-    through the differentiable FK for up to ``finetune_epochs`` epochs, early-stopped on the validation
-    mean positioning error with ``patience``; 0 epochs returns gbest as the swarm left it.
+    The swarm searches the box [−bound, bound] in every parameter; each particle starts from its own
+    Xavier-uniform draw (a network that is not saturated: a uniform start over the box puts most sigmoid
+    and tanh units flat, where the swarm then wanders); velocities start at zero. ``velocity_clip``
+    (None: off, as in plain PSO) is Eq. 14's fraction.
     """
 
+    Settings = PSOBPSettings
+    settings: PSOBPSettings
     phases = ("pso", "finetune")
     swarm_phase = "pso"
-
-    def __init__(
-        self,
-        n_particles: int = 40,
-        n_iterations: int = 200,
-        c1: float = 2.0,
-        c2: float = 2.0,
-        w_max: float = 0.9,
-        w_min: float = 0.4,
-        bound: float = 5.0,
-        init_scale: float = 0.5,
-        velocity_clip: float | None = None,
-        finetune_epochs: int = 2000,
-        patience: int = 500,
-        learning_rate: float = 0.01,
-        hidden: int = 7,
-        random_state: int = 0,
-        device: str = "cpu",
-        n_threads: int | None = 1,
-    ) -> None:
-        self.n_particles = n_particles
-        self.n_iterations = n_iterations
-        self.c1 = c1
-        self.c2 = c2
-        self.w_max = w_max
-        self.w_min = w_min
-        self.bound = bound
-        self.init_scale = init_scale
-        self.velocity_clip = velocity_clip
-        self.finetune_epochs = finetune_epochs
-        self.patience = patience
-        self.learning_rate = learning_rate
-        self.hidden = hidden
-        self.random_state = random_state
-        self.device = device
-        self.n_threads = n_threads
-
-    def validate_params(self) -> None:
-        super().validate_params()
-        check_positive("n_particles", self.n_particles, integer=True)
-        if self.n_particles < 2:
-            raise ValueError(f"n_particles must be at least 2, got {self.n_particles!r}")
-        check_positive("n_iterations", self.n_iterations, integer=True)
-        check_positive("c1", self.c1, allow_zero=True)
-        check_positive("c2", self.c2, allow_zero=True)
-        check_positive("w_max", self.w_max, allow_zero=True)
-        check_positive("w_min", self.w_min, allow_zero=True)
-        if self.w_min > self.w_max:
-            raise ValueError(f"w_min ({self.w_min!r}) must not exceed w_max ({self.w_max!r})")
-        check_positive("bound", self.bound)
-        check_positive("init_scale", self.init_scale)
-        if self.init_scale > 1:
-            raise ValueError(f"init_scale must be in (0, 1], got {self.init_scale!r}")
-        if self.velocity_clip is not None:
-            check_positive("velocity_clip", self.velocity_clip)
-        check_positive("finetune_epochs", self.finetune_epochs, integer=True, allow_zero=True)
-        check_positive("patience", self.patience, integer=True)
 
     # -- the swarm phase ------------------------------------------------------------------------------
 
     def _swarm_settings(self) -> SwarmSettings:
+        s = self.settings
         return SwarmSettings(
-            n_particles=int(self.n_particles), n_iterations=int(self.n_iterations),
-            c1=float(self.c1), c2=float(self.c2), w_max=float(self.w_max), w_min=float(self.w_min),
-            bound=float(self.bound),
-            velocity_clip=None if self.velocity_clip is None else float(self.velocity_clip),
-        )
-
-    def _initial_swarm(self, run: _Run) -> torch.Tensor:
-        scale = float(self.init_scale) * float(self.bound)
-        shape = (int(self.n_particles), run.network.n_params)
-        x0 = (torch.rand(*shape, generator=run.generator, dtype=run.x_train.dtype) * 2 - 1) * scale
-        return x0.to(run.x_train.device)
+            n_particles=s.n_particles, n_iterations=s.n_iterations, c1=s.c1, c2=s.c2, w_max=s.w_max,
+            w_min=s.w_min, bound=s.bound, velocity_clip=s.velocity_clip,
+        )  # fmt: skip
 
     def _swarm(self, run: _Run) -> Swarm:
         def fitness(positions: torch.Tensor) -> torch.Tensor:
             with torch.no_grad():
                 return losses.positioning_mse(run.network, run.arm, positions, run.x_train)
 
-        return Swarm(fitness, self._initial_swarm(run), self._swarm_settings(), run.generator)
+        x0 = run.network.init(self.settings.n_particles, run.generator, dtype=run.x_train.dtype)
+        return Swarm(fitness, x0.to(run.x_train.device), self._swarm_settings(), run.generator)
 
     def _extra_velocity(self, swarm: Swarm, run: _Run) -> torch.Tensor | None:
         """Velocity terms beyond Eq. 3 (none for PSO-BP)."""
@@ -169,10 +92,14 @@ class PSOBPRegressor(LearnedIKEstimator):
     def _after_step(self, swarm: Swarm, run: _Run) -> None:
         """Hook after each swarm iteration (STPSO records trajectories and trains its LSTM here)."""
 
-    def _run_swarm(self, run: _Run) -> torch.Tensor:
+    def _swarm_started(self, swarm: Swarm, run: _Run) -> None:
+        pass
+
+    def _fit(self, run: _Run) -> torch.Tensor:
+        """The swarm; then its ``starts`` best personal bests (gbest first)."""
         swarm = self._swarm(run)
         self._swarm_started(swarm, run)
-        total = int(self.n_iterations)
+        total = self.settings.n_iterations
         with torch.no_grad():
             history = [float(run.val_error(swarm.gbest.unsqueeze(0))[0])]
             fitness = []
@@ -187,22 +114,8 @@ class PSOBPRegressor(LearnedIKEstimator):
                     run.progress(self.swarm_phase, step, total, history[-1])
         run.record_phase(self.swarm_phase, history, fitness)
         self.gbest_fitness_ = swarm.gbest_f
-        return swarm.gbest.unsqueeze(0)
-
-    def _swarm_started(self, swarm: Swarm, run: _Run) -> None:
-        pass
-
-    # -- the whole fit --------------------------------------------------------------------------------
-
-    def _fit(self, run: _Run) -> torch.Tensor:
-        gbest = self._run_swarm(run)
-        if int(self.finetune_epochs) == 0:
-            return gbest
-        # Fine-tuning starts from gbest and keeps its best epoch, so it never returns a worse model.
-        return run.gradient_phase(
-            "finetune", gbest, lambda p: losses.positioning_mse(run.network, run.arm, p, run.x_train)[0],
-            learning_rate=float(self.learning_rate), epochs=int(self.finetune_epochs), patience=int(self.patience),
-        )  # fmt: skip
+        order = torch.argsort(swarm.pbest_f)[: self.settings.starts]
+        return swarm.pbest[order].clone()
 
     def _extra_state(self) -> dict[str, Any]:
         return {"gbest_fitness": float(self.gbest_fitness_)}
@@ -229,110 +142,28 @@ class STPSOBPRegressor(PSOBPRegressor):
     zero-velocity MSE), both in the LSTM's normalised feature space.
     """
 
+    Settings = STPSOBPSettings
+    settings: STPSOBPSettings
     swarm_phase = "stpso"
     phases = ("stpso", "finetune")
 
-    def __init__(
-        self,
-        n_particles: int = 40,
-        n_iterations: int = 200,
-        c1: float = 2.0,
-        c2: float = 2.0,
-        w_max: float = 0.9,
-        w_min: float = 0.4,
-        bound: float = 5.0,
-        init_scale: float = 0.5,
-        velocity_clip: float | None = 0.2,
-        alpha_max: float = 0.5,
-        alpha_min: float = 0.1,
-        k_neighbours: int = 5,
-        gamma: float = 0.9,
-        beta_max: float = 0.5,
-        beta_min: float = 0.1,
-        lstm_features: int = 5,
-        lstm_hidden: int = 50,
-        lstm_window: int = 5,
-        lstm_epochs: int = 100,
-        lstm_learning_rate: float = 0.01,
-        lstm_warmup: int = 20,
-        lstm_retrain: int = 40,
-        lstm_memory: int = 30,
-        finetune_epochs: int = 2000,
-        patience: int = 500,
-        learning_rate: float = 0.01,
-        hidden: int = 7,
-        random_state: int = 0,
-        device: str = "cpu",
-        n_threads: int | None = 1,
-    ) -> None:
-        super().__init__(
-            n_particles=n_particles, n_iterations=n_iterations, c1=c1, c2=c2, w_max=w_max, w_min=w_min,
-            bound=bound, init_scale=init_scale, velocity_clip=velocity_clip, finetune_epochs=finetune_epochs,
-            patience=patience, learning_rate=learning_rate, hidden=hidden, random_state=random_state,
-            device=device, n_threads=n_threads,
-        )
-        self.alpha_max = alpha_max
-        self.alpha_min = alpha_min
-        self.k_neighbours = k_neighbours
-        self.gamma = gamma
-        self.beta_max = beta_max
-        self.beta_min = beta_min
-        self.lstm_features = lstm_features
-        self.lstm_hidden = lstm_hidden
-        self.lstm_window = lstm_window
-        self.lstm_epochs = lstm_epochs
-        self.lstm_learning_rate = lstm_learning_rate
-        self.lstm_warmup = lstm_warmup
-        self.lstm_retrain = lstm_retrain
-        self.lstm_memory = lstm_memory
-
-    def validate_params(self) -> None:
-        super().validate_params()
-        for name in ("alpha_max", "alpha_min", "beta_max", "beta_min"):
-            check_positive(name, getattr(self, name), allow_zero=True)
-        if self.alpha_min > self.alpha_max:
-            raise ValueError(f"alpha_min ({self.alpha_min!r}) must not exceed alpha_max ({self.alpha_max!r})")
-        if self.beta_min > self.beta_max:
-            raise ValueError(f"beta_min ({self.beta_min!r}) must not exceed beta_max ({self.beta_max!r})")
-        check_positive("k_neighbours", self.k_neighbours, integer=True)
-        if self.k_neighbours >= self.n_particles:
-            raise ValueError(
-                f"k_neighbours ({self.k_neighbours!r}) must be less than n_particles ({self.n_particles!r})"
-            )
-        if not (isinstance(self.gamma, (int, float)) and -1 <= self.gamma < 1):
-            raise ValueError(f"gamma must be a cosine similarity in [-1, 1), got {self.gamma!r}")
-        for name in ("lstm_features", "lstm_hidden", "lstm_window", "lstm_retrain"):
-            check_positive(name, getattr(self, name), integer=True)
-        check_positive("lstm_epochs", self.lstm_epochs, integer=True, allow_zero=True)
-        check_positive("lstm_learning_rate", self.lstm_learning_rate)
-        check_positive("lstm_warmup", self.lstm_warmup, integer=True)
-        if self.lstm_warmup < self.lstm_window + 1:
-            raise ValueError(
-                f"lstm_warmup ({self.lstm_warmup!r}) must be at least lstm_window + 1 ({self.lstm_window + 1})"
-            )
-        if self.lstm_memory < self.lstm_window + 2:
-            raise ValueError(
-                f"lstm_memory ({self.lstm_memory!r}) must be at least lstm_window + 2 ({self.lstm_window + 2})"
-            )
-
     def alpha(self, t: int) -> float:
         """Eq. 9: the LSTM term's weight at iteration t."""
-        return float(self.alpha_max) - (float(self.alpha_max) - float(self.alpha_min)) * t / int(self.n_iterations)
+        s = self.settings
+        return s.alpha_max - (s.alpha_max - s.alpha_min) * t / s.n_iterations
 
     def _swarm_started(self, swarm: Swarm, run: _Run) -> None:
+        s = self.settings
         run.state["pbest_record"] = [swarm.pbest.clone()]
         run.state["velocity_model"] = LSTMVelocityModel(
-            n_features=int(self.lstm_features), hidden=int(self.lstm_hidden), window=int(self.lstm_window),
+            n_features=s.lstm_features, hidden=s.lstm_hidden, window=s.lstm_window,
             generator=run.generator, device=swarm.device, dtype=swarm.dtype,
-        )
+        )  # fmt: skip
         self.lstm_fits_: list[tuple[int, float, float]] = []
 
     def _extra_velocity(self, swarm: Swarm, run: _Run) -> torch.Tensor | None:
-        t, total = swarm.t, int(self.n_iterations)
-        extra = repulsion(
-            swarm.x, int(self.k_neighbours), float(self.gamma),
-            beta(t, total, float(self.beta_max), float(self.beta_min)),
-        )
+        s, t = self.settings, swarm.t
+        extra = repulsion(swarm.x, s.k_neighbours, s.gamma, beta(t, s.n_iterations, s.beta_max, s.beta_min))
         model = run.state["velocity_model"]
         if model.fitted:
             recent = torch.stack(run.state["pbest_record"][-(model.window + 1) :])
@@ -340,15 +171,14 @@ class STPSOBPRegressor(PSOBPRegressor):
         return extra
 
     def _after_step(self, swarm: Swarm, run: _Run) -> None:
-        record = [*run.state["pbest_record"], swarm.pbest.clone()][-int(self.lstm_memory) :]
+        s = self.settings
+        record = [*run.state["pbest_record"], swarm.pbest.clone()][-s.lstm_memory :]
         run.state["pbest_record"] = record
-        t, warmup = swarm.t, int(self.lstm_warmup)
-        if int(self.lstm_epochs) > 0 and t >= warmup and (t - warmup) % int(self.lstm_retrain) == 0:
-            if t < int(self.n_iterations):  # a model trained after the last iteration would go unused
+        t = swarm.t
+        if s.lstm_epochs > 0 and t >= s.lstm_warmup and (t - s.lstm_warmup) % s.lstm_retrain == 0:
+            if t < s.n_iterations:  # a model trained after the last iteration would go unused
                 with torch.enable_grad():
-                    model = run.state["velocity_model"].fit(
-                        torch.stack(record), int(self.lstm_epochs), float(self.lstm_learning_rate)
-                    )
+                    model = run.state["velocity_model"].fit(torch.stack(record), s.lstm_epochs, s.lstm_learning_rate)
                 self.lstm_fits_.append((t, model.loss, model.baseline))
 
     def _extra_state(self) -> dict[str, Any]:

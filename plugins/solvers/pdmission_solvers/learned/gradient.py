@@ -1,4 +1,4 @@
-"""Full-batch gradient training with early stopping on a validation error (BP, and PSO-BP's fine-tuning).
+"""Full-batch gradient training of several starts at once, early-stopped on a validation error (BP and fine-tuning).
 
 The optimiser is Adam at the given learning rate (Table 4: 0.01). Plain gradient descent at 0.01 barely
 moves a sigmoid network in 10,000 epochs on these scales, and MATLAB's default trainer (Levenberg–
@@ -19,11 +19,13 @@ Progress = Callable[[str, int, int, float], None]
 @dataclass
 class GradientResult:
     params: torch.Tensor
-    """(1, n_params), the parameters of the epoch with the lowest validation error (detached)."""
+    """(S, n_params): each start's parameters at the epoch of its lowest validation error (detached)."""
+    errors: torch.Tensor
+    """(S,) each start's lowest validation error, mm."""
     history: list[float]
-    """Validation error after each epoch, mm; entry 0 is before the first step."""
+    """The lowest validation error over the starts after each epoch, mm; entry 0 is before the first step."""
     losses: list[float]
-    """One per epoch: the training loss that epoch's step was computed from (its parameters before the step)."""
+    """One per epoch: the starts' mean training loss that epoch's step was computed from."""
 
 
 def train(
@@ -37,33 +39,37 @@ def train(
     phase: str,
     progress: Progress | None = None,
 ) -> GradientResult:
-    """Minimise ``loss(params)`` (a scalar) with Adam; keep the parameters with the lowest ``val_error``
-    (a scalar, mm) and stop after ``patience`` epochs without a new lowest one."""
+    """Minimise ``loss(params)`` ((S,), one value per start) with Adam for S starts side by side (each start's
+    step depends only on its own loss, as if trained alone); keep each start's parameters with its lowest
+    ``val_error`` ((S,), mm) and stop after ``patience`` epochs in which no start found a new lowest one."""
     start = params.detach().clone()
     current = start.clone().requires_grad_(True)
     optimiser = torch.optim.Adam([current], lr=learning_rate)
     with torch.no_grad():
-        best_error = float(val_error(current))
+        best_errors = val_error(current).detach().clone()
     best = start
-    history, losses = [best_error], []
+    history, losses = [float(best_errors.min())], []
     since_best = 0
     if progress is not None:
-        progress(phase, 0, max_epochs, best_error)
+        progress(phase, 0, max_epochs, history[0])
     for epoch in range(1, max_epochs + 1):
         optimiser.zero_grad(set_to_none=True)
         value = loss(current)
-        value.backward()
+        value.sum().backward()
         optimiser.step()
-        losses.append(float(value.detach()))
+        losses.append(float(value.detach().mean()))
         with torch.no_grad():
-            error = float(val_error(current))
-        history.append(error)
-        if error < best_error:
-            best_error, best, since_best = error, current.detach().clone(), 0
-        else:
-            since_best += 1
+            errors = val_error(current)
+            better = errors < best_errors
+            if bool(better.any()):
+                best = torch.where(better.unsqueeze(1), current.detach(), best)
+                best_errors = torch.where(better, errors, best_errors)
+                since_best = 0
+            else:
+                since_best += 1
+        history.append(float(errors.min()))
         if progress is not None:
-            progress(phase, epoch, max_epochs, error)
+            progress(phase, epoch, max_epochs, history[-1])
         if since_best >= patience:
             break
-    return GradientResult(best, history, losses)
+    return GradientResult(best.clone(), best_errors, history, losses)
