@@ -39,6 +39,12 @@ class JointLimit(BaseModel):
         return self
 
 
+DEFAULT_LINK_RADIUS_MM = 50.0
+"""The radius of every link of an arm that gives no ``link_radii``."""
+PAPER_LINK_RADII_MM = (80.0, 60.0, 55.0, 45.0, 45.0, 35.0)
+"""The paper arm's link capsules (docs/safety.md): the base column, upper arm, elbow, forearm, wrist, flange."""
+
+
 class Arm(BaseModel):
     """A serial arm of revolute joints; the default is the paper's 6-DOF PD detection manipulator."""
 
@@ -60,6 +66,11 @@ class Arm(BaseModel):
     )
     base_link: str | None = Field(None, description="with urdf: the link the chain starts from (the base frame)")
     tip_link: str | None = Field(None, description="with urdf: the link whose origin is the tool point, its z the tool axis")
+    link_radii: list[float] = Field(
+        default_factory=list,
+        description="mm, one per link: each link is a capsule of this radius around the segment between "
+        f"consecutive frame origins (docs/safety.md); empty: {DEFAULT_LINK_RADIUS_MM:g} mm each",
+    )
 
     _a: np.ndarray = PrivateAttr()
     _d: np.ndarray = PrivateAttr()
@@ -78,6 +89,11 @@ class Arm(BaseModel):
             values = getattr(self, name)
             if values is not None and len(values) != n:
                 raise ValueError(f"{name} has {len(values)} entries but dh has {n} joints")
+        if self.link_radii and len(self.link_radii) != n:
+            raise ValueError(f"link_radii has {len(self.link_radii)} entries but dh has {n} joints")
+        for i, radius in enumerate(self.link_radii):
+            if radius < 0:
+                raise ValueError(f"link_radii[{i}] = {radius:g} mm is negative (a capsule radius is >= 0)")
         for i, (value, limit) in enumerate(zip(self.home, self.limits)):
             if not limit.min <= value <= limit.max:
                 raise ValueError(f"home[{i}] = {value:g} is outside [{limit.min:g}, {limit.max:g}]")
@@ -98,6 +114,11 @@ class Arm(BaseModel):
     def names(self) -> list[str]:
         """The joints' names: ``joint_names``, or joint_1 … joint_n."""
         return list(self.joint_names) if self.joint_names else [f"joint_{i + 1}" for i in range(self.n_joints)]
+
+    @property
+    def radii(self) -> np.ndarray:
+        """Each link's capsule radius, mm (``link_radii``, or the default for every link)."""
+        return np.array(self.link_radii or [DEFAULT_LINK_RADIUS_MM] * self.n_joints, dtype=float)
 
     @property
     def lower(self) -> np.ndarray:
@@ -220,6 +241,7 @@ def paper_arm() -> Arm:
             JointLimit(min=-180, max=180),
         ],
         home=[0, -90, 0, 180, -90, 0],
+        link_radii=list(PAPER_LINK_RADII_MM),
     )
 
 

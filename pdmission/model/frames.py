@@ -27,7 +27,7 @@ class Pose:
     def from_station(cls, station: Station) -> Pose:
         c, s = math.cos(math.radians(station.heading)), math.sin(math.radians(station.heading))
         rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return cls(np.array([station.x, station.y, 0.0]), rotation)
+        return cls(np.array([station.x, station.y, station.z]), rotation)
 
     def to_base(self, points: np.ndarray) -> np.ndarray:
         return (np.asarray(points, dtype=float) - self.origin) @ self.rotation
@@ -55,8 +55,15 @@ def derived_station(mission: Mission, surface: Surface) -> Station:
 
 
 def station_for(mission: Mission, surface: Surface) -> Station:
-    """The surface's station as given in the mission, or derived."""
-    return surface.station if surface.station is not None else derived_station(mission, surface)
+    """The surface's (first) station as given in the mission, or derived."""
+    return stations_for(mission, surface)[0]
+
+
+def stations_for(mission: Mission, surface: Surface) -> list[Station]:
+    """The surface's stations in visit order: ``stations``, or the one ``station``, or the derived one."""
+    if surface.stations:
+        return list(surface.stations)
+    return [surface.station if surface.station is not None else derived_station(mission, surface)]
 
 
 @dataclass(frozen=True)
@@ -112,3 +119,24 @@ def mission_points_base(mission: Mission) -> np.ndarray:
             for feature in surface.features
         ]
     )
+
+
+def target_label(method: str, feature: str, point: int) -> str:
+    """How a station's ``serves`` names one target: 'METHOD: FEATURE #k' (k from 1)."""
+    return f"{method}: {feature} #{point + 1}"
+
+
+def serves(station: Station, method: str, target: Target) -> bool:
+    """Whether ``station`` serves the method's target: it lists no targets, or names its feature (all of
+    its points, or this one, as 'FEATURE #k'), for every method or this one ('METHOD: …')."""
+    if station.serves is None:
+        return True
+    feature, number = target.feature.name, f"#{target.index + 1}"
+    for entry in station.serves:
+        who, _, what = entry.partition(":") if ":" in entry else ("", "", entry)
+        if who.strip() not in ("", method):
+            continue
+        what = what.strip()
+        if what == feature or what == f"{feature} {number}":
+            return True
+    return False

@@ -43,6 +43,10 @@ class DetectionMethod(BaseModel):
     axis_tolerance: float = Field(
         2.0, description="degrees between the tool axis and the inward normal still accepted (normal approach)"
     )
+    sensor_length: float = Field(
+        0.0, ge=0, description="mm along the tool axis back from the tool point: the sensor body (0: none)"
+    )
+    sensor_radius: float = Field(0.0, ge=0, description="mm, the radius of the sensor body's capsule")
 
     @field_validator("standoff")
     @classmethod

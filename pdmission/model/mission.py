@@ -62,12 +62,43 @@ class Plane(_Strict):
     value: Length = Field(description="mm, cabinet frame")
 
 
+STATION_HEIGHT_MM = (0.0, 1000.0)
+"""The base heights a station may give (a lifting column or a pedestal), mm above the floor."""
+
+
 class Station(_Strict):
-    """Where the arm's base stands to inspect a surface: origin on the floor and the heading of its x axis."""
+    """Where the arm's base stands to inspect a surface: its origin, its height and the heading of its x axis."""
 
     x: Length = Field(description="mm, cabinet frame")
     y: Length = Field(description="mm, cabinet frame")
     heading: Angle = Field(description="degrees from the cabinet's +x axis, about +z, of the base's x axis")
+    z: float = Field(
+        0.0,
+        ge=STATION_HEIGHT_MM[0],
+        le=STATION_HEIGHT_MM[1],
+        description="mm, the base's height above the floor (a lifting column or a pedestal)",
+    )
+    serves: list[str] | None = Field(
+        None,
+        description="the targets inspected from here, each 'FEATURE', 'FEATURE #k' or 'METHOD: FEATURE #k'; "
+        "omit on a surface's only station (it serves every target)",
+    )
+
+
+class Obstacle(_Strict):
+    """An axis-aligned box the arm must keep clear of (a wall, a cable tray), cabinet frame, mm."""
+
+    name: str = Field(min_length=1)
+    min: Point = Field(description="the lower corner, mm")
+    max: Point = Field(description="the upper corner, mm")
+
+    @field_validator("max")
+    @classmethod
+    def _ordered(cls, value: Point, info: Any) -> Point:
+        lower = info.data.get("min")
+        if lower is not None and any(hi <= lo for lo, hi in zip(lower, value)):
+            raise ValueError(f"every coordinate of max {list(value)} must exceed min's {list(lower)}")
+        return value
 
 
 class Feature(_Strict):
@@ -85,6 +116,9 @@ class Surface(_Strict):
     plane: Plane
     normal: tuple[UnitComponent, UnitComponent, UnitComponent] = Field(description="outward unit normal, cabinet frame")
     station: Station | None = Field(None, description="omit to derive it by the rule of docs/paper-reading.md#stations")
+    stations: list[Station] = Field(
+        default_factory=list, description="several stations, each serving the targets it lists (instead of station)"
+    )
     features: list[Feature] = Field(min_length=1)
 
 
@@ -170,10 +204,21 @@ class Mission(_Strict):
         0.0, ge=0, le=MAX_LENGTH_MM, description="mm the sensor backs off along the surface normal before and after each target; 0: none"
     )
     detours: bool = Field(
-        True, description="re-route a move that would enter the cabinet through up to two clear via poses"
+        True, description="plan a clear move (OMPL) wherever the straight joint-space move is not clear"
     )
     collisions: Literal["report", "fail"] = Field(
-        "fail", description="whether a pose or move that enters the cabinet fails its target (fail), or is only listed"
+        "fail",
+        description="whether a pose or move closer than clearance_margin to an obstacle fails the mission (fail), "
+        "or is only listed",
+    )
+    clearance_margin: float = Field(
+        20.0, ge=0, description="mm every link and sensor body keeps from every obstacle (docs/safety.md)"
+    )
+    obstacles: list[Obstacle] = Field(
+        default_factory=list, description="boxes besides the cabinet and the floor the arm must keep clear of"
+    )
+    travel_energy_per_metre: float | None = Field(
+        None, ge=0, description="J per metre the base travels between a surface's stations; omit: unpriced"
     )
     timing: Literal["paper", "topp"] = Field(
         "paper",
@@ -215,6 +260,18 @@ def check_geometry(mission: Mission) -> None:
         for j, feature in enumerate(surface.features):
             for p, point in enumerate(feature.points):
                 _check_on_face(point, surface, lower, upper, k, f"{where}.features[{j}].points[{p}]")
+        _check_stations(mission, surface, where)
+    _unique([o.name for o in mission.obstacles], "obstacles", "obstacle name")
+    for i, obstacle in enumerate(mission.obstacles):
+        if obstacle.name in RESERVED_OBSTACLES:
+            raise MissionError(f"'{obstacle.name}' names the scene's own {obstacle.name}", field=f"obstacles[{i}].name")
+        for surface in mission.surfaces:
+            for feature in surface.features:
+                for point in feature.points:
+                    if all(lo + ON_SURFACE_MM < c < hi - ON_SURFACE_MM for c, lo, hi in zip(point, obstacle.min, obstacle.max)):
+                        raise MissionError(
+                            f"contains the target {list(point)} ({surface.name}, {feature.name})", field=f"obstacles[{i}]"
+                        )
     n = mission.arm.n_joints
     if mission.arm.dh != paper_arm().dh:
         for name in PER_ARM_ENERGY:
@@ -236,6 +293,35 @@ PER_ARM_ENERGY = {
     "arm_mass": "mass (kg, without the sensor)",
 }
 """The energy section's fields whose defaults belong to the paper's arm: an other arm must give them."""
+
+
+RESERVED_OBSTACLES = ("cabinet", "floor")
+"""The scene's own obstacles, which a mission's ``obstacles`` may not be named after."""
+
+
+def _check_stations(mission: Mission, surface: Surface, where: str) -> None:
+    """``station`` or ``stations``, not both; with several, each lists what it serves, and names real targets."""
+    if surface.station is not None and surface.stations:
+        raise MissionError("give station or stations, not both", field=f"{where}.stations")
+    features = {f.name: len(f.points) for f in surface.features}
+    for s, station in enumerate(surface.stations):
+        field = f"{where}.stations[{s}].serves"
+        if station.serves is None:
+            if len(surface.stations) > 1:
+                raise MissionError("a surface with several stations must say which targets each serves", field=field)
+            continue
+        for e, entry in enumerate(station.serves):
+            who, _, what = entry.partition(":") if ":" in entry else ("", "", entry)
+            who, what = who.strip(), what.strip()
+            if who and who not in mission.methods:
+                raise MissionError(f"names method '{who}', which the mission does not use", field=f"{field}[{e}]")
+            name, _, number = what.rpartition(" #") if " #" in what else (what, "", "")
+            if name not in features:
+                raise MissionError(f"no feature '{name}' on surface '{surface.name}'", field=f"{field}[{e}]")
+            if number and not (number.isdigit() and 1 <= int(number) <= features[name]):
+                raise MissionError(
+                    f"feature '{name}' has points #1 to #{features[name]}, not #{number}", field=f"{field}[{e}]"
+                )
 
 
 def _check_on_face(point: Point, surface: Surface, lower: Point, upper: Point, k: int, field: str) -> None:

@@ -9,6 +9,8 @@ AE = DetectionMethod(
     sensor_mass=0.02,
     inspects=("gap",),
     tolerance={"gap": 15.0},
+    sensor_length=30.0,  # the 16.5 mm sensor in its magnetic holder, docs/safety.md
+    sensor_radius=12.0,  # the 17.8 mm OD with the holder's rim
 )
 
 

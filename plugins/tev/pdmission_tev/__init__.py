@@ -9,6 +9,8 @@ TEV = DetectionMethod(
     sensor_mass=0.10,
     inspects=("window", "gap"),
     tolerance={"window": 75.0, "gap": 15.0},
+    sensor_length=35.0,  # the 35 mm housing, docs/safety.md
+    sensor_radius=43.0,  # the circle round its 60 × 60 mm face
 )
 
 

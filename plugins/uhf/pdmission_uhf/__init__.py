@@ -9,6 +9,8 @@ UHF = DetectionMethod(
     sensor_mass=0.46,
     inspects=("window",),
     tolerance={"window": 75.0},
+    sensor_length=40.0,  # the Ø95 × 40 mm antenna, docs/safety.md
+    sensor_radius=48.0,
 )
 
 

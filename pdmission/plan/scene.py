@@ -1,0 +1,272 @@
+"""The scene one station sees: obstacle boxes, and the arm as capsules, with clearance queries.
+
+Obstacles are axis-aligned boxes in the cabinet frame: the cabinet, the floor and the mission's
+``obstacles`` (in a line-up, the neighbouring cabinets too). The arm is a chain of capsules: link i
+around the segment between frame origins i-1 and i with the arm's ``link_radii[i]``; the method's
+sensor body (``sensor_length``, ``sensor_radius``) is a capsule along the tool axis that ends at the
+tool point, and the last link then ends where the sensor begins. A pose's clearance is the smallest
+signed distance from any body to any obstacle (negative: inside), less the pairs that may touch: the
+base column and the floor it stands on, and, for a contact method, the contact patch — the sensor and
+the last link within ``clearance_margin + radius + CONTACT_ALLOWANCE_MM`` of the tool point, along the
+tool axis, against the cabinet its target lies on. A pose is clear when its clearance is at least the
+mission's ``clearance_margin`` (docs/safety.md).
+
+Two engines answer the same question. :meth:`Scene.distances` is batched over poses in numpy (the
+exact distance from a segment to a box, with penetration counted as negative where it decides the
+sign): the solvers' ``accept`` and the motion checks use it. :meth:`Scene.report` asks coal, one call per
+body and obstacle, for the figures a report prints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.arm import Arm
+from ..model.frames import Pose
+from ..model.methods import DetectionMethod
+from ..model.mission import Mission
+
+CONTACT_ALLOWANCE_MM = 5.0
+"""How much further back than margin + radius the contact patch reaches along the tool axis."""
+MOTION_STEP_MM = 5.0
+"""The most any point of the arm moves between two checks of a move."""
+COARSE_STRIDE = 8
+"""A move's check looks at every 8th pose first, so that a blocked move is told cheaply."""
+FLOOR_MM = (20000.0, 1000.0)
+"""The floor as a box: half its extent in x and y, and its thickness below z = 0."""
+
+
+@dataclass(frozen=True)
+class Box:
+    """An obstacle: an axis-aligned box in the cabinet frame, mm."""
+
+    name: str
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+def scene_boxes(mission: Mission) -> list[Box]:
+    """The cabinet, the floor and the mission's obstacles."""
+    lower, upper = mission.cabinet.bounds()
+    half, thick = FLOOR_MM
+    boxes = [
+        Box("cabinet", np.array(lower, dtype=float), np.array(upper, dtype=float)),
+        Box("floor", np.array([-half, -half, -thick]), np.array([half, half, 0.0])),
+    ]
+    return boxes + [Box(o.name, np.array(o.min, dtype=float), np.array(o.max, dtype=float)) for o in mission.obstacles]
+
+
+def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Signed distance (...) from segments a → b (..., 3) to boxes [lower, upper] (..., 3), mm.
+
+    Exact where the segment stays outside the box; where it enters, a negative value no deeper than the
+    true penetration. Along the segment the distance is convex; it is evaluated at the ends, where a
+    coordinate crosses a face plane, and at the minimum of each piece between those crossings (where
+    the squared distance is a quadratic in the segment's parameter).
+    """
+    d = b - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crossings = np.concatenate([(lower - a) / d, (upper - a) / d], axis=-1)
+    crossings = np.clip(np.nan_to_num(crossings, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0)
+    ends = np.broadcast_to(np.array([0.0, 1.0]), crossings.shape[:-1] + (2,))
+    t = np.sort(np.concatenate([ends, crossings], axis=-1), axis=-1)  # (..., 8)
+    middle = (t[..., :-1] + t[..., 1:]) / 2  # (..., 7) one point inside each piece
+    p = a[..., None, :] + middle[..., None] * d[..., None, :]
+    below, above = p < lower[..., None, :], p > upper[..., None, :]
+    bound = np.where(below, lower[..., None, :], np.where(above, upper[..., None, :], 0.0))
+    active = below | above
+    offset = np.where(active, a[..., None, :] - bound, 0.0)
+    slope = np.where(active, d[..., None, :], 0.0)
+    denominator = (slope * slope).sum(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        best = np.where(denominator > 0, -(offset * slope).sum(-1) / denominator, middle)
+    best = np.clip(best, t[..., :-1], t[..., 1:])
+    candidates = np.concatenate([t, best], axis=-1)  # (..., 15)
+    points = a[..., None, :] + candidates[..., None] * d[..., None, :]
+    excess = np.maximum(lower[..., None, :] - points, points - upper[..., None, :])
+    outside = np.linalg.norm(np.maximum(excess, 0.0), axis=-1)
+    inside = np.minimum(excess.max(axis=-1), 0.0)
+    return (outside + inside).min(axis=-1)
+
+
+class Scene:
+    """What one station sees, for one detection method: clearance of poses and of moves."""
+
+    def __init__(self, arm: Arm, pose: Pose, boxes: list[Box], margin: float, method: DetectionMethod | None) -> None:
+        self.arm, self.pose, self.boxes, self.margin = arm, pose, boxes, margin
+        self.sensor_length = method.sensor_length if method else 0.0
+        self.sensor_radius = method.sensor_radius if method else 0.0
+        self.contact = method is not None and method.standoff == 0.0
+        n = arm.n_joints
+        self.names = [f"link {i + 1}" for i in range(n)] + (["sensor"] if self.has_sensor else [])
+        self.radii = np.concatenate([arm.radii, [self.sensor_radius] if self.has_sensor else []])
+        self._lower = np.stack([box.lower for box in boxes])
+        self._upper = np.stack([box.upper for box in boxes])
+        self._reach = self._reach_per_joint()
+
+    @property
+    def has_sensor(self) -> bool:
+        return self.sensor_length > 0
+
+    def segments(self, q: np.ndarray) -> np.ndarray:
+        """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor body if any."""
+        q = np.atleast_2d(q)
+        frames = self.arm.frames(q)
+        origins = self.pose.to_cabinet(frames[..., :3, 3])  # (N, n+1, 3)
+        tip, axis = origins[:, -1], frames[:, -1, :3, 2] @ self.pose.rotation.T  # tool point and axis, cabinet frame
+        start, end = origins[:, :-1].copy(), origins[:, 1:].copy()
+        last = end[:, -1] - start[:, -1]
+        length = np.linalg.norm(last, axis=-1, keepdims=True)
+        unit = np.divide(last, length, out=np.zeros_like(last), where=length > 0)
+        cut = np.minimum(length, self.sensor_length + self.radii[self.arm.n_joints - 1])
+        end[:, -1] = end[:, -1] - cut * unit  # the last link ends where the sensor (or the tool point) begins
+        bodies = np.stack([start, end], axis=2)
+        if self.has_sensor:
+            r, far = self.sensor_radius, max(self.sensor_length - self.sensor_radius, self.sensor_radius)
+            sensor = np.stack([tip - r * axis, tip - far * axis], axis=1)
+            bodies = np.concatenate([bodies, sensor[:, None]], axis=1)
+        return bodies
+
+    def _patch_segments(self, q: np.ndarray, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tool bodies (last link, sensor) with the contact patch cut off, and whether anything is left."""
+        frames = self.arm.frames(np.atleast_2d(q))
+        tip = self.pose.to_cabinet(frames[:, -1, :3, 3])
+        axis = frames[:, -1, :3, 2] @ self.pose.rotation.T
+        tool = bodies[:, self.arm.n_joints - 1 :]  # (N, T, 2, 3)
+        patch = self.margin + self.radii[self.arm.n_joints - 1 :] + CONTACT_ALLOWANCE_MM  # (T,)
+        back = ((tip[:, None, None, :] - tool) * axis[:, None, None, :]).sum(-1)  # (N, T, 2) mm back from the tip
+        s0, s1 = back[..., 0], back[..., 1]
+        left = np.maximum(s0, s1) > patch
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.clip((patch - s0) / (s1 - s0), 0.0, 1.0)
+        point = tool[..., 0, :] + f[..., None] * (tool[..., 1, :] - tool[..., 0, :])
+        start = np.where((s0 < patch)[..., None], point, tool[..., 0, :])
+        end = np.where((s1 < patch)[..., None], point, tool[..., 1, :])
+        return np.stack([start, end], axis=2), left
+
+    def pairs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each (pose, body, obstacle) pair's segment ends (N, B, O, 3) twice, and whether it is exempt (N, B, O).
+
+        A pair is exempt for the base column on the floor, and, for a contact method, for the last
+        link and the sensor against the cabinet where nothing of them is left beyond the contact patch
+        (where something is, that part is the pair's segment)."""
+        bodies = self.segments(q)
+        count = len(self.boxes)
+        a = np.repeat(bodies[:, :, None, 0], count, axis=2)
+        b = np.repeat(bodies[:, :, None, 1], count, axis=2)
+        exempt = np.zeros(a.shape[:3], dtype=bool)
+        exempt[:, 0, 1] = True  # the base column stands on the floor
+        if self.contact:
+            cut, left = self._patch_segments(q, bodies)
+            tool = slice(self.arm.n_joints - 1, None)
+            a[:, tool, 0], b[:, tool, 0] = cut[..., 0, :], cut[..., 1, :]
+            exempt[:, tool, 0] = ~left
+        return a, b, exempt
+
+    def distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
+        """(N, B, O) signed distance from each body's surface to each obstacle, mm; inf for exempt pairs.
+
+        Pairs whose bounding boxes are ``within`` mm or more apart get that lower bound instead of the
+        exact distance (a broad phase: the exact one is computed for the near pairs only)."""
+        a, b, exempt = self.pairs(q)
+        radius = np.broadcast_to(self.radii[None, :, None], exempt.shape)
+        gap = np.maximum(np.maximum(self._lower - np.maximum(a, b), np.minimum(a, b) - self._upper), 0.0)
+        out = np.linalg.norm(gap, axis=-1) - radius
+        near = (out < within) & ~exempt
+        out[near] = segment_box_distance(
+            a[near], b[near], np.broadcast_to(self._lower, a.shape)[near], np.broadcast_to(self._upper, a.shape)[near]
+        ) - radius[near]
+        out[exempt] = np.inf
+        return out
+
+    def clearance(self, q: np.ndarray) -> np.ndarray:
+        """(N,) the smallest distance from any body to any obstacle, mm (the batched engine)."""
+        return self.distances(q).min(axis=(1, 2))
+
+    def clear(self, q: np.ndarray) -> np.ndarray:
+        """(N,) whether each joint vector keeps the margin (the solvers' ``accept``)."""
+        return self.distances(q, within=self.margin).min(axis=(1, 2)) >= self.margin
+
+    def _reach_per_joint(self) -> np.ndarray:
+        """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm."""
+        origins = self.arm.frames(self.arm.home_rad)[:, :3, 3]
+        lengths = np.linalg.norm(np.diff(origins, axis=0), axis=-1)
+        beyond = np.cumsum(lengths[::-1])[::-1]
+        return beyond + self.sensor_length + self.radii.max()
+
+    def steps(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(P,) checks each straight joint move a → b (P, n) needs so that no point moves > MOTION_STEP_MM between them."""
+        travel = (np.abs(np.atleast_2d(b) - np.atleast_2d(a)) * self._reach).sum(-1)
+        return np.maximum(np.ceil(travel / MOTION_STEP_MM).astype(int), 1)
+
+    def along(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The joint vectors a straight move a → b is checked at, both ends included."""
+        s = np.linspace(0.0, 1.0, int(self.steps(a, b)[0]) + 1)[:, None]
+        return a + s * (b - a)
+
+    def move_clearance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """The smallest clearance along the straight joint move a → b, at the motion resolution."""
+        return float(self.clearance(self.along(a, b)).min())
+
+    def move_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the straight joint move a → b keeps the margin at the motion resolution (coarse samples first)."""
+        q = self.along(a, b)
+        coarse = np.zeros(len(q), dtype=bool)
+        coarse[:: COARSE_STRIDE] = True
+        coarse[-1] = True
+        return bool(self.clear(q[coarse]).all() and self.clear(q[~coarse]).all())
+
+    def path_samples(self, q: np.ndarray) -> np.ndarray:
+        """Samples ``q`` (S, n) of a trajectory, densified so that no point moves > MOTION_STEP_MM between them."""
+        pieces = [q[:1]]
+        for a, b in zip(q[:-1], q[1:]):
+            count = int(self.steps(a, b)[0])
+            pieces.append(a + np.linspace(0.0, 1.0, count + 1)[1:, None] * (b - a))
+        return np.vstack(pieces)
+
+    def report(self, q: np.ndarray) -> tuple[float, str]:
+        """The clearance of one pose, from coal, and '' or what comes closer than the margin to what."""
+        distances = coal_distances(self, q[None])[0]
+        body, box = np.unravel_index(np.argmin(distances), distances.shape)
+        value = float(distances[body, box])
+        if value >= self.margin:
+            return value, ""
+        what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
+        if value < 0:
+            return value, f"{what} overlap by {-value:.1f} mm"
+        return value, f"{what} are {value:.1f} mm apart (margin {self.margin:g} mm)"
+
+
+def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
+    """(N, B, O) the same distances as :meth:`Scene.distances`, each pair one coal query (the reference)."""
+    import coal
+
+    a, b, exempt = scene.pairs(np.atleast_2d(q))
+    boxes = []
+    for box in scene.boxes:
+        placed = coal.Transform3s()
+        placed.setTranslation((box.lower + box.upper) / 2)
+        boxes.append((coal.Box(*(box.upper - box.lower)), placed))
+    out = np.full(exempt.shape, np.inf)
+    request = coal.DistanceRequest()
+    for i, j, k in zip(*np.nonzero(~exempt)):
+        capsule, where = _capsule(coal, a[i, j, k], b[i, j, k], float(scene.radii[j]))
+        shape, placed = boxes[k]
+        out[i, j, k] = coal.distance(capsule, where, shape, placed, request, coal.DistanceResult())
+    return out
+
+
+def _capsule(coal, a: np.ndarray, b: np.ndarray, radius: float):
+    """A coal capsule around the segment a → b and its placement."""
+    length = float(np.linalg.norm(b - a))
+    placed = coal.Transform3s()
+    placed.setTranslation((a + b) / 2)
+    if length > 0:
+        z = (b - a) / length
+        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        x = np.cross(helper, z)
+        x /= np.linalg.norm(x)
+        placed.setRotation(np.column_stack([x, np.cross(z, x), z]))
+    return coal.Capsule(radius, length), placed
