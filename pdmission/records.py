@@ -135,7 +135,12 @@ class TargetResult:
     branch: str = ""
     """The IK configuration the pipeline chose, e.g. 'shoulder-front/elbow-up/wrist-noflip'; '' if unnamed."""
     collision: str = ""
-    """'' when the pose and the move into it keep every link out of the cabinet, else what enters it."""
+    """'' when the pose and the move into it keep the clearance margin, else what comes too close to what."""
+    clearance_mm: float = float("inf")
+    """The smallest distance from any link or sensor body to any obstacle over the pose and the move into it
+    (the contact patch excepted), mm; negative: they overlap."""
+    station: int = 0
+    """Which of the surface's stations serves it (0: the first)."""
     slow_move: str = ""
     """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
 
@@ -205,24 +210,78 @@ class TourMotion:
 
 
 @dataclass(frozen=True)
+class StationRun:
+    """One station of a surface: where the base stands, and the move back home before it leaves."""
+
+    x: float
+    y: float
+    z: float
+    heading: float
+    """mm (cabinet frame) and degrees: the base's origin, its height and the heading of its x axis."""
+    targets: int
+    """How many of the run's targets it serves."""
+    return_energy: EnergyParts
+    return_path_mm: float
+    return_collision: str = ""
+    """'' when the move back home keeps the clearance margin."""
+    return_clearance_mm: float = float("inf")
+    return_slow_move: str = ""
+    motion: TourMotion | None = field(default=None, compare=False, repr=False)
+    """This station's tour's planned joint motion (in its own base frame)."""
+
+
+@dataclass(frozen=True)
 class SurfaceRun:
-    """One method on one surface: its targets in visit order, the return move apart."""
+    """One method on one surface: its targets in visit order, station by station, the return moves apart."""
 
     method: str
     surface: str
     station: tuple[float, float, float]
-    """Base station: x, y (mm, cabinet frame) and heading (degrees)."""
+    """The first base station: x, y (mm, cabinet frame) and heading (degrees)."""
     targets: list[TargetResult]
-    return_energy: EnergyParts
-    return_path_mm: float
+    stations: list[StationRun]
     trajectory: TrajectoryCheck
-    return_collision: str = ""
-    """'' when the move back home stays out of the cabinet."""
-    return_slow_move: str = ""
+    travel_m: float = 0.0
+    """How far the base travels between the surface's stations, metres."""
+    travel_energy_per_metre: float | None = None
+    """J per metre of that travel; None leaves it unpriced."""
     tool_path_mm: tuple[tuple[float, float, float], ...] = ()
     """The tool point along the planned trajectory, cabinet frame (for Figure 20)."""
     motion: TourMotion | None = field(default=None, compare=False, repr=False)
-    """The planned joint motion, for the viewer and the export; None where a result was made without it."""
+    """The first station's planned joint motion, for the viewer and the export (each station's is on its
+    :class:`StationRun`); None where a result was made without it."""
+    arm_capsules_mm: tuple[tuple[tuple[float, ...], ...], ...] = ()
+    """Per target, the arm's capsules at its pose, cabinet frame: rows (ax, ay, az, bx, by, bz, radius) (Figure 20)."""
+
+    @property
+    def return_energy(self) -> EnergyParts:
+        """Every station's move back home, summed."""
+        return sum((s.return_energy for s in self.stations), ZERO)
+
+    @property
+    def return_path_mm(self) -> float:
+        return sum(s.return_path_mm for s in self.stations)
+
+    @property
+    def return_collision(self) -> str:
+        return "; ".join(s.return_collision for s in self.stations if s.return_collision)
+
+    @property
+    def return_clearance_mm(self) -> float:
+        return min(s.return_clearance_mm for s in self.stations)
+
+    @property
+    def return_slow_move(self) -> str:
+        return "; ".join(s.return_slow_move for s in self.stations if s.return_slow_move)
+
+    @property
+    def clearance_mm(self) -> float:
+        """The smallest clearance of every pose and move of the run, the returns included."""
+        return min([t.clearance_mm for t in self.targets] + [self.return_clearance_mm])
+
+    @property
+    def travel_energy_j(self) -> float | None:
+        return None if self.travel_energy_per_metre is None else self.travel_m * self.travel_energy_per_metre
 
     @property
     def avg_error_mm(self) -> float:
@@ -230,7 +289,7 @@ class SurfaceRun:
 
     @property
     def energy(self) -> EnergyParts:
-        """Energy of the moves into the targets; the return move is apart, as in Table 12."""
+        """Energy of the moves into the targets; the return moves are apart, as in Table 12."""
         return sum((t.energy for t in self.targets), ZERO)
 
     @property
@@ -241,17 +300,26 @@ class SurfaceRun:
     def failures(self) -> int:
         return sum(not t.within_tolerance for t in self.targets)
 
+    def _station(self, k: int) -> str:
+        return f" from station {k + 1}" if len(self.stations) > 1 else ""
+
     @property
     def collisions(self) -> list[str]:
-        """Every move of this run that enters the cabinet, the return included: what enters it and where."""
-        named = [f"{t.feature} #{t.point + 1}: {t.collision} (its pose or the move into it)" for t in self.targets if t.collision]
-        return named + ([f"return move: {self.return_collision}"] if self.return_collision else [])
+        """Every move of this run that comes closer than the margin, the returns included: what and where."""
+        named = [
+            f"{t.feature} #{t.point + 1}: {t.collision} (its pose or the move into it{self._station(t.station)})"
+            for t in self.targets
+            if t.collision
+        ]
+        returns = [f"return move{self._station(k)}: {s.return_collision}" for k, s in enumerate(self.stations) if s.return_collision]
+        return named + returns
 
     @property
     def slow_moves(self) -> list[str]:
-        """Every move of this run whose duration a joint sets that hardly moves the tool, the return included."""
+        """Every move of this run whose duration a joint sets that hardly moves the tool, the returns included."""
         named = [f"{t.feature} #{t.point + 1}: {t.slow_move}" for t in self.targets if t.slow_move]
-        return named + ([f"return move: {self.return_slow_move}"] if self.return_slow_move else [])
+        returns = [f"return move{self._station(k)}: {s.return_slow_move}" for k, s in enumerate(self.stations) if s.return_slow_move]
+        return named + returns
 
 
 @dataclass(frozen=True)

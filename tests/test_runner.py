@@ -47,9 +47,9 @@ def test_reported_error_is_recomputed_from_the_joints(result, mission):
 
 def test_derived_stations_follow_notes(mission):
     stations = {s.name: derived_station(mission, s) for s in mission.surfaces}
-    assert stations["front"].model_dump() == pytest.approx({"x": 577.0, "y": 0.0, "heading": 180.0})
-    assert stations["lateral"].model_dump() == pytest.approx({"x": -750.0, "y": 902.0, "heading": -90.0})
-    assert stations["back"].model_dump() == pytest.approx({"x": -2077.0, "y": 0.0, "heading": 0.0})
+    assert stations["front"].model_dump(include={"x", "y", "heading"}) == pytest.approx({"x": 577.0, "y": 0.0, "heading": 180.0})
+    assert stations["lateral"].model_dump(include={"x", "y", "heading"}) == pytest.approx({"x": -750.0, "y": 902.0, "heading": -90.0})
+    assert stations["back"].model_dump(include={"x", "y", "heading"}) == pytest.approx({"x": -2077.0, "y": 0.0, "heading": 0.0})
 
 
 def test_home_tool_point_is_100_mm_from_each_surface(mission):

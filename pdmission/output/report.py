@@ -105,7 +105,9 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
     rows.append(["Total energy /J", *cells(lambda r: first_of_method(r, f"{result.method_energy(r.method).total:.2f}"))])
     rows.append(["Return move energy /J", *cells(lambda r: f"{r.return_energy.total:.2f}")])
     rows.append(["Within tolerance", *cells(lambda r: f"{sum(t.within_tolerance for t in r.targets)}/{len(r.targets)}")])
-    rows.append(["Clear of the cabinet", *cells(lambda r: f"{sum(not t.collision for t in r.targets)}/{len(r.targets)}")])
+    rows.append(["Clear (poses and moves in)", *cells(lambda r: f"{sum(not t.collision for t in r.targets)}/{len(r.targets)}")])
+    rows.append(["Smallest clearance /mm", *cells(lambda r: f"{r.clearance_mm:.1f}")])
+    rows.append(["Stations", *cells(lambda r: str(len(r.stations)))])
     rows.append([f"Timed by a joint that moves the tool < {SLOW_MOVE_MM:g} mm", *cells(lambda r: f"{sum(bool(t.slow_move) for t in r.targets)}/{len(r.targets)}")])
     rows.append(
         [
@@ -122,7 +124,7 @@ def _trajectory_cell(run: SurfaceRun) -> str:
     problems = (
         ("limits", not check.within_limits),
         ("not C2", not check.c2),
-        ("return hits", bool(run.return_collision)),
+        ("return not clear", bool(run.return_collision)),
     )
     return ", ".join(p for p, bad in problems if bad) or "ok"
 
@@ -144,12 +146,14 @@ def summary_lines(result: MissionResult) -> list[str]:
     targets = result.targets
     passed = sum(t.within_tolerance for t in targets)
     clear = sum(not t.collision for t in targets)
+    nearest = min(run.clearance_mm for run in result.runs)
     worst = max(targets, key=lambda t: t.error_mm)
     energy = sum(run.energy.total for run in result.runs)
     returning = sum(run.return_energy.total for run in result.runs)
     by_method = ", ".join(f"{m.upper()} {len(r)}" for m in result.methods if (r := [t for t in targets if t.method == m]))
     lines = [
-        f"{len(targets)} targets ({by_method}): {passed} within tolerance, {clear} clear of the cabinet; worst error {length(worst.error_mm)} "
+        f"{len(targets)} targets ({by_method}): {passed} within tolerance, {clear} clear (smallest clearance "
+        f"{nearest:.1f} mm); worst error {length(worst.error_mm)} "
         f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
     ]
     facing = [t for t in targets if t.axis_tolerance_deg is not None]
@@ -173,6 +177,16 @@ def summary_lines(result: MissionResult) -> list[str]:
             lines.append(
                 f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point + 1}: {', '.join(misses)} ({t.solver_reason})"
             )
+    for run in result.runs:
+        if len(run.stations) > 1 or run.stations[0].z:
+            for k, st in enumerate(run.stations):
+                lines.append(
+                    f"station {run.method.upper()} {run.surface} {k + 1}: x = {st.x:.1f}, y = {st.y:.1f}, z = {st.z:g} mm, "
+                    f"heading {st.heading:g}°, {st.targets} targets; return clearance {st.return_clearance_mm:.1f} mm"
+                )
+        if run.travel_m:
+            priced = f", {run.travel_energy_j:.2f} J" if run.travel_energy_j is not None else " (unpriced)"
+            lines.append(f"travel {run.method.upper()} {run.surface}: {run.travel_m:.2f} m between stations{priced}")
     label = "FAIL" if result.collisions == "fail" else "HITS"
     for run in result.runs:
         for hit in run.collisions:
@@ -235,7 +249,7 @@ CSV_COLUMNS = [
     "target_base_x_mm", "target_base_y_mm", "target_base_z_mm",
     "reached_base_x_mm", "reached_base_y_mm", "reached_base_z_mm",
     "error_mm", "tolerance_mm", "axis_error_deg", "axis_tolerance_deg", "within_tolerance", "within_paper_tolerance",
-    "energy_j", "path_mm", "duration_s", "approach", "branch", "slow_move",
+    "energy_j", "path_mm", "duration_s", "approach", "branch", "slow_move", "station", "clearance_mm", "collision",
 ]  # fmt: skip
 """The columns before the energy model's parts (energy_<part>_j) and the joints (q1_deg …)."""
 
@@ -253,7 +267,8 @@ def csv_rows(result: MissionResult) -> tuple[list[str], list[list[Any]]]:
         [t.method, t.surface, t.feature, t.kind, t.point + 1, *t.target_mm, *t.target_base_mm, *t.reached_base_mm,
          repr(t.error_mm), t.tolerance_mm, repr(t.axis_error_deg), _blank_none(t.axis_tolerance_deg),
          t.within_tolerance, t.within_paper_tolerance,
-         t.energy.total, t.path_mm, t.duration_s, t.approach, t.branch, t.slow_move, *t.energy.values, *t.joints_deg]
+         t.energy.total, t.path_mm, t.duration_s, t.approach, t.branch, t.slow_move, t.station + 1, t.clearance_mm,
+         t.collision, *t.energy.values, *t.joints_deg]
         for t in result.targets
     ]  # fmt: skip
     return header, rows
@@ -313,6 +328,8 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "branch": t.branch,
                 "solver_reason": t.solver_reason,
                 "collision": t.collision,
+                "clearance_mm": t.clearance_mm,
+                "station": t.station + 1,
                 "slow_move": t.slow_move,
             }
             for t in result.targets
@@ -332,6 +349,18 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "return_path_mm": run.return_path_mm,
                 "return_collision": run.return_collision,
                 "return_slow_move": run.return_slow_move,
+                "clearance_mm": run.clearance_mm,
+                "stations": [
+                    {
+                        "x_mm": st.x, "y_mm": st.y, "z_mm": st.z, "heading_deg": st.heading, "targets": st.targets,
+                        "return_energy_j": st.return_energy.total, "return_path_mm": st.return_path_mm,
+                        "return_collision": st.return_collision, "return_clearance_mm": st.return_clearance_mm,
+                        "return_slow_move": st.return_slow_move,
+                    }  # fmt: skip
+                    for st in run.stations
+                ],
+                "travel_m": run.travel_m,
+                "travel_energy_j": run.travel_energy_j,
                 "trajectory": {
                     "duration_s": run.trajectory.duration_s,
                     "path_mm": run.trajectory.path_mm,

@@ -25,6 +25,7 @@ from ..plugins import Registry
 from ..records import Accept, IKResult
 from .branches import BranchRule, choose_branch
 from .timing import limits as timing_limits
+from .scene import check_scene
 from .solvers import (
     IKSolver,
     Refiner,
@@ -217,6 +218,7 @@ def check_mission(
     methods = resolve_methods(mission, registry)
     if mission.timing == "topp":
         timing_limits(mission.arm)  # the limits it needs are there
+    check_scene(mission, methods)
     pipeline = build_pipeline(mission, registry, solvers, context, methods)
     energy = build_energy(mission, registry, energy_model)
     used = {"methods": [m.name for m in methods], "solvers": pipeline.names, "energy_models": [energy.name]}

@@ -5,13 +5,16 @@ targets are taken to the base frame. Then one tour is made in six steps, each a 
 
 1. :func:`solve`: each target in visit order, seeded from the pose before it, through the pipeline's
    layers (and its backed-off pose, with a ``retract``), keeping to poses clear of the cabinet;
-2. :func:`route`: the stops home → targets → home, re-routed through clear via poses where a straight
-   move would enter the cabinet (``detours``);
+2. :func:`route`: the stops home → targets → home, each move straight where it keeps the clearance
+   margin, else planned around the obstacles by :mod:`pdmission.plan.motion` (``detours``);
 3. :func:`time`: each move's synchronised duration, and the trajectory planner's samples through the stops;
 4. :func:`cost`: the energy model's parts of every planned move;
 5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (limits and C2 by
-   :mod:`pdmission.plan.checks`; clearance and slow moves per move);
+   :mod:`pdmission.plan.checks`; clearance, by :mod:`pdmission.plan.scene`, and slow moves per move);
 6. :func:`collect`: the per-target and per-tour results a report reads.
+
+A surface with several stations makes one tour per station (each over the targets it serves, in visit
+order, from home and back); the surface's run joins them, and the base's travel between the stations.
 """
 
 from __future__ import annotations
@@ -22,12 +25,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.approach import axis_angle, tool_axis
-from ..model.frames import Pose, Target, station_for, targets_for
+from ..model.frames import Pose, Target, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Station, Surface
 from ..plugins import Registry
 from ..records import (
     MissionResult,
+    StationRun,
     SurfaceRun,
     TargetResult,
     TourMotion,
@@ -35,15 +39,17 @@ from ..records import (
     TrajectoryCheck,
 )
 from .checks import check_trajectory
-from .clearance import Clearance, collision
-from .detours import with_detours
+from .motion import plan_move
 from .pipeline import Plan, check_mission
+from .scene import Scene, scene_boxes
 from .slow_moves import slow_moves
 from .solvers import SolverContext
 from .timing import time_optimal, with_speed_limits
 
 PATH_STRIDE = 4
 """Every how many trajectory samples the tool path is kept for figures."""
+NEAR_MM = 200.0
+"""Beyond the margin, how near a body and an obstacle must be for a move's check to measure them exactly."""
 
 
 @dataclass
@@ -55,7 +61,9 @@ class Tour:
     station: Station
     pose: Pose
     targets: list[Target]
-    clearance: Clearance
+    scene: Scene
+    index: int = 0
+    """Which of the surface's stations this tour starts from."""
 
 
 @dataclass
@@ -82,11 +90,24 @@ class Timed:
 
 @dataclass
 class Checked:
-    """Step 5's answer: the core's verdict on the samples, and per planned move its collision and slow flag."""
+    """Step 5's answer: the core's verdict on the samples, and per planned move its clearance, collision
+    and slow flag."""
 
     trajectory: TrajectoryCheck
+    clearance: list[float]
     collisions: list[str]
     slow: list[str]
+
+
+@dataclass
+class Toured:
+    """One tour's results: its targets, its station's return move, its checked samples and tool path."""
+
+    targets: list[TargetResult]
+    station: StationRun
+    trajectory: TrajectoryCheck
+    tool_path: list[tuple[float, float, float]]
+    capsules: list[tuple[tuple[float, ...], ...]]
 
 
 def run_mission(
@@ -104,10 +125,10 @@ def run_plan(plan: Plan) -> MissionResult:
     """Plan every method on every surface of the mission and cost every move."""
     mission = plan.mission
     runs = [
-        run_tour(plan, tour)
+        join_tours(plan, tours)
         for method in plan.methods
         for surface in mission.surfaces
-        if (tour := make_tour(mission, method, surface)) is not None
+        if (tours := make_tours(mission, method, surface))
     ]
     return MissionResult(
         mission=mission.name,
@@ -125,17 +146,27 @@ def run_plan(plan: Plan) -> MissionResult:
     )
 
 
+def make_tours(mission: Mission, method: DetectionMethod, surface: Surface) -> list[Tour]:
+    """The method's tours of the surface, one per station that serves any of its targets (none when the
+    method has nothing to inspect there)."""
+    tours = []
+    boxes = scene_boxes(mission)
+    for index, station in enumerate(stations_for(mission, surface)):
+        pose = Pose.from_station(station)
+        targets = [t for t in targets_for(surface, method, pose) if serves(station, method.name, t)]
+        if targets:
+            scene = Scene(mission.arm, pose, boxes, mission.clearance_margin, method)
+            tours.append(Tour(method, surface, station, pose, targets, scene, index))
+    return tours
+
+
 def make_tour(mission: Mission, method: DetectionMethod, surface: Surface) -> Tour | None:
-    """The method's tour of the surface from its station, or None when the method has nothing to inspect there."""
-    station = station_for(mission, surface)
-    pose = Pose.from_station(station)
-    targets = targets_for(surface, method, pose)
-    if not targets:
-        return None
-    return Tour(method, surface, station, pose, targets, Clearance(mission.arm, pose, mission.cabinet))
+    """The method's tour of the surface from its first station, or None when it has nothing to inspect there."""
+    tours = make_tours(mission, method, surface)
+    return tours[0] if tours else None
 
 
-def run_tour(plan: Plan, tour: Tour) -> SurfaceRun:
+def run_tour(plan: Plan, tour: Tour) -> Toured:
     """The six steps, in order, for one tour."""
     solved = solve(plan, tour)
     stops, touches = route(plan, tour, solved)
@@ -145,10 +176,40 @@ def run_tour(plan: Plan, tour: Tour) -> SurfaceRun:
     return collect(plan, tour, solved, timed, parts, checked)
 
 
+def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
+    """One surface's run: its tours station by station, and the base's travel between the stations."""
+    done = [run_tour(plan, tour) for tour in tours]
+    checks = [d.trajectory for d in done]
+    places = np.array([[t.station.x, t.station.y] for t in tours])
+    first = tours[0]
+    return SurfaceRun(
+        method=first.method.name,
+        surface=first.surface.name,
+        station=(first.station.x, first.station.y, first.station.heading),
+        targets=[t for d in done for t in d.targets],
+        stations=[d.station for d in done],
+        trajectory=TrajectoryCheck(
+            duration_s=sum(c.duration_s for c in checks),
+            path_mm=sum(c.path_mm for c in checks),
+            within_limits=all(c.within_limits for c in checks),
+            limit_violations=[v for c in checks for v in c.limit_violations],
+            c2=all(c.c2 for c in checks),
+            c2_jump=max(c.c2_jump for c in checks),
+            max_speed_deg_s=max(c.max_speed_deg_s for c in checks),
+            max_acceleration_deg_s2=max(c.max_acceleration_deg_s2 for c in checks),
+        ),
+        travel_m=float(np.linalg.norm(np.diff(places, axis=0), axis=-1).sum()) / 1000.0,
+        travel_energy_per_metre=plan.mission.travel_energy_per_metre,
+        tool_path_mm=tuple(p for d in done for p in d.tool_path),
+        motion=done[0].station.motion,
+        arm_capsules_mm=tuple(c for d in done for c in d.capsules),
+    )
+
+
 def solve(plan: Plan, tour: Tour) -> Solved:
     """Step 1: each target from the pose before it, through every layer, keeping to clear poses."""
     arm, pipeline, mission = plan.mission.arm, plan.pipeline, plan.mission
-    mass, clear = tour.method.sensor_mass, tour.clearance.poses
+    mass, clear = tour.method.sensor_mass, tour.scene.clear
     previous = arm.home_rad
     stops, touches, joints, reasons = [arm.home_rad], [], [], []
     for target in tour.targets:
@@ -171,13 +232,20 @@ def solve(plan: Plan, tour: Tour) -> Solved:
 
 
 def route(plan: Plan, tour: Tour, solved: Solved) -> tuple[list[np.ndarray], list[int]]:
-    """Step 2: the stops, with clear via poses where a straight move would enter the cabinet (``detours``)."""
+    """Step 2: the stops, with a planned move's via poses wherever the straight one is not clear (``detours``).
+
+    A move that no plan clears stays straight, for the check to report."""
     mission = plan.mission
     if not mission.detours:
         return solved.stops, solved.touches
-    names = (zlib.crc32(tour.method.name.encode()), zlib.crc32(tour.surface.name.encode()))
-    rng = np.random.default_rng([mission.seed, *names])
-    return with_detours(tour.clearance, solved.stops, solved.touches, mission.arm.home_rad, rng)
+    names = (zlib.crc32(tour.method.name.encode()), zlib.crc32(tour.surface.name.encode()), tour.index)
+    out, where = [solved.stops[0]], {0: 0}
+    for k, (a, b) in enumerate(zip(solved.stops[:-1], solved.stops[1:]), start=1):
+        seed = int(np.random.SeedSequence([mission.seed, *names, k]).generate_state(1)[0])
+        out += plan_move(tour.scene, a, b, seed).via or []
+        out.append(b)
+        where[k] = len(out) - 1
+    return out, [where[t] for t in solved.touches]
 
 
 def time(plan: Plan, stops: list[np.ndarray], touches: list[int]) -> Timed:
@@ -198,20 +266,25 @@ def cost(plan: Plan, tour: Tour, timed: Timed) -> np.ndarray:
 
 
 def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
-    """Step 5: the samples' limits and C2, and each planned move's clearance and slow flag."""
+    """Step 5: the samples' limits and C2, and each planned move's clearance (its samples densified to the
+    motion resolution; the closest one measured again by coal) and slow flag."""
     arm, trajectory = plan.mission.arm, timed.trajectory
     knots = trajectory.knots
-    collisions = [
-        collision(arm, tour.pose, plan.mission.cabinet, trajectory.q[a : b + 1]) for a, b in zip(knots[:-1], knots[1:])
-    ]
+    clearance, collisions = [], []
+    for a, b in zip(knots[:-1], knots[1:]):
+        samples = tour.scene.path_samples(trajectory.q[a : b + 1])
+        nearest = tour.scene.distances(samples, within=tour.scene.margin + NEAR_MM).min(axis=(1, 2))
+        value, hit = tour.scene.report(samples[int(np.argmin(nearest))])
+        clearance.append(value)
+        collisions.append(hit)
     slow = slow_moves(arm, plan.energy.mean_speed, timed.waypoints[:-1], timed.waypoints[1:])
     verdict = check_trajectory(arm, trajectory)
     if plan.mission.timing == "topp":
         verdict = with_speed_limits(arm, trajectory, verdict)
-    return Checked(verdict, collisions, slow)
+    return Checked(verdict, clearance, collisions, slow)
 
 
-def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndarray, checked: Checked) -> SurfaceRun:
+def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndarray, checked: Checked) -> Toured:
     """Step 6: the tour's results per target (the moves into it summed) and its return move apart."""
     arm, energy, trajectory = plan.mission.arm, plan.energy, timed.trajectory
     touches = timed.touches
@@ -224,7 +297,9 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
     bounds = [0, *touches, len(timed.waypoints) - 1]
     moves = [slice(start, end) for start, end in zip(bounds[:-1], bounds[1:])]
     move_parts = [parts[m].sum(axis=0) for m in moves]
-    move_hits = [next((h for h in checked.collisions[m] if h), "") for m in moves]
+    closest = [m.start + int(np.argmin(checked.clearance[m])) for m in moves]  # each move's planned move nearest an obstacle
+    move_clearance = [checked.clearance[i] for i in closest]
+    move_hits = [checked.collisions[i] for i in closest]
     move_slow = [next((w for w in checked.slow[m] if w), "") for m in moves]
     results = [
         TargetResult(
@@ -248,25 +323,32 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
             approach=target.approach,
             branch=branches[k],
             collision=move_hits[k],
+            clearance_mm=move_clearance[k],
+            station=tour.index,
             slow_move=move_slow[k],
         )
         for k, (target, reason) in enumerate(zip(tour.targets, solved.reasons))
     ]
     station = tour.station
-    return SurfaceRun(
-        method=tour.method.name,
-        surface=tour.surface.name,
-        station=(station.x, station.y, station.heading),
-        targets=results,
+    back = StationRun(
+        x=station.x,
+        y=station.y,
+        z=station.z,
+        heading=station.heading,
+        targets=len(results),
         return_energy=energy.parts(move_parts[-1]),
         return_path_mm=float(trajectory.path_length[moves[-1]].sum()),
-        trajectory=checked.trajectory,
         return_collision=move_hits[-1],
+        return_clearance_mm=move_clearance[-1],
         return_slow_move=move_slow[-1],
-        tool_path_mm=tuple(map(_triple, tour.pose.to_cabinet(arm.fk(trajectory.q[:: PATH_STRIDE])))),
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
                           plan.mission.timing),
     )
+    segments = tour.scene.segments(touched)
+    radii = tour.scene.radii
+    capsules = [tuple(tuple(float(v) for v in (*seg[0], *seg[1], r)) for seg, r in zip(pose, radii)) for pose in segments]
+    tool_path = list(map(_triple, tour.pose.to_cabinet(arm.fk(trajectory.q[::PATH_STRIDE]))))
+    return Toured(results, back, checked.trajectory, tool_path, capsules)
 
 
 def _triple(values: np.ndarray) -> tuple[float, float, float]:

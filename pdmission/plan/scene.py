@@ -23,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import MissionError
 from ..model.arm import Arm
-from ..model.frames import Pose
+from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
 
@@ -270,3 +271,33 @@ def _capsule(coal, a: np.ndarray, b: np.ndarray, radius: float):
         x /= np.linalg.norm(x)
         placed.setRotation(np.column_stack([x, np.cross(z, x), z]))
     return coal.Capsule(radius, length), placed
+
+
+def check_scene(mission: Mission, methods: list[DetectionMethod]) -> None:
+    """Bad input the scene shows: a base that stands in an obstacle (or in the cabinet), and a target that no
+    station, or more than one, serves."""
+    boxes = scene_boxes(mission)
+    for i, surface in enumerate(mission.surfaces):
+        stations = stations_for(mission, surface)
+        for k, station in enumerate(stations):
+            where = f"surfaces[{i}].stations[{k}]" if surface.stations else f"surfaces[{i}].station"
+            scene = Scene(mission.arm, Pose.from_station(station), boxes, 0.0, None)
+            column = scene.distances(mission.arm.home_rad)[0, 0]
+            for b, box in enumerate(boxes):
+                if column[b] < 0:
+                    field = f"obstacles[{b - 2}]" if b >= 2 else where
+                    raise MissionError(
+                        f"{'the ' + box.name if b < 2 else 'obstacle ' + box.name} overlaps the base of surface "
+                        f"'{surface.name}' station {k + 1} (x = {station.x:g}, y = {station.y:g} mm) by {-column[b]:.1f} mm",
+                        field=field,
+                    )
+        if len(stations) < 2:
+            continue
+        for method in methods:
+            for target in targets_for(surface, method, Pose.from_station(stations[0])):
+                serving = [k + 1 for k, station in enumerate(stations) if serves(station, method.name, target)]
+                if len(serving) != 1:
+                    said = "no station serves" if not serving else f"stations {', '.join(map(str, serving))} all serve"
+                    raise MissionError(
+                        f"{said} {method.name}: {target.feature.name} #{target.index + 1}", field=f"surfaces[{i}].stations"
+                    )

@@ -188,7 +188,7 @@ def write_with_stations(source: str | Path, target: str | Path, placements: list
     for surface in data["surfaces"]:
         station = best.get(surface["name"])
         if station is not None:
-            surface["station"] = {k: round(v, 3) + 0.0 for k, v in station.model_dump().items()}
+            surface["station"] = {k: round(v, 3) + 0.0 for k, v in station.model_dump(exclude={"serves"}).items()}
     header = f"# {Path(source).name} with stations placed by `pdmission stations` (least energy, every target reachable)\n"
     write_atomic(target, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
 

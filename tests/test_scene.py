@@ -1,0 +1,125 @@
+"""The scene: capsules against boxes (numpy against coal), the contact patch, the motion resolution, OMPL moves,
+and the bad input the geometry shows."""
+
+import numpy as np
+import pytest
+
+from pdmission.errors import MissionError
+from pdmission.model.frames import Pose, derived_station
+from pdmission.model.loader import load_mission, parse_mission, read_mission_data
+from pdmission.plan.motion import plan_move
+from pdmission.plan.pipeline import check_mission
+from pdmission.plan.runner import run_mission
+from pdmission.plan.scene import MOTION_STEP_MM, Scene, coal_distances, scene_boxes, segment_box_distance
+from pdmission.plugins import load_registry
+
+MISSION = load_mission("missions/kyn28a-normal.yaml")
+FRONT = MISSION.surfaces[0]
+POSE = Pose.from_station(derived_station(MISSION, FRONT))
+REGISTRY = load_registry()
+TEV = REGISTRY.method("tev")
+
+
+def scene(method=TEV, margin=MISSION.clearance_margin):
+    return Scene(MISSION.arm, POSE, scene_boxes(MISSION), margin, method)
+
+
+def test_batched_distances_agree_with_coal():
+    q = np.random.default_rng(3).uniform(MISSION.arm.lower, MISSION.arm.upper, (60, 6))
+    mine, theirs = scene().distances(q), coal_distances(scene(), q)
+    counted = np.isfinite(theirs)
+    assert np.array_equal(counted, np.isfinite(mine))
+    outside = counted & (theirs > 0)
+    assert np.abs(mine[outside] - theirs[outside]).max() < 1e-6
+    inside = counted & (theirs <= 0)
+    assert inside.any() and (mine[inside] <= 1e-9).all()  # a penetration is told as one
+
+
+def test_segment_distance_to_a_box_by_hand():
+    lower, upper = np.zeros(3), np.ones(3) * 10
+    a, b = np.array([[20.0, 5.0, 5.0], [-3.0, -4.0, 5.0]]), np.array([[20.0, 5.0, 50.0], [-3.0, 30.0, 5.0]])
+    assert np.allclose(segment_box_distance(a, b, lower, upper), [10.0, 3.0])
+    assert segment_box_distance(np.array([2.0, 5, 5]), np.array([8.0, 5, 5]), lower, upper) < 0  # inside
+
+
+def test_home_is_clear_and_a_pose_through_the_panel_is_not():
+    arm, s = MISSION.arm, scene()
+    assert s.clear(arm.home_rad)[0] and s.clearance(arm.home_rad)[0] >= MISSION.clearance_margin
+    reach = arm.home_rad.copy()
+    reach[1] += np.radians(25)  # lean the shoulder forward: the wrist goes through the front panel
+    assert not s.clear(reach)[0]
+    value, hit = s.report(reach)
+    assert value < 0 and "the cabinet overlap by" in hit
+    assert s.report(arm.home_rad)[1] == ""
+
+
+def test_contact_sensors_may_touch_their_surface_and_nothing_else_may():
+    plan = check_mission(MISSION, REGISTRY)
+    arm = MISSION.arm
+    from pdmission.model.frames import targets_for
+
+    target = targets_for(FRONT, plan.methods[1], POSE)[2]  # TEV, the middle window: reached clear
+    q = plan.pipeline.solve(target.goal[None], arm.home_rad[None], plan.energy, TEV.sensor_mass, np.array([1.0]), scene().clear).q
+    assert scene().clear(q)[0]
+    held_off = TEV.model_copy(update={"standoff": 1.0})  # the same pose, but the sensor may not touch
+    assert not scene(held_off).clear(q)[0]
+    assert scene(TEV, margin=200.0).clear(q)[0] == False  # noqa: E712 - the arm behind the patch keeps the margin
+
+
+def test_no_point_moves_more_than_the_resolution_between_checks():
+    s = scene()
+    rng = np.random.default_rng(5)
+    a, b = rng.uniform(MISSION.arm.lower, MISSION.arm.upper, (2, 6))
+    q = s.along(a, b)
+    ends = s.segments(q)  # (S, B, 2, 3)
+    assert np.linalg.norm(np.diff(ends, axis=0), axis=-1).max() <= MOTION_STEP_MM
+
+
+def test_a_blocked_move_is_planned_clear_and_the_same_seed_plans_it_again():
+    s, home = scene(), MISSION.arm.home_rad
+    q = np.random.default_rng(1).uniform(MISSION.arm.lower, MISSION.arm.upper, (400, 6))
+    blocked = next(p for p in q[s.clear(q)] if not s.move_clear(home, p))
+    move = plan_move(s, home, blocked, seed=7)
+    assert move.clear and move.planned and move.via
+    stops = np.vstack([home, *move.via, blocked])
+    assert all(s.move_clear(a, b) for a, b in zip(stops[:-1], stops[1:]))
+    again = plan_move(s, home, blocked, seed=7)
+    assert all(np.array_equal(x, y) for x, y in zip(move.via, again.via)) and len(move.via) == len(again.via)
+    assert plan_move(s, home, home, seed=7).via == []  # nothing to plan
+
+
+def test_collisions_are_reported_and_fail_only_when_asked():
+    plan = MISSION.model_copy(update={"methods": ["uhf"], "collisions": "report"})
+    reported = run_mission(plan, REGISTRY)
+    hits = [hit for run in reported.runs for hit in run.collisions]
+    assert hits and reported.ok  # the lower windows from one floor station: listed, not failing
+    assert all(t.clearance_mm >= MISSION.clearance_margin for t in reported.targets if not t.collision)
+    assert all(t.clearance_mm < MISSION.clearance_margin for t in reported.targets if t.collision)
+    failing = run_mission(plan.model_copy(update={"collisions": "fail"}), REGISTRY)
+    assert not failing.ok
+
+
+def _bad(change) -> str:
+    data = read_mission_data("missions/kyn28a-normal.yaml")
+    change(data)
+    with pytest.raises(MissionError) as caught:
+        check_mission(parse_mission(data), REGISTRY)
+    return str(caught.value)
+
+
+def test_bad_geometry_is_one_line_naming_the_field():
+    def negative_radius(d):
+        d["arm"] = MISSION.arm.model_dump()
+        d["arm"]["link_radii"][2] = -1
+
+    assert "link_radii[2]" in _bad(negative_radius) or "arm" in _bad(negative_radius)
+    assert "clearance_margin" in _bad(lambda d: d.update(clearance_margin=-5))
+    wall = {"name": "wall", "min": [-100, -200, 0], "max": [100, 200, 2000]}  # through the front panel
+    assert "contains the target" in _bad(lambda d: d.update(obstacles=[wall]))
+    post = {"name": "post", "min": [540, -50, 0], "max": [640, 50, 2000]}  # where the front base stands
+    assert "overlaps the base" in _bad(lambda d: d.update(obstacles=[post])) and "obstacles[0]" in _bad(lambda d: d.update(obstacles=[post]))
+
+    def high(d):
+        d["surfaces"][0]["station"] = {"x": 577, "y": 0, "heading": 180, "z": 5000}
+
+    assert "surfaces[0].station.z" in _bad(high)
