@@ -69,7 +69,8 @@ class Arm(BaseModel):
     link_radii: list[float] = Field(
         default_factory=list,
         description="mm, one per link: each link is a capsule of this radius around the segment between "
-        f"consecutive frame origins (docs/safety.md); empty: {DEFAULT_LINK_RADIUS_MM:g} mm each",
+        f"consecutive frame origins (docs/safety.md); empty: the paper arm's for its DH rows, else "
+        f"{DEFAULT_LINK_RADIUS_MM:g} mm each",
     )
 
     _a: np.ndarray = PrivateAttr()
@@ -117,8 +118,11 @@ class Arm(BaseModel):
 
     @property
     def radii(self) -> np.ndarray:
-        """Each link's capsule radius, mm (``link_radii``, or the default for every link)."""
-        return np.array(self.link_radii or [DEFAULT_LINK_RADIUS_MM] * self.n_joints, dtype=float)
+        """Each link's capsule radius, mm: ``link_radii``, else the paper's for the paper's DH rows, else the default."""
+        if self.link_radii:
+            return np.array(self.link_radii, dtype=float)
+        paper = [row.model_dump() for row in self.dh] == [row.model_dump() for row in paper_arm().dh]
+        return np.array(PAPER_LINK_RADII_MM if paper else [DEFAULT_LINK_RADIUS_MM] * self.n_joints, dtype=float)
 
     @property
     def lower(self) -> np.ndarray:
