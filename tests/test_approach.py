@@ -26,11 +26,6 @@ KYN28A = "missions/kyn28a.yaml"
 
 
 @pytest.fixture(scope="module")
-def registry():
-    return load_registry()
-
-
-@pytest.fixture(scope="module")
 def normal(registry):
     return run_mission(load_mission(NORMAL), registry)
 
@@ -53,23 +48,21 @@ def test_reported_axis_error_is_recomputed_from_the_joints(normal, registry):
         assert t.branch.startswith("shoulder-")
 
 
-def test_the_paper_mission_stays_free_and_reports_how_far_off_the_normal_it_is(registry):
-    result = run_mission(load_mission(KYN28A), registry)
+def test_the_paper_mission_stays_free_and_reports_how_far_off_the_normal_it_is(kyn28a_result):
+    result = kyn28a_result
     assert all(t.approach == "free" and t.axis_tolerance_deg is None for t in result.targets)
     assert result.ok and max(t.axis_error_deg for t in result.targets) > 2  # informative only
     assert not any("axis error" in row[0] for row in table12(result)[1])
 
 
 def test_a_target_out_of_axis_tolerance_fails_and_says_so(normal):
-    target = normal.runs[0].targets[0]
+    result = copy.deepcopy(normal)  # the module's run stays as it is
+    target = result.runs[0].targets[0]
     object.__setattr__(target, "axis_error_deg", 3.0)
-    try:
-        assert not target.within_tolerance and target.within_position_tolerance
-        text = render(normal, "markdown")
-        assert "FAIL AE front upper-middle cabinet gap #1: axis error 3.000° > 2°" in text
-        assert to_dict(normal)["ok"] is False
-    finally:
-        object.__setattr__(target, "axis_error_deg", 0.0)
+    assert not target.within_tolerance and target.within_position_tolerance
+    text = render(result, "markdown")
+    assert "FAIL AE front upper-middle cabinet gap #1: axis error 3.000° > 2°" in text
+    assert to_dict(result)["ok"] is False
 
 
 def test_report_formats_carry_the_axis_error(normal):

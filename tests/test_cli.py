@@ -9,23 +9,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import jsonschema
 import pytest
 import yaml
-from typer.testing import CliRunner
+from helpers import invoke
 
-from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "kyn28a.yaml"
-ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
-"""CliRunner environment: unset the plugin filter, so every installed plugin loads."""
-
-
-def invoke(*args: str):
-    return CliRunner().invoke(app, list(args), env=ALL_PLUGINS)
-
-
 def run_module(*args: str) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
     return subprocess.run(
@@ -73,7 +65,6 @@ def test_the_lineup_schema_describes_the_row_and_validates_substation_20():
     assert result.exit_code == 0
     schema = json.loads(result.stdout)
     assert "lineup" in schema["required"] and "cabinet_types" in schema["$defs"]["LineupSpec"]["properties"]
-    jsonschema = pytest.importorskip("jsonschema")
     data = yaml.safe_load(Path("missions/substation-20.yaml").read_text(encoding="utf-8"))
     jsonschema.validate(data, schema)
 

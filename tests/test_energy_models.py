@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import ALL_PLUGINS, assert_one_line_error
 from pdmission_solvers.spline import CubicSplinePlanner
-from test_mission_errors import ALL_PLUGINS, assert_one_line_error
 from typer.testing import CliRunner
 
 from pdmission import hookimpl

@@ -12,7 +12,7 @@ from pathlib import Path
 import distributed
 import numpy as np
 import pytest
-from test_lineup import small_lineup
+from helpers import small_lineup
 from typer.testing import CliRunner
 
 import pdmission.studies.compare as compare_module

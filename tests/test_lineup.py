@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import copy
 import json
-from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
+from helpers import ROOT, kyn28a_data, small_lineup
 from typer.testing import CliRunner
 
 from pdmission.cli import app
@@ -20,27 +19,6 @@ from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
 from pdmission.studies.executor import Executor
 from pdmission.studies.lineup import plan_lineup
-
-ROOT = Path(__file__).resolve().parents[1]
-KYN28A: dict[str, Any] = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text(encoding="utf-8"))
-
-
-def small_lineup(positions: list[float], surfaces: tuple[str, ...] = ("front",)) -> dict[str, Any]:
-    """A quick line-up: KYN28A-12 cabinets at ``positions``, UHF only, on the named surfaces, few restarts."""
-    data = {k: copy.deepcopy(v) for k, v in KYN28A.items() if k not in ("cabinet", "surfaces")}
-    data["methods"] = ["uhf"]
-    data["pipeline"][0]["settings"]["restarts"] = 8
-    data["lineup"] = {
-        "travel_energy_per_metre": 50.0,
-        "cabinet_types": {
-            "kyn28a": {
-                "cabinet": copy.deepcopy(KYN28A["cabinet"]),
-                "surfaces": [copy.deepcopy(s) for s in KYN28A["surfaces"] if s["name"] in surfaces],
-            }
-        },
-        "cabinets": [{"name": f"Q{i + 1}", "type": "kyn28a", "position": p} for i, p in enumerate(positions)],
-    }
-    return data
 
 
 def test_substation_20_is_twenty_kyn28a_cabinets_side_by_side():
@@ -113,7 +91,7 @@ def _broken(mutate) -> dict[str, Any]:
         (lambda d: d["lineup"]["cabinets"][1].update(name="Q1"), "lineup.cabinets[1]", "cabinet name 'Q1' appears twice"),
         (lambda d: d["lineup"].update(path=["Q2"]), "lineup.path", "leaves out cabinet Q1"),
         (lambda d: d["lineup"].update(path=["Q2", "Q9"]), "lineup.path[1]", "unknown cabinet 'Q9'"),
-        (lambda d: d.update(cabinet=KYN28A["cabinet"]), "cabinet", "under lineup.cabinet_types"),
+        (lambda d: d.update(cabinet=kyn28a_data()["cabinet"]), "cabinet", "under lineup.cabinet_types"),
         (lambda d: d["lineup"].update(speed=3), "lineup.speed", "unknown key (allowed: cabinet_types, cabinets, path,"),
         (
             lambda d: d["lineup"]["cabinet_types"]["kyn28a"]["surfaces"][0]["plane"].update(value=5),

@@ -10,11 +10,10 @@ from typing import Any
 
 import pytest
 import yaml
+from helpers import assert_one_line_error, invoke
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from typer.testing import CliRunner
 
-from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT, MissionError
 from pdmission.model.arm import paper_arm
 from pdmission.model.loader import load_mission, parse_mission
@@ -22,28 +21,6 @@ from pdmission.model.mission import Mission
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
 VALID: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
-ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
-"""CliRunner environment: unset the plugin filter, so every installed plugin loads."""
-
-
-def invoke(*args: str):
-    return CliRunner().invoke(app, list(args), env=ALL_PLUGINS)
-
-
-def assert_one_line_error(result, file: str, field: str | None, reasons: tuple[str, ...]) -> str:
-    """Exit 2, nothing on stdout, one ``error: FILE: FIELD: REASON`` line on stderr, no traceback."""
-    assert result.exit_code == EXIT_BAD_INPUT, result.output
-    assert isinstance(result.exception, SystemExit), result.exception
-    assert "Traceback" not in result.output
-    assert result.stdout == ""
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1, result.stderr
-    line = lines[0]
-    prefix = f"error: {file}: " + (f"{field}: " if field else "")
-    assert line.startswith(prefix), line
-    for reason in reasons:
-        assert reason in line[len(prefix) :], line
-    return line
 
 
 # ---------------------------------------------------------------- the broken missions

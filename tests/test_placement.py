@@ -5,22 +5,16 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import ALL_PLUGINS
 from typer.testing import CliRunner
 
 from pdmission.cli import app
 from pdmission.model.loader import load_mission, parse_mission
 from pdmission.plan.runner import run_mission
-from pdmission.plugins import load_registry
 from pdmission.studies.placement import default_grid, place_stations
 
 NORMAL = Path("missions/kyn28a-normal.yaml")
 STEP = 100.0
-ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
-
-
-@pytest.fixture(scope="module")
-def registry():
-    return load_registry()
 
 
 @pytest.fixture(scope="module")

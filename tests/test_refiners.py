@@ -255,11 +255,6 @@ def per_surface(result) -> dict[tuple[str, str], float]:
 
 
 @pytest.fixture(scope="module")
-def registry():
-    return load_registry()
-
-
-@pytest.fixture(scope="module")
 def with_cmsa(registry):
     return run_mission(MISSION, registry, ["lm", "cm-sa"])
 

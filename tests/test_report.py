@@ -1,5 +1,6 @@
 """Reports: the Table 12 grid, the JSON contract, CSV and markdown, and atomic writes."""
 
+import copy
 import csv
 import io
 import json
@@ -7,10 +8,7 @@ import os
 
 import pytest
 
-from pdmission.model.loader import load_mission
 from pdmission.output.report import features_in_order, render, table12, to_dict
-from pdmission.plan.runner import run_mission
-from pdmission.plugins import load_registry
 from pdmission.storage.atomic import write_atomic
 
 TARGET_KEYS = {
@@ -19,13 +17,8 @@ TARGET_KEYS = {
 }  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def result():
-    return run_mission(load_mission("missions/kyn28a.yaml"), load_registry())
-
-
-def test_json_contract(result):
-    data = json.loads(render(result, "json"))
+def test_json_contract(kyn28a_result):
+    data = json.loads(render(kyn28a_result, "json"))
     assert len(data["targets"]) == 42
     for target in data["targets"]:
         assert TARGET_KEYS <= set(target)
@@ -42,10 +35,10 @@ def test_json_contract(result):
     assert data["pipeline"] == ["lm", "spline"] and data["energy_model"] == "paper" and data["ok"] is True
 
 
-def test_table12_layout(result):
-    header, rows = table12(result)
+def test_table12_layout(kyn28a_result):
+    header, rows = table12(kyn28a_result)
     assert header[1:] == [f"{m} {s}" for m in ("AE", "TEV", "UHF") for s in ("front", "lateral", "back")]
-    assert features_in_order(result) == [
+    assert features_in_order(kyn28a_result) == [
         "upper observation window",
         "upper-middle cabinet gap",
         "middle observation window",
@@ -62,30 +55,27 @@ def test_table12_layout(result):
     assert totals["Within tolerance"][3] == "7/7"
 
 
-def test_csv_has_one_row_per_target(result):
-    rows = list(csv.DictReader(io.StringIO(render(result, "csv"))))
+def test_csv_has_one_row_per_target(kyn28a_result):
+    rows = list(csv.DictReader(io.StringIO(render(kyn28a_result, "csv"))))
     assert len(rows) == 42
-    assert float(rows[0]["energy_j"]) == pytest.approx(result.targets[0].energy.total)
+    assert float(rows[0]["energy_j"]) == pytest.approx(kyn28a_result.targets[0].energy.total)
     assert rows[0]["q6_deg"] != ""
 
 
-def test_markdown_and_table_show_the_grid(result):
-    markdown = render(result, "markdown")
+def test_markdown_and_table_show_the_grid(kyn28a_result):
+    markdown = render(kyn28a_result, "markdown")
     assert "| upper-middle cabinet gap energy /J |" in markdown
     assert "42 targets (AE 12, TEV 21, UHF 9): 42 within tolerance" in markdown
-    table = render(result, "table")
+    table = render(kyn28a_result, "table")
     assert "Total energy per surface /J" in table and "lm → spline" in table
 
 
-def test_failures_are_listed_with_their_reason(result):
-    failing = result.runs[0].targets[0]
-    object.__setattr__(failing, "tolerance_mm", -1.0)
-    try:
-        text = render(result, "markdown")
-        assert "FAIL AE front upper-middle cabinet gap #1" in text and "converged" in text
-        assert to_dict(result)["ok"] is False
-    finally:
-        object.__setattr__(failing, "tolerance_mm", 15.0)
+def test_failures_are_listed_with_their_reason(kyn28a_result):
+    result = copy.deepcopy(kyn28a_result)  # the shared run stays as it is
+    object.__setattr__(result.runs[0].targets[0], "tolerance_mm", -1.0)
+    text = render(result, "markdown")
+    assert "FAIL AE front upper-middle cabinet gap #1" in text and "converged" in text
+    assert to_dict(result)["ok"] is False
 
 
 def test_atomic_write_replaces_whole_or_not_at_all(tmp_path, monkeypatch):

@@ -1,0 +1,64 @@
+"""Plain helpers the test modules share (fixtures live in ``conftest.py``): paths, the command line run
+in process with every installed plugin, the one-line bad-input check, and a quick line-up."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from typer.testing import CliRunner
+
+from pdmission.cli import app
+from pdmission.errors import EXIT_BAD_INPUT
+
+ROOT = Path(__file__).resolve().parents[1]
+KYN28A = ROOT / "missions" / "kyn28a.yaml"
+KYN28A_NORMAL = ROOT / "missions" / "kyn28a-normal.yaml"
+ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
+"""CliRunner environment: unset the plugin filter, so every installed plugin loads."""
+
+
+def invoke(*args: str):
+    """Run the command line in process with every installed plugin loaded."""
+    return CliRunner().invoke(app, list(args), env=ALL_PLUGINS)
+
+
+def assert_one_line_error(result, file: str, field: str | None, reasons: tuple[str, ...]) -> str:
+    """Exit 2, nothing on stdout, one ``error: FILE: FIELD: REASON`` line on stderr, no traceback."""
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    assert isinstance(result.exception, SystemExit), result.exception
+    assert "Traceback" not in result.output
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    line = lines[0]
+    prefix = f"error: {file}: " + (f"{field}: " if field else "")
+    assert line.startswith(prefix), line
+    for reason in reasons:
+        assert reason in line[len(prefix) :], line
+    return line
+
+
+def kyn28a_data() -> dict[str, Any]:
+    """A fresh parse of ``missions/kyn28a.yaml`` as plain data, the caller's to change."""
+    return yaml.safe_load(KYN28A.read_text(encoding="utf-8"))
+
+
+def small_lineup(positions: list[float], surfaces: tuple[str, ...] = ("front",)) -> dict[str, Any]:
+    """A quick line-up: KYN28A-12 cabinets at ``positions``, UHF only, on the named surfaces, few restarts."""
+    kyn28a = kyn28a_data()
+    data = {k: v for k, v in kyn28a.items() if k not in ("cabinet", "surfaces")}
+    data["methods"] = ["uhf"]
+    data["pipeline"][0]["settings"]["restarts"] = 8
+    data["lineup"] = {
+        "travel_energy_per_metre": 50.0,
+        "cabinet_types": {
+            "kyn28a": {
+                "cabinet": kyn28a["cabinet"],
+                "surfaces": [s for s in kyn28a["surfaces"] if s["name"] in surfaces],
+            }
+        },
+        "cabinets": [{"name": f"Q{i + 1}", "type": "kyn28a", "position": p} for i, p in enumerate(positions)],
+    }
+    return data
