@@ -30,6 +30,7 @@ def normal(registry):
     return run_mission(load_mission(NORMAL), registry)
 
 
+@pytest.mark.slow
 def test_every_target_faces_its_surface_exactly(normal):
     assert len(normal.targets) == 42
     assert all(t.approach == "normal" and t.axis_tolerance_deg == 2 for t in normal.targets)
@@ -38,6 +39,7 @@ def test_every_target_faces_its_surface_exactly(normal):
     assert normal.ok
 
 
+@pytest.mark.slow
 def test_reported_axis_error_is_recomputed_from_the_joints(normal, registry):
     mission = load_mission(NORMAL)
     arm = mission.arm
@@ -55,6 +57,7 @@ def test_the_paper_mission_stays_free_and_reports_how_far_off_the_normal_it_is(k
     assert not any("axis error" in row[0] for row in table12(result)[1])
 
 
+@pytest.mark.slow
 def test_a_target_out_of_axis_tolerance_fails_and_says_so(normal):
     result = copy.deepcopy(normal)  # the module's run stays as it is
     target = result.runs[0].targets[0]
@@ -65,6 +68,7 @@ def test_a_target_out_of_axis_tolerance_fails_and_says_so(normal):
     assert to_dict(result)["ok"] is False
 
 
+@pytest.mark.slow
 def test_report_formats_carry_the_axis_error(normal):
     data = json.loads(render(normal, "json"))
     for target in data["targets"]:

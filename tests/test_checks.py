@@ -52,27 +52,28 @@ class Planners:
         register(Bulging)
 
 
-def _run(planner):
+def _run(mission, planner):
+    """UHF on the front only: enough moves for the checks to see, quick to plan."""
     registry = load_registry(extra=[Planners()])
-    return run_mission(load_mission(KYN28A), registry, ["lm", planner])
+    front = mission.model_copy(update={"methods": ["uhf"], "surfaces": mission.surfaces[:1]})
+    return run_mission(front, registry, ["lm", planner])
 
 
-def test_a_third_party_planner_that_leaves_the_joint_limits_fails_the_core_check():
-    result = _run("bulging")
+def test_a_third_party_planner_that_leaves_the_joint_limits_fails_the_core_check(kyn28a):
+    result = _run(kyn28a, "bulging")
     assert not result.ok
     assert all(not run.trajectory.within_limits for run in result.runs)
     assert any("joint 1 leaves its limits" in v for run in result.runs for v in run.trajectory.limit_violations)
 
 
-def test_straight_lines_are_not_c2_at_the_stops_and_the_core_says_so():
-    result = _run("linear")
+def test_straight_lines_are_not_c2_at_the_stops_and_the_core_says_so(kyn28a):
+    result = _run(kyn28a, "linear")
     assert all(run.trajectory.within_limits for run in result.runs)
     assert all(not run.trajectory.c2 for run in result.runs)
 
 
-def test_the_spline_passes_the_core_check():
-    result = run_mission(load_mission(KYN28A), load_registry())
-    assert all(run.trajectory.within_limits and run.trajectory.c2 for run in result.runs)
+def test_the_spline_passes_the_core_check(kyn28a_result):
+    assert all(run.trajectory.within_limits and run.trajectory.c2 for run in kyn28a_result.runs)
 
 
 def test_speeds_come_from_the_samples_when_a_planner_gives_none():

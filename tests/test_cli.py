@@ -120,6 +120,7 @@ def test_usage_errors_are_one_line_with_exit_2(args, words):
     assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0], done.stderr
 
 
+@pytest.mark.slow
 def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
     out = tmp_path / "reports" / "kyn28a.json"
     out.parent.mkdir()  # a missing folder is bad input (docs/robustness.md)
@@ -129,6 +130,7 @@ def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
     assert [p.name for p in out.parent.iterdir()] == ["kyn28a.json"]
 
 
+@pytest.mark.slow
 def test_run_writes_the_mission_figures(tmp_path):
     result = invoke("run", str(MISSION), "--figures", str(tmp_path / "figs"))
     assert result.exit_code == 0, result.output
@@ -136,6 +138,7 @@ def test_run_writes_the_mission_figures(tmp_path):
         assert (tmp_path / "figs" / name).read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["run", str(MISSION), "--output"], ["stations", str(MISSION), "--step", "400", "--write"]])
 def test_an_output_that_cannot_be_written_is_one_line_and_exit_2(tmp_path, command):
     blocker = tmp_path / "file"
@@ -148,6 +151,7 @@ def test_an_output_that_cannot_be_written_is_one_line_and_exit_2(tmp_path, comma
     assert list(tmp_path.iterdir()) == [blocker]
 
 
+@pytest.mark.slow
 def test_figures_into_a_folder_that_cannot_be_made(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

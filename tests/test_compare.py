@@ -39,6 +39,7 @@ def test_only_ik_solvers_can_be_compared():
         compare(MISSION, ["spline"], points=2, repeats=1, seed=0, context=SolverContext())
 
 
+@pytest.mark.slow
 def test_compare_command_writes_json_and_figures(tmp_path):
     out = tmp_path / "cmp"
     result = CliRunner().invoke(
@@ -66,6 +67,7 @@ def test_compare_bad_options(args, words):
     assert len(lines) == 1 and lines[0].startswith(f"error: {words}"), result.stderr
 
 
+@pytest.mark.slow
 def test_each_refinement_optimises_under_each_energy_model_and_is_costed_under_all():
     from pdmission.output.compare_report import energy_header, energy_rows
 
@@ -87,6 +89,7 @@ def test_each_refinement_optimises_under_each_energy_model_and_is_costed_under_a
     assert data["energy_models"] == ["paper", "dynamics"] and set(data["runs"][0]["energy_j"]) == {"paper", "dynamics"}
 
 
+@pytest.mark.slow
 def test_a_kept_unit_comes_back_from_json_exactly():
     """What a resumed sweep reads is what the unit computed: every field, arrays as arrays, bit for bit."""
     from dataclasses import fields

@@ -44,6 +44,7 @@ def on_two_workers(cluster):
         yield executor
 
 
+@pytest.mark.slow
 def test_a_lineup_on_two_workers_gives_the_in_process_report(on_two_workers):
     lineup = parse_lineup(small_lineup([0, 650, 1300, 1950]))
     registry = load_registry()
@@ -63,6 +64,7 @@ def sweep_arrays(comparison) -> list[np.ndarray]:
     ]
 
 
+@pytest.mark.slow
 def test_a_sweep_on_two_workers_gives_the_in_process_result(on_two_workers):
     args = dict(mission=MISSION, solvers=["lm"], points=4, repeats=3, seed=7, context=SolverContext())
     there, here = compare(**args, executor=on_two_workers), compare(**args)
@@ -77,9 +79,9 @@ def _halve(x: float) -> float:
     return x / 2
 
 
-@pytest.mark.parametrize("where", ["in process", "dask"])
-def test_a_unit_that_raises_is_reported_and_the_others_finish(where, on_two_workers):
-    executor = on_two_workers if where == "dask" else Executor()
+@pytest.mark.parametrize("where", ["in process", pytest.param("dask", marks=pytest.mark.slow)])
+def test_a_unit_that_raises_is_reported_and_the_others_finish(where, request):
+    executor = request.getfixturevalue("on_two_workers") if where == "dask" else Executor()
     units = [Unit(f"u{i}", f"unit {i}", _halve, (x,)) for i, x in enumerate([4.0, -1.0, 6.0])]
     outcomes = executor.run(units)
     assert [o.unit.key for o in outcomes] == ["u0", "u1", "u2"]
@@ -87,6 +89,7 @@ def test_a_unit_that_raises_is_reported_and_the_others_finish(where, on_two_work
     assert outcomes[1].error == "ValueError: no negative input: -1.0"
 
 
+@pytest.mark.slow
 def test_a_worker_killed_during_a_sweep_loses_nothing():
     args = dict(mission=MISSION, solvers=["lm"], points=12, repeats=6, seed=3, context=SolverContext())
     with local_cluster(2) as cluster, distributed.Client(cluster) as client:
@@ -108,6 +111,7 @@ def test_a_worker_killed_during_a_sweep_loses_nothing():
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_keeps_its_units_and_a_rerun_does_not_redo_them(tmp_path, monkeypatch):
     real = compare_module.run_repeat
     calls: list[int] = []
@@ -156,6 +160,7 @@ def test_bad_executor_options_are_one_line_with_exit_2(command, args, reason, mo
     assert line.startswith(reason), line
 
 
+@pytest.mark.slow
 def test_an_in_process_run_does_not_import_dask():
     code = (
         "import sys\nfrom pdmission.cli import main\nsys.argv = ['pdmission', 'run', 'missions/kyn28a.yaml']\n"

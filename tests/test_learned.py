@@ -343,6 +343,7 @@ def synthetic_trajectories(particles=12, steps=30, dim=20, seed=0, basis_seed=0)
     return torch.cat([torch.zeros(1, particles, dim, dtype=torch.float64), v.cumsum(0)])
 
 
+@pytest.mark.slow
 def test_lstm_learns_personal_best_velocities_better_than_zero():
     pbest = synthetic_trajectories()
     model = LSTMVelocityModel(n_features=5, hidden=16, window=4, generator=torch.Generator().manual_seed(0),

@@ -343,6 +343,7 @@ def broken_missions(draw: st.DrawFn) -> dict[str, Any]:
     return data
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(broken_missions())
 def test_parse_mission_returns_a_mission_or_raises_mission_error(data):
@@ -359,6 +360,7 @@ def test_parse_mission_returns_a_mission_or_raises_mission_error(data):
         assert all(math.isfinite(v) for v in [cabinet.width, cabinet.depth, cabinet.height, *points])
 
 
+@pytest.mark.slow
 @settings(
     max_examples=40,
     deadline=None,

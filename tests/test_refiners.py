@@ -106,6 +106,7 @@ def typical():
     return targets, first, refine(cmsa(), targets, first, 15.0)
 
 
+@pytest.mark.slow
 def test_cmsa_answers_are_within_limits_and_tolerance(typical):
     targets, _, answer = typical
     assert answer.success.all() and ARM.within_limits(answer.q, atol=0).all()
@@ -113,6 +114,7 @@ def test_cmsa_answers_are_within_limits_and_tolerance(typical):
     np.testing.assert_allclose(np.linalg.norm(ARM.fk(answer.q) - targets, axis=-1), answer.residual)
 
 
+@pytest.mark.slow
 def test_cmsa_lowers_the_energy_of_typical_moves(typical):
     _, first, answer = typical
     before, after = move_energy(HOME, first.q), move_energy(HOME, answer.q)
@@ -183,6 +185,7 @@ def test_cmsa_repairs_a_first_layer_outside_the_tolerance():
 # --- energy-opt -----------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_energy_opt_is_exact_by_default_and_never_costs_more_than_the_first_layer():
     targets = points(10, seed=12)
     first = first_layer(targets)
@@ -230,6 +233,7 @@ def test_energy_opt_is_deterministic_for_a_seed():
     np.testing.assert_array_equal(one.q, two.q)
 
 
+@pytest.mark.slow
 def test_energy_opt_at_15_mm_reaches_at_most_cmsas_energy_on_every_point():
     """The comparison run's setting: each point a move from home, first layer lm, no sensor, 15 mm."""
     targets = points(20, seed=2025)
@@ -259,6 +263,7 @@ def with_cmsa(registry):
     return run_mission(MISSION, registry, ["lm", "cm-sa"])
 
 
+@pytest.mark.slow
 def test_a_mission_with_energy_opt_reaches_every_target_exactly(registry):
     result = run_mission(MISSION, registry, ["lm", "energy-opt"])
     assert result.pipeline == ["lm", "energy-opt", "spline"]
@@ -266,12 +271,14 @@ def test_a_mission_with_energy_opt_reaches_every_target_exactly(registry):
     assert max(t.error_mm for t in result.targets) < 1e-3
 
 
+@pytest.mark.slow
 def test_a_mission_with_cmsa_stays_within_every_tolerance(with_cmsa):
     assert with_cmsa.pipeline == ["lm", "cm-sa", "spline"]
     assert len(with_cmsa.targets) == 42
     assert all(t.error_mm <= t.tolerance_mm for t in with_cmsa.targets)
 
 
+@pytest.mark.slow
 def test_energy_opt_within_cmsas_tolerance_costs_at_most_cmsa_on_every_surface(registry, with_cmsa):
     # cm-sa works within each target's tolerance (15 mm at a gap, 75 mm at a window): a budget of 75 mm is
     # clamped to exactly that, target by target
@@ -281,6 +288,7 @@ def test_energy_opt_within_cmsas_tolerance_costs_at_most_cmsa_on_every_surface(r
     assert all(ours[cell] <= annealed[cell] for cell in annealed), (ours, annealed)
 
 
+@pytest.mark.slow
 def test_energy_opt_at_15_mm_costs_at_most_cmsa_where_cmsa_works_within_15_mm(registry, with_cmsa):
     # AE inspects only the gaps, whose tolerance is 15 mm; at a window cm-sa may miss by 75 mm
     optimal = run_mission(with_refiner("energy-opt", {"error_budget_mm": 15}, ["ae"]), registry)
@@ -292,6 +300,7 @@ def test_energy_opt_at_15_mm_costs_at_most_cmsa_where_cmsa_works_within_15_mm(re
 # --- accept: refiners keep to the joint vectors the mission can use -----------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make", [lambda: energy_opt(), lambda: cmsa(**FAST_CMSA)], ids=["energy-opt", "cm-sa"])
 def test_refiners_only_trade_for_joint_vectors_the_mission_accepts(make):
     """A mission that forbids wrist travel beyond the first layer's: free, both refiners use some."""

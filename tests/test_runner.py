@@ -65,6 +65,7 @@ def test_cells_sum_to_totals_and_returns_are_apart(kyn28a_result):
         )
 
 
+@pytest.mark.slow
 def test_heavier_sensor_costs_more_on_the_same_moves(kyn28a, registry):
     # TEV and UHF visit the same three windows on the front; TEV also visits the gaps in between,
     # so compare UHF against a UHF with TEV's lighter sensor
@@ -76,6 +77,7 @@ def test_heavier_sensor_costs_more_on_the_same_moves(kyn28a, registry):
     assert heavy.method_energy("uhf").total > lighter.method_energy("uhf-light").total
 
 
+@pytest.mark.slow
 def test_same_seed_same_report(kyn28a, registry, kyn28a_result):
     again = run_mission(kyn28a, registry)
     assert to_dict(again) == to_dict(kyn28a_result)
