@@ -13,11 +13,13 @@ pipeline:
   - solver: spline
     settings: {samples_per_move: 200}
 energy:            # Table 7 and Section 5
-  inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]        # kg·m²
   mean_speed: [2.0, 1.5, 1.0, 2.5, 3.0, 2.0]     # rad/s
   arm_mass: 35                                   # kg, without the sensor
-  friction: 0.05
   g: 9.81
+  models:
+    paper:         # the paper model's own constants
+      inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]    # kg·m², per joint
+      friction: 0.05                             # k
 station_clearance: 100
 # The paper's plan as published: straight joint-space moves between the targets (no detours), and the
 # moves that take a link into the cabinet listed (HITS) rather than failed. Leave both out for the

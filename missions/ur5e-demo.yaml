@@ -15,10 +15,12 @@ pipeline:
 energy:  # the UR5e's own values for the paper's model; the paper's defaults are for its own arm
   # Each joint's moment of inertia: the links beyond it as point masses (UR5e's published masses, 3.761,
   # 8.058, 2.846, 1.37, 1.3, 0.365 kg) at the middle of their DH segments, about the joint's axis at home.
-  inertia: [0.7294, 1.9036, 0.5071, 0.0075, 0.0009, 0.0]     # kg·m² (joint 6 turns its point mass on its axis)
   # 1.2 rad/s: the rest-to-rest profile then peaks at 2.7 rad/s, under the UR5e's 180°/s (3.14 rad/s).
   mean_speed: [1.2, 1.2, 1.2, 1.2, 1.2, 1.2]                  # rad/s
   arm_mass: 17.7                                              # kg: the six moving links' published masses
+  models:
+    paper:
+      inertia: [0.7294, 1.9036, 0.5071, 0.0075, 0.0009, 0.0]  # kg·m² (joint 6 turns its point mass on its axis)
 station_clearance: 100
 surfaces:
   - name: front

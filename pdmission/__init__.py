@@ -27,7 +27,7 @@ from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
 from .model.loader import load_mission
 from .model.methods import DetectionMethod
 from .model.mission import EnergyParameters, Mission
-from .model.ranges import MAX_COUNT, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
+from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
 from .plan.solvers import (
     IKSettings,
     IKSolver,
@@ -80,6 +80,7 @@ def __getattr__(name: str):
 
 __all__ = [
     "MAX_COUNT",
+    "MAX_FRICTION",
     "MAX_INERTIA_KGM2",
     "MAX_LENGTH_MM",
     "MAX_MASS_KG",

@@ -28,6 +28,17 @@ def test_one_move_by_hand():
     assert fric == pytest.approx(0.05 * m * 9.81 * 0.5)
 
 
+def test_the_constants_are_the_models_own_settings():
+    q_a, q_b = np.zeros(6), np.array([1.0, 0.3, 0, 0, 0, 0])
+    mine = PaperEnergy(ARM, EnergyParameters(), PaperEnergy.Settings(inertia=[1.0, 0.6, 0.8, 1.2, 0.4, 0.8], friction=0))
+    rot, pot, trans, fric = mine.formula(q_a, q_b, MODEL.duration(q_a, q_b), np.float64(100.0), np.float64(500.0), 0.02)
+    assert rot == pytest.approx(2 * _formula(q_a, q_b, 100.0, 500.0, 0.02)[0])  # every I_i doubled
+    assert fric == 0.0
+    assert PaperEnergy.Settings().model_dump() == {"inertia": [0.5, 0.3, 0.4, 0.6, 0.2, 0.4], "friction": 0.05}
+    with pytest.raises(ValueError, match="inertia has 2 entries but the arm has 6 joints"):
+        PaperEnergy(ARM, EnergyParameters(), PaperEnergy.Settings(inertia=[0.5, 0.3]))
+
+
 def test_a_turn_of_the_waist_by_hand():
     """Joint 1 alone swings the tool on a horizontal circle: no rise, path r·Δθ."""
     q_a = ARM.home_rad

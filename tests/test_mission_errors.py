@@ -196,7 +196,19 @@ CASES: list[tuple[str, Callable[[Path], Path], str | None, tuple[str, ...]]] = [
     ),
     ("arm-nan-dh", _from_dict(_arm_with("dh", 3, "d", math.nan)), "arm.dh[3].d", ("finite number",)),
     ("arm-infinite-limit", _from_dict(_arm_with("limits", 0, "min", -math.inf)), "arm.limits[0].min", ("finite",)),
-    ("energy-wrong-length", _from_dict(_set(("energy", "inertia"), [0.5, 0.3])), "energy.inertia", ("2 entries", "6")),
+    ("energy-wrong-length", _from_dict(_set(("energy", "mean_speed"), [2.0, 1.5])), "energy.mean_speed", ("2 entries", "6")),
+    (
+        "paper-inertia-wrong-length",
+        _from_dict(_set(("energy", "models", "paper", "inertia"), [0.5, 0.3])),
+        "energy.models.paper",
+        ("inertia has 2 entries", "6 joints"),
+    ),
+    (
+        "paper-constant-in-the-core",
+        _from_dict(_set(("energy", "friction"), 0.05)),
+        "energy.friction",
+        ("unknown key",),
+    ),
     ("negative-seed", _from_dict(_set(("seed",), -1)), "seed", ("greater than or equal to 0",)),
     ("duplicate-key", _valid_text_with("seed: 2025\n", "seed: 2025\nseed: 7\n"), "seed", ("appears twice", "line 8")),
     (

@@ -107,10 +107,15 @@ def test_analytic_declines_the_ur5e_in_one_line(tmp_path):
 
 def test_a_non_paper_arm_must_bring_its_own_energy_values():
     data = _mission_data()
-    del data["energy"]["inertia"]
+    del data["energy"]["arm_mass"]
     with pytest.raises(pdmission.MissionError, match="not the paper's arm") as error:
         parse_mission(data)
-    assert error.value.field == "energy.inertia"
+    assert error.value.field == "energy.arm_mass"
+    del data["energy"]["models"]
+    data["energy"]["arm_mass"] = 17.7
+    with pytest.raises(pdmission.MissionError, match="give its moments of inertia") as error:
+        pdmission.plan(parse_mission(data))
+    assert error.value.field == "energy.models.paper"
     with pytest.raises(pdmission.MissionError, match="give its links and drives") as error:
         pdmission.plan(parse_mission(_mission_data()), energy="dynamics")
     assert error.value.field == "energy.models.dynamics"

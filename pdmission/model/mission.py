@@ -17,13 +17,11 @@ from .approach import Approach
 from .arm import Arm, paper_arm
 from .methods import check_axis_tolerance, check_standoff
 from .ranges import (
-    MAX_FRICTION,
     MAX_GRAVITY_M_S2,
     MAX_LENGTH_MM,
     MAX_MASS_KG,
     MAX_SEED,
     Angle,
-    Inertia,
     Length,
     Speed,
     UnitComponent,
@@ -132,19 +130,17 @@ class Stage(_Strict):
 class EnergyParameters(_Strict):
     """Which energy model prices the moves, and its constants, SI units.
 
-    ``mean_speed`` (the move timing), ``arm_mass`` and ``g`` are every model's; ``inertia`` and
-    ``friction`` are the ``paper`` model's (Table 7, Section 5; docs/paper-reading.md#energy-model); any
-    other model reads its own settings from ``models.<name>``.
+    ``mean_speed`` (the move timing), ``arm_mass`` and ``g`` are every model's (Table 7, Section 5;
+    docs/paper-reading.md#energy-model); each model reads its own constants from ``models.<name>`` (the
+    ``paper`` model's moments of inertia and friction coefficient among them).
     """
 
     model: str = Field("paper", description="the energy model, by plugin name (paper, dynamics, ...)")
     models: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="each model's own settings, by model name (see `pdmission plugins`)"
     )
-    inertia: list[Inertia] = Field([0.5, 0.3, 0.4, 0.6, 0.2, 0.4], description="kg·m², per joint")
     mean_speed: list[Speed] = Field([2.0, 1.5, 1.0, 2.5, 3.0, 2.0], description="rad/s, per joint")
     arm_mass: float = Field(35.0, gt=0, le=MAX_MASS_KG, description="kg, without the sensor")
-    friction: float = Field(0.05, ge=0, le=MAX_FRICTION, description="friction coefficient k")
     g: float = Field(9.81, gt=0, le=MAX_GRAVITY_M_S2, description="m/s²")
 
 
@@ -281,18 +277,17 @@ def check_geometry(mission: Mission) -> None:
                     "default is the paper's Table 7 value for its own arm, see docs/urdf-arms.md)",
                     field=f"energy.{name}",
                 )
-    for name in ("inertia", "mean_speed"):
-        values = getattr(mission.energy, name)
-        if len(values) != n:
-            raise MissionError(f"has {len(values)} entries but the arm has {n} joints", field=f"energy.{name}")
+    speeds = mission.energy.mean_speed
+    if len(speeds) != n:
+        raise MissionError(f"has {len(speeds)} entries but the arm has {n} joints", field="energy.mean_speed")
 
 
 PER_ARM_ENERGY = {
-    "inertia": "moments of inertia (kg·m², per joint)",
     "mean_speed": "mean joint speeds (rad/s, per joint)",
     "arm_mass": "mass (kg, without the sensor)",
 }
-"""The energy section's fields whose defaults belong to the paper's arm: an other arm must give them."""
+"""The energy section's fields whose defaults belong to the paper's arm: an other arm must give them (each
+energy model checks its own settings' per-arm defaults, as ``paper`` does its moments of inertia)."""
 
 
 RESERVED_OBSTACLES = ("cabinet", "floor")

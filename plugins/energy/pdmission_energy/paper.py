@@ -1,7 +1,8 @@
 """``paper``: the energy model of Luo et al. (2025), Section 5, Eq. 18–25, read as docs/paper-reading.md#energy-model.
 
 A move from joint vector q_a to q_b lasting T turns joint i at ω_i = |Δθ_i| / T. With m the arm's mass
-plus the sensor's and d the tool's path length:
+plus the sensor's, d the tool's path length, and I_i and k this model's own settings (``energy.models.paper``
+in a mission: ``inertia`` and ``friction``, Table 7's values by default):
 
     E_rot   = Σ ½ I_i ω_i²
     E_pot   = m g |Δh|           (no regeneration: lowering costs as lifting does)
@@ -14,20 +15,57 @@ closes, and that reports flag; see the README).
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated
 
-from pdmission import MM, EnergyModel, Trajectory, straight_line
+import numpy as np
+from pydantic import Field
+
+from pdmission import (
+    MAX_FRICTION,
+    MAX_INERTIA_KGM2,
+    MM,
+    Arm,
+    EnergyModel,
+    EnergyParameters,
+    EnergySettings,
+    Trajectory,
+    paper_arm,
+    straight_line,
+)
 
 from .timing import move_ends
 
 
+class PaperSettings(EnergySettings):
+    """The paper model's own constants, Table 7 and Section 5 (``energy.models.paper`` in a mission)."""
+
+    inertia: list[Annotated[float, Field(ge=0, le=MAX_INERTIA_KGM2)]] = Field(
+        [0.5, 0.3, 0.4, 0.6, 0.2, 0.4], description="kg·m², the moment of inertia I_i of each joint"
+    )
+    friction: float = Field(0.05, ge=0, le=MAX_FRICTION, description="the friction coefficient k")
+
+
 class PaperEnergy(EnergyModel):
-    """The paper's four-part model with the mission's Table 7 constants; vectorised over moves."""
+    """The paper's four-part model with its Table 7 constants; vectorised over moves."""
 
     name = "paper"
     description = "Luo et al. (2025) Section 5: rotational, potential, translational and friction energy"
     part_names = ("rot", "pot", "trans", "fric")
     height_part = 1
+    Settings = PaperSettings
+
+    def __init__(self, arm: Arm, parameters: EnergyParameters, settings: PaperSettings | None = None) -> None:
+        super().__init__(arm, parameters, settings)
+        s: PaperSettings = self.settings  # type: ignore[assignment]
+        if "inertia" not in s.model_fields_set and arm.dh != paper_arm().dh:
+            raise ValueError(
+                f"arm '{arm.name}' is not the paper's arm: give its moments of inertia (kg·m², per joint) as "
+                "energy.models.paper.inertia (the default is Table 7's, for the paper's arm only)"
+            )
+        if len(s.inertia) != arm.n_joints:
+            raise ValueError(f"inertia has {len(s.inertia)} entries but the arm has {arm.n_joints} joints")
+        self.inertia = np.asarray(s.inertia, dtype=float)
+        self.friction = s.friction
 
     def timed_move(
         self, q_a: np.ndarray, q_b: np.ndarray, duration: np.ndarray, sensor_mass: float, samples: int = 64
@@ -56,8 +94,8 @@ class PaperEnergy(EnergyModel):
         safe = np.where(moving, duration, 1.0)
         omega = delta / safe[..., None]
         path = np.asarray(path_mm, dtype=float) * MM
-        rot = 0.5 * np.sum(np.asarray(p.inertia) * omega**2, axis=-1)
+        rot = 0.5 * np.sum(self.inertia * omega**2, axis=-1)
         pot = mass * p.g * np.abs(np.asarray(rise_mm, dtype=float)) * MM
         trans = np.where(moving, 0.5 * mass * (path / safe) ** 2, 0.0)
-        fric = p.friction * mass * p.g * path
+        fric = self.friction * mass * p.g * path
         return np.stack(np.broadcast_arrays(rot, pot, trans, fric), axis=-1)
