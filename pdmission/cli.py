@@ -501,7 +501,7 @@ def plugins() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    registry = _registry(warn=False)
+    registry = _registry(warn=False).load_all()
     table = Table(title="pdmission plugins (entry-point group 'pdmission')")
     for column in ("plugin", "distribution", "version", "provides"):
         table.add_column(column)

@@ -39,6 +39,10 @@ def register_detection_methods(register: Callable[[DetectionMethod], None]) -> N
 def register_solvers(register: Callable[[type[Solver]], None]) -> None:
     """Call ``register(SolverClass)`` for each solver this plugin provides.
 
+    Or ``register("package.module:SolverClass", name="its-name")``: the class is then imported only when a
+    mission names it, so a plugin with heavy imports (scipy.optimize, torch) costs a run nothing that
+    does not use it; ``pdmission plugins`` imports them all.
+
     Every solver class declares ``name``, ``role``, ``description`` and ``Settings`` (a
     :class:`~pdmission.SolverSettings` model, read from the mission's ``pipeline[i].settings``) as class
     attributes, and ``supports_axis = True`` if it meets goals with a tool axis. The core builds it as
@@ -81,7 +85,8 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
 
 @hookspec
 def register_energy_models(register: Callable[[type[EnergyModel]], None]) -> None:
-    """Call ``register(ModelClass)`` for each energy model this plugin provides.
+    """Call ``register(ModelClass)`` for each energy model this plugin provides (or, as for solvers,
+    ``register("package.module:ModelClass", name="its-name")`` to import it only when a mission uses it).
 
     The class subclasses :class:`~pdmission.energy.base.EnergyModel` and declares ``name``, ``description``,
     ``part_names`` (the parts a report lists, e.g. ``("rot", "pot", "trans", "fric")``) and ``Settings``

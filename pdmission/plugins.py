@@ -6,13 +6,20 @@ two plugins register is refused for both, so that no plugin silently replaces an
 (distribution and version) supplied each name is kept, for reports (see ``docs/robustness.md``). Set
 ``PDMISSION_LOAD_PLUGINS`` to a comma-separated list of entry-point names to load only those (an empty
 value loads none), as tests do to switch installed plugins off.
+
+A plugin may register a solver or energy model by import path and name,
+``register("pkg.module:Class", name="x")``, instead of the class itself: the class is then imported the
+first time a mission names it (a run pays only for the solvers and energy model it uses), and a failure
+to import it is recorded then. :meth:`Registry.load_all` imports every one, as ``pdmission plugins`` does.
 """
 
 from __future__ import annotations
 
+import importlib
 import importlib.metadata
 import os
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import pluggy
@@ -59,6 +66,58 @@ class PluginInfo:
         return f"{self.distribution} {self.version}"
 
 
+@dataclass(frozen=True)
+class ClassPath:
+    """A class registered by ``module:Class`` under its name, imported on first look-up."""
+
+    path: str
+    name: str
+    plugin: str
+
+
+class Classes(Mapping[str, type]):
+    """Registered classes by name; one registered as a :class:`ClassPath` is imported on first look-up.
+
+    Listing names and ``in`` import nothing; a look-up (``table[name]``, ``get``) imports the class,
+    checks that it is what it was registered as, and keeps it; or records why not in :attr:`failed` and
+    answers as if it were absent.
+    """
+
+    def __init__(self, check: Any) -> None:
+        self._check = check
+        self._classes: dict[str, type | ClassPath] = {}
+        self.failed: list[PluginFailure] = []
+
+    def __setitem__(self, name: str, value: type | ClassPath) -> None:
+        self._classes[name] = value
+
+    def loaded(self, name: str) -> bool:
+        """Whether a look-up of ``name`` would import nothing."""
+        return not isinstance(self._classes.get(name), ClassPath)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._classes)
+
+    def __len__(self) -> int:
+        return len(self._classes)
+
+    def __getitem__(self, name: str) -> type:
+        value = self._classes[name]
+        if not isinstance(value, ClassPath):
+            return value
+        module, _, attribute = value.path.partition(":")
+        try:
+            _, declared, cls, _ = self._check(getattr(importlib.import_module(module), attribute))
+            if declared != name:
+                raise TypeError(f"registered as '{name}' but {cls.__name__} declares name '{declared}'")
+        except Exception as exc:  # noqa: BLE001 - any import or declaration error is the plugin's
+            del self._classes[name]
+            self.failed.append(PluginFailure(value.plugin, f"{name} ({value.path}): {type(exc).__name__}: {exc}"))
+            raise KeyError(name) from exc
+        self._classes[name] = cls
+        return cls
+
+
 KINDS = {"methods": "detection method", "solvers": "solver", "energy_models": "energy model"}
 """The registry's tables and what each holds."""
 
@@ -68,8 +127,8 @@ class Registry:
     """Everything the loaded plugins provided, by name, and which plugin provided each."""
 
     methods: dict[str, DetectionMethod] = field(default_factory=dict)
-    solvers: dict[str, type[Solver]] = field(default_factory=dict)
-    energy_models: dict[str, type[EnergyModel]] = field(default_factory=dict)
+    solvers: Classes = field(default_factory=lambda: Classes(_solver))
+    energy_models: Classes = field(default_factory=lambda: Classes(_energy_model))
     plugins: dict[str, PluginInfo] = field(default_factory=dict)
     failures: list[PluginFailure] = field(default_factory=list)
     providers: dict[tuple[str, str], str] = field(default_factory=dict)
@@ -95,15 +154,44 @@ class Registry:
         plugin = self.providers.get((table, name))
         return self.plugins[plugin].origin if plugin in self.plugins else "(unknown)"
 
+    def load_all(self) -> Registry:
+        """Import every class registered by path (failures join :attr:`failures`), e.g. to list them all."""
+        for table in (self.solvers, self.energy_models):
+            for name in list(table):
+                table.get(name)
+        self._note_failures()
+        for info in self.plugins.values():
+            info.provides = [self._described(entry) for entry in info.provides]
+        return self
+
+    def _described(self, entry: str) -> str:
+        """A path-registered class's 'provides' line, with its role or parts once it is imported."""
+        what, _, name = entry.rpartition(" ")
+        if what == "solver" and name in self.solvers and self.solvers.loaded(name):
+            return f"{entry} ({self.solvers[name].role.value})"
+        if what == "energy model" and name in self.energy_models and self.energy_models.loaded(name):
+            return f"{entry} ({', '.join(self.energy_models[name].part_names)})"
+        return entry
+
+    def _note_failures(self) -> None:
+        """Move failed look-ups of path-registered classes into :attr:`failures`, once each."""
+        for table in (self.solvers, self.energy_models):
+            for failure in table.failed:
+                info = self.plugins.get(failure.plugin)
+                failure = replace(failure, distribution=info.origin if info else "")
+                if failure not in self.failures:
+                    self.failures.append(failure)
+
     def _lookup(self, table: str, name: str, field_path: str) -> Any:
-        known: dict[str, Any] = getattr(self, table)
-        if name in known:
+        known: Mapping[str, Any] = getattr(self, table)
+        if known.get(name) is not None:
             return known[name]
+        self._note_failures()
         if (table, name) in self.conflicts:
             raise MissionError(self.conflicts[table, name], field=field_path)
         raise MissionError(self._unknown(KINDS[table], name, known), field=field_path)
 
-    def _unknown(self, what: str, name: str, known: dict[str, Any]) -> str:
+    def _unknown(self, what: str, name: str, known: Mapping[str, Any]) -> str:
         reason = f"unknown {what} '{name}' (known: {', '.join(sorted(known)) or 'none'})"
         failed = [f for f in self.failures if f.plugin == name or name in f.reason]
         if failed:
@@ -154,8 +242,8 @@ def collect(pm: pluggy.PluginManager, infos: dict[str, PluginInfo] | None = None
                 if impl.plugin is not plugin:
                     continue
 
-                def add(obj: object, p: str = plugin_name, check: Any = check) -> None:
-                    table, name, value, line = check(obj)
+                def add(obj: object, name: str | None = None, p: str = plugin_name, check: Any = check) -> None:
+                    table, name, value, line = _by_path(check, obj, name, p) if name else check(obj)
                     claims.setdefault((table, name), []).append((p, value, line))
 
                 try:
@@ -183,6 +271,16 @@ def _refuse(registry: Registry, table: str, name: str, plugins: list[str]) -> No
     registry.failures.append(
         PluginFailure(", ".join(plugins), reason, ", ".join(registry.plugins[p].origin for p in plugins), conflict=True)
     )
+
+
+def _by_path(check: Any, path: object, name: str, plugin: str) -> tuple[str, str, ClassPath, str]:
+    """A solver or energy model registered as ``register("module:Class", name=...)``, imported when looked up."""
+    table = {_solver: "solvers", _energy_model: "energy_models"}.get(check)
+    if table is None:
+        raise TypeError("only solvers and energy models may be registered by path")
+    if not isinstance(path, str) or ":" not in path:
+        raise TypeError(f"a {KINDS[table]} registered by name needs a 'module:Class' path, got {path!r}")
+    return table, name, ClassPath(path, name, plugin), f"{KINDS[table]} {name}"
 
 
 def _method(method: object) -> tuple[str, str, Any, str]:

@@ -39,9 +39,45 @@ def test_installed_plugins_load_from_entry_points():
     assert {"ae", "tev", "uhf"} <= set(registry.methods)
     assert {"lm", "spline"} <= set(registry.solvers)
     assert registry.plugins["ae"].distribution == "pdmission-ae"
-    provides = registry.plugins["solvers"].provides
+    provides = registry.load_all().plugins["solvers"].provides
     assert {"solver lm (ik)", "solver analytic (ik)", "solver stpso-bp (ik)", "solver spline (trajectory)"} <= set(provides)
+    assert registry.failures == []
     assert registry.methods["uhf"].sensor_mass == 0.46
+
+
+def test_a_run_imports_only_the_solvers_and_energy_model_its_mission_names():
+    """Classes registered by path are imported on first look-up: no scipy.optimize or torch for lm + spline."""
+    import subprocess
+    import sys
+
+    script = (
+        "import sys; from pdmission.plugins import load_registry; r = load_registry(); "
+        "r.solver('lm'); r.solver('spline'); r.energy_model('paper'); "
+        "print(sorted(m for m in ('scipy.optimize', 'torch', 'pdmission_solvers.energy_opt', "
+        "'pdmission_solvers.cmsa', 'pdmission_energy.dynamics') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out
+
+
+class _LazyPlugin:
+    @hookimpl
+    def register_solvers(self, register):
+        register("pdmission_solvers.lm:LevenbergMarquardt", name="lm-again")
+        register("no_such_module_here:Solver", name="missing")
+
+
+def test_a_class_registered_by_path_is_checked_and_its_failure_told_when_named():
+    registry = load_registry(extra=[_LazyPlugin()])
+    assert {"lm-again", "missing"} <= set(registry.solvers) and registry.failures == []
+    with pytest.raises(MissionError) as caught:  # imported, but it declares another name
+        registry.solver("lm-again")
+    assert "declares name 'lm'" in caught.value.reason
+    with pytest.raises(MissionError) as caught:
+        registry.solver("missing")
+    assert "ModuleNotFoundError" in caught.value.reason
+    failures = registry.load_all().failures
+    assert len(failures) == 2 and len({f.plugin for f in failures}) == 1  # each once, from the plugin that registered it
 
 
 def test_table_10_masses_and_table_11_kinds():

@@ -92,3 +92,15 @@ def test_c2_is_also_measured_on_the_samples():
     q = np.where(times <= 1.0, s, 1.0 + s)[:, None]
     jump, allowed = sampled_acceleration_jump(times, q, np.array([0, 200, 400]))
     assert jump > 10 * allowed
+
+
+def test_the_rest_pieces_evaluate_as_scipy_ppoly_does_to_the_last_bit():
+    from scipy.interpolate import PPoly
+
+    rng = np.random.default_rng(4)
+    knot_times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 2.0, 7))])
+    spline = rest_to_rest(knot_times, rng.uniform(-2, 2, size=(8, 6)))
+    reference = PPoly(spline.c, spline.x)
+    times = np.concatenate([np.linspace(0, knot_times[-1], 999), spline.x])
+    for nu in (0, 1, 2):
+        np.testing.assert_array_equal(spline(times, nu), reference(times, nu))

@@ -1,14 +1,14 @@
-"""pdmission's energy models, registered through the ``pdmission`` entry-point group like any other plugin."""
+"""pdmission's energy models, registered through the ``pdmission`` entry-point group like any other plugin.
+
+Registered by import path: a run imports only the model it uses.
+"""
 
 from __future__ import annotations
 
 from pdmission import hookimpl
 
-from .dynamics import DynamicsEnergy
-from .paper import PaperEnergy
-
 
 @hookimpl
 def register_energy_models(register):
-    register(PaperEnergy)
-    register(DynamicsEnergy)
+    register("pdmission_energy.paper:PaperEnergy", name="paper")
+    register("pdmission_energy.dynamics:DynamicsEnergy", name="dynamics")

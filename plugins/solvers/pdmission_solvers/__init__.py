@@ -1,24 +1,26 @@
-"""pdmission's solver plugins, registered through the ``pdmission`` entry-point group like any other."""
+"""pdmission's solver plugins, registered through the ``pdmission`` entry-point group like any other.
+
+Each class is registered by its import path, so a run imports only the solvers its mission names
+(``energy-opt`` brings scipy.optimize, the learned solvers torch).
+"""
 
 from __future__ import annotations
 
 from pdmission import hookimpl
 
-from .analytic import Analytic
-from .cmsa import CMSA
-from .energy_opt import EnergyOpt
-from .learned_ik import BP, PSOBP, STPSOBP
-from .lm import LevenbergMarquardt
-from .spline import CubicSplinePlanner
+SOLVERS = {
+    "lm": "pdmission_solvers.lm:LevenbergMarquardt",
+    "analytic": "pdmission_solvers.analytic:Analytic",
+    "bp": "pdmission_solvers.learned_ik:BP",
+    "pso-bp": "pdmission_solvers.learned_ik:PSOBP",
+    "stpso-bp": "pdmission_solvers.learned_ik:STPSOBP",
+    "spline": "pdmission_solvers.spline:CubicSplinePlanner",
+    "cm-sa": "pdmission_solvers.cmsa:CMSA",
+    "energy-opt": "pdmission_solvers.energy_opt:EnergyOpt",
+}
 
 
 @hookimpl
 def register_solvers(register):
-    register(LevenbergMarquardt)
-    register(Analytic)
-    register(BP)
-    register(PSOBP)
-    register(STPSOBP)
-    register(CubicSplinePlanner)
-    register(CMSA)
-    register(EnergyOpt)
+    for name, path in SOLVERS.items():
+        register(path, name=name)

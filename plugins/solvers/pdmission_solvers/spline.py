@@ -18,11 +18,11 @@ planner's (:mod:`pdmission.plan.checks`): joint limits, and C2 measured on the s
 
 from __future__ import annotations
 
-from typing import Literal
+from dataclasses import dataclass
+from typing import Literal, Protocol
 
 import numpy as np
 from pydantic import Field
-from scipy.interpolate import CubicSpline, PPoly
 
 from pdmission import (
     REST_PIECES,
@@ -51,8 +51,10 @@ class CubicSplinePlanner(TrajectoryPlanner):
         waypoints = np.asarray(waypoints, dtype=float)
         knot_times = np.concatenate([[0.0], np.cumsum(np.maximum(durations, s.min_duration))])
         if s.shape == "rest":
-            spline = rest_to_rest(knot_times, waypoints)
+            spline: Pieces = rest_to_rest(knot_times, waypoints)
         else:
+            from scipy.interpolate import CubicSpline  # only here: scipy.interpolate takes longer to import than a run
+
             spline = CubicSpline(knot_times, waypoints, bc_type="clamped", axis=0)
         per = s.samples_per_move
         times = np.concatenate(
@@ -80,7 +82,42 @@ class CubicSplinePlanner(TrajectoryPlanner):
         )
 
 
-def rest_to_rest(knot_times: np.ndarray, waypoints: np.ndarray) -> PPoly:
+class Pieces(Protocol):
+    """A piecewise polynomial as scipy's ``PPoly`` holds it: coefficients c (k+1, m, n) by falling power, breaks x (m+1,)."""
+
+    c: np.ndarray
+    x: np.ndarray
+
+    def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Piecewise:
+    """A piecewise polynomial evaluated as ``scipy.interpolate.PPoly`` evaluates it, to the last bit.
+
+    Interval i holds [x_i, x_{i+1}) (the last one includes its end, and times outside extend the end
+    pieces); the value is the power sum c_k + c_{k-1} s + … from the constant term up, s = t − x_i.
+    """
+
+    c: np.ndarray
+    x: np.ndarray
+
+    def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
+        """The ``nu``-th derivative at times ``t`` (T,), shape (T, n); at one time, shape (n,)."""
+        scalar = np.ndim(t) == 0
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        piece = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, len(self.x) - 2)
+        s = (t - self.x[piece])[:, None]
+        order = len(self.c)
+        value, power = np.zeros((len(t),) + self.c.shape[2:]), np.ones_like(s)
+        for p in range(nu, order):
+            value = value + self.c[order - p - 1, piece] * power * _falling(p, nu)
+            if p < order - 1:
+                power = power * s
+        return value[0] if scalar else value
+
+
+def rest_to_rest(knot_times: np.ndarray, waypoints: np.ndarray) -> Piecewise:
     """The piecewise cubic that rests (zero velocity and acceleration) at every waypoint; C2 throughout."""
     durations = np.diff(knot_times)
     starts = knot_times[:-1, None] + durations[:, None] * np.array([0.0, 1 / 3, 2 / 3])
@@ -91,10 +128,10 @@ def rest_to_rest(knot_times: np.ndarray, waypoints: np.ndarray) -> PPoly:
     delta = np.diff(waypoints, axis=0)  # (moves, n)
     coefficients = scaled[..., None] * delta[:, None, None, :]  # (moves, 3, 4, n)
     coefficients[:, :, 3, :] += waypoints[:-1, None, :]
-    return PPoly(np.moveaxis(coefficients.reshape(-1, 4, waypoints.shape[1]), 1, 0), breaks)
+    return Piecewise(np.ascontiguousarray(np.moveaxis(coefficients.reshape(-1, 4, waypoints.shape[1]), 1, 0)), breaks)
 
 
-def continuity_jump(spline: PPoly, scales: list[float]) -> float:
+def continuity_jump(spline: Pieces, scales: list[float]) -> float:
     """Largest jump of q, q̇, q̈ across interior breakpoints, relative to each one's largest magnitude."""
     c, x = spline.c, spline.x
     if len(x) < 3:
