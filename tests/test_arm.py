@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from pdmission.model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from pdmission.model.arm import SMALL_BATCH, Arm, DHRow, JointLimit, latin_hypercube, paper_arm
 from pdmission.studies.workspace import PAPER_RANGES_MM, sample_workspace
 
 
@@ -105,10 +105,12 @@ def _skewed_arm() -> Arm:
     return Arm(name="skewed", dh=rows, limits=[JointLimit(min=-170, max=170)] * 7, home=[0.0] * 7)
 
 
+@pytest.mark.parametrize("batch", [1, SMALL_BATCH, SMALL_BATCH + 1])
 @pytest.mark.parametrize("make", [paper_arm, _skewed_arm])
-def test_fused_kinematics_match_the_frames_and_jacobian(make):
+def test_fused_kinematics_match_the_frames_and_jacobian(make, batch):
+    """Both ways of chaining (link matrices for small batches, components for large ones) agree with the frames."""
     arm = make()
-    q = np.random.default_rng(3).uniform(arm.lower, arm.upper, size=(50, arm.n_joints))
+    q = np.random.default_rng(3).uniform(arm.lower, arm.upper, size=(batch, arm.n_joints))
     point, axis, jacobian = arm.tool_kinematics(q)
     frames = arm.frames(q)
     np.testing.assert_allclose(point, frames[:, -1, :3, 3], atol=1e-9)

@@ -108,13 +108,13 @@ def goal_error_jacobian(
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """:func:`goal_error` (B, m) and, if asked, :func:`goal_jacobian` (B, m, n) from one forward kinematics.
 
-    Both are views of component-major arrays (``.T`` of the error and ``np.moveaxis(J, 0, -1)`` are
+    Both are views of component-major arrays (``.T`` of the error and ``J.transpose(1, 2, 0)`` are
     contiguous), the layout a solver's inner loop works in (:meth:`Arm.tool_kinematics`).
     """
     point, z, full = arm.tool_kinematics(q, jacobian)
     position = goal_rows[:, :3].T - point.T
     if not has_axis(goal_rows):
-        return position.T, None if full is None else np.moveaxis(np.moveaxis(full, 0, -1)[:3], -1, 0)
+        return position.T, None if full is None else full[:, :3]
     zc, wanted = z.T, goal_rows[:, 3:].T
     cross = np.stack(
         [zc[1] * wanted[2] - zc[2] * wanted[1], zc[2] * wanted[0] - zc[0] * wanted[2], zc[0] * wanted[1] - zc[1] * wanted[0]]
@@ -125,12 +125,12 @@ def goal_error_jacobian(
     error = np.concatenate([position, AXIS_SCALE_MM * angle * direction])
     if full is None:
         return error.T, None
-    cm = np.moveaxis(full, 0, -1)  # (6, n, B)
+    cm = full.transpose(1, 2, 0)  # (6, n, B), contiguous
     angular = cm[3:]
     # (I − z zᵀ) J_ω: the angular rows without their part along the tool axis
     along = np.sum(zc[:, None, :] * angular, axis=0)
     projected = AXIS_SCALE_MM * (angular - zc[:, None, :] * along[None])
-    return error.T, np.moveaxis(np.concatenate([cm[:3], projected]), -1, 0)
+    return error.T, np.concatenate([cm[:3], projected]).transpose(2, 0, 1)
 
 
 def _perpendicular(z: np.ndarray) -> np.ndarray:

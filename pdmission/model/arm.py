@@ -13,6 +13,11 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 from .ranges import Angle, JointAcceleration, JointSpeed, Length
 
 
+SMALL_BATCH = 64
+_BASE_ROWS = np.eye(4, 3)
+"""Up to this many joint vectors, :meth:`Arm.tool_kinematics` chains link matrices (fewer numpy calls)."""
+
+
 class DHRow(BaseModel):
     """One standard (distal) DH row: T = Rz(theta + offset) · Tz(d) · Tx(a) · Rx(alpha)."""
 
@@ -78,6 +83,7 @@ class Arm(BaseModel):
     _ca: np.ndarray = PrivateAttr()
     _sa: np.ndarray = PrivateAttr()
     _offset: np.ndarray = PrivateAttr()
+    _dh: tuple[np.ndarray, ...] = PrivateAttr()
 
     @model_validator(mode="after")
     def _consistent(self) -> Arm:
@@ -106,6 +112,7 @@ class Arm(BaseModel):
         self._d = np.array([row.d for row in self.dh], dtype=float)
         self._ca, self._sa = np.cos(alpha), np.sin(alpha)
         self._offset = np.radians([row.offset for row in self.dh])
+        self._dh = (self._a, self._d, self._ca, self._sa, self._offset)  # one look-up for the inner loops
 
     @property
     def n_joints(self) -> int:
@@ -177,22 +184,40 @@ class Arm(BaseModel):
         """Tool point (B, 3) mm, tool axis (B, 3) and, if asked, the geometric Jacobian (B, 6, n) in one pass.
 
         The same quantities as :meth:`fk`, :meth:`frames` and :meth:`jacobian` for joint vectors (B, n),
-        fused for a solver's inner loop: the chain runs over the joints on arrays of B numbers per
-        component (no 4 × 4 products), skipping the DH terms that are zero, and the results are views of
-        component-major arrays (``np.moveaxis`` back to (3, B) and (6, n, B) is free).
+        fused for a solver's inner loop. The Jacobian is a view of a component-major array
+        (``J.transpose(1, 2, 0)``, shape (6, n, B), is contiguous). Small batches, where the cost is
+        numpy's per-call overhead, chain one 4 × 4 link matrix per joint (few calls); large ones run the
+        chain on arrays of B numbers per component, skipping the DH terms that are zero (few operations).
         """
-        a, d, cos_alpha, sin_alpha = self._a, self._d, self._ca, self._sa  # once: pydantic's private attributes are slow
-        theta = np.asarray(q, dtype=float).T + self._offset[:, None]
+        q = np.asarray(q, dtype=float)
+        if len(q) <= SMALL_BATCH:
+            point, z, axes, origins = self._chain_by_links(q, jacobian)
+        else:
+            point, z, axes, origins = self._chain_by_components(q, jacobian)
+        if axes is None:
+            return point.T, z.T, None
+        out = np.empty((6,) + axes.shape[1:])
+        reach = point[:, None, :] - origins  # from each joint's origin to the tool point
+        out[0] = axes[1] * reach[2] - axes[2] * reach[1]
+        out[1] = axes[2] * reach[0] - axes[0] * reach[2]
+        out[2] = axes[0] * reach[1] - axes[1] * reach[0]
+        out[3:] = axes
+        return point.T, z.T, out.transpose(2, 0, 1)
+
+    def _chain_by_components(self, q: np.ndarray, jacobian: bool) -> tuple[np.ndarray, ...]:
+        """Tool point and axis (3, B), joint axes and origins (3, n, B) if asked: one array per component."""
+        a, d, cos_alpha, sin_alpha, offset = self._dh  # once: pydantic's private attributes are slow
+        theta = q.T + offset[:, None]
         ct, st = np.cos(theta), np.sin(theta)
         batch = theta.shape[1]
         x, y, z = (np.zeros((3, batch)) for _ in range(3))
         x[0], y[1], z[2] = 1.0, 1.0, 1.0
         p = np.zeros((3, batch))
         n = self.n_joints
-        out = np.empty((6, n, batch)) if jacobian else None  # rows 3-5 hold the joint axes, 0-2 their origins first
+        axes, origins = (np.empty((3, n, batch)), np.empty((3, n, batch))) if jacobian else (None, None)
         for i in range(n):
-            if out is not None:
-                out[3:, i], out[:3, i] = z, p
+            if jacobian:
+                axes[:, i], origins[:, i] = z, p
             x, y = x * ct[i] + y * st[i], y * ct[i] - x * st[i]  # Rz(θ)
             if d[i]:
                 p = p + d[i] * z  # Tz(d)
@@ -201,14 +226,28 @@ class Arm(BaseModel):
             ca, sa = cos_alpha[i], sin_alpha[i]
             if abs(sa) > 1e-15 or ca != 1.0:  # Rx(α)
                 y, z = y * ca + z * sa, z * ca - y * sa
-        if out is None:
-            return p.T, z.T, None
-        reach = p[:, None, :] - out[:3]  # from each joint's origin to the tool point
-        w = out[3:]
-        out[0] = w[1] * reach[2] - w[2] * reach[1]
-        out[1] = w[2] * reach[0] - w[0] * reach[2]
-        out[2] = w[0] * reach[1] - w[1] * reach[0]
-        return p.T, z.T, np.moveaxis(out, -1, 0)
+        return p, z, axes, origins
+
+    def _chain_by_links(self, q: np.ndarray, jacobian: bool) -> tuple[np.ndarray, ...]:
+        """As :meth:`_chain_by_components`, by one (B, 4, 3) product per joint: rows x, y, z and origin of each frame."""
+        a, d, ca, sa, offset = (v[:, None] for v in self._dh)
+        theta = q.T + offset
+        ct, st = np.cos(theta), np.sin(theta)
+        n, batch = theta.shape
+        # frame i+1 from frame i: x' = ct x + st y; y' = ca (−st x + ct y) + sa z; z' = −sa (…) + ca z; p' = p + d z + a x'
+        links = np.zeros((n, batch, 4, 4))
+        links[..., 0, 0], links[..., 0, 1] = ct, st
+        links[..., 1, 0], links[..., 1, 1], links[..., 1, 2] = -ca * st, ca * ct, sa
+        links[..., 2, 0], links[..., 2, 1], links[..., 2, 2] = sa * st, -sa * ct, ca
+        links[..., 3, 0], links[..., 3, 1], links[..., 3, 2], links[..., 3, 3] = a * ct, a * st, d, 1.0
+        frames = np.empty((n + 1, batch, 4, 3))
+        frames[0] = _BASE_ROWS
+        for i in range(n):
+            np.matmul(links[i], frames[i], out=frames[i + 1])
+        tool = frames[-1]
+        if not jacobian:
+            return tool[:, 3].T, tool[:, 2].T, None, None
+        return tool[:, 3].T, tool[:, 2].T, frames[:-1, :, 2].transpose(2, 0, 1), frames[:-1, :, 3].transpose(2, 0, 1)
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Tool-point positions in the base frame, shape (..., 3), mm."""

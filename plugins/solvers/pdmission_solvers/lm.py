@@ -42,10 +42,11 @@ class LevenbergMarquardt(IterativeIK):
     ) -> None:
         super().__init__(arm, settings, seed, context)
         self._lower, self._upper = arm.lower, arm.upper
+        self._on_lower, self._on_upper = self._lower[:, None] + LIMIT_EPS, self._upper[:, None] - LIMIT_EPS
 
     def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The norm of the step's own error vector: the base's residual, from the fused kinematics."""
-        return np.linalg.norm(goal_error_jacobian(self.arm, targets, q, jacobian=False)[0], axis=-1)
+        return _norms(goal_error_jacobian(self.arm, targets, q, jacobian=False)[0].T)
 
     def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
         return {"damping": np.full(len(q), self.settings.damping)}
@@ -55,19 +56,23 @@ class LevenbergMarquardt(IterativeIK):
     ) -> tuple[np.ndarray, np.ndarray]:
         damping = state["damping"]
         error, jacobian = goal_error_jacobian(self.arm, targets, q)
-        e, jac, qc = error.T, np.moveaxis(jacobian, 0, -1), q.T  # component-major: (m, B), (m, n, B), (n, B)
+        e, jac, qc = error.T, jacobian.transpose(1, 2, 0), q.T  # component-major: (m, B), (m, n, B), (n, B)
         dq = _damped_step(jac, e, damping)
-        lower, upper = self._lower[:, None] + LIMIT_EPS, self._upper[:, None] - LIMIT_EPS
-        blocked = ((qc <= lower) & (dq < 0)) | ((qc >= upper) & (dq > 0))
+        blocked = ((qc <= self._on_lower) & (dq < 0)) | ((qc >= self._on_upper) & (dq > 0))
         rows = np.flatnonzero(blocked.any(axis=0))
         if rows.size:
             dq[:, rows] = _damped_step(jac[:, :, rows] * ~blocked[None, :, rows], e[:, rows], damping[rows])
-        candidate = np.clip(q + dq.T, self._lower, self._upper)
-        now = np.sqrt(np.sum(e * e, axis=0))
-        reached = np.linalg.norm(goal_error_jacobian(self.arm, targets, candidate, jacobian=False)[0], axis=-1)
+        candidate = np.minimum(np.maximum(q + dq.T, self._lower), self._upper)
+        now = _norms(e)
+        reached = _norms(goal_error_jacobian(self.arm, targets, candidate, jacobian=False)[0].T)
         better = reached < now
-        state["damping"] = np.clip(np.where(better, damping / 3, damping * 4), 1e-15, 1e6)
+        state["damping"] = np.minimum(np.maximum(np.where(better, damping / 3, damping * 4), 1e-15), 1e6)
         return np.where(better[:, None], candidate, q), np.where(better, reached, now)
+
+
+def _norms(vectors: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each column of (m, B)."""
+    return np.sqrt(np.einsum("mb,mb->b", vectors, vectors))
 
 
 def _damped_step(jacobian: np.ndarray, error: np.ndarray, damping: np.ndarray) -> np.ndarray:
