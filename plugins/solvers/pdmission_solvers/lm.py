@@ -10,9 +10,9 @@ angular rows of the geometric Jacobian projected perpendicular to the tool axis
 and the joint-limit guarantee.
 
 The step works component-major (arrays of B numbers per matrix entry, from one fused forward
-kinematics and Jacobian, :func:`pdmission.goal_error_jacobian`) and solves its small symmetric systems
-by elimination written out over the batch, which for 3 × 3 systems is several times faster than a
-batched ``np.linalg.solve``.
+kinematics and Jacobian, :func:`pdmission.goal_error_jacobian`) and, for large batches, solves its small
+symmetric systems by elimination written out over the batch, which for 3 × 3 systems is about ten times
+faster than a batched ``np.linalg.solve`` at 10,000 rows (``bench/bench_peers.py``).
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from pydantic import Field
 from pdmission import Arm, IKSettings, IterativeIK, SolverContext, SolverSettings, goal_error_jacobian
 
 LIMIT_EPS = 1e-12
+LAPACK_BATCH = 64
+"""Up to this many rows, one batched ``np.linalg.solve`` beats elimination written out over the batch."""
 
 
 class LMSettings(IKSettings):
@@ -85,7 +87,13 @@ def _damped_step(jacobian: np.ndarray, error: np.ndarray, damping: np.ndarray) -
 
 
 def _solve_symmetric(system: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """x (m, B) with A x = b for positive definite A (m, m, B): elimination without pivoting, over the batch."""
+    """x (m, B) with A x = b for positive definite A (m, m, B).
+
+    A few rows: LAPACK per matrix. Many: elimination without pivoting, each step one operation over the
+    whole batch (batched LAPACK costs about a microsecond a matrix; this a tenth of that at 10,000 rows).
+    """
+    if rhs.shape[1] <= LAPACK_BATCH:
+        return np.linalg.solve(system.transpose(2, 0, 1), rhs.T[..., None])[..., 0].T
     a, b = system.copy(), rhs.copy()
     m = len(b)
     for k in range(m - 1):
