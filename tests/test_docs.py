@@ -1,6 +1,7 @@
 """The documentation stays inside the repository: no file cites the paper notes a clone does not have, and
 every citation of a ``docs/`` page names a page and a heading that exist."""
 
+import os
 import re
 import subprocess
 import sys
@@ -75,5 +76,18 @@ def test_every_quoted_figure_is_what_the_commands_print_now():
     """``docs/figures.py --check`` reruns every quoted command; a stale block names itself."""
     done = subprocess.run(
         [sys.executable, str(ROOT / "docs" / "figures.py"), "--check"], cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_the_documentation_site_builds_with_warnings_as_errors(tmp_path):
+    """What CI runs: a page left out of the nav, a broken link or a missing anchor fails the build."""
+    pytest.importorskip("mkdocs")
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
     )
     assert done.returncode == 0, done.stdout + done.stderr
