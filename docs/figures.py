@@ -125,7 +125,7 @@ def kyn28a_normal() -> str:
     return (
         f"From the derived stations {facing} of the {len(targets)} targets are reached facing the surface, "
         f"the lower window at z = 354.58 mm included (worst errors {worst_mm:.1e} mm and {worst_deg:.1e}°); "
-        f"{clear} of them are clear of the cabinet, with their moves. The plan costs {energy(normal):.2f} J, "
+        f"{clear} of them keep clear, their poses and the moves into them. The plan costs {energy(normal):.2f} J, "
         f"returns {returns(normal):.2f} J apart. With straight moves (`detours: false`, as "
         f"`missions/kyn28a.yaml` plans), it costs {energy(straight):.2f} J (returns {returns(straight):.2f} J), "
         f"against {energy(free):.2f} J (returns {returns(free):.2f} J) for the position-only mission.\n"
@@ -197,8 +197,8 @@ def defaults() -> str:
     hit_before = sum(1 for t in paper_plan["targets"] if t["collision"])
     listed = "; ".join(f"{t['method'].upper()} {t['surface']} {t['feature']}" for t in failing)
     return (
-        f"Without detours {hit_before} of the {len(targets)} targets or their moves enter the cabinet. With "
-        f"detours, {len(targets) - len(failing)} of the {len(targets)} targets and their moves are clear, at "
+        f"With straight moves, {hit_before} of the {len(targets)} targets or the moves into them do not keep "
+        f"clear. With planned moves, {len(targets) - len(failing)} of the {len(targets)} do, at "
         f"{energy(result) / energy(paper_plan):.1f} times the energy ({energy(result):.2f} J against "
         f"{energy(paper_plan):.2f} J); {len(failing)} fail (exit code 1): {listed}.\n"
     )
