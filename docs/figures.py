@@ -195,7 +195,10 @@ def defaults() -> str:
     targets = result["targets"]
     failing = [t for t in targets if t["collision"] or not t["within_tolerance"]]
     hit_before = sum(1 for t in paper_plan["targets"] if t["collision"])
-    listed = "; ".join(f"{t['method'].upper()} {t['surface']} {t['feature']}" for t in failing)
+    by_tour: dict[str, list[str]] = {}
+    for t in failing:
+        by_tour.setdefault(f"{t['method'].upper()} {t['surface']}", []).append(f"{t['feature']} #{t['point']}")
+    listed = "; ".join(f"{tour}: {', '.join(names)}" for tour, names in by_tour.items())
     return (
         f"With straight moves, {hit_before} of the {len(targets)} targets or the moves into them do not keep "
         f"clear. With planned moves, {len(targets) - len(failing)} of the {len(targets)} do, at "
