@@ -182,7 +182,7 @@ def run(
     from .model.lineup import Lineup
     from .model.loader import load_plan
     from .model.mission import Mission
-    from .output.progress import TrainingProgress
+    from .output.progress import Progress
     from .output.report import render, render_lineup
     from .plan.runner import run_mission
     from .storage.atomic import make_folder, writable_target, write_atomic
@@ -216,7 +216,7 @@ def run(
         if figures:
             with _writing("--figures", "figures"):
                 make_folder(figures)
-        with open_executor(workers, scheduler) as executor, TrainingProgress("training") as progress:
+        with open_executor(workers, scheduler) as executor, Progress("training") as progress:
             if executor.local:
                 context.progress = progress.update
             if isinstance(plan, Lineup):
@@ -279,7 +279,7 @@ def export(
     """Plan a mission and write every tour's joint positions, velocities and accelerations at a fixed rate."""
     from .model.loader import load_mission
     from .output.export import render_export
-    from .output.progress import TrainingProgress
+    from .output.progress import Progress
     from .plan.runner import run_mission
     from .storage.atomic import write_atomic
 
@@ -290,7 +290,7 @@ def export(
         if timing:
             changes["timing"] = timing.value
         plan = plan.model_copy(update=changes)
-        with TrainingProgress("training") as progress:
+        with Progress("training") as progress:
             context.progress = progress.update
             result = run_mission(plan, _registry(), solver or None, context, energy)
     text = render_export(result, plan, rate, format.value)
@@ -321,7 +321,7 @@ def train(
     """Train a learned solver for a mission's arm and keep it in the cache."""
     from .model.loader import load_mission
     from .model.mission import Stage
-    from .output.progress import TrainingProgress
+    from .output.progress import Progress
     from .plan.pipeline import solver_from_stage
     from .plan.solvers import Trainable, solver_seed
 
@@ -334,7 +334,7 @@ def train(
         learner = solver_from_stage(plan, _registry(), stage, "solver", solver_seed(plan.seed, solver), context)
         if not isinstance(learner, Trainable):
             raise MissionError(f"'{solver}' does not learn; there is nothing to train", field="solver")
-        with TrainingProgress() as progress:
+        with Progress() as progress:
             context.progress = progress.update
             learner.fit()
     typer.echo(learner.describe_training())
@@ -372,7 +372,7 @@ def compare(
     from .output.compare_report import to_dict, to_rich
     from .output.report import to_json
     from .output.figures import figure8, figure9, figure10, figure11, figure12
-    from .output.progress import TrainingProgress
+    from .output.progress import Progress
     from .storage.atomic import make_folder, write_atomic
     from .studies.compare import SweepIncomplete, sweep_folder
     from .studies.compare import compare as run_comparison
@@ -397,7 +397,7 @@ def compare(
             if kept.is_dir():
                 typer.echo(f"resuming: {_kept(kept)}", err=True)
             finished: list[str] = []
-            with open_executor(workers, scheduler) as executor, TrainingProgress() as progress:
+            with open_executor(workers, scheduler) as executor, Progress() as progress:
                 if executor.local:
                     context.progress = progress.update
 
@@ -407,7 +407,7 @@ def compare(
 
                 comparison = run_comparison(
                     plan, names, points, repeats, seed, context, executor, on_unit, refinements,
-                    energy_models=models or None, keep=kept, registry=registry,
+                    energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
                 )  # fmt: skip
     except SweepIncomplete as incomplete:
         for failure in incomplete.failures:
@@ -472,6 +472,7 @@ def stations(
     """Place each surface's base station: every target reachable, least energy (exit 1 if a surface has none)."""
     from .model.loader import load_mission
     from .storage.atomic import writable_target
+    from .output.progress import Progress
     from .studies.placement import (
         default_grid,
         place_stations,
@@ -485,7 +486,8 @@ def stations(
         if write:
             with _writing("--write", "the placed mission"):
                 writable_target(write)
-        placements = place_stations(plan, _registry(), default_grid(plan, step), context)
+        with Progress() as progress:
+            placements = place_stations(plan, _registry(), default_grid(plan, step), context, progress.count)
     sys.stdout.write(render_placements(placements))
     if write:
         with _writing("--write", "the placed mission"):

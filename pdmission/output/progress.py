@@ -1,12 +1,18 @@
-"""A rich progress display: one bar per solver and training phase, with the current error, and bars of finished units."""
+"""The one progress display of every command that takes more than a moment: a rich bar per phase, on stderr.
+
+Training calls :meth:`Progress.update` (a solver's phase, its step, and the current error); counted work
+calls :meth:`Progress.count`: cabinets of a line-up planned, a comparison's units done and its detection
+pipelines planned, the stations searched on each surface by ``pdmission stations``. Nothing is drawn until
+the first call, so a quick command shows no bar at all.
+"""
 
 from __future__ import annotations
 
 from types import TracebackType
 
 
-class TrainingProgress:
-    """Use as ``with TrainingProgress() as progress: context.progress = progress.update``."""
+class Progress:
+    """Use as ``with Progress() as progress: context.progress = progress.update`` (or ``on_done = progress.count``)."""
 
     def __init__(self, label: str = "") -> None:
         from rich.console import Console
@@ -51,7 +57,7 @@ class TrainingProgress:
         finally:
             self.label = label
 
-    def __enter__(self) -> TrainingProgress:
+    def __enter__(self) -> Progress:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, tb: TracebackType | None) -> None:

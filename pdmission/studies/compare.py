@@ -18,7 +18,7 @@ import json
 import time
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -282,10 +282,12 @@ def compare(
     energy_models: list[str] | None = None,
     keep: Path | None = None,
     registry: Registry | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> Comparison:
     """Run every solver × repeat on ``executor`` (default: in this process); the result does not depend on
     where. With ``keep`` (a :func:`sweep_folder`), finished units are kept there and not redone on a rerun.
-    ``registry`` is the loaded plugins (default: load them)."""
+    ``registry`` is the loaded plugins (default: load them); ``progress(name, done, total)`` is told as the
+    pipelines are planned on the mission's own targets, after the units."""
     refinements = with_single_layer(refinements)
     registry = registry or load_registry()
     energy_models = list(dict.fromkeys(energy_models or [mission.energy.model]))
@@ -308,14 +310,14 @@ def compare(
     objectives = ["", *energy_models]
     runs.sort(key=lambda r: (solvers.index(r.solver), refinements.index(r.refine), objectives.index(r.objective), r.repeat))
     detection = detection_errors(
-        mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0]
+        mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0], progress
     )
     return Comparison(mission.name, solvers, where, repeats, seed, runs, refinements, energy_models, detection)
 
 
 def detection_errors(
     mission: Mission, registry: Registry, solvers: list[str], refinements: list[str], context: SolverContext,
-    energy_model: str | None = None,
+    energy_model: str | None = None, progress: Callable[[str, int, int], None] | None = None,
 ) -> dict[tuple[str, str], np.ndarray]:  # fmt: skip
     """Each pipeline's errors at the mission's own targets, with the seeds of the comparison's first repeat,
     a refinement working under ``energy_model`` (the comparison's primary one, as :meth:`Comparison.errors`)."""
@@ -325,4 +327,6 @@ def detection_errors(
             layers = [name] if refine == NO_REFINEMENT else [name, refine]
             result = run_mission(mission, registry, layers, context, energy_model)
             out[(name, refine)] = np.array([t.error_mm for t in result.targets])
+            if progress is not None:
+                progress("pipelines planned on the mission's targets", len(out), len(solvers) * len(refinements))
     return out

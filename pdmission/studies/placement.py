@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import yaml
@@ -64,18 +65,35 @@ class Placement:
 
 
 def place_stations(
-    mission: Mission, registry: Registry, grid: Grid, context: SolverContext | None = None
-) -> list[Placement]:
+    mission: Mission, registry: Registry, grid: Grid, context: SolverContext | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> list[Placement]:  # fmt: skip
     """Search every surface of the mission (see the module's docstring); ``context`` lends a learned first
-    layer its model cache, so that it is loaded rather than trained again."""
+    layer its model cache, so that it is loaded rather than trained again; ``progress(name, done, total)``
+    is told as each method's tours of each surface are searched."""
     plan = check_mission(mission, registry, context=context)
     ik = plan.pipeline.layers[0]
-    return [_place(mission, surface, plan.methods, ik, plan.energy, grid) for surface in mission.surfaces]
+    steps = len(mission.surfaces) * len(plan.methods)
+    searched = (lambda: None) if progress is None else _counter(progress, "surface × method searched", steps)
+    return [_place(mission, surface, plan.methods, ik, plan.energy, grid, searched) for surface in mission.surfaces]
+
+
+def _counter(progress: Callable[[str, int, int], None], name: str, total: int) -> Callable[[], None]:
+    """A callback that tells ``progress`` one more of ``total`` is done each time it is called."""
+    done = [0]
+    progress(name, 0, total)
+
+    def step() -> None:
+        done[0] += 1
+        progress(name, done[0], total)
+
+    return step
 
 
 def _place(
-    mission: Mission, surface: Surface, methods: list[DetectionMethod], ik: IKSolver, energy: EnergyModel, grid: Grid
-) -> Placement:
+    mission: Mission, surface: Surface, methods: list[DetectionMethod], ik: IKSolver, energy: EnergyModel, grid: Grid,
+    searched: Callable[[], None],
+) -> Placement:  # fmt: skip
     notes = derived_station(mission, surface)
     normal = np.asarray(surface.normal, dtype=float)
     along = np.array([-normal[1], normal[0], 0.0])
@@ -97,6 +115,7 @@ def _place(
         cost, ok = _cost(mission, surface, method, stations, ik, energy, reached)
         total += cost
         feasible &= ok
+        searched()
     notes_index = int(np.flatnonzero((d == notes_distance) & (o == 0.0))[0])
     out = Placement(
         surface=surface.name,
