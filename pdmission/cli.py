@@ -296,12 +296,12 @@ def export(
     text = render_export(result, plan, rate, format.value)
     with _writing("--output", "the trajectories"):
         write_atomic(output, text)
-    samples = sum(len(run.motion.times) for run in result.runs if run.motion is not None)
+    samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
     limits = "every sample within the joint limits" + (" and the speed and acceleration limits" if result.timing == "topp" else "")
     broken = [f"{run.method} {run.surface}: {line}" for run in result.runs for line in run.trajectory.limit_violations]
     typer.echo(
-        f"wrote {output}: {len(result.runs)} tours at {rate:g} Hz, timing {result.timing}, "
+        f"wrote {output}: {sum(len(run.stations) for run in result.runs)} tours at {rate:g} Hz, timing {result.timing}, "
         f"{sum(r.trajectory.duration_s for r in result.runs):.2f} s in all (planned on {samples} samples), "
         f"peak joint speed {worst.max_speed_deg_s:.1f}°/s; " + ("; ".join(broken) if broken else limits),
         err=True,

@@ -16,6 +16,7 @@ import pdmission
 from pdmission.model.loader import parse_mission
 from pdmission.output.export import at_rate, joint_trajectory, render_export
 from pdmission.output.report import to_dict, title
+from pdmission.output.tours import tours
 
 ROOT = Path(__file__).resolve().parents[1]
 RATE = 250.0
@@ -50,7 +51,8 @@ def test_every_time_optimal_sample_is_within_every_limit(topp):
     speed, acceleration = np.radians(arm.max_speed), np.radians(arm.max_acceleration)
     for run in topp.runs:
         assert run.trajectory.ok and run.trajectory.timing == "topp" and not run.trajectory.limit_violations
-        tour = at_rate(run, RATE)
+    for planned_tour in tours(topp.result):
+        tour = at_rate(planned_tour, RATE)
         assert np.allclose(np.diff(tour.times)[:-1], 1 / RATE)
         assert within(tour.q, arm.lower, arm.upper)
         assert within(tour.qd, -speed, speed)
@@ -60,10 +62,11 @@ def test_every_time_optimal_sample_is_within_every_limit(topp):
 
 
 def test_time_optimal_keeps_the_path_and_the_stops(topp, paper):
-    for fast, slow in zip(topp.runs, paper.runs):
-        np.testing.assert_allclose(fast.motion.q[fast.motion.knots], slow.motion.q[slow.motion.knots], atol=1e-12)
+    for fast, slow in zip(tours(topp.result), tours(paper.result)):
+        f, s = fast.station.motion, slow.station.motion
+        np.testing.assert_allclose(f.q[f.knots], s.q[s.knots], atol=1e-12)
         assert [t.error_mm for t in fast.targets] == pytest.approx([t.error_mm for t in slow.targets], abs=1e-9)
-        assert np.all(fast.motion.qd[fast.motion.knots] == 0)  # it rests at every stop
+        assert np.all(f.qd[f.knots] == 0)  # it rests at every stop
 
 
 def test_the_energy_model_costs_the_timed_trajectory_and_the_report_says_which(topp, paper):
@@ -72,7 +75,8 @@ def test_the_energy_model_costs_the_timed_trajectory_and_the_report_says_which(t
     model = pdmission.energy_model("paper", topp.mission)
     arm = topp.mission.arm
     for fast, slow in zip(topp.runs, paper.runs):
-        m = fast.motion
+        assert len(fast.stations) == 1
+        m = fast.stations[0].motion
         steps = np.linalg.norm(np.diff(arm.fk(m.q), axis=0), axis=-1)
         timed = pdmission.Trajectory(m.times, m.q, m.knots, np.add.reduceat(steps, m.knots[:-1]), m.qd, m.qdd)
         priced = model.along(timed, _sensor_mass(fast.method))
@@ -90,27 +94,27 @@ def _sensor_mass(method: str) -> float:
 def test_the_ros2_yaml_is_a_joint_trajectory_message(topp):
     text = render_export(topp.result, topp.mission, RATE, "ros2")
     documents = list(yaml.safe_load_all(text))
-    assert len(documents) == len(topp.runs)
-    for message, run in zip(documents, topp.runs):
+    assert len(documents) == len(tours(topp.result))
+    for message, tour in zip(documents, tours(topp.result)):
         assert set(message) == {"header", "joint_names", "points"}
         assert message["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "base_link"}
         assert message["joint_names"] == [f"joint_{i + 1}" for i in range(6)]
         stamps = [p["time_from_start"]["sec"] + p["time_from_start"]["nanosec"] * 1e-9 for p in message["points"]]
         assert all(0 <= p["time_from_start"]["nanosec"] < 10**9 for p in message["points"])
-        assert np.all(np.diff(stamps) > 0) and stamps[-1] == pytest.approx(run.trajectory.duration_s, abs=1e-9)
+        assert np.all(np.diff(stamps) > 0) and stamps[-1] == pytest.approx(tour.station.motion.times[-1], abs=1e-9)
         for point in message["points"]:
             assert set(point) == {"positions", "velocities", "accelerations", "effort", "time_from_start"}
             assert len(point["positions"]) == len(point["velocities"]) == len(point["accelerations"]) == 6
-        assert message == json.loads(json.dumps(joint_trajectory(at_rate(run, RATE), message["joint_names"])))
+        assert message == json.loads(json.dumps(joint_trajectory(at_rate(tour, RATE), message["joint_names"])))
 
 
 def test_csv_and_json_hold_the_same_samples(paper):
     rows = list(csv.reader(io.StringIO(render_export(paper.result, paper.mission, 100.0, "csv"))))
     document = json.loads(render_export(paper.result, paper.mission, 100.0, "json"))
-    assert rows[0][:4] == ["tour", "method", "surface", "t_s"] and len(rows[0]) == 4 + 3 * 6
+    assert rows[0][:5] == ["tour", "name", "method", "surface", "t_s"] and len(rows[0]) == 5 + 3 * 6
     assert len(rows) - 1 == sum(len(t["times"]) for t in document["tours"])
     first = document["tours"][0]
-    np.testing.assert_allclose([float(v) for v in rows[1][4:10]], first["positions"][0], rtol=1e-8)
+    np.testing.assert_allclose([float(v) for v in rows[1][5:11]], first["positions"][0], rtol=1e-8)
     arm = paper.mission.arm
     for tour in document["tours"]:
         assert within(np.array(tour["positions"]), arm.lower, arm.upper)

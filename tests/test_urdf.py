@@ -67,14 +67,17 @@ def test_the_ur5e_forward_kinematics_is_pinocchios_to_a_picometre():
     assert np.abs(arm.frames(q)[:, -1, :3, 2] - axes).max() < 1e-12
 
 
-def test_limits_speeds_and_names_come_from_the_urdf():
-    mission = load_mission(DEMO)
-    arm = mission.arm
-    assert arm.name == "ur5e" and arm.urdf == "../arms/ur5e.urdf" and arm.tip_link == "tool0"
-    assert [(lim.min, lim.max) for lim in arm.limits] == [(-360, 360)] * 2 + [(-180, 180)] + [(-360, 360)] * 3
-    assert arm.max_speed == pytest.approx([180.0] * 6)
-    assert arm.names == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
-    assert arm.home == [147.84, -25.69, -90.16, 115.85, 57.84, 0]  # the mission's own field wins
+def test_limits_speeds_and_names_come_from_the_urdf_and_the_missions_own_fields_win():
+    read = pdmission.Arm(**arm_fields(UR5E, "base_link", "tool0", {"urdf": str(UR5E), "base_link": "base_link", "tip_link": "tool0"}))
+    assert read.name == "ur5e" and read.home == [0.0] * 6
+    assert [(lim.min, lim.max) for lim in read.limits] == [(-360, 360)] * 2 + [(-180, 180)] + [(-360, 360)] * 3
+    assert read.max_speed == pytest.approx([180.0] * 6)
+    assert read.link_radii == pytest.approx([75, 65, 55, 45, 45, 40])  # the links' collision cylinders
+    assert read.names == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    given = yaml.safe_load(DEMO.read_text())["arm"]
+    arm = load_mission(DEMO).arm
+    assert arm.urdf == "../arms/ur5e.urdf" and arm.tip_link == "tool0" and arm.dh == read.dh
+    assert arm.home == given["home"] and [lim.model_dump() for lim in arm.limits] == given["limits"]
 
 
 def test_the_paper_arm_as_urdf_is_the_paper_arm_and_analytic_takes_it(tmp_path):
@@ -147,4 +150,4 @@ def test_a_first_joint_that_is_not_the_base_z_axis_is_refused(tmp_path):
 def test_the_ur5e_demo_runs_with_exit_0():
     done = subprocess.run([sys.executable, "-m", "pdmission", "run", str(DEMO)], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "arm ur5e" in done.stdout and "8 within tolerance" in done.stdout
+    assert "arm ur5e" in done.stdout and "8 within tolerance" in done.stdout and "8 clear" in done.stdout

@@ -14,6 +14,7 @@ import yaml
 
 import pdmission
 from pdmission.model.loader import parse_mission
+from pdmission.output.tours import tours
 from pdmission.output.viewer import OUTCOMES, outcome, page
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,25 +53,27 @@ def dh_origins(rows, q: np.ndarray) -> np.ndarray:
 
 def test_the_drawn_joints_are_the_forward_kinematics_of_the_planned_samples(planned):
     data = embedded(page(planned.result, planned.mission))
+    planned_tours = tours(planned.result)
     assert [t["name"] for t in data["tours"]] == [f"{r.method.upper()} · {r.surface}" for r in planned.runs]
-    for tour, run in zip(data["tours"], planned.runs):
-        x, y, heading = run.station
-        c, s = np.cos(np.radians(heading)), np.sin(np.radians(heading))
+    for tour, planned_tour in zip(data["tours"], planned_tours):
+        station, motion = planned_tour.station, planned_tour.station.motion
+        c, s = np.cos(np.radians(station.heading)), np.sin(np.radians(station.heading))
         rotation = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
         samples = tour["samples"]
         for f in (0, len(samples) // 3, 2 * len(samples) // 3, len(samples) - 1):
-            q = run.motion.q[samples[f]]
-            expected = dh_origins(planned.mission.arm.dh, q) @ rotation.T + np.array([x, y, 0.0])
+            q = motion.q[samples[f]]
+            expected = dh_origins(planned.mission.arm.dh, q) @ rotation.T + np.array([station.x, station.y, station.z])
             np.testing.assert_allclose(tour["joints"][f], expected, atol=2e-3)  # the page rounds to µm
-            assert tour["times"][f] == pytest.approx(run.motion.times[samples[f]], abs=1e-4)
+            assert tour["times"][f] == pytest.approx(motion.times[samples[f]], abs=1e-4)
 
 
 def test_the_tool_is_drawn_on_each_target_when_the_tour_touches_it(planned):
     data = embedded(page(planned.result, planned.mission))
-    for tour, run in zip(data["tours"], planned.runs):
+    for tour, planned_tour in zip(data["tours"], tours(planned.result)):
         frames = {sample: f for f, sample in enumerate(tour["samples"])}
-        for target, stop in zip(run.targets, run.motion.touches):
-            tip = tour["joints"][frames[int(run.motion.knots[stop])]][-1]
+        motion = planned_tour.station.motion
+        for target, stop in zip(planned_tour.targets, motion.touches):
+            tip = tour["joints"][frames[int(motion.knots[stop])]][-1]
             assert np.linalg.norm(np.subtract(tip, target.target_mm)) < target.tolerance_mm
             assert np.linalg.norm(np.subtract(tip, target.target_mm)) == pytest.approx(target.error_mm, abs=2e-3)
 

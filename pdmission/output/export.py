@@ -25,8 +25,9 @@ from typing import Any
 import numpy as np
 
 from ..model.mission import Mission
-from ..records import MissionResult, SurfaceRun
+from ..records import MissionResult
 from ..storage.atomic import write_atomic
+from .tours import Tour, tours
 
 FORMATS = ("csv", "json", "ros2")
 
@@ -35,6 +36,7 @@ FORMATS = ("csv", "json", "ros2")
 class Samples:
     """One tour at a fixed rate."""
 
+    name: str
     method: str
     surface: str
     times: np.ndarray
@@ -47,13 +49,13 @@ class Samples:
     """(S, n) rad/s²."""
 
 
-def at_rate(run: SurfaceRun, rate: float) -> Samples:
+def at_rate(tour: Tour, rate: float) -> Samples:
     """The tour's planned motion resampled at ``rate`` Hz (see the module's docstring)."""
     from scipy.interpolate import CubicHermiteSpline
 
-    motion = run.motion
+    motion = tour.station.motion
     if motion is None:
-        raise ValueError(f"the result of {run.method} {run.surface} carries no motion to export")
+        raise ValueError(f"the result of {tour.name} carries no motion to export")
     times, keep = np.unique(motion.times, return_index=True)
     q = motion.q[keep]
     qd = motion.qd[keep] if motion.qd is not None else np.gradient(q, times, axis=0)
@@ -63,7 +65,7 @@ def at_rate(run: SurfaceRun, rate: float) -> Samples:
     at = np.append(at, end) if end - at[-1] > 1e-9 else at
     positions = CubicHermiteSpline(times, q, qd, axis=0)(at)
     return Samples(
-        run.method, run.surface, at, positions,
+        tour.name, tour.run.method, tour.run.surface, at, positions,
         np.stack([np.interp(at, times, qd[:, j]) for j in range(q.shape[1])], axis=1),
         np.stack([np.interp(at, times, qdd[:, j]) for j in range(q.shape[1])], axis=1),
     )  # fmt: skip
@@ -74,13 +76,13 @@ def to_csv(tours: list[Samples], names: list[str]) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
-        ["tour", "method", "surface", "t_s"]
+        ["tour", "name", "method", "surface", "t_s"]
         + [f"{j}_rad" for j in names] + [f"{j}_rad_s" for j in names] + [f"{j}_rad_s2" for j in names]
     )  # fmt: skip
     for k, tour in enumerate(tours):
         for i, t in enumerate(tour.times):
             writer.writerow(
-                [k + 1, tour.method, tour.surface, f"{t:.6f}"]
+                [k + 1, tour.name, tour.method, tour.surface, f"{t:.6f}"]
                 + [f"{v:.9g}" for v in (*tour.q[i], *tour.qd[i], *tour.qdd[i])]
             )
     return buffer.getvalue()
@@ -96,6 +98,7 @@ def to_json(tours: list[Samples], names: list[str], rate: float, result: Mission
         "units": {"time": "s", "position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2"},
         "tours": [
             {
+                "name": tour.name,
                 "method": tour.method,
                 "surface": tour.surface,
                 "times": tour.times.tolist(),
@@ -141,7 +144,7 @@ def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame
     documents = []
     for k, tour in enumerate(tours):
         lines = [
-            f"# tour {k + 1} of {len(tours)}: {tour.method} {tour.surface}, {result.mission}, timing {result.timing}",
+            f"# tour {k + 1} of {len(tours)}: {tour.name}, {result.mission}, timing {result.timing}",
             '# ros2 topic pub --once /joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
             "header:",
             "  stamp: {sec: 0, nanosec: 0}",
@@ -163,13 +166,13 @@ def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, 
     """Every tour of ``result`` at ``rate`` Hz in format ``fmt``."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown export format '{fmt}' (use {', '.join(FORMATS)})")
-    tours = [at_rate(run, rate) for run in result.runs]
+    sampled = [at_rate(tour, rate) for tour in tours(result)]
     names = mission.arm.names
     if fmt == "csv":
-        return to_csv(tours, names)
+        return to_csv(sampled, names)
     if fmt == "json":
-        return to_json(tours, names, rate, result)
-    return to_ros2(tours, names, result)
+        return to_json(sampled, names, rate, result)
+    return to_ros2(sampled, names, result)
 
 
 def write_export(result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv") -> Path:

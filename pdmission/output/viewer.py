@@ -2,9 +2,9 @@
 outcome, and the arm drawn as its link capsules, animated along each tour's planned trajectory.
 
 The page is plotly (its JavaScript embedded, so it opens without a network) plus a small script of our
-own: a tour chooser (one tour per method × surface), play/pause and a time slider. The script gets, per
+own: a tour chooser (one tour per method × surface × station), play/pause and a time slider. The script gets, per
 tour, the frame times and the joint positions (frame origins 0..n, cabinet frame, mm) computed here by
-the arm's forward kinematics from the planned samples (:class:`~pdmission.records.TourMotion`); it only
+the arm's forward kinematics from each station's planned samples (:class:`~pdmission.records.TourMotion`); it only
 wraps each link in a capsule mesh. Nothing is planned again. ``#tour=K&t=SECONDS`` in the address opens
 tour K (from 0) at that time, which is how the tests take screenshots at chosen moments.
 """
@@ -17,15 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from ..model.frames import Pose
-from ..model.mission import Mission, Station
-from ..records import MissionResult, SurfaceRun, TargetResult
+from ..model.mission import Mission
+from ..records import MissionResult, TargetResult
+from .tours import Tour, station_pose, tours
 from ..storage.atomic import write_atomic
 
-DEFAULT_LINK_RADIUS_MM = 50.0
-"""The capsule radius drawn for a link when the arm gives no ``link_radii``."""
 FRAME_STEP_S = 0.05
 """The animation's frame spacing: a frame every 50 ms of the tour, and one at every stop."""
+TOOL_STRIDE = 4
+"""Every how many planned samples the tool path is drawn."""
 
 OUTCOMES = {
     "within tolerance": "#2ca02c",
@@ -41,12 +41,6 @@ def outcome(target: TargetResult) -> str:
     return "in collision" if target.collision else "within tolerance"
 
 
-def link_radii(mission: Mission) -> list[float]:
-    """The capsule radius of each link, mm: the arm's ``link_radii`` where it has them, else the default."""
-    radii = getattr(mission.arm, "link_radii", None)
-    return [float(r) for r in radii] if radii else [DEFAULT_LINK_RADIUS_MM] * mission.arm.n_joints
-
-
 def frame_indices(times: np.ndarray, knots: np.ndarray) -> np.ndarray:
     """The samples drawn as animation frames: one every :data:`FRAME_STEP_S` and every stop."""
     grid = np.arange(0.0, float(times[-1]), FRAME_STEP_S)
@@ -54,21 +48,22 @@ def frame_indices(times: np.ndarray, knots: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([picked, knots, [len(times) - 1]]))
 
 
-def tour_data(run: SurfaceRun, mission: Mission) -> dict[str, Any]:
+def tour_data(tour: Tour, mission: Mission) -> dict[str, Any]:
     """One tour as the page's script reads it: frame times, joint positions per frame, targets, tool path."""
-    motion = run.motion
+    motion = tour.station.motion
     if motion is None:
-        raise ValueError(f"the result of {run.method} {run.surface} carries no motion to draw")
-    pose = Pose.from_station(Station(x=run.station[0], y=run.station[1], heading=run.station[2]))
+        raise ValueError(f"the result of {tour.name} carries no motion to draw")
+    pose = station_pose(tour.station)
     frames = frame_indices(motion.times, motion.knots)
     joints = pose.to_cabinet(mission.arm.frames(motion.q[frames])[..., :3, 3])  # (F, n+1, 3)
+    tool = pose.to_cabinet(mission.arm.fk(motion.q[::TOOL_STRIDE]))
     return {
-        "name": f"{run.method.upper()} · {run.surface}",
+        "name": tour.name,
         "samples": frames.tolist(),
         "times": np.round(motion.times[frames], 4).tolist(),
         "joints": np.round(joints, 3).tolist(),
         "timing": motion.timing,
-        "tool": np.round(np.array(run.tool_path_mm), 2).tolist(),
+        "tool": np.round(tool, 2).tolist(),
         "targets": [
             {
                 "p": list(t.target_mm),
@@ -76,7 +71,7 @@ def tour_data(run: SurfaceRun, mission: Mission) -> dict[str, Any]:
                 "text": f"{t.feature} #{t.point + 1}: error {t.error_mm:.3g} mm"
                 + (f", {t.collision}" if t.collision else ""),
             }
-            for t in run.targets
+            for t in tour.targets
         ],
     }
 
@@ -97,14 +92,8 @@ def _box_mesh(lower, upper, name: str, color: str, opacity: float):
 
 
 def _obstacle_boxes(mission: Mission) -> list[tuple[tuple, tuple, str]]:
-    """Extra boxes a mission names (``obstacles``, where the mission model has them): lower, upper, name."""
-    boxes = []
-    for i, obstacle in enumerate(getattr(mission, "obstacles", None) or []):
-        bounds = getattr(obstacle, "bounds", None)
-        if callable(bounds):
-            lower, upper = bounds()
-            boxes.append((tuple(lower), tuple(upper), getattr(obstacle, "name", "") or f"obstacle {i + 1}"))
-    return boxes
+    """The mission's obstacles as boxes: lower corner, upper corner, name."""
+    return [(tuple(o.min), tuple(o.max), o.name) for o in mission.obstacles]
 
 
 def figure(result: MissionResult, mission: Mission):
@@ -114,13 +103,14 @@ def figure(result: MissionResult, mission: Mission):
     lower, upper = mission.cabinet.bounds()
     traces = [_box_mesh(lower, upper, f"cabinet {mission.cabinet.name}", "#8c8c8c", 0.25)]
     traces += [_box_mesh(lo, hi, name, "#8c564b", 0.35) for lo, hi, name in _obstacle_boxes(mission)]
-    stations = np.array([run.station for run in result.runs]).reshape(-1, 3)
-    unique = list(dict.fromkeys(map(tuple, stations)))
+    unique = list(dict.fromkeys((s.x, s.y, s.z, s.heading) for run in result.runs for s in run.stations))
+    stations = np.array(unique).reshape(-1, 4)
     traces.append(
         go.Scatter3d(
-            x=[s[0] for s in unique], y=[s[1] for s in unique], z=[0.0] * len(unique), mode="markers",
+            x=stations[:, 0], y=stations[:, 1], z=stations[:, 2], mode="markers",
             marker={"size": 6, "color": "#1f77b4", "symbol": "square"}, name="stations",
-            text=[f"station x {s[0]:.0f}, y {s[1]:.0f}, heading {s[2]:.0f}°" for s in unique], hoverinfo="text",
+            text=[f"station x {s[0]:.0f}, y {s[1]:.0f}, z {s[2]:.0f}, heading {s[3]:.0f}°" for s in unique],
+            hoverinfo="text",
         )  # fmt: skip
     )
     traces.append(go.Scatter3d(x=[], y=[], z=[], mode="lines", line={"color": "#9467bd", "width": 3}, name="tool path"))
@@ -132,7 +122,7 @@ def figure(result: MissionResult, mission: Mission):
     traces.append(go.Mesh3d(x=[], y=[], z=[], i=[], j=[], k=[], color="#4a78b5", name="arm", showlegend=True,
                             lighting={"ambient": 0.75, "diffuse": 0.6, "specular": 0.2}, flatshading=False))
     fig = go.Figure(traces)
-    points = np.vstack([np.c_[stations[:, :2], np.zeros(len(stations))], lower, upper])
+    points = np.vstack([stations[:, :3], lower, upper])
     span = np.array([points.min(axis=0) - 700, points.max(axis=0) + 700])
     span[0, 2] = 0.0  # the floor
     fig.update_layout(
@@ -155,16 +145,16 @@ def page(result: MissionResult, mission: Mission) -> str:
     """The whole HTML page, self-contained."""
     import plotly.io as pio
 
-    tours = [tour_data(run, mission) for run in result.runs]
+    drawn = [tour_data(tour, mission) for tour in tours(result)]
     data = {
-        "tours": tours,
-        "radii": link_radii(mission),
+        "tours": drawn,
+        "radii": mission.arm.radii.tolist(),
         "outcomes": list(OUTCOMES),
         "first_trace": {"tool": 2 + len(_obstacle_boxes(mission)), "arm": 6 + len(_obstacle_boxes(mission))},
     }
     plot = pio.to_html(figure(result, mission), include_plotlyjs=True, full_html=False, div_id="plan",
                        default_height="780px", config={"displaylogo": False})
-    options = "".join(f'<option value="{k}">{t["name"]}</option>' for k, t in enumerate(tours))
+    options = "".join(f'<option value="{k}">{t["name"]}</option>' for k, t in enumerate(drawn))
     return _TEMPLATE.format(
         title=result.mission.replace("<", "&lt;"), options=options, plot=plot,
         data=json.dumps(data, separators=(",", ":")).replace("</", "<\\/"), script=_SCRIPT,

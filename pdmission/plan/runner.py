@@ -197,6 +197,8 @@ def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
             c2_jump=max(c.c2_jump for c in checks),
             max_speed_deg_s=max(c.max_speed_deg_s for c in checks),
             max_acceleration_deg_s2=max(c.max_acceleration_deg_s2 for c in checks),
+            c1=all(c.c1 for c in checks),
+            timing=plan.mission.timing,
         ),
         travel_m=float(np.linalg.norm(np.diff(places, axis=0), axis=-1).sum()) / 1000.0,
         travel_energy_per_metre=plan.mission.travel_energy_per_metre,
