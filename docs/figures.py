@@ -8,8 +8,11 @@ the block's Markdown. Nothing in a block is typed by hand, so a figure cannot dr
     python docs/figures.py --check         # exit 1, naming each stale block; change nothing
     python docs/figures.py --only dynamics # only these blocks
 
-Every command runs as a user would run it (``python -m pdmission …`` in the repository root); missions
-that a block varies (``branch_rule: energy`` added, detours switched) are written to a temporary folder.
+A block is stale when it differs from the rerun in anything but rounding noise (:data:`NOISE`: an exact
+solver's sub-nanometre residuals, which change with the floating-point library, the table padding that
+follows their width, and which of two coinciding links a clearance line names). Every command runs as a user would run it (``python -m pdmission …`` in the
+repository root); missions that a block varies (``branch_rule: energy`` added, detours switched) are written
+to a temporary folder.
 """
 
 from __future__ import annotations
@@ -261,6 +264,24 @@ BLOCKS: dict[str, Callable[[], str]] = {
 }
 
 
+NOISE = [
+    re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?(?= nm\b)"),  # an error in nanometres
+    re.compile(r"\d+(?:\.\d+)?e-(?:0?[7-9]|[1-9]\d)"),  # any other figure below 1e-6 (mm, degrees)
+    re.compile(r"(?<=# nm )\([^)]*\)"),  # where the worst of such residuals falls
+    re.compile(r"(?<=link )\d+(?= and the )"),  # which of links 4 and 5 (a5 = d5 = 0: one capsule) is named
+    re.compile(r"[ ─━]+"),  # the padding and rules a table's column widths follow
+]
+"""What a block may differ in and still be true: an exact solver's sub-nanometre residuals, which move with
+the floating-point library and the CPU, not with what the code does."""
+
+
+def comparable(block: str) -> str:
+    """The block with its rounding-noise figures masked."""
+    for pattern in NOISE:
+        block = pattern.sub("#", block)
+    return block
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--check", action="store_true", help="exit 1 naming each stale block; write nothing")
@@ -276,12 +297,16 @@ def main(argv: list[str] | None = None) -> int:
     quoted = {m.group(2) for ms in found.values() for m in ms}
     text = {name: BLOCKS[name]() for name in sorted(wanted & quoted)}
 
+    def fresh(m: re.Match) -> str:
+        old, now = m.group(3), text.get(m.group(2))
+        return m.group(1) + (old if now is None or comparable(old) == comparable(now) else now) + m.group(4)
+
     stale = []
     for page, matches in found.items():
         source = page.read_text()
-        new = BLOCK.sub(lambda m: m.group(1) + text.get(m.group(2), m.group(3)) + m.group(4), source)
+        new = BLOCK.sub(fresh, source)
         for m in matches:
-            if m.group(2) in text and m.group(3) != text[m.group(2)]:
+            if m.group(2) in text and comparable(m.group(3)) != comparable(text[m.group(2)]):
                 stale.append(f"{page.relative_to(ROOT)}: figures:{m.group(2)}")
         if new != source and not args.check:
             write_atomic(page, new)
