@@ -28,7 +28,7 @@ from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
 from pdmission.plan.pipeline import build_energy
 from pdmission.plan.slow_moves import slow_moves
-from pdmission.plan.solvers import solver_seed
+from pdmission.seeds import seed_for
 from pdmission.plugins import load_registry
 
 MISSION = "missions/kyn28a.yaml"
@@ -68,10 +68,10 @@ def savings(models: dict, arm, targets: int, seed: int) -> None:
     home = arm.home_rad
     points = arm.fk(latin_hypercube(arm, targets, np.random.default_rng([seed, 1])))
     starts = np.tile(home, (targets, 1))
-    first = LevenbergMarquardt(arm, seed=solver_seed(seed, "lm")).solve(points, starts)
+    first = LevenbergMarquardt(arm, seed=seed_for(seed, "lm", 0)).solve(points, starts)
     answers = {"lm": first.q}
     for name, model in models.items():
-        refiner = EnergyOpt(arm, seed=solver_seed(seed, "energy-opt"))
+        refiner = EnergyOpt(arm, seed=seed_for(seed, "energy-opt", 0))
         start = time.perf_counter()
         answers[f"energy-opt under {name}"] = refiner.refine(points, starts, first, model, 0.0, np.full(targets, 15.0)).q
         print(f"energy-opt under {name}: {(time.perf_counter() - start) / targets:.2f} s per target")

@@ -30,7 +30,8 @@ from pdmission_solvers.lm import LevenbergMarquardt
 from pdmission.energy.base import EnergyModel
 from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
-from pdmission.plan.solvers import Refiner, solver_seed
+from pdmission.plan.solvers import Refiner
+from pdmission.seeds import seed_for
 from pdmission.records import IKResult
 
 MISSION = "missions/kyn28a.yaml"
@@ -128,14 +129,14 @@ def main() -> None:
         f"each target alone, a move from home, first layer lm, sensor {SENSOR_KG} kg, tolerance {TOLERANCE_MM} mm; "
         "refiners at default settings; times exclude lm's"
     )
-    lm = LevenbergMarquardt(arm, seed=solver_seed(args.seed, "lm"))
+    lm = LevenbergMarquardt(arm, seed=seed_for(args.seed, "lm", 0))
     firsts, lm_ms = timed_lm(lm, targets, home)
     baseline = make_run("lm alone", np.vstack([f.q for f in firsts]), lm_ms, targets, home, arm, energy)
     refiners = {
-        "lm, cm-sa": CMSA(arm, seed=solver_seed(args.seed, "cm-sa")),
-        "lm, energy-opt": EnergyOpt(arm, seed=solver_seed(args.seed, "energy-opt")),
+        "lm, cm-sa": CMSA(arm, seed=seed_for(args.seed, "cm-sa", 0)),
+        "lm, energy-opt": EnergyOpt(arm, seed=seed_for(args.seed, "energy-opt", 0)),
         "lm, energy-opt @15 mm": EnergyOpt(
-            arm, EnergyOpt.Settings(error_budget_mm=TOLERANCE_MM), seed=solver_seed(args.seed, "energy-opt")
+            arm, EnergyOpt.Settings(error_budget_mm=TOLERANCE_MM), seed=seed_for(args.seed, "energy-opt", 0)
         ),
     }
     runs = [

@@ -24,8 +24,9 @@ from .plan.runner import run_mission
 from .plan.solvers import SolverContext
 from .plugins import Registry, load_registry
 from .energy.base import EnergyModel
-from .plan.solvers import Solver, solver_seed
+from .plan.solvers import Solver
 from .records import MissionResult
+from .seeds import seed_for
 
 
 @dataclass(frozen=True)
@@ -111,7 +112,7 @@ def solver(
     (checked as in a mission's pipeline) and the seed a run would give it."""
     loaded = _mission(mission)
     stage = Stage(solver=name, settings=settings)
-    return solver_from_stage(loaded, registry or load_registry(), stage, "solver", solver_seed(loaded.seed, name), None)
+    return solver_from_stage(loaded, registry or load_registry(), stage, "solver", seed_for(loaded.seed, name, 0), None)
 
 
 def energy_model(

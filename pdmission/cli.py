@@ -323,7 +323,8 @@ def train(
     from .model.mission import Stage
     from .output.progress import Progress
     from .plan.pipeline import solver_from_stage
-    from .plan.solvers import Trainable, solver_seed
+    from .plan.solvers import Trainable
+    from .seeds import seed_for
 
     with _told(mission, "solver"):
         context = _context(cache_dir, device, retrain=force)
@@ -331,7 +332,7 @@ def train(
         if seed is not None:
             plan = plan.model_copy(update={"seed": seed})
         stage = next((s for s in plan.pipeline if s.solver == solver), Stage(solver=solver))
-        learner = solver_from_stage(plan, _registry(), stage, "solver", solver_seed(plan.seed, solver), context)
+        learner = solver_from_stage(plan, _registry(), stage, "solver", seed_for(plan.seed, solver, 0), context)
         if not isinstance(learner, Trainable):
             raise MissionError(f"'{solver}' does not learn; there is nothing to train", field="solver")
         with Progress() as progress:

@@ -13,6 +13,7 @@ CORE = ROOT / "pdmission"
 
 LAYERS = [
     "records",
+    "seeds",
     "errors",
     "storage",
     "model",

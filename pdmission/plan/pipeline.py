@@ -23,6 +23,7 @@ from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Stage
 from ..plugins import Registry
 from ..records import Accept, IKResult
+from ..seeds import seed_for
 from .branches import BranchRule, choose_branch
 from .timing import limits as timing_limits
 from .scene import check_scene
@@ -34,7 +35,6 @@ from .solvers import (
     SolverContext,
     Trainable,
     TrajectoryPlanner,
-    solver_seed,
 )
 
 DEFAULT_TRAJECTORY = "spline"
@@ -144,7 +144,7 @@ def _build(
     mission: Mission, registry: Registry, stage: Stage, index: int, origin: str, context: SolverContext | None
 ) -> Solver:
     where = f"{origin}[{index}]" if origin == "pipeline" else origin
-    return solver_from_stage(mission, registry, stage, where, solver_seed(mission.seed, stage.solver), context)
+    return solver_from_stage(mission, registry, stage, where, seed_for(mission.seed, stage.solver, 0), context)
 
 
 def solver_from_stage(

@@ -19,7 +19,6 @@ order, from home and back); the surface's run joins them, and the base's travel 
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +37,7 @@ from ..records import (
     Trajectory,
     TrajectoryCheck,
 )
+from ..seeds import seed_for
 from .checks import check_trajectory
 from .motion import plan_move
 from .pipeline import Plan, check_mission
@@ -240,10 +240,9 @@ def route(plan: Plan, tour: Tour, solved: Solved) -> tuple[list[np.ndarray], lis
     mission = plan.mission
     if not mission.detours:
         return solved.stops, solved.touches
-    names = (zlib.crc32(tour.method.name.encode()), zlib.crc32(tour.surface.name.encode()), tour.index)
     out, where = [solved.stops[0]], {0: 0}
     for k, (a, b) in enumerate(zip(solved.stops[:-1], solved.stops[1:]), start=1):
-        seed = int(np.random.SeedSequence([mission.seed, *names, k]).generate_state(1)[0])
+        seed = seed_for(mission.seed, tour.method.name, tour.surface.name, tour.index, k)
         out += plan_move(tour.scene, a, b, seed).via or []
         out.append(b)
         where[k] = len(out) - 1

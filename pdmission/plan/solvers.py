@@ -12,7 +12,6 @@ from __future__ import annotations
 import abc
 import enum
 import warnings
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, ClassVar
@@ -83,15 +82,6 @@ class SolverContext:
     def portable(self) -> SolverContext:
         """This context without its callbacks, to send to another process (a Dask worker)."""
         return SolverContext(cache_dir=self.cache_dir, device=self.device, retrain=self.retrain)
-
-
-def solver_seed(seed: int, name: str, repeat: int = 0) -> int:
-    """The seed of solver ``name`` in a run (repeat 0) or a comparison's repeat, from the mission's seed.
-
-    It does not depend on the solver's place in the pipeline, so ``run``, ``train`` and ``compare`` share
-    trained models through the cache.
-    """
-    return int(np.random.SeedSequence([seed, zlib.crc32(name.encode()), repeat]).generate_state(1)[0])
 
 
 class Solver:

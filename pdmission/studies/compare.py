@@ -28,9 +28,10 @@ from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
 from ..plan.pipeline import build_energy, check_stage, solver_from_stage
 from ..plan.runner import run_mission
-from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable, solver_seed
+from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
 from ..records import PAPER_TOLERANCE_MM
+from ..seeds import COMPARISON_POINTS, rng_for, seed_for
 from .executor import Checkpoint, Executor, OnDone, Outcome, Unit, run_resumable
 
 NO_REFINEMENT = "none"
@@ -111,7 +112,7 @@ class Comparison:
 def comparison_points(mission: Mission, count: int, seed: int) -> np.ndarray:
     """``count`` reachable points (mm, base frame): FK of LHS joint samples from ``seed``."""
     arm = mission.arm
-    return arm.fk(latin_hypercube(arm, count, np.random.default_rng([seed, 0xC0DE])))
+    return arm.fk(latin_hypercube(arm, count, rng_for(seed, COMPARISON_POINTS)))
 
 
 def build_solver(
@@ -119,7 +120,7 @@ def build_solver(
 ) -> Solver:
     """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``."""
     stage, option = check_compared(mission, registry, name, role)
-    return solver_from_stage(mission, registry, stage, option, solver_seed(seed, name, repeat), context)
+    return solver_from_stage(mission, registry, stage, option, seed_for(seed, name, repeat), context)
 
 
 def check_compared(mission: Mission, registry: Registry, name: str, role: Role) -> tuple[Stage, str]:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.arm import Arm, latin_hypercube
+from ..seeds import rng_for
 
 PAPER_RANGES_MM = {"x": (-1107.0, 1167.0), "y": (-1169.0, 1175.0), "z": (213.0, 2070.0)}
 """Figure 3 of the paper, as quoted in Sections 4.5 and 7.1."""
@@ -33,7 +34,7 @@ CHUNK = 50_000
 
 def sample_workspace(arm: Arm, samples: int, seed: int) -> Workspace:
     """Forward kinematics of ``samples`` LHS joint vectors; the ranges of the tool point."""
-    joints = latin_hypercube(arm, samples, np.random.default_rng(seed))
+    joints = latin_hypercube(arm, samples, rng_for(seed))
     chunks = [arm.fk(joints[i : i + CHUNK]) for i in range(0, samples, CHUNK)]  # bounded memory for any count
     low = np.min([c.min(axis=0) for c in chunks], axis=0)
     high = np.max([c.max(axis=0) for c in chunks], axis=0)
