@@ -105,7 +105,7 @@ def main() -> None:
 
     def same_sweep(a, b) -> bool:
         def numbers(c):
-            return json.dumps([[r.errors_mm.tolist(), {k: v.tolist() for k, v in r.energies_j.items()}, r.seed] for r in c.runs])
+            return json.dumps([[r.errors_mm.tolist(), {k: v.tolist() for k, v in r.energy_j.items()}, r.seed] for r in c.runs])
 
         return numbers(a) == numbers(b)
 

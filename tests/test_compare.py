@@ -11,7 +11,7 @@ from pdmission.errors import MissionError
 from pdmission.model.loader import load_mission
 from pdmission.output.compare_report import table5_rows, to_dict
 from pdmission.plan.solvers import SolverContext
-from pdmission.studies.compare import compare, comparison_points
+from pdmission.studies.compare import compare, comparison_points, run_to_json
 
 MISSION = load_mission("missions/kyn28a.yaml")
 
@@ -32,6 +32,39 @@ def test_lm_comparison_is_exact_with_a_seed_per_repeat():
     assert data["summary"][0]["mean_error_mm"] == pytest.approx(here.errors("lm").mean())
     row = table5_rows(here)[0]
     assert row[0] == "lm" and row[-4] == "—"  # the paper has no lm row
+    assert data["runs"] == [run_to_json(r) for r in here.runs]  # the report writes a run as a kept unit does
+    assert set(data["runs"][0]["energy_j"]) == {"paper"}
+
+
+def _numbers_only(value) -> bool:
+    """True where every leaf is a number, a bool or None, except the rows' names."""
+    if isinstance(value, dict):
+        return all(_numbers_only(v) for k, v in value.items() if k not in NAMES)
+    if isinstance(value, list):
+        return all(_numbers_only(v) for v in value)
+    return value is None or isinstance(value, (int, float))
+
+
+NAMES = {"first_layer", "refinement", "optimised_under", "pipeline", "paper_change_of"}
+
+
+@pytest.mark.slow
+def test_the_json_tables_hold_numbers_the_printed_tables_format():
+    from pdmission.output.compare_report import dual_rows, energy_rows, table13_rows
+
+    front = MISSION.model_copy(update={"methods": ["uhf"], "surfaces": MISSION.surfaces[:1]})
+    here = compare(front, ["lm"], points=3, repeats=1, seed=2,
+                   context=SolverContext(), refinements=["energy-opt"])  # fmt: skip
+    data = json.loads(json.dumps(to_dict(here)))
+    for table in ("dual_layer", "energy_models_table", "table13"):
+        assert data[table] and _numbers_only(data[table]), table
+    single, dual = data["dual_layer"]
+    assert single["mean_error_mm"] == pytest.approx(here.errors("lm").mean())
+    assert dual["energy_change_pct"] == pytest.approx(100 * (here.energy("lm", "energy-opt").mean() / here.energy("lm").mean() - 1))
+    assert single["energy_change_pct"] is None and dual["paper_path_mm"] is None  # the paper's path is cm-sa's
+    assert dual_rows(here)[1][4] == f"{dual['mean_energy_j']:.1f}" and dual_rows(here)[1][5] == f"{dual['energy_change_pct']:+.1f} %"
+    assert energy_rows(here)[1][3] == f"{data['energy_models_table'][1]['mean_error_mm']:.4g}"
+    assert table13_rows(here)[0][1] == f"{data['table13'][0]['n_random']} / {data['table13'][0]['n_detection']}"
 
 
 def test_only_ik_solvers_can_be_compared():
@@ -94,10 +127,10 @@ def test_a_kept_unit_comes_back_from_json_exactly():
     """What a resumed sweep reads is what the unit computed: every field, arrays as arrays, bit for bit."""
     from dataclasses import fields
 
-    from pdmission.studies.compare import _runs_from_json, _runs_to_json
+    from pdmission.studies.compare import run_from_json
 
     runs = compare(MISSION, ["lm"], points=3, repeats=1, seed=5, context=SolverContext(), refinements=["cm-sa"]).runs
-    back = _runs_from_json(json.loads(json.dumps(_runs_to_json(runs))))
+    back = [run_from_json(json.loads(json.dumps(run_to_json(r)))) for r in runs]
     for a, b in zip(runs, back, strict=True):
         for f in fields(a):
             mine, theirs = getattr(a, f.name), getattr(b, f.name)

@@ -60,7 +60,7 @@ def sweep_arrays(comparison) -> list[np.ndarray]:
     return [
         array
         for r in comparison.runs
-        for array in (r.errors_mm, r.axis_errors_mm, *r.energies_j.values(), r.path_mm, np.array([r.repeat, r.seed]))
+        for array in (r.errors_mm, r.axis_errors_mm, *r.energy_j.values(), r.path_mm, np.array([r.repeat, r.seed]))
     ]
 
 

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..records import PAPER_TOLERANCE_MM
-from ..studies.compare import NO_REFINEMENT, Comparison
+from ..studies.compare import NO_REFINEMENT, Comparison, run_to_json
 from ..studies.published import (
     SECTION63_ENERGY_J,
     SECTION63_ERROR_MM,
@@ -72,9 +72,15 @@ TABLE6_HEADER = [
 ]  # fmt: skip
 
 
-def dual_rows(comparison: Comparison) -> list[list[str]]:
-    """Section 6.3 and Tables 8–9: each first layer alone and with each refinement, on the same points."""
-    rows = []
+def _opt(value: Any) -> float | None:
+    """A number for JSON (a NumPy scalar as a float), or None where there is none."""
+    return None if value is None else float(value)
+
+
+def dual_records(comparison: Comparison) -> list[dict[str, Any]]:
+    """Section 6.3 and Tables 8–9 as numbers: each first layer alone and with each refinement, on the same
+    points; the paper's figures beside them (None where the paper gives none or the row has no such figure)."""
+    records = []
     for name in comparison.solvers:
         single = comparison.energy(name).mean()
         for refine in comparison.refinements:
@@ -83,25 +89,50 @@ def dual_rows(comparison: Comparison) -> list[list[str]]:
             dual = refine != NO_REFINEMENT
             paper_energy = SECTION63_ENERGY_J.get(name, {}) if refine in (NO_REFINEMENT, "cm-sa") else {}
             paper_error = SECTION63_ERROR_MM.get(name, {}) if refine in (NO_REFINEMENT, "cm-sa") else {}
-            paper_time = TABLE9_DUAL_MS.get(name, {}) if refine == "cm-sa" else {}
             key = "dual" if dual else "single"
-            rows.append(
-                [
-                    name,
-                    refine,
-                    f"{errors.mean():.4g}",
-                    f"{100 * (errors > PAPER_TOLERANCE_MM).mean():.0f} %",
-                    f"{energy.mean():.1f}",
-                    f"{100 * (energy.mean() / single - 1):+.1f} %" if dual else "",
-                    f"{comparison.paths(name, refine).mean():.0f}",
-                    f"{times.mean():.3g} ± {times.std():.2g} ({times.min():.2g}–{times.max():.3g})",
-                    _paper(paper_error.get(key)),
-                    _paper(paper_energy.get(key)),
-                    _paper(paper_energy.get("change_pct")) if dual else "",
-                    _paper(TABLE8_PATH_MM.get(name)) if refine == "cm-sa" else "",
-                    _paper(paper_time.get("mean")) if paper_time else "",
-                ]
+            records.append(
+                {
+                    "first_layer": name,
+                    "refinement": refine,
+                    "mean_error_mm": float(errors.mean()),
+                    "beyond_tolerance": float((errors > PAPER_TOLERANCE_MM).mean()),
+                    "mean_energy_j": float(energy.mean()),
+                    "energy_change_pct": float(100 * (energy.mean() / single - 1)) if dual else None,
+                    "mean_path_mm": float(comparison.paths(name, refine).mean()),
+                    "time_ms": {k: float(getattr(times, k)()) for k in ("mean", "std", "min", "max")},
+                    "paper_error_mm": paper_error.get(key),
+                    "paper_energy_j": paper_energy.get(key),
+                    "paper_change_pct": paper_energy.get("change_pct") if dual else None,
+                    "paper_path_mm": TABLE8_PATH_MM.get(name) if refine == "cm-sa" else None,
+                    "paper_time_ms": TABLE9_DUAL_MS.get(name, {}).get("mean") if refine == "cm-sa" else None,
+                }
             )
+    return records
+
+
+def dual_rows(comparison: Comparison) -> list[list[str]]:
+    """:func:`dual_records` as the table's cells (blank where a row has no such figure, — where the paper
+    gives none)."""
+    rows = []
+    for r in dual_records(comparison):
+        dual, cmsa, t = r["refinement"] != NO_REFINEMENT, r["refinement"] == "cm-sa", r["time_ms"]
+        rows.append(
+            [
+                r["first_layer"],
+                r["refinement"],
+                f"{r['mean_error_mm']:.4g}",
+                f"{100 * r['beyond_tolerance']:.0f} %",
+                f"{r['mean_energy_j']:.1f}",
+                f"{r['energy_change_pct']:+.1f} %" if dual else "",
+                f"{r['mean_path_mm']:.0f}",
+                f"{t['mean']:.3g} ± {t['std']:.2g} ({t['min']:.2g}–{t['max']:.3g})",
+                _paper(r["paper_error_mm"]),
+                _paper(r["paper_energy_j"]),
+                _paper(r["paper_change_pct"]) if dual else "",
+                _paper(r["paper_path_mm"]) if cmsa else "",
+                _paper(r["paper_time_ms"]) if cmsa and r["first_layer"] in TABLE9_DUAL_MS else "",
+            ]
+        )
     return rows
 
 
@@ -112,29 +143,56 @@ DUAL_HEADER = [
 ]  # fmt: skip
 
 
-def energy_rows(comparison: Comparison) -> list[list[str]]:
+def energy_records(comparison: Comparison) -> list[dict[str, Any]]:
     """Each refinement under each energy model it optimised for, costed under every model, on the same
-    points: mean energy and the change against the single layer under that model; the paper's claim."""
-    rows = []
+    points, as numbers: mean energy per model and the change against the single layer under that model;
+    the paper's claimed change and the pipeline it claims it for."""
+    records = []
     models = comparison.energy_models
     for name in comparison.solvers:
         single = {m: comparison.energy(name, model=m).mean() for m in models}
         for refine in comparison.refinements:
             for objective in [""] if refine == NO_REFINEMENT else models:
-                cells = []
-                for m in models:
-                    mean = comparison.energy(name, refine, objective, m).mean()
-                    cells += [f"{mean:.1f}", f"{100 * (mean / single[m] - 1):+.1f} %" if objective else ""]
-                errors = comparison.errors(name, refine, objective or None)
-                rows.append([name, refine, objective or "—", f"{errors.mean():.4g}", *cells, _claim(name, refine) if objective else ""])
+                means = {m: float(comparison.energy(name, refine, objective, m).mean()) for m in models}
+                claim, claimed_for = _claim(name, refine) if objective else (None, None)
+                records.append(
+                    {
+                        "first_layer": name,
+                        "refinement": refine,
+                        "optimised_under": objective or None,
+                        "mean_error_mm": float(comparison.errors(name, refine, objective or None).mean()),
+                        "mean_energy_j": means,
+                        "energy_change_pct": {m: float(100 * (means[m] / single[m] - 1)) if objective else None for m in models},
+                        "paper_change_pct": claim,
+                        "paper_change_of": claimed_for,
+                    }
+                )
+    return records
+
+
+def energy_rows(comparison: Comparison) -> list[list[str]]:
+    """:func:`energy_records` as the table's cells."""
+    rows = []
+    for r in energy_records(comparison):
+        cells = []
+        for m, mean in r["mean_energy_j"].items():
+            change = r["energy_change_pct"][m]
+            cells += [f"{mean:.1f}", "" if change is None else f"{change:+.1f} %"]
+        claim = ""
+        if r["optimised_under"]:
+            claim = _paper(r["paper_change_pct"])
+            if r["paper_change_of"] != f"{r['first_layer']} + {r['refinement']}":
+                claim += f" ({r['paper_change_of']})"
+        rows.append([r["first_layer"], r["refinement"], r["optimised_under"] or "—", f"{r['mean_error_mm']:.4g}", *cells, claim])
     return rows
 
 
-def _claim(name: str, refine: str) -> str:
-    """The paper's energy change for this dual layer, or its headline (STPSO-BP + CM-SA) to set beside ours."""
+def _claim(name: str, refine: str) -> tuple[float | None, str]:
+    """The paper's energy change for this dual layer, or its headline (STPSO-BP + CM-SA) to set beside ours,
+    and the pipeline it is for."""
     if refine == "cm-sa" and name in SECTION63_ENERGY_J:
-        return _paper(SECTION63_ENERGY_J[name]["change_pct"])
-    return f"{SECTION63_ENERGY_J['stpso-bp']['change_pct']:g} (stpso-bp + cm-sa)"
+        return SECTION63_ENERGY_J[name].get("change_pct"), f"{name} + {refine}"
+    return SECTION63_ENERGY_J["stpso-bp"]["change_pct"], "stpso-bp + cm-sa"
 
 
 def energy_header(comparison: Comparison) -> list[str]:
@@ -142,28 +200,49 @@ def energy_header(comparison: Comparison) -> list[str]:
     return ["first layer", "refinement", "optimised under", "ΔL / mm", *cells, "paper's change %"]
 
 
-def table13_rows(comparison: Comparison) -> list[list[str]]:
-    """Table 13 per pipeline: random points (every repeat) against the mission's detection points."""
-    rows = []
+def table13_records(comparison: Comparison) -> list[dict[str, Any]]:
+    """Table 13 per pipeline as numbers: random points (every repeat) against the mission's detection points."""
+    records = []
     for (name, refine), detection in comparison.detection_errors_mm.items():
         test = compare_samples(comparison.errors(name, refine).ravel(), detection)
         paper = TABLE13 if (name, refine) == ("stpso-bp", NO_REFINEMENT) else {}
-        rows.append(
-            [
-                name if refine == NO_REFINEMENT else f"{name} + {refine}",
-                f"{test.n_random} / {test.n_detection}",
-                _p(test.shapiro_random_p),
-                _p(test.shapiro_detection_p),
-                f"{test.mann_whitney_u:.4g}",
-                _p(test.mann_whitney_p),
-                f"{test.median_difference_mm:.4g}",
-                f"{test.cohens_d:.3g}",
-                _paper(paper.get("p")),
-                _paper(paper.get("median_difference_mm")),
-                _paper(paper.get("cohens_d")),
-            ]
+        records.append(
+            {
+                "pipeline": name if refine == NO_REFINEMENT else f"{name} + {refine}",
+                "n_random": int(test.n_random),
+                "n_detection": int(test.n_detection),
+                "shapiro_random_p": _opt(test.shapiro_random_p),
+                "shapiro_detection_p": _opt(test.shapiro_detection_p),
+                "mann_whitney_u": float(test.mann_whitney_u),
+                "mann_whitney_p": _opt(test.mann_whitney_p),
+                "median_difference_mm": float(test.median_difference_mm),
+                "cohens_d": float(test.cohens_d),
+                "paper_p": paper.get("p"),
+                "paper_median_difference_mm": paper.get("median_difference_mm"),
+                "paper_cohens_d": paper.get("cohens_d"),
+            }
         )
-    return rows
+    return records
+
+
+def table13_rows(comparison: Comparison) -> list[list[str]]:
+    """:func:`table13_records` as the table's cells."""
+    return [
+        [
+            r["pipeline"],
+            f"{r['n_random']} / {r['n_detection']}",
+            _p(r["shapiro_random_p"]),
+            _p(r["shapiro_detection_p"]),
+            f"{r['mann_whitney_u']:.4g}",
+            _p(r["mann_whitney_p"]),
+            f"{r['median_difference_mm']:.4g}",
+            f"{r['cohens_d']:.3g}",
+            _paper(r["paper_p"]),
+            _paper(r["paper_median_difference_mm"]),
+            _paper(r["paper_cohens_d"]),
+        ]
+        for r in table13_records(comparison)
+    ]
 
 
 TABLE13_HEADER = [
@@ -236,28 +315,12 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
             }
             for name in comparison.solvers
         ],
-        "dual_layer": [dict(zip(DUAL_HEADER, row)) for row in dual_rows(comparison)],
-        "energy_models_table": [dict(zip(energy_header(comparison), row)) for row in energy_rows(comparison)],
-        "table13": [dict(zip(TABLE13_HEADER, row)) for row in table13_rows(comparison)],
+        "dual_layer": dual_records(comparison),
+        "energy_models_table": energy_records(comparison),
+        "table13": table13_records(comparison),
         "detection_errors_mm": [
             {"solver": name, "refine": refine, "errors_mm": errors.tolist()}
             for (name, refine), errors in comparison.detection_errors_mm.items()
         ],
-        "runs": [
-            {
-                "solver": run.solver,
-                "refine": run.refine,
-                "objective": run.objective,
-                "repeat": run.repeat,
-                "seed": run.seed,
-                "errors_mm": run.errors_mm.tolist(),
-                "axis_errors_mm": run.axis_errors_mm.tolist(),
-                "times_ms": run.times_ms.tolist(),
-                "energy_j": {model: parts.tolist() for model, parts in run.energies_j.items()},
-                "path_mm": run.path_mm.tolist(),
-                "history_mm": run.history_mm,
-                "train_time_s": run.train_time_s,
-            }
-            for run in comparison.runs
-        ],
+        "runs": [run_to_json(run) for run in comparison.runs],
     }

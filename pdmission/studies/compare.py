@@ -51,7 +51,7 @@ class SolverRun:
     """(P, 3) |Δx|, |Δy|, |Δz|."""
     times_ms: np.ndarray
     """(P,) online time per target, both layers."""
-    energies_j: dict[str, np.ndarray]
+    energy_j: dict[str, np.ndarray]
     """Energy model → (P, parts) energy parts of the move from home under that model."""
     path_mm: np.ndarray
     """(P,) tool path length of the move from home."""
@@ -103,7 +103,7 @@ class Comparison:
     ) -> np.ndarray:
         """(repeats, P) total energy of each move under ``model`` (default: the primary model)."""
         model = model or self.energy_models[0]
-        return np.stack([r.energies_j[model].sum(axis=-1) for r in self.of(solver, refine, objective)])
+        return np.stack([r.energy_j[model].sum(axis=-1) for r in self.of(solver, refine, objective)])
 
     def paths(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
         return self._stack(solver, refine, "path_mm")
@@ -183,7 +183,7 @@ def run_repeat(
                 errors_mm=np.linalg.norm(delta, axis=-1),
                 axis_errors_mm=np.abs(delta),
                 times_ms=np.array(times[r, m]),
-                energies_j={k: model.straight_move(starts, joints, 0.0) for k, model in models.items()},
+                energy_j={k: model.straight_move(starts, joints, 0.0) for k, model in models.items()},
                 path_mm=straight_line(arm, starts, joints)[1],
                 refine=r,
                 objective=m,
@@ -204,33 +204,44 @@ class SweepIncomplete(Exception):
 
 _ARRAYS = {"errors_mm", "axis_errors_mm", "times_ms", "path_mm"}
 """The SolverRun fields that hold arrays (checked against the dataclass in the tests)."""
-_ARRAY_MAPS = {"energies_j"}
+_ARRAY_MAPS = {"energy_j"}
 """The SolverRun fields that hold a dict of arrays."""
 
 
-def _to_json(name: str, value: Any) -> Any:
-    if name in _ARRAYS:
-        return value.tolist()
-    if name in _ARRAY_MAPS:
-        return {key: array.tolist() for key, array in value.items()}
-    return value
+def run_to_json(run: SolverRun) -> dict[str, Any]:
+    """One run as JSON-ready data, every field by its own name, arrays as lists of numbers; floats keep every
+    bit (JSON writes their shortest exact repr). The one writer of a run: the kept units and the
+    comparison's JSON report both use it, and :func:`run_from_json` reads it back."""
+    out: dict[str, Any] = {}
+    for f in fields(run):
+        value = getattr(run, f.name)
+        if f.name in _ARRAYS:
+            value = value.tolist()
+        elif f.name in _ARRAY_MAPS:
+            value = {key: array.tolist() for key, array in value.items()}
+        out[f.name] = value
+    return out
 
 
-def _from_json(name: str, value: Any) -> Any:
-    if name in _ARRAYS:
-        return np.array(value, dtype=float)
-    if name in _ARRAY_MAPS:
-        return {key: np.array(array, dtype=float) for key, array in value.items()}
-    return value
+def run_from_json(data: dict[str, Any]) -> SolverRun:
+    """The run :func:`run_to_json` wrote."""
+    values = {
+        key: np.array(value, dtype=float)
+        if key in _ARRAYS
+        else {k: np.array(v, dtype=float) for k, v in value.items()}
+        if key in _ARRAY_MAPS
+        else value
+        for key, value in data.items()
+    }
+    return SolverRun(**values)
 
 
 def _runs_to_json(runs: list[SolverRun]) -> list[dict[str, Any]]:
-    """A unit's runs as JSON-ready data; floats keep every bit (JSON writes their shortest exact repr)."""
-    return [{f.name: _to_json(f.name, getattr(r, f.name)) for f in fields(r)} for r in runs]
+    return [run_to_json(r) for r in runs]
 
 
 def _runs_from_json(data: list[dict[str, Any]]) -> list[SolverRun]:
-    return [SolverRun(**{k: _from_json(k, v) for k, v in run.items()}) for run in data]
+    return [run_from_json(run) for run in data]
 
 
 def with_single_layer(refinements: list[str] | None) -> list[str]:
