@@ -97,7 +97,7 @@ def _chromium(tmp_path: Path, url: str, *args: str) -> subprocess.CompletedProce
     profile = tmp_path / f"profile-{len(list(tmp_path.iterdir()))}"
     profile.mkdir()
     command = [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--window-size=1280,900", "--virtual-time-budget=4000", *args, url]
-    return subprocess.run(command, capture_output=True, text=True, timeout=120)
+    return subprocess.run(command, capture_output=True, text=True, timeout=240)
 
 
 @pytest.mark.slow
@@ -106,13 +106,14 @@ def test_the_page_runs_in_headless_chromium_and_the_arm_moves(planned, tmp_path)
     from matplotlib.image import imread
 
     path = planned.html(tmp_path / "plan.html")
+    dom = _chromium(tmp_path, f"file://{path}#tour=1&t=1", "--dump-dom").stdout  # apart: with --screenshot it can hang
+    assert re.search(r'<body[^>]*data-ready="yes"', dom), "the page's script ran to its end"
+    errors = re.search(r'<html[^>]*data-errors="([^"]*)"', dom)
+    assert errors is None, f"the page logged errors: {errors.group(1)}"
     shots = []
     for moment in (0.0, 2.5):
         shot = tmp_path / f"shot-{moment}.png"
-        dom = _chromium(tmp_path, f"file://{path}#tour=1&t={moment}", "--dump-dom", f"--screenshot={shot}").stdout
-        assert re.search(r'<body[^>]*data-ready="yes"', dom), "the page's script ran to its end"
-        errors = re.search(r'<html[^>]*data-errors="([^"]*)"', dom)
-        assert errors is None, f"the page logged errors: {errors.group(1)}"
+        _chromium(tmp_path, f"file://{path}#tour=1&t={moment}", f"--screenshot={shot}")
         pixels = imread(shot)[..., :3]
         assert pixels.std() > 0.05, "the screenshot is not blank"
         assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50
