@@ -26,7 +26,9 @@ import re
 import subprocess
 import sys
 import tempfile
+import threading
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from statistics import mean
 
@@ -42,6 +44,29 @@ COLUMNS = "250"
 KEEP_LINES = 2
 """Of each kind of listed line (``HITS``, ``SLOW``, ``FAIL``), the sample report keeps this many."""
 TMP = Path(tempfile.mkdtemp(prefix="pdmission-figures-"))
+WORKERS = 2
+"""Blocks computed at once, each running its commands in turn: two processes, a core each."""
+
+
+def once(function: Callable) -> Callable:
+    """``functools.cache`` that threads share: the first caller of a key runs it, the others wait for it."""
+    results: dict[tuple, Future] = {}
+    lock = threading.Lock()
+
+    @functools.wraps(function)
+    def shared(*args: object, **kwargs: object) -> object:
+        key = (args, tuple(sorted(kwargs.items())))
+        with lock:
+            first = key not in results
+            future = results.setdefault(key, Future())
+        if first:
+            try:
+                future.set_result(function(*args, **kwargs))
+            except BaseException as error:  # SystemExit too: every waiter sees why
+                future.set_exception(error)
+        return future.result()
+
+    return shared
 
 
 def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
@@ -55,13 +80,13 @@ def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
     return "\n".join(line.rstrip() for line in done.stdout.splitlines())
 
 
-@functools.cache
+@once
 def report(mission: str, *args: str, expect: tuple[int, ...] = (0,)) -> dict:
     """The JSON report of ``pdmission run MISSION ARGS``, run once per distinct command."""
     return json.loads(pdmission("run", mission, *args, "--format", "json", expect=expect))
 
 
-@functools.cache
+@once
 def variant(mission: str, **changes: object) -> str:
     """A copy of ``mission`` with top-level keys changed, in a temporary folder; its path."""
     data = yaml.safe_load((ROOT / mission).read_text())
@@ -295,7 +320,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"unknown figures blocks: {', '.join(unknown)}", file=sys.stderr)
         return 2
     quoted = {m.group(2) for ms in found.values() for m in ms}
-    text = {name: BLOCKS[name]() for name in sorted(wanted & quoted)}
+    names = sorted(wanted & quoted)
+    with ThreadPoolExecutor(max_workers=WORKERS) as pool:
+        text = dict(zip(names, pool.map(lambda name: BLOCKS[name](), names)))
 
     def fresh(m: re.Match) -> str:
         old, now = m.group(3), text.get(m.group(2))
