@@ -57,14 +57,26 @@ def reference(arm, targets: np.ndarray) -> tuple[float, np.ndarray]:
     poses[:, :3, 3] = targets / 1000
     mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
     home = arm.home_rad
-    started = time.perf_counter()
-    q = [ets.ik_LM(pose, q0=home, tol=1e-15, slimit=100, joint_limits=True, mask=mask).q for pose in poses]
-    return time.perf_counter() - started, np.array(q)
+    with Clock() as clock:
+        q = [ets.ik_LM(pose, q0=home, tol=1e-15, slimit=100, joint_limits=True, mask=mask).q for pose in poses]
+    return clock, np.array(q)
 
 
-def line(label: str, count: int, seconds: float, ok: np.ndarray, error: np.ndarray) -> None:
-    print(f"{label:<34} {count:>6} targets {seconds:8.3f} s {count / seconds:10.0f} solves/s  "
-          f"success {ok.sum():>6}/{count} ({100 * ok.mean():.2f} %)  median error {np.median(error):.2e} mm")  # fmt: skip
+class Clock:
+    """Wall and CPU seconds of a block: on a shared machine the CPU time is the steadier of the two."""
+
+    def __enter__(self) -> Clock:
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.wall, self.cpu = time.perf_counter() - self.wall, time.process_time() - self.cpu
+
+
+def line(label: str, count: int, clock: Clock, ok: np.ndarray, error: np.ndarray) -> None:
+    print(f"{label:<34} {count:>6} targets {clock.wall:7.3f} s wall {count / clock.wall:8.0f} solves/s, "
+          f"{count / clock.cpu:8.0f} per CPU s  success {ok.sum():>6}/{count} ({100 * ok.mean():.2f} %)  "
+          f"median error {np.median(error):.2e} mm")  # fmt: skip
 
 
 def main() -> None:
@@ -79,31 +91,30 @@ def main() -> None:
     targets = arm.fk(rng.uniform(arm.lower, arm.upper, size=(args.targets, arm.n_joints)))
     print(f"numpy {np.__version__}, robotics-toolbox-python {roboticstoolbox.__version__}, N = {args.targets}, "
           f"seed = {args.seed}, success: error < {SUCCESS_MM:g} mm by an independent FK and joints in limits")  # fmt: skip
-    ref_seconds, ref_q = reference(arm, targets)
+    ref, ref_q = reference(arm, targets)
     ref_ok, ref_error = judged(arm, targets, ref_q)
-    line("rtb ik_LM (C++), one call/target", len(targets), ref_seconds, ref_ok, ref_error)
+    line("rtb ik_LM (C++), one call/target", len(targets), ref, ref_ok, ref_error)
     lm = LevenbergMarquardt(arm, seed=args.seed)
-    started = time.perf_counter()
-    result = lm.solve(targets)
-    seconds = time.perf_counter() - started
+    with Clock() as clock:
+        result = lm.solve(targets)
     ok, error = judged(arm, targets, result.q)
-    line("lm, one batched call", len(targets), seconds, ok, error)
-    print(f"speed ratio lm/rtb (solves/s, same {len(targets)} targets): {ref_seconds / seconds:.2f}x; "
-          f"row-iterations {result.iterations.sum()} ({result.iterations.mean():.1f} per target)")  # fmt: skip
+    line("lm, one batched call", len(targets), clock, ok, error)
+    print(f"speed ratio lm/rtb (solves/s, same {len(targets)} targets): {ref.wall / clock.wall:.2f}x wall, "
+          f"{ref.cpu / clock.cpu:.2f}x CPU; row-iterations: lm {result.iterations.sum()} "
+          f"({result.iterations.mean():.1f} per target)")  # fmt: skip
     for size in (1000, 3000, len(targets)):
-        lm = LevenbergMarquardt(arm, seed=args.seed)
-        started = time.perf_counter()
-        lm.solve(targets[:size])
-        elapsed = time.perf_counter() - started
-        print(f"lm batch {size:>6}: {size / elapsed:10.0f} solves/s")
+        with Clock() as clock:
+            LevenbergMarquardt(arm, seed=args.seed).solve(targets[:size])
+        print(f"lm batch {size:>6}: {size / clock.wall:8.0f} solves/s, {size / clock.cpu:8.0f} per CPU s")
     lm = LevenbergMarquardt(arm, seed=args.seed)
-    times = []
+    wall, cpu = [], []
     for target in targets[:300]:
-        started = time.perf_counter()
-        lm.solve(target[None])
-        times.append(time.perf_counter() - started)
-    print(f"lm one call per target (300 targets): median {1e3 * np.median(times):.2f} ms, "
-          f"mean {1e3 * np.mean(times):.2f} ms")  # fmt: skip
+        with Clock() as clock:
+            lm.solve(target[None])
+        wall.append(clock.wall)
+        cpu.append(clock.cpu)
+    print(f"lm one call per target (300 targets): median {1e3 * np.median(wall):.2f} ms wall, "
+          f"{1e3 * np.median(cpu):.2f} ms CPU; mean {1e3 * np.mean(wall):.2f} ms wall")  # fmt: skip
 
 
 if __name__ == "__main__":
