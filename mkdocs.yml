@@ -34,6 +34,7 @@ nav:
   - Clearance and stations: clearance.md
   - Line-ups and Dask: lineups.md
   - Comparisons: compare.md
+  - Performance: performance.md
   - Writing plugins: plugins.md
   - Command line: cli.md
   - Python API: python-api.md

@@ -1,0 +1,57 @@
+"""Start-up and small-mission cost: `pdmission run MISSION` in a fresh interpreter, against the floor of
+importing numpy and pydantic alone, measured in the same run; and which heavy modules the run imported.
+
+Each command runs `--repeats` times in a new process; the figures are the median wall time and the median
+CPU time (user + system of the child: on a shared machine the steadier of the two).
+Command: `python bench/bench_startup.py [--mission missions/kyn28a.yaml] [--repeats 5]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HEAVY = ("scipy.optimize", "scipy.interpolate", "torch", "matplotlib", "distributed", "plotly", "numba")
+RUN = (
+    "import runpy, sys; sys.argv = ['pdmission', 'run', {mission!r}]\n"
+    "try:\n    runpy.run_module('pdmission', run_name='__main__')\nexcept SystemExit:\n    pass\n"
+    "print('HEAVY', ' '.join(m for m in {heavy!r} if m in sys.modules), file=sys.stderr)"
+)
+
+
+def timed(code: str, repeats: int) -> tuple[float, float, str]:
+    """Median wall and CPU seconds of ``python -c code``, and the last run's stderr."""
+    walls, cpus, err = [], [], ""
+    for _ in range(repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        started = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        walls.append(time.perf_counter() - started)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+        err = done.stderr
+    return float(np.median(walls)), float(np.median(cpus)), err
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--mission", default="missions/kyn28a.yaml")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    floor_wall, floor_cpu, _ = timed("import numpy, pydantic", args.repeats)
+    run_wall, run_cpu, err = timed(RUN.format(mission=args.mission, heavy=HEAVY), args.repeats)
+    heavy = next((line[6:] for line in err.splitlines() if line.startswith("HEAVY")), "?")
+    print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {args.repeats} runs each, medians")
+    print(f"import numpy, pydantic (floor)        {floor_wall:6.2f} s wall  {floor_cpu:6.2f} s CPU")
+    print(f"pdmission run {args.mission:<22} {run_wall:6.2f} s wall  {run_cpu:6.2f} s CPU")
+    print(f"run / floor: {run_wall / floor_wall:.1f}x wall, {run_cpu / floor_cpu:.1f}x CPU; heavy modules imported: "
+          f"{heavy or 'none'}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
