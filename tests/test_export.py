@@ -124,3 +124,24 @@ def test_topp_without_the_limits_is_bad_input():
     data = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text())
     with pytest.raises(pdmission.MissionError, match="arm.max_speed"):
         pdmission.plan(parse_mission({**data, "timing": "topp"}))
+
+
+def test_the_export_command_writes_the_timed_tours(tmp_path):
+    from typer.testing import CliRunner
+
+    from pdmission.cli import app
+
+    mission = tmp_path / "mission.yaml"
+    data = yaml.safe_load((ROOT / "missions" / "kyn28a-normal.yaml").read_text())
+    data["surfaces"], data["methods"] = data["surfaces"][:1], ["uhf"]
+    data["method_overrides"] = {"uhf": data["method_overrides"]["uhf"]}
+    mission.write_text(yaml.safe_dump(data))
+    out = tmp_path / "plan.json"
+    done = CliRunner().invoke(
+        app, ["export", str(mission), "-o", str(out), "--format", "json", "--rate", "50", "--timing", "topp"],
+        env={"PDMISSION_LOAD_PLUGINS": None},
+    )  # fmt: skip
+    assert done.exit_code == 0, done.output
+    document = json.loads(out.read_text())
+    assert document["timing"] == "topp" and document["rate_hz"] == 50 and [t["name"] for t in document["tours"]] == ["UHF · front"]
+    assert "timing topp" in done.stderr and "within the joint limits and the speed and acceleration limits" in done.stderr
