@@ -14,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "python-api.md"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("block", range(len(re.findall(r"```python\n", DOC.read_text()))))
 def test_the_documented_session_runs(block, monkeypatch):
     monkeypatch.chdir(ROOT)
@@ -21,6 +22,7 @@ def test_the_documented_session_runs(block, monkeypatch):
     exec(compile(code, f"{DOC.name} block {block + 1}", "exec"), {})
 
 
+@pytest.mark.slow
 def test_plan_returns_the_results_the_report_is_made_from():
     planned = pdmission.plan(ROOT / "missions" / "kyn28a.yaml", solvers=["lm"])
     assert isinstance(planned.result, pdmission.MissionResult)

@@ -114,6 +114,7 @@ def test_a_position_only_solver_is_refused_for_a_facing_method():
     assert "'position-only' meets positions only" in caught.value.reason and "ae, tev, uhf" in caught.value.reason
 
 
+@pytest.mark.slow
 def test_lm_meets_the_normal_mission_too(registry):
     mission = load_mission(NORMAL).model_copy(update={"methods": ["uhf"]})
     result = run_mission(mission, registry, ["lm"])
@@ -140,6 +141,7 @@ def test_energy_rule_picks_the_cheapest_branch_as_the_spline_moves_it():
     assert move_energy(energy, 0.1, start[0], chosen.q[0]) == pytest.approx(cheapest[0], rel=1e-2)
 
 
+@pytest.mark.slow
 def test_energy_rule_runs_the_whole_mission_and_costs_no_more_on_the_first_moves(registry):
     data = yaml.safe_load(Path(NORMAL).read_text())
     data["detours"] = False  # the rule prices the straight move; a detour would change the move it priced

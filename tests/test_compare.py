@@ -23,6 +23,7 @@ def test_points_are_reachable_and_seeded():
     assert not np.array_equal(points, comparison_points(MISSION, 30, seed=5))
 
 
+@pytest.mark.slow
 def test_lm_comparison_is_exact_with_a_seed_per_repeat():
     here = compare(MISSION, ["lm"], points=8, repeats=2, seed=1, context=SolverContext())
     assert here.errors("lm").shape == (2, 8) and here.errors("lm").max() < 1e-6

@@ -71,6 +71,7 @@ def test_same_seed_same_model_without_a_cache():
     np.testing.assert_array_equal(a.model_.params_.numpy(), b.model_.params_.numpy())
 
 
+@pytest.mark.slow
 def test_learned_first_layer_then_lm_reaches_every_target_exactly(tmp_path):
     plan = MISSION.model_copy(update={"methods": ["uhf"], "pipeline": [Stage(solver="stpso-bp", settings=TINY), Stage(solver="spline")]})
     context = SolverContext(cache_dir=tmp_path)

@@ -31,6 +31,7 @@ def test_every_surface_gets_a_feasible_station_no_costlier_than_the_notes_one(pl
         assert p.distance >= 477  # the home-pose tool point stays outside the cabinet
 
 
+@pytest.mark.slow
 def test_written_mission_runs_from_the_placed_stations_at_the_searched_energy(tmp_path, registry, placements):
     out = tmp_path / "placed.yaml"
     result = CliRunner().invoke(app, ["stations", str(NORMAL), "--step", str(STEP), "--write", str(out)], env=ALL_PLUGINS)

@@ -178,6 +178,7 @@ class _NudgePlugin:
         register(_Nudge)
 
 
+@pytest.mark.slow
 def test_refinement_solvers_run_between_the_layers():
     registry = load_registry(extra=[_NudgePlugin()])
     mission = load_mission(KYN28A).model_copy(update={"methods": ["uhf"]})

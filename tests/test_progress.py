@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import yaml
 
 from pdmission.model.loader import parse_mission
@@ -38,6 +39,7 @@ def test_stations_tell_progress_each_surface_and_method():
     assert {total for _, _, total in calls} == {4} and len({name for name, _, _ in calls}) == 1
 
 
+@pytest.mark.slow
 def test_a_comparisons_detection_pipelines_tell_progress():
     calls, progress = recorder()
     detection_errors(small_mission(), load_registry(), ["lm"], [NO_REFINEMENT], SolverContext(), progress=progress)

@@ -399,6 +399,7 @@ def test_plugins_exits_0_when_every_plugin_loaded():
     assert result.exit_code == 0, result.output
 
 
+@pytest.mark.slow
 def test_every_report_records_the_distribution_of_each_plugin():
     result = invoke("run", str(MISSION), "--format", "json")
     report = json.loads(result.stdout)

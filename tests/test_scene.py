@@ -88,6 +88,7 @@ def test_a_blocked_move_is_planned_clear_and_the_same_seed_plans_it_again():
     assert plan_move(s, home, home, seed=7).via == []  # nothing to plan
 
 
+@pytest.mark.slow
 def test_collisions_are_reported_and_fail_only_when_asked():
     plan = MISSION.model_copy(update={"methods": ["uhf"], "collisions": "report"})
     reported = run_mission(plan, REGISTRY)

@@ -98,6 +98,7 @@ def _mission_data(**arm) -> dict:
     return data
 
 
+@pytest.mark.slow
 def test_analytic_declines_the_ur5e_in_one_line(tmp_path):
     data = _mission_data()
     data["pipeline"] = [{"solver": "analytic"}, {"solver": "spline"}]
