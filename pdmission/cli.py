@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import enum
 import json
+import signal
 import sys
 from typing import Annotated, Optional
 
@@ -19,6 +20,7 @@ from .errors import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_OUT_OF_TOLERANCE,
+    Interrupted,
     MissionError,
 )
 from .model.ranges import MAX_LENGTH_MM, MAX_SEED
@@ -395,8 +397,14 @@ def compare(
             seed = plan.seed if seed is None else seed
             models = [name.strip() for name in (energy or "").split(",") if name.strip()]
             kept = sweep_folder(folder, plan, points, seed, refinements, models or None)
-            if kept.is_dir():
-                typer.echo(f"resuming: {_kept(kept)}", err=True)
+
+            def on_resume(count: int, corrupt: dict[str, str]) -> None:
+                """Kept units are counted only when they check out; a corrupt one is named and redone."""
+                for key, reason in corrupt.items():
+                    typer.echo(f"redoing corrupt kept unit {key}: {reason}", err=True)
+                if count:
+                    typer.echo(f"resuming: {count} finished unit{'s' if count != 1 else ''} kept in {kept}", err=True)
+
             finished: list[str] = []
             with open_executor(workers, scheduler) as executor, Progress() as progress:
                 if executor.local:
@@ -409,13 +417,14 @@ def compare(
                 comparison = run_comparison(
                     plan, names, points, repeats, seed, context, executor, on_unit, refinements,
                     energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
+                    on_resume=on_resume,
                 )  # fmt: skip
     except SweepIncomplete as incomplete:
         for failure in incomplete.failures:
             typer.echo(f"FAIL {failure.unit.label}: {failure.error}", err=True)
         typer.echo(f"{_kept(kept)}; run the same command again to retry the failed units", err=True)
         raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted):
         typer.echo(f"interrupted: {_kept(kept)}; run the same command again to resume without redoing them", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
     figures = [figure8, figure9] + ([figure10, figure11, figure12] if len(comparison.refinements) > 1 else [])
@@ -427,8 +436,10 @@ def compare(
 
 
 def _kept(folder) -> str:
-    """How many finished units a sweep keeps on disk, and where."""
-    count = len(list(folder.glob("*.json"))) if folder is not None and folder.is_dir() else 0
+    """How many finished units a sweep keeps on disk (those that check out), and where."""
+    from .studies.executor import count_kept
+
+    count = count_kept(folder)
     return f"{count} finished unit{'s' if count != 1 else ''} kept in {folder}"
 
 
@@ -572,8 +583,11 @@ def main() -> None:
         from click.exceptions import NoArgsIsHelpError, UsageError
 
     command = typer.main.get_command(app)
+    signal.signal(signal.SIGINT, _interrupt)
     try:
         code = command.main(standalone_mode=False)
+        if code != EXIT_INTERRUPTED and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # swallowed on its way
+            raise Interrupted
     except NoArgsIsHelpError as shown:
         typer.echo(shown.ctx.get_help() if shown.ctx else "")
         code = EXIT_OK
@@ -581,7 +595,15 @@ def main() -> None:
         where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
         typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
         code = EXIT_BAD_INPUT
-    except typer.Abort:
+    except (typer.Abort, Interrupted, KeyboardInterrupt):
         typer.echo("error: interrupted", err=True)
         code = EXIT_INTERRUPTED
     sys.exit(code or EXIT_OK)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """Ctrl-C: end the command (one line, exit 130, see :func:`main`); a second Ctrl-C while it shuts down is ignored.
+    Should the exception land where Python swallows it (a garbage-collector callback), :func:`main` still ends
+    the command as interrupted."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise Interrupted

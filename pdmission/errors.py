@@ -29,3 +29,8 @@ class MissionError(Exception):
         parts = [" ".join(p.splitlines()) for p in (self.file, self.field) if p]
         one_line = " ".join(self.reason.split())
         return ": ".join([*parts, one_line])
+
+
+class Interrupted(BaseException):
+    """Ctrl-C, as the CLI raises it from its own SIGINT handler: not a KeyboardInterrupt, so that no library's
+    handler of one prints a traceback or a blank line first (every command ends it in one line, exit 130)."""

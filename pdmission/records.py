@@ -143,10 +143,17 @@ class TargetResult:
     """Which of the surface's stations serves it (0: the first)."""
     slow_move: str = ""
     """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
+    retract_error_mm: float | None = None
+    """How far the backed-off pose (the mission's ``retract``) misses its point, mm; None without a retract."""
 
     @property
     def within_position_tolerance(self) -> bool:
         return self.error_mm <= self.tolerance_mm
+
+    @property
+    def within_retract_tolerance(self) -> bool:
+        """The backed-off pose, checked like the target itself: within the same tolerance."""
+        return self.retract_error_mm is None or self.retract_error_mm <= self.tolerance_mm
 
     @property
     def within_axis_tolerance(self) -> bool:
@@ -154,8 +161,9 @@ class TargetResult:
 
     @property
     def within_tolerance(self) -> bool:
-        """Position within the feature's tolerance and, for a normal approach, the axis within the method's."""
-        return self.within_position_tolerance and self.within_axis_tolerance
+        """Position within the feature's tolerance (and the backed-off pose too, with a retract) and, for a normal
+        approach, the axis within the method's."""
+        return self.within_position_tolerance and self.within_axis_tolerance and self.within_retract_tolerance
 
     @property
     def within_paper_tolerance(self) -> bool:

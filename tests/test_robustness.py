@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from typer.testing import CliRunner
@@ -423,3 +424,114 @@ def test_one_large_error_does_not_hide_the_small_ones():
     assert length(0.0042) == "4.200 µm"
     assert length(52.0) == "52.000 mm"
     assert length(0.0) == "0 mm"
+
+
+# ---------------------------------------------------------------- item 3: the backed-off pose is checked
+
+
+def test_an_unreachable_retract_fails_its_targets_with_the_reason(tmp_path):
+    data = copy.deepcopy(VALID)
+    data["retract"] = 3000
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    result = invoke("run", str(write(tmp_path, data)), "--format", "json")
+    assert result.exit_code == 1, result.output
+    report = json.loads(result.stdout)
+    assert report["targets"] and not any(t["within_tolerance"] for t in report["targets"])
+    assert all(t["retract_error_mm"] > t["tolerance_mm"] for t in report["targets"])
+    assert all("backed-off pose" in t["solver_reason"] for t in report["targets"])
+    assert all(t["error_mm"] < 1e-3 for t in report["targets"])  # the targets themselves are reached
+
+
+def test_a_reachable_retract_passes(tmp_path):
+    data = copy.deepcopy(VALID)
+    data["retract"] = 20
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    result = invoke("run", str(write(tmp_path, data)), "--format", "json")
+    report = json.loads(result.stdout)
+    assert all(t["retract_error_mm"] < 1e-3 for t in report["targets"]), report["targets"]
+
+
+# ---------------------------------------------------------------- item 4: kept comparison units are checked
+
+
+def _envelope(value: Any, fingerprint: str) -> str:
+    """A kept unit's file around ``value`` with a checksum that matches it (content that is consistent but wrong)."""
+    from pdmission.studies.executor import _digest
+
+    return json.dumps({"fingerprint": fingerprint, "unit": "x", "sha256": _digest(value), "value": value})
+
+
+def _renamed(value: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{**run, "solver": "bp"} for run in value]
+
+
+def _short(value: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{**run, "errors_mm": run["errors_mm"][:1]} for run in value]
+
+
+def _edited(value: list[dict[str, Any]], fingerprint: str) -> str:
+    """The unit's own file, checksum and all, with one number changed by hand."""
+    envelope = json.loads(_envelope(value, fingerprint))
+    envelope["value"][0]["errors_mm"][0] = 123.0
+    return json.dumps(envelope)
+
+
+CORRUPT = {
+    "empty-map": lambda value, fp: "{}",
+    "empty-list": lambda value, fp: "[]",
+    "a-number": lambda value, fp: "[1]",
+    "not-json": lambda value, fp: "{\"fingerprint\": ",
+    "no-runs": lambda value, fp: _envelope([], fp),
+    "renamed-solver": lambda value, fp: _envelope(_renamed(value), fp),
+    "short-arrays": lambda value, fp: _envelope(_short(value), fp),
+    "nan-error": lambda value, fp: json.dumps({"fingerprint": fp, "sha256": "0", "value": [{**value[0], "errors_mm": [float("nan")] * 2}]}),
+    "edited-number": lambda value, fp: _edited(value, fp),
+    "another-sweep": lambda value, fp: _envelope(value, "000000000000"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("damage", list(CORRUPT), ids=list(CORRUPT))
+def test_a_corrupt_kept_unit_is_redone_and_reported(tmp_path, monkeypatch, damage):
+    import pdmission.studies.compare as compare_module
+    from pdmission.model.loader import load_mission
+    from pdmission.plan.solvers import SolverContext
+
+    monkeypatch.setattr(compare_module, "detection_errors", lambda *args, **kwargs: {})
+    mission = load_mission(MISSION)
+    keep = compare_module.sweep_folder(tmp_path, mission, 2, 7, ["none"])
+    heard: list[tuple[int, dict[str, str]]] = []
+
+    def sweep():
+        return compare_module.compare(mission, ["lm"], 2, 2, 7, SolverContext(), keep=keep,
+                                      on_resume=lambda n, corrupt: heard.append((n, corrupt)))  # fmt: skip
+
+    first = sweep()
+    unit = keep / "lm-seed7-repeat1.json"
+    value = json.loads(unit.read_text())["value"]
+    unit.write_text(CORRUPT[damage](value, keep.name))
+    again = sweep()
+    count, corrupt = heard[-1]
+    assert count == 1 and list(corrupt) == ["lm-seed7-repeat1"], heard[-1]
+    assert again.repeats == 2 and len(again.of("lm")) == 2
+    np.testing.assert_array_equal(again.errors("lm"), first.errors("lm"))
+    assert json.loads(unit.read_text())["value"][0]["solver"] == "lm"  # redone and kept again
+    sweep()
+    assert heard[-1] == (2, {})
+
+
+def test_compare_names_a_corrupt_unit_and_counts_only_the_good_ones(tmp_path, monkeypatch):
+    import pdmission.studies.compare as compare_module
+
+    monkeypatch.setattr(compare_module, "detection_errors", lambda *args, **kwargs: {})
+    command = ["compare", str(MISSION), "--solvers", "lm", "--points", "2", "--repeats", "2", "-o", str(tmp_path)]
+    assert invoke(*command).exit_code == 0
+    units = sorted((tmp_path / "units").glob("*/*.json"))
+    assert len(units) == 2
+    units[0].write_text("{}")
+    result = invoke(*command)
+    assert result.exit_code == 0, result.output
+    assert f"redoing corrupt kept unit {units[0].stem}: not a kept unit" in result.stderr
+    assert "resuming: 1 finished unit kept" in result.stderr
+    assert json.loads((tmp_path / "comparison.json").read_text())["repeats"] == 2

@@ -172,6 +172,8 @@ def summary_lines(result: MissionResult) -> list[str]:
             misses = []
             if not t.within_position_tolerance:
                 misses.append(f"error {length(t.error_mm)} > {t.tolerance_mm:g} mm")
+            if not t.within_retract_tolerance:
+                misses.append(f"backed-off pose error {length(t.retract_error_mm or 0.0)} > {t.tolerance_mm:g} mm")
             if not t.within_axis_tolerance:
                 misses.append(f"axis error {t.axis_error_deg:.3f}° > {t.axis_tolerance_deg:g}°")
             lines.append(
@@ -331,6 +333,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "clearance_mm": t.clearance_mm,
                 "station": t.station + 1,
                 "slow_move": t.slow_move,
+                **({} if t.retract_error_mm is None else {"retract_error_mm": t.retract_error_mm}),
             }
             for t in result.targets
         ],

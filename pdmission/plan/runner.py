@@ -19,7 +19,7 @@ order, from home and back); the surface's run joins them, and the base's travel 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -76,6 +76,8 @@ class Solved:
     """Home, then per target its stop (or backed-off pose, target, backed-off pose), then home."""
     touches: list[int]
     """The index in ``stops`` at which each target is touched."""
+    retract_errors: list[float | None] = field(default_factory=list)
+    """Per target, how far its backed-off pose misses the point ``retract`` mm out, mm; None without a retract."""
 
 
 @dataclass
@@ -213,7 +215,7 @@ def solve(plan: Plan, tour: Tour) -> Solved:
     arm, pipeline, mission = plan.mission.arm, plan.pipeline, plan.mission
     mass, clear = tour.method.sensor_mass, tour.scene.clear
     previous = arm.home_rad
-    stops, touches, joints, reasons = [arm.home_rad], [], [], []
+    stops, touches, joints, reasons, retracts = [arm.home_rad], [], [], [], []
     for target in tour.targets:
         tolerance = np.array([target.tolerance_mm])
         goal = target.goal[None]
@@ -224,13 +226,18 @@ def solve(plan: Plan, tour: Tour) -> Solved:
         if mission.retract > 0:
             away = goal.copy()
             away[0, :3] -= mission.retract * target.axis_base
-            backed = pipeline.solve(away, answer.q, plan.energy, mass, tolerance, clear).q[0]
+            back = pipeline.solve(away, answer.q, plan.energy, mass, tolerance, clear)
+            backed = back.q[0]
             stops += [backed, previous, backed]
+            retracts.append(float(np.linalg.norm(arm.fk(backed) - away[0, :3])))  # checked like the target
+            if retracts[-1] > target.tolerance_mm:
+                reasons[-1] += f"; backed-off pose: {back.reason[0]}"
         else:
             stops.append(previous)
+            retracts.append(None)
         touches.append(len(stops) - (2 if mission.retract > 0 else 1))
     stops.append(arm.home_rad)
-    return Solved(joints, reasons, stops, touches)
+    return Solved(joints, reasons, stops, touches, retracts)
 
 
 def route(plan: Plan, tour: Tour, solved: Solved) -> tuple[list[np.ndarray], list[int]]:
@@ -327,6 +334,7 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
             clearance_mm=move_clearance[k],
             station=tour.index,
             slow_move=move_slow[k],
+            retract_error_mm=solved.retract_errors[k] if solved.retract_errors else None,
         )
         for k, (target, reason) in enumerate(zip(tour.targets, solved.reasons))
     ]

@@ -244,6 +244,34 @@ def _runs_from_json(data: list[dict[str, Any]]) -> list[SolverRun]:
     return [run_from_json(run) for run in data]
 
 
+def _unit_check(
+    expected: dict[str, tuple[str, int]], points: int, refinements: list[str], energy_models: list[str]
+) -> Callable[[Unit, list[SolverRun]], None]:
+    """The check of a kept unit's runs against the unit: its solver and repeat, one run per pipeline, arrays of
+    the points' length and every number finite; a :class:`ValueError` saying what does not fit."""
+    pipelines = {(NO_REFINEMENT, "")} | {(r, m) for r in refinements if r != NO_REFINEMENT for m in energy_models}
+    shapes = {"errors_mm": (points,), "axis_errors_mm": (points, 3), "times_ms": (points,), "path_mm": (points,)}
+
+    def check(unit: Unit, runs: list[SolverRun]) -> None:
+        solver, repeat = expected[unit.key]
+        if not isinstance(runs, list) or {(r.refine, r.objective) for r in runs} != pipelines or len(runs) != len(pipelines):
+            raise ValueError(f"holds {len(runs) if isinstance(runs, list) else 'no'} runs, not one per pipeline ({len(pipelines)})")
+        for run in runs:
+            if (run.solver, run.repeat) != (solver, repeat):
+                raise ValueError(f"holds a run of {run.solver} repeat {run.repeat}, not {solver} repeat {repeat}")
+            for name, shape in shapes.items():
+                array = getattr(run, name)
+                if array.shape != shape or not np.isfinite(array).all():
+                    raise ValueError(f"{name} has shape {array.shape} or a number that is not finite; expected {shape}")
+            if set(run.energies_j) != set(energy_models):
+                raise ValueError(f"costs energy under {sorted(run.energies_j)}, not {sorted(energy_models)}")
+            for model, energy in run.energies_j.items():
+                if energy.ndim != 2 or energy.shape[0] != points or not np.isfinite(energy).all():
+                    raise ValueError(f"energies_j.{model} has shape {energy.shape} or a number that is not finite")
+
+    return check
+
+
 def with_single_layer(refinements: list[str] | None) -> list[str]:
     """The refinements a comparison runs: the first layer alone first, then each named one once."""
     return list(dict.fromkeys([NO_REFINEMENT, *(refinements or [])]))
@@ -295,11 +323,13 @@ def compare(
     keep: Path | None = None,
     registry: Registry | None = None,
     progress: Callable[[str, int, int], None] | None = None,
+    on_resume: Callable[[int, dict[str, str]], None] | None = None,
 ) -> Comparison:
     """Run every solver × repeat on ``executor`` (default: in this process); the result does not depend on
-    where. With ``keep`` (a :func:`sweep_folder`), finished units are kept there and not redone on a rerun.
-    ``registry`` is the loaded plugins (default: load them); ``progress(name, done, total)`` is told as the
-    pipelines are planned on the mission's own targets, after the units."""
+    where. With ``keep`` (a :func:`sweep_folder`), finished units are kept there and not redone on a rerun:
+    ``on_resume`` hears how many kept units checked out and, by unit key, why any other was corrupt (it is
+    redone). ``registry`` is the loaded plugins (default: load them); ``progress(name, done, total)`` is told
+    as the pipelines are planned on the mission's own targets, after the units."""
     refinements = with_single_layer(refinements)
     registry = registry or load_registry()
     energy_models = list(dict.fromkeys(energy_models or [mission.energy.model]))
@@ -313,7 +343,13 @@ def compare(
     where = comparison_points(mission, points, seed)
     executor = executor or Executor()
     units = sweep_units(mission, solvers, where, seed, repeats, context, registry, refinements, executor, energy_models)
-    checkpoint = Checkpoint(keep, _runs_to_json, _runs_from_json) if keep else None
+    checkpoint = None
+    if keep:
+        expected = {u.key: (name, r) for u, (name, r) in zip(units, ((n, r) for n in solvers for r in range(repeats)))}
+        checkpoint = Checkpoint(keep, _runs_to_json, _runs_from_json, _unit_check(expected, points, refinements, energy_models))
+        kept = sum(checkpoint.load(u) is not None for u in units)
+        if on_resume:
+            on_resume(kept, dict(checkpoint.corrupt))
     outcomes = run_resumable(executor, units, checkpoint, on_unit)
     failures = [o for o in outcomes if not o.ok]
     if failures:
@@ -324,7 +360,8 @@ def compare(
     detection = detection_errors(
         mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0], progress
     )
-    return Comparison(mission.name, solvers, where, repeats, seed, runs, refinements, energy_models, detection)
+    held = len({r.repeat for r in runs})  # what the sample holds, which the report's header counts
+    return Comparison(mission.name, solvers, where, held, seed, runs, refinements, energy_models, detection)
 
 
 def detection_errors(

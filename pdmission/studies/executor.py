@@ -11,8 +11,12 @@ Dask is imported only by :class:`DaskExecutor`, so commands that run in-process 
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import logging
+import signal
+import threading
 import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -105,6 +109,25 @@ def local_cluster(workers: int):
     )
 
 
+def _quiet_workers() -> None:
+    """Have local workers ignore Ctrl-C: they are forked by a fork server started (once, from the main thread) with
+    SIGINT ignored, which its children keep. A Ctrl-C sent to the terminal's process group then reaches only the
+    command, which shuts the cluster down, and no nanny or worker prints a traceback; the command itself never
+    stops listening for it (the fork server starts in a moment)."""
+    import multiprocessing.forkserver
+
+    import dask
+
+    dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"})
+    if threading.current_thread() is not threading.main_thread():
+        return  # signals are set from the main thread only; the workers then hear Ctrl-C as usual
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        multiprocessing.forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class DaskExecutor(Executor):
     """Units as Dask tasks: on a local cluster of ``workers`` processes it starts, or on ``scheduler``."""
 
@@ -115,8 +138,13 @@ class DaskExecutor(Executor):
 
         self._cluster = None
         if scheduler is None:
-            self._cluster = local_cluster(workers or 1)
-            self.client = Client(self._cluster)
+            _quiet_workers()
+            try:
+                self._cluster = local_cluster(workers or 1)
+                self.client = Client(self._cluster)
+            except BaseException:  # Ctrl-C while it starts: nothing is left running
+                self._close_quietly()
+                raise
         else:
             try:
                 self.client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
@@ -153,6 +181,20 @@ class DaskExecutor(Executor):
         if self._cluster is not None:
             self._cluster.close()
 
+    def _close_quietly(self) -> None:
+        """Close after an interruption: the cluster's own complaints about tasks cut short are not the user's news."""
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        for part in (getattr(self, "client", None), self._cluster):
+            if part is not None:
+                with contextlib.suppress(Exception):
+                    part.close()
+
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, tb: TracebackType | None) -> None:
+        if kind is not None and not issubclass(kind, Exception):  # Ctrl-C or exit: shut down without a word
+            self._close_quietly()
+        else:
+            self.close()
+
 
 def open_executor(workers: int | None, scheduler: str | None) -> Executor:
     """The executor the command line asks for: in process by default, else Dask; bad options raise MissionError."""
@@ -165,29 +207,96 @@ def open_executor(workers: int | None, scheduler: str | None) -> Executor:
     return DaskExecutor(workers, scheduler)
 
 
+def _digest(value: Any) -> str:
+    """The SHA-256 of a value's canonical JSON text: any edit of a kept unit changes it."""
+    return hashlib.sha256(json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False).encode()).hexdigest()
+
+
+def read_kept(path: Path, fingerprint: str) -> Any:
+    """The encoded value a kept unit's file holds, once its fingerprint and checksum are checked; a
+    :class:`ValueError` saying why it cannot be trusted otherwise (an :class:`OSError` if it cannot be read)."""
+    try:
+        envelope = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as error:
+        raise ValueError(f"not text: {error}") from None
+    if not isinstance(envelope, dict) or not {"fingerprint", "sha256", "value"} <= set(envelope):
+        raise ValueError("not a kept unit (no fingerprint, checksum and value)")
+    if envelope["fingerprint"] != fingerprint:
+        raise ValueError(f"kept for another sweep ({envelope['fingerprint']!r}, not {fingerprint!r})")
+    try:
+        digest = _digest(envelope["value"])
+    except ValueError as error:
+        raise ValueError(f"holds a number that is not finite ({error})") from None
+    if envelope["sha256"] != digest:
+        raise ValueError("its checksum does not match its content (edited or damaged)")
+    return envelope["value"]
+
+
+def count_kept(folder: Path | None) -> int:
+    """How many unit files in ``folder`` pass their fingerprint and checksum (a sweep's kept units)."""
+    if folder is None or not folder.is_dir():
+        return 0
+    count = 0
+    for path in folder.glob("*.json"):
+        try:
+            read_kept(path, folder.name)
+        except (OSError, ValueError):
+            continue
+        count += 1
+    return count
+
+
 class Checkpoint:
     """Finished units' values, one JSON file per unit key in ``folder``, written atomically as each finishes,
-    so that an interrupted sweep keeps them and a resumed one does not redo them."""
+    so that an interrupted sweep keeps them and a resumed one does not redo them.
 
-    def __init__(self, folder: Path, encode: Callable[[Any], Any], decode: Callable[[Any], Any]) -> None:
+    Each file carries the sweep's fingerprint (the folder's name) and a checksum of its value, and is checked
+    on load, then by ``check(unit, value)`` (which raises :class:`ValueError` for a value that does not fit
+    the unit): a file that fails is corrupt, listed in :attr:`corrupt` with the reason, and its unit redone.
+    """
+
+    def __init__(
+        self,
+        folder: Path,
+        encode: Callable[[Any], Any],
+        decode: Callable[[Any], Any],
+        check: Callable[[Unit, Any], None] | None = None,
+    ) -> None:
         self.folder = folder
         self._encode = encode
         self._decode = decode
+        self._check = check
+        self._loaded: dict[str, Any] = {}
+        self.corrupt: dict[str, str] = {}
+        """Unit key → why its kept file was not trusted."""
 
     def _file(self, key: str) -> Path:
         return self.folder / f"{key}.json"
 
-    def load(self, key: str) -> Any | None:
-        """The unit's value if it finished before, else None (also for an unreadable file: it is redone)."""
-        try:
-            return self._decode(json.loads(self._file(key).read_text(encoding="utf-8")))
-        except (OSError, ValueError, KeyError, TypeError):
+    def load(self, unit: Unit) -> Any | None:
+        """The unit's value if it finished before and its file checks out, else None (the unit is redone)."""
+        if unit.key in self._loaded:
+            return self._loaded[unit.key]
+        path = self._file(unit.key)
+        if not path.exists():
             return None
+        try:
+            value = self._decode(read_kept(path, self.folder.name))
+            if self._check:
+                self._check(unit, value)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError) as error:
+            self.corrupt[unit.key] = " ".join(str(error).split()) or type(error).__name__
+            return None
+        self._loaded[unit.key] = value
+        return value
 
     def save(self, outcome: Outcome) -> None:
         if outcome.ok:
             make_folder(self.folder)
-            write_atomic(self._file(outcome.unit.key), json.dumps(self._encode(outcome.value), allow_nan=False) + "\n")
+            value = self._encode(outcome.value)
+            envelope = {"fingerprint": self.folder.name, "unit": outcome.unit.key, "sha256": _digest(value), "value": value}
+            write_atomic(self._file(outcome.unit.key), json.dumps(envelope, allow_nan=False) + "\n")
+            self.corrupt.pop(outcome.unit.key, None)
 
 
 def run_resumable(
@@ -195,7 +304,7 @@ def run_resumable(
 ) -> list[Outcome]:
     """Run the units not yet in ``checkpoint``, saving each as it finishes; all outcomes in unit order
     (``on_done`` hears of the kept ones first, so it counts every unit)."""
-    kept = {u.key: value for u in units if checkpoint and (value := checkpoint.load(u.key)) is not None}
+    kept = {u.key: value for u in units if checkpoint and (value := checkpoint.load(u)) is not None}
     if on_done:
         for unit in units:
             if unit.key in kept:

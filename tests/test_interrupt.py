@@ -1,0 +1,73 @@
+"""Ctrl-C as a terminal sends it, to the whole process group: exit 130, one line, no traceback from any process
+(the command, a Dask nanny or worker), and nothing left running (docs/robustness.md)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pdmission.errors import EXIT_INTERRUPTED
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSION = ROOT / "missions" / "kyn28a.yaml"
+
+
+def _group(pgid: int) -> list[int]:
+    """The processes still alive in a process group."""
+    found = subprocess.run(["pgrep", "-g", str(pgid)], capture_output=True, text=True).stdout.split()
+    return [int(pid) for pid in found]
+
+
+def interrupt(args: list[str], processes: int, settle: float = 1.0, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """Start ``pdmission ARGS`` in its own process group, wait until the group holds ``processes`` processes (the
+    command and its workers) and ``settle`` seconds more (the command past its imports), send SIGINT to the group as a terminal's Ctrl-C does, and return how it ended."""
+    env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
+    child = subprocess.Popen([sys.executable, "-m", "pdmission", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, cwd=ROOT, env=env, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + timeout
+    while len(_group(child.pid)) < processes and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(settle)
+    assert child.poll() is None, "finished before it could be interrupted"
+    os.killpg(child.pid, signal.SIGINT)
+    out, err = child.communicate(timeout=timeout)
+    for _ in range(50):
+        if not _group(child.pid):
+            break
+        time.sleep(0.2)
+    assert not _group(child.pid), "processes left running after Ctrl-C"
+    return subprocess.CompletedProcess(child.args, child.returncode, out, err)
+
+
+def assert_one_line(done: subprocess.CompletedProcess, text: str) -> None:
+    assert done.returncode == EXIT_INTERRUPTED, done.stderr
+    assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr, done.stderr
+    lines = [line for line in done.stderr.splitlines() if line.strip() and "━" not in line]  # progress bars aside
+    assert len(lines) == 1 and text in lines[0], done.stderr
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_run_with_dask_workers_is_one_line_and_exit_130():
+    done = interrupt(["run", str(MISSION), "--workers", "2"], processes=3)
+    assert_one_line(done, "error: interrupted")
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_compare_with_dask_workers_keeps_the_units_and_says_so(tmp_path):
+    args = ["compare", str(MISSION), "--solvers", "lm", "--points", "40", "--repeats", "8", "--workers", "2",
+            "-o", str(tmp_path)]  # fmt: skip
+    done = interrupt(args, processes=3)
+    assert_one_line(done, "interrupted: ")
+    assert "run the same command again to resume" in done.stderr
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_train_is_one_line_and_exit_130(tmp_path):
+    done = interrupt(["train", "bp", str(MISSION), "--cache-dir", str(tmp_path), "--force"], processes=1, settle=8.0)
+    assert_one_line(done, "error: interrupted")
