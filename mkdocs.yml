@@ -37,6 +37,7 @@ nav:
   - Performance: performance.md
   - Writing plugins: plugins.md
   - Command line: cli.md
+  - Robustness: robustness.md
   - Python API: python-api.md
   - The 3-D viewer and the export: viewer-and-export.md
   - How the paper is read: paper-reading.md

@@ -7,15 +7,21 @@ in one set of units.
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
-from .ranges import Angle, JointAcceleration, JointSpeed, Length
+from .ranges import MAX_LENGTH_MM, Angle, JointAcceleration, JointSpeed, Length
 
 
 SMALL_BATCH = 64
 _BASE_ROWS = np.eye(4, 3)
 """Up to this many joint vectors, :meth:`Arm.tool_kinematics` chains link matrices (fewer numpy calls)."""
+
+
+LinkRadius = Annotated[float, Field(le=MAX_LENGTH_MM, json_schema_extra={"minimum": 0})]
+"""mm; a negative one is refused by :class:`Arm`, which says why."""
 
 
 class DHRow(BaseModel):
@@ -71,7 +77,7 @@ class Arm(BaseModel):
     )
     base_link: str | None = Field(None, description="with urdf: the link the chain starts from (the base frame)")
     tip_link: str | None = Field(None, description="with urdf: the link whose origin is the tool point, its z the tool axis")
-    link_radii: list[float] = Field(
+    link_radii: list[LinkRadius] = Field(
         default_factory=list,
         description="mm, one per link: each link is a capsule of this radius around the segment between "
         f"consecutive frame origins (docs/safety.md); empty: the paper arm's for its DH rows, else "
