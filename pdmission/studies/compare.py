@@ -263,11 +263,11 @@ def _unit_check(
                 array = getattr(run, name)
                 if array.shape != shape or not np.isfinite(array).all():
                     raise ValueError(f"{name} has shape {array.shape} or a number that is not finite; expected {shape}")
-            if set(run.energies_j) != set(energy_models):
-                raise ValueError(f"costs energy under {sorted(run.energies_j)}, not {sorted(energy_models)}")
-            for model, energy in run.energies_j.items():
+            if set(run.energy_j) != set(energy_models):
+                raise ValueError(f"costs energy under {sorted(run.energy_j)}, not {sorted(energy_models)}")
+            for model, energy in run.energy_j.items():
                 if energy.ndim != 2 or energy.shape[0] != points or not np.isfinite(energy).all():
-                    raise ValueError(f"energies_j.{model} has shape {energy.shape} or a number that is not finite")
+                    raise ValueError(f"energy_j.{model} has shape {energy.shape} or a number that is not finite")
 
     return check
 
