@@ -31,7 +31,7 @@ nav:
   - Solvers: solvers.md
   - Learned solvers: learned.md
   - Energy models: energy-models.md
-  - Clearance and stations: clearance.md
+  - "Safety: geometry, motion planning, stations": safety.md
   - Line-ups and Dask: lineups.md
   - Comparisons: compare.md
   - Performance: performance.md

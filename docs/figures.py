@@ -217,30 +217,8 @@ def dynamics() -> str:
     )
 
 
-def defaults() -> str:
-    paper_plan = report("missions/kyn28a.yaml")
-    result = report(variant("missions/kyn28a.yaml", detours=True, collisions="fail"), expect=(0, 1))
-    targets = result["targets"]
-    failing = [t for t in targets if t["collision"] or not t["within_tolerance"]]
-    hit_before = sum(1 for t in paper_plan["targets"] if t["collision"])
-    by_tour: dict[str, list[str]] = {}
-    for t in failing:
-        by_tour.setdefault(f"{t['method'].upper()} {t['surface']}", []).append(f"{t['feature']} #{t['point']}")
-    listed = "; ".join(f"{tour}: {', '.join(names)}" for tour, names in by_tour.items())
-    return (
-        f"With straight moves, {hit_before} of the {len(targets)} targets or the moves into them do not keep "
-        f"clear. With planned moves, {len(targets) - len(failing)} of the {len(targets)} do, at "
-        f"{energy(result) / energy(paper_plan):.1f} times the energy ({energy(result):.2f} J against "
-        f"{energy(paper_plan):.2f} J); {len(failing)} fail (exit code 1): {listed}.\n"
-    )
-
-
 def workspace() -> str:
     return code(pdmission("workspace"))
-
-
-def stations() -> str:
-    return code(pdmission("stations", "missions/kyn28a-normal.yaml"))
 
 
 def substation_20() -> str:
@@ -281,8 +259,6 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "kyn28a-normal": kyn28a_normal,
     "branch-rule": branch_rule,
     "dynamics": dynamics,
-    "defaults": defaults,
-    "stations": stations,
     "workspace": workspace,
     "substation-20": substation_20,
     "layout": layout,

@@ -2,7 +2,9 @@
 # the AE and TEV contact sensors sit flat on the panel and the UHF antenna faces the window — the tool
 # axis (z of the arm's last DH frame) along the surface's inward normal within 2°. The paper solves for
 # the tool point only; this asks for position and axis, so the IK is the closed form `analytic`, which
-# returns every branch and lets the branch rule pick one. Stations are derived as in kyn28a.yaml.
+# returns every branch and lets the branch rule pick one. The safe reference mission (docs/safety.md): each
+# surface's stations come from `pdmission stations missions/kyn28a-normal.yaml --write`, the fewest that serve
+# every target with every pose and move at least 20 mm (clearance_margin) from the cabinet and the floor.
 name: KYN28A-12 PD inspection, sensors facing the surface
 seed: 2025
 cabinet: {name: KYN28A-12, width: 650, depth: 1500, height: 2300}
@@ -47,13 +49,33 @@ arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limi
   # the rest-to-rest profile, so the paper's own timing never exceeds it; max_acceleration is assumed.
   max_speed: [257.8, 193.4, 128.9, 322.3, 386.7, 257.8]        # deg/s
   max_acceleration: [180, 180, 180, 360, 360, 360]              # deg/s²
-# Moves are re-routed clear of the cabinet (detours, the default); the lower observation windows cannot
-# be touched from the derived stations without a link inside the cabinet, so hits are listed, not failed.
-collisions: report
+# Blocked moves are planned around the obstacles (detours, the default), and any pose or move closer than
+# the margin fails the mission (collisions: fail, the default).
 surfaces:
   - name: front
     plane: {axis: x, value: 0}
     normal: [1, 0, 0]
+    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+      - x: 100
+        y: -400
+        z: 0
+        heading: 180
+        serves: ["tev: upper observation window #1", "uhf: upper observation window #1"]
+      - x: 800
+        y: 100
+        z: 0
+        heading: 180
+        serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
+      - x: 1000
+        y: -300
+        z: 0
+        heading: 180
+        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
+      - x: 1000
+        y: 400
+        z: 0
+        heading: 180
+        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[0, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[0, -325, 1562.08], [0, 325, 1562.08]]}
@@ -63,6 +85,32 @@ surfaces:
   - name: lateral
     plane: {axis: y, value: 325}
     normal: [0, 1, 0]
+    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+      - x: 50
+        y: 925
+        z: 0
+        heading: -90
+        serves: ["ae: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #1"]
+      - x: -750
+        y: 925
+        z: 0
+        heading: -90
+        serves: ["ae: upper-middle cabinet gap #2", "tev: upper observation window #1", "tev: upper-middle cabinet gap #2", "uhf: upper observation window #1"]
+      - x: -850
+        y: 1125
+        z: 0
+        heading: -90
+        serves: ["tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
+      - x: -50
+        y: 1325
+        z: 0
+        heading: -90
+        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
+      - x: -1550
+        y: 1325
+        z: 0
+        heading: -90
+        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[-750, 325, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[0, 325, 1562.08], [-1500, 325, 1562.08]]}
@@ -72,6 +120,27 @@ surfaces:
   - name: back
     plane: {axis: x, value: -1500}
     normal: [-1, 0, 0]
+    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+      - x: -1600
+        y: 400
+        z: 0
+        heading: 0
+        serves: ["tev: upper observation window #1", "uhf: upper observation window #1"]
+      - x: -2300
+        y: -100
+        z: 0
+        heading: 0
+        serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
+      - x: -2500
+        y: 300
+        z: 0
+        heading: 0
+        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
+      - x: -2500
+        y: -400
+        z: 0
+        heading: 0
+        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
     features:
       - {name: upper observation window, kind: window, points: [[-1500, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[-1500, -325, 1562.08], [-1500, 325, 1562.08]]}

@@ -21,10 +21,10 @@ energy:            # Table 7 and Section 5
       inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]    # kg·m², per joint
       friction: 0.05                             # k
 station_clearance: 100
-# The paper's plan as published: straight joint-space moves between the targets (no detours), and the
-# moves that take a link into the cabinet listed (HITS) rather than failed. Leave both out for the
-# defaults (detours: true, collisions: fail): most moves are then re-routed clear, and the six lower
-# observation windows, which no derived station reaches with the arm out of the cabinet, fail.
+# The paper's plan as published: one station per surface, straight joint-space moves between the targets
+# (no motion planning), and every pose or move that comes closer than the 20 mm clearance margin to the
+# cabinet or the floor listed (HITS) rather than failed (docs/safety.md). Most of them do: the paper's
+# plan is not one a real arm could run. missions/kyn28a-normal.yaml is the safe reference mission.
 detours: false
 collisions: report
 surfaces:

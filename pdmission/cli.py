@@ -477,35 +477,45 @@ def validate(mission: MissionArg) -> None:
 def stations(
     mission: MissionArg,
     write: Annotated[Optional[str], typer.Option("--write", help="write a copy of the mission with the stations")] = None,
-    step: Annotated[float, typer.Option("--step", min=1.0, max=MAX_LENGTH_MM, help="grid step of distance and offset, mm")] = 25.0,
+    step: Annotated[float, typer.Option("--step", min=1.0, max=MAX_LENGTH_MM, help="grid step of distance and offset, mm")] = 100.0,
+    heights: Annotated[
+        str, typer.Option("--heights", help="base heights to try, mm, comma-separated (e.g. 0,300,600)")
+    ] = "0",
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:
-    """Place each surface's base station: every target reachable, least energy (exit 1 if a surface has none)."""
+    """Cover each surface with the fewest base stations, then the least energy: every target reached by a clear
+    pose and move (exit 1 if a target is left out; each is named with why)."""
     from .model.loader import load_mission
-    from .storage.atomic import writable_target
+    from .model.mission import STATION_HEIGHT_MM
     from .output.progress import Progress
-    from .studies.placement import (
-        default_grid,
-        place_stations,
-        render_placements,
-        write_with_stations,
-    )
+    from .storage.atomic import writable_target
+    from .studies.coverage import cover_stations, default_grid, render_coverage, write_with_stations
 
-    with _told(mission):
+    with _told(mission, "--heights"):
+        try:
+            levels = tuple(float(h) for h in heights.split(","))
+        except ValueError:
+            raise MissionError(f"'{heights}' is not a comma-separated list of heights in mm", field="--heights") from None
+        low, high = STATION_HEIGHT_MM
+        outside = [h for h in levels if not low <= h <= high]
+        if outside:
+            raise MissionError(f"height {outside[0]:g} mm is outside [{low:g}, {high:g}] mm", field="--heights")
         context = _context(cache_dir, device)
         plan = load_mission(mission)
         if write:
-            with _writing("--write", "the placed mission"):
+            with _writing("--write", "the mission with its stations"):
                 writable_target(write)
-        with Progress() as progress:
-            placements = place_stations(plan, _registry(), default_grid(plan, step), context, progress.count)
-    sys.stdout.write(render_placements(placements))
+        with Progress("stations") as bar:
+            coverages = cover_stations(
+                plan, _registry(), default_grid(plan, step, levels), context, lambda surface, done, total: bar.update(surface, done, total, None)
+            )
+    sys.stdout.write(render_coverage(coverages))
     if write:
-        with _writing("--write", "the placed mission"):
-            write_with_stations(mission, write, placements)
+        with _writing("--write", "the mission with its stations"):
+            write_with_stations(mission, write, coverages)
         typer.echo(f"wrote {write}")
-    raise typer.Exit(EXIT_OK if all(p.station is not None for p in placements) else EXIT_OUT_OF_TOLERANCE)
+    raise typer.Exit(EXIT_OK if not any(c.unserved for c in coverages) else EXIT_OUT_OF_TOLERANCE)
 
 
 @app.command()

@@ -145,6 +145,7 @@ def test_energy_rule_picks_the_cheapest_branch_as_the_spline_moves_it():
 def test_energy_rule_runs_the_whole_mission_and_costs_no_more_on_the_first_moves(registry):
     data = yaml.safe_load(Path(NORMAL).read_text())
     data["detours"] = False  # the rule prices the straight move; a detour would change the move it priced
+    data["collisions"] = "report"  # straight moves between the stations' targets may come close; listed, not failed
     by_motion = run_mission(parse_mission(data), registry)
     data = copy.deepcopy(data)
     data["branch_rule"] = "energy"

@@ -13,7 +13,7 @@ from pdmission.output.progress import Progress
 from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import NO_REFINEMENT, detection_errors
-from pdmission.studies.placement import Grid, place_stations
+from pdmission.studies.coverage import Grid, cover_stations
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,13 +30,14 @@ def recorder():
     return calls, lambda name, done, total: calls.append((name, done, total))
 
 
-def test_stations_tell_progress_each_surface_and_method():
+def test_stations_tell_progress_each_candidate_of_each_surface():
     mission = small_mission()
     calls, progress = recorder()
-    grid = Grid(min_distance=600.0, max_distance=800.0, max_offset=100.0, step=200.0)
-    place_stations(mission, load_registry(), grid, progress=progress)
-    assert [done for _, done, _ in calls] == list(range(5))
-    assert {total for _, _, total in calls} == {4} and len({name for name, _, _ in calls}) == 1
+    grid = Grid(min_distance=600.0, max_distance=800.0, step=200.0, overhang=0.0)
+    cover_stations(mission, load_registry(), grid, progress=progress)
+    for surface in ("front", "lateral"):
+        steps = [(done, total) for name, done, total in calls if name == surface]
+        assert [done for done, _ in steps] == list(range(1, len(steps) + 1)) and steps[-1][0] == steps[-1][1]
 
 
 @pytest.mark.slow

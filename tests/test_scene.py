@@ -90,7 +90,8 @@ def test_a_blocked_move_is_planned_clear_and_the_same_seed_plans_it_again():
 
 @pytest.mark.slow
 def test_collisions_are_reported_and_fail_only_when_asked():
-    plan = MISSION.model_copy(update={"methods": ["uhf"], "collisions": "report"})
+    derived = [surface.model_copy(update={"stations": []}) for surface in MISSION.surfaces]  # one station each
+    plan = MISSION.model_copy(update={"methods": ["uhf"], "collisions": "report", "surfaces": derived})
     reported = run_mission(plan, REGISTRY)
     hits = [hit for run in reported.runs for hit in run.collisions]
     assert hits and reported.ok  # the lower windows from one floor station: listed, not failing
@@ -112,14 +113,38 @@ def test_bad_geometry_is_one_line_naming_the_field():
     def negative_radius(d):
         d["arm"]["link_radii"] = [80, 60, -1, 45, 45, 35]
 
-    assert "arm" in _bad(negative_radius) and "link_radii[2] = -1 mm is negative" in _bad(negative_radius)
+    assert "arm.link_radii[2]" in _bad(negative_radius) and "greater than or equal to 0" in _bad(negative_radius)
     assert "clearance_margin" in _bad(lambda d: d.update(clearance_margin=-5))
     wall = {"name": "wall", "min": [-100, -200, 0], "max": [100, 200, 2000]}  # through the front panel
     assert "contains the target" in _bad(lambda d: d.update(obstacles=[wall]))
-    post = {"name": "post", "min": [540, -50, 0], "max": [640, 50, 2000]}  # where the front base stands
+    post = {"name": "post", "min": [50, -450, 0], "max": [150, -350, 2000]}  # where the first front station stands
     assert "overlaps the base" in _bad(lambda d: d.update(obstacles=[post])) and "obstacles[0]" in _bad(lambda d: d.update(obstacles=[post]))
 
     def high(d):
         d["surfaces"][0]["station"] = {"x": 577, "y": 0, "heading": 180, "z": 5000}
 
     assert "surfaces[0].station.z" in _bad(high)
+
+
+def test_a_surface_with_two_stations_makes_two_tours_and_prices_the_travel_between_them():
+    data = read_mission_data("missions/kyn28a-normal.yaml")
+    data.update(methods=["uhf"], method_overrides={"uhf": {"approach": "normal", "axis_tolerance": 2}}, travel_energy_per_metre=50.0)
+    front = data["surfaces"][0]
+    data["surfaces"] = [front]
+    front.pop("stations", None)
+    front["stations"] = [
+        {"x": 577, "y": 0, "heading": 180, "serves": ["upper observation window", "middle observation window"]},
+        {"x": 900, "y": 0, "heading": 180, "serves": ["uhf: lower observation window #1"]},
+    ]
+    result = run_mission(parse_mission(data), REGISTRY)
+    (run,) = result.runs
+    assert [t.station for t in run.targets] == [0, 0, 1] and [s.targets for s in run.stations] == [2, 1]
+    assert run.travel_m == pytest.approx(0.323) and run.travel_energy_j == pytest.approx(0.323 * 50.0)
+    assert run.stations[1].x == 900 and run.return_energy.total == pytest.approx(sum(s.return_energy.total for s in run.stations))
+    assert all(t.collision == "" for t in run.targets), run.collisions  # the lower window is clear from 900 mm out
+    front["stations"][0]["serves"] = ["upper observation window"]
+    with pytest.raises(MissionError, match="no station serves uhf: middle observation window #1"):
+        check_mission(parse_mission(data), REGISTRY)
+    front["stations"][1]["serves"] = ["middle observation window", "upper observation window"]
+    with pytest.raises(MissionError, match="stations 1, 2 all serve uhf: upper observation window #1"):
+        check_mission(parse_mission(data), REGISTRY)

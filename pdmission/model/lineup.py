@@ -27,6 +27,7 @@ from .mission import (
     ON_SURFACE_MM,
     Cabinet,
     Mission,
+    Obstacle,
     Surface,
     _Strict,
     _unique,
@@ -115,7 +116,15 @@ def parse_lineup(data: dict[str, Any]) -> Lineup:
     rows = {row.name: row for row in spec.cabinets}
     order = _path(spec, rows)
     cabinets = [
-        (rows[name], types[rows[name].type].model_copy(update={"name": f"{plan.name}, cabinet {name}"}))
+        (
+            rows[name],
+            types[rows[name].type].model_copy(
+                update={
+                    "name": f"{plan.name}, cabinet {name}",
+                    "obstacles": [*types[rows[name].type].obstacles, *_neighbours(spec, types, rows[name])],
+                }
+            ),
+        )
         for name in order
     ]
     return Lineup(plan.name, cabinets, spec.travel_energy_per_metre)
@@ -169,6 +178,23 @@ def _check_stations(spec: LineupSpec, types: dict[str, Mission]) -> None:
                         f"(row frame x = {x:g}, y = {y:g} mm)",
                         field=f"lineup.cabinets[{i}]",
                     )
+
+
+NEIGHBOUR_MM = 3000.0
+"""How far along the row another cabinet may stand and still be an obstacle to a cabinet's arm."""
+
+
+def _neighbours(spec: LineupSpec, types: dict[str, Mission], row: RowCabinet) -> list[Obstacle]:
+    """The row's other cabinets as obstacles in ``row``'s cabinet frame (the arm must keep clear of them too)."""
+    out = []
+    for other in spec.cabinets:
+        if other is row or abs(other.position - row.position) > NEIGHBOUR_MM:
+            continue
+        box = types[other.type].cabinet
+        (x0, y0, z0), (x1, y1, z1) = box.bounds()
+        shift = other.position - row.position
+        out.append(Obstacle(name=f"cabinet {other.name}", min=(x0, y0 + shift, z0), max=(x1, y1 + shift, z1)))
+    return out
 
 
 def _path(spec: LineupSpec, rows: dict[str, RowCabinet]) -> list[str]:

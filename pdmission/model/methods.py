@@ -44,9 +44,9 @@ class DetectionMethod(BaseModel):
         2.0, description="degrees between the tool axis and the inward normal still accepted (normal approach)"
     )
     sensor_length: float = Field(
-        0.0, ge=0, description="mm along the tool axis back from the tool point: the sensor body (0: none)"
+        0.0, ge=0, le=MAX_LENGTH_MM, description="mm along the tool axis back from the tool point: the sensor body (0: none)"
     )
-    sensor_radius: float = Field(0.0, ge=0, description="mm, the radius of the sensor body's capsule")
+    sensor_radius: float = Field(0.0, ge=0, le=MAX_LENGTH_MM, description="mm, the radius of the sensor body's capsule")
 
     @field_validator("standoff")
     @classmethod

@@ -21,6 +21,7 @@ from .ranges import (
     MAX_LENGTH_MM,
     MAX_MASS_KG,
     MAX_SEED,
+    MAX_TRAVEL_J_PER_M,
     Angle,
     Length,
     Speed,
@@ -208,13 +209,13 @@ class Mission(_Strict):
         "or is only listed",
     )
     clearance_margin: float = Field(
-        20.0, ge=0, description="mm every link and sensor body keeps from every obstacle (docs/safety.md)"
+        20.0, ge=0, le=MAX_LENGTH_MM, description="mm every link and sensor body keeps from every obstacle (docs/safety.md)"
     )
     obstacles: list[Obstacle] = Field(
         default_factory=list, description="boxes besides the cabinet and the floor the arm must keep clear of"
     )
     travel_energy_per_metre: float | None = Field(
-        None, ge=0, description="J per metre the base travels between a surface's stations; omit: unpriced"
+        None, ge=0, le=MAX_TRAVEL_J_PER_M, description="J per metre the base travels between a surface's stations; omit: unpriced"
     )
     timing: Literal["paper", "topp"] = Field(
         "paper",
@@ -306,10 +307,8 @@ def _check_stations(mission: Mission, surface: Surface, where: str) -> None:
                 raise MissionError("a surface with several stations must say which targets each serves", field=field)
             continue
         for e, entry in enumerate(station.serves):
-            who, _, what = entry.partition(":") if ":" in entry else ("", "", entry)
-            who, what = who.strip(), what.strip()
-            if who and who not in mission.methods:
-                raise MissionError(f"names method '{who}', which the mission does not use", field=f"{field}[{e}]")
+            _, _, what = entry.partition(":") if ":" in entry else ("", "", entry)
+            what = what.strip()  # an entry for a method the mission does not use serves nothing
             name, _, number = what.rpartition(" #") if " #" in what else (what, "", "")
             if name not in features:
                 raise MissionError(f"no feature '{name}' on surface '{surface.name}'", field=f"{field}[{e}]")

@@ -200,7 +200,9 @@ def figure19(result: MissionResult, path: Path) -> Path:
 
 
 def figure20(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
-    """The tool's path for each method (rows) and surface (columns), drawn with the cabinet box."""
+    """For each method (rows) and surface (columns): the cabinet, the base stations, the tool's path, and the
+    arm's capsules at each target (docs/safety.md) — grey when clear, red where the pose or the move into it
+    comes closer than the margin."""
     plt = _pyplot()
     methods, surfaces = result.methods, result.surfaces
     fig = plt.figure(figsize=(5 * len(surfaces), 4.5 * len(methods)))
@@ -215,13 +217,28 @@ def figure20(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
             run = next((r for r in result.runs if r.method == method and r.surface == surface), None)
             if run is not None and run.tool_path_mm:
                 tool = np.array(run.tool_path_mm)
-                ax.plot(*tool.T, linewidth=1.2)
+                ax.plot(*tool.T, linewidth=0.8, color="tab:blue", alpha=0.7)
+                for target, capsules in zip(run.targets, run.arm_capsules_mm):
+                    colour = "red" if target.collision else "0.35"
+                    for ax_, ay, az, bx, by, bz, radius in capsules:
+                        ax.plot([ax_, bx], [ay, by], [az, bz], color=colour, linewidth=max(radius / 12, 0.8), alpha=0.45,
+                                solid_capstyle="round")  # fmt: skip
                 targets = np.array([t.target_mm for t in run.targets])
-                ax.scatter(*targets.T, color="red", s=12)
+                hit = np.array([bool(t.collision) for t in run.targets])
+                ax.scatter(*targets[~hit].T, color="tab:green", s=12)
+                ax.scatter(*targets[hit].T, color="red", s=18, marker="x")
+                stations = np.array([[s.x, s.y, s.z] for s in run.stations])
+                ax.scatter(*stations.T, color="black", s=30, marker="^")
+                for k, (sx, sy, sz) in enumerate(stations, 1):
+                    ax.text(sx, sy, sz, f" {k}", fontsize=7)
             ax.set_title(f"{method.upper()} {surface}", fontsize=9)
             ax.set_xlabel("x / mm", fontsize=7)
             ax.set_ylabel("y / mm", fontsize=7)
             ax.set_zlabel("z / mm", fontsize=7)
             ax.tick_params(labelsize=6)
-    fig.suptitle("Figure 20: tool trajectories (targets in red, cabinet in grey)")
+            ax.set_aspect("equal")
+    fig.suptitle(
+        "Figure 20: stations (black, numbered), tool paths (blue), the arm at each target (grey; red: closer than the "
+        "margin), targets (green; red x: not clear)"
+    )
     return _save(fig, path)

@@ -111,10 +111,9 @@ class Scene:
     def has_sensor(self) -> bool:
         return self.sensor_length > 0
 
-    def segments(self, q: np.ndarray) -> np.ndarray:
+    def segments(self, q: np.ndarray, frames: np.ndarray | None = None) -> np.ndarray:
         """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor body if any."""
-        q = np.atleast_2d(q)
-        frames = self.arm.frames(q)
+        frames = self.arm.frames(np.atleast_2d(q)) if frames is None else frames
         origins = self.pose.to_cabinet(frames[..., :3, 3])  # (N, n+1, 3)
         tip, axis = origins[:, -1], frames[:, -1, :3, 2] @ self.pose.rotation.T  # tool point and axis, cabinet frame
         start, end = origins[:, :-1].copy(), origins[:, 1:].copy()
@@ -130,9 +129,8 @@ class Scene:
             bodies = np.concatenate([bodies, sensor[:, None]], axis=1)
         return bodies
 
-    def _patch_segments(self, q: np.ndarray, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _patch_segments(self, frames: np.ndarray, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The tool bodies (last link, sensor) with the contact patch cut off, and whether anything is left."""
-        frames = self.arm.frames(np.atleast_2d(q))
         tip = self.pose.to_cabinet(frames[:, -1, :3, 3])
         axis = frames[:, -1, :3, 2] @ self.pose.rotation.T
         tool = bodies[:, self.arm.n_joints - 1 :]  # (N, T, 2, 3)
@@ -153,14 +151,15 @@ class Scene:
         A pair is exempt for the base column on the floor, and, for a contact method, for the last
         link and the sensor against the cabinet where nothing of them is left beyond the contact patch
         (where something is, that part is the pair's segment)."""
-        bodies = self.segments(q)
+        frames = self.arm.frames(np.atleast_2d(q))
+        bodies = self.segments(q, frames)
         count = len(self.boxes)
         a = np.repeat(bodies[:, :, None, 0], count, axis=2)
         b = np.repeat(bodies[:, :, None, 1], count, axis=2)
         exempt = np.zeros(a.shape[:3], dtype=bool)
         exempt[:, 0, 1] = True  # the base column stands on the floor
         if self.contact:
-            cut, left = self._patch_segments(q, bodies)
+            cut, left = self._patch_segments(frames, bodies)
             tool = slice(self.arm.n_joints - 1, None)
             a[:, tool, 0], b[:, tool, 0] = cut[..., 0, :], cut[..., 1, :]
             exempt[:, tool, 0] = ~left
@@ -221,11 +220,11 @@ class Scene:
 
     def path_samples(self, q: np.ndarray) -> np.ndarray:
         """Samples ``q`` (S, n) of a trajectory, densified so that no point moves > MOTION_STEP_MM between them."""
-        pieces = [q[:1]]
-        for a, b in zip(q[:-1], q[1:]):
-            count = int(self.steps(a, b)[0])
-            pieces.append(a + np.linspace(0.0, 1.0, count + 1)[1:, None] * (b - a))
-        return np.vstack(pieces)
+        counts = self.steps(q[:-1], q[1:])
+        piece = np.repeat(np.arange(len(counts)), counts)
+        within = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts) + 1) / np.repeat(counts, counts)
+        filled = q[piece] + within[:, None] * (q[piece + 1] - q[piece])
+        return np.vstack([q[:1], filled])
 
     def report(self, q: np.ndarray) -> tuple[float, str]:
         """The clearance of one pose, from coal, and '' or what comes closer than the margin to what."""

@@ -1,1 +1,1 @@
-"""What is built on plans: comparisons, line-ups, station placement, the workspace, statistics."""
+"""What is built on plans: comparisons, line-ups, station coverage, the workspace, statistics."""
