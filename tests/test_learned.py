@@ -455,3 +455,26 @@ def test_stpso_trains_and_uses_its_lstm(fitted):
     assert without.lstm_fits_ == []
     assert not torch.equal(without.params_, model.params_)
     assert model.alpha(0) == 0.5 and model.alpha(model.settings.n_iterations) == pytest.approx(0.1)
+
+
+def test_the_written_out_network_jacobian_matches_finite_differences():
+    from pdmission_solvers.learned.levenberg import residuals_and_jacobian
+
+    net = Network.for_data(ARM, DATA.x_train)
+    params = net.init(2, torch.Generator().manual_seed(5), dtype=torch.float64)
+    x = torch.tensor(DATA.x_train[:30], dtype=torch.float64)
+    arm = TorchArm(ARM, dtype=torch.float64)
+    r, jac = residuals_and_jacobian(net, arm, params, x)
+    assert r.shape == (2, 90) and jac.shape == (2, 90, 76)
+    for k in (0, 22, 30, 75):  # one of W1, b1, W2, b2
+        step = torch.zeros_like(params)
+        step[:, k] = 1e-6
+        r2, _ = residuals_and_jacobian(net, arm, params + step, x)
+        torch.testing.assert_close((r2 - r) / 1e-6, jac[:, :, k], atol=1e-3, rtol=1e-4)
+
+
+@pytest.mark.parametrize("finetune", ["lm", "adam"])
+def test_finetuning_fits_the_positioning_error_by_either_method(finetune):
+    model = tiny(BPRegressor, finetune=finetune, finetune_epochs=20).fit_dataset(DATA, ARM)
+    (_, bp_before, bp_after), (_, before, after) = model.phase_contributions()
+    assert after < before and model.val_error_ == pytest.approx(after, rel=1e-5)

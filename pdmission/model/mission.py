@@ -192,6 +192,11 @@ class Mission(_Strict):
         "pose, or least energy of the move under the energy model",
     )
     pipeline: list[Stage] = Field(default_factory=_default_pipeline, description="solver plugins, in order")
+    feedback: int = Field(
+        0, ge=0, le=20,
+        description="rounds of mutual feedback between the layers: a target still outside its tolerance after "
+        "the last layer goes through the later layers again from that answer (docs/learned.md); 0: none",
+    )  # fmt: skip
     energy: EnergyParameters = Field(default_factory=EnergyParameters)
     arm: Arm = Field(default_factory=paper_arm)
     station_clearance: float = Field(

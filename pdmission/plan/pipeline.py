@@ -50,6 +50,10 @@ class Pipeline:
     arm: Arm
     branch_rule: BranchRule = "motion"
     """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.plan.branches`)."""
+    feedback: int = 0
+    """Rounds of mutual feedback (Section 2): the targets the last layer did not meet go through every
+    layer after the first again, starting from the answer they have (a refiner's box re-centres on it, an
+    IK layer is seeded with it); a row keeps a round's answer only where it is closer to its target."""
 
     @property
     def names(self) -> list[str]:
@@ -73,9 +77,23 @@ class Pipeline:
         accept: Accept | None = None,
     ) -> IKResult:
         """Run the layers on B goal rows (B, 3 or 6), each move starting from its row of ``starts``;
-        IK layers prefer the joint vectors ``accept`` allows, and refiners keep to them."""
-        answer: IKResult | None = None
-        for layer in self.layers:
+        IK layers prefer the joint vectors ``accept`` allows, and refiners keep to them; then up to
+        :attr:`feedback` rounds for the rows still outside their tolerance."""
+        tolerance = np.broadcast_to(np.asarray(tolerance, dtype=float), (len(goals),))
+        answer = self._through(self.layers, goals, starts, None, energy, sensor_mass, tolerance, accept)
+        if len(self.layers) < 2:
+            return answer
+        return with_feedback(
+            answer, self.feedback,
+            lambda rows, current: self._through(
+                self.layers[1:], goals[rows], starts[rows], current, energy, sensor_mass, tolerance[rows], accept
+            ),
+        )  # fmt: skip
+
+    def _through(
+        self, layers, goals, starts, answer: IKResult | None, energy, sensor_mass, tolerance, accept
+    ) -> IKResult:
+        for layer in layers:
             if isinstance(layer, Refiner):
                 assert answer is not None  # build_pipeline puts an IK solver first
                 answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept)
@@ -84,6 +102,39 @@ class Pipeline:
                 answer = choose_branch(answer, goals, starts, self.branch_rule, self.arm, energy, sensor_mass)
         assert answer is not None
         return answer
+
+
+def with_feedback(
+    answer: IKResult, rounds: int, again: Callable[[np.ndarray, IKResult], IKResult]
+) -> IKResult:
+    """Mutual feedback: up to ``rounds`` times, the rows of ``answer`` that failed go through
+    ``again(rows, those rows of answer)`` (the later layers, from the answer they have); a row keeps a
+    round's answer where it is closer to its target. Stops early once every row has succeeded."""
+    for _ in range(rounds):
+        missed = np.flatnonzero(~answer.success)
+        if not len(missed):
+            break
+        answer = _merge(answer, missed, again(missed, _rows(answer, missed)))
+    return answer
+
+
+def _rows(answer: IKResult, rows: np.ndarray) -> IKResult:
+    """The rows ``rows`` of ``answer`` (without its branches, which belong to the first pass)."""
+    return IKResult(
+        answer.q[rows], answer.success[rows], answer.residual[rows], answer.iterations[rows],
+        answer.searches[rows], [answer.reason[i] for i in rows],
+    )  # fmt: skip
+
+
+def _merge(answer: IKResult, rows: np.ndarray, again: IKResult) -> IKResult:
+    """``answer`` with row ``rows[k]`` replaced by ``again``'s row k where that is closer to its target."""
+    q, success, residual = answer.q.copy(), answer.success.copy(), answer.residual.copy()
+    iterations, searches, reason = answer.iterations.copy(), answer.searches.copy(), list(answer.reason)
+    for k, i in enumerate(rows):
+        iterations[i] += again.iterations[k]
+        if again.residual[k] < residual[i]:
+            q[i], success[i], residual[i], reason[i] = again.q[k], again.success[k], again.residual[k], again.reason[k]
+    return IKResult(q, success, residual, iterations, searches, reason, answer.branches)
 
 
 def build_pipeline(
@@ -119,7 +170,7 @@ def build_pipeline(
         listing = ", ".join(f"{s.name} ({s.role.value})" for s in built)
         raise MissionError(f"expected {expected}; got {listing or 'nothing'}", field=origin)
     _check_axis_support(methods if methods is not None else resolve_methods(mission, registry), built[:-1], origin)
-    return Pipeline(built[:-1], built[-1], mission.arm, mission.branch_rule)  # type: ignore[arg-type]
+    return Pipeline(built[:-1], built[-1], mission.arm, mission.branch_rule, mission.feedback)  # type: ignore[arg-type]
 
 
 def _check_axis_support(methods: list[DetectionMethod], solvers: list[Solver], origin: str) -> None:

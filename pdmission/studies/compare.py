@@ -1,7 +1,11 @@
 """Comparison runs (Sections 4.6 and 6.3): solvers on the same random reachable points, over seeded repeats.
 
 The points are the forward kinematics of Latin-hypercube joint samples drawn from the comparison's
-seed, so every one is reachable and none is hand-picked. Each repeat builds every solver with its own
+seed, so every one is reachable and none is hand-picked: over the whole workspace (region
+``workspace``), or those that fall in the box around the mission's targets (region ``mission``, the box
+a learned solver with ``region: mission`` trains in). The first region named is the comparison's own:
+every table runs there; each further region runs the first layers alone (Table 5 under that region),
+a learned solver trained for that region. Each repeat builds every solver with its own
 seed (a learned solver trains, or loads its cached model, for that seed). Each point is one move from
 the home pose, solved alone and timed alone, as an online query would be: first by the first layer
 alone (refinement ``none``), then by the first layer followed by each refinement, once per energy
@@ -26,7 +30,8 @@ from ..energy.base import straight_line
 from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
-from ..plan.pipeline import build_energy, check_stage, solver_from_stage
+from ..model.frames import mission_points_base
+from ..plan.pipeline import build_energy, check_stage, solver_from_stage, with_feedback
 from ..plan.runner import run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
@@ -61,6 +66,10 @@ class SolverRun:
     history_mm: list[float] = field(default_factory=list)
     """Best mean positioning error per training iteration (Figure 9); empty for solvers that do not train."""
     train_time_s: float | None = None
+    region: str = "workspace"
+    """Where the points were drawn (and a learned first layer trained)."""
+    feedback: int = 0
+    """Rounds of mutual feedback the refinement had (0: one pass)."""
 
 
 @dataclass
@@ -78,48 +87,94 @@ class Comparison:
     """Every model the refinements optimised under and every answer is costed under; the first is primary."""
     detection_errors_mm: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
     """(first layer, refinement) → the error at each of the mission's targets (Table 13's detection points)."""
+    detection_cells: list[str] = field(default_factory=list)
+    """Per mission target, its Table 12 cell (method, surface, feature): a gap's two ends share one."""
+    regions: list[str] = field(default_factory=lambda: ["workspace"])
+    """Where points were drawn; the first is the comparison's own (every table), the others Table 5's."""
+    region_points_mm: dict[str, np.ndarray] = field(default_factory=dict)
+    """The points of each further region."""
+    feedback: int = 0
+    """Rounds of mutual feedback measured beside the refinements' single pass (0: none)."""
 
-    def of(self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None) -> list[SolverRun]:
-        """The runs of one pipeline by repeat; a refinement's under ``objective`` (default: the primary model)."""
+    def of(
+        self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, region: str | None = None,
+        feedback: int = 0,
+    ) -> list[SolverRun]:  # fmt: skip
+        """The runs of one pipeline by repeat; a refinement's under ``objective`` (default: the primary
+        model), in ``region`` (default: the comparison's own), with ``feedback`` rounds."""
         goal = "" if refine == NO_REFINEMENT else objective or self.energy_models[0]
-        runs = (r for r in self.runs if r.solver == solver and r.refine == refine and r.objective == goal)
+        region = region or self.regions[0]
+        runs = (
+            r for r in self.runs
+            if r.solver == solver and r.refine == refine and r.objective == goal and r.region == region
+            and r.feedback == (0 if refine == NO_REFINEMENT else feedback)
+        )  # fmt: skip
         return sorted(runs, key=lambda r: r.repeat)
 
-    def _stack(self, solver: str, refine: str, attribute: str, objective: str | None = None) -> np.ndarray:
-        return np.stack([getattr(r, attribute) for r in self.of(solver, refine, objective)])
+    def _stack(self, solver: str, refine: str, attribute: str, objective: str | None = None, **where: Any) -> np.ndarray:
+        return np.stack([getattr(r, attribute) for r in self.of(solver, refine, objective, **where)])
 
-    def errors(self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None) -> np.ndarray:
-        """(repeats, P) errors."""
-        return self._stack(solver, refine, "errors_mm", objective)
+    def errors(
+        self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, **where: Any
+    ) -> np.ndarray:
+        """(repeats, P) errors; ``where``: ``region`` and ``feedback`` as :meth:`of` takes them."""
+        return self._stack(solver, refine, "errors_mm", objective, **where)
 
-    def axis_errors(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
-        return self._stack(solver, refine, "axis_errors_mm")
+    def axis_errors(self, solver: str, refine: str = NO_REFINEMENT, **where: Any) -> np.ndarray:
+        return self._stack(solver, refine, "axis_errors_mm", **where)
 
-    def times(self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None) -> np.ndarray:
-        return self._stack(solver, refine, "times_ms", objective)
+    def times(self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, **where: Any) -> np.ndarray:
+        return self._stack(solver, refine, "times_ms", objective, **where)
 
     def energy(
-        self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, model: str | None = None
-    ) -> np.ndarray:
+        self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, model: str | None = None,
+        **where: Any,
+    ) -> np.ndarray:  # fmt: skip
         """(repeats, P) total energy of each move under ``model`` (default: the primary model)."""
         model = model or self.energy_models[0]
-        return np.stack([r.energy_j[model].sum(axis=-1) for r in self.of(solver, refine, objective)])
+        return np.stack([r.energy_j[model].sum(axis=-1) for r in self.of(solver, refine, objective, **where)])
 
-    def paths(self, solver: str, refine: str = NO_REFINEMENT) -> np.ndarray:
-        return self._stack(solver, refine, "path_mm")
+    def paths(self, solver: str, refine: str = NO_REFINEMENT, **where: Any) -> np.ndarray:
+        return self._stack(solver, refine, "path_mm", **where)
 
 
-def comparison_points(mission: Mission, count: int, seed: int) -> np.ndarray:
-    """``count`` reachable points (mm, base frame): FK of LHS joint samples from ``seed``."""
+REGIONS = ("workspace", "mission")
+REGION_MARGIN_MM = 100.0
+"""The margin of region ``mission``'s box around the mission's targets (a learned solver's default)."""
+
+
+def region_box(mission: Mission, region: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """Region ``mission``'s box (lower and upper corner, mm, base frame); None for the whole workspace."""
+    if region == "workspace":
+        return None
+    points = mission_points_base(mission)
+    return points.min(axis=0) - REGION_MARGIN_MM, points.max(axis=0) + REGION_MARGIN_MM
+
+
+def comparison_points(mission: Mission, count: int, seed: int, region: str = "workspace") -> np.ndarray:
+    """``count`` reachable points (mm, base frame): FK of LHS joint samples from ``seed``, over the whole
+    workspace or, for region ``mission``, the first ``count`` that fall in its box."""
     arm = mission.arm
-    return arm.fk(latin_hypercube(arm, count, rng_for(seed, COMPARISON_POINTS)))
+    rng = rng_for(seed, COMPARISON_POINTS)
+    box = region_box(mission, region)
+    if box is None:
+        return arm.fk(latin_hypercube(arm, count, rng))
+    found: list[np.ndarray] = []
+    while sum(map(len, found)) < count:
+        x = arm.fk(latin_hypercube(arm, max(1000, 50 * count), rng))
+        found.append(x[((x >= box[0]) & (x <= box[1])).all(axis=1)])
+    return np.concatenate(found)[:count]
 
 
 def build_solver(
-    mission: Mission, registry: Registry, name: str, role: Role, seed: int, context: SolverContext, repeat: int = 0
-) -> Solver:
-    """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``."""
+    mission: Mission, registry: Registry, name: str, role: Role, seed: int, context: SolverContext, repeat: int = 0,
+    region: str | None = None,
+) -> Solver:  # fmt: skip
+    """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``;
+    a solver with a ``region`` setting trains in ``region`` where one is given."""
     stage, option = check_compared(mission, registry, name, role)
+    if region is not None and "region" in registry.solver(name).Settings.model_fields:
+        stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
     return solver_from_stage(mission, registry, stage, option, seed_for(seed, name, repeat), context)
 
 
@@ -137,18 +192,23 @@ def check_compared(mission: Mission, registry: Registry, name: str, role: Role) 
 def run_repeat(
     mission: Mission, solver: str, points: np.ndarray, seed: int, repeat: int, context: SolverContext,
     registry: Registry | None = None, refinements: list[str] | None = None, energy_models: list[str] | None = None,
+    region: str = "workspace", feedback: int = 0,
 ) -> list[SolverRun]:  # fmt: skip
-    """One first layer (a sweep's unit), alone and followed by each refinement under each energy model, in
-    one repeat on every point; every answer costed under every model."""
+    """One first layer (a sweep's unit), alone and followed by each refinement under each energy model (in
+    one pass, and with ``feedback`` rounds where that is above 0), in one repeat on every point of
+    ``region``; every answer costed under every model."""
     registry = registry or load_registry()
     refinements = refinements or [NO_REFINEMENT]
     models = {name: build_energy(mission, registry, name) for name in energy_models or [mission.energy.model]}
     arm = mission.arm
     home = arm.home_rad[None]
     tolerance = np.array([PAPER_TOLERANCE_MM])
-    pipelines = [(NO_REFINEMENT, "")] + [(r, m) for r in refinements if r != NO_REFINEMENT for m in models]
+    rounds = [0, feedback] if feedback else [0]
+    pipelines = [(NO_REFINEMENT, "", 0)] + [
+        (r, m, f) for r in refinements if r != NO_REFINEMENT for m in models for f in rounds
+    ]
     out = []
-    first: IKSolver = build_solver(mission, registry, solver, Role.IK, seed, context, repeat)  # type: ignore[assignment]
+    first: IKSolver = build_solver(mission, registry, solver, Role.IK, seed, context, repeat, region)  # type: ignore[assignment]
     if isinstance(first, Trainable):
         first.fit()
     second = {
@@ -162,17 +222,21 @@ def run_repeat(
         start = time.perf_counter()
         answer = first.solve(point[None], home)
         single = (time.perf_counter() - start) * 1e3
-        for r, m in pipelines:
+        for r, m, f in pipelines:
             refined, spent = answer, single
             if r != NO_REFINEMENT:
                 start = time.perf_counter()
                 refiner: Refiner = second[r]  # type: ignore[assignment]
-                refined = refiner.refine(point[None], home, answer, models[m], 0.0, tolerance)
+
+                def again(rows, current, refiner=refiner, model=models[m]):
+                    return refiner.refine(point[None], home, current, model, 0.0, tolerance)
+
+                refined = with_feedback(again(None, answer), f, again)
                 spent += (time.perf_counter() - start) * 1e3
-            q[r, m].append(refined.q[0])
-            times[r, m].append(spent)
-    for r, m in pipelines:
-        joints = np.array(q[r, m])
+            q[r, m, f].append(refined.q[0])
+            times[r, m, f].append(spent)
+    for r, m, f in pipelines:
+        joints = np.array(q[r, m, f])
         delta = arm.fk(joints) - points
         starts = np.broadcast_to(home, joints.shape)
         out.append(
@@ -182,13 +246,15 @@ def run_repeat(
                 seed=first.seed,
                 errors_mm=np.linalg.norm(delta, axis=-1),
                 axis_errors_mm=np.abs(delta),
-                times_ms=np.array(times[r, m]),
+                times_ms=np.array(times[r, m, f]),
                 energy_j={k: model.straight_move(starts, joints, 0.0) for k, model in models.items()},
                 path_mm=straight_line(arm, starts, joints)[1],
                 refine=r,
                 objective=m,
                 history_mm=first.history_ if isinstance(first, Trainable) else [],
                 train_time_s=first.fit_time_ if isinstance(first, Trainable) else None,
+                region=region,
+                feedback=f,
             )
         )
     return out
@@ -245,16 +311,16 @@ def _runs_from_json(data: list[dict[str, Any]]) -> list[SolverRun]:
 
 
 def _unit_check(
-    expected: dict[str, tuple[str, int]], points: int, refinements: list[str], energy_models: list[str]
+    expected: dict[str, tuple[str, int, set[tuple[str, str, int]]]], points: int, energy_models: list[str]
 ) -> Callable[[Unit, list[SolverRun]], None]:
-    """The check of a kept unit's runs against the unit: its solver and repeat, one run per pipeline, arrays of
-    the points' length and every number finite; a :class:`ValueError` saying what does not fit."""
-    pipelines = {(NO_REFINEMENT, "")} | {(r, m) for r in refinements if r != NO_REFINEMENT for m in energy_models}
+    """The check of a kept unit's runs against the unit: its solver and repeat, one run per pipeline (refinement,
+    objective, feedback rounds), arrays of the points' length and every number finite; a :class:`ValueError`
+    saying what does not fit."""
     shapes = {"errors_mm": (points,), "axis_errors_mm": (points, 3), "times_ms": (points,), "path_mm": (points,)}
 
     def check(unit: Unit, runs: list[SolverRun]) -> None:
-        solver, repeat = expected[unit.key]
-        if not isinstance(runs, list) or {(r.refine, r.objective) for r in runs} != pipelines or len(runs) != len(pipelines):
+        solver, repeat, pipelines = expected[unit.key]
+        if not isinstance(runs, list) or {(r.refine, r.objective, r.feedback) for r in runs} != pipelines or len(runs) != len(pipelines):
             raise ValueError(f"holds {len(runs) if isinstance(runs, list) else 'no'} runs, not one per pipeline ({len(pipelines)})")
         for run in runs:
             if (run.solver, run.repeat) != (solver, repeat):
@@ -279,31 +345,37 @@ def with_single_layer(refinements: list[str] | None) -> list[str]:
 
 def sweep_folder(
     output: Path, mission: Mission, points: int, seed: int, refinements: list[str] | None,
-    energy_models: list[str] | None = None,
+    energy_models: list[str] | None = None, regions: list[str] | None = None, feedback: int = 0,
 ) -> Path:  # fmt: skip
     """Where a sweep's finished units are kept: under ``output``, named by everything a unit's result depends on
-    besides its own solver and repeat, so that a rerun with other settings never reuses them."""
+    besides its own solver, region and repeat, so that a rerun with other settings never reuses them."""
     models = energy_models or [mission.energy.model]
     fingerprint = json.dumps(
-        [mission.model_dump(mode="json"), points, seed, with_single_layer(refinements), models], sort_keys=True,
-        allow_nan=False,
-    )
+        [mission.model_dump(mode="json"), points, seed, with_single_layer(refinements), models,
+         (regions or ["workspace"])[0], feedback],
+        sort_keys=True, allow_nan=False,
+    )  # fmt: skip
     return output / "units" / hashlib.sha256(fingerprint.encode()).hexdigest()[:12]
 
 
 def sweep_units(
-    mission: Mission, solvers: list[str], points: np.ndarray, seed: int, repeats: int, context: SolverContext,
-    registry: Registry, refinements: list[str], executor: Executor, energy_models: list[str],
+    mission: Mission, solvers: list[str], points: dict[str, np.ndarray], seed: int, repeats: int,
+    context: SolverContext, registry: Registry, refinements: list[str], executor: Executor, energy_models: list[str],
+    feedback: int = 0,
 ) -> list[Unit]:  # fmt: skip
-    """One unit per solver × seed × repeat, each carrying its own seeds, solver by solver."""
+    """One unit per region × solver × seed × repeat, each carrying its own seeds: the first region's with
+    every refinement, the others' with the first layer alone."""
     plugins, carried = executor.carry(registry, context)
+    own = next(iter(points))
     return [
         Unit(
-            f"{name}-seed{seed}-repeat{r}",
-            f"{name} × seed {seed} × repeat {r}",
+            f"{name}-seed{seed}-repeat{r}" + ("" if region == own else f"-{region}"),
+            f"{name} × seed {seed} × repeat {r}" + ("" if region == own else f" ({region})"),
             run_repeat,
-            (mission, name, points, seed, r, carried, plugins, refinements, energy_models),
-        )
+            (mission, name, where, seed, r, carried, plugins, refinements if region == own else [NO_REFINEMENT],
+             energy_models, region, feedback if region == own else 0),
+        )  # fmt: skip
+        for region, where in points.items()
         for name in solvers
         for r in range(repeats)
     ]
@@ -324,12 +396,16 @@ def compare(
     registry: Registry | None = None,
     progress: Callable[[str, int, int], None] | None = None,
     on_resume: Callable[[int, dict[str, str]], None] | None = None,
+    regions: list[str] | None = None,
+    feedback: int = 0,
 ) -> Comparison:
     """Run every solver × repeat on ``executor`` (default: in this process); the result does not depend on
     where. With ``keep`` (a :func:`sweep_folder`), finished units are kept there and not redone on a rerun:
     ``on_resume`` hears how many kept units checked out and, by unit key, why any other was corrupt (it is
     redone). ``registry`` is the loaded plugins (default: load them); ``progress(name, done, total)`` is told
-    as the pipelines are planned on the mission's own targets, after the units."""
+    as the pipelines are planned on the mission's own targets, after the units. ``regions`` (default:
+    workspace): where the points are drawn, the first for every table, the others for Table 5;
+    ``feedback``: rounds of mutual feedback measured beside each refinement's single pass."""
     refinements = with_single_layer(refinements)
     registry = registry or load_registry()
     energy_models = list(dict.fromkeys(energy_models or [mission.energy.model]))
@@ -340,13 +416,27 @@ def compare(
     for name in refinements:
         if name != NO_REFINEMENT:
             check_compared(mission, registry, name, Role.REFINE)
-    where = comparison_points(mission, points, seed)
+    regions = list(dict.fromkeys(regions or ["workspace"]))
+    for region in regions:
+        if region not in REGIONS:
+            raise MissionError(f"unknown region '{region}' (known: {', '.join(REGIONS)})", field="--regions")
+    drawn = {region: comparison_points(mission, points, seed, region) for region in regions}
     executor = executor or Executor()
-    units = sweep_units(mission, solvers, where, seed, repeats, context, registry, refinements, executor, energy_models)
+    units = sweep_units(
+        mission, solvers, drawn, seed, repeats, context, registry, refinements, executor, energy_models, feedback
+    )
     checkpoint = None
     if keep:
-        expected = {u.key: (name, r) for u, (name, r) in zip(units, ((n, r) for n in solvers for r in range(repeats)))}
-        checkpoint = Checkpoint(keep, _runs_to_json, _runs_from_json, _unit_check(expected, points, refinements, energy_models))
+        rounds = [0, feedback] if feedback else [0]
+        own = {(NO_REFINEMENT, "", 0)} | {
+            (r, m, f) for r in refinements if r != NO_REFINEMENT for m in energy_models for f in rounds
+        }
+        order = [(n, r, region) for region in regions for n in solvers for r in range(repeats)]
+        expected = {
+            u.key: (n, r, own if region == regions[0] else {(NO_REFINEMENT, "", 0)})
+            for u, (n, r, region) in zip(units, order)
+        }
+        checkpoint = Checkpoint(keep, _runs_to_json, _runs_from_json, _unit_check(expected, points, energy_models))
         kept = sum(checkpoint.load(u) is not None for u in units)
         if on_resume:
             on_resume(kept, dict(checkpoint.corrupt))
@@ -356,26 +446,38 @@ def compare(
         raise SweepIncomplete(failures)
     runs = [run for outcome in outcomes for run in outcome.value]
     objectives = ["", *energy_models]
-    runs.sort(key=lambda r: (solvers.index(r.solver), refinements.index(r.refine), objectives.index(r.objective), r.repeat))
-    detection = detection_errors(
-        mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0], progress
+    runs.sort(key=lambda r: (regions.index(r.region), solvers.index(r.solver), refinements.index(r.refine),
+                             objectives.index(r.objective), r.feedback, r.repeat))  # fmt: skip
+    detection, cells = detection_errors(
+        mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0], progress,
+        regions[0],
     )
     held = len({r.repeat for r in runs})  # what the sample holds, which the report's header counts
-    return Comparison(mission.name, solvers, where, held, seed, runs, refinements, energy_models, detection)
+    return Comparison(
+        mission.name, solvers, drawn[regions[0]], held, seed, runs, refinements, energy_models, detection,
+        cells, regions, {r: p for r, p in drawn.items() if r != regions[0]}, feedback,
+    )  # fmt: skip
 
 
 def detection_errors(
     mission: Mission, registry: Registry, solvers: list[str], refinements: list[str], context: SolverContext,
     energy_model: str | None = None, progress: Callable[[str, int, int], None] | None = None,
-) -> dict[tuple[str, str], np.ndarray]:  # fmt: skip
+    region: str = "workspace",
+) -> tuple[dict[tuple[str, str], np.ndarray], list[str]]:  # fmt: skip
     """Each pipeline's errors at the mission's own targets, with the seeds of the comparison's first repeat,
-    a refinement working under ``energy_model`` (the comparison's primary one, as :meth:`Comparison.errors`)."""
-    out = {}
+    a refinement working under ``energy_model`` (the comparison's primary one, as :meth:`Comparison.errors`)
+    and a learned first layer trained in ``region``; and each target's Table 12 cell."""
+    out, cells = {}, []
     for name in solvers:
+        stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
+        if "region" in registry.solver(name).Settings.model_fields:
+            stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
+        plan = mission.model_copy(update={"pipeline": [stage, *(s for s in mission.pipeline if s.solver != name)]})
         for refine in refinements:
             layers = [name] if refine == NO_REFINEMENT else [name, refine]
-            result = run_mission(mission, registry, layers, context, energy_model)
+            result = run_mission(plan, registry, layers, context, energy_model)
             out[(name, refine)] = np.array([t.error_mm for t in result.targets])
+            cells = [f"{t.method} / {t.surface} / {t.feature}" for t in result.targets]
             if progress is not None:
                 progress("pipelines planned on the mission's targets", len(out), len(solvers) * len(refinements))
-    return out
+    return out, cells

@@ -14,7 +14,7 @@ import torch
 
 from pdmission import Arm
 
-from . import gradient, losses
+from . import gradient, levenberg, losses
 from .gradient import Progress
 from .network import Network
 from .settings import TrainingSettings
@@ -88,10 +88,11 @@ class LearnedIKEstimator:
     - ``n_iter_``: steps run in total; ``fit_time_``: seconds; ``val_error_``: the validation mean
       positioning error of the returned model, mm.
 
-    Every estimator ends with the same phase, ``finetune``: Adam on the training positioning MSE through
-    the differentiable FK, for ``starts`` networks side by side, early-stopped on the validation error;
-    the start with the lowest validation error is kept (``finetune_epochs: 0`` skips it and keeps the best
-    start the method's own phase left).
+    Every estimator ends with the same phase, ``finetune``: the training positioning error through the
+    differentiable FK, fitted by Levenberg–Marquardt (:mod:`.levenberg`, MATLAB's ``trainlm``) or Adam,
+    for ``starts`` networks side by side, early-stopped on the validation error; the start with the
+    lowest validation error is kept (``finetune_epochs: 0`` skips it and keeps the best start the
+    method's own phase left).
     """
 
     Settings: ClassVar[type[TrainingSettings]] = TrainingSettings
@@ -187,10 +188,17 @@ class LearnedIKEstimator:
         s = self.settings
         if s.finetune_epochs == 0:
             return starts
-        return run.gradient_phase(
-            "finetune", starts, lambda p: losses.positioning_mse(run.network, run.arm, p, run.x_train),
-            learning_rate=s.learning_rate, epochs=s.finetune_epochs, patience=s.patience,
+        if s.finetune == "adam":
+            return run.gradient_phase(
+                "finetune", starts, lambda p: losses.positioning_mse(run.network, run.arm, p, run.x_train),
+                learning_rate=s.learning_rate, epochs=s.finetune_epochs, patience=s.finetune_patience,
+            )  # fmt: skip
+        result = levenberg.train(
+            starts, run.network, run.arm, run.x_train, run.val_error,
+            max_iterations=s.finetune_epochs, patience=s.finetune_patience, phase="finetune", progress=run.progress,
         )  # fmt: skip
+        run.record_phase("finetune", result.history, result.losses)
+        return result.params
 
     # -- prediction -----------------------------------------------------------------------------------
 

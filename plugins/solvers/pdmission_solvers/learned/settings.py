@@ -7,6 +7,8 @@ does not (``docs/learned.md``). A pydantic ``ValidationError`` is a ``ValueError
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, model_validator
 
 from pdmission import SolverSettings
@@ -18,9 +20,11 @@ class TrainingSettings(SolverSettings):
     hidden: int = Field(7, ge=1, description="sigmoid hidden units (the paper's 3–7–6 net)")
     learning_rate: float = Field(0.01, gt=0, description="Adam's learning rate (Table 4)")
     patience: int = Field(500, ge=1, description="epochs without a better validation error before a gradient phase stops")
-    finetune_epochs: int = Field(
-        8000, ge=0, description="Adam epochs on the positioning error through the FK after the method's own phase"
+    finetune: Literal["lm", "adam"] = Field(
+        "lm", description="how the last phase fits the positioning error: Levenberg–Marquardt (MATLAB's trainlm) or Adam"
     )
+    finetune_epochs: int = Field(300, ge=0, description="steps of the last phase (LM iterations or Adam epochs); 0: none")
+    finetune_patience: int = Field(30, ge=1, description="steps of the last phase without a better validation error before it stops")
     starts: int = Field(4, ge=1, description="networks trained side by side; the best on the validation split is kept")
     n_threads: int | None = Field(1, ge=1, description="torch intra-op threads while fitting (None: leave torch's)")
 
