@@ -42,6 +42,7 @@ from .plan.solvers import (
     accepted,
 )
 from .records import (
+    MISSION_REGION_MARGIN_MM,
     Accept,
     Branches,
     EnergyParts,
@@ -79,6 +80,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
+    "MISSION_REGION_MARGIN_MM",
     "MAX_COUNT",
     "MAX_FRICTION",
     "MAX_INERTIA_KGM2",

@@ -48,6 +48,8 @@ MAX_REPEATS = 1_000
 MAX_WORKERS = 256
 MAX_SAMPLES = 1_000_000
 """The most joint samples of the workspace study."""
+FIGURE3_POINTS = 10_000
+"""The most points Figure 3 draws (the paper's N)."""
 MissionArg = Annotated[str, typer.Argument(help="mission file (YAML)", show_default=False)]
 CacheOption = Annotated[
     Optional[str], typer.Option("--cache-dir", help="where trained models are kept [default: $PDMISSION_CACHE or ~/.cache/pdmission]")
@@ -251,7 +253,7 @@ def run(
         from .output.figures import mission_figures
 
         with _writing("--figures", "figures"):
-            written = mission_figures(result, plan.cabinet, Path(figures))
+            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm)
         typer.echo("wrote " + ", ".join(str(p) for p in written), err=True)
     if html:
         from .output.viewer import write_page
@@ -362,8 +364,14 @@ def compare(
     output: Annotated[str, typer.Option("--output", "-o", help="folder for the JSON, the figures and the finished units")] = "compare-out",
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
+    regions: Annotated[
+        str, typer.Option("--regions", help="comma-separated regions the points are drawn in (workspace, mission): every table in the first, Table 5 in all; a learned solver trains in each")
+    ] = "mission,workspace",
+    feedback: Annotated[
+        Optional[int], typer.Option("--feedback", min=0, max=20, help="rounds of mutual feedback measured beside each refinement's single pass [default: the mission's]")
+    ] = None,
 ) -> None:
-    """Compare solvers on the same random reachable points: Tables 5, 6, 8, 9 and 13, Figures 8 to 12.
+    """Compare solvers on the same random reachable points: Tables 5, 6, 8, 9 and 13, Figures 8 to 12 and 17.
 
     Each solver × seed × repeat is one unit, kept in OUTPUT/units/ as it finishes: an interrupted or failed
     sweep is resumed by running the same command again, and the kept units are not redone."""
@@ -374,7 +382,7 @@ def compare(
     from .model.loader import load_mission
     from .output.compare_report import to_dict, to_rich
     from .output.report import to_json
-    from .output.figures import figure8, figure9, figure10, figure11, figure12
+    from .output.figures import figure8, figure9, figure10, figure11, figure12, figure17
     from .output.progress import Progress
     from .storage.atomic import make_folder, write_atomic
     from .studies.compare import SweepIncomplete, sweep_folder
@@ -396,7 +404,9 @@ def compare(
             registry = _registry()
             seed = plan.seed if seed is None else seed
             models = [name.strip() for name in (energy or "").split(",") if name.strip()]
-            kept = sweep_folder(folder, plan, points, seed, refinements, models or None)
+            areas = [name.strip() for name in regions.split(",") if name.strip()]
+            rounds = plan.feedback if feedback is None else feedback
+            kept = sweep_folder(folder, plan, points, seed, refinements, models or None, areas, rounds)
 
             def on_resume(count: int, corrupt: dict[str, str]) -> None:
                 """Kept units are counted only when they check out; a corrupt one is named and redone."""
@@ -412,12 +422,12 @@ def compare(
 
                 def on_unit(outcome) -> None:
                     finished.append(outcome.unit.key)
-                    progress.count("units done", len(finished), len(names) * repeats)
+                    progress.count("units done", len(finished), len(names) * repeats * len(areas))
 
                 comparison = run_comparison(
                     plan, names, points, repeats, seed, context, executor, on_unit, refinements,
                     energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
-                    on_resume=on_resume,
+                    on_resume=on_resume, regions=areas, feedback=rounds,
                 )  # fmt: skip
     except SweepIncomplete as incomplete:
         for failure in incomplete.failures:
@@ -428,6 +438,7 @@ def compare(
         typer.echo(f"interrupted: {_kept(kept)}; run the same command again to resume without redoing them", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
     figures = [figure8, figure9] + ([figure10, figure11, figure12] if len(comparison.refinements) > 1 else [])
+    figures += [figure17] if comparison.detection_errors_mm else []
     with _told(mission), _writing("--output", "the comparison"):
         write_atomic(folder / "comparison.json", to_json(to_dict(comparison)))
         written = [folder / "comparison.json"] + [f(comparison, folder / f"{f.__name__}.png") for f in figures]
@@ -561,6 +572,7 @@ def workspace(
     samples: Annotated[int, typer.Option("--samples", min=1, max=MAX_SAMPLES, help="Latin-hypercube joint samples")] = 10_000,
     seed: Annotated[int, typer.Option("--seed", min=0, max=MAX_SEED, help="sampling seed")] = 0,
     mission: Annotated[Optional[str], typer.Option("--mission", help="use this mission's arm")] = None,
+    figure: Annotated[Optional[str], typer.Option("--figure", help="write Figure 3 (the point cloud and its projections) to this PNG")] = None,
 ) -> None:
     """The LHS reachability study of Section 3.3, beside the paper's Figure 3 ranges."""
     from rich.console import Console
@@ -583,6 +595,18 @@ def workspace(
         dlo, dhi = study.difference_mm()[axis]
         table.add_row(axis, f"[{lo:.0f}, {hi:.0f}]", f"[{plo:.0f}, {phi:.0f}]", f"[{dlo:+.0f}, {dhi:+.0f}]")
     Console().print(table)
+    if figure:
+        from pathlib import Path
+
+        import numpy as np
+
+        from .model.arm import latin_hypercube
+        from .output.figures import figure3
+
+        shown = min(samples, FIGURE3_POINTS)  # a cloud of more points draws as one blot
+        cloud = arm.fk(latin_hypercube(arm, shown, np.random.default_rng(seed)))
+        with _writing("--figure", "Figure 3"):
+            typer.echo(f"wrote {figure3(cloud, Path(figure), PAPER_RANGES_MM)}", err=True)
 
 
 def main() -> None:

@@ -107,6 +107,10 @@ class Trajectory:
 PAPER_TOLERANCE_MM = 15.0
 """Section 4.5: the paper applies the gap tolerance to every target."""
 
+MISSION_REGION_MARGIN_MM = 50.0
+"""How far the ``mission`` region (where a learned solver trains and ``compare`` draws) reaches beyond the box
+of the mission's targets in their stations' base frames, on every side (docs/learned.md)."""
+
 
 @dataclass(frozen=True)
 class TargetResult:

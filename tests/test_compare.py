@@ -32,7 +32,7 @@ def test_lm_comparison_is_exact_with_a_seed_per_repeat():
     assert data["summary"][0]["solver"] == "lm" and len(data["runs"]) == 2
     assert data["summary"][0]["mean_error_mm"] == pytest.approx(here.errors("lm").mean())
     row = table5_rows(here)[0]
-    assert row[0] == "lm" and row[-4] == "—"  # the paper has no lm row
+    assert row[:2] == ["workspace", "lm"] and row[-4] == "—"  # the paper has no lm row
     assert data["runs"] == [run_to_json(r) for r in here.runs]  # the report writes a run as a kept unit does
     assert set(data["runs"][0]["energy_j"]) == {"paper"}
 

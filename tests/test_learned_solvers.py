@@ -131,8 +131,8 @@ def test_learned_solvers_are_trainable_and_default_to_the_mission_region():
     assert isinstance(solver, Trainable) and solver.settings.region == "mission"
     low, high = solver.region_box()
     points = mission_points_base(MISSION)
-    np.testing.assert_allclose(low, points.min(axis=0) - 100.0)
-    np.testing.assert_allclose(high, points.max(axis=0) + 100.0)
+    np.testing.assert_allclose(low, points.min(axis=0) - 50.0)
+    np.testing.assert_allclose(high, points.max(axis=0) + 50.0)
     # every station's targets sit on its face, 577 mm in front of the base: the home tool point is 100 mm off
     np.testing.assert_allclose(points[:, 0], 577.0)
     with pytest.raises(ValueError, match="region 'mission' needs the mission's targets"):

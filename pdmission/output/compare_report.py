@@ -11,11 +11,13 @@ from ..studies.compare import NO_REFINEMENT, Comparison, run_to_json
 from ..studies.published import (
     SECTION63_ENERGY_J,
     SECTION63_ERROR_MM,
+    SECTION63_OUTSIDE_PCT,
     TABLE5_ERROR_MM,
     TABLE6_ONLINE_MS,
     TABLE8_PATH_MM,
     TABLE9_DUAL_MS,
     TABLE13,
+    TABLE13_PIPELINE,
 )
 from ..studies.significance import compare_samples
 
@@ -25,26 +27,31 @@ def _paper(value: float | None) -> str:
 
 
 def table5_rows(comparison: Comparison) -> list[list[str]]:
-    """Per solver: our mean total and per-axis errors, the median and the share within 15 mm, the paper's."""
+    """Per region and solver: our mean total and per-axis errors, the median and the share within 15 mm,
+    the paper's (whose points are random in the workspace; its figures stand beside both regions)."""
     rows = []
-    for name in comparison.solvers:
-        errors, axes = comparison.errors(name), comparison.axis_errors(name)
-        paper = TABLE5_ERROR_MM.get(name, {})
-        rows.append(
-            [
+    for region in comparison.regions:
+        for name in comparison.solvers:
+            rows.append(_table5_row(comparison, name, region))
+    return rows
+
+
+def _table5_row(comparison: Comparison, name: str, region: str) -> list[str]:
+    errors, axes = comparison.errors(name, region=region), comparison.axis_errors(name, region=region)
+    paper = TABLE5_ERROR_MM.get(name, {})
+    return [
+                region,
                 name,
                 f"{errors.mean():.4g} ± {errors.mean(axis=1).std():.2g}",
                 *(f"{axes[..., k].mean():.4g}" for k in range(3)),
                 f"{np.median(errors):.4g}",
                 f"{100 * (errors <= PAPER_TOLERANCE_MM).mean():.0f} %",
                 *(_paper(paper.get(k)) for k in ("total", "x", "y", "z")),
-            ]
-        )
-    return rows
+    ]
 
 
 TABLE5_HEADER = [
-    "solver", "ours ΔL / mm (± sd over repeats)", "x", "y", "z", "median", f"≤ {PAPER_TOLERANCE_MM:g} mm",
+    "region", "solver", "ours ΔL / mm (± sd over repeats)", "x", "y", "z", "median", f"≤ {PAPER_TOLERANCE_MM:g} mm",
     "paper ΔL", "paper x", "paper y", "paper z",
 ]  # fmt: skip
 
@@ -78,48 +85,56 @@ def _opt(value: Any) -> float | None:
 
 
 def dual_records(comparison: Comparison) -> list[dict[str, Any]]:
-    """Section 6.3 and Tables 8–9 as numbers: each first layer alone and with each refinement, on the same
-    points; the paper's figures beside them (None where the paper gives none or the row has no such figure)."""
+    """Section 6.3 and Tables 8–9 as numbers: each first layer alone and with each refinement (and with
+    mutual feedback, where measured), on the same points; the paper's figures on the rows they belong to
+    (Section 6.3's on the single layer and on + cm-sa, Tables 8 and 9 on + cm-sa; None elsewhere)."""
     records = []
     for name in comparison.solvers:
         single = comparison.energy(name).mean()
         for refine in comparison.refinements:
-            errors, energy = comparison.errors(name, refine), comparison.energy(name, refine)
-            times = comparison.times(name, refine)
             dual = refine != NO_REFINEMENT
-            paper_energy = SECTION63_ENERGY_J.get(name, {}) if refine in (NO_REFINEMENT, "cm-sa") else {}
-            paper_error = SECTION63_ERROR_MM.get(name, {}) if refine in (NO_REFINEMENT, "cm-sa") else {}
-            key = "dual" if dual else "single"
-            records.append(
-                {
-                    "first_layer": name,
-                    "refinement": refine,
-                    "mean_error_mm": float(errors.mean()),
-                    "beyond_tolerance": float((errors > PAPER_TOLERANCE_MM).mean()),
-                    "mean_energy_j": float(energy.mean()),
-                    "energy_change_pct": float(100 * (energy.mean() / single - 1)) if dual else None,
-                    "mean_path_mm": float(comparison.paths(name, refine).mean()),
-                    "time_ms": {k: float(getattr(times, k)()) for k in ("mean", "std", "min", "max")},
-                    "paper_error_mm": paper_error.get(key),
-                    "paper_energy_j": paper_energy.get(key),
-                    "paper_change_pct": paper_energy.get("change_pct") if dual else None,
-                    "paper_path_mm": TABLE8_PATH_MM.get(name) if refine == "cm-sa" else None,
-                    "paper_time_ms": TABLE9_DUAL_MS.get(name, {}).get("mean") if refine == "cm-sa" else None,
-                }
-            )
+            for feedback in sorted({0, comparison.feedback}) if dual else [0]:
+                records.append(_dual_record(comparison, name, refine, feedback, single))
     return records
 
 
+def _dual_record(comparison: Comparison, name: str, refine: str, feedback: int, single: float) -> dict[str, Any]:
+    errors = comparison.errors(name, refine, feedback=feedback)
+    energy = comparison.energy(name, refine, feedback=feedback)
+    times = comparison.times(name, refine, feedback=feedback)
+    dual = refine != NO_REFINEMENT
+    paper = (refine == "cm-sa" and feedback == 0) or not dual  # the paper's dual layer is one pass
+    key = "dual" if dual else "single"
+    energy_paper = SECTION63_ENERGY_J.get(name, {}) if paper else {}
+    outside = SECTION63_OUTSIDE_PCT.get(name, {}).get(key) if paper else None
+    return {
+        "first_layer": name,
+        "refinement": refine,
+        "feedback": feedback,
+        "mean_error_mm": float(errors.mean()),
+        "beyond_tolerance": float((errors > PAPER_TOLERANCE_MM).mean()),
+        "mean_energy_j": float(energy.mean()),
+        "energy_change_pct": float(100 * (energy.mean() / single - 1)) if dual else None,
+        "mean_path_mm": float(comparison.paths(name, refine, feedback=feedback).mean()),
+        "time_ms": {k: float(getattr(times, k)()) for k in ("mean", "std", "min", "max")},
+        "paper_error_mm": SECTION63_ERROR_MM.get(name, {}).get(key) if paper else None,
+        "paper_beyond_tolerance_pct": outside,
+        "paper_energy_j": energy_paper.get(key),
+        "paper_change_pct": energy_paper.get("change_pct") if dual else None,
+        "paper_path_mm": TABLE8_PATH_MM.get(name) if paper and dual else None,
+        "paper_time_ms": TABLE9_DUAL_MS.get(name, {}).get("mean") if paper and dual else None,
+    }
+
+
 def dual_rows(comparison: Comparison) -> list[list[str]]:
-    """:func:`dual_records` as the table's cells (blank where a row has no such figure, — where the paper
-    gives none)."""
+    """:func:`dual_records` as the table's cells (— where the paper gives no figure for the row)."""
     rows = []
     for r in dual_records(comparison):
-        dual, cmsa, t = r["refinement"] != NO_REFINEMENT, r["refinement"] == "cm-sa", r["time_ms"]
+        dual, t = r["refinement"] != NO_REFINEMENT, r["time_ms"]
         rows.append(
             [
                 r["first_layer"],
-                r["refinement"],
+                r["refinement"] if not r["feedback"] else f"{r['refinement']}, feedback ×{r['feedback']}",
                 f"{r['mean_error_mm']:.4g}",
                 f"{100 * r['beyond_tolerance']:.0f} %",
                 f"{r['mean_energy_j']:.1f}",
@@ -127,10 +142,11 @@ def dual_rows(comparison: Comparison) -> list[list[str]]:
                 f"{r['mean_path_mm']:.0f}",
                 f"{t['mean']:.3g} ± {t['std']:.2g} ({t['min']:.2g}–{t['max']:.3g})",
                 _paper(r["paper_error_mm"]),
+                "—" if r["paper_beyond_tolerance_pct"] is None else f"{r['paper_beyond_tolerance_pct']:g} %",
                 _paper(r["paper_energy_j"]),
                 _paper(r["paper_change_pct"]) if dual else "",
-                _paper(r["paper_path_mm"]) if cmsa else "",
-                _paper(r["paper_time_ms"]) if cmsa and r["first_layer"] in TABLE9_DUAL_MS else "",
+                _paper(r["paper_path_mm"]) if dual else "",
+                _paper(r["paper_time_ms"]) if dual else "",
             ]
         )
     return rows
@@ -138,8 +154,8 @@ def dual_rows(comparison: Comparison) -> list[list[str]]:
 
 DUAL_HEADER = [
     "first layer", "refinement", "ΔL / mm", f"> {PAPER_TOLERANCE_MM:g} mm", "energy / J", "change",
-    "path / mm", "time / ms (mean ± sd, min–max)", "paper ΔL", "paper J", "paper change %", "paper path",
-    "paper ms",
+    "path / mm", "time / ms (mean ± sd, min–max)", "paper ΔL", f"paper > {PAPER_TOLERANCE_MM:g} mm", "paper J",
+    "paper change %", "paper path", "paper ms",
 ]  # fmt: skip
 
 
@@ -201,53 +217,82 @@ def energy_header(comparison: Comparison) -> list[str]:
 
 
 def table13_records(comparison: Comparison) -> list[dict[str, Any]]:
-    """Table 13 per pipeline as numbers: random points (every repeat) against the mission's detection points."""
+    """Table 13 per pipeline as numbers, twice: random points (every repeat) against each of the mission's
+    targets (all 42 on KYN28A), and against Table 12's cells (a gap's two ends averaged into one: the
+    paper's 30 detection points). The paper's figures stand on its pipeline's cells record."""
     records = []
     for (name, refine), detection in comparison.detection_errors_mm.items():
-        test = compare_samples(comparison.errors(name, refine).ravel(), detection)
-        paper = TABLE13 if (name, refine) == ("stpso-bp", NO_REFINEMENT) else {}
-        records.append(
-            {
-                "pipeline": name if refine == NO_REFINEMENT else f"{name} + {refine}",
-                "n_random": int(test.n_random),
-                "n_detection": int(test.n_detection),
-                "shapiro_random_p": _opt(test.shapiro_random_p),
-                "shapiro_detection_p": _opt(test.shapiro_detection_p),
-                "mann_whitney_u": float(test.mann_whitney_u),
-                "mann_whitney_p": _opt(test.mann_whitney_p),
-                "median_difference_mm": float(test.median_difference_mm),
-                "cohens_d": float(test.cohens_d),
-                "paper_p": paper.get("p"),
-                "paper_median_difference_mm": paper.get("median_difference_mm"),
-                "paper_cohens_d": paper.get("cohens_d"),
-            }
-        )
+        random = comparison.errors(name, refine).ravel()
+        label = name if refine == NO_REFINEMENT else f"{name} + {refine}"
+        records.append(_table13_record(f"{label}, every target", random, detection, {}))
+        if comparison.detection_cells:
+            paper = TABLE13 if (name, refine) == TABLE13_PIPELINE else {}
+            cells = cell_means(comparison, detection)
+            records.append(_table13_record(f"{label}, Table 12's cells", random, cells, paper))
     return records
+
+
+def cell_means(comparison: Comparison, errors: np.ndarray) -> np.ndarray:
+    """The mean error of each Table 12 cell (method, surface, feature), in the order the cells come."""
+    cells = list(dict.fromkeys(comparison.detection_cells))
+    index = np.array([cells.index(c) for c in comparison.detection_cells])
+    return np.array([errors[index == k].mean() for k in range(len(cells))])
+
+
+def _table13_record(label: str, random: np.ndarray, detection: np.ndarray, paper: dict) -> dict[str, Any]:
+    test = compare_samples(random, detection)
+    return {
+        "pipeline": label,
+        "n_random": int(test.n_random),
+        "n_detection": int(test.n_detection),
+        "random_mean_mm": float(random.mean()),
+        "detection_mean_mm": float(detection.mean()),
+        "shapiro_random_p": _opt(test.shapiro_random_p),
+        "shapiro_detection_p": _opt(test.shapiro_detection_p),
+        "mann_whitney_u": float(test.mann_whitney_u),
+        "mann_whitney_p": _opt(test.mann_whitney_p),
+        "median_difference_mm": float(test.median_difference_mm),
+        "cohens_d": float(test.cohens_d),
+        "paper_n_random": paper.get("random_n"),
+        "paper_n_detection": paper.get("detection_n"),
+        "paper_random_mean_mm": paper.get("random_mean_mm"),
+        "paper_detection_mean_mm": paper.get("detection_mean_mm"),
+        "paper_p": paper.get("p"),
+        "paper_median_difference_mm": paper.get("median_difference_mm"),
+        "paper_cohens_d": paper.get("cohens_d"),
+    }
 
 
 def table13_rows(comparison: Comparison) -> list[list[str]]:
     """:func:`table13_records` as the table's cells."""
-    return [
-        [
-            r["pipeline"],
-            f"{r['n_random']} / {r['n_detection']}",
-            _p(r["shapiro_random_p"]),
-            _p(r["shapiro_detection_p"]),
-            f"{r['mann_whitney_u']:.4g}",
-            _p(r["mann_whitney_p"]),
-            f"{r['median_difference_mm']:.4g}",
-            f"{r['cohens_d']:.3g}",
-            _paper(r["paper_p"]),
-            _paper(r["paper_median_difference_mm"]),
-            _paper(r["paper_cohens_d"]),
-        ]
-        for r in table13_records(comparison)
-    ]
+    rows = []
+    for r in table13_records(comparison):
+        paper = r["paper_p"] is not None
+        rows.append(
+            [
+                r["pipeline"],
+                f"{r['n_random']} / {r['n_detection']}",
+                f"{r['random_mean_mm']:.3g} / {r['detection_mean_mm']:.3g}",
+                _p(r["shapiro_random_p"]),
+                _p(r["shapiro_detection_p"]),
+                f"{r['mann_whitney_u']:.4g}",
+                _p(r["mann_whitney_p"]),
+                f"{r['median_difference_mm']:.4g}",
+                f"{r['cohens_d']:.3g}",
+                f"{r['paper_n_random']} / {r['paper_n_detection']}" if paper else "—",
+                f"{r['paper_random_mean_mm']:g} / {r['paper_detection_mean_mm']:g}" if paper else "—",
+                _paper(r["paper_p"]),
+                _paper(r["paper_median_difference_mm"]),
+                _paper(r["paper_cohens_d"]),
+            ]
+        )
+    return rows
 
 
 TABLE13_HEADER = [
-    "pipeline", "n random / detection", "Shapiro p (random)", "Shapiro p (detection)", "Mann–Whitney U", "p",
-    "median difference / mm", "Cohen's d", "paper p", "paper median diff", "paper d",
+    "pipeline, detection points", "n random / detection", "mean / mm", "Shapiro p (random)",
+    "Shapiro p (detection)", "Mann–Whitney U", "p", "median difference / mm", "Cohen's d", "paper n",
+    "paper mean", "paper p", "paper median diff", "paper d",
 ]  # fmt: skip
 
 
@@ -261,12 +306,13 @@ def to_rich(comparison: Comparison):
     from rich.table import Table
 
     caption = (
-        f"{comparison.mission}: {len(comparison.points_mm)} random reachable points (LHS, seed {comparison.seed}), "
-        f"{comparison.repeats} repeats; energy model{'s' if len(comparison.energy_models) > 1 else ''} "
-        f"{', '.join(comparison.energy_models)}"
+        f"{comparison.mission}: {len(comparison.points_mm)} random reachable points (LHS, seed {comparison.seed}) "
+        f"in region {comparison.regions[0]}, {comparison.repeats} repeats; energy "
+        f"model{'s' if len(comparison.energy_models) > 1 else ''} {', '.join(comparison.energy_models)}"
     )
+    regions = " and ".join(comparison.regions)
     sections = [
-        ("Table 5: mean positioning error (first layer alone)", TABLE5_HEADER, table5_rows(comparison)),
+        (f"Table 5: mean positioning error (first layer alone), region {regions}", TABLE5_HEADER, table5_rows(comparison)),
         ("Table 6: online time per target (first layer alone)", TABLE6_HEADER, table6_rows(comparison)),
     ]
     if len(comparison.refinements) > 1:
@@ -296,7 +342,11 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
         "seed": comparison.seed,
         "repeats": comparison.repeats,
         "energy_models": comparison.energy_models,
+        "regions": comparison.regions,
+        "feedback": comparison.feedback,
         "points_mm": comparison.points_mm.tolist(),
+        "region_points_mm": {region: points.tolist() for region, points in comparison.region_points_mm.items()},
+        "table5": [dict(zip(TABLE5_HEADER, row)) for row in table5_rows(comparison)],
         "summary": [
             {
                 "solver": name,
@@ -322,5 +372,6 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
             {"solver": name, "refine": refine, "errors_mm": errors.tolist()}
             for (name, refine), errors in comparison.detection_errors_mm.items()
         ],
+        "detection_cells": comparison.detection_cells,
         "runs": [run_to_json(run) for run in comparison.runs],
     }

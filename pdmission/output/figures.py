@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.arm import Arm
 from ..model.mission import Cabinet
 from ..records import MissionResult
 from ..storage.atomic import write_atomic
@@ -130,9 +131,15 @@ def figure12(comparison: Comparison, path: Path) -> Path:
     return _save(fig, path)
 
 
-def mission_figures(result: MissionResult, cabinet: Cabinet, folder: Path) -> list[Path]:
-    """Figures 18 (heatmaps), 19 (error against energy) and 20 (3-D tool paths) of a planned mission."""
+def mission_figures(result: MissionResult, cabinet: Cabinet, folder: Path, arm: Arm | None = None) -> list[Path]:
+    """Figures 14 (the arm in its initial pose, given the ``arm``), 15 (cabinet, stations and the initial
+    pose's projections), 16 (detection paths and the base's path), 18 (heatmaps), 19 (error against
+    energy) and 20 (3-D tool paths) of a planned mission."""
+    first = [figure14(arm, folder / "figure14.png")] if arm is not None else []
     return [
+        *first,
+        figure15(result, cabinet, folder / "figure15.png"),
+        figure16(result, cabinet, folder / "figure16.png"),
         figure18(result, folder / "figure18.png"),
         figure19(result, folder / "figure19.png"),
         figure20(result, cabinet, folder / "figure20.png"),
@@ -155,24 +162,30 @@ def _grid(result: MissionResult, value) -> tuple[list[str], list[str], np.ndarra
 
 
 def figure18(result: MissionResult, path: Path) -> Path:
-    """Heatmaps of error and energy per feature × method × surface (Figure 18)."""
+    """Heatmaps of error and energy per feature × method × surface (Figure 18), one above the other so that
+    the row labels of the second never run into the first, with cells wide enough for every number."""
     from .report import error_unit
 
     plt = _pyplot()
     unit, scale = error_unit(result)
-    fig, axes = plt.subplots(1, 2, figsize=(16, 5))
+    features, columns, _ = _grid(result, lambda ts: 0.0)
+    width = max(8.0, 1.15 * len(columns) + 3.0)
+    fig, axes = plt.subplots(2, 1, figsize=(width, 2 * (0.55 * len(features) + 1.6)), constrained_layout=True)
     panels = (
-        (f"positioning error / {unit}", lambda ts: scale * np.mean([t.error_mm for t in ts]), "viridis"),
-        ("energy / J", lambda ts: sum(t.energy.total for t in ts), "magma"),
+        (f"(a) positioning error / {unit}", lambda ts: scale * np.mean([t.error_mm for t in ts]), "viridis"),
+        ("(b) energy / J", lambda ts: sum(t.energy.total for t in ts), "magma"),
     )
     for ax, (label, value, cmap) in zip(axes, panels):
         features, columns, grid = _grid(result, value)
         image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
         ax.set_xticks(range(len(columns)), columns, fontsize=8)
         ax.set_yticks(range(len(features)), features, fontsize=8)
+        finite = grid[np.isfinite(grid)]
+        middle = (finite.min() + finite.max()) / 2 if finite.size else 0.0
         for (i, j), v in np.ndenumerate(grid):
             if np.isfinite(v):
-                ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
+                text = f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}"
+                ax.text(j, i, text, ha="center", va="center", fontsize=7, color="w" if v < middle else "k")
         fig.colorbar(image, ax=ax)
         ax.set_title(label)
     fig.suptitle(f"Figure 18: {result.mission} ({' → '.join(result.pipeline)})")
@@ -241,4 +254,167 @@ def figure20(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
         "Figure 20: stations (black, numbered), tool paths (blue), the arm at each target (grey; red: closer than the "
         "margin), targets (green; red x: not clear)"
     )
+    return _save(fig, path)
+
+
+def figure3(points_mm: np.ndarray, path: Path, ranges_mm: dict[str, tuple[float, float]] | None = None) -> Path:
+    """The workspace (Figure 3): the tool points of LHS joint samples as a 3-D cloud and its XY, YZ and ZX
+    projections, with the paper's ranges drawn as a dashed box where given."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(12, 10), constrained_layout=True)
+    x, y, z = np.asarray(points_mm, dtype=float).T
+    pairs = (("(a) XY plane", x, y, "x", "y"), ("(b) YZ plane", y, z, "y", "z"), ("(c) ZX plane", z, x, "z", "x"))
+    for k, (title, u, v, a, b) in enumerate(pairs):
+        ax = fig.add_subplot(2, 2, k + 1)
+        ax.scatter(u, v, s=1, alpha=0.3, c=z if k == 0 else x, cmap="viridis")
+        if ranges_mm is not None:
+            (u0, u1), (v0, v1) = ranges_mm[a], ranges_mm[b]
+            ax.plot([u0, u1, u1, u0, u0], [v0, v0, v1, v1, v0], "r--", linewidth=1, label="paper's range")
+            ax.legend(fontsize=8, loc="upper right")
+        ax.set_xlabel(f"{a} / mm")
+        ax.set_ylabel(f"{b} / mm")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+    ax = fig.add_subplot(2, 2, 4, projection="3d")
+    ax.scatter(x, y, z, s=2, alpha=0.5, c=z, cmap="viridis")
+    ax.set_xlabel("x / mm")
+    ax.set_ylabel("y / mm")
+    ax.set_zlabel("z / mm")
+    ax.set_title("(d) XYZ point cloud")
+    fig.suptitle(f"Figure 3: workspace of the arm, {len(x)} LHS samples (base frame)")
+    return _save(fig, path)
+
+
+def figure14(arm: Arm, path: Path) -> Path:
+    """The arm in its initial (home) pose (Figure 14): its links as segments between the joint frames'
+    origins, each joint's axis drawn short, the tool point marked."""
+    plt = _pyplot()
+    frames = arm.frames(arm.home_rad)
+    origins = frames[:, :3, 3]
+    fig = plt.figure(figsize=(7, 7), constrained_layout=True)
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*origins.T, "-o", color="tab:blue", linewidth=3, markersize=5)
+    for i, frame in enumerate(frames[:-1]):
+        axis = frame[:3, 2] * 120.0
+        ax.plot(*np.stack([frame[:3, 3] - axis, frame[:3, 3] + axis]).T, color="tab:orange", linewidth=1.2)
+        ax.text(*frame[:3, 3], f"  J{i + 1}", fontsize=8)
+    ax.scatter(*origins[-1], color="red", s=40)
+    tool = origins[-1]
+    ax.text(*tool, f"  tool ({tool[0]:.0f}, {tool[1]:.0f}, {tool[2]:.0f}) mm", fontsize=8, color="red")
+    span = max(np.ptp(origins, axis=0).max(), 500.0)
+    centre = (origins.max(axis=0) + origins.min(axis=0)) / 2
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
+        setter(c - span / 2 - 100, c + span / 2 + 100)
+    ax.set_xlabel("x / mm")
+    ax.set_ylabel("y / mm")
+    ax.set_zlabel("z / mm")
+    pose = ", ".join(f"{v:.0f}" for v in np.degrees(arm.home_rad))
+    ax.set_title(f"Figure 14: initial pose θ = ({pose})° (joint axes in orange)")
+    return _save(fig, path)
+
+
+def _stations(result: MissionResult) -> list[tuple[str, float, float, float]]:
+    """(surface, x, y, heading) of every station in visit order, each once."""
+    seen: dict[tuple[float, float], tuple[str, float, float, float]] = {}
+    for run in result.runs:
+        for station in run.stations:
+            seen.setdefault((round(station.x, 3), round(station.y, 3)), (run.surface, station.x, station.y, station.heading))
+    return list(seen.values())
+
+
+def _cabinet_outline(ax, cabinet: Cabinet) -> None:
+    (x0, y0, _), (x1, y1, _) = cabinet.bounds()
+    ax.fill([x0, x1, x1, x0], [y0, y0, y1, y1], color="0.85", edgecolor="0.3", label=f"cabinet {cabinet.name}")
+
+
+def figure15(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
+    """The cabinet from above, each base station with its heading, where the initial pose's tool point
+    projects in front of its surface, and the base's path between the stations in red (Figure 15)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 7), constrained_layout=True)
+    _cabinet_outline(ax, cabinet)
+    stations = _stations(result)
+    home_points = {(run.surface, s.x, s.y): run for run in result.runs for s in run.stations}
+    xs, ys = [s[1] for s in stations], [s[2] for s in stations]
+    ax.plot(xs, ys, "-", color="red", linewidth=1.5, label="base path")
+    for surface, x, y, heading in stations:
+        dx, dy = np.cos(np.radians(heading)), np.sin(np.radians(heading))
+        ax.arrow(x, y, 150 * dx, 150 * dy, width=12, color="tab:blue", length_includes_head=True)
+        run = next(r for (name, sx, sy), r in home_points.items() if (sx, sy) == (x, y))
+        if run.tool_path_mm:
+            tool = np.asarray(run.tool_path_mm[0])  # the tour starts in the initial pose
+            ax.plot([x, tool[0]], [y, tool[1]], ":", color="tab:green")
+            ax.scatter([tool[0]], [tool[1]], color="tab:green", s=25, zorder=3)
+        ax.annotate(f"{surface}\n({x:.0f}, {y:.0f})", (x, y), textcoords="offset points", xytext=(8, -22), fontsize=8)
+    ax.scatter(xs, ys, color="tab:blue", s=40, zorder=3, label="base station (arrow: heading)")
+    ax.scatter([], [], color="tab:green", s=25, label="initial pose's tool point (projection)")
+    ax.set_xlabel("x / mm (cabinet frame)")
+    ax.set_ylabel("y / mm")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title("Figure 15: cabinet, base stations and the initial pose's projections")
+    return _save(fig, path)
+
+
+def figure16(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
+    """Per method, the tool's detection paths on every surface and the base's path between the stations
+    (Figure 16), in 3-D with the cabinet box."""
+    plt = _pyplot()
+    methods = result.methods
+    fig = plt.figure(figsize=(6 * len(methods), 6), constrained_layout=True)
+    (x0, y0, z0), (x1, y1, z1) = cabinet.bounds()
+    corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+    edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if np.count_nonzero(corners[a] != corners[b]) == 1]
+    for k, method in enumerate(methods):
+        ax = fig.add_subplot(1, len(methods), k + 1, projection="3d")
+        for a, b in edges:
+            ax.plot(*corners[[a, b]].T, color="0.6", linewidth=0.8)
+        runs = result.runs_of(method)
+        base = np.array([[s.x, s.y, 0.0] for run in runs for s in run.stations])
+        ax.plot(*base.T, "-o", color="red", linewidth=1.5, markersize=4, label="base path")
+        for run in runs:
+            if run.tool_path_mm:
+                ax.plot(*np.asarray(run.tool_path_mm).T, linewidth=1.0, label=f"tool, {run.surface}")
+            targets = np.array([t.target_mm for t in run.targets])
+            ax.scatter(*targets.T, color="k", s=10)
+            for n, target in enumerate(targets, start=1):
+                ax.text(*target, f" {n}", fontsize=6)
+        ax.set_title(f"({'abc'[k] if k < 3 else k + 1}) {method.upper()} detection", fontsize=10)
+        ax.set_xlabel("x / mm", fontsize=7)
+        ax.set_ylabel("y / mm", fontsize=7)
+        ax.set_zlabel("z / mm", fontsize=7)
+        ax.tick_params(labelsize=6)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle("Figure 16: detection paths (targets numbered in visit order) and the base's path")
+    return _save(fig, path)
+
+
+def figure17(comparison: Comparison, path: Path) -> Path:
+    """Boxplots of the errors at random points against the detection points (Figure 17), per pipeline:
+    the mission's every target and Table 12's cells (a gap's two ends averaged), log scale."""
+    plt = _pyplot()
+    from .compare_report import cell_means
+
+    pipelines = list(comparison.detection_errors_mm)
+    fig, axes = plt.subplots(1, len(pipelines), figsize=(4.2 * len(pipelines), 4.8), squeeze=False,
+                             constrained_layout=True)  # fmt: skip
+    for ax, (name, refine) in zip(axes[0], pipelines):
+        detection = comparison.detection_errors_mm[(name, refine)]
+        series = [comparison.errors(name, refine).ravel(), detection]
+        labels = ["random points", f"every target ({len(detection)})"]
+        if comparison.detection_cells:
+            cells = cell_means(comparison, detection)
+            series.append(cells)
+            labels.append(f"Table 12's cells ({len(cells)})")
+        ax.boxplot([np.maximum(s, FLOOR_MM) for s in series], showmeans=True)
+        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=8, rotation=15)
+        ax.set_yscale("log")
+        ax.axhline(15.0, color="red", linestyle="--", linewidth=1, label="15 mm")
+        ax.set_title(name if refine == NO_REFINEMENT else f"{name} + {refine}", fontsize=10)
+        ax.set_ylabel("positioning error ΔL / mm")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"Figure 17: errors at random points (region {comparison.regions[0]}) against the detection points")
     return _save(fig, path)

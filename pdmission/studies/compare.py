@@ -35,7 +35,7 @@ from ..plan.pipeline import build_energy, check_stage, solver_from_stage, with_f
 from ..plan.runner import run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
-from ..records import PAPER_TOLERANCE_MM
+from ..records import MISSION_REGION_MARGIN_MM, PAPER_TOLERANCE_MM
 from ..seeds import COMPARISON_POINTS, rng_for, seed_for
 from .executor import Checkpoint, Executor, OnDone, Outcome, Unit, run_resumable
 
@@ -139,8 +139,6 @@ class Comparison:
 
 
 REGIONS = ("workspace", "mission")
-REGION_MARGIN_MM = 100.0
-"""The margin of region ``mission``'s box around the mission's targets (a learned solver's default)."""
 
 
 def region_box(mission: Mission, region: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -148,7 +146,7 @@ def region_box(mission: Mission, region: str) -> tuple[np.ndarray, np.ndarray] |
     if region == "workspace":
         return None
     points = mission_points_base(mission)
-    return points.min(axis=0) - REGION_MARGIN_MM, points.max(axis=0) + REGION_MARGIN_MM
+    return points.min(axis=0) - MISSION_REGION_MARGIN_MM, points.max(axis=0) + MISSION_REGION_MARGIN_MM
 
 
 def comparison_points(mission: Mission, count: int, seed: int, region: str = "workspace") -> np.ndarray:

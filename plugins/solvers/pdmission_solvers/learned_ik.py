@@ -24,7 +24,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from pdmission import Accept, IKResult, IKSolver, ModelCache, SolverSettings, Trainable, cache_key
+from pdmission import MISSION_REGION_MARGIN_MM, Accept, IKResult, IKSolver, ModelCache, SolverSettings, Trainable, cache_key
 
 from .learned.settings import BPSettings, PSOBPSettings, STPSOBPSettings, TrainingSettings
 
@@ -43,7 +43,9 @@ class DataSettings(SolverSettings):
     draw: int = Field(3_000, ge=10, description="samples drawn for training, validation and test")
     split: tuple[float, float, float] = Field((0.70, 0.15, 0.15), description="train, validation, test")
     region: Region = Field("mission", description="where the samples are drawn: the whole workspace, or around the mission's targets")
-    margin: float = Field(100.0, ge=0, description="mm added on every side of the mission's targets' box (region: mission)")
+    margin: float = Field(
+        MISSION_REGION_MARGIN_MM, ge=0, description="mm added on every side of the mission's targets' box (region: mission)"
+    )
 
     @model_validator(mode="after")
     def _data(self) -> DataSettings:

@@ -23,9 +23,9 @@ class TrainingSettings(SolverSettings):
     finetune: Literal["lm", "adam"] = Field(
         "lm", description="how the last phase fits the positioning error: Levenberg–Marquardt (MATLAB's trainlm) or Adam"
     )
-    finetune_epochs: int = Field(300, ge=0, description="steps of the last phase (LM iterations or Adam epochs); 0: none")
+    finetune_epochs: int = Field(600, ge=0, description="steps of the last phase (LM iterations or Adam epochs); 0: none")
     finetune_patience: int = Field(30, ge=1, description="steps of the last phase without a better validation error before it stops")
-    starts: int = Field(4, ge=1, description="networks trained side by side; the best on the validation split is kept")
+    starts: int = Field(8, ge=1, description="networks trained side by side; the best on the validation split is kept")
     n_threads: int | None = Field(1, ge=1, description="torch intra-op threads while fitting (None: leave torch's)")
 
 
