@@ -535,3 +535,8 @@ def test_compare_names_a_corrupt_unit_and_counts_only_the_good_ones(tmp_path, mo
     assert f"redoing corrupt kept unit {units[0].stem}: not a kept unit" in result.stderr
     assert "resuming: 1 finished unit kept" in result.stderr
     assert json.loads((tmp_path / "comparison.json").read_text())["repeats"] == 2
+
+
+def test_a_station_inside_its_own_cabinet_is_bad_input(tmp_path):
+    file = write(tmp_path, mutated(("surfaces", 0, "station"), {"x": -750.0, "y": 0.0, "heading": 0.0}))
+    one_line(invoke("validate", str(file)), f"{file}: surfaces[0].station: ", "inside the cabinet")
