@@ -113,7 +113,7 @@ def test_bad_geometry_is_one_line_naming_the_field():
     def negative_radius(d):
         d["arm"]["link_radii"] = [80, 60, -1, 45, 45, 35]
 
-    assert "arm.link_radii[2]" in _bad(negative_radius) and "greater than or equal to 0" in _bad(negative_radius)
+    assert "arm" in _bad(negative_radius) and "link_radii[2] = -1 mm is negative" in _bad(negative_radius)
     assert "clearance_margin" in _bad(lambda d: d.update(clearance_margin=-5))
     wall = {"name": "wall", "min": [-100, -200, 0], "max": [100, 200, 2000]}  # through the front panel
     assert "contains the target" in _bad(lambda d: d.update(obstacles=[wall]))

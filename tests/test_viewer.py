@@ -54,7 +54,11 @@ def dh_origins(rows, q: np.ndarray) -> np.ndarray:
 def test_the_drawn_joints_are_the_forward_kinematics_of_the_planned_samples(planned):
     data = embedded(page(planned.result, planned.mission))
     planned_tours = tours(planned.result)
-    assert [t["name"] for t in data["tours"]] == [f"{r.method.upper()} · {r.surface}" for r in planned.runs]
+    assert [t["name"] for t in data["tours"]] == [
+        f"{r.method.upper()} · {r.surface}" + (f" · station {k}" if len(r.stations) > 1 else "")
+        for r in planned.runs
+        for k in range(1, len(r.stations) + 1)
+    ]
     for tour, planned_tour in zip(data["tours"], planned_tours):
         station, motion = planned_tour.station, planned_tour.station.motion
         c, s = np.cos(np.radians(station.heading)), np.sin(np.radians(station.heading))

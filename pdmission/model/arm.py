@@ -104,6 +104,9 @@ class Arm(BaseModel):
                 raise ValueError(f"{name} has {len(values)} entries but dh has {n} joints")
         if self.link_radii and len(self.link_radii) != n:
             raise ValueError(f"link_radii has {len(self.link_radii)} entries but dh has {n} joints")
+        for i, radius in enumerate(self.link_radii):
+            if radius < 0:
+                raise ValueError(f"link_radii[{i}] = {radius:g} mm is negative (a capsule radius is >= 0)")
         for i, (value, limit) in enumerate(zip(self.home, self.limits)):
             if not limit.min <= value <= limit.max:
                 raise ValueError(f"home[{i}] = {value:g} is outside [{limit.min:g}, {limit.max:g}]")
