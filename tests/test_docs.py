@@ -91,3 +91,10 @@ def test_the_documentation_site_builds_with_warnings_as_errors(tmp_path):
         env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
     )
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_every_relative_link_of_the_readme_names_a_file_of_the_repository():
+    """The README is outside the site, so ``mkdocs build --strict`` does not check its links."""
+    readme = (ROOT / "README.md").read_text("utf-8")
+    targets = [m.group(1) for m in re.finditer(r"\]\(([^)#:]+)(?:#[^)]*)?\)", readme)]
+    assert targets and [t for t in targets if not (ROOT / t).exists()] == []
