@@ -122,7 +122,7 @@ def test_an_interrupted_sweep_keeps_its_units_and_a_rerun_does_not_redo_them(tmp
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    command = ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--points", "3", "--repeats", "4", "-o", str(tmp_path)]
+    command = ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--regions", "workspace", "--points", "3", "--repeats", "4", "-o", str(tmp_path)]
     monkeypatch.setattr(compare_module, "run_repeat", interrupted_at_the_third)
     stopped = CliRunner().invoke(app, command)
     kept = sweep_folder(tmp_path, MISSION, 3, MISSION.seed, ["none"])
@@ -180,7 +180,7 @@ def test_a_sweep_unit_that_raises_is_listed_and_the_others_are_kept(tmp_path, mo
         return real(*args, **kwargs)
 
     monkeypatch.setattr(compare_module, "run_repeat", fails_on_repeat_1)
-    command = ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--points", "2", "--repeats", "3", "-o", str(tmp_path)]
+    command = ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--regions", "workspace", "--points", "2", "--repeats", "3", "-o", str(tmp_path)]
     result = CliRunner().invoke(app, command)
     kept = sweep_folder(tmp_path, MISSION, 2, MISSION.seed, ["none"])
     assert result.exit_code == 1, result.output

@@ -21,8 +21,9 @@ import numpy as np
 
 from .scene import Scene
 
-PLAN_SECONDS = 5.0
-"""The longest one OMPL search may take before the move is reported as blocked."""
+PLAN_ITERATIONS = 5000
+"""The most RRT-Connect iterations one search may take before the move is reported as blocked. A count,
+not a time, so that whether a path is found never depends on how loaded the machine is."""
 RANGE_RAD = 0.5
 """RRT-Connect's longest step in joint space."""
 
@@ -50,7 +51,7 @@ def plan_move(scene: Scene, a: np.ndarray, b: np.ndarray, seed: int) -> Move:
         return Move(None, reason="the move starts or ends in a pose that is not clear" if not ends[0] else "its pose is not clear")
     path = _ompl_path(scene, a, b, seed)
     if path is None:
-        return Move(None, planned=True, reason=f"OMPL found no clear path within {PLAN_SECONDS:g} s")
+        return Move(None, planned=True, reason=f"OMPL found no clear path within {PLAN_ITERATIONS} iterations")
     stops = np.vstack([a, *path, b])
     if not all(scene.move_clear(p, r) for p, r in zip(stops[:-1], stops[1:])):
         return Move(None, planned=True, reason="OMPL's path did not pass the check at the motion resolution")
@@ -94,7 +95,13 @@ def _ompl_path(scene: Scene, a: np.ndarray, b: np.ndarray, seed: int) -> list[np
     planner.setRange(RANGE_RAD)
     setup.setPlanner(planner)
     setup.setup()
-    solved = setup.solve(PLAN_SECONDS)
+    spent = [0]
+
+    def done() -> bool:
+        spent[0] += 1
+        return spent[0] > PLAN_ITERATIONS
+
+    solved = setup.solve(ob.PlannerTerminationCondition(done))
     if not solved or not setup.haveExactSolutionPath():
         return None
     path = setup.getSolutionPath()
