@@ -143,7 +143,7 @@ def free_axis() -> str:
 
 def kyn28a_normal() -> str:
     normal = report("missions/kyn28a-normal.yaml")
-    straight = report(variant("missions/kyn28a-normal.yaml", detours=False))
+    straight = report(variant("missions/kyn28a-normal.yaml", detours=False), expect=(0, 1))  # straight moves may collide
     free = report("missions/kyn28a.yaml")
     targets = normal["targets"]
     clear = sum(1 for t in targets if not t["collision"])
@@ -151,7 +151,7 @@ def kyn28a_normal() -> str:
     worst_mm = max(t["error_mm"] for t in targets)
     worst_deg = max(t["axis_error_deg"] for t in targets)
     return (
-        f"From the derived stations {facing} of the {len(targets)} targets are reached facing the surface, "
+        f"From its stations {facing} of the {len(targets)} targets are reached facing the surface, "
         f"the lower window at z = 354.58 mm included (worst errors {worst_mm:.1e} mm and {worst_deg:.1e}°); "
         f"{clear} of them keep clear, their poses and the moves into them. The plan costs {energy(normal):.2f} J, "
         f"returns {returns(normal):.2f} J apart. With straight moves (`detours: false`, as "

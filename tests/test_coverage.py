@@ -49,7 +49,9 @@ class WindowSensor:
 
 @pytest.mark.slow
 def test_a_window_sensor_with_a_300_mm_standoff_gets_every_window_served():
-    mission = load_mission(NORMAL).model_copy(update={"methods": ["window"], "method_overrides": {}})
+    normal = load_mission(NORMAL)  # its stations serve its own methods' targets: the window sensor starts afresh
+    surfaces = [s.model_copy(update={"stations": [], "station": None}) for s in normal.surfaces]
+    mission = normal.model_copy(update={"methods": ["window"], "method_overrides": {}, "surfaces": surfaces})
     coverages = cover_stations(mission, load_registry(extra=[WindowSensor()]), default_grid(mission, 100.0))
     assert [c.unserved for c in coverages] == [[], [], []]
     served = [name for c in coverages for s in c.stations for name in s.serves]

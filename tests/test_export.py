@@ -74,15 +74,15 @@ def test_the_energy_model_costs_the_timed_trajectory_and_the_report_says_which(t
     assert to_dict(topp.result)["timing"] == "topp" and "timing topp" in title(topp.result)
     model = pdmission.energy_model("paper", topp.mission)
     arm = topp.mission.arm
-    for fast, slow in zip(topp.runs, paper.runs):
-        assert len(fast.stations) == 1
-        m = fast.stations[0].motion
+    for fast, slow in zip(tours(topp.result), tours(paper.result)):  # one tour per station
+        m = fast.station.motion
         steps = np.linalg.norm(np.diff(arm.fk(m.q), axis=0), axis=-1)
         timed = pdmission.Trajectory(m.times, m.q, m.knots, np.add.reduceat(steps, m.knots[:-1]), m.qd, m.qdd)
-        priced = model.along(timed, _sensor_mass(fast.method))
-        assert fast.energy.total + fast.return_energy.total == pytest.approx(priced.sum(), rel=1e-9)
+        priced = model.along(timed, _sensor_mass(fast.run.method))
+        spent = sum(t.energy.total for t in fast.targets) + fast.station.return_energy.total
+        assert spent == pytest.approx(priced.sum(), rel=1e-9)
         assert sum(t.duration_s for t in fast.targets) == pytest.approx(m.times[m.knots[m.touches[-1]]], rel=1e-12)
-        assert fast.energy.total != pytest.approx(slow.energy.total, rel=1e-3)
+        assert spent != pytest.approx(sum(t.energy.total for t in slow.targets) + slow.station.return_energy.total, rel=1e-3)
 
 
 def _sensor_mass(method: str) -> float:
@@ -143,5 +143,6 @@ def test_the_export_command_writes_the_timed_tours(tmp_path):
     )  # fmt: skip
     assert done.exit_code == 0, done.output
     document = json.loads(out.read_text())
-    assert document["timing"] == "topp" and document["rate_hz"] == 50 and [t["name"] for t in document["tours"]] == ["UHF · front"]
+    assert document["timing"] == "topp" and document["rate_hz"] == 50 and document["tours"]
+    assert all(t["name"].startswith("UHF · front · station ") for t in document["tours"])
     assert "timing topp" in done.stderr and "within the joint limits and the speed and acceleration limits" in done.stderr

@@ -171,6 +171,8 @@ def read_mission_data(path: str | Path) -> Any:
     except MissionError as exc:
         raise exc.with_file(file) from None
     except yaml.YAMLError as exc:
+        if "maximum nesting depth" in str(getattr(exc, "problem", "")):  # libyaml's own limit (PyYAML ≥ 6.0.2)
+            raise MissionError("YAML nests too deeply to read", file=file) from None
         raise MissionError(_yaml_reason(exc), file=file) from None
     except RecursionError:
         raise MissionError("YAML nests too deeply to read", file=file) from None
