@@ -1,5 +1,5 @@
 """The plain data that passes between layers: IK answers, trajectories, energy parts, checks and the
-results a run makes and a report reads (per target, per method × surface, per mission).
+results a run makes and a report reads (per target, per method × surface, per mission), and how a length is told.
 
 The bottom floor of the house: it imports nothing of pdmission's, and every layer may import it.
 """
@@ -42,6 +42,21 @@ class EnergyParts:
 
 ZERO = EnergyParts((), ())
 """No energy, of no model: the start of a sum."""
+
+
+def length(mm: float) -> str:
+    """A length with the unit that shows it with digits, chosen for this one value: a table's cells each carry
+    their own, so that one error of 50 mm does not print every nanometre error beside it as 0.000."""
+    size = abs(mm)
+    if size == 0:
+        return "0 mm"
+    if size >= 1.0:
+        return f"{mm:.3f} mm"
+    if size >= 1e-3:
+        return f"{mm * 1e3:.3f} µm"
+    if size >= 1e-6:
+        return f"{mm * 1e6:.3f} nm"
+    return f"{mm * 1e6:.3g} nm"  # three significant digits however small: never 0.000
 
 
 Accept = Callable[[np.ndarray], np.ndarray]

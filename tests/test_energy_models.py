@@ -21,7 +21,7 @@ from pdmission.model.loader import load_mission
 from pdmission.output.report import render
 from pdmission.plan.pipeline import build_energy
 from pdmission.plan.runner import run_mission
-from pdmission.plan.slow_moves import slow_moves
+from pdmission.plan.slow_moves import slow_moves, timing_joint
 from pdmission.plugins import load_registry
 
 KYN28A = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
@@ -44,8 +44,18 @@ def test_a_joint6_swing_is_cheaper_under_paper_and_dearer_under_dynamics():
 
 def test_the_report_flags_moves_timed_by_a_joint_that_does_not_move_the_tool():
     flags = slow_moves(ARM, PAPER.mean_speed, np.stack([HOME, HOME]), np.stack([SWUNG, MOVE]))
-    assert flags[0].startswith("joint 6 sets the duration") and "0.00 mm" in flags[0]
+    assert flags[0].startswith("joint 6 sets the duration") and flags[0].endswith("moves the tool 0 mm")
     assert flags[1] == ""
+
+
+def test_a_slow_move_shows_how_far_its_joint_moves_the_tool_in_a_unit_with_digits():
+    nudged = MOVE + np.array([0, 0, 0, 0.01, 0, 0])  # joint 4 alone: the tool moves by the wrist offset × 0.01
+    joint, tool_mm = timing_joint(ARM, PAPER.mean_speed, MOVE, nudged)
+    duration = float(PAPER.duration(MOVE, nudged))
+    assert joint[0] == 3 and 1e-3 < tool_mm[0] < 1.0
+    (flag,) = slow_moves(ARM, PAPER.mean_speed, MOVE[None], nudged[None])
+    assert flag == f"joint 4 sets the duration ({duration:.3g} s) but moves the tool {tool_mm[0] * 1e3:.3f} µm"
+    assert float(flag.split("(")[1].split(" s)")[0]) > 0
 
 
 def _potential(q: np.ndarray) -> float:

@@ -20,6 +20,7 @@ from ..records import (
     LineupResult,
     MissionResult,
     SurfaceRun,
+    length,
 )
 
 FORMATS = ("table", "markdown", "csv", "json")
@@ -31,21 +32,6 @@ def error_unit(result: MissionResult) -> tuple[str, float]:
     if worst >= 1.0:
         return "mm", 1.0
     return ("µm", 1e3) if worst >= 1e-3 else ("nm", 1e6)
-
-
-def length(mm: float) -> str:
-    """A length with the unit that shows it with digits, chosen for this one value: a table's cells each carry
-    their own, so that one error of 50 mm does not print every nanometre error beside it as 0.000."""
-    size = abs(mm)
-    if size == 0:
-        return "0 mm"
-    if size >= 1.0:
-        return f"{mm:.3f} mm"
-    if size >= 1e-3:
-        return f"{mm * 1e3:.3f} µm"
-    if size >= 1e-6:
-        return f"{mm * 1e6:.3f} nm"
-    return f"{mm * 1e6:.3g} nm"  # three significant digits however small: never 0.000
 
 
 def features_in_order(result: MissionResult) -> list[str]:

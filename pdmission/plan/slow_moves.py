@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.arm import Arm
+from ..records import length
 
 SLOW_MOVE_MM = 1.0
 """A move is flagged when its timing joint alone moves the tool point less than this."""
@@ -32,10 +33,11 @@ def timing_joint(arm: Arm, mean_speed: np.ndarray, q_a: np.ndarray, q_b: np.ndar
 
 
 def slow_moves(arm: Arm, mean_speed: np.ndarray, q_a: np.ndarray, q_b: np.ndarray) -> list[str]:
-    """Per move, '' or why it is flagged: which joint sets its duration and how little it moves the tool."""
+    """Per move, '' or why it is flagged: which joint sets its duration and how little it moves the tool, in the
+    unit that shows that figure with digits (an exact 0 as "0 mm"), the duration to three significant digits."""
     joint, tool_mm = timing_joint(arm, mean_speed, q_a, q_b)
     duration = np.max(np.abs(q_b - q_a) / mean_speed, axis=-1)
     return [
-        f"joint {j + 1} sets the duration ({t:.2f} s) but moves the tool {mm:.2f} mm" if t > 0 and mm < SLOW_MOVE_MM else ""
+        f"joint {j + 1} sets the duration ({t:.3g} s) but moves the tool {length(mm)}" if t > 0 and mm < SLOW_MOVE_MM else ""
         for j, mm, t in zip(joint, tool_mm, duration)
     ]
