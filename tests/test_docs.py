@@ -82,7 +82,6 @@ def test_every_quoted_figure_is_what_the_commands_print_now():
 
 def test_the_documentation_site_builds_with_warnings_as_errors(tmp_path):
     """What CI runs: a page left out of the nav, a broken link or a missing anchor fails the build."""
-    pytest.importorskip("mkdocs")
     done = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
         cwd=ROOT,

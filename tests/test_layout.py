@@ -2,6 +2,7 @@
 and no import circle exists anywhere in the core."""
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -150,3 +151,42 @@ def test_no_module_shadows_the_standard_library():
 
     clashes = [p for p in CORE.rglob("*.py") if p.stem in sys.stdlib_module_names]
     assert not clashes, clashes
+
+
+def _required(requirements: Path) -> set[str]:
+    """The distributions a requirements file names, with those of the files it includes (``-r``)."""
+    names: set[str] = set()
+    for line in requirements.read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if line.startswith("-r "):
+            names |= _required(requirements.parent / line[3:].strip())
+        elif line and not line.startswith("-"):
+            names.add(re.split(r"[<>=!~\[; ]", line)[0].lower())
+    return names
+
+
+def test_a_required_test_dependency_is_imported_never_skipped():
+    """A test of a required dependency fails where it is missing: ``pytest.importorskip`` would pass it silently."""
+    from importlib.metadata import PackageNotFoundError, files
+
+    provided: dict[str, str] = {}
+    for distribution in _required(ROOT / "requirements-test.txt"):
+        try:
+            paths = files(distribution) or []
+        except PackageNotFoundError:
+            continue
+        for path in paths:
+            parts = path.parts  # a top-level package: 'name/__init__.py', or under a bundled site-packages
+            if parts[-1] == "__init__.py" and (len(parts) == 2 or parts[-3:-2] == ("site-packages",)):
+                provided.setdefault(parts[-2], distribution)
+    skipped = [
+        (test.name, node.args[0].value, provided[node.args[0].value])
+        for test in sorted((ROOT / "tests").glob("*.py"))
+        for node in ast.walk(ast.parse(test.read_text()))
+        if isinstance(node, ast.Call)
+        and getattr(node.func, "attr", "") == "importorskip"
+        and node.args
+        and isinstance(node.args[0], ast.Constant)
+        and node.args[0].value in provided
+    ]
+    assert not skipped, skipped

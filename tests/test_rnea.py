@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from pdmission_energy.rnea import RigidBodies, default_bodies, inverse_dynamics
 
@@ -129,7 +130,6 @@ def pin_model(pin, arm: Arm, bodies: RigidBodies):
 
 @pytest.mark.parametrize("make_arm", [paper_arm, offset_arm], ids=["paper", "offsets"])
 def test_pinocchio_placements_match_dh_frames(make_arm):
-    pin = pytest.importorskip("pinocchio")
     arm = make_arm()
     rng = np.random.default_rng(3)
     model = pin_model(pin, arm, random_bodies(arm.n_joints, rng))
@@ -146,7 +146,6 @@ def test_pinocchio_placements_match_dh_frames(make_arm):
 
 @pytest.mark.parametrize("make_arm", [paper_arm, offset_arm], ids=["paper", "offsets"])
 def test_matches_pinocchio_rnea(make_arm):
-    pin = pytest.importorskip("pinocchio")
     arm = make_arm()
     rng = np.random.default_rng(4)
     bodies = random_bodies(arm.n_joints, rng, tool_mass=2.5)

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 
@@ -47,7 +48,6 @@ def urdf_from_dh(arm: pdmission.Arm, path: Path, first_rpy: str = "0 0 0") -> Pa
 
 def pinocchio_tip(path: Path, tip: str, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The tip's position (mm) and z axis by pinocchio's own URDF parser and forward kinematics."""
-    pin = pytest.importorskip("pinocchio")
     model = pin.buildModelFromUrdf(str(path))
     data = model.createData()
     frame = model.getFrameId(tip)
@@ -152,3 +152,22 @@ def test_the_ur5e_demo_runs_with_exit_0():
     done = subprocess.run([sys.executable, "-m", "pdmission", "run", str(DEMO)], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "arm ur5e" in done.stdout and "8 within tolerance" in done.stdout and "8 clear" in done.stdout
+
+
+@pytest.mark.parametrize("folder", ["elsewhere/deeper", ".", "missions"], ids=["deeper", "above", "beside"])
+def test_a_mission_written_with_its_stations_names_the_same_urdf_wherever_it_is_written(tmp_path, monkeypatch, folder):
+    from pdmission.studies.coverage import write_with_stations
+
+    monkeypatch.chdir(tmp_path)  # the written path is relative to the new file, not to the working folder
+    source = tmp_path / "missions" / "demo.yaml"
+    source.parent.mkdir()
+    source.write_text(DEMO.read_text())  # urdf: ../arms/ur5e.urdf
+    (tmp_path / "arms").mkdir()
+    (tmp_path / "arms" / "ur5e.urdf").write_text(UR5E.read_text())
+    target = tmp_path / folder / "placed.yaml"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    write_with_stations(source, target, [])
+    urdf = yaml.safe_load(target.read_text())["arm"]["urdf"]
+    assert not Path(urdf).is_absolute()
+    assert (target.parent / urdf).resolve() == (tmp_path / "arms" / "ur5e.urdf").resolve()
+    assert load_mission(target).arm.dh == load_mission(source).arm.dh

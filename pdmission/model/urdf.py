@@ -21,6 +21,7 @@ else the middle of each joint's range.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,20 @@ def expand(data: Any, folder: Path | None) -> Any:
     path = Path(arm["urdf"])
     path = path if path.is_absolute() or folder is None else folder / path
     return {**data, "arm": arm_fields(path, arm.get("base_link"), arm.get("tip_link"), arm)}
+
+
+def relocated(data: Any, source: Path, target: Path) -> Any:
+    """Mission data read from the file ``source``, to be written as the file ``target``: a relative
+    ``arm.urdf`` is rewritten relative to the new file's folder, so that the copy names the same URDF."""
+    arm = data.get("arm") if isinstance(data, dict) else None
+    if not isinstance(arm, dict) or not isinstance(arm.get("urdf"), str) or Path(arm["urdf"]).is_absolute():
+        return data
+    urdf = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(source)), arm["urdf"]))
+    try:
+        relative = os.path.relpath(urdf, os.path.dirname(os.path.abspath(target)))
+    except ValueError:  # another drive: only an absolute path names it
+        relative = urdf
+    return {**data, "arm": {**arm, "urdf": Path(relative).as_posix()}}
 
 
 def arm_fields(path: str | Path, base_link: str, tip_link: str, given: dict[str, Any]) -> dict[str, Any]:

@@ -33,6 +33,7 @@ import yaml
 from ..energy.base import EnergyModel
 from ..model.frames import Pose, derived_station, target_label, targets_for
 from ..model.loader import read_mission_data
+from ..model.urdf import relocated
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Station, Surface
 from ..plan.branches import choose_branch, move_energy
@@ -262,8 +263,9 @@ def render_coverage(coverages: list[Coverage]) -> str:
 
 
 def write_with_stations(source: str | Path, target: str | Path, coverages: list[Coverage]) -> None:
-    """A copy of the mission file ``source`` with each covered surface's stations, written atomically."""
-    data = read_mission_data(source)
+    """A copy of the mission file ``source`` with each covered surface's stations, written atomically; a relative
+    URDF path is rewritten relative to ``target``'s folder, so the copy names the same arm wherever it is written."""
+    data = relocated(read_mission_data(source), Path(source), Path(target))
     chosen = {c.surface: c.stations for c in coverages if c.stations and not c.unserved}
     for surface in data["surfaces"]:
         stations = chosen.get(surface["name"])
