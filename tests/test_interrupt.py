@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -15,6 +17,7 @@ import pytest
 from pdmission.errors import EXIT_INTERRUPTED
 
 ROOT = Path(__file__).resolve().parents[1]
+TERMINAL_CODES = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 MISSION = ROOT / "missions" / "kyn28a.yaml"
 
 
@@ -24,31 +27,58 @@ def _group(pgid: int) -> list[int]:
     return [int(pid) for pid in found]
 
 
-def interrupt(args: list[str], processes: int, settle: float = 1.0, timeout: float = 120.0) -> subprocess.CompletedProcess:
+def interrupt(
+    args: list[str], processes: int = 1, settle: float = 1.0, timeout: float = 120.0, ready: str | None = None
+) -> subprocess.CompletedProcess:
     """Start ``pdmission ARGS`` in its own process group, wait until the group holds ``processes`` processes (the
-    command and its workers) and ``settle`` seconds more (the command past its imports), send SIGINT to the group as a terminal's Ctrl-C does, and return how it ended."""
+    command and its workers) and, given ``ready``, until stderr shows that text (rich draws its progress bars into
+    the pipe as into a terminal, so a bar's name says the command is at work, however slow its start-up on a loaded
+    machine), then ``settle`` seconds more; send SIGINT to the group as a terminal's Ctrl-C does, and return how it
+    ended."""
     env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
+    if ready is not None:
+        env |= {"TTY_INTERACTIVE": "1", "TTY_COMPATIBLE": "1"}
     child = subprocess.Popen([sys.executable, "-m", "pdmission", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True, cwd=ROOT, env=env, start_new_session=True)  # fmt: skip
+                             cwd=ROOT, env=env, start_new_session=True)  # fmt: skip
+    streams = {"stdout": bytearray(), "stderr": bytearray()}
+
+    def drain(name: str) -> None:
+        pipe = getattr(child, name)
+        while chunk := pipe.read1(65536):
+            streams[name].extend(chunk)
+
+    readers = [threading.Thread(target=drain, args=(name,), daemon=True) for name in streams]
+    for reader in readers:
+        reader.start()
+
+    def started() -> bool:
+        shown = ready is None or ready.encode() in streams["stderr"]
+        return shown and len(_group(child.pid)) >= processes
+
     deadline = time.monotonic() + timeout
-    while len(_group(child.pid)) < processes and child.poll() is None and time.monotonic() < deadline:
+    while not started() and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.2)
+    assert started(), f"never ready to be interrupted: {bytes(streams['stderr']).decode(errors='replace')}"
     time.sleep(settle)
     assert child.poll() is None, "finished before it could be interrupted"
     os.killpg(child.pid, signal.SIGINT)
-    out, err = child.communicate(timeout=timeout)
+    child.wait(timeout=timeout)
+    for reader in readers:
+        reader.join(timeout=timeout)
     for _ in range(50):
         if not _group(child.pid):
             break
         time.sleep(0.2)
     assert not _group(child.pid), "processes left running after Ctrl-C"
+    out, err = (bytes(streams[name]).decode(errors="replace") for name in ("stdout", "stderr"))
     return subprocess.CompletedProcess(child.args, child.returncode, out, err)
 
 
 def assert_one_line(done: subprocess.CompletedProcess, text: str) -> None:
     assert done.returncode == EXIT_INTERRUPTED, done.stderr
     assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr, done.stderr
-    lines = [line for line in done.stderr.splitlines() if line.strip() and "━" not in line]  # progress bars aside
+    shown = TERMINAL_CODES.sub("", done.stderr)  # a progress bar drawn as into a terminal: its cursor codes aside
+    lines = [line for line in shown.splitlines() if line.strip() and "━" not in line]  # and its bars
     assert len(lines) == 1 and text in lines[0], done.stderr
 
 
@@ -69,5 +99,5 @@ def test_ctrl_c_on_compare_with_dask_workers_keeps_the_units_and_says_so(tmp_pat
 
 @pytest.mark.slow
 def test_ctrl_c_on_train_is_one_line_and_exit_130(tmp_path):
-    done = interrupt(["train", "bp", str(MISSION), "--cache-dir", str(tmp_path), "--force"], processes=1, settle=8.0)
+    done = interrupt(["train", "bp", str(MISSION), "--cache-dir", str(tmp_path), "--force"], ready="bp", settle=0.5)
     assert_one_line(done, "error: interrupted")
