@@ -20,6 +20,7 @@ from .model.approach import (
     goal_residual,
     goals,
     has_axis,
+    measured_residual,
     pose_errors,
     tool_axis,
 )
@@ -128,6 +129,7 @@ __all__ = [
     "goal_residual",
     "goals",
     "has_axis",
+    "measured_residual",
     "hookimpl",
     "latin_hypercube",
     "load_mission",

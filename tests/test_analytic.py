@@ -141,3 +141,36 @@ def test_free_goals_beyond_one_chunk_match_goal_by_goal_solves():
     for i, alone in zip((0, per_chunk - 1, per_chunk, len(q) - 1), one_by_one):
         assert result.success[i] == alone.success[0]
         np.testing.assert_array_equal(result.q[i], alone.q[0])
+
+
+def test_oriented_goals_beyond_one_chunk_match_goal_by_goal_solves():
+    """Goals with axes split into whole-array passes: a goal's branches do not depend on its neighbours."""
+    per_chunk = CHUNK_POSES // BRANCHES
+    q = random_poses(per_chunk + 5, seed=8)
+    seeds = random_poses(len(q), seed=9)
+    solver = Analytic(ARM)
+    result = solver.solve(oriented_goals(q), seeds)
+    for i in (0, per_chunk - 1, per_chunk, len(q) - 1):
+        alone = solver.solve(oriented_goals(q[i : i + 1]), seeds[i : i + 1])
+        np.testing.assert_array_equal(result.branches.feasible[i], alone.branches.feasible[0])
+        np.testing.assert_allclose(result.branches.q[i], alone.branches.q[0], atol=1e-12)
+        assert result.residual[i] == pytest.approx(alone.residual[0], abs=1e-12)
+
+
+def test_a_stretched_wrist_keeps_joint_4_and_offers_each_branch_once():
+    """θ5 = 0: joint 4's angle is free (it keeps the seed's) and the wrist flip gives no second branch."""
+    q = random_poses(20, seed=10)
+    q[:, 4] = 0.0
+    seeds = random_poses(20, seed=11)
+    result = Analytic(ARM).solve(oriented_goals(q), seeds)
+    assert result.success.all()
+    feasible, branches = result.branches.feasible, result.branches.q
+    rows, columns = np.nonzero(feasible)
+    stretched = np.abs(branches[rows, columns, 4]) < 1e-9
+    assert stretched.sum() == len(q)  # one stretched branch per goal: the pose that made it
+    np.testing.assert_allclose(branches[rows, columns, 3][stretched], seeds[rows[stretched], 3], atol=1e-12)
+    for row in range(len(q)):
+        options = branches[row][feasible[row]]
+        assert len(np.unique(options.round(9), axis=0)) == len(options)
+    position, angle = pose_errors(ARM, oriented_goals(q)[rows], branches[rows, columns])
+    assert position.max() < 1e-8 and angle.max() < 1e-9

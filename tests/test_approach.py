@@ -166,3 +166,15 @@ def test_fused_goal_error_and_jacobian_match_the_separate_ones(with_axis):
     error, jacobian = goal_error_jacobian(arm, rows, q)
     np.testing.assert_allclose(error, goal_error(arm, rows, q), atol=1e-9)
     np.testing.assert_allclose(jacobian, goal_jacobian(arm, rows, q), atol=1e-9)
+
+
+def test_measured_residual_is_the_goal_residual_of_the_measured_pose():
+    from pdmission.model.approach import goal_residual, goals, measured_residual
+    from pdmission.model.arm import paper_arm
+
+    arm = paper_arm()
+    rng = np.random.default_rng(5)
+    q, other = (rng.uniform(arm.lower, arm.upper, size=(50, 6)) for _ in range(2))
+    point, axis, _ = arm.tool_kinematics(q, jacobian=False)
+    for rows in (arm.fk(other), goals(arm.fk(other), tool_axis(arm, other))):
+        np.testing.assert_allclose(measured_residual(rows, point, axis), goal_residual(arm, rows, q), rtol=1e-12)

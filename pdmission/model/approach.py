@@ -70,6 +70,21 @@ def goal_residual(arm: Arm, goal_rows: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.hypot(position, AXIS_SCALE_MM * angle)
 
 
+def measured_residual(goal_rows: np.ndarray, point: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """:func:`goal_residual` of tool points and axes (..., 3) already measured (``Arm.tool_kinematics``).
+
+    Component by component, for the large batches of a closed form; the goal rows broadcast against them.
+    """
+    dx, dy, dz = (point[..., i] - goal_rows[..., i] for i in range(3))
+    position = np.sqrt(dx * dx + dy * dy + dz * dz)
+    if not has_axis(goal_rows):
+        return position
+    (zx, zy, zz), (ax, ay, az) = (axis[..., i] for i in range(3)), (goal_rows[..., i] for i in range(3, 6))
+    cx, cy, cz = zy * az - zz * ay, zz * ax - zx * az, zx * ay - zy * ax
+    angle = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), zx * ax + zy * ay + zz * az)
+    return np.hypot(position, AXIS_SCALE_MM * angle)
+
+
 def goal_error(arm: Arm, goal_rows: np.ndarray, q: np.ndarray) -> np.ndarray:
     """The error vector e (B, m), m = 3 or 6, that a least-squares step J Δq = e removes.
 

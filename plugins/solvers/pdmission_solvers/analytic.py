@@ -39,11 +39,10 @@ from pdmission import (
     MissionError,
     SolverContext,
     SolverSettings,
-    goal_residual,
     goals,
     has_axis,
+    measured_residual,
     pose_errors,
-    tool_axis,
 )
 
 EXACT = 1e-9
@@ -51,7 +50,8 @@ EXACT = 1e-9
 SINGULAR = 1e-9
 """Below this |sin|, a joint's angle is free (shoulder on the axis, wrist stretched) and keeps its old value."""
 CHUNK_POSES = 65_536
-"""Most candidate poses checked by forward kinematics at once, to bound memory."""
+"""Candidate poses solved and checked in one whole-array pass: it bounds memory, and one pass over 800,000
+poses measured half as fast (bench/bench_analytic.py: the temporaries no longer stay in the cache)."""
 BRANCHES = 8
 
 
@@ -161,25 +161,27 @@ class Analytic(IKSolver):
             self._branches(targets[i : i + chunk], previous[i : i + chunk], None if axes is None else axes[i : i + chunk])
             for i in range(0, batch, chunk)
         ]
-        q = np.concatenate([p[0] for p in parts])
-        feasible = np.concatenate([p[1] for p in parts])
+        q, feasible, motion = (np.concatenate(part) if len(parts) > 1 else part[0] for part in zip(*parts))
         if accept is not None:
             poses = np.where(feasible[..., None], q, previous[:, None, :]).reshape(-1, n)
             accepted = feasible & accept(poses).reshape(feasible.shape)
             feasible = np.where(accepted.any(axis=1, keepdims=True), accepted, feasible)
-        motion = np.where(feasible, np.linalg.norm(q - previous[:, None, :], axis=-1), np.inf)
+        motion = np.where(feasible, motion, np.inf)
         found = feasible.any(axis=1)
         pick = np.argmin(motion, axis=1)
         answer = np.where(found[:, None], q[np.arange(batch), pick], previous)
-        residual = goal_residual(self.arm, targets, answer)
-        reasons = ["converged" if ok else self._why_not(t, p) for ok, t, p in zip(found, targets, previous)]
+        point, axis, _ = self.arm.tool_kinematics(answer, jacobian=False)
+        residual = measured_residual(targets, point, axis)
+        reasons = np.full(batch, "converged", dtype=object)
+        for i in np.flatnonzero(~found):
+            reasons[i] = self._why_not(targets[i], previous[i])
         return IKResult(
             q=answer,
             success=found,
             residual=residual,
             iterations=np.zeros(batch, dtype=int),
             searches=np.ones(batch, dtype=int),
-            reason=reasons,
+            reason=reasons.tolist(),
             branches=Branches(q, feasible),
         )
 
@@ -208,76 +210,126 @@ class Analytic(IKSolver):
         ring = np.sqrt(1 - z**2)
         turn = np.pi * (3 - math.sqrt(5)) * i
         lattice = np.stack([ring * np.cos(turn), ring * np.sin(turn), z], axis=-1)
-        current = tool_axis(self.arm, previous)[:, None, :]
+        current = self.arm.tool_kinematics(previous, jacobian=False)[1][:, None, :]
         return np.concatenate([current, np.broadcast_to(lattice, (len(previous), count, 3))], axis=1)
 
     def _branches(
         self, targets: np.ndarray, previous: np.ndarray, axes: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Branches (B, K, n) and their feasibility (B, K) for goals with axes, or for each axis of ``axes``."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Branches (B, K, n), their feasibility (B, K) and joint motion from ``previous`` (B, K), for goals
+        with axes, or for each axis of ``axes``."""
         if axes is None:
             return self._closed_form(targets[:, :3], targets[:, 3:], previous)
         batch, count = axes.shape[:2]
         positions = np.repeat(targets, count, axis=0)
-        q, feasible = self._closed_form(positions, axes.reshape(-1, 3), np.repeat(previous, count, axis=0))
-        return q.reshape(batch, count * BRANCHES, -1), feasible.reshape(batch, count * BRANCHES)
+        q, feasible, motion = self._closed_form(positions, axes.reshape(-1, 3), np.repeat(previous, count, axis=0))
+        k = count * BRANCHES
+        return q.reshape(batch, k, -1), feasible.reshape(batch, k), motion.reshape(batch, k)
 
     def _closed_form(
         self, positions: np.ndarray, axes: np.ndarray, previous: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The 8 branches (B, 8, n) for tool points and unit axes (B, 3), and which are feasible (B, 8)."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The 8 branches (B, 8, n) for tool points and unit axes (B, 3), which are feasible (B, 8), and
+        each one's joint motion from ``previous`` (B, 8).
+
+        One pass of whole-array operations over all goals and branches, axis (B, shoulder, elbow, wrist).
+        """
         g, arm = self.geometry, self.arm
         batch = len(positions)
         axes = axes / np.linalg.norm(axes, axis=-1, keepdims=True)
         old = previous + g.offsets
         centre = positions - g.d6 * axes
         x, y, z = centre[:, 0], centre[:, 1], centre[:, 2]
+        sides = np.array([1.0, -1.0])
         with np.errstate(invalid="ignore"):
             # joint 1: the arm's plane through the wrist centre, reaching front (+) or back (−)
             radial = np.hypot(x, y)
-            reach = np.stack([1.0, -1.0])[None, :] * np.sqrt(radial**2 - g.lateral**2)[:, None]  # (B, 2)
+            reach = sides * np.sqrt(radial**2 - g.lateral**2)[:, None]  # (B, 2)
             theta1 = np.arctan2(y, x)[:, None] - np.arctan2(g.lateral, reach)
             theta1 = np.where(radial[:, None] < SINGULAR, old[:, :1], theta1)
             # joints 2 and 3: planar two-link arm in frame 1 to (u, v), elbow on either side
             u = reach - g.a1
-            v = np.broadcast_to((g.sigma1 * (z - g.d1))[:, None], u.shape)
+            v = (g.sigma1 * (z - g.d1))[:, None]
             cos_beta = (u**2 + v**2 - g.a2**2 - g.link**2) / (2 * g.a2 * g.link)
-            beta = np.stack([1.0, -1.0])[None, None, :] * np.arccos(cos_beta)[:, :, None]  # (B, 2, 2)
+            beta = sides * np.arccos(cos_beta)[:, :, None]  # (B, 2, 2)
             theta2 = np.arctan2(v, u)[:, :, None] - np.arctan2(g.link * np.sin(beta), g.a2 + g.link * np.cos(beta))
             theta3 = beta - g.phi
-        arm_angles = np.zeros((batch, 2, 2, arm.n_joints))
-        arm_angles[..., 0] = theta1[:, :, None]
-        arm_angles[..., 1] = theta2
-        arm_angles[..., 2] = theta3
-        arm_angles = np.nan_to_num(arm_angles)
-        rotation = arm.frames(arm_angles - g.offsets)[..., 3, :3, :3]  # (B, 2, 2, 3, 3)
-        v = np.einsum("...ji,...j->...i", rotation, axes[:, None, None, :])  # the axis in frame 3
-        cos5 = np.clip(g.wrist_b * v[..., 2], -1.0, 1.0)
-        theta5 = np.stack([1.0, -1.0])[None, None, None, :] * np.arccos(cos5)[..., None]  # (B, 2, 2, 2)
+        reachable = np.isfinite(beta)
+        theta1 = np.broadcast_to(np.nan_to_num(theta1)[:, :, None], beta.shape)
+        theta2, theta3 = np.nan_to_num(theta2), np.nan_to_num(theta3)
+        # joints 4 and 5 turn joint 6's axis onto the wanted one, seen in frame 3 (B, 2, 2)
+        vx, vy, vz = self._in_frame_3(axes, theta1, theta2, theta3)
+        # θ5 by atan2 rather than arccos(cos θ5): exact to rounding near a stretched wrist too
+        theta5 = sides * np.arctan2(np.hypot(vx, vy), g.wrist_b * vz)[..., None]  # (B, 2, 2, 2)
         scale = g.wrist_a * np.sin(theta5)
-        theta4 = np.arctan2(scale * v[..., None, 1], scale * v[..., None, 0])
+        theta4 = np.arctan2(scale * vy[..., None], scale * vx[..., None])
         theta4 = np.where(np.abs(scale) < SINGULAR, old[:, None, None, None, 3], theta4)
-        theta = np.empty((batch, 2, 2, 2, arm.n_joints))
-        theta[..., :3] = arm_angles[:, :, :, None, :3]
-        theta[..., 3] = theta4
-        theta[..., 4] = theta5
-        theta[..., 5] = old[:, None, None, None, 5]
-        reachable = np.isfinite(np.broadcast_to(beta[..., None], theta5.shape))
-        q = self._nearest_in_limits(theta - g.offsets, previous[:, None, None, None, :]).reshape(batch, BRANCHES, -1)
-        goal_rows = np.broadcast_to(goals(positions, axes)[:, None, :], (batch, BRANCHES, 6))
-        feasible = reachable.reshape(batch, BRANCHES) & self.arm.within_limits(q, atol=0)
-        residual = goal_residual(arm, goal_rows.reshape(-1, 6), q.reshape(-1, arm.n_joints)).reshape(batch, BRANCHES)
-        feasible &= residual <= self.settings.tolerance
-        return q, feasible & ~_repeats(q)
+        # each joint on its own shape (joint 1 has 2 values per goal, joint 6 one), broadcast to the 8 branches
+        angles = (theta1[:, :, :1], theta2, theta3, theta4, theta5, old[:, 5])
+        joints, feasible = [], reachable[..., None]
+        for j, angle in enumerate(angles):
+            shape = (batch,) + (1,) * (angle.ndim - 1)
+            joint = self._nearest_in_limits(angle - g.offsets[j], previous[:, j].reshape(shape), j)
+            joint = joint.reshape(joint.shape + (1,) * (4 - joint.ndim))
+            joints.append(joint)
+            feasible = feasible & (joint >= arm.lower[j]) & (joint <= arm.upper[j])
+        point, axis = self._tool(joints)
+        goal_rows = goals(positions, axes)[:, None, None, None, :]
+        feasible = feasible & (measured_residual(goal_rows, point, axis) <= self.settings.tolerance)
+        q = np.empty((arm.n_joints, batch, 2, 2, 2))
+        for j, joint in enumerate(joints):
+            q[j] = joint
+        q = q.reshape(arm.n_joints, batch, BRANCHES)
+        feasible = feasible.reshape(batch, BRANCHES) & ~_repeats(q)
+        step = q - previous.T[:, :, None]
+        motion = np.sqrt(sum(joint * joint for joint in step))
+        return np.ascontiguousarray(q.transpose(1, 2, 0)), feasible, motion
 
-    def _nearest_in_limits(self, q: np.ndarray, previous: np.ndarray) -> np.ndarray:
-        """Of q − 2π, q, q + 2π (q wrapped to [−π, π)), the one inside the limits nearest ``previous``; q if none is."""
-        base = np.mod(q + np.pi, 2 * np.pi) - np.pi
-        options = base[..., None] + np.array([-2 * np.pi, 0.0, 2 * np.pi])
-        inside = (options >= self.arm.lower[:, None]) & (options <= self.arm.upper[:, None])
-        distance = np.where(inside, np.abs(options - previous[..., None]), np.inf)
-        pick = np.where(inside.any(axis=-1), np.argmin(distance, axis=-1), 1)
-        return np.take_along_axis(options, pick[..., None], axis=-1)[..., 0]
+    def _tool(self, joints: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Forward kinematics of branches given joint by joint on broadcastable shapes: tool point and axis
+        (..., 3). The chain of ``Arm.tool_kinematics``, where the arm joints run once for all wrist branches."""
+        zero = np.zeros(())
+        x, y, z = [np.array(1.0), zero, zero], [zero, np.array(1.0), zero], [zero, zero, np.array(1.0)]
+        p = [zero, zero, zero]
+        for joint, row, offset in zip(joints, self.arm.dh, self.geometry.offsets):
+            ct, st = np.cos(joint + offset), np.sin(joint + offset)
+            x, y = [xi * ct + yi * st for xi, yi in zip(x, y)], [yi * ct - xi * st for xi, yi in zip(x, y)]
+            if row.d:
+                p = [pi + row.d * zi for pi, zi in zip(p, z)]
+            if row.a:
+                p = [pi + row.a * xi for pi, xi in zip(p, x)]
+            ca, sa = math.cos(math.radians(row.alpha)), math.sin(math.radians(row.alpha))
+            y, z = [yi * ca + zi * sa for yi, zi in zip(y, z)], [zi * ca - yi * sa for yi, zi in zip(y, z)]
+        shape = np.broadcast_shapes(*(v.shape for v in p + z))
+        return np.stack(np.broadcast_arrays(*p), axis=-1).reshape(shape + (3,)), np.stack(
+            np.broadcast_arrays(*z), axis=-1
+        ).reshape(shape + (3,))
+
+    def _in_frame_3(
+        self, axes: np.ndarray, theta1: np.ndarray, theta2: np.ndarray, theta3: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Components of the unit axes (B, 3) in frame 3 for DH angles θ1..θ3 (B, 2, 2): R03ᵀ a, joint by joint."""
+        dh = self.arm.dh
+        ax, ay, az = (axes[:, i, None, None] for i in range(3))
+        for theta, row in zip((theta1, theta2, theta3), dh[:3]):
+            c, s = np.cos(theta), np.sin(theta)
+            ax, ay = c * ax + s * ay, c * ay - s * ax  # Rz(θ)ᵀ
+            ca, sa = math.cos(math.radians(row.alpha)), math.sin(math.radians(row.alpha))
+            ay, az = ca * ay + sa * az, ca * az - sa * ay  # Rx(α)ᵀ
+        return ax, ay, az
+
+    def _nearest_in_limits(self, angle: np.ndarray, previous: np.ndarray, joint: int) -> np.ndarray:
+        """Of θ − 2π, θ, θ + 2π (θ wrapped to [−π, π)), the one inside joint ``joint``'s limits nearest
+        ``previous``, the lowest of equally near ones; θ wrapped if none is inside."""
+        lower, upper = self.arm.lower[joint], self.arm.upper[joint]
+        base = np.mod(angle + np.pi, 2 * np.pi) - np.pi
+        best, nearest = base, np.full(base.shape, np.inf)
+        for turn in (-2 * np.pi, 0.0, 2 * np.pi):
+            option = base + turn
+            distance = np.where((option >= lower) & (option <= upper), np.abs(option - previous), np.inf)
+            closer = distance < nearest
+            best, nearest = np.where(closer, option, best), np.where(closer, distance, nearest)
+        return best
 
     def _why_not(self, target: np.ndarray, previous: np.ndarray) -> str:
         """Why no branch reaches a goal: out of reach, or every branch outside the joint limits (which)."""
@@ -296,7 +348,7 @@ class Analytic(IKSolver):
                 f"unreachable: the wrist centre would be {planes[0]:.1f} mm from joint 2, outside the arm's "
                 f"[{shortest:.1f}, {longest:.1f}] mm"
             )
-        q, _ = self._closed_form(target[None, :3], target[None, 3:], previous[None])
+        q, _, _ = self._closed_form(target[None, :3], target[None, 3:], previous[None])
         lower, upper = np.degrees(self.arm.lower), np.degrees(self.arm.upper)
         angles = np.degrees(q[0])
         names = self.branch_of(q[0])
@@ -315,6 +367,13 @@ class Analytic(IKSolver):
 
 
 def _repeats(q: np.ndarray) -> np.ndarray:
-    """(B, K) whether a branch repeats an earlier one of its goal (a singular goal's branches coincide)."""
-    same = np.all(np.abs(q[:, :, None, :] - q[:, None, :, :]) < 1e-12, axis=-1)
-    return np.any(np.tril(same, k=-1), axis=-1)
+    """(B, K) whether a branch repeats an earlier one of its goal (a singular goal's branches coincide); q is
+    joint-major (n, B, K)."""
+    later, earlier = np.tril_indices(q.shape[2], k=-1)
+    same = np.ones((q.shape[1], later.size), dtype=bool)
+    for joint in q:
+        same &= np.abs(joint[:, later] - joint[:, earlier]) < 1e-12
+    repeats = np.zeros(q.shape[1:], dtype=bool)
+    # the pairs come grouped by their later branch 1, 2, …: one reduction per group
+    repeats[:, 1:] = np.logical_or.reduceat(same, np.searchsorted(later, np.arange(1, q.shape[2])), axis=1)
+    return repeats
