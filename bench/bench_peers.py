@@ -3,7 +3,8 @@
 The targets are the tool points of N joint vectors drawn uniformly within the paper arm's limits (so
 each is reachable). The reference runs as robotics-toolbox-python's own benchmark settings do: one
 `ets.ik_LM` call per target, `tol=1e-15`, `slimit=100`, `joint_limits=True`, a position-only mask, seeded
-from the home pose. `lm` runs at its default settings, all targets in one `solve` call, seeded from home.
+from the home pose. `lm` runs at its default settings, all targets in one `solve` call, seeded from home,
+after one call that loads its compiled search (timed and printed apart, as rtb's C++ is built ahead).
 Success for both is judged here, by forward kinematics written out in this script (not either
 solver's): error under 1e-4 mm and every joint inside its limits. Then `lm`'s throughput for growing
 batches, and the time of one call per target as the runner makes it.
@@ -91,6 +92,9 @@ def main() -> None:
     targets = arm.fk(rng.uniform(arm.lower, arm.upper, size=(args.targets, arm.n_joints)))
     print(f"numpy {np.__version__}, robotics-toolbox-python {roboticstoolbox.__version__}, N = {args.targets}, "
           f"seed = {args.seed}, success: error < {SUCCESS_MM:g} mm by an independent FK and joints in limits")  # fmt: skip
+    with Clock() as first:  # numba loads the compiled search on the first call (compiles it on the very first)
+        LevenbergMarquardt(arm, seed=args.seed).solve(targets[:1])
+    print(f"lm first call (loads the compiled search): {first.wall:.3f} s wall, {first.cpu:.3f} s CPU; not counted below")
     ref, ref_q = reference(arm, targets)
     ref_ok, ref_error = judged(arm, targets, ref_q)
     line("rtb ik_LM (C++), one call/target", len(targets), ref, ref_ok, ref_error)

@@ -13,6 +13,7 @@ from .energy.motion_profile import REST_PIECES, rest_profile
 from .errors import MissionError
 from .hookspecs import hookimpl
 from .model.approach import (
+    AXIS_SCALE_MM,
     axis_angle,
     goal_error,
     goal_error_jacobian,
@@ -30,6 +31,7 @@ from .model.methods import DetectionMethod
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
 from .plan.solvers import (
+    STALL_GAIN,
     IKSettings,
     IKSolver,
     IterativeIK,
@@ -81,6 +83,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
+    "AXIS_SCALE_MM",
     "MISSION_REGION_MARGIN_MM",
     "MAX_COUNT",
     "MAX_FRICTION",
@@ -89,6 +92,7 @@ __all__ = [
     "MAX_MASS_KG",
     "MM",
     "REST_PIECES",
+    "STALL_GAIN",
     "Accept",
     "Arm",
     "Branches",

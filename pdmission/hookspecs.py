@@ -53,7 +53,8 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
         ``step(targets, q, state) -> q_next`` (or ``(q_next, residual)`` where the step has measured it):
         one iteration for every row still searching. ``targets`` (B, 3) mm, or (B, 6) position and unit
         tool axis; ``q`` (B, n) radians; ``state`` the dict of per-row arrays from ``start(targets, q)``
-        (optional, e.g. a damping factor per row; rows leave it with their search). The base class owns
+        (optional, e.g. a damping factor per row; rows leave it with their search). A solver whose whole
+        search per row is compiled (``lm``) writes ``search(targets, q) -> (q, iterations)`` instead. The base class owns
         ``solve``: seeds, restarts from random poses, the tolerance, joint limits, ranking by the mission's
         ``accept`` rule (poses clear of the cabinet first), and the :class:`~pdmission.IKResult` with a
         reason per target. A closed-form or learned solver subclasses the interface

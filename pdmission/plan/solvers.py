@@ -217,10 +217,10 @@ class IterativeIK(IKSolver):
             iterations[failed] += spent.reshape(failed.size, tries).sum(axis=1)
             searches[failed] += tries
         success = (best <= settings.tolerance) & self.arm.within_limits(best_q)
-        reason = [
-            "converged" if ok else f"unreachable: {miss} after {s} searches"
-            for ok, miss, s in zip(success, self._misses(targets, best_q), searches)
-        ]
+        reason = ["converged"] * batch
+        failed = np.flatnonzero(~success)
+        for row, miss in zip(failed, self._misses(targets[failed], best_q[failed])):
+            reason[row] = f"unreachable: {miss} after {searches[row]} searches"
         return IKResult(best_q, success, best, iterations, searches, reason)
 
     def rank(

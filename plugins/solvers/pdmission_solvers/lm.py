@@ -6,13 +6,9 @@ gradient descent). Joints sitting on a limit that the step would push further ou
 step, so that a target needing a joint near its limit is still reached by the others.
 A goal with a tool axis (a normal approach) stacks the axis error under the position error, with the
 angular rows of the geometric Jacobian projected perpendicular to the tool axis
-(:func:`pdmission.model.approach.goal_error`). The base class owns restarts, tolerance, the active set
-and the joint-limit guarantee.
-
-The step works component-major (arrays of B numbers per matrix entry, from one fused forward
-kinematics and Jacobian, :func:`pdmission.goal_error_jacobian`) and, for large batches, solves its small
-symmetric systems by elimination written out over the batch, which for 3 × 3 systems is about ten times
-faster than a batched ``np.linalg.solve`` at 10,000 rows (``bench/bench_peers.py``).
+(:func:`pdmission.model.approach.goal_error`). The base class owns restarts, tolerance, ranking and
+the joint-limit guarantee; each search runs row by row in a compiled loop (:mod:`.lm_kernel`), so a
+batch costs the iterations its rows need and one goal costs microseconds (``bench/bench_peers.py``).
 """
 
 from __future__ import annotations
@@ -20,11 +16,9 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from pdmission import Arm, IKSettings, IterativeIK, SolverContext, SolverSettings, goal_error_jacobian
+from pdmission import AXIS_SCALE_MM, STALL_GAIN, Arm, IKSettings, IterativeIK, SolverContext, SolverSettings, goal_error_jacobian
 
-LIMIT_EPS = 1e-12
-LAPACK_BATCH = 64
-"""Up to this many rows, one batched ``np.linalg.solve`` beats elimination written out over the batch."""
+from .lm_kernel import search_rows
 
 
 class LMSettings(IKSettings):
@@ -32,7 +26,7 @@ class LMSettings(IKSettings):
 
 
 class LevenbergMarquardt(IterativeIK):
-    """Damped least squares / Levenberg–Marquardt inside the joint limits, vectorised over targets."""
+    """Damped least squares / Levenberg–Marquardt inside the joint limits, one compiled search per target."""
 
     name = "lm"
     description = "exact IK (position, or position and tool axis): damped least squares within the joint limits"
@@ -43,64 +37,21 @@ class LevenbergMarquardt(IterativeIK):
         self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
     ) -> None:
         super().__init__(arm, settings, seed, context)
+        alpha, offset = np.radians([[row.alpha, row.offset] for row in arm.dh]).T
+        self._dh = np.column_stack([[row.a for row in arm.dh], [row.d for row in arm.dh], np.cos(alpha), np.sin(alpha), offset])
         self._lower, self._upper = arm.lower, arm.upper
-        self._on_lower, self._on_upper = self._lower[:, None] + LIMIT_EPS, self._upper[:, None] - LIMIT_EPS
 
     def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The norm of the step's own error vector: the base's residual, from the fused kinematics."""
-        return _norms(goal_error_jacobian(self.arm, targets, q, jacobian=False)[0].T)
+        error = goal_error_jacobian(self.arm, targets, q, jacobian=False)[0]
+        return np.sqrt(np.einsum("bm,bm->b", error, error))
 
-    def start(self, targets: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
-        return {"damping": np.full(len(q), self.settings.damping)}
-
-    def step(
-        self, targets: np.ndarray, q: np.ndarray, state: dict[str, np.ndarray]
-    ) -> tuple[np.ndarray, np.ndarray]:
-        damping = state["damping"]
-        error, jacobian = goal_error_jacobian(self.arm, targets, q)
-        e, jac, qc = error.T, jacobian.transpose(1, 2, 0), q.T  # component-major: (m, B), (m, n, B), (n, B)
-        dq = _damped_step(jac, e, damping)
-        blocked = ((qc <= self._on_lower) & (dq < 0)) | ((qc >= self._on_upper) & (dq > 0))
-        rows = np.flatnonzero(blocked.any(axis=0))
-        if rows.size:
-            dq[:, rows] = _damped_step(jac[:, :, rows] * ~blocked[None, :, rows], e[:, rows], damping[rows])
-        candidate = np.minimum(np.maximum(q + dq.T, self._lower), self._upper)
-        now = _norms(e)
-        reached = _norms(goal_error_jacobian(self.arm, targets, candidate, jacobian=False)[0].T)
-        better = reached < now
-        state["damping"] = np.minimum(np.maximum(np.where(better, damping / 3, damping * 4), 1e-15), 1e6)
-        return np.where(better[:, None], candidate, q), np.where(better, reached, now)
-
-
-def _norms(vectors: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each column of (m, B)."""
-    return np.sqrt(np.einsum("mb,mb->b", vectors, vectors))
-
-
-def _damped_step(jacobian: np.ndarray, error: np.ndarray, damping: np.ndarray) -> np.ndarray:
-    """Δq (n, B) = Jᵀ (J Jᵀ + λ s I)⁻¹ e per column, s = trace(J Jᵀ)/m; J (m, n, B), e (m, B)."""
-    m = len(jacobian)
-    system = np.einsum("inb,jnb->ijb", jacobian, jacobian)
-    scale = np.trace(system) / m + 1e-12
-    system[np.arange(m), np.arange(m)] += damping * scale
-    return np.einsum("mnb,mb->nb", jacobian, _solve_symmetric(system, error))
-
-
-def _solve_symmetric(system: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """x (m, B) with A x = b for positive definite A (m, m, B).
-
-    A few rows: LAPACK per matrix. Many: elimination without pivoting, each step one operation over the
-    whole batch (batched LAPACK costs about a microsecond a matrix; this a tenth of that at 10,000 rows).
-    """
-    if rhs.shape[1] <= LAPACK_BATCH:
-        return np.linalg.solve(system.transpose(2, 0, 1), rhs.T[..., None])[..., 0].T
-    a, b = system.copy(), rhs.copy()
-    m = len(b)
-    for k in range(m - 1):
-        factor = a[k + 1 :, k] / a[k, k]
-        a[k + 1 :, k + 1 :] -= factor[:, None] * a[k, None, k + 1 :]
-        b[k + 1 :] -= factor * b[k]
-    x = np.empty_like(b)
-    for k in range(m - 1, -1, -1):
-        x[k] = (b[k] - np.sum(a[k, k + 1 :] * x[k + 1 :], axis=0)) / a[k, k]
-    return x
+    def search(self, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each row's whole search in the compiled loop: (answers, iterations spent) per row."""
+        settings: LMSettings = self.settings  # type: ignore[assignment]
+        answers, spent, _ = search_rows(
+            self._dh, self._lower, self._upper, np.ascontiguousarray(targets, dtype=float),
+            np.ascontiguousarray(q, dtype=float), settings.tolerance, settings.max_iterations, settings.patience,
+            settings.damping, STALL_GAIN, AXIS_SCALE_MM,
+        )  # fmt: skip
+        return answers, spent
