@@ -159,6 +159,20 @@ def _registry(warn: bool = True):
     return registry
 
 
+def _warn(lines) -> None:
+    """One line on stderr per warning (a feature no method of the mission inspects), each once."""
+    for line in dict.fromkeys(lines):
+        typer.echo(f"warning: {line}", err=True)
+
+
+def _uninspected(missions: list, registry) -> list[str]:
+    """The warnings of checked missions that no plan was made of: each feature no method of its mission inspects."""
+    from .model.frames import uninspected
+    from .plan.pipeline import resolve_methods
+
+    return [w for m in missions for w in uninspected(m, resolve_methods(m, registry))]
+
+
 @app.command()
 def run(
     mission: MissionArg,
@@ -239,6 +253,8 @@ def run(
                     typer.echo(f"FAIL {outcome.unit.label}: {outcome.error}", err=True)
                     raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
                 result = outcome.value
+    planned = [c.result for c in result.cabinets if c.result] if isinstance(plan, Lineup) else [result]
+    _warn(w for r in planned for w in r.warnings)
     with _told(mission):
         text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
     if output:
@@ -297,6 +313,7 @@ def export(
         with Progress("training") as progress:
             context.progress = progress.update
             result = run_mission(plan, _registry(), solver or None, context, energy)
+    _warn(result.warnings)
     text = render_export(result, plan, rate, format.value)
     with _writing("--output", "the trajectories"):
         write_atomic(output, text)
@@ -467,6 +484,7 @@ def validate(mission: MissionArg) -> None:
         registry = _registry()
         cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
         checked = check_mission(cabinets[0], registry)
+        _warn(_uninspected(cabinets, registry))
     counts = {
         m.name: sum(len(targets_for(s, m, Pose.from_station(station_for(c, s)))) for c in cabinets for s in c.surfaces)
         for m in checked.methods
@@ -517,10 +535,12 @@ def stations(
         if write:
             with _writing("--write", "the mission with its stations"):
                 writable_target(write)
+        registry = _registry()
         with Progress("stations") as bar:
             coverages = cover_stations(
-                plan, _registry(), default_grid(plan, step, levels), context, lambda surface, done, total: bar.update(surface, done, total, None)
+                plan, registry, default_grid(plan, step, levels), context, lambda surface, done, total: bar.update(surface, done, total, None)
             )
+        _warn(_uninspected([plan], registry))
     sys.stdout.write(render_coverage(coverages))
     if write:
         with _writing("--write", "the mission with its stations"):

@@ -370,6 +370,8 @@ class MissionResult:
     """How the moves were timed, and so costed: 'paper' (synchronised durations) or 'topp' (time-optimal)."""
     plugins: dict[str, dict[str, str]] = field(default_factory=dict)
     """Per table (methods, solvers, energy_models), each name used → 'distribution version' that supplied it."""
+    warnings: list[str] = field(default_factory=list)
+    """What the plan left out that a user may not expect, one line each (a feature no method inspects)."""
 
     @property
     def targets(self) -> list[TargetResult]:

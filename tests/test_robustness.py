@@ -540,3 +540,42 @@ def test_compare_names_a_corrupt_unit_and_counts_only_the_good_ones(tmp_path, mo
 def test_a_station_inside_its_own_cabinet_is_bad_input(tmp_path):
     file = write(tmp_path, mutated(("surfaces", 0, "station"), {"x": -750.0, "y": 0.0, "heading": 0.0}))
     one_line(invoke("validate", str(file)), f"{file}: surfaces[0].station: ", "inside the cabinet")
+
+
+# ---------------------------------------------------------------- item 10: a feature no method inspects is told
+
+
+def _uninspected_mission(tmp_path: Path) -> Path:
+    """One UHF surface, with a feature of a kind no method inspects and a misspelt one."""
+    data = copy.deepcopy(VALID)
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    windows = [f for f in data["surfaces"][0]["features"] if f["kind"] == "window"]  # the gaps are AE's and TEV's
+    windows.append({"name": "busbar joint", "kind": "busbar", "points": [[0.0, 300.0, 900.0]]})
+    windows.append({**windows[0], "name": "spare window", "kind": "windows"})
+    data["surfaces"][0]["features"] = windows
+    return write(tmp_path, data)
+
+
+def test_a_feature_no_method_inspects_is_a_listed_warning_naming_surface_feature_and_kind(tmp_path):
+    file = _uninspected_mission(tmp_path)
+    surface = VALID["surfaces"][0]["name"]
+    expected = [
+        f"surface {surface}: feature 'busbar joint' of kind 'busbar' is inspected by none of the mission's methods",
+        f"surface {surface}: feature 'spare window' of kind 'windows' is inspected by none of the mission's methods",
+    ]
+    for args in (["validate", str(file)], ["run", str(file), "--format", "json"], ["run", str(file)]):
+        result = invoke(*args)
+        assert result.exit_code in (0, 1), result.output
+        warned = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
+        assert len(warned) == 2 and all(w.startswith(f"warning: {e}") for w, e in zip(warned, expected)), result.stderr
+    report = json.loads(invoke("run", str(file), "--format", "json").stdout)
+    assert [w.split(" (")[0] for w in report["warnings"]] == expected
+    assert "busbar joint" not in {t["feature"] for t in report["targets"]}
+    table = " ".join(invoke("run", str(file)).stdout.split())  # the caption wraps at the table's width
+    assert all(table.count(f"warning: {e}") == 1 for e in expected), table
+
+
+def test_a_mission_whose_every_feature_is_inspected_warns_of_nothing(tmp_path):
+    result = invoke("run", str(MISSION), "--format", "json")
+    assert json.loads(result.stdout)["warnings"] == [] and "warning" not in result.stderr

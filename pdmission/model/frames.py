@@ -109,6 +109,20 @@ def targets_for(surface: Surface, method: DetectionMethod, pose: Pose) -> list[T
     return out
 
 
+def uninspected(mission: Mission, methods: list[DetectionMethod]) -> list[str]:
+    """A warning per feature whose kind no method of the mission inspects: it gives no target, so it would be
+    left out of the plan without a word (a misspelt kind, or a method missing from ``methods``)."""
+    kinds = sorted({kind for method in methods for kind in method.inspects})
+    names = ", ".join(method.name for method in methods)
+    return [
+        f"surface {surface.name}: feature {feature.name!r} of kind {feature.kind!r} is inspected by none of the "
+        f"mission's methods ({names}: {', '.join(kinds)}); it is not planned"
+        for surface in mission.surfaces
+        for feature in surface.features
+        if feature.kind not in kinds
+    ]
+
+
 def mission_points_base(mission: Mission) -> np.ndarray:
     """(N, 3) every feature point of every surface, mm, in the base frame of that surface's station: where
     the mission needs the arm (a learned solver's ``region: mission`` is drawn around these)."""

@@ -186,6 +186,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     for run in result.runs:
         for slow in run.slow_moves:
             lines.append(f"SLOW {run.method.upper()} {run.surface} {slow}")
+    lines += [f"warning: {warning}" for warning in result.warnings]
     if result.plugins:
         lines.append(f"plugins: {plugin_origins(result.plugins)}")
     return lines
@@ -290,6 +291,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "ok": result.ok,
         "collisions": result.collisions,
         "plugins": result.plugins,
+        "warnings": result.warnings,
         "targets": [
             {
                 "method": t.method,

@@ -18,7 +18,7 @@ from ..energy.base import EnergyModel
 from ..errors import MissionError
 from ..model.arm import Arm
 from ..model.field_errors import field_path
-from ..model.frames import mission_points_base
+from ..model.frames import mission_points_base, uninspected
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Stage
 from ..plugins import Registry
@@ -255,6 +255,8 @@ class Plan:
     plugins: dict[str, dict[str, str]] = field(default_factory=dict)
     """Per table (methods, solvers, energy_models), each name the plan uses → the distribution and version that
     supplied it, for the report."""
+    warnings: list[str] = field(default_factory=list)
+    """What the plan leaves out that a user may not expect (a feature no method inspects), for the report."""
 
 
 def check_mission(
@@ -274,7 +276,7 @@ def check_mission(
     energy = build_energy(mission, registry, energy_model)
     used = {"methods": [m.name for m in methods], "solvers": pipeline.names, "energy_models": [energy.name]}
     plugins = {table: {name: registry.origin(table, name) for name in names} for table, names in used.items()}
-    return Plan(mission, methods, pipeline, energy, plugins)
+    return Plan(mission, methods, pipeline, energy, plugins, uninspected(mission, methods))
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:

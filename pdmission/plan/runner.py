@@ -145,6 +145,7 @@ def run_plan(plan: Plan) -> MissionResult:
         collisions=mission.collisions,
         timing=mission.timing,
         plugins=plan.plugins,
+        warnings=plan.warnings,
     )
 
 
