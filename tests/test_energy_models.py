@@ -194,3 +194,55 @@ def test_bad_energy_model_input_is_one_line_and_exit_2(tmp_path, energy, field, 
 def test_an_unknown_energy_model_on_the_command_line_is_one_line_and_exit_2():
     result = CliRunner().invoke(app, ["run", str(KYN28A), "--energy", "kinetic"], env=ALL_PLUGINS)
     assert result.exit_code == 2 and result.stderr.strip() == "error: --energy: unknown energy model 'kinetic' (known: dynamics, paper)"
+
+
+def _own_arm_mission(tmp_path: Path, dynamics: dict) -> Path:
+    """KYN28A with an arm of its own DH rows (the paper's with a longer upper arm), priced by ``dynamics``."""
+    from pdmission.model.arm import paper_arm
+
+    data = yaml.safe_load(KYN28A.read_text())
+    data["arm"] = paper_arm().model_dump(exclude_none=True)
+    data["arm"]["name"] = "longer"
+    data["arm"]["dh"][1]["a"] = 700.0
+    data["energy"] = {**data.get("energy", {}), "model": "dynamics", "arm_mass": 36.0, "mean_speed": [2.0] * 6}
+    data["energy"]["models"] = {"dynamics": dynamics}
+    file = tmp_path / "own-arm.yaml"
+    file.write_text(yaml.safe_dump(data, sort_keys=False))
+    return file
+
+
+LINKS = [{"mass": m} for m in (8.0, 12.0, 6.0, 5.0, 3.0, 2.0)]
+DRIVES = [{"gear_ratio": 100, "resistance": 1.0, "torque_constant": 0.07}] * 6
+ROD = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+
+
+@pytest.mark.parametrize(
+    "dynamics, field, missing",
+    [
+        ({}, "links", ("links (each link's mass)", "drives (", "link_radius (")),
+        ({"links": LINKS}, "drives", ("drives (", "link_radius (")),
+        ({"links": LINKS, "drives": DRIVES}, "link_radius", ("link_radius (the rods' radius, or every link's inertia)",)),
+    ],
+)
+def test_dynamics_on_an_arm_of_its_own_must_be_given_its_links_drives_and_rods(tmp_path, dynamics, field, missing):
+    file = _own_arm_mission(tmp_path, dynamics)
+    result = CliRunner().invoke(app, ["validate", str(file)], env=ALL_PLUGINS)
+    line = assert_one_line_error(result, str(file), f"energy.models.dynamics.{field}", ("arm 'longer' is not the paper's arm",))
+    assert all(part in line for part in missing), line
+    assert "dynamics: arm" not in line  # the model's name is in the field, not said again
+
+
+@pytest.mark.parametrize(
+    "dynamics",
+    [{"links": LINKS, "drives": DRIVES, "link_radius": 50}, {"links": [{**link, "inertia": ROD} for link in LINKS], "drives": DRIVES}],
+    ids=["rods", "inertias"],
+)
+def test_dynamics_on_an_arm_of_its_own_runs_once_given_its_values(tmp_path, dynamics):
+    result = CliRunner().invoke(app, ["validate", str(_own_arm_mission(tmp_path, dynamics))], env=ALL_PLUGINS)
+    assert result.exit_code == 0, result.output
+
+
+def test_dynamics_on_the_urdf_arm_names_the_file_and_the_first_setting_it_lacks():
+    demo = str(KYN28A.parent / "ur5e-demo.yaml")
+    result = CliRunner().invoke(app, ["run", demo, "--energy", "dynamics"], env=ALL_PLUGINS)
+    assert_one_line_error(result, demo, "energy.models.dynamics.links", ("arm 'ur5e' is not the paper's arm: give its links",))

@@ -120,9 +120,9 @@ def test_a_non_paper_arm_must_bring_its_own_energy_values():
     with pytest.raises(pdmission.MissionError, match="give its moments of inertia") as error:
         pdmission.plan(parse_mission(data))
     assert error.value.field == "energy.models.paper"
-    with pytest.raises(pdmission.MissionError, match="give its links and drives") as error:
+    with pytest.raises(pdmission.MissionError, match="give its links") as error:
         pdmission.plan(parse_mission(_mission_data()), energy="dynamics")
-    assert error.value.field == "energy.models.dynamics"
+    assert error.value.field == "energy.models.dynamics.links"
 
 
 @pytest.mark.parametrize(

@@ -240,6 +240,8 @@ def build_energy(mission: Mission, registry: Registry, name: str | None = None) 
     settings = _settings(chosen, cls.Settings, mission.energy.models.get(chosen, {}), where)
     try:
         return cls(mission.arm, mission.energy, settings)
+    except MissionError as exc:  # about one of the model's settings: its field inside them
+        raise MissionError(exc.reason, field=f"{where}.{exc.field}" if exc.field else where) from None
     except ValueError as exc:
         raise MissionError(f"{chosen}: {exc}", field=where) from None
 

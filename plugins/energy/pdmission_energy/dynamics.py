@@ -108,6 +108,29 @@ class DynamicsSettings(EnergySettings):
     link_radius: float = Field(60.0, gt=0, le=1_000, description="mm: the rod radius of the default link inertias")
 
 
+PER_ARM_SETTINGS = {
+    "links": "links (each link's mass)",
+    "drives": "drives (each joint's gear ratio, resistance and torque constant)",
+    "link_radius": "link_radius (the rods' radius, or every link's inertia)",
+}
+"""The settings whose defaults are estimates for the paper's arm, which another arm must give."""
+
+
+def _given_for_another_arm(arm: Arm, s: DynamicsSettings) -> None:
+    """On an arm that is not the paper's, every setting whose default estimates the paper's arm is given: the link
+    masses, the drives, and the rod radius unless every link gives its own inertia; else bad input naming the
+    first one missing (the defaults would silently price another arm as the paper's)."""
+    rods = s.links is None or any(link.inertia is None for link in s.links)
+    unset = {"links": s.links is None, "drives": s.drives is None, "link_radius": rods and "link_radius" not in s.model_fields_set}
+    missing = [name for name, absent in unset.items() if absent]
+    if missing:
+        raise MissionError(
+            f"arm '{arm.name}' is not the paper's arm: give its {', '.join(PER_ARM_SETTINGS[m] for m in missing)}: "
+            "the defaults are estimates for the paper's arm only (docs/energy-models.md)",
+            field=missing[0],
+        )
+
+
 class DynamicsEnergy(EnergyModel):
     """Rigid-body inverse dynamics (RNEA) with motor copper loss and drive standby power."""
 
@@ -121,12 +144,7 @@ class DynamicsEnergy(EnergyModel):
         s: DynamicsSettings = self.settings  # type: ignore[assignment]
         n = arm.n_joints
         if arm.dh != paper_arm().dh:
-            missing = [name for name in ("links", "drives") if getattr(s, name) is None]
-            if missing:
-                raise ValueError(
-                    f"arm '{arm.name}' is not the paper's arm: give its {' and '.join(missing)} (the defaults are "
-                    "estimates for the paper's arm only)"
-                )
+            _given_for_another_arm(arm, s)
         links = s.links if s.links is not None else [Link(mass=m) for m in DEFAULT_LINK_MASSES[:n]]
         drives = s.drives if s.drives is not None else list(DEFAULT_DRIVES[:n])
         for name, values in (("links", links), ("drives", drives)):
