@@ -44,6 +44,7 @@ def queries(count: int, seed: int) -> None:
         load_registry().method("tev"),
     )  # fmt: skip
     q = np.random.default_rng(seed).uniform(mission.arm.lower, mission.arm.upper, (count, mission.arm.n_joints))
+    scene.distances(q[:1])  # loads the compiled pair distances (numba), once a process: not a query's cost
     timings = {}
     for label, run in (
         ("batched clear()", lambda: scene.clear(q)),

@@ -11,9 +11,10 @@ the last link within ``clearance_margin + radius + CONTACT_ALLOWANCE_MM`` of the
 tool axis, against the cabinet its target lies on. A pose is clear when its clearance is at least the
 mission's ``clearance_margin`` (docs/safety.md).
 
-Two engines answer the same question. :meth:`Scene.distances` is batched over poses in numpy (the
-exact distance from a segment to a box, with penetration counted as negative where it decides the
-sign): the solvers' ``accept`` and the motion checks use it. :meth:`Scene.report` asks coal, one call per
+Two engines answer the same question. :meth:`Scene.distances` is batched over poses, its pairs'
+distances compiled (:mod:`.clearance_kernel`: the exact distance from a segment to a box, with
+penetration counted as negative where it decides the sign): the solvers' ``accept`` and the motion
+checks use it. :meth:`Scene.report` asks coal, one call per
 body and obstacle, for the figures a report prints.
 """
 
@@ -28,6 +29,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
+from .clearance_kernel import pair_distances
 
 CONTACT_ALLOWANCE_MM = 5.0
 """How much further back than margin + radius the contact patch reaches along the tool axis."""
@@ -60,36 +62,12 @@ def scene_boxes(mission: Mission) -> list[Box]:
 
 
 def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Signed distance (...) from segments a → b (..., 3) to boxes [lower, upper] (..., 3), mm.
-
-    Exact where the segment stays outside the box; where it enters, a negative value no deeper than the
-    true penetration. Along the segment the distance is convex; it is evaluated at the ends, where a
-    coordinate crosses a face plane, and at the minimum of each piece between those crossings (where
-    the squared distance is a quadratic in the segment's parameter).
-    """
-    d = b - a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        crossings = np.concatenate([(lower - a) / d, (upper - a) / d], axis=-1)
-    crossings = np.clip(np.nan_to_num(crossings, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0)
-    ends = np.broadcast_to(np.array([0.0, 1.0]), crossings.shape[:-1] + (2,))
-    t = np.sort(np.concatenate([ends, crossings], axis=-1), axis=-1)  # (..., 8)
-    middle = (t[..., :-1] + t[..., 1:]) / 2  # (..., 7) one point inside each piece
-    p = a[..., None, :] + middle[..., None] * d[..., None, :]
-    below, above = p < lower[..., None, :], p > upper[..., None, :]
-    bound = np.where(below, lower[..., None, :], np.where(above, upper[..., None, :], 0.0))
-    active = below | above
-    offset = np.where(active, a[..., None, :] - bound, 0.0)
-    slope = np.where(active, d[..., None, :], 0.0)
-    denominator = (slope * slope).sum(-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        best = np.where(denominator > 0, -(offset * slope).sum(-1) / denominator, middle)
-    best = np.clip(best, t[..., :-1], t[..., 1:])
-    candidates = np.concatenate([t, best], axis=-1)  # (..., 15)
-    points = a[..., None, :] + candidates[..., None] * d[..., None, :]
-    excess = np.maximum(lower[..., None, :] - points, points - upper[..., None, :])
-    outside = np.linalg.norm(np.maximum(excess, 0.0), axis=-1)
-    inside = np.minimum(excess.max(axis=-1), 0.0)
-    return (outside + inside).min(axis=-1)
+    """Signed distance (...) from segments a → b (..., 3) to boxes [lower, upper] (..., 3), mm (:mod:`.clearance_kernel`)."""
+    a, b, lower, upper = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(a, b, lower, upper))
+    shape = a.shape[:-1]
+    flat = [v.reshape(-1, 3) for v in (a, b, lower, upper)]
+    none = np.zeros(len(flat[0]))
+    return pair_distances(flat[0], flat[1], none, none.astype(bool), flat[2], flat[3], np.inf).reshape(shape)
 
 
 class Scene:
@@ -171,15 +149,11 @@ class Scene:
         Pairs whose bounding boxes are ``within`` mm or more apart get that lower bound instead of the
         exact distance (a broad phase: the exact one is computed for the near pairs only)."""
         a, b, exempt = self.pairs(q)
-        radius = np.broadcast_to(self.radii[None, :, None], exempt.shape)
-        gap = np.maximum(np.maximum(self._lower - np.maximum(a, b), np.minimum(a, b) - self._upper), 0.0)
-        out = np.linalg.norm(gap, axis=-1) - radius
-        near = (out < within) & ~exempt
-        out[near] = segment_box_distance(
-            a[near], b[near], np.broadcast_to(self._lower, a.shape)[near], np.broadcast_to(self._upper, a.shape)[near]
-        ) - radius[near]
-        out[exempt] = np.inf
-        return out
+        shape = exempt.shape
+        radius = np.broadcast_to(self.radii[None, :, None], shape).reshape(-1)
+        lower, upper = (np.broadcast_to(box, a.shape).reshape(-1, 3) for box in (self._lower, self._upper))
+        flat = pair_distances(a.reshape(-1, 3), b.reshape(-1, 3), radius, exempt.reshape(-1), lower, upper, within)
+        return flat.reshape(shape)
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """(N,) the smallest distance from any body to any obstacle, mm (the batched engine)."""

@@ -1,0 +1,90 @@
+"""Compiled signed distances from capsules to axis-aligned boxes: the inner loop of every clearance check.
+
+A capsule is a segment a → b with a radius; its distance to a box is the segment's less the radius.
+The segment's distance is exact where it stays outside the box and, where it enters, a negative value
+no deeper than the true penetration. Along the segment the distance is convex: it is evaluated at the
+ends, where a coordinate crosses a face plane, and at the minimum of each piece between those crossings
+(where the squared distance is a quadratic in the segment's parameter). A broad phase first bounds each
+pair by the gap between the segment's bounding box and the box, and computes the exact distance only
+for the pairs nearer than ``within``. The loops run in machine code (numba), one pair at a time, so a
+check of thousands of poses allocates nothing per pair (``bench/bench_safety.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+PIECES = 7
+"""Pieces of a segment between its ends and its six face-plane crossings."""
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def pair_distances(
+    a: np.ndarray,
+    b: np.ndarray,
+    radius: np.ndarray,
+    exempt: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    within: float,
+) -> np.ndarray:
+    """(P,) signed distance of each capsule a[p] → b[p] (P, 3) with ``radius[p]`` to box [lower[p], upper[p]].
+
+    An ``exempt`` pair is +inf; a pair whose bounding boxes are ``within`` mm or more apart gets that
+    lower bound instead of the exact distance.
+    """
+    count = a.shape[0]
+    out = np.empty(count)
+    for p in range(count):
+        if exempt[p]:
+            out[p] = np.inf
+            continue
+        gap = 0.0
+        for k in range(3):
+            g = max(lower[p, k] - max(a[p, k], b[p, k]), min(a[p, k], b[p, k]) - upper[p, k], 0.0)
+            gap += g * g
+        bound = np.sqrt(gap) - radius[p]
+        out[p] = bound if bound >= within else _segment_box(a[p], b[p], lower[p], upper[p]) - radius[p]
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _segment_box(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """The signed distance from segment a → b to box [lower, upper], mm."""
+    d = b - a
+    t = np.empty(PIECES + 1)
+    t[0], t[1] = 0.0, 1.0
+    for k in range(3):  # where the segment crosses each face plane (none: a parallel segment, 0)
+        low, high = (lower[k] - a[k]) / d[k], (upper[k] - a[k]) / d[k]
+        t[2 + 2 * k] = min(max(low, 0.0), 1.0) if np.isfinite(low) else 0.0
+        t[3 + 2 * k] = min(max(high, 0.0), 1.0) if np.isfinite(high) else 0.0
+    t.sort()
+    nearest = np.inf
+    for i in range(PIECES + 1):
+        nearest = min(nearest, _point_box(a, d, t[i], lower, upper))
+    for i in range(PIECES):
+        middle = 0.5 * (t[i] + t[i + 1])
+        offset_slope, slope_slope = 0.0, 0.0
+        for k in range(3):
+            point = a[k] + middle * d[k]
+            if point < lower[k] or point > upper[k]:
+                face = lower[k] if point < lower[k] else upper[k]
+                offset_slope += (a[k] - face) * d[k]
+                slope_slope += d[k] * d[k]
+        best = -offset_slope / slope_slope if slope_slope > 0 else middle
+        nearest = min(nearest, _point_box(a, d, min(max(best, t[i]), t[i + 1]), lower, upper))
+    return nearest
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _point_box(a: np.ndarray, d: np.ndarray, s: float, lower: np.ndarray, upper: np.ndarray) -> float:
+    """Signed distance from the point a + s d to the box: outside, the Euclidean one; inside, minus the depth."""
+    outside, deepest = 0.0, -np.inf
+    for k in range(3):
+        point = a[k] + s * d[k]
+        excess = max(lower[k] - point, point - upper[k])
+        deepest = max(deepest, excess)
+        if excess > 0:
+            outside += excess * excess
+    return np.sqrt(outside) + min(deepest, 0.0)
