@@ -11,7 +11,12 @@ slowed) and the rest (E_pot + E_fric), and counts the moves that a wrist joint (
 where a joint 1 to 3 limited ``lm``'s: swings that barely move the tool but lengthen the move, which the
 paper's model does not charge for.
 
-Run: ``python bench/bench_refiners.py [--targets N] [--seed S]``.
+Then ``cm-sa`` against its previous implementation (``cmsa_reference.py``) in the same run: at the default
+candidates per temperature on the N targets, and at the paper's 1,000 on the first M, one call per target
+and all M in one call, with the ratio of CPU times and the energy each reaches. Times are CPU time
+(``time.process_time``): the machine is shared.
+
+Run: ``python bench/bench_refiners.py [--targets N] [--paper-targets M] [--seed S]``.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy
+from cmsa_reference import CMSAReference
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.cmsa import CMSA
 from pdmission_solvers.energy_opt import EnergyOpt
@@ -37,6 +43,8 @@ from pdmission.records import IKResult
 MISSION = "missions/kyn28a.yaml"
 PAPER_MS = 51.6
 """Table 9: the dual-layer model's mean time per target."""
+PAPER_CANDIDATES = 1000
+"""Section 6: the paper's iterations per temperature."""
 TOLERANCE_MM = 15.0
 SENSOR_KG = 0.0
 WRIST = (3, 5)
@@ -70,9 +78,9 @@ class Run:
 def timed_lm(solver: LevenbergMarquardt, targets: np.ndarray, home: np.ndarray) -> tuple[list[IKResult], np.ndarray]:
     answers, ms = [], []
     for target in targets:
-        start = time.perf_counter()
+        start = time.process_time()
         answers.append(solver.solve(target[None], home[None]))
-        ms.append(1e3 * (time.perf_counter() - start))
+        ms.append(1e3 * (time.process_time() - start))
     return answers, np.array(ms)
 
 
@@ -82,10 +90,25 @@ def timed_refiner(
     q, ms = [], []
     tolerance = np.array([TOLERANCE_MM])
     for target, first in zip(targets, firsts):
-        start = time.perf_counter()
+        start = time.process_time()
         q.append(refiner.refine(target[None], home[None], first, energy, SENSOR_KG, tolerance).q[0])
-        ms.append(1e3 * (time.perf_counter() - start))
+        ms.append(1e3 * (time.process_time() - start))
     return np.array(q), np.array(ms)
+
+
+def batched_refiner(
+    refiner: Refiner, targets: np.ndarray, home: np.ndarray, firsts: list[IKResult], energy: EnergyModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """All targets in one ``refine`` call; the time per target is the call's over the count."""
+    first = IKResult(
+        np.vstack([f.q for f in firsts]), np.concatenate([f.success for f in firsts]),
+        np.concatenate([f.residual for f in firsts]), np.concatenate([f.iterations for f in firsts]),
+        np.concatenate([f.searches for f in firsts]), [r for f in firsts for r in f.reason],
+    )  # fmt: skip
+    starts = np.tile(home, (len(targets), 1))
+    start = time.process_time()
+    q = refiner.refine(targets, starts, first, energy, SENSOR_KG, np.full(len(targets), TOLERANCE_MM)).q
+    return q, np.full(len(targets), 1e3 * (time.process_time() - start) / len(targets))
 
 
 def make_run(label: str, q: np.ndarray, ms: np.ndarray, targets: np.ndarray, home, arm, energy) -> Run:
@@ -115,6 +138,7 @@ def savings(run: Run, baseline: Run, home: np.ndarray, energy: EnergyModel) -> s
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=50, help="number of random reachable targets")
+    parser.add_argument("--paper-targets", type=int, default=5, help="targets refined at the paper's 1,000 candidates")
     parser.add_argument("--seed", type=int, default=0, help="seed for the targets and the solvers")
     return parser.parse_args()
 
@@ -127,7 +151,7 @@ def main() -> None:
     print(f"numpy {np.__version__}, scipy {scipy.__version__}, N = {args.targets}, seed = {args.seed}")
     print(
         f"each target alone, a move from home, first layer lm, sensor {SENSOR_KG} kg, tolerance {TOLERANCE_MM} mm; "
-        "refiners at default settings; times exclude lm's"
+        "refiners at default settings; CPU times, excluding lm's"
     )
     lm = LevenbergMarquardt(arm, seed=seed_for(args.seed, "lm", 0))
     firsts, lm_ms = timed_lm(lm, targets, home)
@@ -154,6 +178,46 @@ def main() -> None:
     )
     for run in runs:
         print(savings(run, baseline, home, energy))
+    seed = seed_for(args.seed, "cm-sa", 0)
+    before = make_run(
+        "lm, cm-sa (before)", *timed_refiner(CMSAReference(arm, seed=seed), targets, home, firsts, energy),
+        targets, home, arm, energy,
+    )  # fmt: skip
+    print(before.report(baseline))
+    print(versus(annealed, before))
+    count = min(args.paper_targets, args.targets)
+    print(f"at the paper's {PAPER_CANDIDATES} candidates per temperature, the first {count} targets:")
+    paper = CMSA.Settings(iterations=PAPER_CANDIDATES)
+    some = targets[:count], home, firsts[:count]
+    paper_runs = [
+        make_run(label, *timing(make(arm, paper, seed=seed), *some, energy), targets[:count], home, arm, energy)
+        for label, make, timing in [
+            ("cm-sa 1000 (before)", CMSAReference, timed_refiner),
+            ("cm-sa 1000", CMSA, timed_refiner),
+            ("cm-sa 1000, one call", CMSA, batched_refiner),
+        ]
+    ]
+    first_few = Run("lm alone", baseline.q[:count], baseline.ms[:count], baseline.error[:count], baseline.parts[:count])
+    for run in paper_runs:
+        print(run.report(first_few))
+    for run in paper_runs[1:]:
+        print(versus(run, paper_runs[0]))
+    default = Run(annealed.label, annealed.q[:count], annealed.ms[:count], annealed.error[:count], annealed.parts[:count])
+    gain = default.energy - paper_runs[1].energy
+    print(
+        f"cm-sa 1000 against cm-sa at its default ({CMSA.Settings().iterations}): at or below on "
+        f"{int(np.sum(gain >= 0))}/{count} targets, mean {gain.mean():+.3f} J lower; "
+        f"one call and one call per target give the same answers: {np.array_equal(paper_runs[1].q, paper_runs[2].q)}"
+    )
+
+
+def versus(run: Run, before: Run) -> str:
+    """CPU time and energy of ``run`` against ``before`` on the same targets."""
+    return (
+        f"{run.label} / {before.label}: CPU time {run.ms.mean() / before.ms.mean():.3f}x "
+        f"({before.ms.mean() / run.ms.mean():.2f}x faster), energy {run.energy.mean() - before.energy.mean():+.3f} J "
+        f"per target, at or below on {int(np.sum(run.energy <= before.energy))}/{len(run.energy)}"
+    )
 
 
 if __name__ == "__main__":

@@ -143,19 +143,67 @@ def test_every_cmsa_candidate_stays_in_its_box_and_the_limits():
     lower = np.maximum(first.q - 0.05 * np.abs(first.q), ARM.lower)[:, None, :]
     upper = np.minimum(first.q + 0.05 * np.abs(first.q), ARM.upper)[:, None, :]
     for q in energy.scored[:-1]:  # the last call scores the answer against the first layer's
-        assert np.all((q >= lower) & (q <= upper))
+        rows = q.reshape(-1, 1, ARM.n_joints)  # each priced joint vector inside one target's box
+        assert np.all(np.any(np.all((rows >= lower[:, 0]) & (rows <= upper[:, 0]), axis=-1), axis=-1))
     assert np.all((answer.q >= lower[:, 0]) & (answer.q <= upper[:, 0])) and answer.success.all()
 
 
-def test_cmsa_makes_one_straight_move_call_per_step_for_all_targets_and_chains():
+class Priced(PaperEnergy):
+    """The mission's energy model, keeping every batch of moves it is asked to price."""
+
+    def __init__(self, arm, parameters):
+        super().__init__(arm, parameters)
+        self.priced: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def straight_move(self, q_a, q_b, sensor_mass, samples=64):
+        self.priced.append((np.array(q_a), np.array(q_b)))
+        return super().straight_move(q_a, q_b, sensor_mass, samples)
+
+
+def test_cmsa_prices_each_step_in_one_call_and_only_candidates_it_may_take():
     targets = points(3, seed=9)
     first = first_layer(targets)
-    energy = Recording(ARM, MISSION.energy)
+    energy = Priced(ARM, MISSION.energy)
     answer = cmsa(**FAST_CMSA).refine(targets, np.tile(HOME, (3, 1)), first, energy, 0.1, np.full(3, 15.0))
     steps = answer.iterations.max() // FAST_CMSA["chains"]
-    # the initial set, the chains' starts, one per step, and the final check against the first answer
-    assert len(energy.scored) == steps + 3
-    assert all(q.shape == (3, FAST_CMSA["chains"], ARM.n_joints) for q in energy.scored[1:-1])
+    # the initial set, the chains' starts, at most one call per step, and the final check against the first answer
+    assert len(energy.priced) <= steps + 3
+    candidates = energy.priced[2:-1]
+    assert all(q.ndim == 2 for _, q in candidates)
+    # lm is exact, so every chain starts and stays inside the tolerance: a candidate outside it is never priced
+    reach = np.concatenate([np.linalg.norm(ARM.fk(q)[:, None, :] - targets[None], axis=-1).min(axis=1) for _, q in candidates])
+    assert reach.max() <= 15.0
+    assert sum(len(q) for _, q in candidates) < answer.iterations.sum()  # some were outside, and not priced
+
+
+def test_cmsa_gives_each_target_the_same_answer_in_a_batch_as_alone():
+    targets = points(4, seed=13)
+    starts = np.vstack([HOME, HOME + 0.1, HOME - 0.1, HOME])
+    firsts = [first_layer(t[None], start) for t, start in zip(targets, starts)]
+    batch = IKResult(
+        np.vstack([f.q for f in firsts]), np.concatenate([f.success for f in firsts]),
+        np.concatenate([f.residual for f in firsts]), np.concatenate([f.iterations for f in firsts]),
+        np.concatenate([f.searches for f in firsts]), [r for f in firsts for r in f.reason],
+    )  # fmt: skip
+    together = cmsa(seed=7, **FAST_CMSA).refine(targets, starts, batch, ENERGY, 0.1, np.full(4, 15.0))
+    one_solver = cmsa(seed=7, **FAST_CMSA)  # the same solver, one call per target, in the same order
+    alone = [one_solver.refine(t[None], s[None], f, ENERGY, 0.1, np.array([15.0])) for t, s, f in zip(targets, starts, firsts)]
+    np.testing.assert_array_equal(together.q, np.vstack([a.q for a in alone]))
+    assert together.reason == [a.reason[0] for a in alone]
+    np.testing.assert_array_equal(together.iterations, np.concatenate([a.iterations for a in alone]))
+    assert CMSA.batch_invariant
+
+
+def test_cmsa_answers_cost_at_most_the_first_layers_and_keep_to_tolerance_and_limits():
+    targets = points(6, seed=17)
+    first = first_layer(targets)
+    previous = np.vstack([HOME, HOME, HOME + 0.2, HOME - 0.2, HOME, HOME])
+    answer = refine(cmsa(seed=5, **FAST_CMSA), targets, first, 15.0, previous=previous)
+    assert answer.success.all() and ARM.within_limits(answer.q, atol=0).all()
+    np.testing.assert_allclose(np.linalg.norm(ARM.fk(answer.q) - targets, axis=-1), answer.residual)
+    assert answer.residual.max() <= 15.0
+    assert np.all(move_energy(previous, answer.q) <= move_energy(previous, first.q))
+    assert np.any(move_energy(previous, answer.q) < move_energy(previous, first.q) - 0.5)  # and it does refine
 
 
 def test_cmsa_is_deterministic_for_a_seed():

@@ -292,6 +292,10 @@ class Refiner(Solver):
     """Base of second-layer solvers: take the first layer's answer and return a better one."""
 
     role = Role.REFINE
+    batch_invariant: ClassVar[bool] = False
+    """Whether B targets refined in one call get the answers they get refined one call each, in the same
+    order, from a solver with the same seed (a refiner that draws from one stream per target): a caller may
+    then batch targets whose moves do not depend on each other's answers."""
 
     def refine(
         self,

@@ -1,12 +1,18 @@
 """``cm-sa``: the paper's second layer, chaotic-map simulated annealing around the first layer's answer.
 
 Luo et al. (2025), Section 6, Eq. 27–32, as docs/paper-reading.md#cm-sa reads them, for B targets ×
-``chains`` chains at once (every step is one ``straight_move`` call for all of them):
+``chains`` chains at once: every step is one array operation over the chains of the targets still
+annealing, and one ``straight_move`` call prices the candidates that may be taken (those inside the
+tolerance, and for a chain still outside it those that come closer; any other is rejected whatever it
+costs, so it is not priced, and ``accept`` is asked only about candidates inside the tolerance).
 
+- **Streams**: each target draws from its own random stream, spawned from the solver's seed once per
+  target refined, in order, so B targets refined in one call get the answers they get one call each
+  (``batch_invariant``), and a solver built with the same seed gives the same answers.
 - **Box** (Eq. 27): joint i stays in [θ_i − δ|θ_i|, θ_i + δ|θ_i|] ∩ its limits, θ the first layer's
   answer. Read literally, a joint at θ_i = 0 (joint 6 after ``lm`` from the home pose, joint 1 in front
   of the base) cannot move at all; we keep that.
-- **Logistic map** (Eq. 28): r ← 4 r (1 − r), r_0 uniform in (0.01, 0.99) from ``self.rng``; one
+- **Logistic map** (Eq. 28): r ← 4 r (1 − r), r_0 uniform in (0.01, 0.99) from the target's stream; one
   sequence per chain for the weights and one per chain and joint for the box and the perturbations
   (clipped 1e-9 away from 0 and 1, where the map would stick).
 - **Weights** (Eq. 29, read literally): ω1(t) = r_t ω_min + (ω_max − ω_min) t / t_max and ω2 = 1 − ω1,
@@ -35,22 +41,23 @@ Luo et al. (2025), Section 6, Eq. 27–32, as docs/paper-reading.md#cm-sa reads 
 - **Answer**: the lowest-energy solution any chain accepted (all are within the tolerance), checked
   against θ with the model's default sampling, so the answer never costs more than a feasible θ.
 
-The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 would take about 135 levels ×
-1,000 candidates per target to reach T = 0.1: about 2.9 s per target here (an FK costs ~2 µs a pose, and
-a candidate's move is scored on ``samples`` = 16 points). The default ``iterations`` is 50 per level
-(25 chains × 2 steps): about 0.15–0.25 s per target and 10 s for the 42-target KYN28A mission on 2 cores,
-and on three random moves it ends 0.1–0.7 J above the paper's count. ``iterations: 1000`` gives the
-paper's count.
+The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
+1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
+its line: 2.3 million forward kinematics per target, about 3 s here (numpy, ~1.3 µs a pose in
+``Arm.fk``), where the paper's 51.6 ms would leave 22 ns for each (docs/performance.md). The default
+``iterations`` is 50 per level (25 chains × 2 steps): about 0.15–0.25 s per target, and on random moves
+it ends 0.1–1 J above the paper's count. ``iterations: 1000`` gives the paper's count.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from pdmission import Accept, EnergyModel, IKResult, Refiner, SolverSettings, accepted
+from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted
 
 CHAOS_EPS = 1e-9
 """The logistic sequences are kept this far from 0 and 1, where r = 4 would stick."""
@@ -83,11 +90,16 @@ class CMSASettings(SolverSettings):
 
 
 class CMSA(Refiner):
-    """Chaotic-map simulated annealing (Section 6), vectorised over targets and chains."""
+    """Chaotic-map simulated annealing (Section 6), vectorised over targets, chains and candidates."""
 
     name = "cm-sa"
     description = "the paper's CM-SA: chaotic simulated annealing of error and energy around the first layer"
     Settings = CMSASettings
+    batch_invariant = True
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._streams = np.random.SeedSequence(self.seed)
 
     def refine(
         self,
@@ -102,74 +114,98 @@ class CMSA(Refiner):
         s: CMSASettings = self.settings  # type: ignore[assignment]
         arm = self.arm
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
-        previous = np.atleast_2d(np.asarray(previous, dtype=float))[:, None, :]
+        previous = np.atleast_2d(np.asarray(previous, dtype=float))
         batch, n, chains = len(targets), arm.n_joints, s.chains
         tol = np.broadcast_to(np.asarray(tolerance, dtype=float), (batch,))[:, None]
+        streams = [np.random.default_rng(child) for child in self._streams.spawn(batch)]
         theta = arm.clip(first.q)
         half = s.delta * np.abs(theta)[:, None, :]
-        box_lo = np.maximum(theta[:, None, :] - half, arm.lower)
-        box_hi = np.minimum(theta[:, None, :] + half, arm.upper)
+        box = np.maximum(theta[:, None, :] - half, arm.lower), np.minimum(theta[:, None, :] + half, arm.upper)
+        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept)
 
-        def score(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """(error mm, energy J) of candidates (B, K, n): one straight_move call."""
-            error = np.linalg.norm(arm.fk(q) - targets[:, None, :], axis=-1)
-            return error, energy.straight_move(previous, q, sensor_mass, s.samples).sum(axis=-1)
+        draws = [(g.uniform(0.01, 0.99, (s.iterations, n)), g.uniform(-1, 1, (s.iterations, n))) for g in streams]
+        chaos, signs = (np.stack(d) for d in zip(*draws))
+        initial = np.clip(theta[:, None, :] + half * np.abs(2 * chaos - 1) * signs, *box)
+        init_error = score.error(initial)
+        init_energy = score.energy(initial)
+        scales = (
+            np.maximum(init_error.mean(axis=1, keepdims=True), tol),
+            np.maximum(init_energy.mean(axis=1, keepdims=True), 1e-12),
+        )
+        usable = score.usable(initial, init_error <= tol)
+        x = self._starts(theta, initial, np.where(usable, init_error, np.inf), init_energy, tol, chains)
+        error = score.error(x)
+        cost = score.energy(x)
+        best_cost = np.where(score.usable(x, error <= tol), cost, np.inf)
+        chaos_w = np.stack([g.uniform(0.01, 0.99, chains) for g in streams])
+        chaos_x = np.stack([g.uniform(0.01, 0.99, (chains, n)) for g in streams])
+        state = _State(x, error, cost, x.copy(), error.copy(), best_cost, chaos_w, chaos_x)
 
-        chaos = self._logistic((batch, s.iterations, n))
-        initial = theta[:, None, :] + half * np.abs(2 * chaos - 1) * self.rng.uniform(-1, 1, chaos.shape)
-        initial = np.clip(initial, box_lo, box_hi)
-        init_error, init_energy = score(initial)
-        error_scale = np.maximum(init_error.mean(axis=1, keepdims=True), tol)
-        energy_scale = np.maximum(init_energy.mean(axis=1, keepdims=True), 1e-12)
-
-        x = self._starts(theta, initial, np.where(accepted(accept, initial), init_error, np.inf), init_energy, tol, chains)
-        error, cost = score(x)
-        best_q, best_error, best_cost = x.copy(), error.copy(), np.where((error <= tol) & accepted(accept, x), cost, np.inf)
-
-        def alpha(w1: np.ndarray | float, e: np.ndarray, c: np.ndarray) -> np.ndarray:
-            return 100 * (w1 * e / error_scale + (1 - w1) * c / energy_scale)
-
-        chaos_w = self._logistic((batch, chains))
-        chaos_x = self._logistic((batch, chains, n))
-        temperature = np.full((batch, 1), s.temperature)
+        temperature = np.full(batch, s.temperature)
         levels = math.ceil(math.log(s.stop_temperature / s.temperature) / math.log(s.decay))
         steps = math.ceil(s.iterations / chains)
-        trend = [alpha(0.5, error, cost).mean(axis=1)]
+        trend = [_alpha(0.5, error, cost, scales).mean(axis=1)]
         spent = np.zeros(batch, dtype=int)
         level = 0
-        while np.any(live := temperature[:, 0] >= s.stop_temperature):
+        while (live := np.flatnonzero(temperature >= s.stop_temperature)).size:
             ramp = (s.weight_max - s.weight_min) * min(level / levels, 1.0)
-            sigma = half * (temperature / s.temperature)[:, :, None]
-            for _ in range(steps):
-                chaos_w = _step(chaos_w)
-                chaos_x = _step(chaos_x)
-                w1 = chaos_w * s.weight_min + ramp
-                candidate = np.clip(x + sigma * self.rng.uniform(-1, 1, x.shape) * chaos_x, box_lo, box_hi)
-                new_error, new_cost = score(candidate)
-                inside, feasible = error <= tol, (new_error <= tol) & accepted(accept, candidate)
-                rise = alpha(w1, new_error, new_cost) - alpha(w1, error, cost)
-                metropolis = self.rng.uniform(size=rise.shape) < np.exp(-np.maximum(rise, 0) / temperature)
-                moved = live[:, None] & np.where(inside, feasible & metropolis, new_error < error)
-                x = np.where(moved[..., None], candidate, x)
-                error, cost = np.where(moved, new_error, error), np.where(moved, new_cost, cost)
-                better = moved & feasible & (new_cost < best_cost)
-                closer = moved & ~feasible & (new_error < best_error) & ~np.isfinite(best_cost)
-                take = better | closer
-                best_q = np.where(take[..., None], x, best_q)
-                best_error = np.where(take, error, best_error)
-                best_cost = np.where(better, cost, best_cost)
-                spent += live * chains
-            trend.append(alpha(0.5, error, cost).mean(axis=1))
-            factor = self._decay(np.array(trend))
-            temperature = np.where(live[:, None], temperature * factor[:, None], temperature)
+            sigma = half[live] * (temperature[live] / s.temperature)[:, None, None]
+            shape = (steps, chains)
+            perturb = np.stack([streams[i].uniform(-1, 1, shape + (n,)) for i in live], axis=1)
+            metropolis = np.stack([streams[i].uniform(size=shape) for i in live], axis=1)
+            chain = state.rows(live)
+            self._anneal(
+                chain, score.rows(live), sigma, (box[0][live], box[1][live]), tol[live],
+                temperature[live, None], ramp, perturb, metropolis, tuple(v[live] for v in scales),
+            )  # fmt: skip
+            state.put(live, chain)
+            spent[live] += steps * chains
+            trend.append(_alpha(0.5, state.error, state.cost, scales).mean(axis=1))
+            temperature[live] *= self._decay(np.array(trend))[live]
             level += 1
-        best = (best_q, best_error, best_cost)
+        best = (state.best_q, state.best_error, state.best_cost)
         theta_ok = accepted(accept, theta)
-        return self._answer(targets, previous[:, 0, :], theta, theta_ok, best, tol[:, 0], spent, energy, sensor_mass)
+        return self._answer(targets, previous, theta, theta_ok, best, tol[:, 0], spent, energy, sensor_mass)
 
-    def _logistic(self, shape: tuple[int, ...]) -> np.ndarray:
-        """Logistic-map states r_0 from ``self.rng``, uniform in (0.01, 0.99)."""
-        return self.rng.uniform(0.01, 0.99, shape)
+    def _anneal(
+        self,
+        chain: _State,
+        score: _Scorer,
+        sigma: np.ndarray,
+        box: tuple[np.ndarray, np.ndarray],
+        tol: np.ndarray,
+        temperature: np.ndarray,
+        ramp: float,
+        perturb: np.ndarray,
+        metropolis: np.ndarray,
+        scales: tuple[np.ndarray, np.ndarray],
+    ) -> None:
+        """One temperature level of every chain of the targets in ``chain``: ``len(perturb)`` steps, each
+        one candidate per chain (Eq. 31) and a Metropolis choice on Δα; updates ``chain`` in place."""
+        s: CMSASettings = self.settings  # type: ignore[assignment]
+        for step_draws, uniform in zip(perturb, metropolis):
+            chain.chaos_w = _step(chain.chaos_w)
+            chain.chaos_x = _step(chain.chaos_x)
+            w1 = chain.chaos_w * s.weight_min + ramp
+            candidate = np.clip(chain.x + sigma * step_draws * chain.chaos_x, *box)
+            new_error = score.error(candidate)
+            inside, within, closer = chain.error <= tol, new_error <= tol, new_error < chain.error
+            feasible = score.usable(candidate, within)
+            # a candidate's energy matters only where it may be taken: inside the tolerance, or closer for a
+            # chain still outside it; elsewhere it is rejected whatever it costs
+            new_cost = score.energy(candidate, feasible | (~inside & closer))
+            rise = _alpha(w1, new_error, new_cost, scales) - _alpha(w1, chain.error, chain.cost, scales)
+            metropolis_ok = uniform < np.exp(-np.maximum(rise, 0) / temperature)
+            moved = np.where(inside, feasible & metropolis_ok, closer)
+            chain.x = np.where(moved[..., None], candidate, chain.x)
+            chain.error = np.where(moved, new_error, chain.error)
+            chain.cost = np.where(moved, new_cost, chain.cost)
+            better = moved & feasible & (new_cost < chain.best_cost)
+            nearer = moved & ~feasible & (new_error < chain.best_error) & ~np.isfinite(chain.best_cost)
+            take = better | nearer
+            chain.best_q = np.where(take[..., None], chain.x, chain.best_q)
+            chain.best_error = np.where(take, chain.error, chain.best_error)
+            chain.best_cost = np.where(better, chain.cost, chain.best_cost)
 
     def _starts(
         self,
@@ -240,3 +276,70 @@ class CMSA(Refiner):
 def _step(r: np.ndarray) -> np.ndarray:
     """One Logistic-map step (Eq. 28), r = 4, kept inside (0, 1)."""
     return np.clip(4 * r * (1 - r), CHAOS_EPS, 1 - CHAOS_EPS)
+
+
+def _alpha(w1: np.ndarray | float, error: np.ndarray, cost: np.ndarray, scales: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Eq. 32's α = 100 (ω1 E + ω2 C), error and energy normalised on the initial set."""
+    error_scale, energy_scale = scales
+    return 100 * (w1 * error / error_scale + (1 - w1) * cost / energy_scale)
+
+
+@dataclass
+class _State:
+    """The chains of B targets: current point, error and energy; best point so far; Logistic-map states."""
+
+    x: np.ndarray
+    error: np.ndarray
+    cost: np.ndarray
+    best_q: np.ndarray
+    best_error: np.ndarray
+    best_cost: np.ndarray
+    chaos_w: np.ndarray
+    chaos_x: np.ndarray
+
+    def rows(self, rows: np.ndarray) -> _State:
+        """The chains of the targets ``rows`` (copies)."""
+        return _State(*(getattr(self, f.name)[rows] for f in fields(self)))
+
+    def put(self, rows: np.ndarray, part: _State) -> None:
+        """Write back the chains of the targets ``rows``."""
+        for f in fields(self):
+            getattr(self, f.name)[rows] = getattr(part, f.name)
+
+
+@dataclass
+class _Scorer:
+    """Error and energy of candidates (B, K, n) for B targets, each a move from its row of ``previous``."""
+
+    arm: Arm
+    model: EnergyModel
+    targets: np.ndarray
+    previous: np.ndarray
+    sensor_mass: float
+    samples: int
+    accept: Accept | None
+
+    def rows(self, rows: np.ndarray) -> _Scorer:
+        return replace(self, targets=self.targets[rows], previous=self.previous[rows])
+
+    def error(self, q: np.ndarray) -> np.ndarray:
+        """(B, K) mm from each target."""
+        return np.linalg.norm(self.arm.fk(q) - self.targets[:, None, :], axis=-1)
+
+    def energy(self, q: np.ndarray, need: np.ndarray | None = None) -> np.ndarray:
+        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): one ``straight_move`` call."""
+        if need is None:
+            need = np.ones(q.shape[:-1], dtype=bool)
+        cost = np.full(q.shape[:-1], np.inf)
+        if need.any():
+            start = np.broadcast_to(self.previous[:, None, :], q.shape)[need]
+            cost[need] = self.model.straight_move(start, q[need], self.sensor_mass, self.samples).sum(axis=-1)
+        return cost
+
+    def usable(self, q: np.ndarray, within: np.ndarray) -> np.ndarray:
+        """(B, K) within the tolerance and accepted by the mission (asked only about those within)."""
+        if self.accept is None:
+            return within
+        usable = within.copy()
+        usable[within] = accepted(self.accept, q[within])
+        return usable
