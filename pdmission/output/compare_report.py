@@ -26,27 +26,43 @@ def _paper(value: float | None) -> str:
     return "—" if value is None else f"{value:g}"
 
 
-def table5_rows(comparison: Comparison) -> list[list[str]]:
-    """Per region and solver: our mean total and per-axis errors, the median and the share within 15 mm,
-    the paper's (whose points are random in the workspace; its figures stand beside both regions)."""
-    rows = []
+def table5_records(comparison: Comparison) -> list[dict[str, Any]]:
+    """Table 5 as numbers, per region and solver: our mean total error, its sd over repeats, the mean
+    per-axis errors, the median and the share within 15 mm; the paper's (whose points are random in the
+    workspace; its figures stand beside both regions), None where it gives none."""
+    records = []
     for region in comparison.regions:
         for name in comparison.solvers:
-            rows.append(_table5_row(comparison, name, region))
-    return rows
+            errors, axes = comparison.errors(name, region=region), comparison.axis_errors(name, region=region)
+            paper = TABLE5_ERROR_MM.get(name, {})
+            records.append(
+                {
+                    "region": region,
+                    "solver": name,
+                    "mean_error_mm": float(errors.mean()),
+                    "sd_over_repeats_mm": float(errors.mean(axis=1).std()),
+                    "mean_axis_error_mm": [float(axes[..., k].mean()) for k in range(3)],
+                    "median_error_mm": float(np.median(errors)),
+                    "within_paper_tolerance": float((errors <= PAPER_TOLERANCE_MM).mean()),
+                    "paper_error_mm": [paper.get(k) for k in ("total", "x", "y", "z")],
+                }
+            )
+    return records
 
 
-def _table5_row(comparison: Comparison, name: str, region: str) -> list[str]:
-    errors, axes = comparison.errors(name, region=region), comparison.axis_errors(name, region=region)
-    paper = TABLE5_ERROR_MM.get(name, {})
+def table5_rows(comparison: Comparison) -> list[list[str]]:
+    """:func:`table5_records` as the table's cells (— where the paper gives no figure)."""
     return [
-                region,
-                name,
-                f"{errors.mean():.4g} ± {errors.mean(axis=1).std():.2g}",
-                *(f"{axes[..., k].mean():.4g}" for k in range(3)),
-                f"{np.median(errors):.4g}",
-                f"{100 * (errors <= PAPER_TOLERANCE_MM).mean():.0f} %",
-                *(_paper(paper.get(k)) for k in ("total", "x", "y", "z")),
+        [
+            r["region"],
+            r["solver"],
+            f"{r['mean_error_mm']:.4g} ± {r['sd_over_repeats_mm']:.2g}",
+            *(f"{value:.4g}" for value in r["mean_axis_error_mm"]),
+            f"{r['median_error_mm']:.4g}",
+            f"{100 * r['within_paper_tolerance']:.0f} %",
+            *(_paper(value) for value in r["paper_error_mm"]),
+        ]
+        for r in table5_records(comparison)
     ]
 
 
@@ -346,7 +362,7 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
         "feedback": comparison.feedback,
         "points_mm": comparison.points_mm.tolist(),
         "region_points_mm": {region: points.tolist() for region, points in comparison.region_points_mm.items()},
-        "table5": [dict(zip(TABLE5_HEADER, row)) for row in table5_rows(comparison)],
+        "table5": table5_records(comparison),
         "summary": [
             {
                 "solver": name,
