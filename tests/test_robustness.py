@@ -579,3 +579,52 @@ def test_a_feature_no_method_inspects_is_a_listed_warning_naming_surface_feature
 def test_a_mission_whose_every_feature_is_inspected_warns_of_nothing(tmp_path):
     result = invoke("run", str(MISSION), "--format", "json")
     assert json.loads(result.stdout)["warnings"] == [] and "warning" not in result.stderr
+
+
+# ---------------------------------------------------------------- item 10: ±360° limits, no wrapped poses
+
+
+def test_a_joint_is_turned_to_its_value_nearest_the_reference_inside_the_limits():
+    from pdmission.model.arm import JointLimit
+    from pdmission.model.arm import paper_arm as paper
+    from pdmission.plan.solvers import nearest_turns
+
+    arm = paper().model_copy(update={"limits": [JointLimit(min=-360, max=360)] * 5 + [JointLimit(min=-360, max=0)]})
+    q = np.radians([350.0, -350.0, 190.0, -10.0, 720.0 - 365.0, -350.0])
+    reference = np.radians([0.0, 0.0, -170.0, 170.0, 0.0, 100.0])
+    np.testing.assert_allclose(np.degrees(nearest_turns(arm, q, reference)), [-10, 10, -170, -10, -5, -350], atol=1e-9)
+    turned = nearest_turns(arm, q, reference)
+    assert np.array_equal(nearest_turns(arm, np.stack([q, turned]), reference)[1], turned)  # row by row; idempotent
+
+
+def _mirrored_360(tmp_path: Path) -> Path:
+    """KYN28A's front and back (mirror images of each other in their stations' frames), on the paper's arm with
+    every joint free to turn ±360°."""
+    from pdmission.model.arm import paper_arm as paper
+
+    data = copy.deepcopy(VALID)
+    data["arm"] = paper().model_dump(exclude_none=True)
+    data["arm"]["limits"] = [{"min": -360, "max": 360}] * 6
+    data["surfaces"] = [s for s in data["surfaces"] if s["name"] in ("front", "back")]
+    # most poses near the cabinet are not clear, so most targets restart from random poses: 32 at a time, so
+    # that the least swing among them is close to the least there is, on either surface
+    data["pipeline"][0]["settings"].update(restart_batch=32, restarts=256)
+    return write(tmp_path, data)
+
+
+def test_on_360_degree_limits_a_surface_and_its_mirror_image_cost_alike(tmp_path):
+    from pdmission.model.arm import paper_arm as paper
+
+    result = invoke("run", str(_mirrored_360(tmp_path)), "--format", "json")
+    assert result.exit_code in (0, 1), result.output
+    report = json.loads(result.stdout)
+    energy = {surface: sum(run["energy_j"] for run in report["summary"] if run["surface"] == surface) for surface in ("front", "back")}
+    assert abs(energy["back"] / energy["front"] - 1) < 0.05, energy
+    for run in report["summary"]:  # each tour from home: every answer its pose's joint vector nearest the one before
+        tour = [t["joints_deg"] for t in report["targets"] if (t["method"], t["surface"]) == (run["method"], run["surface"])]
+        joints = np.array([paper().home, *tour])
+        before, after = joints[:-1], joints[1:]
+        for turn in (-360.0, 360.0):  # no other turn of a joint, inside its ±360°, is nearer the pose before
+            other = after + turn
+            nearer = (np.abs(other) <= 360) & (np.abs(other - before) < np.abs(after - before) - 1e-6)
+            assert not nearer.any(), (run["method"], run["surface"], joints)

@@ -35,6 +35,8 @@ def accepted(accept: Accept | None, q: np.ndarray) -> np.ndarray:
 
 STALL_GAIN = 1e-3
 """The relative fall in residual that counts as progress for :attr:`IKSettings.patience`."""
+TURN = 2 * np.pi
+"""One whole turn of a revolute joint, radians: its forward kinematics repeats after it."""
 
 
 class Role(str, enum.Enum):
@@ -150,12 +152,26 @@ class IKSettings(SolverSettings):
     patience: int = Field(15, ge=1, le=MAX_COUNT, description="iterations without a 0.1 % gain before a search gives up")
 
 
+def nearest_turns(arm: Arm, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """``q`` (..., n) with each joint moved by whole turns to the value nearest ``reference``'s inside the limits.
+
+    A revolute joint's forward kinematics repeats every 2π, so on limits wider than ±180° one pose has several
+    joint vectors; the one nearest the reference (the pose the move starts from) is the one a user expects,
+    reached by the least swing. A joint with no other turn inside its limits keeps its value."""
+    q = np.asarray(q, dtype=float)
+    turns = np.round((reference - q) / TURN)
+    low, high = np.ceil((arm.lower - q) / TURN), np.floor((arm.upper - q) / TURN)
+    turns = np.where(low <= high, np.clip(turns, low, high), 0.0)
+    return np.where(turns != 0, arm.clip(q + turns * TURN), q)
+
+
 class IterativeIK(IKSolver):
     """Base of searching inverse kinematics: owns restarts, tolerance, ranking and joint limits; write ``step``.
 
     Searches run as an active set: only the rows still searching take a step, and a row leaves the batch
     as soon as it is within tolerance or stalls, so a batch costs the iterations its rows need, not its
-    slowest row's times the batch.
+    slowest row's times the batch. Every answer is taken, by whole turns of its joints, to the joint vector
+    of its pose nearest its seed inside the limits (:func:`nearest_turns`), before it is ranked.
     """
 
     Settings: ClassVar[type[SolverSettings]] = IKSettings
@@ -190,6 +206,7 @@ class IterativeIK(IKSolver):
         batch = len(targets)
         seeds = self.seeds(batch, q0)
         best_q, iterations = self.search(targets, seeds)
+        best_q = nearest_turns(self.arm, best_q, seeds)
         best = self.residual(targets, best_q)
         tier, key = self.rank(best, best_q, seeds, accept)
         searches = np.ones(batch, dtype=int)
@@ -200,10 +217,11 @@ class IterativeIK(IKSolver):
                 break
             tries = min(settings.restart_batch, settings.restarts - spent_restarts)
             spent_restarts += tries
-            goals = np.repeat(targets[failed], tries, axis=0)
+            goals, starts = np.repeat(targets[failed], tries, axis=0), np.repeat(seeds[failed], tries, axis=0)
             q, spent = self.search(goals, self._random_poses(len(goals)))
+            q = nearest_turns(self.arm, q, starts)
             residual = self.residual(goals, q)
-            tiers, keys = self.rank(residual, q, np.repeat(seeds[failed], tries, axis=0), accept)
+            tiers, keys = self.rank(residual, q, starts, accept)
             # each failed target's options: its best so far first, then its tries; the first of the best stays
             all_tiers = np.concatenate([tier[failed, None], tiers.reshape(failed.size, tries)], axis=1)
             all_keys = np.concatenate([key[failed, None], keys.reshape(failed.size, tries)], axis=1)
