@@ -2,7 +2,10 @@
 importing numpy and pydantic alone, measured in the same run; and which heavy modules the run imported.
 
 Each command runs `--repeats` times in a new process; the figures are the median wall time and the median
-CPU time (user + system of the child: on a shared machine the steadier of the two).
+CPU time (user + system of the child: on a shared machine the steadier of the two). A second floor is
+numba's: importing it and making the first call of one compiled loop (`lm`'s search and the clearance
+checks run compiled; the machine code comes from numba's cache, but its first call in a process loads
+numba's typing registries), so that what the run spends beyond both floors is its own work.
 Command: `python bench/bench_startup.py [--mission missions/kyn28a.yaml] [--repeats 5]`.
 """
 
@@ -16,7 +19,11 @@ import time
 
 import numpy as np
 
-HEAVY = ("scipy.optimize", "scipy.interpolate", "torch", "matplotlib", "distributed", "plotly", "numba")
+HEAVY = ("scipy.optimize", "scipy.interpolate", "torch", "matplotlib", "distributed", "plotly")
+NUMBA = (
+    "import numpy as np, pydantic\nfrom pdmission.plan.clearance_kernel import pair_distances\n"
+    "pair_distances(np.zeros((1, 3)), np.ones((1, 3)), np.zeros(1), np.zeros(1, bool), np.ones((1, 3)), np.ones((1, 3)) * 2, 1.0)"
+)
 RUN = (
     "import runpy, sys; sys.argv = ['pdmission', 'run', {mission!r}]\n"
     "try:\n    runpy.run_module('pdmission', run_name='__main__')\nexcept SystemExit:\n    pass\n"
@@ -44,13 +51,15 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     floor_wall, floor_cpu, _ = timed("import numpy, pydantic", args.repeats)
+    numba_wall, numba_cpu, _ = timed(NUMBA, args.repeats)
     run_wall, run_cpu, err = timed(RUN.format(mission=args.mission, heavy=HEAVY), args.repeats)
     heavy = next((line[6:] for line in err.splitlines() if line.startswith("HEAVY")), "?")
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {args.repeats} runs each, medians")
     print(f"import numpy, pydantic (floor)        {floor_wall:6.2f} s wall  {floor_cpu:6.2f} s CPU")
+    print(f"+ numba, first compiled call (floor)  {numba_wall:6.2f} s wall  {numba_cpu:6.2f} s CPU")
     print(f"pdmission run {args.mission:<22} {run_wall:6.2f} s wall  {run_cpu:6.2f} s CPU")
     print(f"run / floor: {run_wall / floor_wall:.1f}x wall, {run_cpu / floor_cpu:.1f}x CPU; heavy modules imported: "
-          f"{heavy or 'none'}")  # fmt: skip
+          f"{heavy or 'none'}; beyond the numba floor: {run_wall - numba_wall:.2f} s wall, {run_cpu - numba_cpu:.2f} s CPU")  # fmt: skip
 
 
 if __name__ == "__main__":
