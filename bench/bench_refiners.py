@@ -4,7 +4,11 @@ Why: the paper's dual layer (STPSO-BP + CM-SA) takes 51.6 ms per target (Table 9
 each refiner per target on the same random reachable targets, in the comparison run's setting (each
 target a move from the home pose, solved alone, first layer ``lm``, no sensor, the paper's 15 mm
 tolerance), with ``lm`` alone as the baseline measured in the same run, and reports the energy each
-reaches (the model's straight-line move) and its change against ``lm`` alone.
+reaches (the model's straight-line move) and its change against ``lm`` alone. ``energy-opt`` runs both
+ways: its batched search over the arm's self-motion (the default on this arm) and its general per-target
+SLSQP path (``search: slsqp``, the code before the batched search) as the baseline, each target alone (as
+the runner calls it) and, for the batched search, all targets in one call; then the batched search's
+energy against SLSQP's and against ``cm-sa``'s, target by target.
 
 It also splits the energy saved into the kinetic parts (E_rot + E_trans, which fall when a move is
 slowed) and the rest (E_pot + E_fric), and counts the moves that a wrist joint (4 or 6) now limits
@@ -156,26 +160,37 @@ def main() -> None:
     lm = LevenbergMarquardt(arm, seed=seed_for(args.seed, "lm", 0))
     firsts, lm_ms = timed_lm(lm, targets, home)
     baseline = make_run("lm alone", np.vstack([f.q for f in firsts]), lm_ms, targets, home, arm, energy)
+    def opt(budget: float | None = None, **settings) -> EnergyOpt:
+        if budget is not None:
+            settings["error_budget_mm"] = budget
+        return EnergyOpt(arm, EnergyOpt.Settings(**settings), seed=seed_for(args.seed, "energy-opt", 0))
+
     refiners = {
         "lm, cm-sa": CMSA(arm, seed=seed_for(args.seed, "cm-sa", 0)),
-        "lm, energy-opt": EnergyOpt(arm, seed=seed_for(args.seed, "energy-opt", 0)),
-        "lm, energy-opt @15 mm": EnergyOpt(
-            arm, EnergyOpt.Settings(error_budget_mm=TOLERANCE_MM), seed=seed_for(args.seed, "energy-opt", 0)
-        ),
+        "lm, energy-opt (slsqp)": opt(search="slsqp"),
+        "lm, energy-opt": opt(),
+        "lm, energy-opt @15 mm (slsqp)": opt(TOLERANCE_MM, search="slsqp"),
+        "lm, energy-opt @15 mm": opt(TOLERANCE_MM),
     }
-    runs = [
-        make_run(label, *timed_refiner(refiner, targets, home, firsts, energy), targets, home, arm, energy)
+    named = {
+        label: make_run(label, *timed_refiner(refiner, targets, home, firsts, energy), targets, home, arm, energy)
         for label, refiner in refiners.items()
-    ]
+    }
+    for label, budget in (("lm, energy-opt, one call", None), ("lm, energy-opt @15 mm, one call", TOLERANCE_MM)):
+        named[label] = make_run(label, *batched_refiner(opt(budget), targets, home, firsts, energy), targets, home, arm, energy)
     print(baseline.report(baseline))
-    for run in runs:
+    for run in named.values():
         print(run.report(baseline))
-    annealed, exact, budget = runs
+    for ours in ("lm, energy-opt", "lm, energy-opt @15 mm"):
+        print(against(named[ours], named[ours + " (slsqp)"]))
+        print(against(named[ours + ", one call"], named[ours + " (slsqp)"]))
+    annealed, exact, budget = named["lm, cm-sa"], named["lm, energy-opt"], named["lm, energy-opt @15 mm"]
     margin = annealed.energy - budget.energy
     print(
         f"energy-opt @15 mm at or below cm-sa on {int(np.sum(margin >= 0))}/{args.targets} targets (smallest "
         f"margin {margin.min():.3f} J); exact energy-opt on {int(np.sum(exact.energy <= annealed.energy))}"
     )
+    runs = [annealed, named["lm, energy-opt (slsqp)"], exact, named["lm, energy-opt @15 mm (slsqp)"], budget]
     for run in runs:
         print(savings(run, baseline, home, energy))
     seed = seed_for(args.seed, "cm-sa", 0)
@@ -208,6 +223,16 @@ def main() -> None:
         f"cm-sa 1000 against cm-sa at its default ({CMSA.Settings().iterations}): at or below on "
         f"{int(np.sum(gain >= 0))}/{count} targets, mean {gain.mean():+.3f} J lower; "
         f"one call and one call per target give the same answers: {np.array_equal(paper_runs[1].q, paper_runs[2].q)}"
+    )
+
+
+def against(run: Run, baseline: Run) -> str:
+    """Target by target: how far ``run``'s energy is from ``baseline``'s, and the ratio of CPU times."""
+    change = 100 * (run.energy / baseline.energy - 1)
+    return (
+        f"{run.label} / {baseline.label}: energy {change.min():+.3f} % to {change.max():+.3f} % per target "
+        f"(mean {100 * (run.energy.mean() / baseline.energy.mean() - 1):+.3f} %), {int(np.sum(change > 0.5))} "
+        f"targets more than 0.5 % above; {baseline.ms.mean() / run.ms.mean():.1f}x faster"
     )
 
 

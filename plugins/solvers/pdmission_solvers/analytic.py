@@ -142,6 +142,7 @@ class Analytic(IKSolver):
     ) -> None:
         super().__init__(arm, settings, seed, context)
         self.geometry = spherical_wrist_geometry(arm)
+        self._lower, self._upper = arm.lower, arm.upper  # once: the limits are rebuilt on every look-up
         home = self.arm.home_rad + self.geometry.offsets
         self._home_flip = 1.0 if math.sin(home[4]) >= 0 else -1.0
 
@@ -185,6 +186,23 @@ class Analytic(IKSolver):
             branches=Branches(q, feasible),
         )
 
+    def all_branches(
+        self, positions: np.ndarray, axes: np.ndarray, previous: np.ndarray, checked: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The 8 branches (M, 8, n) for tool points and axes (M, 3), each angle nearest its row of
+        ``previous`` (M, n), and which are feasible (M, 8): the self-motion a search walks (``energy-opt``).
+        Unless ``checked``, without the forward-kinematics check (a search that checks its answers)."""
+        chunk = CHUNK_POSES // BRANCHES
+        parts = [
+            self._closed_form(positions[i : i + chunk], axes[i : i + chunk], previous[i : i + chunk], checked)[:2]
+            for i in range(0, len(positions), chunk)
+        ]
+        if not parts:
+            return np.zeros((0, BRANCHES, self.arm.n_joints)), np.zeros((0, BRANCHES), dtype=bool)
+        if len(parts) == 1:
+            return parts[0]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
     def branch_of(self, q: np.ndarray) -> list[str]:
         """'shoulder-front|back/elbow-up|down/wrist-noflip|flip' for each joint vector (B, n).
 
@@ -227,10 +245,11 @@ class Analytic(IKSolver):
         return q.reshape(batch, k, -1), feasible.reshape(batch, k), motion.reshape(batch, k)
 
     def _closed_form(
-        self, positions: np.ndarray, axes: np.ndarray, previous: np.ndarray
+        self, positions: np.ndarray, axes: np.ndarray, previous: np.ndarray, checked: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The 8 branches (B, 8, n) for tool points and unit axes (B, 3), which are feasible (B, 8), and
-        each one's joint motion from ``previous`` (B, 8).
+        each one's joint motion from ``previous`` (B, 8). Unless ``checked``, feasible means reachable
+        and within the limits, without the forward-kinematics check or the repeats.
 
         One pass of whole-array operations over all goals and branches, axis (B, shoulder, elbow, wrist).
         """
@@ -272,15 +291,18 @@ class Analytic(IKSolver):
             joint = self._nearest_in_limits(angle - g.offsets[j], previous[:, j].reshape(shape), j)
             joint = joint.reshape(joint.shape + (1,) * (4 - joint.ndim))
             joints.append(joint)
-            feasible = feasible & (joint >= arm.lower[j]) & (joint <= arm.upper[j])
-        point, axis = self._tool(joints)
-        goal_rows = goals(positions, axes)[:, None, None, None, :]
-        feasible = feasible & (measured_residual(goal_rows, point, axis) <= self.settings.tolerance)
+            feasible = feasible & (joint >= self._lower[j]) & (joint <= self._upper[j])
+        if checked:
+            point, axis = self._tool(joints)
+            goal_rows = goals(positions, axes)[:, None, None, None, :]
+            feasible = feasible & (measured_residual(goal_rows, point, axis) <= self.settings.tolerance)
         q = np.empty((arm.n_joints, batch, 2, 2, 2))
         for j, joint in enumerate(joints):
             q[j] = joint
         q = q.reshape(arm.n_joints, batch, BRANCHES)
-        feasible = feasible.reshape(batch, BRANCHES) & ~_repeats(q)
+        feasible = feasible.reshape(batch, BRANCHES)
+        if checked:
+            feasible = feasible & ~_repeats(q)
         step = q - previous.T[:, :, None]
         motion = np.sqrt(sum(joint * joint for joint in step))
         return np.ascontiguousarray(q.transpose(1, 2, 0)), feasible, motion
@@ -321,7 +343,7 @@ class Analytic(IKSolver):
     def _nearest_in_limits(self, angle: np.ndarray, previous: np.ndarray, joint: int) -> np.ndarray:
         """Of θ − 2π, θ, θ + 2π (θ wrapped to [−π, π)), the one inside joint ``joint``'s limits nearest
         ``previous``, the lowest of equally near ones; θ wrapped if none is inside."""
-        lower, upper = self.arm.lower[joint], self.arm.upper[joint]
+        lower, upper = self._lower[joint], self._upper[joint]
         base = np.mod(angle + np.pi, 2 * np.pi) - np.pi
         best, nearest = base, np.full(base.shape, np.inf)
         for turn in (-2 * np.pi, 0.0, 2 * np.pi):

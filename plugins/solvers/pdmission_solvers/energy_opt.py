@@ -9,7 +9,13 @@ move the ``spline`` planner's ``rest`` shape flies) and b = ``error_budget_mm``,
 target is reached exactly. A budget above a target's tolerance is clamped to the tolerance (the reason
 string says so).
 
-How it works:
+Two ways to search. On an arm that ``analytic`` solves (a spherical wrist, the paper's arm), by default
+(``search: auto``) every target of a call goes through one batched search over the self-motion: tool
+axis × closed-form branch × joint 6 (and the offset u within the budget), a coarse lattice then a
+compass polish, in array operations over all targets (:mod:`.self_motion`). Otherwise, and with
+``search: slsqp``, the general path below runs target by target; it solves any arm.
+
+How the general path works:
 
 1. **Seeds**, all projected onto the target with :class:`~pdmission_solvers.lm.LevenbergMarquardt`
    (no restarts, so a seed keeps its arm configuration): the first layer's answer; that answer with
@@ -59,21 +65,29 @@ bench), not proved: SLSQP is a local method.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Literal
+
 import numpy as np
 from pydantic import Field
-from scipy.optimize import LinearConstraint, minimize
 
 from pdmission import (
     Accept,
     Arm,
     EnergyModel,
     IKResult,
+    MissionError,
     Refiner,
+    SolverContext,
     SolverSettings,
     accepted,
 )
 
+from .analytic import Analytic, AnalyticSettings
 from .lm import LevenbergMarquardt, LMSettings
+from .self_motion import SelfMotionSearch, select
+
+if TYPE_CHECKING:
+    from scipy.optimize import LinearConstraint
 
 EXACT_MM = 0.01
 """Budgets below this are met with equality constraints (the energy a 0.01 mm miss could save is ~3 mJ)."""
@@ -99,6 +113,13 @@ class EnergyOptSettings(SolverSettings):
     box_delta: float = Field(0.1, ge=0, le=1, description="half-width of the box seeds' box, relative to |θ_i|")
     max_iterations: int = Field(100, ge=1, description="SLSQP iterations per start")
     samples: int = Field(16, ge=2, description="points on the move line inside the optimiser (scoring: the model's)")
+    search: Literal["auto", "slsqp"] = Field(
+        "auto",
+        description="auto: on an arm 'analytic' solves, one batched search over the self-motion of every target "
+        "(tool axis × branch × joint 6); elsewhere, and with slsqp, multi-start SLSQP per target",
+    )
+    axis_samples: int = Field(32, ge=1, le=4096, description="tool axes of the batched search's coarse lattice")
+    polish_iterations: int = Field(16, ge=0, le=1000, description="most compass steps of the batched search per start")
 
 
 class EnergyOpt(Refiner):
@@ -107,6 +128,15 @@ class EnergyOpt(Refiner):
     name = "energy-opt"
     description = "energy-optimal joint vector within the joint limits and an error budget (multi-start SLSQP)"
     Settings = EnergyOptSettings
+
+    def __init__(
+        self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
+    ) -> None:
+        super().__init__(arm, settings, seed, context)
+        try:  # the batched search needs the closed form's every branch
+            self.closed: Analytic | None = Analytic(arm, AnalyticSettings(axis_samples=0))
+        except MissionError:
+            self.closed = None
 
     def refine(
         self,
@@ -123,6 +153,18 @@ class EnergyOpt(Refiner):
         previous = np.atleast_2d(np.asarray(previous, dtype=float))
         tolerance = np.broadcast_to(np.asarray(tolerance, dtype=float), (len(targets),))
         budget = np.minimum(s.error_budget_mm, tolerance)
+        if s.search == "auto" and self.closed is not None:
+            q, iterations, searches, reasons = self._batched(
+                targets, previous, first.q, budget, energy, sensor_mass, accept
+            )
+            clamped = s.error_budget_mm > tolerance
+            reasons = [
+                r + (f"; budget clamped from {s.error_budget_mm:g} to the tolerance {t:g} mm" if c else "")
+                for r, c, t in zip(reasons, clamped, tolerance)
+            ]
+            residual = np.linalg.norm(self.arm.fk(q) - targets, axis=-1)
+            success = (residual <= tolerance) & self.arm.within_limits(q)
+            return IKResult(q, success, residual, iterations, searches, reasons)
         seeds, seed_ok = self._seeds(targets, previous, first.q)
         out_q, iterations, searches, reasons = [], [], [], []
         for b in range(len(targets)):
@@ -140,6 +182,47 @@ class EnergyOpt(Refiner):
         residual = np.linalg.norm(self.arm.fk(q) - targets, axis=-1)
         success = (residual <= tolerance) & self.arm.within_limits(q)
         return IKResult(q, success, residual, np.array(iterations), np.array(searches), reasons)
+
+    def _batched(
+        self,
+        targets: np.ndarray,
+        previous: np.ndarray,
+        first_q: np.ndarray,
+        budget: np.ndarray,
+        energy: EnergyModel,
+        sensor_mass: float,
+        accept: Accept | None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """Every target at once over the closed form's self-motion (:mod:`.self_motion`): answers, compass
+        steps, starts and reasons."""
+        s: EnergyOptSettings = self.settings  # type: ignore[assignment]
+        arm = self.arm
+        assert self.closed is not None
+        search = SelfMotionSearch(
+            arm, self.closed, energy, sensor_mass, s.samples, s.axis_samples, s.starts, s.polish_iterations
+        )
+        found = search.search(targets, previous, first_q, budget, accept)
+        miss = np.linalg.norm(arm.fk(found.q) - targets[:, None], axis=-1)
+        found.valid &= (miss <= budget[:, None]) & arm.within_limits(found.q, atol=0)  # the search does not check
+        first_ok = (np.linalg.norm(arm.fk(first_q) - targets, axis=-1) <= budget) & arm.within_limits(first_q)
+        still = np.linalg.norm(arm.fk(previous) - targets, axis=-1) <= budget
+        candidates = np.concatenate([first_q[:, None], previous[:, None], found.q], axis=1)
+        valid = np.concatenate([first_ok[:, None], still[:, None], found.valid], axis=1)
+        none = ~valid.any(axis=1)
+        valid[none, 0] = True  # nothing on the target within the limits: the first layer's answer stays
+        best, value = select(arm, energy, previous, candidates, valid, sensor_mass, accept)
+        before = energy.straight_move(previous, first_q, sensor_mass).sum(axis=-1)
+        q = candidates[np.arange(len(targets)), best]
+        reasons = []
+        for b in range(len(targets)):
+            if none[b]:
+                reasons.append("kept the first layer's answer: the closed form has no pose on the target")
+                continue
+            reason = f"converged: {before[b]:.4g} J → {value[b]:.4g} J within {budget[b]:g} mm"
+            if not first_ok[b]:
+                reason += " (the first layer's answer missed the budget: compared with the closed form's poses)"
+            reasons.append(reason)
+        return q, found.iterations, found.starts, reasons
 
     def _projector(self) -> LevenbergMarquardt:
         settings = LMSettings(tolerance=PROJECT_TOLERANCE, restarts=0)
@@ -294,6 +377,7 @@ class _Subproblem:
 
     def timing(self, size: int) -> LinearConstraint:
         """ω̄_i T_j ≥ ±Δθ_i for i ≠ j, and T_j ≥ the shortest duration."""
+        from scipy.optimize import LinearConstraint
         n, j, s = self.arm.n_joints, self.joint, self.sign
         speed = self.energy.mean_speed
         rows = []
@@ -317,6 +401,7 @@ class _Subproblem:
         self, start: np.ndarray, target: np.ndarray, budget: float, max_iterations: int
     ) -> tuple[np.ndarray, int]:
         """SLSQP from ``start``: exact below ``EXACT_MM``, else with u and w; x = (q[, u, w]) and iterations."""
+        from scipy.optimize import LinearConstraint, minimize
         arm, n = self.arm, self.arm.n_joints
         bounds = list(zip(arm.lower, arm.upper))
         if budget < EXACT_MM:
