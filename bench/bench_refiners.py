@@ -160,6 +160,12 @@ def main() -> None:
     lm = LevenbergMarquardt(arm, seed=seed_for(args.seed, "lm", 0))
     firsts, lm_ms = timed_lm(lm, targets, home)
     baseline = make_run("lm alone", np.vstack([f.q for f in firsts]), lm_ms, targets, home, arm, energy)
+    start = time.process_time()
+    CMSA(arm, CMSA.Settings(iterations=4, chains=2, stop_temperature=50.0)).refine(
+        targets[:1], home[None], firsts[0], energy, SENSOR_KG, np.array([TOLERANCE_MM])
+    )
+    print(f"cm-sa first call (loads its compiled level): {time.process_time() - start:.3f} s CPU, not counted below")
+
     def opt(budget: float | None = None, **settings) -> EnergyOpt:
         if budget is not None:
             settings["error_budget_mm"] = budget

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.cmsa import CMSA
+from pdmission_solvers.cmsa_kernel import score as kernel_score
 from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
 from pydantic import ValidationError
@@ -123,7 +124,15 @@ def test_cmsa_lowers_the_energy_of_typical_moves(typical):
     assert np.mean(before - after) > 2.0
 
 
-class Recording(PaperEnergy):
+class ThroughStraightMove(PaperEnergy):
+    """The mission's energy model without its closed form, so that cm-sa asks it through ``straight_move``
+    (the path for any model) instead of pricing moves in its compiled level."""
+
+    def line_form(self, sensor_mass):
+        return None
+
+
+class Recording(ThroughStraightMove):
     """The mission's energy model, keeping every joint vector it is asked to score."""
 
     def __init__(self, arm, parameters):
@@ -148,7 +157,7 @@ def test_every_cmsa_candidate_stays_in_its_box_and_the_limits():
     assert np.all((answer.q >= lower[:, 0]) & (answer.q <= upper[:, 0])) and answer.success.all()
 
 
-class Priced(PaperEnergy):
+class Priced(ThroughStraightMove):
     """The mission's energy model, keeping every batch of moves it is asked to price."""
 
     def __init__(self, arm, parameters):
@@ -176,7 +185,9 @@ def test_cmsa_prices_each_step_in_one_call_and_only_candidates_it_may_take():
     assert sum(len(q) for _, q in candidates) < answer.iterations.sum()  # some were outside, and not priced
 
 
-def test_cmsa_gives_each_target_the_same_answer_in_a_batch_as_alone():
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "straight_move"])
+def test_cmsa_gives_each_target_the_same_answer_in_a_batch_as_alone(compiled):
+    energy = ENERGY if compiled else ThroughStraightMove(ARM, MISSION.energy)
     targets = points(4, seed=13)
     starts = np.vstack([HOME, HOME + 0.1, HOME - 0.1, HOME])
     firsts = [first_layer(t[None], start) for t, start in zip(targets, starts)]
@@ -185,20 +196,39 @@ def test_cmsa_gives_each_target_the_same_answer_in_a_batch_as_alone():
         np.concatenate([f.residual for f in firsts]), np.concatenate([f.iterations for f in firsts]),
         np.concatenate([f.searches for f in firsts]), [r for f in firsts for r in f.reason],
     )  # fmt: skip
-    together = cmsa(seed=7, **FAST_CMSA).refine(targets, starts, batch, ENERGY, 0.1, np.full(4, 15.0))
+    together = cmsa(seed=7, **FAST_CMSA).refine(targets, starts, batch, energy, 0.1, np.full(4, 15.0))
     one_solver = cmsa(seed=7, **FAST_CMSA)  # the same solver, one call per target, in the same order
-    alone = [one_solver.refine(t[None], s[None], f, ENERGY, 0.1, np.array([15.0])) for t, s, f in zip(targets, starts, firsts)]
+    alone = [one_solver.refine(t[None], s[None], f, energy, 0.1, np.array([15.0])) for t, s, f in zip(targets, starts, firsts)]
     np.testing.assert_array_equal(together.q, np.vstack([a.q for a in alone]))
     assert together.reason == [a.reason[0] for a in alone]
     np.testing.assert_array_equal(together.iterations, np.concatenate([a.iterations for a in alone]))
     assert CMSA.batch_invariant
 
 
-def test_cmsa_answers_cost_at_most_the_first_layers_and_keep_to_tolerance_and_limits():
+def test_cmsas_compiled_pricing_is_the_models_straight_move():
+    rng = np.random.default_rng(23)
+    previous = rng.uniform(ARM.lower, ARM.upper, (5, ARM.n_joints))
+    q = ARM.clip(previous[:, None, :] + rng.uniform(-0.3, 0.3, (5, 7, ARM.n_joints)))
+    q[:, 0] = previous  # a move to where the arm is
+    targets = ARM.fk(q[:, 1])
+    scorer = cmsa()._dh_table()
+    price = rng.uniform(size=q.shape[:-1]) < 0.7
+    for sensor_mass, samples in [(0.0, 16), (0.4, 5)]:
+        error, cost = kernel_score(scorer, ENERGY.line_form(sensor_mass), targets, previous, q, samples, price)
+        np.testing.assert_allclose(error, np.linalg.norm(ARM.fk(q) - targets[:, None, :], axis=-1), rtol=0, atol=1e-9)
+        priced = ENERGY.straight_move(previous[:, None, :], q, sensor_mass, samples).sum(axis=-1)
+        np.testing.assert_allclose(cost[price], priced[price], rtol=1e-12, atol=1e-12)
+        assert np.all(np.isinf(cost[~price]))
+    assert ThroughStraightMove(ARM, MISSION.energy).line_form(0.0) is None
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "straight_move"])
+def test_cmsa_answers_cost_at_most_the_first_layers_and_keep_to_tolerance_and_limits(compiled):
+    energy = ENERGY if compiled else ThroughStraightMove(ARM, MISSION.energy)
     targets = points(6, seed=17)
     first = first_layer(targets)
     previous = np.vstack([HOME, HOME, HOME + 0.2, HOME - 0.2, HOME, HOME])
-    answer = refine(cmsa(seed=5, **FAST_CMSA), targets, first, 15.0, previous=previous)
+    answer = cmsa(seed=5, **FAST_CMSA).refine(targets, previous, first, energy, 0.1, np.full(6, 15.0))
     assert answer.success.all() and ARM.within_limits(answer.q, atol=0).all()
     np.testing.assert_allclose(np.linalg.norm(ARM.fk(answer.q) - targets, axis=-1), answer.residual)
     assert answer.residual.max() <= 15.0

@@ -96,6 +96,14 @@ class EnergyModel:
         """J per mm of the tool's height change in part ``height_part`` (only for models that have one)."""
         raise NotImplementedError
 
+    def line_form(self, sensor_mass: float) -> np.ndarray | None:
+        """For a model that prices a straight move in the paper's closed form from its line's geometry,
+        E = ½ Σ I_i ω_i² + m g |Δh| + ½ m (d / T)² + k m g d (``straight_line``'s Δh and d, the shared
+        timing's T): the vector (I_1 … I_n, ω̄_1 … ω̄_n, m, g, k) in kg·m², rad/s, kg, m/s² and 1, with
+        which a solver may price many moves in compiled code (``cm-sa``); None (the default) for any other
+        model, which is then asked through :meth:`straight_move`."""
+        return None
+
     def straight_move(self, q_a: np.ndarray, q_b: np.ndarray, sensor_mass: float, samples: int = 64) -> np.ndarray:
         """Energy parts (..., P) of synchronised moves along straight joint-space lines q_a → q_b, vectorised.
 

@@ -78,6 +78,10 @@ class PaperEnergy(EnergyModel):
         rise = np.diff(self.arm.fk(trajectory.q[trajectory.knots])[:, 2])
         return self.formula(q_a, q_b, duration, rise, trajectory.path_length, sensor_mass)
 
+    def line_form(self, sensor_mass: float) -> np.ndarray:
+        p = self.parameters
+        return np.concatenate([self.inertia, self.mean_speed, [p.arm_mass + sensor_mass, p.g, self.friction]])
+
     def height_cost(self, sensor_mass: float) -> float:
         p = self.parameters
         return (p.arm_mass + sensor_mass) * p.g * MM

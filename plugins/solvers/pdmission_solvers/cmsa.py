@@ -6,6 +6,11 @@ annealing, and one ``straight_move`` call prices the candidates that may be take
 tolerance, and for a chain still outside it those that come closer; any other is rejected whatever it
 costs, so it is not priced, and ``accept`` is asked only about candidates inside the tolerance).
 
+- **Compiled level**: where the energy model prices a move in the paper's closed form from its line's
+  geometry (:meth:`EnergyModel.line_form`: the ``paper`` model) and no ``accept`` rule is given, each
+  temperature level runs in compiled code (:mod:`.cmsa_kernel`): the same steps on the same random
+  numbers, its geometry equal to ``Arm.fk``'s to about 1e-12 mm, the tolerance kept 1e-9 mm inside.
+  Otherwise each step is numpy, and moves are priced through ``straight_move``.
 - **Streams**: each target draws from its own random stream, spawned from the solver's seed once per
   target refined, in order, so B targets refined in one call get the answers they get one call each
   (``batch_invariant``), and a solver built with the same seed gives the same answers.
@@ -43,10 +48,9 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
-its line: 2.3 million forward kinematics per target, about 3 s here (numpy, ~1.3 µs a pose in
-``Arm.fk``), where the paper's 51.6 ms would leave 22 ns for each (docs/performance.md). The default
-``iterations`` is 50 per level (25 chains × 2 steps): about 0.15–0.25 s per target, and on random moves
-it ends 0.1–1 J above the paper's count. ``iterations: 1000`` gives the paper's count.
+its line: 2.3 million forward kinematics per target, about 3 s in numpy here and about 0.1 s in the
+compiled level, where the paper's 51.6 ms would leave 22 ns for each (docs/performance.md). The default
+``iterations`` is 50 per level (25 chains × 2 steps); ``iterations: 1000`` gives the paper's count.
 """
 
 from __future__ import annotations
@@ -58,6 +62,9 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted
+
+from .cmsa_kernel import TOLERANCE_MARGIN, anneal_level
+from .cmsa_kernel import score as kernel_score
 
 CHAOS_EPS = 1e-9
 """The logistic sequences are kept this far from 0 and 1, where r = 4 would stick."""
@@ -113,15 +120,18 @@ class CMSA(Refiner):
     ) -> IKResult:
         s: CMSASettings = self.settings  # type: ignore[assignment]
         arm = self.arm
-        targets = np.atleast_2d(np.asarray(targets, dtype=float))
-        previous = np.atleast_2d(np.asarray(previous, dtype=float))
+        targets = np.ascontiguousarray(np.atleast_2d(np.asarray(targets, dtype=float)))
+        previous = np.ascontiguousarray(np.atleast_2d(np.asarray(previous, dtype=float)))
         batch, n, chains = len(targets), arm.n_joints, s.chains
         tol = np.broadcast_to(np.asarray(tolerance, dtype=float), (batch,))[:, None]
+        form = energy.line_form(sensor_mass) if accept is None else None
+        if form is not None:  # the compiled level: its geometry rounds apart from Arm.fk's, so keep inside
+            tol = np.maximum(tol - TOLERANCE_MARGIN, 0.0)
         streams = [np.random.default_rng(child) for child in self._streams.spawn(batch)]
         theta = arm.clip(first.q)
         half = s.delta * np.abs(theta)[:, None, :]
         box = np.maximum(theta[:, None, :] - half, arm.lower), np.minimum(theta[:, None, :] + half, arm.upper)
-        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept)
+        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, self._dh_table())
 
         draws = [(g.uniform(0.01, 0.99, (s.iterations, n)), g.uniform(-1, 1, (s.iterations, n))) for g in streams]
         chaos, signs = (np.stack(d) for d in zip(*draws))
@@ -151,14 +161,22 @@ class CMSA(Refiner):
             ramp = (s.weight_max - s.weight_min) * min(level / levels, 1.0)
             sigma = half[live] * (temperature[live] / s.temperature)[:, None, None]
             shape = (steps, chains)
-            perturb = np.stack([streams[i].uniform(-1, 1, shape + (n,)) for i in live], axis=1)
-            metropolis = np.stack([streams[i].uniform(size=shape) for i in live], axis=1)
-            chain = state.rows(live)
-            self._anneal(
-                chain, score.rows(live), sigma, (box[0][live], box[1][live]), tol[live],
-                temperature[live, None], ramp, perturb, metropolis, tuple(v[live] for v in scales),
-            )  # fmt: skip
-            state.put(live, chain)
+            perturb = [streams[i].uniform(-1, 1, shape + (n,)) for i in live]
+            metropolis = [streams[i].uniform(size=shape) for i in live]
+            if form is not None:
+                anneal_level(
+                    score.dh, form, targets, previous, live, state.x, state.error, state.cost, state.best_q,
+                    state.best_error, state.best_cost, state.chaos_w, state.chaos_x, np.ascontiguousarray(sigma[:, 0]),
+                    np.ascontiguousarray(box[0][:, 0]), np.ascontiguousarray(box[1][:, 0]), np.ascontiguousarray(tol[:, 0]), temperature[live], ramp, s.weight_min, np.hstack(scales),
+                    np.stack(perturb), np.stack(metropolis), s.samples,
+                )  # fmt: skip
+            else:
+                chain = state.rows(live)
+                self._anneal(
+                    chain, score.rows(live), sigma, (box[0][live], box[1][live]), tol[live], temperature[live, None],
+                    ramp, np.stack(perturb, axis=1), np.stack(metropolis, axis=1), tuple(v[live] for v in scales),
+                )  # fmt: skip
+                state.put(live, chain)
             spent[live] += steps * chains
             trend.append(_alpha(0.5, state.error, state.cost, scales).mean(axis=1))
             temperature[live] *= self._decay(np.array(trend))[live]
@@ -166,6 +184,12 @@ class CMSA(Refiner):
         best = (state.best_q, state.best_error, state.best_cost)
         theta_ok = accepted(accept, theta)
         return self._answer(targets, previous, theta, theta_ok, best, tol[:, 0], spent, energy, sensor_mass)
+
+    def _dh_table(self) -> np.ndarray:
+        """(n, 5) a, d, cos α, sin α and offset (rad) of each joint, for the compiled level."""
+        alpha, offset = np.radians([[row.alpha, row.offset] for row in self.arm.dh]).T
+        a, d = ([getattr(row, k) for row in self.arm.dh] for k in "ad")
+        return np.column_stack([a, d, np.cos(alpha), np.sin(alpha), offset])
 
     def _anneal(
         self,
@@ -318,18 +342,25 @@ class _Scorer:
     sensor_mass: float
     samples: int
     accept: Accept | None
+    form: np.ndarray | None = None
+    """The model's closed form (:meth:`EnergyModel.line_form`): score with the compiled kernel."""
+    dh: np.ndarray | None = None
 
     def rows(self, rows: np.ndarray) -> _Scorer:
         return replace(self, targets=self.targets[rows], previous=self.previous[rows])
 
     def error(self, q: np.ndarray) -> np.ndarray:
         """(B, K) mm from each target."""
+        if self.form is not None:
+            return kernel_score(self.dh, self.form, self.targets, self.previous, q, self.samples, np.zeros(q.shape[:-1], bool))[0]
         return np.linalg.norm(self.arm.fk(q) - self.targets[:, None, :], axis=-1)
 
     def energy(self, q: np.ndarray, need: np.ndarray | None = None) -> np.ndarray:
         """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): one ``straight_move`` call."""
         if need is None:
             need = np.ones(q.shape[:-1], dtype=bool)
+        if self.form is not None:
+            return kernel_score(self.dh, self.form, self.targets, self.previous, q, self.samples, need)[1]
         cost = np.full(q.shape[:-1], np.inf)
         if need.any():
             start = np.broadcast_to(self.previous[:, None, :], q.shape)[need]

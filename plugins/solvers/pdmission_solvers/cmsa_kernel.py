@@ -1,0 +1,229 @@
+"""The compiled temperature level of ``cm-sa``: every step of every chain of every target, in one loop.
+
+Used where the energy model is priced in closed form from a straight line's geometry
+(:meth:`pdmission.EnergyModel.line_form`, the ``paper`` model) and no ``accept`` rule is given; the
+algorithm is :mod:`.cmsa`'s, step for step, with the same random numbers (drawn by the caller from each
+target's stream). A candidate's move is priced as ``straight_move`` prices it: the tool point on
+``samples`` points of its joint-space line, the interior ones by turning each joint's cosine and sine
+along the line (one rotation per sample instead of a cosine and a sine), the two ends exactly. The
+geometry is equal to ``Arm.fk``'s to about 1e-12 mm; the tolerance is kept ``TOLERANCE_MARGIN`` inside,
+so an answer the kernel finds within it is within it by ``Arm.fk`` too.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+MM = 1e-3
+TOLERANCE_MARGIN = 1e-9
+"""mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
+GEOMETRY_MATH = {"contract", "reassoc", "nsz", "arcp"}
+"""Floating-point freedoms for the kinematics only (no 'no infinities': a cost not priced is inf)."""
+
+
+@njit(cache=True, fastmath=GEOMETRY_MATH)
+def _chain(dh: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, out: np.ndarray) -> None:
+    """Tool point of the DH chain at joint angles (offset included) given by their cosines and sines."""
+    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    p0 = p1 = p2 = 0.0
+    for i in range(_turning(dh)):
+        ct, st = cos_t[i], sin_t[i]
+        x0, y0 = x0 * ct + y0 * st, y0 * ct - x0 * st
+        x1, y1 = x1 * ct + y1 * st, y1 * ct - x1 * st
+        x2, y2 = x2 * ct + y2 * st, y2 * ct - x2 * st
+        a, d = dh[i, 0], dh[i, 1]
+        if d != 0.0:
+            p0, p1, p2 = p0 + d * z0, p1 + d * z1, p2 + d * z2
+        if a != 0.0:
+            p0, p1, p2 = p0 + a * x0, p1 + a * x1, p2 + a * x2
+        ca, sa = dh[i, 2], dh[i, 3]
+        if sa != 0.0 or ca != 1.0:
+            y0, z0 = y0 * ca + z0 * sa, z0 * ca - y0 * sa
+            y1, z1 = y1 * ca + z1 * sa, z1 * ca - y1 * sa
+            y2, z2 = y2 * ca + z2 * sa, z2 * ca - y2 * sa
+    last = dh.shape[0] - 1
+    if _turning(dh) == last:  # the last joint turns about the axis the tool point lies on
+        d = dh[last, 1]
+        p0, p1, p2 = p0 + d * z0, p1 + d * z1, p2 + d * z2
+    out[0], out[1], out[2] = p0, p1, p2
+
+
+@njit(cache=True)
+def _turning(dh: np.ndarray) -> int:
+    """How many joints move the tool point by turning: all, or all but the last where its a = 0 (it turns
+    about the axis the tool point lies on, as joint 6 of the paper's arm)."""
+    n = dh.shape[0]
+    return n - 1 if dh[n - 1, 0] == 0.0 else n
+
+
+@njit(cache=True)
+def _tool(dh: np.ndarray, q: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, out: np.ndarray) -> None:
+    for i in range(_turning(dh)):
+        theta = q[i] + dh[i, 4]
+        cos_t[i], sin_t[i] = math.cos(theta), math.sin(theta)
+    _chain(dh, cos_t, sin_t, out)
+
+
+@njit(cache=True, fastmath=GEOMETRY_MATH)
+def _interior(dh, start_cos, start_sin, turn_c, turn_s, frame, cos_k, sin_k) -> None:
+    """Tool points (``frame[9:12]``) at the interior samples 1 … m of a line, m = ``frame.shape[1]``: each
+    joint's cosine and sine turned by its step per sample, then the chain for all samples at once."""
+    m = frame.shape[1]
+    for k in range(m):
+        for r in range(12):
+            frame[r, k] = 0.0
+        frame[0, k] = frame[4, k] = frame[8, k] = 1.0  # x, y, z axes; the point at the origin
+    turning = _turning(dh)
+    for i in range(turning):
+        c, s = start_cos[i], start_sin[i]
+        for k in range(m):
+            c, s = c * turn_c[i] - s * turn_s[i], s * turn_c[i] + c * turn_s[i]
+            cos_k[k], sin_k[k] = c, s
+        a, d, ca, sa = dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3]
+        for r in range(3):
+            for k in range(m):
+                xk = frame[r, k] * cos_k[k] + frame[3 + r, k] * sin_k[k]
+                frame[3 + r, k] = frame[3 + r, k] * cos_k[k] - frame[r, k] * sin_k[k]
+                frame[9 + r, k] = frame[9 + r, k] + d * frame[6 + r, k] + a * xk
+                frame[r, k] = xk
+            if sa != 0.0 or ca != 1.0:
+                for k in range(m):
+                    yk, zk = frame[3 + r, k], frame[6 + r, k]
+                    frame[3 + r, k], frame[6 + r, k] = yk * ca + zk * sa, zk * ca - yk * sa
+    if turning < dh.shape[0]:
+        d = dh[turning, 1]
+        for r in range(3):
+            for k in range(m):
+                frame[9 + r, k] = frame[9 + r, k] + d * frame[6 + r, k]
+
+
+@njit(cache=True, fastmath=GEOMETRY_MATH)
+def _price(dh, form, start, start_cos, start_sin, start_point, q, end_point, turn_c, turn_s, frame, cos_k, sin_k) -> float:
+    """J of the straight move start → q (the paper model's four parts), its path on ``frame.shape[1] + 2``
+    points of its line."""
+    n = dh.shape[0]
+    inertia, speed = form[:n], form[n : 2 * n]
+    mass, g, friction = form[2 * n], form[2 * n + 1], form[2 * n + 2]
+    m = frame.shape[1]
+    duration = 0.0
+    turning = _turning(dh)
+    for i in range(n):
+        duration = max(duration, abs(q[i] - start[i]) / speed[i])
+        if i < turning:
+            step = (q[i] - start[i]) / (m + 1)
+            turn_c[i], turn_s[i] = math.cos(step), math.sin(step)
+    _interior(dh, start_cos, start_sin, turn_c, turn_s, frame, cos_k, sin_k)
+    path = 0.0
+    last0, last1, last2 = start_point[0], start_point[1], start_point[2]
+    for k in range(m + 1):
+        if k < m:
+            p0, p1, p2 = frame[9, k], frame[10, k], frame[11, k]
+        else:
+            p0, p1, p2 = end_point[0], end_point[1], end_point[2]
+        d0, d1, d2 = p0 - last0, p1 - last1, p2 - last2
+        path += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        last0, last1, last2 = p0, p1, p2
+    rise = end_point[2] - start_point[2]
+    energy = mass * g * abs(rise) * MM + friction * mass * g * path * MM
+    if duration > 0.0:
+        rot = 0.0
+        for i in range(n):
+            omega = abs(q[i] - start[i]) / duration
+            rot += inertia[i] * omega * omega
+        energy += 0.5 * rot + 0.5 * mass * (path * MM / duration) ** 2
+    return energy
+
+
+@njit(cache=True)
+def _logistic(r: float) -> float:
+    return min(max(4.0 * r * (1.0 - r), 1e-9), 1.0 - 1e-9)
+
+
+@njit(cache=True)
+def score(dh, form, targets, previous, q, samples, price):
+    """(B, K) error (mm) and energy (J, inf where not ``price``) of candidates q (B, K, n), each a move
+    from its target's row of ``previous``."""
+    batch, chains, n = q.shape
+    error = np.empty((batch, chains))
+    cost = np.full((batch, chains), np.inf)
+    cos_t, sin_t, turn_c, turn_s, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    start_point, end_point = np.empty(3), np.empty(3)
+    frame, cos_k, sin_k = np.empty((12, samples - 2)), np.empty(samples - 2), np.empty(samples - 2)
+    for b in range(batch):
+        _tool(dh, previous[b], start_cos, start_sin, start_point)
+        for c in range(chains):
+            _tool(dh, q[b, c], cos_t, sin_t, end_point)
+            d0, d1, d2 = end_point[0] - targets[b, 0], end_point[1] - targets[b, 1], end_point[2] - targets[b, 2]
+            error[b, c] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            if price[b, c]:
+                cost[b, c] = _price(
+                    dh, form, previous[b], start_cos, start_sin, start_point, q[b, c], end_point, turn_c, turn_s,
+                    frame, cos_k, sin_k,
+                )  # fmt: skip
+    return error, cost
+
+
+@njit(cache=True)
+def anneal_level(
+    dh, form, targets, previous, live, x, error, cost, best_q, best_error, best_cost, chaos_w, chaos_x,
+    sigma, lower, upper, tolerance, temperature, ramp, weight_min, scales, perturb, metropolis, samples,
+):  # fmt: skip
+    """One temperature level for the targets ``live`` (L,): ``perturb.shape[1]`` steps of every chain,
+    each a candidate (Eq. 31) taken by the Metropolis rule on Δα (Eq. 32); the chain arrays (B, K, …)
+    are updated in place. ``sigma`` (L, n), ``temperature`` (L,), ``perturb`` (L, steps, K, n) and
+    ``metropolis`` (L, steps, K) are the live targets'; the others are every target's."""
+    n = dh.shape[0]
+    steps, chains = perturb.shape[1], perturb.shape[2]
+    candidate = np.empty(n)
+    cos_t, sin_t, turn_c, turn_s, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    start_point, end_point = np.empty(3), np.empty(3)
+    frame, cos_k, sin_k = np.empty((12, samples - 2)), np.empty(samples - 2), np.empty(samples - 2)
+    for li in range(live.shape[0]):
+        b = live[li]
+        tol = tolerance[b]
+        error_scale, energy_scale = scales[b, 0], scales[b, 1]
+        _tool(dh, previous[b], start_cos, start_sin, start_point)
+        for c in range(chains):  # the chains of a target are independent: each runs its steps in turn
+            for k in range(steps):
+                w1 = _logistic(chaos_w[b, c])
+                chaos_w[b, c] = w1
+                w1 = w1 * weight_min + ramp
+                for j in range(n):
+                    r = _logistic(chaos_x[b, c, j])
+                    chaos_x[b, c, j] = r
+                    value = x[b, c, j] + sigma[li, j] * perturb[li, k, c, j] * r
+                    candidate[j] = min(max(value, lower[b, j]), upper[b, j])
+                _tool(dh, candidate, cos_t, sin_t, end_point)
+                d0 = end_point[0] - targets[b, 0]
+                d1 = end_point[1] - targets[b, 1]
+                d2 = end_point[2] - targets[b, 2]
+                new_error = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                inside, within, closer = error[b, c] <= tol, new_error <= tol, new_error < error[b, c]
+                new_cost = np.inf
+                if within or (not inside and closer):
+                    new_cost = _price(
+                        dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c,
+                        turn_s, frame, cos_k, sin_k,
+                    )  # fmt: skip
+                if inside:
+                    now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
+                    new = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * new_cost / energy_scale)
+                    moved = within and metropolis[li, k, c] < math.exp(-max(new - now, 0.0) / temperature[li])
+                else:
+                    moved = closer
+                if not moved:
+                    continue
+                for j in range(n):
+                    x[b, c, j] = candidate[j]
+                error[b, c], cost[b, c] = new_error, new_cost
+                better = within and new_cost < best_cost[b, c]
+                nearer = not within and new_error < best_error[b, c] and not np.isfinite(best_cost[b, c])
+                if better or nearer:
+                    for j in range(n):
+                        best_q[b, c, j] = candidate[j]
+                    best_error[b, c] = new_error
+                if better:
+                    best_cost[b, c] = new_cost
