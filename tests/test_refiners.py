@@ -169,15 +169,16 @@ class Priced(ThroughStraightMove):
         return super().straight_move(q_a, q_b, sensor_mass, samples)
 
 
-def test_cmsa_prices_each_step_in_one_call_and_only_candidates_it_may_take():
+def test_cmsa_prices_each_step_in_one_call_per_target_and_only_candidates_it_may_take():
     targets = points(3, seed=9)
     first = first_layer(targets)
     energy = Priced(ARM, MISSION.energy)
     answer = cmsa(**FAST_CMSA).refine(targets, np.tile(HOME, (3, 1)), first, energy, 0.1, np.full(3, 15.0))
     steps = answer.iterations.max() // FAST_CMSA["chains"]
-    # the initial set, the chains' starts, at most one call per step, and the final check against the first answer
-    assert len(energy.priced) <= steps + 3
-    candidates = energy.priced[2:-1]
+    # the initial set and the chains' starts (one call per target each), at most one call per step and
+    # target, and the final check against the first answer (one call)
+    assert len(energy.priced) <= 3 * (steps + 2) + 1
+    candidates = energy.priced[6:-1]
     assert all(q.ndim == 2 for _, q in candidates)
     # lm is exact, so every chain starts and stays inside the tolerance: a candidate outside it is never priced
     reach = np.concatenate([np.linalg.norm(ARM.fk(q)[:, None, :] - targets[None], axis=-1).min(axis=1) for _, q in candidates])

@@ -2,7 +2,7 @@
 
 Luo et al. (2025), Section 6, Eq. 27–32, as docs/paper-reading.md#cm-sa reads them, for B targets ×
 ``chains`` chains at once: every step is one array operation over the chains of the targets still
-annealing, and one ``straight_move`` call prices the candidates that may be taken (those inside the
+annealing, and one ``straight_move`` call per target prices the candidates that may be taken (those inside the
 tolerance, and for a chain still outside it those that come closer; any other is rejected whatever it
 costs, so it is not priced, and ``accept`` is asked only about candidates inside the tolerance).
 
@@ -356,15 +356,16 @@ class _Scorer:
         return np.linalg.norm(self.arm.fk(q) - self.targets[:, None, :], axis=-1)
 
     def energy(self, q: np.ndarray, need: np.ndarray | None = None) -> np.ndarray:
-        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): one ``straight_move`` call."""
+        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): one ``straight_move``
+        call per target, so that a target's prices do not depend on how many others share the call."""
         if need is None:
             need = np.ones(q.shape[:-1], dtype=bool)
         if self.form is not None:
             return kernel_score(self.dh, self.form, self.targets, self.previous, q, self.samples, need)[1]
         cost = np.full(q.shape[:-1], np.inf)
-        if need.any():
-            start = np.broadcast_to(self.previous[:, None, :], q.shape)[need]
-            cost[need] = self.model.straight_move(start, q[need], self.sensor_mass, self.samples).sum(axis=-1)
+        for b in np.flatnonzero(need.any(axis=1)):
+            moves = self.model.straight_move(self.previous[b], q[b, need[b]], self.sensor_mass, self.samples)
+            cost[b, need[b]] = moves.sum(axis=-1)
         return cost
 
     def usable(self, q: np.ndarray, within: np.ndarray) -> np.ndarray:
