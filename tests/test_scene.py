@@ -10,7 +10,14 @@ from pdmission.model.loader import load_mission, parse_mission, read_mission_dat
 from pdmission.plan.motion import plan_move
 from pdmission.plan.pipeline import check_mission
 from pdmission.plan.runner import run_mission
-from pdmission.plan.scene import MOTION_STEP_MM, Scene, coal_distances, scene_boxes, segment_box_distance
+from pdmission.plan.scene import (
+    MOTION_STEP_MM,
+    Scene,
+    coal_distances,
+    coal_self_distances,
+    scene_boxes,
+    segment_box_distance,
+)
 from pdmission.plugins import load_registry
 
 MISSION = load_mission("missions/kyn28a-normal.yaml")
@@ -33,6 +40,45 @@ def test_batched_distances_agree_with_coal():
     assert np.abs(mine[outside] - theirs[outside]).max() < 1e-6
     inside = counted & (theirs <= 0)
     assert inside.any() and (mine[inside] <= 1e-9).all()  # a penetration is told as one
+
+
+def test_distances_between_the_arms_own_bodies_agree_with_coal():
+    q = np.random.default_rng(8).uniform(MISSION.arm.lower, MISSION.arm.upper, (5000, 6))
+    s = scene()
+    folded = np.flatnonzero(s.self_distances(q).min(axis=1) < 0)[:40]
+    q = np.vstack([q[:200], q[folded]])  # random poses, and the few of them that fold the arm onto itself
+    mine, theirs = s.self_distances(q), coal_self_distances(s, q)
+    apart = theirs > 0
+    assert np.abs(mine[apart] - theirs[apart]).max() < 1e-6
+    assert (~apart).any() and (mine[~apart] <= 1e-9).all()
+
+
+def test_the_pairs_checked_leave_out_only_bodies_that_always_touch():
+    s = scene()  # paper arm: link 3 is 35 mm, link 5 has no length; TEV's sensor after link 6
+    pairs = {tuple(p) for p in s.self_pairs.tolist()}
+    names = {(s.names[i], s.names[j]) for i, j in pairs}
+    assert ("link 2", "link 4") not in names and ("link 4", "link 6") not in names  # across the elbow, the wrist
+    assert ("link 5", "sensor") not in names and ("link 6", "sensor") not in names
+    assert {("link 1", "sensor"), ("link 2", "link 5"), ("link 3", "link 5"), ("link 1", "link 3")} <= names
+    assert all(j > i + 1 for i, j in pairs)
+    # every pair left out is within the margin in every one of 2,000 random poses: it could never be clear
+    q = np.random.default_rng(1).uniform(MISSION.arm.lower, MISSION.arm.upper, (2000, 6))
+    left_out = [(i, j) for i in range(len(s.names)) for j in range(i + 1, len(s.names)) if (i, j) not in pairs]
+    everything = Scene(MISSION.arm, POSE, scene_boxes(MISSION), MISSION.clearance_margin, TEV)
+    everything.self_pairs = np.array(left_out)
+    assert (everything.self_distances(q) < MISSION.clearance_margin).all()
+
+
+def test_a_pose_that_folds_the_arm_onto_itself_is_not_clear_and_says_which_bodies():
+    s = scene()
+    q = np.random.default_rng(8).uniform(MISSION.arm.lower, MISSION.arm.upper, (5000, 6))
+    own, obstacles = s.self_distances(q).min(axis=1), s.distances(q).min(axis=(1, 2))
+    folded = np.flatnonzero((own < 0) & (obstacles > MISSION.clearance_margin))
+    assert folded.size, "no random pose folds the arm onto itself clear of the cabinet"
+    pose = q[folded[0]]
+    assert not s.clear(pose)[0] and s.clearance(pose)[0] == pytest.approx(own[folded[0]])
+    value, hit = s.report(pose)
+    assert value < 0 and hit.startswith("link ") and "the cabinet" not in hit and "the floor" not in hit
 
 
 def test_segment_distance_to_a_box_by_hand():

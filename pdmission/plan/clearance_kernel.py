@@ -1,4 +1,4 @@
-"""Compiled signed distances from capsules to axis-aligned boxes: the inner loop of every clearance check.
+"""Compiled signed distances from capsules to boxes and between capsules: the inner loops of every clearance check.
 
 A capsule is a segment a → b with a radius; its distance to a box is the segment's less the radius.
 The segment's distance is exact where it stays outside the box and, where it enters, a negative value
@@ -6,8 +6,9 @@ no deeper than the true penetration. Along the segment the distance is convex: i
 ends, where a coordinate crosses a face plane, and at the minimum of each piece between those crossings
 (where the squared distance is a quadratic in the segment's parameter). A broad phase first bounds each
 pair by the gap between the segment's bounding box and the box, and computes the exact distance only
-for the pairs nearer than ``within``. The loops run in machine code (numba), one pair at a time, so a
-check of thousands of poses allocates nothing per pair (``bench/bench_safety.py``).
+for the pairs nearer than ``within``. Two capsules' distance is their segments' less both radii. The
+loops run in machine code (numba), one pair at a time, so a check of thousands of poses allocates
+nothing per pair (``bench/bench_safety.py``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from numba import njit
 
 PIECES = 7
 """Pieces of a segment between its ends and its six face-plane crossings."""
+DEGENERATE = 1e-12
+"""mm²: a segment this short (squared) is a point."""
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -88,3 +91,46 @@ def _point_box(a: np.ndarray, d: np.ndarray, s: float, lower: np.ndarray, upper:
         if excess > 0:
             outside += excess * excess
     return np.sqrt(outside) + min(deepest, 0.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def capsule_distances(a: np.ndarray, b: np.ndarray, radii: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """(N, P) distance between the surfaces of capsules ``pairs`` (P, 2) of each pose's bodies a → b (N, B, 3).
+
+    The closest points of two segments (Ericson, *Real-Time Collision Detection*, 5.1.9), less both radii:
+    negative where the capsules overlap.
+    """
+    poses, count = a.shape[0], pairs.shape[0]
+    out = np.empty((poses, count))
+    for n in range(poses):
+        for k in range(count):
+            i, j = pairs[k, 0], pairs[k, 1]
+            out[n, k] = _segment_segment(a[n, i], b[n, i], a[n, j], b[n, j]) - radii[i] - radii[j]
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
+    """The distance between segments p1 → q1 and p2 → q2, mm."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = np.dot(d1, d1), np.dot(d2, d2), np.dot(d2, r)
+    s, t = 0.0, 0.0
+    if a <= DEGENERATE and e <= DEGENERATE:
+        pass
+    elif a <= DEGENERATE:
+        t = min(max(f / e, 0.0), 1.0)
+    else:
+        c = np.dot(d1, r)
+        if e <= DEGENERATE:
+            s = min(max(-c / a, 0.0), 1.0)
+        else:
+            b = np.dot(d1, d2)
+            denominator = a * e - b * b
+            s = min(max((b * f - c * e) / denominator, 0.0), 1.0) if denominator > 0 else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                t, s = 0.0, min(max(-c / a, 0.0), 1.0)
+            elif t > 1.0:
+                t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
+    gap = (p1 + s * d1) - (p2 + t * d2)
+    return np.sqrt(np.dot(gap, gap))

@@ -282,7 +282,7 @@ def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
     clearance, collisions = [], []
     for a, b in zip(knots[:-1], knots[1:]):
         samples = tour.scene.path_samples(trajectory.q[a : b + 1])
-        nearest = tour.scene.distances(samples, within=tour.scene.margin + NEAR_MM).min(axis=(1, 2))
+        nearest = tour.scene.nearest(samples, within=tour.scene.margin + NEAR_MM)
         value, hit = tour.scene.report(samples[int(np.argmin(nearest))])
         clearance.append(value)
         collisions.append(hit)

@@ -8,14 +8,16 @@ tool point, and the last link then ends where the sensor begins. A pose's cleara
 signed distance from any body to any obstacle (negative: inside), less the pairs that may touch: the
 base column and the floor it stands on, and, for a contact method, the contact patch — the sensor and
 the last link within ``clearance_margin + radius + CONTACT_ALLOWANCE_MM`` of the tool point, along the
-tool axis, against the cabinet its target lies on. A pose is clear when its clearance is at least the
-mission's ``clearance_margin`` (docs/safety.md).
+tool axis, against the cabinet its target lies on. The bodies must also keep clear of each other: every
+pair of them but those that always touch by construction (neighbours, and links either side of a short
+elbow or wrist link, :meth:`Scene._pairs_that_can_meet`). A pose is clear when its clearance, the
+smallest of all these distances, is at least the mission's ``clearance_margin`` (docs/safety.md).
 
-Two engines answer the same question. :meth:`Scene.distances` is batched over poses, its pairs'
+Two engines answer the same question. :meth:`Scene.nearest` is batched over poses, its pairs'
 distances compiled (:mod:`.clearance_kernel`: the exact distance from a segment to a box, with
-penetration counted as negative where it decides the sign): the solvers' ``accept`` and the motion
-checks use it. :meth:`Scene.report` asks coal, one call per
-body and obstacle, for the figures a report prints.
+penetration counted as negative where it decides the sign, and between two segments): the solvers'
+``accept`` and the motion checks use it. :meth:`Scene.report` asks coal, one call per pair of body and
+obstacle or of two bodies, for the figures a report prints.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
-from .clearance_kernel import pair_distances
+from .clearance_kernel import capsule_distances, pair_distances
 
 CONTACT_ALLOWANCE_MM = 5.0
 """How much further back than margin + radius the contact patch reaches along the tool axis."""
@@ -84,6 +86,7 @@ class Scene:
         self._lower = np.stack([box.lower for box in boxes])
         self._upper = np.stack([box.upper for box in boxes])
         self._reach = self._reach_per_joint()
+        self.self_pairs = self._pairs_that_can_meet()
 
     @property
     def has_sensor(self) -> bool:
@@ -130,7 +133,9 @@ class Scene:
         link and the sensor against the cabinet where nothing of them is left beyond the contact patch
         (where something is, that part is the pair's segment)."""
         frames = self.arm.frames(np.atleast_2d(q))
-        bodies = self.segments(q, frames)
+        return self._pairs(frames, self.segments(q, frames))
+
+    def _pairs(self, frames: np.ndarray, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         count = len(self.boxes)
         a = np.repeat(bodies[:, :, None, 0], count, axis=2)
         b = np.repeat(bodies[:, :, None, 1], count, axis=2)
@@ -148,20 +153,64 @@ class Scene:
 
         Pairs whose bounding boxes are ``within`` mm or more apart get that lower bound instead of the
         exact distance (a broad phase: the exact one is computed for the near pairs only)."""
-        a, b, exempt = self.pairs(q)
+        frames = self.arm.frames(np.atleast_2d(q))
+        return self._obstacle_distances(frames, self.segments(q, frames), within)
+
+    def _obstacle_distances(self, frames: np.ndarray, bodies: np.ndarray, within: float) -> np.ndarray:
+        a, b, exempt = self._pairs(frames, bodies)
         shape = exempt.shape
         radius = np.broadcast_to(self.radii[None, :, None], shape).reshape(-1)
         lower, upper = (np.broadcast_to(box, a.shape).reshape(-1, 3) for box in (self._lower, self._upper))
         flat = pair_distances(a.reshape(-1, 3), b.reshape(-1, 3), radius, exempt.reshape(-1), lower, upper, within)
         return flat.reshape(shape)
 
+    def self_distances(self, q: np.ndarray) -> np.ndarray:
+        """(N, P) distance between the surfaces of each pair of :attr:`self_pairs`, mm (negative: overlap)."""
+        return self._self_distances(self.segments(q))
+
+    def _self_distances(self, bodies: np.ndarray) -> np.ndarray:
+        a, b = np.ascontiguousarray(bodies[:, :, 0]), np.ascontiguousarray(bodies[:, :, 1])
+        return capsule_distances(a, b, self.radii, self.self_pairs)
+
+    def nearest(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
+        """(N,) the smallest distance from any body to any obstacle or to another body it can meet, mm.
+
+        Obstacle pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`)."""
+        frames = self.arm.frames(np.atleast_2d(q))
+        bodies = self.segments(q, frames)
+        nearest = self._obstacle_distances(frames, bodies, within).min(axis=(1, 2))
+        if len(self.self_pairs):
+            nearest = np.minimum(nearest, self._self_distances(bodies).min(axis=1))
+        return nearest
+
     def clearance(self, q: np.ndarray) -> np.ndarray:
-        """(N,) the smallest distance from any body to any obstacle, mm (the batched engine)."""
-        return self.distances(q).min(axis=(1, 2))
+        """(N,) the smallest distance from any body to any obstacle or other body, mm (the batched engine)."""
+        return self.nearest(q)
 
     def clear(self, q: np.ndarray) -> np.ndarray:
         """(N,) whether each joint vector keeps the margin (the solvers' ``accept``)."""
-        return self.distances(q, within=self.margin).min(axis=(1, 2)) >= self.margin
+        return self.nearest(q, within=self.margin) >= self.margin
+
+    def _pairs_that_can_meet(self) -> np.ndarray:
+        """(P, 2) the pairs of bodies whose clearance is checked: every pair but those that are always within
+        the margin by construction, as MoveIt's allowed-collision matrix leaves them out.
+
+        Links i < j end and start at most the lengths of the links between them apart (a DH link's length,
+        √(a² + d²), does not change with the joints), so where those lengths add up to less than both radii
+        and the margin, the two always touch: neighbours, and the links either side of a short elbow or
+        wrist link. The sensor counts as the body after the last link."""
+        lengths = np.hypot([row.a for row in self.arm.dh], [row.d for row in self.arm.dh])
+        between = np.concatenate([[0.0], np.cumsum(np.concatenate([lengths, [0.0]]))])  # between[k]: bodies < k
+        count = len(self.radii)
+        return np.array(
+            [
+                (i, j)
+                for i in range(count)
+                for j in range(i + 2, count)
+                if between[j] - between[i + 1] >= self.radii[i] + self.radii[j] + self.margin
+            ],
+            dtype=np.int64,
+        ).reshape(-1, 2)
 
     def _reach_per_joint(self) -> np.ndarray:
         """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm."""
@@ -205,9 +254,15 @@ class Scene:
         distances = coal_distances(self, q[None])[0]
         body, box = np.unravel_index(np.argmin(distances), distances.shape)
         value = float(distances[body, box])
+        what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
+        if len(self.self_pairs):
+            own = coal_self_distances(self, q[None])[0]
+            pair = int(np.argmin(own))
+            if own[pair] < value:
+                i, j = self.self_pairs[pair]
+                value, what = float(own[pair]), f"{self.names[i]} and {self.names[j]}"
         if value >= self.margin:
             return value, ""
-        what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
         if value < 0:
             return value, f"{what} overlap by {-value:.1f} mm"
         return value, f"{what} are {value:.1f} mm apart (margin {self.margin:g} mm)"
@@ -229,6 +284,20 @@ def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
         capsule, where = _capsule(coal, a[i, j, k], b[i, j, k], float(scene.radii[j]))
         shape, placed = boxes[k]
         out[i, j, k] = coal.distance(capsule, where, shape, placed, request, coal.DistanceResult())
+    return out
+
+
+def coal_self_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
+    """(N, P) the same distances as :meth:`Scene.self_distances`, each pair one coal query (the reference)."""
+    import coal
+
+    bodies = scene.segments(np.atleast_2d(q))
+    out = np.empty((len(bodies), len(scene.self_pairs)))
+    request = coal.DistanceRequest()
+    for n, pose in enumerate(bodies):
+        for k, (i, j) in enumerate(scene.self_pairs):
+            first, second = (_capsule(coal, *pose[m], float(scene.radii[m])) for m in (i, j))
+            out[n, k] = coal.distance(*first, *second, request, coal.DistanceResult())
     return out
 
 
