@@ -94,43 +94,66 @@ def _point_box(a: np.ndarray, d: np.ndarray, s: float, lower: np.ndarray, upper:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def capsule_distances(a: np.ndarray, b: np.ndarray, radii: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+def capsule_distances(a: np.ndarray, b: np.ndarray, radii: np.ndarray, pairs: np.ndarray, within: float) -> np.ndarray:
     """(N, P) distance between the surfaces of capsules ``pairs`` (P, 2) of each pose's bodies a → b (N, B, 3).
 
     The closest points of two segments (Ericson, *Real-Time Collision Detection*, 5.1.9), less both radii:
-    negative where the capsules overlap.
+    negative where the capsules overlap. A pair whose bounding spheres are ``within`` mm or more apart
+    gets that lower bound instead.
     """
     poses, count = a.shape[0], pairs.shape[0]
     out = np.empty((poses, count))
     for n in range(poses):
         for k in range(count):
             i, j = pairs[k, 0], pairs[k, 1]
-            out[n, k] = _segment_segment(a[n, i], b[n, i], a[n, j], b[n, j]) - radii[i] - radii[j]
+            bound = _sphere_gap(a[n, i], b[n, i], a[n, j], b[n, j]) - radii[i] - radii[j]
+            if bound >= within:
+                out[n, k] = bound
+            else:
+                out[n, k] = _segment_segment(a[n, i], b[n, i], a[n, j], b[n, j]) - radii[i] - radii[j]
     return out
+
+
+@njit(cache=True, nogil=True)
+def _sphere_gap(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
+    """A lower bound of two segments' distance: their midpoints' distance less both half lengths."""
+    centre, half1, half2 = 0.0, 0.0, 0.0
+    for k in range(3):
+        gap = 0.5 * (p1[k] + q1[k] - p2[k] - q2[k])
+        centre += gap * gap
+        half1 += (q1[k] - p1[k]) * (q1[k] - p1[k])
+        half2 += (q2[k] - p2[k]) * (q2[k] - p2[k])
+    return np.sqrt(centre) - 0.5 * (np.sqrt(half1) + np.sqrt(half2))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
     """The distance between segments p1 → q1 and p2 → q2, mm."""
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a, e, f = np.dot(d1, d1), np.dot(d2, d2), np.dot(d2, r)
+    a = e = f = c = b = 0.0
+    for k in range(3):
+        d1, d2, r = q1[k] - p1[k], q2[k] - p2[k], p1[k] - p2[k]
+        a += d1 * d1
+        e += d2 * d2
+        f += d2 * r
+        c += d1 * r
+        b += d1 * d2
     s, t = 0.0, 0.0
     if a <= DEGENERATE and e <= DEGENERATE:
         pass
     elif a <= DEGENERATE:
         t = min(max(f / e, 0.0), 1.0)
+    elif e <= DEGENERATE:
+        s = min(max(-c / a, 0.0), 1.0)
     else:
-        c = np.dot(d1, r)
-        if e <= DEGENERATE:
-            s = min(max(-c / a, 0.0), 1.0)
-        else:
-            b = np.dot(d1, d2)
-            denominator = a * e - b * b
-            s = min(max((b * f - c * e) / denominator, 0.0), 1.0) if denominator > 0 else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                t, s = 0.0, min(max(-c / a, 0.0), 1.0)
-            elif t > 1.0:
-                t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
-    gap = (p1 + s * d1) - (p2 + t * d2)
-    return np.sqrt(np.dot(gap, gap))
+        denominator = a * e - b * b
+        s = min(max((b * f - c * e) / denominator, 0.0), 1.0) if denominator > 0 else 0.0
+        t = (b * s + f) / e
+        if t < 0.0:
+            t, s = 0.0, min(max(-c / a, 0.0), 1.0)
+        elif t > 1.0:
+            t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
+    total = 0.0
+    for k in range(3):
+        gap = (p1[k] + s * (q1[k] - p1[k])) - (p2[k] + t * (q2[k] - p2[k]))
+        total += gap * gap
+    return np.sqrt(total)

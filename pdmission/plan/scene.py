@@ -164,13 +164,14 @@ class Scene:
         flat = pair_distances(a.reshape(-1, 3), b.reshape(-1, 3), radius, exempt.reshape(-1), lower, upper, within)
         return flat.reshape(shape)
 
-    def self_distances(self, q: np.ndarray) -> np.ndarray:
-        """(N, P) distance between the surfaces of each pair of :attr:`self_pairs`, mm (negative: overlap)."""
-        return self._self_distances(self.segments(q))
+    def self_distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
+        """(N, P) distance between the surfaces of each pair of :attr:`self_pairs`, mm (negative: overlap).
 
-    def _self_distances(self, bodies: np.ndarray) -> np.ndarray:
-        a, b = np.ascontiguousarray(bodies[:, :, 0]), np.ascontiguousarray(bodies[:, :, 1])
-        return capsule_distances(a, b, self.radii, self.self_pairs)
+        Pairs whose bounding spheres are ``within`` mm or more apart get that lower bound instead."""
+        return self._self_distances(self.segments(q), within)
+
+    def _self_distances(self, bodies: np.ndarray, within: float) -> np.ndarray:
+        return capsule_distances(bodies[:, :, 0], bodies[:, :, 1], self.radii, self.self_pairs, within)
 
     def nearest(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
         """(N,) the smallest distance from any body to any obstacle or to another body it can meet, mm.
@@ -180,7 +181,7 @@ class Scene:
         bodies = self.segments(q, frames)
         nearest = self._obstacle_distances(frames, bodies, within).min(axis=(1, 2))
         if len(self.self_pairs):
-            nearest = np.minimum(nearest, self._self_distances(bodies).min(axis=1))
+            nearest = np.minimum(nearest, self._self_distances(bodies, within).min(axis=1))
         return nearest
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
