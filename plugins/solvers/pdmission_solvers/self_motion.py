@@ -42,6 +42,10 @@ AXIS_STEP_MIN = 3e-3
 GOLDEN_ANGLE = math.pi * (3 - math.sqrt(5))
 GAIN = 1e-5
 """A compass step counts as better only if it lowers the energy by this fraction (finer gains: crawling)."""
+PRUNE_AFTER, PRUNE = 3, 0.03
+"""After this many compass steps a start more than this fraction above its target's best start stops."""
+BLOCK_POSES = 32_768
+"""Sampled poses priced per energy-model call: larger calls measured slower (their arrays leave the cache)."""
 WRIST_OPTIONS = 2
 """Joint 6 in the coarse search: where it was, or at the limit farther from it."""
 BUDGET_MARGIN = 1e-5
@@ -227,6 +231,10 @@ class SelfMotionSearch:
             pending[live] = np.where(better[:, None], now.axis[live], newton.axis)
             jump[live] = np.where(better, 0.0, distance)
             live = live[axis_step[live] >= AXIS_STEP_MIN]
+            if k + 1 == PRUNE_AFTER:  # starts well behind their target's best leave
+                lead = np.full(len(self.targets), np.inf)
+                np.minimum.at(lead, now.target, current)
+                live = live[current[live] <= lead[now.target[live]] * (1 + PRUNE)]
         return now, spent
 
     def _score(self, trial: Poses, here: Poses) -> np.ndarray:
@@ -252,15 +260,17 @@ class SelfMotionSearch:
     def _energy(self, target: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
         """Each move's energy (M,) on ``samples`` points, for the rows that are poses (and accepted, where
         the target keeps to accepted poses); inf for the others."""
+        samples = self.samples
         out = np.full(len(q), np.inf)
         check = np.flatnonzero(ok & self.keeps[target])
         if self.accept is not None and check.size:
             ok = ok.copy()
             ok[check] = self.accept(q[check])
         rows = np.flatnonzero(ok)
-        if rows.size:
-            parts = self.energy.straight_move(self.previous[target[rows]], q[rows], self.sensor_mass, self.samples)
-            out[rows] = parts.sum(axis=-1)
+        block = max(1, BLOCK_POSES // samples)
+        for i in range(0, rows.size, block):  # blocks whose sampled poses stay in the cache
+            part = rows[i : i + block]
+            out[part] = self.energy.straight_move(self.previous[target[part]], q[part], self.sensor_mass, samples).sum(axis=-1)
         return out
 
 
