@@ -206,6 +206,23 @@ def test_cmsa_gives_each_target_the_same_answer_in_a_batch_as_alone(compiled):
     assert CMSA.batch_invariant
 
 
+def test_cmsa_with_a_rule_that_accepts_everything_gives_the_answers_it_gives_without_one():
+    targets = points(3, seed=19)
+    first = first_layer(targets)
+    starts = np.tile(HOME, (3, 1))
+    calls = []
+
+    def everything(q: np.ndarray) -> np.ndarray:
+        calls.append(len(q))
+        return np.ones(len(q), dtype=bool)
+
+    free = cmsa(seed=4, **FAST_CMSA).refine(targets, starts, first, ENERGY, 0.1, np.full(3, 15.0))
+    ruled = cmsa(seed=4, **FAST_CMSA).refine(targets, starts, first, ENERGY, 0.1, np.full(3, 15.0), everything)
+    np.testing.assert_array_equal(free.q, ruled.q)
+    assert free.reason == ruled.reason
+    assert len(calls) > free.iterations.max() // FAST_CMSA["chains"]  # asked at every step
+
+
 def test_cmsas_compiled_pricing_is_the_models_straight_move():
     rng = np.random.default_rng(23)
     previous = rng.uniform(ARM.lower, ARM.upper, (5, ARM.n_joints))

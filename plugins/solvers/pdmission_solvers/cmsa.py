@@ -7,10 +7,11 @@ tolerance, and for a chain still outside it those that come closer; any other is
 costs, so it is not priced, and ``accept`` is asked only about candidates inside the tolerance).
 
 - **Compiled level**: where the energy model prices a move in the paper's closed form from its line's
-  geometry (:meth:`EnergyModel.line_form`: the ``paper`` model) and no ``accept`` rule is given, each
-  temperature level runs in compiled code (:mod:`.cmsa_kernel`): the same steps on the same random
-  numbers, its geometry equal to ``Arm.fk``'s to about 1e-12 mm, the tolerance kept 1e-9 mm inside.
-  Otherwise each step is numpy, and moves are priced through ``straight_move``.
+  geometry (:meth:`EnergyModel.line_form`: the ``paper`` model), each temperature level runs in compiled
+  code (:mod:`.cmsa_kernel`): the same steps on the same random numbers, its geometry equal to
+  ``Arm.fk``'s to about 1e-12 mm, the tolerance kept 1e-9 mm inside; in one call without an ``accept``
+  rule, else in two calls a step with the rule asked between them. Under any other model each step is
+  numpy, and moves are priced through ``straight_move``.
 - **Streams**: each target draws from its own random stream, spawned from the solver's seed once per
   target refined, in order, so B targets refined in one call get the answers they get one call each
   (``batch_invariant``), and a solver built with the same seed gives the same answers.
@@ -49,7 +50,7 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
 its line: 2.3 million forward kinematics per target, about 3 s in numpy here and about 0.1 s in the
-compiled level, where the paper's 51.6 ms would leave 22 ns for each (docs/performance.md). The default
+compiled level (1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms would leave 22 ns for each (docs/performance.md). The default
 ``iterations`` is 50 per level (25 chains × 2 steps); ``iterations: 1000`` gives the paper's count.
 """
 
@@ -63,7 +64,7 @@ from pydantic import Field, model_validator
 
 from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted
 
-from .cmsa_kernel import TOLERANCE_MARGIN, anneal_level
+from .cmsa_kernel import TOLERANCE_MARGIN, anneal_level, propose_step, settle_step
 from .cmsa_kernel import score as kernel_score
 
 CHAOS_EPS = 1e-9
@@ -124,7 +125,7 @@ class CMSA(Refiner):
         previous = np.ascontiguousarray(np.atleast_2d(np.asarray(previous, dtype=float)))
         batch, n, chains = len(targets), arm.n_joints, s.chains
         tol = np.broadcast_to(np.asarray(tolerance, dtype=float), (batch,))[:, None]
-        form = energy.line_form(sensor_mass) if accept is None else None
+        form = energy.line_form(sensor_mass)
         if form is not None:  # the compiled level: its geometry rounds apart from Arm.fk's, so keep inside
             tol = np.maximum(tol - TOLERANCE_MARGIN, 0.0)
         streams = [np.random.default_rng(child) for child in self._streams.spawn(batch)]
@@ -164,12 +165,10 @@ class CMSA(Refiner):
             perturb = [streams[i].uniform(-1, 1, shape + (n,)) for i in live]
             metropolis = [streams[i].uniform(size=shape) for i in live]
             if form is not None:
-                anneal_level(
-                    score.dh, form, targets, previous, live, state.x, state.error, state.cost, state.best_q,
-                    state.best_error, state.best_cost, state.chaos_w, state.chaos_x, np.ascontiguousarray(sigma[:, 0]),
-                    np.ascontiguousarray(box[0][:, 0]), np.ascontiguousarray(box[1][:, 0]), np.ascontiguousarray(tol[:, 0]), temperature[live], ramp, s.weight_min, np.hstack(scales),
-                    np.stack(perturb), np.stack(metropolis), s.samples,
-                )  # fmt: skip
+                lower, upper = np.ascontiguousarray(box[0][:, 0]), np.ascontiguousarray(box[1][:, 0])
+                level_draws = np.ascontiguousarray(sigma[:, 0]), np.stack(perturb), np.stack(metropolis)
+                self._compiled_level(score, state, live, lower, upper, np.ascontiguousarray(tol[:, 0]), temperature[live], ramp,
+                                     np.hstack(scales), level_draws, accept)  # fmt: skip
             else:
                 chain = state.rows(live)
                 self._anneal(
@@ -184,6 +183,42 @@ class CMSA(Refiner):
         best = (state.best_q, state.best_error, state.best_cost)
         theta_ok = accepted(accept, theta)
         return self._answer(targets, previous, theta, theta_ok, best, tol[:, 0], spent, energy, sensor_mass)
+
+    def _compiled_level(
+        self,
+        score: _Scorer,
+        state: _State,
+        live: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        tol: np.ndarray,
+        temperature: np.ndarray,
+        ramp: float,
+        scales: np.ndarray,
+        draws: tuple[np.ndarray, np.ndarray, np.ndarray],
+        accept: Accept | None,
+    ) -> None:
+        """One temperature level in compiled code: in one call without an ``accept`` rule, else step by step
+        with the rule asked, between the two halves of each step, about the candidates inside the tolerance."""
+        s: CMSASettings = self.settings  # type: ignore[assignment]
+        sigma, perturb, metropolis = draws
+        chains = (state.x, state.error, state.cost, state.best_q, state.best_error, state.best_cost)
+        if accept is None:
+            anneal_level(
+                score.dh, score.form, score.targets, score.previous, live, *chains, state.chaos_w, state.chaos_x,
+                sigma, lower, upper, tol, temperature, ramp, s.weight_min, scales, perturb, metropolis, s.samples,
+            )  # fmt: skip
+            return
+        for k in range(perturb.shape[1]):
+            candidates, weights, errors, points = propose_step(
+                score.dh, score.targets, live, k, state.x, state.chaos_w, state.chaos_x, sigma, lower, upper,
+                perturb, ramp, s.weight_min,
+            )  # fmt: skip
+            usable = score.usable(candidates, errors <= tol[live, None])
+            settle_step(
+                score.dh, score.form, score.previous, live, k, candidates, weights, errors, points, usable, *chains,
+                tol, temperature, scales, metropolis, s.samples,
+            )  # fmt: skip
 
     def _dh_table(self) -> np.ndarray:
         """(n, 5) a, d, cos α, sin α and offset (rad) of each joint, for the compiled level."""

@@ -167,63 +167,124 @@ def score(dh, form, targets, previous, q, samples, price):
 
 
 @njit(cache=True)
+def _propose(b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidate) -> float:
+    """Chain c of target b, step k: turn its Logistic maps, write its candidate (Eq. 31); return ω1 (Eq. 29)."""
+    w = _logistic(chaos_w[b, c])
+    chaos_w[b, c] = w
+    for j in range(x.shape[2]):
+        r = _logistic(chaos_x[b, c, j])
+        chaos_x[b, c, j] = r
+        value = x[b, c, j] + sigma[li, j] * perturb[li, k, c, j] * r
+        candidate[j] = min(max(value, lower[b, j]), upper[b, j])
+    return w * weight_min + ramp
+
+
+@njit(cache=True)
+def _settle(
+    b, c, candidate, new_error, usable, w1, uniform, temperature, dh, form, previous, start_cos, start_sin,
+    start_point, end_point, x, error, cost, best_q, best_error, best_cost, tolerance, scales, buffers, frame,
+):  # fmt: skip
+    """Take or leave chain c's candidate: priced where it may be taken, then Metropolis on Δα (Eq. 32)
+    inside the tolerance and 'closer' outside it; the chain's best kept (see :mod:`.cmsa`)."""
+    turn_c, turn_s, cos_k, sin_k = buffers[0], buffers[1], buffers[2], buffers[3]
+    inside, closer = error[b, c] <= tolerance[b], new_error < error[b, c]
+    new_cost = np.inf
+    if usable or (not inside and closer):
+        new_cost = _price(
+            dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, frame,
+            cos_k, sin_k,
+        )  # fmt: skip
+    if inside:
+        error_scale, energy_scale = scales[b, 0], scales[b, 1]
+        now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
+        new = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * new_cost / energy_scale)
+        moved = usable and uniform < math.exp(-max(new - now, 0.0) / temperature)
+    else:
+        moved = closer
+    if not moved:
+        return
+    for j in range(x.shape[2]):
+        x[b, c, j] = candidate[j]
+    error[b, c], cost[b, c] = new_error, new_cost
+    better = usable and new_cost < best_cost[b, c]
+    nearer = not usable and new_error < best_error[b, c] and not np.isfinite(best_cost[b, c])
+    if better or nearer:
+        for j in range(x.shape[2]):
+            best_q[b, c, j] = candidate[j]
+        best_error[b, c] = new_error
+    if better:
+        best_cost[b, c] = new_cost
+
+
+@njit(cache=True)
+def _distance(point, targets, b) -> float:
+    d0, d1, d2 = point[0] - targets[b, 0], point[1] - targets[b, 1], point[2] - targets[b, 2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@njit(cache=True)
 def anneal_level(
     dh, form, targets, previous, live, x, error, cost, best_q, best_error, best_cost, chaos_w, chaos_x,
     sigma, lower, upper, tolerance, temperature, ramp, weight_min, scales, perturb, metropolis, samples,
 ):  # fmt: skip
-    """One temperature level for the targets ``live`` (L,): ``perturb.shape[1]`` steps of every chain,
-    each a candidate (Eq. 31) taken by the Metropolis rule on Δα (Eq. 32); the chain arrays (B, K, …)
-    are updated in place. ``sigma`` (L, n), ``temperature`` (L,), ``perturb`` (L, steps, K, n) and
-    ``metropolis`` (L, steps, K) are the live targets'; the others are every target's."""
+    """One temperature level for the targets ``live`` (L,), without an ``accept`` rule: ``perturb.shape[1]``
+    steps of every chain; the chain arrays (B, K, …) are updated in place. ``sigma`` (L, n),
+    ``temperature`` (L,), ``perturb`` (L, steps, K, n) and ``metropolis`` (L, steps, K) are the live
+    targets'; the others are every target's."""
     n = dh.shape[0]
     steps, chains = perturb.shape[1], perturb.shape[2]
-    candidate = np.empty(n)
-    cos_t, sin_t, turn_c, turn_s, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    candidate, cos_t, sin_t, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     start_point, end_point = np.empty(3), np.empty(3)
-    frame, cos_k, sin_k = np.empty((12, samples - 2)), np.empty(samples - 2), np.empty(samples - 2)
+    buffers, frame = np.empty((4, max(n, samples - 2))), np.empty((12, samples - 2))
     for li in range(live.shape[0]):
         b = live[li]
-        tol = tolerance[b]
-        error_scale, energy_scale = scales[b, 0], scales[b, 1]
         _tool(dh, previous[b], start_cos, start_sin, start_point)
         for c in range(chains):  # the chains of a target are independent: each runs its steps in turn
             for k in range(steps):
-                w1 = _logistic(chaos_w[b, c])
-                chaos_w[b, c] = w1
-                w1 = w1 * weight_min + ramp
-                for j in range(n):
-                    r = _logistic(chaos_x[b, c, j])
-                    chaos_x[b, c, j] = r
-                    value = x[b, c, j] + sigma[li, j] * perturb[li, k, c, j] * r
-                    candidate[j] = min(max(value, lower[b, j]), upper[b, j])
+                w1 = _propose(b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidate)
                 _tool(dh, candidate, cos_t, sin_t, end_point)
-                d0 = end_point[0] - targets[b, 0]
-                d1 = end_point[1] - targets[b, 1]
-                d2 = end_point[2] - targets[b, 2]
-                new_error = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                inside, within, closer = error[b, c] <= tol, new_error <= tol, new_error < error[b, c]
-                new_cost = np.inf
-                if within or (not inside and closer):
-                    new_cost = _price(
-                        dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c,
-                        turn_s, frame, cos_k, sin_k,
-                    )  # fmt: skip
-                if inside:
-                    now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
-                    new = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * new_cost / energy_scale)
-                    moved = within and metropolis[li, k, c] < math.exp(-max(new - now, 0.0) / temperature[li])
-                else:
-                    moved = closer
-                if not moved:
-                    continue
-                for j in range(n):
-                    x[b, c, j] = candidate[j]
-                error[b, c], cost[b, c] = new_error, new_cost
-                better = within and new_cost < best_cost[b, c]
-                nearer = not within and new_error < best_error[b, c] and not np.isfinite(best_cost[b, c])
-                if better or nearer:
-                    for j in range(n):
-                        best_q[b, c, j] = candidate[j]
-                    best_error[b, c] = new_error
-                if better:
-                    best_cost[b, c] = new_cost
+                new_error = _distance(end_point, targets, b)
+                _settle(
+                    b, c, candidate, new_error, new_error <= tolerance[b], w1, metropolis[li, k, c], temperature[li],
+                    dh, form, previous, start_cos, start_sin, start_point, end_point, x, error, cost, best_q,
+                    best_error, best_cost, tolerance, scales, buffers, frame,
+                )  # fmt: skip
+
+
+@njit(cache=True)
+def propose_step(dh, targets, live, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min):
+    """Step k of every chain of the targets ``live``, up to the ``accept`` rule: candidates (L, K, n), their
+    ω1 (L, K), errors (L, K) and tool points (L, K, 3), for :func:`settle_step`."""
+    n, chains = dh.shape[0], perturb.shape[2]
+    candidates = np.empty((live.shape[0], chains, n))
+    weights, errors, points = np.empty((live.shape[0], chains)), np.empty((live.shape[0], chains)), np.empty((live.shape[0], chains, 3))
+    cos_t, sin_t = np.empty(n), np.empty(n)
+    for li in range(live.shape[0]):
+        b = live[li]
+        for c in range(chains):
+            weights[li, c] = _propose(
+                b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidates[li, c]
+            )
+            _tool(dh, candidates[li, c], cos_t, sin_t, points[li, c])
+            errors[li, c] = _distance(points[li, c], targets, b)
+    return candidates, weights, errors, points
+
+
+@njit(cache=True)
+def settle_step(
+    dh, form, previous, live, k, candidates, weights, errors, points, usable, x, error, cost, best_q, best_error,
+    best_cost, tolerance, temperature, scales, metropolis, samples,
+):  # fmt: skip
+    """The rest of step k after the ``accept`` rule said which candidates are ``usable`` (L, K)."""
+    n, chains = dh.shape[0], candidates.shape[1]
+    start_cos, start_sin, start_point = np.empty(n), np.empty(n), np.empty(3)
+    buffers, frame = np.empty((4, max(n, samples - 2))), np.empty((12, samples - 2))
+    for li in range(live.shape[0]):
+        b = live[li]
+        _tool(dh, previous[b], start_cos, start_sin, start_point)
+        for c in range(chains):
+            _settle(
+                b, c, candidates[li, c], errors[li, c], usable[li, c], weights[li, c], metropolis[li, k, c],
+                temperature[li], dh, form, previous, start_cos, start_sin, start_point, points[li, c], x, error, cost,
+                best_q, best_error, best_cost, tolerance, scales, buffers, frame,
+            )  # fmt: skip
