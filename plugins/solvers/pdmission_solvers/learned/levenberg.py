@@ -27,14 +27,20 @@ DAMPING = (1e-3, 1e-12, 1e8)
 def residuals_and_jacobian(
     network: Network, arm: TorchArm, params: torch.Tensor, x: torch.Tensor
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """r (P, 3N) mm and dr/dparams (P, 3N, n_params) of FK(network(x)) − x."""
-    q, dq = network.joint_jacobian(params, x)
+    """r (P, 3N) mm and dr/dparams (P, 3N, n_params) of FK(network(x)) − x.
+
+    By the chain rule through q: dr/d(W1, b1) = (dtool/dq) · dq/d(W1, b1); joint j depends on row j of W2
+    and on b2[j] alone, so dr_c/dW2[j, h] = dtool_c/dq_j · (dq_j/dz_j · hidden_h) and dr_c/db2[j] =
+    dtool_c/dq_j · dq_j/dz_j, products written out rather than a product with mostly zeros."""
+    q, dq_first, dq_dz, hidden = network.joint_jacobian(params, x)
     q = q.detach().requires_grad_(True)
     with torch.enable_grad():
         tool = arm.fk(q)
         rows = [torch.autograd.grad(tool[..., c].sum(), q, retain_graph=c < 2)[0] for c in range(3)]
-    jacobian = torch.stack(rows, dim=2) @ dq  # (P, N, 3, n) @ (P, N, n, D): each point depends on its own q
-    p = params.shape[0]
+    tool_q = torch.stack(rows, dim=2)  # (P, N, 3, n): each point depends on its own q
+    p, n, h = params.shape[0], dq_dz.shape[2], hidden.shape[2]
+    second = tool_q.unsqueeze(4) * (dq_dz.unsqueeze(3) * hidden.unsqueeze(2)).unsqueeze(2)  # (P, N, 3, n, H)
+    jacobian = torch.cat([tool_q @ dq_first, second.reshape(p, -1, 3, n * h), tool_q * dq_dz.unsqueeze(2)], dim=3)
     return (tool.detach() - x).reshape(p, -1), jacobian.reshape(p, -1, params.shape[1])
 
 

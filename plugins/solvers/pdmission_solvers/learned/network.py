@@ -113,10 +113,14 @@ class Network:
         return cls(hidden=int(state["hidden"]), x_low=tuple(state["x_low"]), x_high=tuple(state["x_high"]),
                    q_low=tuple(state["q_low"]), q_high=tuple(state["q_high"]))
 
-    def joint_jacobian(self, params: torch.Tensor, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Joint vectors q (P, N, n) and their derivatives dq/dparams (P, N, n, n_params), in the layout of
-        :meth:`unpack`, written out (the Levenberg–Marquardt fine-tuning needs the whole Jacobian, and
-        forming it by automatic differentiation costs one pass per parameter)."""
+    def joint_jacobian(
+        self, params: torch.Tensor, x: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Joint vectors q (P, N, n) and what their derivatives by the parameters are made of, written out (the
+        Levenberg–Marquardt fine-tuning needs the whole Jacobian, and forming it by automatic
+        differentiation costs one pass per parameter): dq/d(W1, b1) (P, N, n, 4H) in the layout of
+        :meth:`unpack`, and dq/dz (P, N, n) and the hidden layer (P, N, H), of which dq_j/dW2[j, h] =
+        dq_j/dz_j · hidden_h and dq_j/db2[j] = dq_j/dz_j (each joint depends on its own row of W2 and b2 only)."""
         w1, b1, w2, b2 = self.unpack(params)
         p, n, h = params.shape[0], self.n_joints, self.hidden
         xn = self.normalise(x)  # (N, 3)
@@ -128,9 +132,4 @@ class Network:
         dq_dz = (high - low) / 2 * (1 - tanh**2)  # (P, N, n)
         dq_db1 = dq_dz.unsqueeze(3) * w2.unsqueeze(1) * (hidden * (1 - hidden)).unsqueeze(2)  # (P, N, n, H)
         dq_dw1 = (dq_db1.unsqueeze(4) * xn[None, :, None, None, :]).reshape(p, -1, n, h * N_INPUTS)
-        eye = torch.eye(n, dtype=z.dtype, device=z.device)
-        dq_dw2 = (dq_dz[..., None, None] * eye[None, None, :, :, None] * hidden[:, :, None, None, :]).reshape(
-            p, -1, n, n * h
-        )
-        dq_db2 = torch.diag_embed(dq_dz)
-        return q, torch.cat([dq_dw1, dq_db1, dq_dw2, dq_db2], dim=3)
+        return q, torch.cat([dq_dw1, dq_db1], dim=3), dq_dz, hidden
