@@ -64,7 +64,7 @@ from pydantic import Field, model_validator
 
 from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted
 
-from .cmsa_kernel import TOLERANCE_MARGIN, anneal_level, propose_step, settle_step
+from .cmsa_kernel import QUARTER_TURN, TOLERANCE_MARGIN, anneal_level, propose_step, settle_step
 from .cmsa_kernel import score as kernel_score
 
 CHAOS_EPS = 1e-9
@@ -224,7 +224,8 @@ class CMSA(Refiner):
         """(n, 5) a, d, cos α, sin α and offset (rad) of each joint, for the compiled level."""
         alpha, offset = np.radians([[row.alpha, row.offset] for row in self.arm.dh]).T
         a, d = ([getattr(row, k) for row in self.arm.dh] for k in "ad")
-        return np.column_stack([a, d, np.cos(alpha), np.sin(alpha), offset])
+        cos_alpha = np.where(np.abs(np.cos(alpha)) < QUARTER_TURN, 0.0, np.cos(alpha))
+        return np.column_stack([a, d, cos_alpha, np.sin(alpha), offset])
 
     def _anneal(
         self,

@@ -20,6 +20,8 @@ from numba import njit
 MM = 1e-3
 TOLERANCE_MARGIN = 1e-9
 """mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
+QUARTER_TURN = 1e-12
+"""|cos α| below which a joint's twist is taken as a quarter turn (cos(90°) is 6e-17 in floating point)."""
 GEOMETRY_MATH = {"contract", "reassoc", "nsz", "arcp"}
 """Floating-point freedoms for the kinematics only (no 'no infinities': a cost not priced is inf)."""
 
@@ -40,7 +42,9 @@ def _chain(dh: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, out: np.ndarray
         if a != 0.0:
             p0, p1, p2 = p0 + a * x0, p1 + a * x1, p2 + a * x2
         ca, sa = dh[i, 2], dh[i, 3]
-        if sa != 0.0 or ca != 1.0:
+        if ca == 0.0:  # a quarter turn (α = ±90°): y, z swap
+            y0, z0, y1, z1, y2, z2 = z0 * sa, -y0 * sa, z1 * sa, -y1 * sa, z2 * sa, -y2 * sa
+        elif sa != 0.0 or ca != 1.0:
             y0, z0 = y0 * ca + z0 * sa, z0 * ca - y0 * sa
             y1, z1 = y1 * ca + z1 * sa, z1 * ca - y1 * sa
             y2, z2 = y2 * ca + z2 * sa, z2 * ca - y2 * sa
@@ -89,7 +93,11 @@ def _interior(dh, start_cos, start_sin, turn_c, turn_s, frame, cos_k, sin_k) -> 
                 frame[3 + r, k] = frame[3 + r, k] * cos_k[k] - frame[r, k] * sin_k[k]
                 frame[9 + r, k] = frame[9 + r, k] + d * frame[6 + r, k] + a * xk
                 frame[r, k] = xk
-            if sa != 0.0 or ca != 1.0:
+            if ca == 0.0:  # a quarter turn (α = ±90°): y, z swap
+                for k in range(m):
+                    yk = frame[3 + r, k]
+                    frame[3 + r, k], frame[6 + r, k] = frame[6 + r, k] * sa, -yk * sa
+            elif sa != 0.0 or ca != 1.0:
                 for k in range(m):
                     yk, zk = frame[3 + r, k], frame[6 + r, k]
                     frame[3 + r, k], frame[6 + r, k] = yk * ca + zk * sa, zk * ca - yk * sa
@@ -186,7 +194,7 @@ def _settle(
 ):  # fmt: skip
     """Take or leave chain c's candidate: priced where it may be taken, then Metropolis on Δα (Eq. 32)
     inside the tolerance and 'closer' outside it; the chain's best kept (see :mod:`.cmsa`)."""
-    turn_c, turn_s, cos_k, sin_k = buffers[0], buffers[1], buffers[2], buffers[3]
+    turn_c, turn_s, cos_k, sin_k = buffers
     inside, closer = error[b, c] <= tolerance[b], new_error < error[b, c]
     new_cost = np.inf
     if usable or (not inside and closer):
@@ -235,7 +243,7 @@ def anneal_level(
     steps, chains = perturb.shape[1], perturb.shape[2]
     candidate, cos_t, sin_t, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     start_point, end_point = np.empty(3), np.empty(3)
-    buffers, frame = np.empty((4, max(n, samples - 2))), np.empty((12, samples - 2))
+    buffers, frame = (np.empty(n), np.empty(n), np.empty(samples - 2), np.empty(samples - 2)), np.empty((12, samples - 2))
     for li in range(live.shape[0]):
         b = live[li]
         _tool(dh, previous[b], start_cos, start_sin, start_point)
@@ -278,7 +286,7 @@ def settle_step(
     """The rest of step k after the ``accept`` rule said which candidates are ``usable`` (L, K)."""
     n, chains = dh.shape[0], candidates.shape[1]
     start_cos, start_sin, start_point = np.empty(n), np.empty(n), np.empty(3)
-    buffers, frame = np.empty((4, max(n, samples - 2))), np.empty((12, samples - 2))
+    buffers, frame = (np.empty(n), np.empty(n), np.empty(samples - 2), np.empty(samples - 2)), np.empty((12, samples - 2))
     for li in range(live.shape[0]):
         b = live[li]
         _tool(dh, previous[b], start_cos, start_sin, start_point)
