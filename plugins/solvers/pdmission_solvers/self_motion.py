@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pdmission import Accept, Arm, EnergyModel, accepted
+from pdmission import MM, Accept, Arm, EnergyModel, accepted, straight_line
 
 from .analytic import BRANCHES, Analytic
 
@@ -44,6 +44,8 @@ GAIN = 1e-5
 """A compass step counts as better only if it lowers the energy by this fraction (finer gains: crawling)."""
 PRUNE_AFTER, PRUNE = 3, 0.03
 """After this many compass steps a start more than this fraction above its target's best start stops."""
+WRIST_TRIALS = [4, 5]
+"""Where joint 6's two trials sit in each start's compass (after the four axis trials)."""
 BLOCK_POSES = 32_768
 """Sampled poses priced per energy-model call: larger calls measured slower (their arrays leave the cache)."""
 WRIST_OPTIONS = 2
@@ -95,6 +97,7 @@ class SelfMotionSearch:
         self.lattice = _fibonacci(axis_samples)
         self.spacing = math.sqrt(4 * math.pi / max(axis_samples, 1))
         self.starts, self.iterations = starts, iterations
+        self.form = energy.line_form(sensor_mass)
 
     def search(
         self, targets: np.ndarray, previous: np.ndarray, first_q: np.ndarray, budget: np.ndarray, accept: Accept | None
@@ -106,7 +109,7 @@ class SelfMotionSearch:
         self.targets, self.previous = targets, previous
         self.radius = np.where(budget >= EXACT_OFFSET_MM, np.maximum(budget - BUDGET_MARGIN, 0.0), 0.0)
         self.accept, self.keeps = accept, np.zeros(len(targets), dtype=bool)
-        coarse, energy, q = self._coarse(first_q)
+        coarse, energy, q, line = self._coarse(first_q)
         if accept is not None:  # a target with an accepted coarse pose searches among accepted poses only
             scored = np.flatnonzero(np.isfinite(energy))
             rejected = np.zeros(len(energy), dtype=bool)
@@ -115,7 +118,8 @@ class SelfMotionSearch:
             energy = np.where(rejected & self.keeps[coarse.target], np.inf, energy)
         picked = self._pick(coarse, energy, len(targets))
         start = coarse.take(picked[picked >= 0])
-        polished, iterations = self._polish(start, energy[picked[picked >= 0]])
+        chosen = picked[picked >= 0]
+        polished, iterations = self._polish(start, energy[chosen], (line[0][chosen], line[1][chosen]))
         count = picked.shape[1]
         q = np.zeros((len(targets), 2 * count, self.arm.n_joints))
         valid = np.zeros((len(targets), 2 * count), dtype=bool)
@@ -126,9 +130,10 @@ class SelfMotionSearch:
         np.add.at(spent, rows, iterations)
         return Found(q, valid, spent, (picked >= 0).sum(axis=1))
 
-    def _coarse(self, first_q: np.ndarray) -> tuple[Poses, np.ndarray, np.ndarray]:
+    def _coarse(self, first_q: np.ndarray) -> tuple[Poses, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
         """Every lattice, first-layer and previous axis × offset (with a budget: none, and toward the
-        previous height) × branch × joint 6 option: the points, their energies (inf: no pose) and joints."""
+        previous height) × branch × joint 6 option: the points, their energies (inf: no pose), joints and
+        (paper-form models) tool rise and path."""
         arm, batch = self.arm, len(self.targets)
         _, first_axis, _ = arm.tool_kinematics(first_q, jacobian=False)
         _, previous_axis, _ = arm.tool_kinematics(self.previous, jacobian=False)
@@ -165,7 +170,14 @@ class SelfMotionSearch:
         q = np.repeat(q[:, :, None, :], wrist.shape[1], axis=2).reshape(-1, arm.n_joints)
         q[:, 5] = poses.wrist
         ok = np.repeat(feasible[:, :, None], wrist.shape[1], axis=2).ravel()
-        return poses, self._energy(poses.target, q, ok), q
+        known = None
+        if self.form is not None:  # one tool path for both joint-6 options
+            rise, path = np.full(len(q), np.nan), np.full(len(q), np.nan)
+            first = np.flatnonzero(ok[:: wrist.shape[1]]) * wrist.shape[1]
+            self._measure(poses.target, q, rise, path, first)
+            known = (np.repeat(rise[:: wrist.shape[1]], wrist.shape[1]), np.repeat(path[:: wrist.shape[1]], wrist.shape[1]))
+        energy, rise, path = self._energy(poses.target, q, ok, known)
+        return poses, energy, q, (rise, path)
 
     def _pick(self, poses: Poses, energy: np.ndarray, batch: int) -> np.ndarray:
         """(B, starts) indices of each target's best pose of each (branch, joint 6 option) kind, best kinds
@@ -179,16 +191,20 @@ class SelfMotionSearch:
         index = (rows * per_target.shape[1] + best_axis[rows, order]) * kinds + order
         return np.where(np.isfinite(best[rows, order]), index, -1)
 
-    def _polish(self, start: Poses, energy: np.ndarray) -> tuple[Poses, np.ndarray]:
+    def _polish(
+        self, start: Poses, energy: np.ndarray, line: tuple[np.ndarray, np.ndarray]
+    ) -> tuple[Poses, np.ndarray]:
         """Compass search from each start, all at once; the polished poses and each one's iterations.
 
         A step that finds nothing better halves the steps, and its four axis trials give the next step a
         fifth: the minimum of their parabolas (a Newton step in the tangent plane), evaluated with the
-        next compass in one call.
+        next compass in one call. ``line``: the starts' tool rise and path (paper-form models; NaN else),
+        which joint 6's trials share.
         """
         arm = self.arm
         now = start.take(np.arange(len(start.target)))
         current = energy.copy()
+        rise_now, path_now = line[0].copy(), line[1].copy()
         radius = self.radius[now.target]
         axis_step = np.full(len(current), 0.5 * self.spacing)
         wrist_step = np.full(len(current), 0.5 * self.spacing)
@@ -205,7 +221,10 @@ class SelfMotionSearch:
             compass, first, second = _compass(here, axis_step[live], wrist_step[live], offset_step[live], radius[live], k, arm)
             trial = _append(compass, _with(here, axis=pending[live]), live.size)
             moves = len(trial.target) // live.size
-            score = self._score(trial, here).reshape(live.size, moves)
+            known = np.full((2, live.size, moves), np.nan)
+            known[:, :, WRIST_TRIALS] = np.stack([rise_now[live], path_now[live]])[:, :, None]
+            score, rise, path = self._score(trial, here, (known[0].ravel(), known[1].ravel()))
+            score, rise, path = (a.reshape(live.size, moves) for a in (score, rise, path))
             pick = np.argmin(score, axis=1)
             value = score[np.arange(live.size), pick]
             better = value < current[live] * (1 - GAIN)
@@ -215,6 +234,8 @@ class SelfMotionSearch:
             for field in ("axis", "wrist", "offset"):
                 getattr(now, field)[moved] = getattr(chosen, field)[better]
             current[moved] = value[better]
+            taken = (np.flatnonzero(better), pick[better])
+            rise_now[moved], path_now[moved] = rise[taken], path[taken]
             # a quadratic trial that won says how far the minimum was: the compass narrows to it
             landed = better & (pick == moves - 1)
             narrowed = live[landed]
@@ -237,15 +258,18 @@ class SelfMotionSearch:
                 live = live[current[live] <= lead[now.target[live]] * (1 + PRUNE)]
         return now, spent
 
-    def _score(self, trial: Poses, here: Poses) -> np.ndarray:
-        """Energies of trial points (M·D,) around ``here`` (M,); inf where a trial is no pose or is ``here``."""
+    def _score(
+        self, trial: Poses, here: Poses, known: tuple[np.ndarray, np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Energies, tool rises and paths of trial points (M·D,) around ``here`` (M,) (see :meth:`_energy`);
+        inf where a trial is no pose or is ``here``."""
         q, ok = self._poses(trial)
         count = len(trial.target) // len(here.target)
         same = (np.repeat(here.wrist, count) == trial.wrist) & np.all(
             (np.repeat(here.axis, count, axis=0) == trial.axis) & (np.repeat(here.offset, count, axis=0) == trial.offset),
             axis=1,
         )
-        return self._energy(trial.target, q, ok & ~same)
+        return self._energy(trial.target, q, ok & ~same, known)
 
     def _poses(self, poses: Poses) -> tuple[np.ndarray, np.ndarray]:
         """Joint vectors (M, n) of self-motion points and whether each is a pose within the limits (M,)."""
@@ -257,21 +281,51 @@ class SelfMotionSearch:
         q[:, 5] = poses.wrist
         return q, feasible[rows, poses.branch]
 
-    def _energy(self, target: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    def _energy(
+        self, target: np.ndarray, q: np.ndarray, ok: np.ndarray, known: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each move's energy (M,) on ``samples`` points, for the rows that are poses (and accepted, where
-        the target keeps to accepted poses); inf for the others."""
-        samples = self.samples
-        out = np.full(len(q), np.inf)
+        the target keeps to accepted poses), inf for the others; and, for a model in the paper's closed form,
+        each move's tool rise and path (mm, NaN where not measured). ``known`` rise and path (NaN: unknown)
+        spare their rows the forward kinematics: joint 6 moves the tool point of this arm not at all."""
+        out, rise, path = np.full(len(q), np.inf), np.full(len(q), np.nan), np.full(len(q), np.nan)
         check = np.flatnonzero(ok & self.keeps[target])
         if self.accept is not None and check.size:
             ok = ok.copy()
             ok[check] = self.accept(q[check])
         rows = np.flatnonzero(ok)
-        block = max(1, BLOCK_POSES // samples)
-        for i in range(0, rows.size, block):  # blocks whose sampled poses stay in the cache
+        if self.form is None:
+            block = max(1, BLOCK_POSES // self.samples)
+            for i in range(0, rows.size, block):  # blocks whose sampled poses stay in the cache
+                part = rows[i : i + block]
+                parts = self.energy.straight_move(self.previous[target[part]], q[part], self.sensor_mass, self.samples)
+                out[part] = parts.sum(axis=-1)
+            return out, rise, path
+        if known is not None:
+            rise[rows], path[rows] = known[0][rows], known[1][rows]
+        self._measure(target, q, rise, path, rows[np.isnan(path[rows])])
+        out[rows] = self._line_energy(self.previous[target[rows]], q[rows], rise[rows], path[rows])
+        return out, rise, path
+
+    def _measure(self, target: np.ndarray, q: np.ndarray, rise: np.ndarray, path: np.ndarray, rows: np.ndarray) -> None:
+        """Fill ``rise`` and ``path`` (mm) of the straight moves to ``q`` on the rows ``rows``, in cache-sized blocks."""
+        block = max(1, BLOCK_POSES // self.samples)
+        for i in range(0, rows.size, block):
             part = rows[i : i + block]
-            out[part] = self.energy.straight_move(self.previous[target[part]], q[part], self.sensor_mass, samples).sum(axis=-1)
-        return out
+            rise[part], path[part] = straight_line(self.arm, self.previous[target[part]], q[part], self.samples)
+
+    def _line_energy(self, q_a: np.ndarray, q_b: np.ndarray, rise: np.ndarray, path: np.ndarray) -> np.ndarray:
+        """The paper's closed form (``EnergyModel.line_form``) of straight moves from their geometry, J."""
+        assert self.form is not None
+        n = self.arm.n_joints
+        inertia, speed, (mass, g, friction) = self.form[:n], self.form[n : 2 * n], self.form[2 * n :]
+        delta = np.abs(q_b - q_a)
+        duration = np.max(delta / speed, axis=-1)
+        safe = np.where(duration > 0, duration, 1.0)
+        omega = delta / safe[:, None]
+        metres = path * MM
+        kinetic = 0.5 * np.sum(inertia * omega**2, axis=-1) + np.where(duration > 0, 0.5 * mass * (metres / safe) ** 2, 0.0)
+        return kinetic + mass * g * np.abs(rise) * MM + friction * mass * g * metres
 
 
 EXACT_OFFSET_MM = 0.01
