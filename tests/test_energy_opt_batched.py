@@ -124,3 +124,15 @@ def test_an_arm_without_a_closed_form_keeps_the_general_path(monkeypatch):
     assert answer.success.all() and answer.residual.max() < 1e-3
     before = energy.straight_move(previous, first.q, 0.0).sum(axis=-1)
     assert np.all(energy.straight_move(previous, answer.q, 0.0).sum(axis=-1) <= before + 1e-9)
+
+
+def test_batched_search_prices_a_model_without_the_papers_closed_form_through_straight_move():
+    dynamics = build_energy(MISSION, load_registry(), "dynamics")
+    assert dynamics.line_form(0.0) is None
+    points = targets(3, seed=37)
+    first = first_layer(points)
+    answer = refine(EnergyOpt(ARM), points, first, energy=dynamics)
+    assert answer.success.all() and answer.residual.max() < 1e-3
+    before = dynamics.straight_move(HOME, first.q, 0.0).sum(axis=-1)
+    after = dynamics.straight_move(HOME, answer.q, 0.0).sum(axis=-1)
+    assert np.all(after <= before + 1e-9) and np.any(after < before)
