@@ -61,12 +61,12 @@ def test_the_pairs_checked_leave_out_only_bodies_that_always_touch():
     assert ("link 5", "sensor") not in names and ("link 6", "sensor") not in names
     assert {("link 1", "sensor"), ("link 2", "link 5"), ("link 3", "link 5"), ("link 1", "link 3")} <= names
     assert all(j > i + 1 for i, j in pairs)
-    # every pair left out is within the margin in every one of 2,000 random poses: it could never be clear
+    # every pair left out overlaps in every one of 2,000 random poses: it could never be apart
     q = np.random.default_rng(1).uniform(MISSION.arm.lower, MISSION.arm.upper, (2000, 6))
     left_out = [(i, j) for i in range(len(s.names)) for j in range(i + 1, len(s.names)) if (i, j) not in pairs]
     everything = Scene(MISSION.arm, POSE, scene_boxes(MISSION), MISSION.clearance_margin, TEV)
     everything.self_pairs = np.array(left_out)
-    assert (everything.self_distances(q) < MISSION.clearance_margin).all()
+    assert (everything.self_distances(q) < 0).all()
 
 
 def test_a_pose_that_folds_the_arm_onto_itself_is_not_clear_and_says_which_bodies():
@@ -76,9 +76,13 @@ def test_a_pose_that_folds_the_arm_onto_itself_is_not_clear_and_says_which_bodie
     folded = np.flatnonzero((own < 0) & (obstacles > MISSION.clearance_margin))
     assert folded.size, "no random pose folds the arm onto itself clear of the cabinet"
     pose = q[folded[0]]
-    assert not s.clear(pose)[0] and s.clearance(pose)[0] == pytest.approx(own[folded[0]])
+    assert not s.clear(pose)[0] and s.self_nearest(pose)[0] == pytest.approx(own[folded[0]])
+    assert s.clearance(pose)[0] == pytest.approx(obstacles[folded[0]])  # the clearance figure is the obstacles'
     value, hit = s.report(pose)
-    assert value < 0 and hit.startswith("link ") and "the cabinet" not in hit and "the floor" not in hit
+    assert value == pytest.approx(obstacles[folded[0]], abs=1e-6)
+    assert hit.startswith("link ") and "overlap by" in hit and "the cabinet" not in hit and "the floor" not in hit
+    apart = q[np.flatnonzero((own > 1.0) & (obstacles > MISSION.clearance_margin))[0]]
+    assert s.clear(apart)[0] and s.report(apart)[1] == ""
 
 
 def test_segment_distance_to_a_box_by_hand():

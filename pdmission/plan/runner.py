@@ -41,7 +41,7 @@ from ..seeds import seed_for
 from .checks import check_trajectory
 from .motion import plan_move
 from .pipeline import Plan, check_mission
-from .scene import Scene, scene_boxes
+from .scene import SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
 from .solvers import SolverContext
 from .timing import time_optimal, with_speed_limits
@@ -284,6 +284,9 @@ def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
         samples = tour.scene.path_samples(trajectory.q[a : b + 1])
         nearest = tour.scene.nearest(samples, within=tour.scene.margin + NEAR_MM)
         value, hit = tour.scene.report(samples[int(np.argmin(nearest))])
+        own = tour.scene.self_nearest(samples)
+        if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: say so first
+            hit = tour.scene.report(samples[int(np.argmin(own))])[1]
         clearance.append(value)
         collisions.append(hit)
     slow = slow_moves(arm, plan.energy.mean_speed, timed.waypoints[:-1], timed.waypoints[1:])

@@ -8,12 +8,12 @@ tool point, and the last link then ends where the sensor begins. A pose's cleara
 signed distance from any body to any obstacle (negative: inside), less the pairs that may touch: the
 base column and the floor it stands on, and, for a contact method, the contact patch — the sensor and
 the last link within ``clearance_margin + radius + CONTACT_ALLOWANCE_MM`` of the tool point, along the
-tool axis, against the cabinet its target lies on. The bodies must also keep clear of each other: every
-pair of them but those that always touch by construction (neighbours, and links either side of a short
-elbow or wrist link, :meth:`Scene._pairs_that_can_meet`). A pose is clear when its clearance, the
-smallest of all these distances, is at least the mission's ``clearance_margin`` (docs/safety.md).
+tool axis, against the cabinet its target lies on. A pose is clear when its clearance is at least the
+mission's ``clearance_margin`` and no two of its bodies overlap: every pair of them but those that
+overlap by construction (neighbours, and links either side of a short elbow or wrist link,
+:meth:`Scene._pairs_that_can_meet`) (docs/safety.md).
 
-Two engines answer the same question. :meth:`Scene.nearest` is batched over poses, its pairs'
+Two engines answer the same questions. :meth:`Scene.clear` is batched over poses, its pairs'
 distances compiled (:mod:`.clearance_kernel`: the exact distance from a segment to a box, with
 penetration counted as negative where it decides the sign, and between two segments): the solvers'
 ``accept`` and the motion checks use it. :meth:`Scene.report` asks coal, one call per pair of body and
@@ -39,6 +39,11 @@ MOTION_STEP_MM = 5.0
 """The most any point of the arm moves between two checks of a move."""
 COARSE_STRIDE = 8
 """A move's check looks at every 8th pose first, so that a blocked move is told cheaply."""
+SELF_MARGIN_MM = 0.0
+"""How far apart two bodies of the arm must keep: their capsules may touch, not overlap. The capsules are
+the arm's own envelopes, placed by its kinematics; the clearance margin allows for where the cabinet really is."""
+NEAR_SELF_MM = 50.0
+"""Two bodies further apart than this (bounding spheres) are not measured exactly when only the nearest matters."""
 FLOOR_MM = (20000.0, 1000.0)
 """The floor as a box: half its extent in x and y, and its thickness below z = 0."""
 
@@ -174,41 +179,57 @@ class Scene:
         return capsule_distances(bodies[:, :, 0], bodies[:, :, 1], self.radii, self.self_pairs, within)
 
     def nearest(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
-        """(N,) the smallest distance from any body to any obstacle or to another body it can meet, mm.
+        """(N,) the smallest distance from any body to any obstacle, mm.
 
-        Obstacle pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`)."""
-        frames = self.arm.frames(np.atleast_2d(q))
-        bodies = self.segments(q, frames)
-        nearest = self._obstacle_distances(frames, bodies, within).min(axis=(1, 2))
-        if len(self.self_pairs):
-            nearest = np.minimum(nearest, self._self_distances(bodies, within).min(axis=1))
-        return nearest
+        Pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`)."""
+        return self.distances(q, within).min(axis=(1, 2))
+
+    def self_nearest(self, q: np.ndarray) -> np.ndarray:
+        """(N,) the smallest distance between two bodies of the arm that can meet, mm (inf: none can)."""
+        return self._self_nearest(self.segments(q), SELF_MARGIN_MM + NEAR_SELF_MM)
+
+    def _self_nearest(self, bodies: np.ndarray, within: float) -> np.ndarray:
+        if not len(self.self_pairs):
+            return np.full(len(bodies), np.inf)
+        return self._self_distances(bodies, within).min(axis=1)
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
-        """(N,) the smallest distance from any body to any obstacle or other body, mm (the batched engine)."""
+        """(N,) the smallest distance from any body to any obstacle, mm (the batched engine)."""
         return self.nearest(q)
 
     def clear(self, q: np.ndarray) -> np.ndarray:
-        """(N,) whether each joint vector keeps the margin (the solvers' ``accept``)."""
-        return self.nearest(q, within=self.margin) >= self.margin
+        """(N,) whether each joint vector keeps the margin from every obstacle and its bodies apart (``accept``)."""
+        frames = self.arm.frames(np.atleast_2d(q))
+        bodies = self.segments(q, frames)
+        apart = self._self_nearest(bodies, SELF_MARGIN_MM) >= SELF_MARGIN_MM
+        return apart & (self._obstacle_distances(frames, bodies, self.margin).min(axis=(1, 2)) >= self.margin)
 
     def _pairs_that_can_meet(self) -> np.ndarray:
-        """(P, 2) the pairs of bodies whose clearance is checked: every pair but those that are always within
-        the margin by construction, as MoveIt's allowed-collision matrix leaves them out.
+        """(P, 2) the pairs of bodies that must stay apart: every pair but those that overlap by construction,
+        as MoveIt's allowed-collision matrix leaves them out.
 
         Links i < j end and start at most the lengths of the links between them apart (a DH link's length,
-        √(a² + d²), does not change with the joints), so where those lengths add up to less than both radii
-        and the margin, the two always touch: neighbours, and the links either side of a short elbow or
-        wrist link. The sensor counts as the body after the last link."""
+        √(a² + d²), does not change with the joints), so where those lengths add up to less than both radii,
+        the two always overlap: neighbours, and the links either side of a short elbow or wrist link. The
+        sensor's far end lies a fixed distance from the last link's start (the last DH row's a and d and the
+        sensor's reach back along the tool axis, whatever the last joint), so it counts as one more length."""
+        n, last = self.arm.n_joints, self.arm.dh[-1]
         lengths = np.hypot([row.a for row in self.arm.dh], [row.d for row in self.arm.dh])
-        between = np.concatenate([[0.0], np.cumsum(np.concatenate([lengths, [0.0]]))])  # between[k]: bodies < k
+        between = np.concatenate([[0.0], np.cumsum(lengths)])  # between[k]: the links before link k + 1
+        reach = max(self.sensor_length - self.sensor_radius, self.sensor_radius)  # as :meth:`segments` places it
+        alpha = np.radians(last.alpha)
+        to_sensor = np.sqrt(last.a**2 + (reach * np.sin(alpha)) ** 2 + (last.d - reach * np.cos(alpha)) ** 2)
+
+        def apart(i: int, j: int) -> float:  # at most this far apart: the end of body i to the start of body j
+            return between[j] - between[i + 1] if j < n else between[n - 1] - between[i + 1] + to_sensor
+
         count = len(self.radii)
         return np.array(
             [
                 (i, j)
                 for i in range(count)
                 for j in range(i + 2, count)
-                if between[j] - between[i + 1] >= self.radii[i] + self.radii[j] + self.margin
+                if apart(i, j) >= self.radii[i] + self.radii[j] + SELF_MARGIN_MM
             ],
             dtype=np.int64,
         ).reshape(-1, 2)
@@ -251,7 +272,8 @@ class Scene:
         return np.vstack([q[:1], filled])
 
     def report(self, q: np.ndarray) -> tuple[float, str]:
-        """The clearance of one pose, from coal, and '' or what comes closer than the margin to what."""
+        """The clearance of one pose, from coal, and '' or what overlaps (two of its bodies first) or comes
+        closer than the margin to what."""
         distances = coal_distances(self, q[None])[0]
         body, box = np.unravel_index(np.argmin(distances), distances.shape)
         value = float(distances[body, box])
@@ -259,9 +281,9 @@ class Scene:
         if len(self.self_pairs):
             own = coal_self_distances(self, q[None])[0]
             pair = int(np.argmin(own))
-            if own[pair] < value:
+            if own[pair] < SELF_MARGIN_MM:
                 i, j = self.self_pairs[pair]
-                value, what = float(own[pair]), f"{self.names[i]} and {self.names[j]}"
+                return value, f"{self.names[i]} and {self.names[j]} overlap by {-own[pair]:.1f} mm"
         if value >= self.margin:
             return value, ""
         if value < 0:
