@@ -187,18 +187,28 @@ class Analytic(IKSolver):
         )
 
     def all_branches(
-        self, positions: np.ndarray, axes: np.ndarray, previous: np.ndarray, checked: bool = True
+        self,
+        positions: np.ndarray,
+        axes: np.ndarray,
+        previous: np.ndarray,
+        checked: bool = True,
+        branch: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The 8 branches (M, 8, n) for tool points and axes (M, 3), each angle nearest its row of
-        ``previous`` (M, n), and which are feasible (M, 8): the self-motion a search walks (``energy-opt``).
-        Unless ``checked``, without the forward-kinematics check (a search that checks its answers)."""
+        ``previous`` (M, n), and which are feasible (M, 8): the self-motion a search walks (``energy-opt``);
+        only branch ``branch`` (M,) of each, (M, 1, …), if given. Unless ``checked``, without the
+        forward-kinematics check (a search that checks its answers)."""
         chunk = CHUNK_POSES // BRANCHES
         parts = [
-            self._closed_form(positions[i : i + chunk], axes[i : i + chunk], previous[i : i + chunk], checked)[:2]
+            self._closed_form(
+                positions[i : i + chunk], axes[i : i + chunk], previous[i : i + chunk], checked,
+                None if branch is None else branch[i : i + chunk],
+            )[:2]
             for i in range(0, len(positions), chunk)
-        ]
+        ]  # fmt: skip
         if not parts:
-            return np.zeros((0, BRANCHES, self.arm.n_joints)), np.zeros((0, BRANCHES), dtype=bool)
+            count = BRANCHES if branch is None else 1
+            return np.zeros((0, count, self.arm.n_joints)), np.zeros((0, count), dtype=bool)
         if len(parts) == 1:
             return parts[0]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
@@ -245,11 +255,17 @@ class Analytic(IKSolver):
         return q.reshape(batch, k, -1), feasible.reshape(batch, k), motion.reshape(batch, k)
 
     def _closed_form(
-        self, positions: np.ndarray, axes: np.ndarray, previous: np.ndarray, checked: bool = True
+        self,
+        positions: np.ndarray,
+        axes: np.ndarray,
+        previous: np.ndarray,
+        checked: bool = True,
+        branch: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The 8 branches (B, 8, n) for tool points and unit axes (B, 3), which are feasible (B, 8), and
-        each one's joint motion from ``previous`` (B, 8). Unless ``checked``, feasible means reachable
-        and within the limits, without the forward-kinematics check or the repeats.
+        each one's joint motion from ``previous`` (B, 8); or, given ``branch`` (B,), that one branch of
+        each goal (B, 1, …). Unless ``checked``, feasible means reachable and within the limits, without
+        the forward-kinematics check or the repeats.
 
         One pass of whole-array operations over all goals and branches, axis (B, shoulder, elbow, wrist).
         """
@@ -259,18 +275,22 @@ class Analytic(IKSolver):
         old = previous + g.offsets
         centre = positions - g.d6 * axes
         x, y, z = centre[:, 0], centre[:, 1], centre[:, 2]
-        sides = np.array([1.0, -1.0])
+        if branch is None:
+            shoulder = elbow = wrist = np.array([1.0, -1.0])
+        else:  # branch k = 4 shoulder + 2 elbow + wrist, 0 the + side of each
+            shoulder, elbow, wrist = (np.where((branch >> bit) & 1, -1.0, 1.0) for bit in (2, 1, 0))
+            shoulder, elbow, wrist = shoulder[:, None], elbow[:, None, None], wrist[:, None, None, None]
         with np.errstate(invalid="ignore"):
             # joint 1: the arm's plane through the wrist centre, reaching front (+) or back (−)
             radial = np.hypot(x, y)
-            reach = sides * np.sqrt(radial**2 - g.lateral**2)[:, None]  # (B, 2)
+            reach = shoulder * np.sqrt(radial**2 - g.lateral**2)[:, None]  # (B, 2)
             theta1 = np.arctan2(y, x)[:, None] - np.arctan2(g.lateral, reach)
             theta1 = np.where(radial[:, None] < SINGULAR, old[:, :1], theta1)
             # joints 2 and 3: planar two-link arm in frame 1 to (u, v), elbow on either side
             u = reach - g.a1
             v = (g.sigma1 * (z - g.d1))[:, None]
             cos_beta = (u**2 + v**2 - g.a2**2 - g.link**2) / (2 * g.a2 * g.link)
-            beta = sides * np.arccos(cos_beta)[:, :, None]  # (B, 2, 2)
+            beta = elbow * np.arccos(cos_beta)[:, :, None]  # (B, 2, 2)
             theta2 = np.arctan2(v, u)[:, :, None] - np.arctan2(g.link * np.sin(beta), g.a2 + g.link * np.cos(beta))
             theta3 = beta - g.phi
         reachable = np.isfinite(beta)
@@ -279,7 +299,7 @@ class Analytic(IKSolver):
         # joints 4 and 5 turn joint 6's axis onto the wanted one, seen in frame 3 (B, 2, 2)
         vx, vy, vz = self._in_frame_3(axes, theta1, theta2, theta3)
         # θ5 by atan2 rather than arccos(cos θ5): exact to rounding near a stretched wrist too
-        theta5 = sides * np.arctan2(np.hypot(vx, vy), g.wrist_b * vz)[..., None]  # (B, 2, 2, 2)
+        theta5 = wrist * np.arctan2(np.hypot(vx, vy), g.wrist_b * vz)[..., None]  # (B, 2, 2, 2)
         scale = g.wrist_a * np.sin(theta5)
         theta4 = np.arctan2(scale * vy[..., None], scale * vx[..., None])
         theta4 = np.where(np.abs(scale) < SINGULAR, old[:, None, None, None, 3], theta4)
@@ -296,11 +316,12 @@ class Analytic(IKSolver):
             point, axis = self._tool(joints)
             goal_rows = goals(positions, axes)[:, None, None, None, :]
             feasible = feasible & (measured_residual(goal_rows, point, axis) <= self.settings.tolerance)
-        q = np.empty((arm.n_joints, batch, 2, 2, 2))
+        q = np.empty((arm.n_joints,) + theta5.shape)
         for j, joint in enumerate(joints):
             q[j] = joint
-        q = q.reshape(arm.n_joints, batch, BRANCHES)
-        feasible = feasible.reshape(batch, BRANCHES)
+        count = int(np.prod(theta5.shape[1:]))
+        q = q.reshape(arm.n_joints, batch, count)
+        feasible = feasible.reshape(batch, count)
         if checked:
             feasible = feasible & ~_repeats(q)
         step = q - previous.T[:, :, None]

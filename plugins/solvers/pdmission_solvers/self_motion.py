@@ -274,12 +274,11 @@ class SelfMotionSearch:
     def _poses(self, poses: Poses) -> tuple[np.ndarray, np.ndarray]:
         """Joint vectors (M, n) of self-motion points and whether each is a pose within the limits (M,)."""
         q, feasible = self.closed.all_branches(
-            self.targets[poses.target] + poses.offset, poses.axis, self.previous[poses.target], checked=False
+            self.targets[poses.target] + poses.offset, poses.axis, self.previous[poses.target], False, poses.branch
         )
-        rows = np.arange(len(poses.target))
-        q = q[rows, poses.branch]
+        q = q[:, 0]
         q[:, 5] = poses.wrist
-        return q, feasible[rows, poses.branch]
+        return q, feasible[:, 0]
 
     def _energy(
         self, target: np.ndarray, q: np.ndarray, ok: np.ndarray, known: tuple[np.ndarray, np.ndarray] | None = None
