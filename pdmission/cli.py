@@ -253,10 +253,10 @@ def run(
                     typer.echo(f"FAIL {outcome.unit.label}: {outcome.error}", err=True)
                     raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
                 result = outcome.value
-    planned = [c.result for c in result.cabinets if c.result] if isinstance(plan, Lineup) else [result]
-    _warn(w for r in planned for w in r.warnings)
     with _told(mission):
         text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
+    planned = [c.result for c in result.cabinets if c.result] if isinstance(plan, Lineup) else [result]
+    _warn(w for r in planned for w in r.warnings)  # once the report is sure: bad input stays one line
     if output:
         with _writing("--output", "the report"):
             write_atomic(output, text)
@@ -313,10 +313,10 @@ def export(
         with Progress("training") as progress:
             context.progress = progress.update
             result = run_mission(plan, _registry(), solver or None, context, energy)
-    _warn(result.warnings)
     text = render_export(result, plan, rate, format.value)
     with _writing("--output", "the trajectories"):
         write_atomic(output, text)
+    _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
     limits = "every sample within the joint limits" + (" and the speed and acceleration limits" if result.timing == "topp" else "")
@@ -540,12 +540,13 @@ def stations(
             coverages = cover_stations(
                 plan, registry, default_grid(plan, step, levels), context, lambda surface, done, total: bar.update(surface, done, total, None)
             )
-        _warn(_uninspected([plan], registry))
+        warnings = _uninspected([plan], registry)
     sys.stdout.write(render_coverage(coverages))
     if write:
         with _writing("--write", "the mission with its stations"):
             write_with_stations(mission, write, coverages)
         typer.echo(f"wrote {write}")
+    _warn(warnings)
     raise typer.Exit(EXIT_OK if not any(c.unserved for c in coverages) else EXIT_OUT_OF_TOLERANCE)
 
 

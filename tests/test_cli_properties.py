@@ -1,14 +1,17 @@
 """A property of the whole command line: whatever hostile or extreme number a mission holds, every command ends
-with exit 0, 1 or 2, exit 2 in one line, no traceback, no NaN or Infinity, no joint outside its limits."""
+with exit 0, 1 or 2, exit 2 in one line, no traceback, no NaN or Infinity, no joint outside its limits
+(``validate``, ``run`` and ``stations`` in one test, ``compare`` at small size in another)."""
 
 from __future__ import annotations
 
 import copy
 import json
 import math
+import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -16,11 +19,13 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from pdmission.cli import app
+from pdmission.plan.solvers import IterativeIK
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
 SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
 SMALL["methods"] = ["uhf"]
 SMALL["surfaces"] = SMALL["surfaces"][:1]
+SMALL["surfaces"][0]["features"] = [f for f in SMALL["surfaces"][0]["features"] if f["kind"] == "window"]  # UHF's
 ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
 
 
@@ -50,6 +55,12 @@ def _mutated(path: tuple[Any, ...], value: Any) -> dict[str, Any]:
     return data
 
 
+def _write(folder: Path, path: tuple[Any, ...], value: Any) -> Path:
+    file = folder / "mission.yaml"
+    file.write_text(yaml.safe_dump(_mutated(path, value), sort_keys=False), encoding="utf-8")
+    return file
+
+
 def _finite(text: str) -> bool:
     return not any(word in text for word in ("NaN", "Infinity", " inf ", " nan "))
 
@@ -66,8 +77,7 @@ def _check(result) -> None:
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(path=st.sampled_from(PATHS), value=EXTREME)
 def test_every_command_ends_cleanly_on_a_hostile_number(tmp_path, path, value):
-    file = tmp_path / "mission.yaml"
-    file.write_text(yaml.safe_dump(_mutated(path, value), sort_keys=False), encoding="utf-8")
+    file = _write(tmp_path, path, value)
     runner = CliRunner()
     validated = runner.invoke(app, ["validate", str(file)], env=ALL_PLUGINS)
     _check(validated)
@@ -85,3 +95,38 @@ def test_every_command_ends_cleanly_on_a_hostile_number(tmp_path, path, value):
             for q, limit in zip(target["joints_deg"], limits):
                 assert limit["min"] - 1e-6 <= q <= limit["max"] + 1e-6, (q, limit)
     _check(runner.invoke(app, ["stations", str(file), "--step", "400"], env=ALL_PLUGINS))
+
+
+@pytest.fixture
+def ik_answers(monkeypatch) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Every answer an iterative IK solver gives in this process, with its arm's limits (lower, upper; radians)."""
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+    solve = IterativeIK.solve
+
+    def recorded(self, targets, q0=None, accept=None):
+        answer = solve(self, targets, q0, accept)
+        seen.append((answer.q, np.stack([self.arm.lower, self.arm.upper])))
+        return answer
+
+    monkeypatch.setattr(IterativeIK, "solve", recorded)
+    return seen
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(path=st.sampled_from(PATHS), value=EXTREME)
+def test_compare_at_small_size_ends_cleanly_on_a_hostile_number(tmp_path, ik_answers, path, value):
+    """``compare`` (3 points, 1 repeat, ``lm``: nothing to train) on the same hostile missions: its report and its
+    comparison.json hold no NaN or Infinity, and none of the joint vectors its IK gives leaves the limits."""
+    ik_answers.clear()
+    with tempfile.TemporaryDirectory(dir=tmp_path) as folder:
+        file = _write(Path(folder), path, value)
+        output = Path(folder) / "compared"
+        args = ["compare", str(file), "--solvers", "lm", "--points", "3", "--repeats", "1", "--regions", "mission",
+                "-o", str(output)]  # fmt: skip
+        compared = CliRunner().invoke(app, args, env=ALL_PLUGINS)
+        _check(compared)
+        if compared.exit_code == 0:
+            assert _finite((output / "comparison.json").read_text(encoding="utf-8"))
+        for q, (lower, upper) in ik_answers:
+            assert np.all(np.isfinite(q)) and np.all((q >= lower - 1e-9) & (q <= upper + 1e-9)), (q, lower, upper)

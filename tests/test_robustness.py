@@ -628,3 +628,52 @@ def test_on_360_degree_limits_a_surface_and_its_mirror_image_cost_alike(tmp_path
             other = after + turn
             nearer = (np.abs(other) <= 360) & (np.abs(other - before) < np.abs(after - before) - 1e-6)
             assert not nearer.any(), (run["method"], run["surface"], joints)
+
+
+# ---------------------------------------------------------------- compare checks the whole mission first
+
+
+def _bad_trajectory_setting(tmp_path: Path) -> Path:
+    data = copy.deepcopy(VALID)
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    data["pipeline"][1]["settings"]["samples_per_move"] = 1
+    return write(tmp_path, data)
+
+
+def test_compare_refuses_a_bad_setting_of_the_missions_trajectory_solver_before_any_work(tmp_path):
+    file = _bad_trajectory_setting(tmp_path)
+    output = tmp_path / "compared"
+    result = invoke("compare", str(file), "--solvers", "lm", "--points", "3", "--repeats", "1", "--regions", "mission", "-o", str(output))
+    one_line(result, f"{file}: pipeline[1].settings.samples_per_move: ", "greater than or equal to 2")
+    assert not list(output.rglob("*.json"))  # no unit was run, so none was kept
+
+
+def test_a_setting_of_a_stage_the_file_lists_is_named_by_its_place_in_the_file_under_solver(tmp_path):
+    file = _bad_trajectory_setting(tmp_path)
+    one_line(invoke("run", str(file), "--solver", "lm"), f"{file}: pipeline[1].settings.samples_per_move: ")
+
+
+def test_compare_in_a_mission_region_beyond_the_arms_reach_is_one_line_not_an_endless_search(tmp_path):
+    data = copy.deepcopy(VALID)
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    data["station_clearance"] = 1848  # the derived station stands so far out that no target is within reach
+    file = write(tmp_path, data)
+    args = ["compare", str(file), "--solvers", "lm", "--points", "3", "--repeats", "1", "--regions", "mission"]
+    one_line(invoke(*args, "-o", str(tmp_path / "out")), f"{file}: --regions: region mission ", "beyond its reach")
+
+
+def test_a_region_that_holds_too_few_reachable_points_is_given_up_after_a_bounded_draw(monkeypatch):
+    from pdmission.errors import MissionError
+    from pdmission.model.loader import load_mission
+    from pdmission.studies import compare
+
+    mission = load_mission(MISSION)
+    points = compare.comparison_points(mission, 3, 7, "mission")
+    assert len(points) == 3  # KYN28A's own region holds them
+    monkeypatch.setattr(compare, "REGION_MIN_DRAWS", 10)
+    monkeypatch.setattr(compare, "REGION_DRAWS_PER_POINT", 1)
+    with pytest.raises(MissionError, match=r"holds \d of the 3 reachable points asked for in 10 joint samples") as error:
+        compare.comparison_points(mission, 3, 7, "mission")
+    assert error.value.field == "--regions"

@@ -147,7 +147,8 @@ def build_pipeline(
     """Build the mission's pipeline, or the one named by ``solvers`` (the CLI's ``--solver``).
 
     Named solvers take their settings from the mission's pipeline where it lists them; when they name
-    no trajectory solver, the mission's (or ``spline``) closes the pipeline.
+    no trajectory solver, the mission's (or ``spline``) closes the pipeline. A stage's error names where
+    it came from: the mission's ``pipeline[i]`` for a stage the file lists, ``--solver`` for one it does not.
     """
     stages, origin = list(mission.pipeline), "pipeline"
     if solvers:
@@ -158,7 +159,9 @@ def build_pipeline(
         if Role.TRAJECTORY not in roles:
             trajectory = [s for s in mission.pipeline if _role_of(registry, s) is Role.TRAJECTORY]
             stages += trajectory[-1:] or [Stage(solver=DEFAULT_TRAJECTORY)]
-    built = [_build(mission, registry, stage, i, origin, context) for i, stage in enumerate(stages)]
+    in_file = {id(stage): i for i, stage in enumerate(mission.pipeline)}
+    wheres = [f"pipeline[{in_file[id(s)]}]" if id(s) in in_file else origin for s in stages]
+    built = [_build(mission, registry, stage, where, context) for stage, where in zip(stages, wheres)]
     roles = [solver.role for solver in built]
     expected = "an ik solver first, then ik or refine solvers, then one trajectory solver last"
     if (
@@ -191,10 +194,7 @@ def _role_of(registry: Registry, stage: Stage) -> Role | None:
     return solver.role if solver else None
 
 
-def _build(
-    mission: Mission, registry: Registry, stage: Stage, index: int, origin: str, context: SolverContext | None
-) -> Solver:
-    where = f"{origin}[{index}]" if origin == "pipeline" else origin
+def _build(mission: Mission, registry: Registry, stage: Stage, where: str, context: SolverContext | None) -> Solver:
     return solver_from_stage(mission, registry, stage, where, seed_for(mission.seed, stage.solver, 0), context)
 
 

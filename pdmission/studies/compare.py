@@ -18,6 +18,7 @@ saving found under one model can be checked under another.
 from __future__ import annotations
 
 import hashlib
+import math
 import json
 import time
 from dataclasses import dataclass, field, fields
@@ -31,7 +32,7 @@ from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
 from ..model.frames import mission_points_base
-from ..plan.pipeline import build_energy, check_stage, solver_from_stage, with_feedback
+from ..plan.pipeline import build_energy, check_mission, check_stage, solver_from_stage, with_feedback
 from ..plan.runner import run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
@@ -149,17 +150,41 @@ def region_box(mission: Mission, region: str) -> tuple[np.ndarray, np.ndarray] |
     return points.min(axis=0) - MISSION_REGION_MARGIN_MM, points.max(axis=0) + MISSION_REGION_MARGIN_MM
 
 
+REGION_DRAWS_PER_POINT = 1000
+"""Joint samples drawn per point asked for (at least :data:`REGION_MIN_DRAWS`) before a region that holds too few
+reachable points is given up: one sample in a thousand, where KYN28A's mission region holds 3 in a hundred."""
+REGION_MIN_DRAWS = 100_000
+
+
 def comparison_points(mission: Mission, count: int, seed: int, region: str = "workspace") -> np.ndarray:
     """``count`` reachable points (mm, base frame): FK of LHS joint samples from ``seed``, over the whole
-    workspace or, for region ``mission``, the first ``count`` that fall in its box."""
+    workspace or, for region ``mission``, the first ``count`` that fall in its box. A box out of the arm's reach,
+    or one that holds too few of the samples, is bad input (``--regions``), never an endless search."""
     arm = mission.arm
     rng = rng_for(seed, COMPARISON_POINTS)
     box = region_box(mission, region)
     if box is None:
         return arm.fk(latin_hypercube(arm, count, rng))
+    reach = sum(math.hypot(row.a, row.d) for row in arm.dh)  # no tool point is farther from the base origin
+    nearest = float(np.linalg.norm(np.clip(0.0, box[0], box[1])))
+    if nearest > reach:
+        raise MissionError(
+            f"region {region} (the targets' box in their stations' frames, ±{MISSION_REGION_MARGIN_MM:g} mm) is "
+            f"{nearest:.0f} mm from the arm's base, beyond its reach of {reach:.0f} mm: bring the stations nearer, "
+            "or compare in region workspace", field="--regions",
+        )  # fmt: skip
     found: list[np.ndarray] = []
+    drawn, limit = 0, max(REGION_MIN_DRAWS, REGION_DRAWS_PER_POINT * count)
     while sum(map(len, found)) < count:
-        x = arm.fk(latin_hypercube(arm, max(1000, 50 * count), rng))
+        if drawn >= limit:
+            raise MissionError(
+                f"region {region} holds {sum(map(len, found))} of the {count} reachable points asked for in {drawn:,} "
+                "joint samples: the targets lie mostly out of the arm's reach; bring the stations nearer, or compare "
+                "in region workspace", field="--regions",
+            )  # fmt: skip
+        batch = min(max(1000, 50 * count), limit - drawn)
+        x = arm.fk(latin_hypercube(arm, batch, rng))
+        drawn += batch
         found.append(x[((x >= box[0]) & (x <= box[1])).all(axis=1)])
     return np.concatenate(found)[:count]
 
@@ -418,6 +443,10 @@ def compare(
     for region in regions:
         if region not in REGIONS:
             raise MissionError(f"unknown region '{region}' (known: {', '.join(REGIONS)})", field="--regions")
+    for name in solvers:  # the mission's own targets are planned last (Table 13): its plan is checked first
+        plan = detection_plan(mission, registry, name, regions[0])
+        for refine in refinements:
+            check_mission(plan, registry, detection_layers(name, refine), context, energy_models[0])
     drawn = {region: comparison_points(mission, points, seed, region) for region in regions}
     executor = executor or Executor()
     units = sweep_units(
@@ -457,6 +486,23 @@ def compare(
     )  # fmt: skip
 
 
+def detection_plan(mission: Mission, registry: Registry, name: str, region: str) -> Mission:
+    """The mission whose stage for solver ``name`` (its own, else a new one) learns in ``region``; the file's stages
+    keep their places, so that an error in one is named as the file has it (``pipeline[1].settings…``)."""
+    stages = list(mission.pipeline)
+    index = next((i for i, s in enumerate(stages) if s.solver == name), len(stages))
+    stage = stages[index] if index < len(stages) else Stage(solver=name)
+    if "region" in registry.solver(name).Settings.model_fields:
+        stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
+    stages[index:index + 1] = [stage]
+    return mission.model_copy(update={"pipeline": stages})
+
+
+def detection_layers(name: str, refine: str) -> list[str]:
+    """The layers a pipeline of Table 13 plans the mission's targets with: ``name``, then ``refine`` if any."""
+    return [name] if refine == NO_REFINEMENT else [name, refine]
+
+
 def detection_errors(
     mission: Mission, registry: Registry, solvers: list[str], refinements: list[str], context: SolverContext,
     energy_model: str | None = None, progress: Callable[[str, int, int], None] | None = None,
@@ -467,13 +513,9 @@ def detection_errors(
     and a learned first layer trained in ``region``; and each target's Table 12 cell."""
     out, cells = {}, []
     for name in solvers:
-        stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
-        if "region" in registry.solver(name).Settings.model_fields:
-            stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
-        plan = mission.model_copy(update={"pipeline": [stage, *(s for s in mission.pipeline if s.solver != name)]})
+        plan = detection_plan(mission, registry, name, region)
         for refine in refinements:
-            layers = [name] if refine == NO_REFINEMENT else [name, refine]
-            result = run_mission(plan, registry, layers, context, energy_model)
+            result = run_mission(plan, registry, detection_layers(name, refine), context, energy_model)
             out[(name, refine)] = np.array([t.error_mm for t in result.targets])
             cells = [f"{t.method} / {t.surface} / {t.feature}" for t in result.targets]
             if progress is not None:
