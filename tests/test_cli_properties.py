@@ -66,6 +66,8 @@ def _finite(text: str) -> bool:
 
 
 def _check(result) -> None:
+    # the runner catches a crash and calls it exit 1 without a traceback in the output: a crash is one
+    assert isinstance(result.exception, (SystemExit, type(None))), repr(result.exception)
     assert result.exit_code in (0, 1, 2), (result.exit_code, result.output)
     assert "Traceback" not in result.output and "RuntimeWarning" not in result.output, result.output
     if result.exit_code == 2:

@@ -677,3 +677,13 @@ def test_a_region_that_holds_too_few_reachable_points_is_given_up_after_a_bounde
     with pytest.raises(MissionError, match=r"holds \d of the 3 reachable points asked for in 10 joint samples") as error:
         compare.comparison_points(mission, 3, 7, "mission")
     assert error.value.field == "--regions"
+
+
+def test_a_trajectory_of_two_samples_a_move_is_checked_without_a_crash(tmp_path):
+    data = copy.deepcopy(VALID)
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    data["pipeline"][1]["settings"]["samples_per_move"] = 2  # the fewest the spline takes: no jerk to estimate
+    result = invoke("run", str(write(tmp_path, data)), "--format", "json")
+    assert result.exit_code in (0, 1) and isinstance(result.exception, (SystemExit, type(None))), result.exception
+    assert json.loads(result.stdout)["summary"][0]["trajectory"]["within_limits"]

@@ -63,7 +63,8 @@ def limit_violations(q: np.ndarray, times: np.ndarray, lower: np.ndarray, upper:
 def sampled_acceleration_jump(times: np.ndarray, q: np.ndarray, knots: np.ndarray) -> tuple[float, float]:
     """C2 measured on the samples: the largest jump between one-sided acceleration estimates at the
     interior waypoints (rad/s²), and the jump a C2 curve can show at this sampling (4 h · max jerk,
-    the jerk itself estimated from the samples)."""
+    the jerk itself estimated from the samples). Samples too sparse to estimate either (fewer than three a
+    move) measure nothing, (0, 0): the planner's own breakpoint check then decides."""
     inner = knots[1:-1]
     if len(inner) == 0 or len(times) < 5:
         return 0.0, 0.0
@@ -79,6 +80,8 @@ def sampled_acceleration_jump(times: np.ndarray, q: np.ndarray, knots: np.ndarra
     dt = np.diff(times[middle])[:, None]
     jerk = np.abs(np.diff(estimates, axis=0) / dt)
     jerk = np.delete(jerk, np.concatenate([inner - 2, inner - 1]), axis=0)  # not the differences that straddle a waypoint
+    if jerk.size == 0:
+        return 0.0, 0.0
     step = float(np.diff(times).max())
     return float(jump), 4 * step * float(jerk.max()) + 1e-9
 
