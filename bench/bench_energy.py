@@ -28,8 +28,8 @@ from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
 from pdmission.plan.pipeline import build_energy
 from pdmission.plan.slow_moves import slow_moves
-from pdmission.seeds import seed_for
 from pdmission.plugins import load_registry
+from pdmission.seeds import seed_for
 
 MISSION = "missions/kyn28a.yaml"
 SCALES = np.linspace(1.0, 8.0, 29)

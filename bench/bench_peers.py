@@ -19,9 +19,9 @@ import argparse
 import time
 
 import numpy as np
+from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission import paper_arm
-from pdmission_solvers.lm import LevenbergMarquardt
 
 SUCCESS_MM = 1e-4
 

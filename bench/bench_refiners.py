@@ -41,8 +41,8 @@ from pdmission.energy.base import EnergyModel
 from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
 from pdmission.plan.solvers import Refiner
-from pdmission.seeds import seed_for
 from pdmission.records import IKResult
+from pdmission.seeds import seed_for
 
 MISSION = "missions/kyn28a.yaml"
 PAPER_MS = 51.6
