@@ -221,20 +221,24 @@ ROD = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
     [
         ({}, "links", ("links (each link's mass)", "drives (", "link_radius (")),
         ({"links": LINKS}, "drives", ("drives (", "link_radius (")),
-        ({"links": LINKS, "drives": DRIVES}, "link_radius", ("link_radius (the rods' radius, or every link's inertia)",)),
+        ({"links": LINKS, "drives": DRIVES}, "link_radius", ("link_radius (the rods' radius, or every link's",)),
     ],
 )
 def test_dynamics_on_an_arm_of_its_own_must_be_given_its_links_drives_and_rods(tmp_path, dynamics, field, missing):
     file = _own_arm_mission(tmp_path, dynamics)
     result = CliRunner().invoke(app, ["validate", str(file)], env=ALL_PLUGINS)
-    line = assert_one_line_error(result, str(file), f"energy.models.dynamics.{field}", ("arm 'longer' is not the paper's arm",))
+    where = f"energy.models.dynamics.{field}"
+    line = assert_one_line_error(result, str(file), where, ("arm 'longer' is not the paper's arm",))
     assert all(part in line for part in missing), line
     assert "dynamics: arm" not in line  # the model's name is in the field, not said again
 
 
 @pytest.mark.parametrize(
     "dynamics",
-    [{"links": LINKS, "drives": DRIVES, "link_radius": 50}, {"links": [{**link, "inertia": ROD} for link in LINKS], "drives": DRIVES}],
+    [
+        {"links": LINKS, "drives": DRIVES, "link_radius": 50},
+        {"links": [{**link, "inertia": ROD} for link in LINKS], "drives": DRIVES},
+    ],
     ids=["rods", "inertias"],
 )
 def test_dynamics_on_an_arm_of_its_own_runs_once_given_its_values(tmp_path, dynamics):
@@ -245,4 +249,5 @@ def test_dynamics_on_an_arm_of_its_own_runs_once_given_its_values(tmp_path, dyna
 def test_dynamics_on_the_urdf_arm_names_the_file_and_the_first_setting_it_lacks():
     demo = str(KYN28A.parent / "ur5e-demo.yaml")
     result = CliRunner().invoke(app, ["run", demo, "--energy", "dynamics"], env=ALL_PLUGINS)
-    assert_one_line_error(result, demo, "energy.models.dynamics.links", ("arm 'ur5e' is not the paper's arm: give its links",))
+    reason = "arm 'ur5e' is not the paper's arm: give its links"
+    assert_one_line_error(result, demo, "energy.models.dynamics.links", (reason,))

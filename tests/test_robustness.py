@@ -618,10 +618,11 @@ def test_on_360_degree_limits_a_surface_and_its_mirror_image_cost_alike(tmp_path
     result = invoke("run", str(_mirrored_360(tmp_path)), "--format", "json")
     assert result.exit_code in (0, 1), result.output
     report = json.loads(result.stdout)
-    energy = {surface: sum(run["energy_j"] for run in report["summary"] if run["surface"] == surface) for surface in ("front", "back")}
+    energy = {s: sum(run["energy_j"] for run in report["summary"] if run["surface"] == s) for s in ("front", "back")}
     assert abs(energy["back"] / energy["front"] - 1) < 0.05, energy
     for run in report["summary"]:  # each tour from home: every answer its pose's joint vector nearest the one before
-        tour = [t["joints_deg"] for t in report["targets"] if (t["method"], t["surface"]) == (run["method"], run["surface"])]
+        key = (run["method"], run["surface"])
+        tour = [t["joints_deg"] for t in report["targets"] if (t["method"], t["surface"]) == key]
         joints = np.array([paper().home, *tour])
         before, after = joints[:-1], joints[1:]
         for turn in (-360.0, 360.0):  # no other turn of a joint, inside its ±360°, is nearer the pose before
@@ -644,7 +645,8 @@ def _bad_trajectory_setting(tmp_path: Path) -> Path:
 def test_compare_refuses_a_bad_setting_of_the_missions_trajectory_solver_before_any_work(tmp_path):
     file = _bad_trajectory_setting(tmp_path)
     output = tmp_path / "compared"
-    result = invoke("compare", str(file), "--solvers", "lm", "--points", "3", "--repeats", "1", "--regions", "mission", "-o", str(output))
+    args = ["compare", str(file), "--solvers", "lm", "--points", "3", "--repeats", "1", "--regions", "mission"]
+    result = invoke(*args, "-o", str(output))
     one_line(result, f"{file}: pipeline[1].settings.samples_per_move: ", "greater than or equal to 2")
     assert not list(output.rglob("*.json"))  # no unit was run, so none was kept
 
@@ -674,9 +676,9 @@ def test_a_region_that_holds_too_few_reachable_points_is_given_up_after_a_bounde
     assert len(points) == 3  # KYN28A's own region holds them
     monkeypatch.setattr(compare, "REGION_MIN_DRAWS", 10)
     monkeypatch.setattr(compare, "REGION_DRAWS_PER_POINT", 1)
-    with pytest.raises(MissionError, match=r"holds \d of the 3 reachable points asked for in 10 joint samples") as error:
+    with pytest.raises(MissionError, match=r"holds \d of the 3 reachable points asked for in 10 joint samples") as err:
         compare.comparison_points(mission, 3, 7, "mission")
-    assert error.value.field == "--regions"
+    assert err.value.field == "--regions"
 
 
 def test_a_trajectory_of_two_samples_a_move_is_checked_without_a_crash(tmp_path):

@@ -38,6 +38,8 @@ def slow_moves(arm: Arm, mean_speed: np.ndarray, q_a: np.ndarray, q_b: np.ndarra
     joint, tool_mm = timing_joint(arm, mean_speed, q_a, q_b)
     duration = np.max(np.abs(q_b - q_a) / mean_speed, axis=-1)
     return [
-        f"joint {j + 1} sets the duration ({t:.3g} s) but moves the tool {length(mm)}" if t > 0 and mm < SLOW_MOVE_MM else ""
+        f"joint {j + 1} sets the duration ({t:.3g} s) but moves the tool {length(mm)}"
+        if t > 0 and mm < SLOW_MOVE_MM
+        else ""
         for j, mm, t in zip(joint, tool_mm, duration)
     ]

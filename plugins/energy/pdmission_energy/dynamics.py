@@ -121,7 +121,11 @@ def _given_for_another_arm(arm: Arm, s: DynamicsSettings) -> None:
     masses, the drives, and the rod radius unless every link gives its own inertia; else bad input naming the
     first one missing (the defaults would silently price another arm as the paper's)."""
     rods = s.links is None or any(link.inertia is None for link in s.links)
-    unset = {"links": s.links is None, "drives": s.drives is None, "link_radius": rods and "link_radius" not in s.model_fields_set}
+    unset = {
+        "links": s.links is None,
+        "drives": s.drives is None,
+        "link_radius": rods and "link_radius" not in s.model_fields_set,
+    }
     missing = [name for name, absent in unset.items() if absent]
     if missing:
         raise MissionError(
