@@ -28,6 +28,35 @@ class GradientResult:
     """One per epoch: the starts' mean training loss that epoch's step was computed from."""
 
 
+class BestSoFar:
+    """Early stopping on a validation error, for S starts trained side by side: each start's parameters at
+    its lowest error so far, the lowest over the starts after each step, and the progress callback."""
+
+    def __init__(
+        self, params: torch.Tensor, errors: torch.Tensor, *, patience: int, phase: str, total: int, progress: Progress | None
+    ) -> None:
+        self.params, self.errors = params, errors
+        self.history = [float(errors.min())]
+        self._since, self._patience, self._phase, self._total, self._progress = 0, patience, phase, total, progress
+        if progress is not None:
+            progress(phase, 0, total, self.history[0])
+
+    def see(self, step: int, params: torch.Tensor, errors: torch.Tensor) -> bool:
+        """Keep each start's ``params`` where its validation ``errors`` (S,) are its lowest; whether to stop
+        (``patience`` steps in which no start found a lower one)."""
+        better = errors < self.errors
+        if bool(better.any()):
+            self.params = torch.where(better.unsqueeze(1), params, self.params)
+            self.errors = torch.where(better, errors, self.errors)
+            self._since = 0
+        else:
+            self._since += 1
+        self.history.append(float(errors.min()))
+        if self._progress is not None:
+            self._progress(self._phase, step, self._total, self.history[-1])
+        return self._since >= self._patience
+
+
 def train(
     params: torch.Tensor,
     loss: Callable[[torch.Tensor], torch.Tensor],
@@ -46,12 +75,9 @@ def train(
     current = start.clone().requires_grad_(True)
     optimiser = torch.optim.Adam([current], lr=learning_rate)
     with torch.no_grad():
-        best_errors = val_error(current).detach().clone()
-    best = start
-    history, losses = [float(best_errors.min())], []
-    since_best = 0
-    if progress is not None:
-        progress(phase, 0, max_epochs, history[0])
+        best = BestSoFar(start, val_error(current).detach().clone(), patience=patience, phase=phase,
+                         total=max_epochs, progress=progress)  # fmt: skip
+    losses = []
     for epoch in range(1, max_epochs + 1):
         optimiser.zero_grad(set_to_none=True)
         value = loss(current)
@@ -59,17 +85,7 @@ def train(
         optimiser.step()
         losses.append(float(value.detach().mean()))
         with torch.no_grad():
-            errors = val_error(current)
-            better = errors < best_errors
-            if bool(better.any()):
-                best = torch.where(better.unsqueeze(1), current.detach(), best)
-                best_errors = torch.where(better, errors, best_errors)
-                since_best = 0
-            else:
-                since_best += 1
-        history.append(float(errors.min()))
-        if progress is not None:
-            progress(phase, epoch, max_epochs, history[-1])
-        if since_best >= patience:
+            stop = best.see(epoch, current.detach(), val_error(current))
+        if stop:
             break
-    return GradientResult(best.clone(), best_errors, history, losses)
+    return GradientResult(best.params.clone(), best.errors, best.history, losses)

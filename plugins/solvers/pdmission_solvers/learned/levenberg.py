@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import torch
 
-from .gradient import GradientResult, Progress
+from .gradient import BestSoFar, GradientResult, Progress
 from .network import Network
 from .torch_arm import TorchArm
 
@@ -63,12 +63,9 @@ def train(
     current = params.detach().to(dtype).clone()
     damping = torch.full((len(current),), DAMPING[0], dtype=dtype, device=x.device)
     with torch.no_grad():
-        best_errors = val_error(current.to(params.dtype)).clone()
-    best = current.clone()
-    history, losses = [float(best_errors.min())], []
-    since_best = 0
-    if progress is not None:
-        progress(phase, 0, max_iterations, history[0])
+        best = BestSoFar(current.clone(), val_error(current.to(params.dtype)).clone(), patience=patience,
+                         phase=phase, total=max_iterations, progress=progress)  # fmt: skip
+    losses = []
     eye = torch.eye(current.shape[1], dtype=dtype, device=x.device)
     for iteration in range(1, max_iterations + 1):
         r, jac = residuals_and_jacobian(network, arm64, current, x64)
@@ -86,16 +83,6 @@ def train(
         damping = torch.where(taken, damping / 3, damping * 10).clamp(DAMPING[1], DAMPING[2])
         with torch.no_grad():
             errors = val_error(current.to(params.dtype))
-        better = errors < best_errors
-        if bool(better.any()):
-            best = torch.where(better.unsqueeze(1), current, best)
-            best_errors = torch.where(better, errors, best_errors)
-            since_best = 0
-        else:
-            since_best += 1
-        history.append(float(errors.min()))
-        if progress is not None:
-            progress(phase, iteration, max_iterations, history[-1])
-        if since_best >= patience:
+        if best.see(iteration, current, errors):
             break
-    return GradientResult(best.to(params.dtype), best_errors, history, losses)
+    return GradientResult(best.params.to(params.dtype), best.errors, best.history, losses)
