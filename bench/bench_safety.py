@@ -6,7 +6,8 @@ throughput sets the planner's speed; the report's figures come from coal, one qu
 
 1. Queries: N random joint vectors within the paper arm's limits, seen from the front station of
    ``missions/kyn28a-normal.yaml`` with the TEV sensor (7 capsules against the cabinet, the floor: 14 pairs,
-   13 counted). Baseline: the same distances from coal, one ``coal.distance`` call per capsule and box.
+   13 counted; and 11 pairs of capsules that must not overlap). Baseline: the same distances from coal, one
+   ``coal.distance`` call per capsule and box, and per pair of capsules. ``clear()`` asks both.
 2. End to end: ``python -m pdmission run missions/kyn28a-normal.yaml`` (Python start included), against the
    paper's plan ``missions/kyn28a.yaml`` (one station per surface, straight moves) in the same run.
 3. Coverage: ``python -m pdmission stations missions/kyn28a-normal.yaml`` (100 mm grid), against the same
@@ -30,7 +31,7 @@ import numpy as np
 
 from pdmission.model.frames import Pose, station_for
 from pdmission.model.loader import load_mission
-from pdmission.plan.scene import Scene, coal_distances, scene_boxes
+from pdmission.plan.scene import Scene, coal_distances, coal_self_distances, scene_boxes
 from pdmission.plugins import load_registry
 
 MISSION = "missions/kyn28a-normal.yaml"
@@ -44,24 +45,27 @@ def queries(count: int, seed: int) -> None:
         load_registry().method("tev"),
     )  # fmt: skip
     q = np.random.default_rng(seed).uniform(mission.arm.lower, mission.arm.upper, (count, mission.arm.n_joints))
-    scene.distances(q[:1])  # loads the compiled pair distances (numba), once a process: not a query's cost
+    scene.clear(q[:1])  # loads the compiled distances (numba), once a process: not a query's cost
     timings = {}
     for label, run in (
         ("batched clear()", lambda: scene.clear(q)),
         ("batched distances()", lambda: scene.distances(q)),
         ("coal, one call per pair", lambda: coal_distances(scene, q)),
+        ("batched self_distances()", lambda: scene.self_distances(q)),
+        ("coal, one call per self pair", lambda: coal_self_distances(scene, q)),
     ):
         start = time.perf_counter()
         out = run()
         timings[label] = time.perf_counter() - start
         print(f"{label:<26} {count:>6} poses  {timings[label]:8.3f} s  {count / timings[label]:10.0f} poses/s")
         if label.startswith("coal"):
-            mine = scene.distances(q)
+            mine = scene.self_distances(q) if "self" in label else scene.distances(q)
             both = np.isfinite(out) & (out > 0)
-            print(f"{'':<26} largest difference from coal where clear: {np.abs(mine[both] - out[both]).max():.2e} mm")
-    coal = timings["coal, one call per pair"]
-    print(f"speed ratio clear()/coal: {coal / timings['batched clear()']:.1f}x, distances()/coal: "
-          f"{coal / timings['batched distances()']:.1f}x")  # fmt: skip
+            print(f"{'':<26} largest difference from coal where apart: {np.abs(mine[both] - out[both]).max():.2e} mm")
+    coal, own = timings["coal, one call per pair"], timings["coal, one call per self pair"]
+    print(f"speed ratio clear()/coal (both kinds of pair): {(coal + own) / timings['batched clear()']:.1f}x, "
+          f"distances()/coal: {coal / timings['batched distances()']:.1f}x, "
+          f"self_distances()/coal: {own / timings['batched self_distances()']:.1f}x")  # fmt: skip
 
 
 def command(*args: str) -> tuple[float, float, int]:
