@@ -76,7 +76,7 @@ def test_a_pose_that_folds_the_arm_onto_itself_is_not_clear_and_says_which_bodie
     folded = np.flatnonzero((own < 0) & (obstacles > MISSION.clearance_margin))
     assert folded.size, "no random pose folds the arm onto itself clear of the cabinet"
     pose = q[folded[0]]
-    assert not s.clear(pose)[0] and s.self_nearest(pose)[0] == pytest.approx(own[folded[0]])
+    assert not s.clear(pose)[0] and s.nearest(pose)[1][0] == pytest.approx(own[folded[0]])
     assert s.clearance(pose)[0] == pytest.approx(obstacles[folded[0]])  # the clearance figure is the obstacles'
     value, hit = s.report(pose)
     assert value == pytest.approx(obstacles[folded[0]], abs=1e-6)

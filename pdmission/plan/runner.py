@@ -282,9 +282,8 @@ def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
     clearance, collisions = [], []
     for a, b in zip(knots[:-1], knots[1:]):
         samples = tour.scene.path_samples(trajectory.q[a : b + 1])
-        nearest = tour.scene.nearest(samples, within=tour.scene.margin + NEAR_MM)
+        nearest, own = tour.scene.nearest(samples, within=tour.scene.margin + NEAR_MM)
         value, hit = tour.scene.report(samples[int(np.argmin(nearest))])
-        own = tour.scene.self_nearest(samples)
         if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: say so first
             hit = tour.scene.report(samples[int(np.argmin(own))])[1]
         clearance.append(value)

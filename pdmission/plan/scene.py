@@ -13,7 +13,7 @@ mission's ``clearance_margin`` and no two of its bodies overlap: every pair of t
 overlap by construction (neighbours, and links either side of a short elbow or wrist link,
 :meth:`Scene._pairs_that_can_meet`) (docs/safety.md).
 
-Two engines answer the same questions. :meth:`Scene.clear` is batched over poses, its pairs'
+Two engines answer the same questions. :meth:`Scene.clear` and :meth:`Scene.nearest` are batched over poses, its pairs'
 distances compiled (:mod:`.clearance_kernel`: the exact distance from a segment to a box, with
 penetration counted as negative where it decides the sign, and between two segments): the solvers'
 ``accept`` and the motion checks use it. :meth:`Scene.report` asks coal, one call per pair of body and
@@ -178,15 +178,16 @@ class Scene:
     def _self_distances(self, bodies: np.ndarray, within: float) -> np.ndarray:
         return capsule_distances(bodies[:, :, 0], bodies[:, :, 1], self.radii, self.self_pairs, within)
 
-    def nearest(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
-        """(N,) the smallest distance from any body to any obstacle, mm.
+    def nearest(self, q: np.ndarray, within: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) the smallest distance from any body to any obstacle, and (N,) between two bodies of the arm
+        that can meet (inf: none can), mm, from one kinematics pass.
 
-        Pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`)."""
-        return self.distances(q, within).min(axis=(1, 2))
-
-    def self_nearest(self, q: np.ndarray) -> np.ndarray:
-        """(N,) the smallest distance between two bodies of the arm that can meet, mm (inf: none can)."""
-        return self._self_nearest(self.segments(q), SELF_MARGIN_MM + NEAR_SELF_MM)
+        Pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`); two bodies, as
+        ``within`` or :data:`NEAR_SELF_MM`, whichever is less."""
+        frames = self.arm.frames(np.atleast_2d(q))
+        bodies = self.segments(q, frames)
+        obstacles = self._obstacle_distances(frames, bodies, within).min(axis=(1, 2))
+        return obstacles, self._self_nearest(bodies, min(within, SELF_MARGIN_MM + NEAR_SELF_MM))
 
     def _self_nearest(self, bodies: np.ndarray, within: float) -> np.ndarray:
         if not len(self.self_pairs):
@@ -195,7 +196,7 @@ class Scene:
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """(N,) the smallest distance from any body to any obstacle, mm (the batched engine)."""
-        return self.nearest(q)
+        return self.distances(q).min(axis=(1, 2))
 
     def clear(self, q: np.ndarray) -> np.ndarray:
         """(N,) whether each joint vector keeps the margin from every obstacle and its bodies apart (``accept``)."""
@@ -278,7 +279,7 @@ class Scene:
         body, box = np.unravel_index(np.argmin(distances), distances.shape)
         value = float(distances[body, box])
         what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
-        if len(self.self_pairs):
+        if self._self_nearest(self.segments(q), NEAR_SELF_MM)[0] < NEAR_SELF_MM:  # coal only where two come near
             own = coal_self_distances(self, q[None])[0]
             pair = int(np.argmin(own))
             if own[pair] < SELF_MARGIN_MM:
