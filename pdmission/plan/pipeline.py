@@ -9,6 +9,7 @@ the command line's ``--solver``), its energy model (or ``--energy``). ``run``, `
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
