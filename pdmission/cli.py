@@ -639,6 +639,7 @@ def main() -> None:
 
     command = typer.main.get_command(app)
     signal.signal(signal.SIGINT, _interrupt)
+    sys.unraisablehook = _quiet_after_interrupt
     try:
         code = command.main(standalone_mode=False)
         if code != EXIT_INTERRUPTED and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # swallowed on its way
@@ -654,6 +655,15 @@ def main() -> None:
         typer.echo("error: interrupted", err=True)
         code = EXIT_INTERRUPTED
     sys.exit(code or EXIT_OK)
+
+
+def _quiet_after_interrupt(unraisable: sys.UnraisableHookArgs) -> None:
+    """Python's report of an exception it swallowed (in a garbage-collector callback or a ``__del__``): none
+    for the interrupt itself, nor, once the command is interrupted, for what it broke on its way out (a
+    library's half-run callback); anything else as Python reports it."""
+    if isinstance(unraisable.exc_value, Interrupted) or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        return
+    sys.__unraisablehook__(unraisable)
 
 
 def _interrupt(signum: int, frame: object) -> None:

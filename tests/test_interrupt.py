@@ -101,3 +101,35 @@ def test_ctrl_c_on_compare_with_dask_workers_keeps_the_units_and_says_so(tmp_pat
 def test_ctrl_c_on_train_is_one_line_and_exit_130(tmp_path):
     done = interrupt(["train", "bp", str(MISSION), "--cache-dir", str(tmp_path), "--force"], ready="bp", settle=0.5)
     assert_one_line(done, "error: interrupted")
+
+
+class _DroppedWith:
+    """An object whose finaliser raises: Python swallows the exception and reports it as unraisable."""
+
+    def __init__(self, error: BaseException) -> None:
+        self.error = error
+
+    def __del__(self) -> None:
+        raise self.error
+
+
+def test_an_interrupt_python_swallows_is_not_reported_but_other_swallowed_errors_are(monkeypatch, capsys):
+    """Ctrl-C that lands in a garbage-collector callback or a finaliser (a Dask client's, say) must not print
+    "Exception ignored … Traceback"; main() still ends the command as interrupted."""
+    import gc
+
+    from pdmission.cli import _quiet_after_interrupt
+    from pdmission.errors import Interrupted
+
+    monkeypatch.setattr(sys, "unraisablehook", _quiet_after_interrupt)
+    monkeypatch.setattr(signal, "getsignal", lambda signum: signal.SIG_DFL)  # not interrupted yet
+    _DroppedWith(Interrupted())
+    gc.collect()
+    assert capsys.readouterr().err == ""
+    _DroppedWith(ValueError("a real fault"))
+    gc.collect()
+    assert "ValueError: a real fault" in capsys.readouterr().err
+    monkeypatch.setattr(signal, "getsignal", lambda signum: signal.SIG_IGN)  # interrupted: shutting down
+    _DroppedWith(AssertionError("a callback the interrupt cut short"))
+    gc.collect()
+    assert capsys.readouterr().err == ""
