@@ -14,6 +14,7 @@ what draws                                     its parts
 =============================================  =====================================================
 solver ``NAME`` (restarts, training, search)   ``NAME``, the repeat (0 in a run, a comparison's repeat)
 the motion planner on move ``k`` of a tour     the method, the surface, the tour's index, ``k``
+a ``stations`` move home → target ``t``        the candidate station ``c``, then ``t``
 a comparison's random points                   :data:`COMPARISON_POINTS`
 the ``workspace`` study's samples              none
 =============================================  =====================================================

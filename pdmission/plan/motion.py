@@ -30,12 +30,12 @@ RANGE_RAD = 0.5
 
 @dataclass(frozen=True)
 class Move:
-    """A planned move: the via poses between its ends ([] for the straight line), or why there is none."""
+    """A planned move: the via poses between its ends ([] for the straight line; None where no clear move
+    was found, which the runner's check then reports as the collision it is)."""
 
     via: list[np.ndarray] | None
     planned: bool = False
     """Whether OMPL planned it (the straight line was not clear)."""
-    reason: str = ""
 
     @property
     def clear(self) -> bool:
@@ -46,15 +46,14 @@ def plan_move(scene: Scene, a: np.ndarray, b: np.ndarray, seed: int) -> Move:
     """A clear move a → b: straight if clear, else OMPL's (see the module's docstring)."""
     if scene.move_clear(a, b):
         return Move([])
-    ends = scene.clear(np.stack([a, b]))
-    if not ends.all():
-        return Move(None, reason="the move starts or ends in a pose that is not clear" if not ends[0] else "its pose is not clear")
+    if not scene.clear(np.stack([a, b])).all():  # a pose that is not clear: no move into it can be
+        return Move(None)
     path = _ompl_path(scene, a, b, seed)
-    if path is None:
-        return Move(None, planned=True, reason=f"OMPL found no clear path within {PLAN_ITERATIONS} iterations")
+    if path is None:  # no clear path within PLAN_ITERATIONS
+        return Move(None, planned=True)
     stops = np.vstack([a, *path, b])
-    if not all(scene.move_clear(p, r) for p, r in zip(stops[:-1], stops[1:])):
-        return Move(None, planned=True, reason="OMPL's path did not pass the check at the motion resolution")
+    if not all(scene.move_clear(p, r) for p, r in zip(stops[:-1], stops[1:])):  # fails at the motion resolution
+        return Move(None, planned=True)
     return Move(list(path), planned=True)
 
 

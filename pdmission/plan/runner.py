@@ -163,12 +163,6 @@ def make_tours(mission: Mission, method: DetectionMethod, surface: Surface) -> l
     return tours
 
 
-def make_tour(mission: Mission, method: DetectionMethod, surface: Surface) -> Tour | None:
-    """The method's tour of the surface from its first station, or None when it has nothing to inspect there."""
-    tours = make_tours(mission, method, surface)
-    return tours[0] if tours else None
-
-
 def run_tour(plan: Plan, tour: Tour) -> Toured:
     """The six steps, in order, for one tour."""
     solved = solve(plan, tour)

@@ -252,10 +252,6 @@ class Scene:
         s = np.linspace(0.0, 1.0, int(self.steps(a, b)[0]) + 1)[:, None]
         return a + s * (b - a)
 
-    def move_clearance(self, a: np.ndarray, b: np.ndarray) -> float:
-        """The smallest clearance along the straight joint move a → b, at the motion resolution."""
-        return float(self.clearance(self.along(a, b)).min())
-
     def move_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the straight joint move a → b keeps the margin at the motion resolution (coarse samples first)."""
         q = self.along(a, b)

@@ -42,6 +42,7 @@ from ..plan.pipeline import Pipeline, check_mission
 from ..plan.scene import Scene, scene_boxes
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
+from ..seeds import seed_for
 from ..storage.atomic import write_atomic
 
 PLANNED_TRIES = 6
@@ -158,7 +159,7 @@ def _cover(
         if served[:, t].any():
             continue
         for _, c, scene, q in sorted(tries, key=lambda item: item[:2])[:PLANNED_TRIES]:
-            move = plan_move(scene, home, q, seed=int(np.random.SeedSequence([mission.seed, c, t]).generate_state(1)[0]))
+            move = plan_move(scene, home, q, seed=seed_for(mission.seed, c, t))
             if move.clear:
                 served[c, t], stage[t] = True, 3
                 break
