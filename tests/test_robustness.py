@@ -542,6 +542,12 @@ def test_a_station_inside_its_own_cabinet_is_bad_input(tmp_path):
     one_line(invoke("validate", str(file)), f"{file}: surfaces[0].station: ", "inside the cabinet")
 
 
+def test_one_of_several_stations_inside_the_cabinet_is_bad_input(tmp_path):
+    stations = [{"x": -1600.0, "y": 400.0, "heading": 0.0}, {"x": -750.0, "y": 0.0, "heading": 0.0}]
+    file = write(tmp_path, mutated(("surfaces", 0, "stations"), stations))
+    one_line(invoke("validate", str(file)), f"{file}: surfaces[0].stations[1]: ", "inside the cabinet")
+
+
 # ---------------------------------------------------------------- item 10: a feature no method inspects is told
 
 

@@ -259,13 +259,14 @@ def check_geometry(mission: Mission) -> None:
                 f"must be the outward unit normal of that face, {list(expected)}", field=f"{where}.normal"
             )
         _unique([f.name for f in surface.features], f"{where}.features", "feature name")
-        station = surface.station
-        if station is not None and lower[0] < station.x < upper[0] and lower[1] < station.y < upper[1]:
-            raise MissionError(
-                f"the base stands inside the cabinet (x = {station.x:g}, y = {station.y:g} mm; the cabinet spans "
-                f"x {lower[0]:g} to {upper[0]:g}, y {lower[1]:g} to {upper[1]:g})",
-                field=f"{where}.station",
-            )
+        given = [("station", surface.station)] if surface.station is not None else []
+        for name, station in given + [(f"stations[{k}]", s) for k, s in enumerate(surface.stations)]:
+            if lower[0] < station.x < upper[0] and lower[1] < station.y < upper[1]:
+                raise MissionError(
+                    f"the base stands inside the cabinet (x = {station.x:g}, y = {station.y:g} mm; the cabinet "
+                    f"spans x {lower[0]:g} to {upper[0]:g}, y {lower[1]:g} to {upper[1]:g})",
+                    field=f"{where}.{name}",
+                )
         for j, feature in enumerate(surface.features):
             for p, point in enumerate(feature.points):
                 _check_on_face(point, surface, lower, upper, k, f"{where}.features[{j}].points[{p}]")
