@@ -309,6 +309,22 @@ def test_reports_refuse_a_number_that_is_not_finite():
             to_json({"a": [1.0, bad]})
 
 
+@pytest.mark.parametrize("fmt", ["table", "markdown", "csv", "json"])
+def test_a_lineups_report_refuses_a_cabinets_number_that_is_not_finite(kyn28a_result, fmt):
+    import dataclasses
+
+    from pdmission.errors import MissionError
+    from pdmission.output.report import render_lineup
+    from pdmission.records import CabinetPlan, LineupResult
+
+    bad = dataclasses.replace(kyn28a_result.runs[0].targets[0], error_mm=float("nan"))
+    run = dataclasses.replace(kyn28a_result.runs[0], targets=[bad, *kyn28a_result.runs[0].targets[1:]])
+    result = dataclasses.replace(kyn28a_result, runs=[run, *kyn28a_result.runs[1:]])
+    lineup = LineupResult("row", [CabinetPlan("c1", "kyn28a", 0.0, result)], travel_m=0.0)
+    with pytest.raises(MissionError, match="cabinet c1"):
+        render_lineup(lineup, fmt)
+
+
 # ---------------------------------------------------------------- item 9: plugins cannot replace each other
 
 

@@ -442,6 +442,9 @@ def render_lineup(result: LineupResult, fmt: str, width: int = 200) -> str:
     """A line-up's report in one of :data:`FORMATS`: each cabinet's Table 12 in path order, then the totals; a
     :class:`MissionError` if a number of it is not finite."""
     finite([result.energy_j, result.return_energy_j, result.travel_m, result.travel_energy_j, result.total_energy_j])
+    for cabinet in result.cabinets:  # every format prints the cabinets' own numbers too
+        if cabinet.result is not None:
+            finite(to_dict(cabinet.result), f"cabinet {cabinet.name}")
     if fmt == "json":
         data = {
             "lineup": result.lineup,
