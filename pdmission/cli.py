@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import contextlib
 import enum
+import gc
 import json
 import signal
 import sys
+import threading
+from types import FrameType
 from typing import Annotated, Optional
 
 import typer
@@ -50,6 +53,8 @@ MAX_SAMPLES = 1_000_000
 """The most joint samples of the workspace study."""
 FIGURE3_POINTS = 10_000
 """The most points Figure 3 draws (the paper's N)."""
+REDELIVER_S = 0.05
+"""How soon a Ctrl-C that arrived inside a garbage-collector callback or a finaliser is asked for again."""
 MissionArg = Annotated[str, typer.Argument(help="mission file (YAML)", show_default=False)]
 CacheOption = Annotated[
     Optional[str], typer.Option("--cache-dir", help="where trained models are kept [default: $PDMISSION_CACHE or ~/.cache/pdmission]")
@@ -666,9 +671,23 @@ def _quiet_after_interrupt(unraisable: sys.UnraisableHookArgs) -> None:
     sys.__unraisablehook__(unraisable)
 
 
-def _interrupt(signum: int, frame: object) -> None:
+def _interrupt(signum: int, frame: FrameType | None) -> None:
     """Ctrl-C: end the command (one line, exit 130, see :func:`main`); a second Ctrl-C while it shuts down is ignored.
-    Should the exception land where Python swallows it (a garbage-collector callback), :func:`main` still ends
-    the command as interrupted."""
+    One that arrives where Python would swallow the exception (a garbage-collector callback, a finaliser) is
+    asked for again a moment later, where it can end the command as the command ends itself when
+    interrupted (``compare`` saying what it kept); should it still be swallowed, :func:`main` ends the command."""
+    if _swallowing(frame):
+        threading.Timer(REDELIVER_S, signal.raise_signal, (signal.SIGINT,)).start()
+        return
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     raise Interrupted
+
+
+def _swallowing(frame: FrameType | None) -> bool:
+    """Whether ``frame`` runs inside code whose exceptions Python swallows: a ``gc.callbacks`` entry or a ``__del__``."""
+    callbacks = {getattr(getattr(callback, "__func__", callback), "__code__", None) for callback in gc.callbacks}
+    while frame is not None:
+        if frame.f_code.co_name == "__del__" or frame.f_code in callbacks:
+            return True
+        frame = frame.f_back
+    return False

@@ -133,3 +133,42 @@ def test_an_interrupt_python_swallows_is_not_reported_but_other_swallowed_errors
     _DroppedWith(AssertionError("a callback the interrupt cut short"))
     gc.collect()
     assert capsys.readouterr().err == ""
+
+
+def test_a_ctrl_c_inside_a_garbage_collector_callback_is_asked_for_again_not_raised_there(monkeypatch):
+    """There Python would swallow the exception (and the command would run on): the handler leaves it to a
+    second signal a moment later, which lands in ordinary code and ends the command."""
+    import gc
+
+    from pdmission import cli
+    from pdmission.errors import Interrupted
+
+    seen = {}
+
+    def callback(phase, info):
+        seen.setdefault("frame", sys._getframe())
+
+    gc.callbacks.append(callback)
+    try:
+        gc.collect()
+    finally:
+        gc.callbacks.remove(callback)
+    asked = []
+
+    class Timer:  # records what the handler asks for again instead of starting a thread
+        def __init__(self, delay, function, args):
+            self.call = (function, args)
+
+        def start(self):
+            asked.append(self.call)
+
+    monkeypatch.setattr(cli.threading, "Timer", Timer)
+    monkeypatch.setattr(cli.signal, "signal", lambda *args: None)
+    gc.callbacks.append(callback)
+    try:
+        cli._interrupt(signal.SIGINT, seen["frame"])  # inside the callback: not raised, asked for again
+    finally:
+        gc.callbacks.remove(callback)
+    assert asked == [(signal.raise_signal, (signal.SIGINT,))]
+    with pytest.raises(Interrupted):  # in ordinary code: raised at once
+        cli._interrupt(signal.SIGINT, sys._getframe())
