@@ -90,9 +90,9 @@ def test_ctrl_c_on_run_with_dask_workers_is_one_line_and_exit_130():
 
 @pytest.mark.slow
 def test_ctrl_c_on_compare_with_dask_workers_keeps_the_units_and_says_so(tmp_path):
-    args = ["compare", str(MISSION), "--solvers", "lm", "--points", "40", "--repeats", "8", "--workers", "2",
-            "-o", str(tmp_path)]  # fmt: skip
-    done = interrupt(args, processes=3)
+    args = ["compare", str(MISSION), "--solvers", "lm", "--points", "20000", "--repeats", "16", "--workers", "2",
+            "-o", str(tmp_path)]  # fmt: skip  (enough work that the Ctrl-C lands while units run: lm is fast)
+    done = interrupt(args, processes=3, settle=0.5, ready="units done")
     assert_one_line(done, "interrupted: ")
     assert "run the same command again to resume" in done.stderr
 
