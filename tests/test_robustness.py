@@ -6,7 +6,6 @@ import copy
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -161,14 +160,18 @@ def test_an_unquoted_date_stays_a_string(tmp_path):
 # ---------------------------------------------------------------- item 11: size
 
 
-def test_a_file_over_the_size_limit_is_refused_at_once(tmp_path):
-    from pdmission.model.loader import MAX_MISSION_BYTES
+def test_a_file_over_the_size_limit_is_refused_at_once(tmp_path, monkeypatch):
+    from pdmission.model import loader
 
-    text = MISSION.read_text(encoding="utf-8") + "#" * (MAX_MISSION_BYTES + 1) + "\n"
+    text = MISSION.read_text(encoding="utf-8") + "#" * (loader.MAX_MISSION_BYTES + 1) + "\n"
     file = write(tmp_path, text)
-    start = time.perf_counter()
-    one_line(invoke("validate", str(file)), f"{file}: ", f"{MAX_MISSION_BYTES:,} bytes")
-    assert time.perf_counter() - start < 5  # a guard against reading it whole, far above the ~ms it takes
+
+    def parsed(*args, **kwargs):
+        raise AssertionError("an oversize file was handed to the YAML parser")
+
+    monkeypatch.setattr(loader.yaml, "parse", parsed)  # refused before any of it is parsed
+    monkeypatch.setattr(loader.yaml, "load", parsed)
+    one_line(invoke("validate", str(file)), f"{file}: ", f"{loader.MAX_MISSION_BYTES:,} bytes")
 
 
 def test_a_flood_of_keys_is_refused_before_it_is_read_as_a_mission(tmp_path):
@@ -465,6 +468,7 @@ def test_a_reachable_retract_passes(tmp_path):
     data["methods"] = ["uhf"]
     data["surfaces"] = data["surfaces"][:1]
     result = invoke("run", str(write(tmp_path, data)), "--format", "json")
+    assert result.exit_code == 0, result.stderr
     report = json.loads(result.stdout)
     assert all(t["retract_error_mm"] < 1e-3 for t in report["targets"]), report["targets"]
 
