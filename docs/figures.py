@@ -253,6 +253,18 @@ def layout() -> str:
     return "\n".join(rows) + "\n"
 
 
+def topp_timing() -> str:
+    """The safe mission's tours timed by toppra against the paper's timing: their durations and energies."""
+    timed = {timing: report("missions/kyn28a-normal.yaml", "--timing", timing) for timing in ("topp", "paper")}
+    seconds = {k: sum(s["trajectory"]["duration_s"] for s in r["summary"]) for k, r in timed.items()}
+    joules = {k: sum(s["energy_j"] for s in r["summary"]) for k, r in timed.items()}
+    return (
+        f"the {len(timed['topp']['summary'])} tours take {seconds['topp']:.1f} s against {seconds['paper']:.1f} s "
+        f"with the paper's timing, and their moves into the targets cost {joules['topp']:,.0f} J against "
+        f"{joules['paper']:,.0f} J under the `paper` model:\n"
+    )
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "kyn28a-report": kyn28a_report,
     "free-axis": free_axis,
@@ -261,6 +273,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "dynamics": dynamics,
     "workspace": workspace,
     "substation-20": substation_20,
+    "topp-timing": topp_timing,
     "layout": layout,
 }
 
