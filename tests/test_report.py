@@ -91,3 +91,20 @@ def test_atomic_write_replaces_whole_or_not_at_all(tmp_path, monkeypatch):
         write_atomic(path, "second")
     assert path.read_text() == "first"
     assert sorted(p.name for p in path.parent.iterdir()) == ["report.json"]
+
+
+def test_figure_15_draws_each_stations_initial_tool_point_from_that_station(kyn28a, kyn28a_result):
+    """Every tour starts in the home pose, so its tool point lies the same way from every base, turned with
+    the base's heading (not from the first station of the surface, whatever the station)."""
+    import numpy as np
+
+    from pdmission.model.frames import Pose
+    from pdmission.output.figures import _home_reach, _turn
+
+    reach = _home_reach(kyn28a_result)
+    np.testing.assert_allclose(reach, kyn28a.arm.fk(kyn28a.arm.home_rad)[:2], atol=1e-9)  # the base frame's home tool point
+    for run in kyn28a_result.runs:
+        station = run.stations[0]
+        drawn = np.array([station.x, station.y]) + _turn(station.heading) @ reach
+        pose = Pose.from_station(station)
+        np.testing.assert_allclose(drawn, pose.to_cabinet(kyn28a.arm.fk(kyn28a.arm.home_rad))[:2], atol=1e-9)

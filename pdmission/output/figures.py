@@ -9,7 +9,7 @@ import numpy as np
 
 from ..model.arm import Arm
 from ..model.mission import Cabinet
-from ..records import MissionResult
+from ..records import PAPER_TOLERANCE_MM, MissionResult
 from ..storage.atomic import write_atomic
 from ..studies.compare import NO_REFINEMENT, Comparison
 
@@ -328,6 +328,22 @@ def _cabinet_outline(ax, cabinet: Cabinet) -> None:
     ax.fill([x0, x1, x1, x0], [y0, y0, y1, y1], color="0.85", edgecolor="0.3", label=f"cabinet {cabinet.name}")
 
 
+def _turn(heading_deg: float) -> np.ndarray:
+    """The 2 × 2 rotation by a base's heading, base frame → cabinet frame (top view)."""
+    c, s = np.cos(np.radians(heading_deg)), np.sin(np.radians(heading_deg))
+    return np.array([[c, -s], [s, c]])
+
+
+def _home_reach(result: MissionResult) -> np.ndarray | None:
+    """Where the initial pose's tool point lies from the base, in the base frame's x and y (top view): a tool
+    path's first point less its first station, turned back by that station's heading; None without one."""
+    for run in result.runs:
+        if run.tool_path_mm and run.stations:
+            first = run.stations[0]
+            return _turn(first.heading).T @ (np.asarray(run.tool_path_mm[0][:2]) - [first.x, first.y])
+    return None
+
+
 def figure15(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
     """The cabinet from above, each base station with its heading, where the initial pose's tool point
     projects in front of its surface, and the base's path between the stations in red (Figure 15)."""
@@ -335,15 +351,14 @@ def figure15(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 7), constrained_layout=True)
     _cabinet_outline(ax, cabinet)
     stations = _stations(result)
-    home_points = {(run.surface, s.x, s.y): run for run in result.runs for s in run.stations}
+    home = _home_reach(result)
     xs, ys = [s[1] for s in stations], [s[2] for s in stations]
     ax.plot(xs, ys, "-", color="red", linewidth=1.5, label="base path")
     for surface, x, y, heading in stations:
         dx, dy = np.cos(np.radians(heading)), np.sin(np.radians(heading))
         ax.arrow(x, y, 150 * dx, 150 * dy, width=12, color="tab:blue", length_includes_head=True)
-        run = next(r for (name, sx, sy), r in home_points.items() if (sx, sy) == (x, y))
-        if run.tool_path_mm:
-            tool = np.asarray(run.tool_path_mm[0])  # the tour starts in the initial pose
+        if home is not None:  # every tour starts in the initial pose: its tool point turns with the base
+            tool = np.array([x, y]) + _turn(heading) @ home
             ax.plot([x, tool[0]], [y, tool[1]], ":", color="tab:green")
             ax.scatter([tool[0]], [tool[1]], color="tab:green", s=25, zorder=3)
         ax.annotate(f"{surface}\n({x:.0f}, {y:.0f})", (x, y), textcoords="offset points", xytext=(8, -22), fontsize=8)
@@ -411,7 +426,7 @@ def figure17(comparison: Comparison, path: Path) -> Path:
         ax.boxplot([np.maximum(s, FLOOR_MM) for s in series], showmeans=True)
         ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=8, rotation=15)
         ax.set_yscale("log")
-        ax.axhline(15.0, color="red", linestyle="--", linewidth=1, label="15 mm")
+        ax.axhline(PAPER_TOLERANCE_MM, color="red", linestyle="--", linewidth=1, label=f"{PAPER_TOLERANCE_MM:g} mm")
         ax.set_title(name if refine == NO_REFINEMENT else f"{name} + {refine}", fontsize=10)
         ax.set_ylabel("positioning error ΔL / mm")
         ax.grid(alpha=0.3, which="both")
