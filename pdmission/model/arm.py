@@ -16,8 +16,8 @@ from .ranges import MAX_LENGTH_MM, Angle, JointAcceleration, JointSpeed, Length
 
 
 SMALL_BATCH = 64
-_BASE_ROWS = np.eye(4, 3)
 """Up to this many joint vectors, :meth:`Arm.tool_kinematics` chains link matrices (fewer numpy calls)."""
+_BASE_ROWS = np.eye(4, 3)
 
 
 LinkRadius = Annotated[float, Field(le=MAX_LENGTH_MM, json_schema_extra={"minimum": 0})]

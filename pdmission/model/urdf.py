@@ -31,8 +31,8 @@ from ..errors import MissionError
 
 EPS = 1e-12
 """Unit-vector tolerance: axes whose cross product is shorter than this are parallel."""
-CHECK_MM = 1e-9
-"""How far the DH rows' tool point may be from the URDF chain's on the check's random joint vectors."""
+CHECK_MM = 1e-6
+"""How far the DH rows' tool point may be from the URDF chain's on the check's random joint vectors, mm."""
 CHECK_SAMPLES = 64
 REVOLUTE = ("revolute", "continuous")
 
@@ -227,7 +227,7 @@ def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> None:
     arm = Arm(dh=dh, limits=[JointLimit(min=-360, max=360)] * n, home=[0.0] * n)
     q = np.random.default_rng(0).uniform(-np.pi, np.pi, (CHECK_SAMPLES, n))
     gap = np.abs(arm.fk(q) - chain_fk(chain, q)).max()
-    if gap > CHECK_MM * 1e3:
+    if gap > CHECK_MM:
         raise MissionError(f"the chain cannot be written as DH rows (they miss the URDF's tip by {gap:.3g} mm)", field="arm.urdf")
 
 
