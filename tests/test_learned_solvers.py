@@ -153,4 +153,8 @@ def test_a_mission_region_trains_there_and_is_its_own_cache_entry(tmp_path):
     moved = tiny(BP, tmp_path, region="mission", pool=2000)
     moved.mission_points_mm = points + [0.0, 0.0, 50.0]  # other targets: another region, another model
     assert not moved.fit().from_cache_
+    wider = tiny(BP, tmp_path, region="mission", pool=2000, margin=80.0)  # a wider box: another model
+    wider.mission_points_mm = points
+    assert not wider.fit().from_cache_
+    assert tiny(BP, tmp_path, margin=80.0).fit().from_cache_  # the whole workspace has no margin to widen
     assert "region mission" in mission.describe_training() and "bp " in mission.describe_training()

@@ -56,8 +56,10 @@ class DataSettings(SolverSettings):
         return self
 
 
-DATA_FIELDS = set(DataSettings.model_fields) - {"tolerance"}
-"""The settings that choose the training data rather than the estimator (the tolerance only judges answers)."""
+DATA_FIELDS = set(DataSettings.model_fields) - {"tolerance", "region", "margin"}
+"""The settings that choose the training data, as the cache key holds them: the tolerance only judges answers,
+and the region and its margin enter the key as the box they make (none for the whole workspace), so a
+margin that a ``workspace`` region does not use cannot make the cache train the same model again."""
 
 
 class BPSolverSettings(DataSettings, BPSettings):
