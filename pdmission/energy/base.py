@@ -100,7 +100,7 @@ class EnergyModel:
         """For a model that prices a straight move in the paper's closed form from its line's geometry,
         E = ½ Σ I_i ω_i² + m g |Δh| + ½ m (d / T)² + k m g d (``straight_line``'s Δh and d, the shared
         timing's T): the vector (I_1 … I_n, ω̄_1 … ω̄_n, m, g, k) in kg·m², rad/s, kg, m/s² and 1, with
-        which a solver may price many moves in compiled code (``cm-sa``); None (the default) for any other
+        which a solver may price many moves at once (``cm-sa``'s compiled levels, ``energy-opt``'s batched search); None (the default) for any other
         model, which is then asked through :meth:`straight_move`."""
         return None
 

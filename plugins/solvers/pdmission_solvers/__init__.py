@@ -1,7 +1,7 @@
 """pdmission's solver plugins, registered through the ``pdmission`` entry-point group like any other.
 
 Each class is registered by its import path, so a run imports only the solvers its mission names
-(``energy-opt`` brings scipy.optimize, the learned solvers torch).
+(``energy-opt``'s SLSQP path brings scipy.optimize, the learned solvers torch).
 """
 
 from __future__ import annotations

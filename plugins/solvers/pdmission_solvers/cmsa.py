@@ -392,8 +392,9 @@ class _Scorer:
         return np.linalg.norm(self.arm.fk(q) - self.targets[:, None, :], axis=-1)
 
     def energy(self, q: np.ndarray, need: np.ndarray | None = None) -> np.ndarray:
-        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): one ``straight_move``
-        call per target, so that a target's prices do not depend on how many others share the call."""
+        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): by the compiled closed
+        form where the model has one, else one ``straight_move`` call per target, so that a target's prices do
+        not depend on how many others share the call."""
         if need is None:
             need = np.ones(q.shape[:-1], dtype=bool)
         if self.form is not None:

@@ -1,7 +1,8 @@
 """The compiled temperature level of ``cm-sa``: every step of every chain of every target, in one loop.
 
 Used where the energy model is priced in closed form from a straight line's geometry
-(:meth:`pdmission.EnergyModel.line_form`, the ``paper`` model) and no ``accept`` rule is given; the
+(:meth:`pdmission.EnergyModel.line_form`, the ``paper`` model); with an ``accept`` rule, each step runs in
+two halves (:func:`propose_step`, :func:`settle_step`) with the rule asked between them. The
 algorithm is :mod:`.cmsa`'s, step for step, with the same random numbers (drawn by the caller from each
 target's stream). A candidate's move is priced as ``straight_move`` prices it: the tool point on
 ``samples`` points of its joint-space line, the interior ones by turning each joint's cosine and sine

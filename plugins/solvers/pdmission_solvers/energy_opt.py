@@ -123,10 +123,12 @@ class EnergyOptSettings(SolverSettings):
 
 
 class EnergyOpt(Refiner):
-    """Least straight-move energy within the joint limits and an error budget, by multi-start SLSQP."""
+    """Least straight-move energy within the joint limits and an error budget: on an arm ``analytic`` solves,
+    one batched search over every target's self-motion (:mod:`.self_motion`); else, or with
+    ``search: slsqp``, multi-start SLSQP per target."""
 
     name = "energy-opt"
-    description = "energy-optimal joint vector within the joint limits and an error budget (multi-start SLSQP)"
+    description = "energy-optimal joint vector within the joint limits and an error budget (self-motion search or SLSQP)"
     Settings = EnergyOptSettings
 
     def __init__(

@@ -11,7 +11,8 @@ tool point from the target, for every target in the same array operations:
    the limit farther from it (under the ``paper`` model the best joint 6 is one of these two: a longer
    turn of a joint that moves nothing lowers the kinetic parts, and no turn costs least where joint 6
    does not set the duration); with a budget, u = 0 and u bringing the tool point toward the previous
-   pose's height as far as the budget allows. Every pose within the limits is scored in one ``straight_move`` call.
+   pose's height as far as the budget allows. Every pose within the limits is scored, in blocks, by the model's
+   closed form where it has one (``line_form``), else by ``straight_move``.
 2. **Polish.** From the ``starts`` best of distinct (branch, joint 6) kinds, a compass search: each step
    tries ± its step along two tangent directions of the axis (turned by the golden angle every step, so
    that no direction is missed), along joint 6 and, with a budget, along u and across it; a start
