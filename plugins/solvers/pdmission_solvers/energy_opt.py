@@ -84,19 +84,15 @@ from pdmission import (
 
 from .analytic import Analytic, AnalyticSettings
 from .lm import LevenbergMarquardt, LMSettings
-from .self_motion import SelfMotionSearch, select
+from .self_motion import BUDGET_MARGIN, EXACT_MM, SelfMotionSearch, select
 
 if TYPE_CHECKING:
     from scipy.optimize import LinearConstraint
 
-EXACT_MM = 0.01
-"""Budgets below this are met with equality constraints (the energy a 0.01 mm miss could save is ~3 mJ)."""
 FD_STEP = 1e-6
 """rad: central-difference step of the energy gradient."""
 PROJECT_TOLERANCE = 1e-6
 """mm: LM's tolerance when projecting seeds and answers onto the target."""
-BUDGET_MARGIN = 1e-5
-"""mm kept inside the budget when an answer is projected onto target + u, for LM's own residual."""
 HEIGHT_BOUND_MM = 1e4
 """Upper bound of the epigraph variable w ≥ |Δh| (a model without a height part leaves w free of cost)."""
 MIN_DURATION = 1e-3

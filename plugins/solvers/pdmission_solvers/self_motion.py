@@ -52,7 +52,10 @@ BLOCK_POSES = 32_768
 WRIST_OPTIONS = 2
 """Joint 6 in the coarse search: where it was, or at the limit farther from it."""
 BUDGET_MARGIN = 1e-5
-"""mm kept inside the budget by the offset u, for the closed form's own rounding."""
+"""mm kept inside the budget by the offset u, for the closed form's (and the general path's LM's) own rounding."""
+EXACT_MM = 0.01
+"""Budgets below this are exact: the tool point stays on the target (u = 0; the general path's equality
+constraints), since the energy a 0.01 mm miss could save is ~3 mJ."""
 
 
 @dataclass
@@ -108,7 +111,7 @@ class SelfMotionSearch:
         Where the mission ``accept``s some of a target's coarse poses, its search keeps to accepted ones.
         """
         self.targets, self.previous = targets, previous
-        self.radius = np.where(budget >= EXACT_OFFSET_MM, np.maximum(budget - BUDGET_MARGIN, 0.0), 0.0)
+        self.radius = np.where(budget >= EXACT_MM, np.maximum(budget - BUDGET_MARGIN, 0.0), 0.0)
         self.accept, self.keeps = accept, np.zeros(len(targets), dtype=bool)
         coarse, energy, q, line = self._coarse(first_q)
         if accept is not None:  # a target with an accepted coarse pose searches among accepted poses only
@@ -137,7 +140,7 @@ class SelfMotionSearch:
         (paper-form models) tool rise and path."""
         arm, batch = self.arm, len(self.targets)
         _, first_axis, _ = arm.tool_kinematics(first_q, jacobian=False)
-        _, previous_axis, _ = arm.tool_kinematics(self.previous, jacobian=False)
+        previous_point, previous_axis, _ = arm.tool_kinematics(self.previous, jacobian=False)
         axes = np.concatenate(
             [first_axis[:, None], previous_axis[:, None], np.broadcast_to(self.lattice, (batch,) + self.lattice.shape)],
             axis=1,
@@ -145,7 +148,7 @@ class SelfMotionSearch:
         offsets = [np.zeros((batch, 3))]
         if np.any(self.radius > 0):  # the tool point on the target, and toward the previous height
             toward = np.zeros((batch, 3))
-            rise = self.targets[:, 2] - arm.tool_kinematics(self.previous, jacobian=False)[0][:, 2]
+            rise = self.targets[:, 2] - previous_point[:, 2]
             toward[:, 2] = -np.clip(rise, -self.radius, self.radius)
             offsets.append(toward)
         # every axis with every offset: (B, O·A, 3) each
@@ -327,9 +330,6 @@ class SelfMotionSearch:
         kinetic = 0.5 * np.sum(inertia * omega**2, axis=-1) + np.where(duration > 0, 0.5 * mass * (metres / safe) ** 2, 0.0)
         return kinetic + mass * g * np.abs(rise) * MM + friction * mass * g * metres
 
-
-EXACT_OFFSET_MM = 0.01
-"""Budgets below this keep the tool point on the target (u = 0), as the general path's exact mode."""
 
 
 def select(
