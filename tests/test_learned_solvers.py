@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import yaml
+from helpers import KYN28A_NORMAL
 from pdmission_solvers.learned_ik import BP, STPSOBP
 from typer.testing import CliRunner
 
@@ -158,3 +159,17 @@ def test_a_mission_region_trains_there_and_is_its_own_cache_entry(tmp_path):
     assert not wider.fit().from_cache_
     assert tiny(BP, tmp_path, margin=80.0).fit().from_cache_  # the whole workspace has no margin to widen
     assert "region mission" in mission.describe_training() and "bp " in mission.describe_training()
+
+
+def test_the_mission_region_holds_every_target_in_the_frame_of_every_station_that_may_serve_it():
+    """With several stations per surface, a target is reached from one of them: the region's points are in
+    each station's base frame, not only the first's."""
+    from pdmission.model.frames import Pose, mission_points_base, stations_for
+
+    mission = load_mission(str(KYN28A_NORMAL))
+    points = mission_points_base(mission)
+    for surface in mission.surfaces:
+        for station in stations_for(mission, surface):
+            for feature in surface.features:
+                here = Pose.from_station(station).to_base(np.asarray(feature.points, dtype=float))
+                assert all(np.isclose(points, p).all(axis=1).any() for p in here), (surface.name, station, feature.name)

@@ -124,12 +124,13 @@ def uninspected(mission: Mission, methods: list[DetectionMethod]) -> list[str]:
 
 
 def mission_points_base(mission: Mission) -> np.ndarray:
-    """(N, 3) every feature point of every surface, mm, in the base frame of that surface's station: where
-    the mission needs the arm (a learned solver's ``region: mission`` is drawn around these)."""
+    """(N, 3) every feature point of every surface, mm, in the base frame of each of that surface's stations:
+    where the mission may need the arm (a learned solver's ``region: mission`` is drawn around these)."""
     return np.vstack(
         [
-            Pose.from_station(station_for(mission, surface)).to_base(np.asarray(feature.points, dtype=float))
+            Pose.from_station(station).to_base(np.asarray(feature.points, dtype=float))
             for surface in mission.surfaces
+            for station in stations_for(mission, surface)
             for feature in surface.features
         ]
     )
