@@ -35,8 +35,9 @@ CHUNK = 50_000
 def sample_workspace(arm: Arm, samples: int, seed: int) -> Workspace:
     """Forward kinematics of ``samples`` LHS joint vectors; the ranges of the tool point."""
     joints = latin_hypercube(arm, samples, rng_for(seed))
-    chunks = [arm.fk(joints[i : i + CHUNK]) for i in range(0, samples, CHUNK)]  # bounded memory for any count
-    low = np.min([c.min(axis=0) for c in chunks], axis=0)
-    high = np.max([c.max(axis=0) for c in chunks], axis=0)
+    low, high = np.full(3, np.inf), np.full(3, -np.inf)
+    for i in range(0, samples, CHUNK):  # the frames' arrays of one chunk at a time, not of every sample
+        points = arm.fk(joints[i : i + CHUNK])
+        low, high = np.minimum(low, points.min(axis=0)), np.maximum(high, points.max(axis=0))
     ranges = {axis: (float(low[i]), float(high[i])) for i, axis in enumerate("xyz")}
     return Workspace(samples, seed, ranges)
