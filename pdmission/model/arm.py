@@ -7,6 +7,7 @@ in one set of units.
 
 from __future__ import annotations
 
+import functools
 from typing import Annotated
 
 import numpy as np
@@ -134,8 +135,13 @@ class Arm(BaseModel):
         """Each link's capsule radius, mm: ``link_radii``, else the paper's for the paper's DH rows, else the default."""
         if self.link_radii:
             return np.array(self.link_radii, dtype=float)
-        paper = [row.model_dump() for row in self.dh] == [row.model_dump() for row in paper_arm().dh]
+        paper = self.has_paper_geometry
         return np.array(PAPER_LINK_RADII_MM if paper else [DEFAULT_LINK_RADIUS_MM] * self.n_joints, dtype=float)
+
+    @property
+    def has_paper_geometry(self) -> bool:
+        """Whether the DH rows are the paper arm's (its defaults, link radii and energy values, then apply)."""
+        return self.dh == _paper_dh()
 
     @property
     def lower(self) -> np.ndarray:
@@ -292,6 +298,11 @@ def paper_arm() -> Arm:
         home=[0, -90, 0, 180, -90, 0],
         link_radii=list(PAPER_LINK_RADII_MM),
     )
+
+
+@functools.cache
+def _paper_dh() -> list[DHRow]:
+    return paper_arm().dh
 
 
 def latin_hypercube(arm: Arm, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -283,7 +283,7 @@ def check_geometry(mission: Mission) -> None:
                             f"contains the target {list(point)} ({surface.name}, {feature.name})", field=f"obstacles[{i}]"
                         )
     n = mission.arm.n_joints
-    if mission.arm.dh != paper_arm().dh:
+    if not mission.arm.has_paper_geometry:
         for name in PER_ARM_ENERGY:
             if name not in mission.energy.model_fields_set:
                 raise MissionError(
