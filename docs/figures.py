@@ -266,6 +266,34 @@ def topp_timing() -> str:
     )
 
 
+def paper_disagrees() -> str:
+    """The paper's conflicting figures, each checked by arithmetic on its own figures."""
+    from pdmission.studies.disagreements import markdown
+
+    return markdown()
+
+
+def potential_sign() -> str:
+    """Eq. 19 read signed against |Δh|: the KYN28A report's lower-window moves (downhill) beside Table 12's."""
+    from pdmission.studies.published import TABLE12_LOWER_WINDOW_J
+
+    result = report("missions/kyn28a.yaml")
+    rows = ["| method, surface | Δh / mm | ours, m g \\|Δh\\| / J | Eq. 19 signed / J | the paper's Table 12 / J |",
+            "| --- | --- | --- | --- | --- |"]  # fmt: skip
+    last: dict[tuple, float] = {}
+    for t in result["targets"]:
+        key = (t["method"], t["surface"], t["station"])
+        rise = t["reached_base_mm"][2] - last.get(key, 1520.0)  # a tour starts at the home pose's height
+        last[key] = t["reached_base_mm"][2]
+        if t["feature"] != "lower observation window":
+            continue
+        total, pot = t["energy_j"]["total"], t["energy_j"]["pot"]
+        signed = total - 2 * pot if rise < 0 else total
+        paper = TABLE12_LOWER_WINDOW_J[t["method"]][("front", "lateral", "back").index(t["surface"])]
+        rows.append(f"| {t['method'].upper()}, {t['surface']} | {rise:.0f} | {total:.1f} | {signed:.1f} | {paper:g} |")
+    return "\n".join(rows) + "\n"
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "kyn28a-report": kyn28a_report,
     "free-axis": free_axis,
@@ -276,6 +304,8 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "substation-20": substation_20,
     "topp-timing": topp_timing,
     "layout": layout,
+    "paper-disagrees": paper_disagrees,
+    "potential-sign": potential_sign,
 }
 
 

@@ -52,3 +52,65 @@ its single layer's 5.5 mm, and the detection points are Table 12's, which the du
 
 TABLE13_PIPELINE = ("stpso-bp", "cm-sa")
 """The (first layer, refinement) Table 13's figures belong to."""
+
+TABLE8_SPREAD_MM = {
+    "bp": {"sd": 4.89, "max": 2208.08, "min": 2188.23},
+    "pso-bp": {"sd": 5.138, "max": 1910.00, "min": 1889.98},
+    "stpso-bp": {"sd": 5.10, "max": 1711.00, "min": 1690.40},
+}
+"""Table 8's other rows. The standard deviations are printed run together ("4.895.13805.10"); read as 4.89,
+5.138 and 5.10 mm, the only split whose last figure fits STPSO-BP's 1690.40–1711.00 mm range."""
+
+LATER_SAVING_PCT = {"bp": 25.0, "pso-bp": 14.76}
+"""Section 6.3's closing paragraph: the energy saving of the BP and PSO-BP dual layers, as it states them."""
+
+FIGURE12_DUAL_ERROR_MM = 7.70
+"""Figure 12 and Section 8.1: the STPSO-BP dual layer's mean error (Section 6.3 says 7.0 mm)."""
+
+STATED_ERROR_CHANGE_PCT = {"bp": -50.22, "pso-bp": -20.35, "stpso-bp": 21.43}
+"""Section 6.3: each first layer's change of mean error from single to dual layer, as it states them."""
+
+SECTION81_PSO_OUTSIDE_PCT = {"single": 20.0, "dual": 40.0}
+"""Section 8.1: PSO-BP's share outside the 15 mm tolerance, single → dual layer (Section 6.3: 0 % → 10 %)."""
+
+FIGURE9_PLATEAU_MM = {"bp": (14, 15), "pso-bp": (12, 13), "stpso-bp": (6, 7)}
+"""Section 4.6 on Figure 9: the error each method's training settles at."""
+
+TABLE12_ERROR_CELLS_MM = {
+    "upper observation window": (8.78, 6.94, 5.60, 10.55, 6.87, 5.46),
+    "upper-middle cabinet gap": (3.84, 6.73, 4.90, 6.53, 9.10, 9.48),
+    "middle observation window": (4.75, 4.09, 10.01, 3.58, 3.97, 11.31),
+    "middle-lower cabinet gap": (9.96, 10.09, 10.20, 7.52, 10.28, 7.14),
+    "lower observation window": (8.45, 7.58, 8.66, 10.09, 8.46, 9.37),
+}
+"""Table 12's 30 error cells (mm), six a row as printed: the columns they belong to are lost with the layout."""
+
+TABLE12_SURFACE_ENERGY_J = {
+    "ae": [424.13, 511.66, 425.48],
+    "windows only": [679.22, 750.08, 707.17],
+    "windows and gaps": [875.73, 987.17, 875.45],
+}
+"""Table 12's total energy per surface (front, lateral, back), J: the rows name no method, so each is named by
+what its cells add up from (the windows alone: Table 11's UHF; windows and gaps: its TEV)."""
+
+TABLE12_TOTAL_J = {"ae": 1361.28, "windows only": 2136.47, "windows and gaps": 2738.34}
+"""Table 12's total energy per method, J (printed as AE, TEV, UHF: the labels Table 11 swaps)."""
+
+TABLE12_LOWER_WINDOW_J = {"uhf": [327.32, 322.87, 306.05], "tev": [154.17, 166.62, 159.83]}
+"""Table 12's lower observation window energies (front, lateral, back), J, by Table 11's methods: the first
+three cells add up with their windows to the windows-only method's surface totals, the last three with
+their gaps to the other's."""
+
+STATED = {
+    "error_range_mm": (3.58, 11.34),
+    "ae_energy_j": (1361.38, 1361.28),
+    "tev_over_ae_pct": 57.09,
+    "uhf_over_ae_pct": 101.16,
+    "ae_span_j": 87.53,
+    "uhf_span_j": 111.72,
+    "x_axis_cut_vs_pso_pct": 76.6,
+    "headline_cut_pct": 68.9,
+}
+"""Sections 7.3.1, 8.1, 4.6 and the abstract: figures the text states about the tables (the error range of
+Table 12, AE's total twice, the other methods' excess over AE, the energy spans each called the largest, the
+X-axis cut against PSO-BP, and the 68.9 % cut the abstract and conclusions claim)."""
