@@ -15,6 +15,7 @@ from ..studies.published import (
     TABLE5_ERROR_MM,
     TABLE6_ONLINE_MS,
     TABLE8_PATH_MM,
+    TABLE8_SPREAD_MM,
     TABLE9_DUAL_MS,
     TABLE13,
     TABLE13_PIPELINE,
@@ -175,6 +176,66 @@ DUAL_HEADER = [
 ]  # fmt: skip
 
 
+READINGS = ("per move", "per repeat")
+"""Tables 8 and 9's two readings: the statistics over every move (point × repeat), or over the repeats of the
+mean over the points. The paper's Table 8 spread (about 5 mm on a mean of about 2 m, over 50 random points)
+cannot be the first, whose spread is the points' own; it can be the second, the points fixed and the repeats
+differing only by their seeds."""
+
+
+def _stats(values: np.ndarray) -> dict[str, float]:
+    return {k: float(getattr(values, k)()) for k in ("mean", "std", "max", "min")}
+
+
+def table8_9_records(comparison: Comparison) -> list[dict[str, Any]]:
+    """Tables 8 and 9 as numbers under both :data:`READINGS`, per first layer alone and with each refinement
+    (one pass): the tool path of the move from home (mm) and the time per target (ms), mean, sd, max and min;
+    the paper's figures on its dual layers' rows (the + cm-sa rows)."""
+    records = []
+    for name in comparison.solvers:
+        for refine in comparison.refinements:
+            paths, times = comparison.paths(name, refine), comparison.times(name, refine)
+            dual = refine == "cm-sa"
+            path_paper = {"mean": TABLE8_PATH_MM[name], **TABLE8_SPREAD_MM[name]} if dual and name in TABLE8_PATH_MM else None
+            time_paper = TABLE9_DUAL_MS.get(name) if dual else None
+            for reading in READINGS:
+                pick = (lambda a: a.ravel()) if reading == "per move" else (lambda a: a.mean(axis=1))
+                records.append(
+                    {
+                        "first_layer": name,
+                        "refinement": refine,
+                        "reading": reading,
+                        "n": int(pick(paths).size),
+                        "path_mm": _stats(pick(paths)),
+                        "time_ms": _stats(pick(times)),
+                        "paper_path_mm": path_paper,
+                        "paper_time_ms": time_paper,
+                    }
+                )
+    return records
+
+
+def _four(stats: dict[str, float] | None, digits: str) -> list[str]:
+    if stats is None:
+        return ["—"] * 4
+    return [format(stats[k], digits) for k in ("mean", "std", "max", "min")]
+
+
+def table8_9_rows(comparison: Comparison) -> list[list[str]]:
+    """:func:`table8_9_records` as the table's cells."""
+    return [
+        [r["first_layer"], r["refinement"], r["reading"], str(r["n"]), *_four(r["path_mm"], ".5g"),
+         *_four(r["paper_path_mm"], "g"), *_four(r["time_ms"], ".3g"), _four(r["paper_time_ms"], ".4g")[0]]
+        for r in table8_9_records(comparison)
+    ]  # fmt: skip
+
+
+TABLE8_9_HEADER = [
+    "first layer", "refinement", "reading", "n", "path / mm", "sd", "max", "min", "paper path", "paper sd",
+    "paper max", "paper min", "time / ms", "sd", "max", "min", "paper ms",
+]  # fmt: skip
+
+
 def energy_records(comparison: Comparison) -> list[dict[str, Any]]:
     """Each refinement under each energy model it optimised for, costed under every model, on the same
     points, as numbers: mean energy per model and the change against the single layer under that model;
@@ -233,9 +294,11 @@ def energy_header(comparison: Comparison) -> list[str]:
 
 
 def table13_records(comparison: Comparison) -> list[dict[str, Any]]:
-    """Table 13 per pipeline as numbers, twice: random points (every repeat) against each of the mission's
-    targets (all 42 on KYN28A), and against Table 12's cells (a gap's two ends averaged into one: the
-    paper's 30 detection points). The paper's figures stand on its pipeline's cells record."""
+    """Table 13 per pipeline as numbers: random points (every repeat) against each of the mission's targets as
+    the mission plans them (all 42 on KYN28A, each under its own tolerance), against Table 12's cells (a gap's
+    two ends averaged into one: the paper's 30 detection points), and on equal terms with the random points
+    (one move from home under the uniform 15 mm): every target as its input, the repeated inputs counted
+    again, and the distinct inputs once each. The paper's figures stand on its pipeline's cells record."""
     records = []
     for (name, refine), detection in comparison.detection_errors_mm.items():
         random = comparison.errors(name, refine).ravel()
@@ -245,6 +308,12 @@ def table13_records(comparison: Comparison) -> list[dict[str, Any]]:
             paper = TABLE13 if (name, refine) == TABLE13_PIPELINE else {}
             cells = cell_means(comparison, detection)
             records.append(_table13_record(f"{label}, Table 12's cells", random, cells, paper))
+        equal = comparison.equal_terms_errors_mm.get((name, refine))
+        if equal is not None:
+            repeated = equal[np.array(comparison.detection_input_of, dtype=int)]
+            terms = f"{PAPER_TOLERANCE_MM:g} mm, from home"
+            records.append(_table13_record(f"{label}, every target, {terms}", random, repeated, {}))
+            records.append(_table13_record(f"{label}, distinct inputs, {terms}", random, equal, {}))
     return records
 
 
@@ -334,6 +403,9 @@ def to_rich(comparison: Comparison):
     if len(comparison.refinements) > 1:
         title = "Section 6.3, Tables 8 and 9: single against dual layer (moves from home, no sensor)"
         sections.append((title, DUAL_HEADER, dual_rows(comparison)))
+    if len(comparison.refinements) > 1:
+        title = "Tables 8 and 9 under two readings: over every move, and over the repeats of the mean move"
+        sections.append((title, TABLE8_9_HEADER, table8_9_rows(comparison)))
     if len(comparison.refinements) > 1 and len(comparison.energy_models) > 1:
         title = "Energy models: each refinement's saving under each model, on the same points"
         sections.append((title, energy_header(comparison), energy_rows(comparison)))
@@ -382,6 +454,7 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
             for name in comparison.solvers
         ],
         "dual_layer": dual_records(comparison),
+        "tables8_9": table8_9_records(comparison),
         "energy_models_table": energy_records(comparison),
         "table13": table13_records(comparison),
         "detection_errors_mm": [
@@ -389,5 +462,11 @@ def to_dict(comparison: Comparison) -> dict[str, Any]:
             for (name, refine), errors in comparison.detection_errors_mm.items()
         ],
         "detection_cells": comparison.detection_cells,
+        "detection_inputs_mm": comparison.detection_inputs_mm.tolist(),
+        "detection_input_of": comparison.detection_input_of,
+        "equal_terms_errors_mm": [
+            {"solver": name, "refine": refine, "errors_mm": errors.tolist()}
+            for (name, refine), errors in comparison.equal_terms_errors_mm.items()
+        ],
         "runs": [run_to_json(run) for run in comparison.runs],
     }

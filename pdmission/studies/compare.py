@@ -32,8 +32,8 @@ from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
 from ..model.frames import mission_points_base
-from ..plan.pipeline import build_energy, check_mission, check_stage, solver_from_stage, with_feedback
-from ..plan.runner import run_mission
+from ..plan.pipeline import build_energy, check_mission, check_stage, resolve_methods, solver_from_stage, with_feedback
+from ..plan.runner import make_tours, run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
 from ..records import MISSION_REGION_MARGIN_MM, PAPER_TOLERANCE_MM
@@ -96,6 +96,14 @@ class Comparison:
     """The points of each further region."""
     feedback: int = 0
     """Rounds of mutual feedback measured beside the refinements' single pass (0: none)."""
+    detection_inputs_mm: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    """(D, 3) the distinct goals (base frame) among the mission's targets: a learned layer's distinct inputs."""
+    detection_input_of: list[int] = field(default_factory=list)
+    """Per mission target, which of :attr:`detection_inputs_mm` it is (front and back mirror each other, and
+    the methods share features, so many targets are one input)."""
+    equal_terms_errors_mm: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    """(first layer, refinement) → the error at each distinct input solved as a random point is (one move from
+    home, the uniform 15 mm, the first repeat's seeds): Table 13 on equal terms."""
 
     def of(
         self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, region: str | None = None,
@@ -479,10 +487,12 @@ def compare(
         mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0], progress,
         regions[0],
     )
+    inputs, input_of = detection_inputs(mission, registry) if detection else (np.zeros((0, 3)), [])
+    equal = equal_terms(mission, registry, solvers, refinements, context, energy_models[0], regions[0], seed, inputs)
     held = len({r.repeat for r in runs})  # what the sample holds, which the report's header counts
     return Comparison(
         mission.name, solvers, drawn[regions[0]], held, seed, runs, refinements, energy_models, detection,
-        cells, regions, {r: p for r, p in drawn.items() if r != regions[0]}, feedback,
+        cells, regions, {r: p for r, p in drawn.items() if r != regions[0]}, feedback, inputs, input_of, equal,
     )  # fmt: skip
 
 
@@ -521,3 +531,36 @@ def detection_errors(
             if progress is not None:
                 progress("pipelines planned on the mission's targets", len(out), len(solvers) * len(refinements))
     return out, cells
+
+
+INPUT_DECIMALS = 6
+"""Goals that agree to this many decimals of a millimetre are one input."""
+
+
+def detection_inputs(mission: Mission, registry: Registry) -> tuple[np.ndarray, list[int]]:
+    """The distinct goal positions (D, 3), base frame, among the mission's targets in the order a run plans
+    them, and per target which of them it is."""
+    goals = np.array([
+        t.base_mm for method in resolve_methods(mission, registry) for surface in mission.surfaces
+        for tour in make_tours(mission, method, surface) for t in tour.targets
+    ]).reshape(-1, 3)  # fmt: skip
+    _, first, index = np.unique(np.round(goals, INPUT_DECIMALS), axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)  # the inputs in the order their first target comes
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return goals[first[order]], [int(rank[i]) for i in np.ravel(index)]
+
+
+def equal_terms(
+    mission: Mission, registry: Registry, solvers: list[str], refinements: list[str], context: SolverContext,
+    energy_model: str, region: str, seed: int, inputs: np.ndarray,
+) -> dict[tuple[str, str], np.ndarray]:  # fmt: skip
+    """Each pipeline's errors at the mission's distinct inputs, solved as the random points are (:func:`run_repeat`,
+    the first repeat's seeds): one move from home, every refinement under the uniform 15 mm."""
+    if not len(inputs):
+        return {}
+    out = {}
+    for name in solvers:
+        for run in run_repeat(mission, name, inputs, seed, 0, context, registry, refinements, [energy_model], region):
+            out[(name, run.refine)] = run.errors_mm
+    return out
