@@ -46,7 +46,8 @@ def _numbers_only(value) -> bool:
     return value is None or isinstance(value, (int, float))
 
 
-NAMES = {"first_layer", "refinement", "optimised_under", "pipeline", "paper_change_of", "region", "solver"}
+NAMES = {"first_layer", "refinement", "optimised_under", "pipeline", "paper_change_of", "region", "solver", "priced",
+         "reading"}
 
 
 @pytest.mark.slow
@@ -57,7 +58,7 @@ def test_the_json_tables_hold_numbers_the_printed_tables_format():
     here = compare(front, ["lm"], points=3, repeats=1, seed=2,
                    context=SolverContext(), refinements=["energy-opt"])  # fmt: skip
     data = json.loads(json.dumps(to_dict(here)))
-    for table in ("table5", "dual_layer", "energy_models_table", "table13"):
+    for table in ("table5", "dual_layer", "energy_models_table", "table13", "tables8_9"):
         assert data[table] and _numbers_only(data[table]), table
     assert data["table5"][0]["mean_error_mm"] == pytest.approx(here.errors("lm").mean())
     assert table5_rows(here)[0][6] == f"{data['table5'][0]['median_error_mm']:.4g}"

@@ -6,7 +6,7 @@ import pytest
 from pdmission.model.frames import mission_points_base
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
-from pdmission.output.compare_report import TABLE13_HEADER, table8_9_records, table13_rows, to_dict
+from pdmission.output.compare_report import TABLE13_HEADER, table8_9_records, table8_9_rows, table13_rows, to_dict
 from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import Comparison, SolverRun, compare, detection_inputs
@@ -64,6 +64,7 @@ def test_tables_8_and_9_under_both_readings():
     assert repeat["path_mm"]["std"] == pytest.approx(5.0)  # the means 300 and 310: a spread of the repeats only
     assert records["cm-sa", "per move"]["time_ms"]["max"] == 9.0 and records["cm-sa", "per repeat"]["time_ms"]["max"] == 4.0
     assert records["cm-sa", "per move"]["paper_path_mm"]["mean"] == TABLE8_PATH_MM["stpso-bp"]
+    assert table8_9_rows(result)[2][8:12] == ["1699.64", "5.1", "1711", "1690.4"]  # the paper's, on + cm-sa
     assert repeat["paper_path_mm"] is None  # the paper's Table 8 is its dual layers'
 
 
@@ -76,3 +77,14 @@ def test_equal_terms_hold_every_refined_input_to_the_uniform_15_mm():
     assert len(result.detection_inputs_mm) == 3 and len(result.detection_input_of) == 9  # 3 windows, 3 surfaces
     assert (result.equal_terms_errors_mm["lm", "cm-sa"] <= 15.0).all()
     assert result.equal_terms_errors_mm["lm", "none"].max() < 1e-6
+
+
+@pytest.mark.slow
+def test_compare_says_a_refinement_priced_the_tour():
+    from pdmission.output.compare_report import dual_rows
+
+    tour = Stage(solver="cm-sa", settings={"iterations": 8, "chains": 2, "stop_temperature": 20.0, "objective": "tour"})
+    mission = MISSION.model_copy(update={"pipeline": [tour, *MISSION.pipeline], "methods": ["uhf"]})
+    result = compare(mission, ["lm"], points=2, repeats=1, seed=2, context=SolverContext(), refinements=["cm-sa"])
+    assert [r.priced for r in result.runs] == ["", "tour"]
+    assert [row[1] for row in dual_rows(result)] == ["none", "cm-sa (tour)"]

@@ -420,3 +420,35 @@ def test_refiners_only_trade_for_joint_vectors_the_mission_accepts(make):
         assert move_energy(HOME, held.q)[0] <= move_energy(HOME, first.q)[0] + 1e-9
     assert not all(freed)  # the test can fail
     assert all(kept)
+
+
+def tour_energy(previous: np.ndarray, q: np.ndarray, following: np.ndarray, energy, sensor_mass: float = 0.1):
+    """The moves previous → q → following, each straight, as a tour objective prices them."""
+    return energy.straight_move(previous, q, sensor_mass).sum(axis=-1) + energy.straight_move(
+        q, following, sensor_mass).sum(axis=-1)  # fmt: skip
+
+
+@pytest.mark.parametrize("model", ["paper", "dynamics"])
+@pytest.mark.parametrize("make", [lambda: energy_opt(objective="tour", error_budget_mm=15.0),
+                                  lambda: cmsa(objective="tour", **FAST_CMSA)], ids=["energy-opt", "cm-sa"])  # fmt: skip
+def test_a_tour_objective_never_raises_the_moves_in_and_out(make, model):
+    from pdmission.plan.pipeline import build_energy
+
+    energy = build_energy(MISSION, load_registry(), model)
+    targets = points(4, seed=21)
+    first = first_layer(targets)
+    previous = np.broadcast_to(HOME, (4, ARM.n_joints))
+    following = ARM.clip(np.random.default_rng(5).uniform(ARM.lower, ARM.upper, (4, ARM.n_joints)))
+    answer = make().refine(targets, previous, first, energy, 0.1, np.full(4, 15.0), following=following)
+    assert (answer.residual <= 15.0).all() and ARM.within_limits(answer.q).all()
+    before = tour_energy(previous, first.q, following, energy)
+    assert (tour_energy(previous, answer.q, following, energy) <= before + 1e-9).all()
+    assert all(r.endswith("(objective tour: the moves in and out)") for r in answer.reason)
+
+
+def test_a_tour_objective_without_a_following_pose_prices_the_move_in_and_says_so():
+    targets = points(2, seed=22)
+    answer = refine(cmsa(objective="tour", **FAST_CMSA), targets, first_layer(targets), 15.0)
+    plain = refine(cmsa(**FAST_CMSA), targets, first_layer(targets), 15.0)
+    assert all("no following pose: the move in" in r for r in answer.reason)
+    np.testing.assert_allclose(move_energy(HOME, answer.q), move_energy(HOME, plain.q), rtol=0, atol=1e-9)

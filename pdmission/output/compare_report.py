@@ -124,9 +124,11 @@ def _dual_record(comparison: Comparison, name: str, refine: str, feedback: int, 
     key = "dual" if dual else "single"
     energy_paper = SECTION63_ENERGY_J.get(name, {}) if paper else {}
     outside = SECTION63_OUTSIDE_PCT.get(name, {}).get(key) if paper else None
+    priced = {r.priced for r in comparison.of(name, refine, feedback=feedback)} - {""}
     return {
         "first_layer": name,
         "refinement": refine,
+        "priced": ", ".join(sorted(priced)) or None,
         "feedback": feedback,
         "mean_error_mm": float(errors.mean()),
         "beyond_tolerance": float((errors > PAPER_TOLERANCE_MM).mean()),
@@ -151,7 +153,7 @@ def dual_rows(comparison: Comparison) -> list[list[str]]:
         rows.append(
             [
                 r["first_layer"],
-                r["refinement"] if not r["feedback"] else f"{r['refinement']}, feedback ×{r['feedback']}",
+                _refinement_label(r),
                 f"{r['mean_error_mm']:.4g}",
                 f"{100 * r['beyond_tolerance']:.0f} %",
                 f"{r['mean_energy_j']:.1f}",
@@ -167,6 +169,12 @@ def dual_rows(comparison: Comparison) -> list[list[str]]:
             ]
         )
     return rows
+
+
+def _refinement_label(record: dict[str, Any]) -> str:
+    """The refinement, what it priced when that was the tour, and its feedback rounds."""
+    label = record["refinement"] + (" (tour)" if record["priced"] == "tour" else "")
+    return label if not record["feedback"] else f"{label}, feedback ×{record['feedback']}"
 
 
 DUAL_HEADER = [
@@ -196,7 +204,10 @@ def table8_9_records(comparison: Comparison) -> list[dict[str, Any]]:
         for refine in comparison.refinements:
             paths, times = comparison.paths(name, refine), comparison.times(name, refine)
             dual = refine == "cm-sa"
-            path_paper = {"mean": TABLE8_PATH_MM[name], **TABLE8_SPREAD_MM[name]} if dual and name in TABLE8_PATH_MM else None
+            path_paper = None
+            if dual and name in TABLE8_PATH_MM:
+                spread = TABLE8_SPREAD_MM[name]
+                path_paper = {"mean": TABLE8_PATH_MM[name], "std": spread["sd"], "max": spread["max"], "min": spread["min"]}
             time_paper = TABLE9_DUAL_MS.get(name) if dual else None
             for reading in READINGS:
                 pick = (lambda a: a.ravel()) if reading == "per move" else (lambda a: a.mean(axis=1))

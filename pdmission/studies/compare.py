@@ -71,6 +71,9 @@ class SolverRun:
     """Where the points were drawn (and a learned first layer trained)."""
     feedback: int = 0
     """Rounds of mutual feedback the refinement had (0: one pass)."""
+    priced: str = ""
+    """What the refinement priced: 'move' (the move from home), 'tour' (home → point → home, a refiner's
+    ``objective: tour``); '' for the single layer."""
 
 
 @dataclass
@@ -260,6 +263,8 @@ def run_repeat(
                 refiner: Refiner = second[r]  # type: ignore[assignment]
 
                 def again(rows, current, refiner=refiner, model=models[m]):
+                    if priced_as(refiner) == "tour":  # a point's tour: home → point → home
+                        return refiner.refine(point[None], home, current, model, 0.0, tolerance, following=home)
                     return refiner.refine(point[None], home, current, model, 0.0, tolerance)
 
                 refined = with_feedback(again(None, answer), f, again)
@@ -286,9 +291,15 @@ def run_repeat(
                 train_time_s=first.fit_time_ if isinstance(first, Trainable) else None,
                 region=region,
                 feedback=f,
+                priced="" if r == NO_REFINEMENT else priced_as(second[r]),
             )
         )
     return out
+
+
+def priced_as(refiner: Solver) -> str:
+    """'tour' for a refiner whose settings say ``objective: tour``, else 'move'."""
+    return "tour" if getattr(refiner.settings, "objective", "move") == "tour" else "move"
 
 
 class SweepIncomplete(Exception):

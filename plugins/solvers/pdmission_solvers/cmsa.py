@@ -46,6 +46,13 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
   sign, each larger than ``swing`` of ᾱ); ×0.95 otherwise; until T < ``stop_temperature``.
 - **Answer**: the lowest-energy solution any chain accepted (all are within the tolerance), checked
   against θ with the model's default sampling, so the answer never costs more than a feasible θ.
+- **Objective** (ours; the paper prices one move): ``objective: move`` (the default) prices the move into
+  the target; ``objective: tour`` prices the move in and the move out, to the pose the caller passes as
+  ``following`` (``compare``: home, a random point's tour being home → point → home), so that replacing θ
+  never raises the tour's energy under the model the refinement optimises (each answer is checked
+  against θ on both moves). It runs in numpy (the compiled level prices one move). Where the caller passes
+  no ``following`` (a mission's runner, which plans a tour's targets one at a time), it prices the move in
+  and says so in the reason.
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
@@ -58,6 +65,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -87,6 +95,10 @@ class CMSASettings(SolverSettings):
     weight_min: float = Field(0.1, ge=0, le=1, description="ω_min of the error weight (Eq. 29)")
     weight_max: float = Field(0.9, ge=0, le=1, description="ω_max of the error weight (Eq. 29)")
     samples: int = Field(16, ge=2, description="points on the move line when scoring candidates")
+    objective: Literal["move", "tour"] = Field(
+        "move", description="move: the move into the target (the paper); tour: that move and the move out to the "
+        "caller's following pose, so that the tour's energy never rises",
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> CMSASettings:
@@ -118,21 +130,26 @@ class CMSA(Refiner):
         sensor_mass: float,
         tolerance: np.ndarray,
         accept: Accept | None = None,
+        following: np.ndarray | None = None,
     ) -> IKResult:
+        """As :meth:`Refiner.refine`; ``following`` (B, n), where the caller knows it, is the pose each target's
+        next move goes to, which ``objective: tour`` prices too."""
         s: CMSASettings = self.settings  # type: ignore[assignment]
         arm = self.arm
         targets = np.ascontiguousarray(np.atleast_2d(np.asarray(targets, dtype=float)))
         previous = np.ascontiguousarray(np.atleast_2d(np.asarray(previous, dtype=float)))
         batch, n, chains = len(targets), arm.n_joints, s.chains
         tol = np.broadcast_to(np.asarray(tolerance, dtype=float), (batch,))[:, None]
-        form = energy.line_form(sensor_mass)
+        tour = s.objective == "tour" and following is not None
+        after = np.broadcast_to(np.asarray(following, dtype=float), previous.shape) if tour else None
+        form = None if tour else energy.line_form(sensor_mass)
         if form is not None:  # the compiled level: its geometry rounds apart from Arm.fk's, so keep inside
             tol = np.maximum(tol - TOLERANCE_MARGIN, 0.0)
         streams = [np.random.default_rng(child) for child in self._streams.spawn(batch)]
         theta = arm.clip(first.q)
         half = s.delta * np.abs(theta)[:, None, :]
         box = np.maximum(theta[:, None, :] - half, arm.lower), np.minimum(theta[:, None, :] + half, arm.upper)
-        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, self._dh_table())
+        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, self._dh_table(), after)
 
         draws = [(g.uniform(0.01, 0.99, (s.iterations, n)), g.uniform(-1, 1, (s.iterations, n))) for g in streams]
         chaos, signs = (np.stack(d) for d in zip(*draws))
@@ -182,7 +199,11 @@ class CMSA(Refiner):
             level += 1
         best = (state.best_q, state.best_error, state.best_cost)
         theta_ok = accepted(accept, theta)
-        return self._answer(targets, previous, theta, theta_ok, best, tol[:, 0], spent, energy, sensor_mass)
+        answer = self._answer(targets, previous, theta, theta_ok, best, tol[:, 0], spent, energy, sensor_mass, after)
+        if s.objective == "tour":
+            note = " (objective tour: the moves in and out)" if tour else " (objective tour, but no following pose: the move in)"
+            answer.reason[:] = [r + note for r in answer.reason]
+        return answer
 
     def _compiled_level(
         self,
@@ -310,9 +331,10 @@ class CMSA(Refiner):
         spent: np.ndarray,
         energy: EnergyModel,
         sensor_mass: float,
+        following: np.ndarray | None = None,
     ) -> IKResult:
         """The best chain per target, kept only if it beats θ at the model's default sampling (or θ is not
-        usable: a usable answer beats one that is not)."""
+        usable: a usable answer beats one that is not); with ``following``, on the moves in and out."""
         best_q, best_error, best_cost = best
         rows = np.arange(len(targets))
         found = np.isfinite(best_cost).any(axis=1)
@@ -321,6 +343,8 @@ class CMSA(Refiner):
         theta_error = np.linalg.norm(self.arm.fk(theta) - targets, axis=-1)
         pair = np.stack([theta, q], axis=1)
         move = energy.straight_move(previous[:, None, :], pair, sensor_mass).sum(axis=-1)
+        if following is not None:
+            move += energy.straight_move(pair, following[:, None, :], sensor_mass).sum(axis=-1)
         keep = np.where(found, (theta_error <= tol) & theta_usable & (move[:, 0] <= move[:, 1]), theta_error <= tol)
         q = np.where(keep[:, None], theta, q)
         residual = np.linalg.norm(self.arm.fk(q) - targets, axis=-1)
@@ -381,9 +405,12 @@ class _Scorer:
     form: np.ndarray | None = None
     """The model's closed form (:meth:`EnergyModel.line_form`): score with the compiled kernel."""
     dh: np.ndarray | None = None
+    following: np.ndarray | None = None
+    """(B, n) where each target's next move goes (``objective: tour``): its price is added; None: not priced."""
 
     def rows(self, rows: np.ndarray) -> _Scorer:
-        return replace(self, targets=self.targets[rows], previous=self.previous[rows])
+        after = None if self.following is None else self.following[rows]
+        return replace(self, targets=self.targets[rows], previous=self.previous[rows], following=after)
 
     def error(self, q: np.ndarray) -> np.ndarray:
         """(B, K) mm from each target."""
@@ -403,6 +430,9 @@ class _Scorer:
         for b in np.flatnonzero(need.any(axis=1)):
             moves = self.model.straight_move(self.previous[b], q[b, need[b]], self.sensor_mass, self.samples)
             cost[b, need[b]] = moves.sum(axis=-1)
+            if self.following is not None:
+                out = self.model.straight_move(q[b, need[b]], self.following[b], self.sensor_mass, self.samples)
+                cost[b, need[b]] += out.sum(axis=-1)
         return cost
 
     def usable(self, q: np.ndarray, within: np.ndarray) -> np.ndarray:

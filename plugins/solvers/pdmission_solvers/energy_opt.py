@@ -116,6 +116,10 @@ class EnergyOptSettings(SolverSettings):
     )
     axis_samples: int = Field(32, ge=1, le=4096, description="tool axes of the batched search's coarse lattice")
     polish_iterations: int = Field(16, ge=0, le=1000, description="most compass steps of the batched search per start")
+    objective: Literal["move", "tour"] = Field(
+        "move", description="move: choose by the move into the target; tour: by that move and the move out to the "
+        "caller's following pose, so that the tour's energy never rises",
+    )
 
 
 class EnergyOpt(Refiner):
@@ -145,15 +149,34 @@ class EnergyOpt(Refiner):
         sensor_mass: float,
         tolerance: np.ndarray,
         accept: Accept | None = None,
+        following: np.ndarray | None = None,
     ) -> IKResult:
+        """As :meth:`Refiner.refine`; ``following`` (B, n), where the caller knows it, is the pose each target's
+        next move goes to: ``objective: tour`` chooses among the search's candidates (the first layer's answer
+        among them) by the moves in and out, so the tour's energy never rises; the search looks for cheap
+        moves in."""
         s: EnergyOptSettings = self.settings  # type: ignore[assignment]
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         previous = np.atleast_2d(np.asarray(previous, dtype=float))
         tolerance = np.broadcast_to(np.asarray(tolerance, dtype=float), (len(targets),))
         budget = np.minimum(s.error_budget_mm, tolerance)
+        after = None
+        if s.objective == "tour" and following is not None:
+            after = np.array(np.broadcast_to(np.asarray(following, dtype=float), previous.shape))
+        result = self._refine(targets, previous, first, energy, sensor_mass, tolerance, budget, accept, after)
+        if s.objective == "tour":
+            note = " (objective tour: the moves in and out)" if after is not None else " (objective tour, but no following pose: the move in)"
+            result.reason[:] = [r + note for r in result.reason]
+        return result
+
+    def _refine(
+        self, targets: np.ndarray, previous: np.ndarray, first: IKResult, energy: EnergyModel, sensor_mass: float,
+        tolerance: np.ndarray, budget: np.ndarray, accept: Accept | None, following: np.ndarray | None,
+    ) -> IKResult:  # fmt: skip
+        s: EnergyOptSettings = self.settings  # type: ignore[assignment]
         if s.search == "auto" and self.closed is not None:
             q, iterations, searches, reasons = self._batched(
-                targets, previous, first.q, budget, energy, sensor_mass, accept
+                targets, previous, first.q, budget, energy, sensor_mass, accept, following
             )
             clamped = s.error_budget_mm > tolerance
             reasons = [
@@ -168,7 +191,7 @@ class EnergyOpt(Refiner):
         for b in range(len(targets)):
             q, nit, runs, reason = self._one(
                 targets[b], previous[b], first.q[b], seeds[b][seed_ok[b]], bool(seed_ok[b, 0]), budget[b], energy,
-                sensor_mass, accept,
+                sensor_mass, accept, None if following is None else following[b],
             )
             if s.error_budget_mm > tolerance[b]:
                 reason += f"; budget clamped from {s.error_budget_mm:g} to the tolerance {tolerance[b]:g} mm"
@@ -190,9 +213,10 @@ class EnergyOpt(Refiner):
         energy: EnergyModel,
         sensor_mass: float,
         accept: Accept | None,
+        following: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
         """Every target at once over the closed form's self-motion (:mod:`.self_motion`): answers, compass
-        steps, starts and reasons."""
+        steps, starts and reasons; with ``following``, chosen by the moves in and out."""
         s: EnergyOptSettings = self.settings  # type: ignore[assignment]
         arm = self.arm
         assert self.closed is not None
@@ -208,8 +232,10 @@ class EnergyOpt(Refiner):
         valid = np.concatenate([first_ok[:, None], still[:, None], found.valid], axis=1)
         none = ~valid.any(axis=1)
         valid[none, 0] = True  # nothing on the target within the limits: the first layer's answer stays
-        best, value = select(arm, energy, previous, candidates, valid, sensor_mass, accept)
+        best, value = select(arm, energy, previous, candidates, valid, sensor_mass, accept, following)
         before = energy.straight_move(previous, first_q, sensor_mass).sum(axis=-1)
+        if following is not None:
+            before += energy.straight_move(first_q, following, sensor_mass).sum(axis=-1)
         q = candidates[np.arange(len(targets)), best]
         reasons = []
         for b in range(len(targets)):
@@ -260,9 +286,11 @@ class EnergyOpt(Refiner):
         energy: EnergyModel,
         sensor_mass: float,
         accept: Accept | None,
+        following: np.ndarray | None = None,
     ) -> tuple[np.ndarray, int, int, str]:
         """The least-energy feasible answer for one move from seeds on the target (row 0 the first layer's
-        projection when ``first_projected``), with SLSQP iterations, starts, and a reason."""
+        projection when ``first_projected``), with SLSQP iterations, starts, and a reason; with ``following``,
+        chosen by the moves in and out."""
         s: EnergyOptSettings = self.settings  # type: ignore[assignment]
         arm = self.arm
         first_ok = bool(np.linalg.norm(arm.fk(first_q) - target) <= budget and arm.within_limits(first_q))
@@ -283,6 +311,8 @@ class EnergyOpt(Refiner):
             if q is not None:
                 candidates.append(q)
         scored = energy.straight_move(previous, np.array(candidates), sensor_mass).sum(axis=-1)
+        if following is not None:
+            scored += energy.straight_move(np.array(candidates), following, sensor_mass).sum(axis=-1)
         usable = accepted(accept, np.array(candidates))
         best = int(np.argmin(np.where(usable, scored, np.inf))) if usable.any() else int(np.argmin(scored))
         reason = f"converged: {scored[0]:.4g} J → {scored[best]:.4g} J within {budget:g} mm"

@@ -340,13 +340,17 @@ def select(
     valid: np.ndarray,
     sensor_mass: float,
     accept: Accept | None,
+    following: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per target the least-energy valid candidate (B, K, n) the mission accepts (or of all valid, if it
-    accepts none), first of equals: its index (B,) and its energy (B,)."""
+    accepts none), first of equals: its index (B,) and its energy (B,); with ``following`` (B, n), the energy
+    of the move in and of the move out to it."""
     batch, count = valid.shape
     scored = np.full((batch, count), np.inf)
     rows, slots = np.nonzero(valid)
     scored[rows, slots] = energy.straight_move(previous[rows], candidates[rows, slots], sensor_mass).sum(axis=-1)
+    if following is not None:
+        scored[rows, slots] += energy.straight_move(candidates[rows, slots], following[rows], sensor_mass).sum(axis=-1)
     usable = np.zeros((batch, count), dtype=bool)
     usable[rows, slots] = accepted(accept, candidates[rows, slots])
     anyone = usable.any(axis=1, keepdims=True)
