@@ -88,3 +88,30 @@ def test_compare_says_a_refinement_priced_the_tour():
     result = compare(mission, ["lm"], points=2, repeats=1, seed=2, context=SolverContext(), refinements=["cm-sa"])
     assert [r.priced for r in result.runs] == ["", "tour"]
     assert [row[1] for row in dual_rows(result)] == ["none", "cm-sa (tour)"]
+
+
+def test_a_solver_spec_names_a_solver_and_changes_its_settings():
+    from pdmission.errors import MissionError
+    from pdmission.studies.compare import solver_spec
+
+    assert solver_spec("stpso-bp") == ("stpso-bp", {})
+    assert solver_spec("stpso-bp:finetune_epochs=0:finetune=adam") == ("stpso-bp", {"finetune_epochs": 0, "finetune": "adam"})
+    with pytest.raises(MissionError, match="KEY=VALUE"):
+        solver_spec("bp:finetune_epochs")
+
+
+@pytest.mark.slow
+def test_compare_runs_a_variant_beside_its_solver_with_the_same_seeds():
+    front = MISSION.model_copy(update={"methods": ["uhf"], "surfaces": MISSION.surfaces[:1]})
+    result = compare(front, ["lm", "lm:restarts=0:max_iterations=1"], points=3, repeats=1, seed=2, context=SolverContext())
+    exact, crude = result.of("lm")[0], result.of("lm:restarts=0:max_iterations=1")[0]
+    assert exact.seed == crude.seed and exact.errors_mm.max() < 1e-6 < crude.errors_mm.max()
+    assert set(result.detection_errors_mm) == {("lm", "none"), ("lm:restarts=0:max_iterations=1", "none")}
+
+
+def test_a_bad_setting_in_a_solver_spec_is_bad_input():
+    from pdmission.errors import MissionError
+
+    with pytest.raises(MissionError) as error:
+        compare(MISSION, ["lm:no_such_setting=1"], points=2, repeats=1, seed=2, context=SolverContext())
+    assert error.value.field.startswith("--solvers")

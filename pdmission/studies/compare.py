@@ -200,23 +200,47 @@ def comparison_points(mission: Mission, count: int, seed: int, region: str = "wo
     return np.concatenate(found)[:count]
 
 
+def solver_spec(spec: str) -> tuple[str, dict[str, Any]]:
+    """A compared solver as ``--solvers`` names it: ``NAME``, or ``NAME:KEY=VALUE[:KEY=VALUE…]`` for the solver
+    with those settings changed (each value read as YAML: ``stpso-bp:finetune_epochs=0``, an ablation), into its
+    name and the changes. The spec is the pipeline's label in every table; its seeds are the solver's own, so a
+    variant starts from the same data and seeds as the solver it varies."""
+    import yaml
+
+    name, *pairs = spec.split(":")
+    changes: dict[str, Any] = {}
+    for pair in pairs:
+        key, equals, value = pair.partition("=")
+        if not equals or not key.strip():
+            raise MissionError(f"'{spec}': a setting is KEY=VALUE, got '{pair}'", field="--solvers")
+        changes[key.strip()] = yaml.safe_load(value)
+    return name.strip(), changes
+
+
+def _stage(mission: Mission, spec: str) -> Stage:
+    """The mission's stage for the spec's solver (or a new one), with the spec's changes to its settings."""
+    name, changes = solver_spec(spec)
+    stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
+    return stage.model_copy(update={"settings": {**stage.settings, **changes}}) if changes else stage
+
+
 def build_solver(
     mission: Mission, registry: Registry, name: str, role: Role, seed: int, context: SolverContext, repeat: int = 0,
     region: str | None = None,
 ) -> Solver:  # fmt: skip
-    """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``;
-    a solver with a ``region`` setting trains in ``region`` where one is given."""
+    """Solver ``name`` (a :func:`solver_spec`) of ``role`` with the mission's settings for it (or its defaults),
+    seeded for ``repeat``; a solver with a ``region`` setting trains in ``region`` where one is given."""
     stage, option = check_compared(mission, registry, name, role)
-    if region is not None and "region" in registry.solver(name).Settings.model_fields:
+    if region is not None and "region" in registry.solver(stage.solver).Settings.model_fields:
         stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
-    return solver_from_stage(mission, registry, stage, option, seed_for(seed, name, repeat), context)
+    return solver_from_stage(mission, registry, stage, option, seed_for(seed, stage.solver, repeat), context)
 
 
 def check_compared(mission: Mission, registry: Registry, name: str, role: Role) -> tuple[Stage, str]:
-    """The stage of a compared solver (the mission's settings for it, or its defaults) and the option that
-    names it, its class, role and settings checked without building it."""
+    """The stage of a compared solver (the mission's settings for it, or its defaults, with a spec's changes) and
+    the option that names it, its class, role and settings checked without building it."""
     option = "--solvers" if role is Role.IK else "--refine"
-    stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
+    stage = _stage(mission, name) if role is Role.IK else {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
     cls, _ = check_stage(registry, stage, option)
     if cls.role is not role:
         raise MissionError(f"solver '{name}' is a {cls.role.value} solver, not {_ROLE_NAMES[role]}", field=option)
@@ -411,7 +435,7 @@ def sweep_units(
     own = next(iter(points))
     return [
         Unit(
-            f"{name}-seed{seed}-repeat{r}" + ("" if region == own else f"-{region}"),
+            f"{name.replace(':', '+')}-seed{seed}-repeat{r}" + ("" if region == own else f"-{region}"),
             f"{name} × seed {seed} × repeat {r}" + ("" if region == own else f" ({region})"),
             run_repeat,
             (mission, name, where, seed, r, carried, plugins, refinements if region == own else [NO_REFINEMENT],
@@ -511,17 +535,19 @@ def detection_plan(mission: Mission, registry: Registry, name: str, region: str)
     """The mission whose stage for solver ``name`` (its own, else a new one) learns in ``region``; the file's stages
     keep their places, so that an error in one is named as the file has it (``pipeline[1].settings…``)."""
     stages = list(mission.pipeline)
-    index = next((i for i, s in enumerate(stages) if s.solver == name), len(stages))
-    stage = stages[index] if index < len(stages) else Stage(solver=name)
-    if "region" in registry.solver(name).Settings.model_fields:
+    stage = _stage(mission, name)
+    index = next((i for i, s in enumerate(stages) if s.solver == stage.solver), len(stages))
+    if "region" in registry.solver(stage.solver).Settings.model_fields:
         stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
     stages[index:index + 1] = [stage]
     return mission.model_copy(update={"pipeline": stages})
 
 
 def detection_layers(name: str, refine: str) -> list[str]:
-    """The layers a pipeline of Table 13 plans the mission's targets with: ``name``, then ``refine`` if any."""
-    return [name] if refine == NO_REFINEMENT else [name, refine]
+    """The layers a pipeline of Table 13 plans the mission's targets with: ``name``'s solver (its spec's changes
+    are in the plan's stage, :func:`detection_plan`), then ``refine`` if any."""
+    first = solver_spec(name)[0]
+    return [first] if refine == NO_REFINEMENT else [first, refine]
 
 
 def detection_errors(
