@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..records import PAPER_TOLERANCE_MM
-from ..studies.compare import NO_REFINEMENT, Comparison, run_to_json
+from ..studies.compare import NO_REFINEMENT, Comparison, run_to_json, solver_spec
 from ..studies.published import (
     SECTION63_ENERGY_J,
     SECTION63_ERROR_MM,
@@ -30,12 +30,13 @@ def _paper(value: float | None) -> str:
 def table5_records(comparison: Comparison) -> list[dict[str, Any]]:
     """Table 5 as numbers, per region and solver: our mean total error, its sd over repeats, the mean
     per-axis errors, the median and the share within 15 mm; the paper's (whose points are random in the
-    workspace; its figures stand beside both regions), None where it gives none."""
+    workspace; its figures stand beside both regions, and beside a variant of its method such as
+    ``stpso-bp:finetune_epochs=0``), None where it gives none."""
     records = []
     for region in comparison.regions:
         for name in comparison.solvers:
             errors, axes = comparison.errors(name, region=region), comparison.axis_errors(name, region=region)
-            paper = TABLE5_ERROR_MM.get(name, {})
+            paper = TABLE5_ERROR_MM.get(solver_spec(name)[0], {})  # a variant's (an ablation's) too
             records.append(
                 {
                     "region": region,

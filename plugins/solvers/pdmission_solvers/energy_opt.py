@@ -9,6 +9,12 @@ move the ``spline`` planner's ``rest`` shape flies) and b = ``error_budget_mm``,
 target is reached exactly. A budget above a target's tolerance is clamped to the tolerance (the reason
 string says so).
 
+With ``objective: tour`` (ours; the default ``move`` is the above), the choice among the search's candidates,
+the first layer's answer among them, prices the move in and the move out to the pose the caller passes as
+``following`` (``compare``: home), so the two never cost more than the first layer's; the search itself looks
+for cheap moves in. A caller that passes no ``following`` (a mission's runner) gets the move objective, and
+each reason says so.
+
 Two ways to search. On an arm that ``analytic`` solves (a spherical wrist, the paper's arm), by default
 (``search: auto``) every target of a call goes through one batched search over the self-motion: tool
 axis × closed-form branch × joint 6 (and the offset u within the budget), a coarse lattice then a
