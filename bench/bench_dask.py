@@ -33,7 +33,7 @@ from pdmission.studies.executor import DaskExecutor, Executor
 from pdmission.studies.lineup import plan_lineup
 
 LINEUP = "missions/substation-20.yaml"
-SWEEP_MISSION = "missions/kyn28a.yaml"
+SWEEP_MISSION = "missions/kyn28a-paper.yaml"
 
 
 def _timed(work: Callable[[], object]) -> tuple[float, object]:

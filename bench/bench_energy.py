@@ -31,7 +31,7 @@ from pdmission.plan.slow_moves import slow_moves
 from pdmission.plugins import load_registry
 from pdmission.seeds import seed_for
 
-MISSION = "missions/kyn28a.yaml"
+MISSION = "missions/kyn28a-paper.yaml"
 SCALES = np.linspace(1.0, 8.0, 29)
 """Time-scalings of lm's move tried for its best duration under dynamics."""
 

@@ -44,7 +44,7 @@ from pdmission.plan.solvers import Refiner
 from pdmission.records import IKResult
 from pdmission.seeds import seed_for
 
-MISSION = "missions/kyn28a.yaml"
+MISSION = "missions/kyn28a-paper.yaml"
 PAPER_MS = 51.6
 """Table 9: the dual-layer model's mean time per target."""
 PAPER_CANDIDATES = 1000

@@ -9,7 +9,7 @@ throughput sets the planner's speed; the report's figures come from coal, one qu
    13 counted; and 11 pairs of capsules that must not overlap). Baseline: the same distances from coal, one
    ``coal.distance`` call per capsule and box, and per pair of capsules. ``clear()`` asks both.
 2. End to end: ``python -m pdmission run missions/kyn28a-normal.yaml`` (Python start included), against the
-   paper's plan ``missions/kyn28a.yaml`` (one station per surface, straight moves) in the same run.
+   paper's plan ``missions/kyn28a-paper.yaml`` (one station per surface, straight moves) in the same run.
 3. Coverage: ``python -m pdmission stations missions/kyn28a-normal.yaml`` (100 mm grid), against the same
    command on a 200 mm grid in the same run.
 
@@ -93,7 +93,7 @@ def main() -> None:
     print(f"numpy {np.__version__}, {os.cpu_count()} CPU cores, load average {os.getloadavg()[0]:.1f}")
     queries(options.poses, options.seed)
     safe = timed("run kyn28a-normal.yaml (stations, OMPL)", "run", MISSION)
-    paper = timed("baseline: run kyn28a.yaml (paper's plan)", "run", "missions/kyn28a.yaml")
+    paper = timed("baseline: run kyn28a-paper.yaml (paper's plan)", "run", "missions/kyn28a-paper.yaml")
     print(f"ratio safe/paper (wall): {safe / paper:.2f}")
     if not options.skip_stations:
         fine = timed("stations kyn28a-normal.yaml --step 100", "stations", MISSION, "--step", "100")

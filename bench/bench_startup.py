@@ -6,7 +6,7 @@ CPU time (user + system of the child: on a shared machine the steadier of the tw
 numba's: importing it and making the first call of one compiled loop (`lm`'s search and the clearance
 checks run compiled; the machine code comes from numba's cache, but its first call in a process loads
 numba's typing registries), so that what the run spends beyond both floors is its own work.
-Command: `python bench/bench_startup.py [--mission missions/kyn28a.yaml] [--repeats 5]`.
+Command: `python bench/bench_startup.py [--mission missions/kyn28a-paper.yaml] [--repeats 5]`.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def timed(code: str, repeats: int) -> tuple[float, float, str]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mission", default="missions/kyn28a.yaml")
+    parser.add_argument("--mission", default="missions/kyn28a-paper.yaml")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     floor_wall, floor_cpu, _ = timed("import numpy, pydantic", args.repeats)

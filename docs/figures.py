@@ -115,7 +115,7 @@ def code(text: str, language: str = "") -> str:
 def kyn28a_report() -> str:
     """The sample report: the table and its summary, each kind of listed line cut to its first few."""
     lines, seen, counts = [], {}, {}
-    out = pdmission("run", "missions/kyn28a.yaml").splitlines()
+    out = pdmission("run", "missions/kyn28a-paper.yaml").splitlines()
     for line in out:
         kind = line.split(" ", 1)[0]
         counts[kind] = counts.get(kind, 0) + 1
@@ -133,10 +133,10 @@ def kyn28a_report() -> str:
 
 
 def free_axis() -> str:
-    targets = report("missions/kyn28a.yaml")["targets"]
+    targets = report("missions/kyn28a-paper.yaml")["targets"]
     axis = [t["axis_error_deg"] for t in targets]
     return (
-        f"on `missions/kyn28a.yaml` the paper's position-only task leaves the sensors {min(axis):.1f}° to "
+        f"on `missions/kyn28a-paper.yaml` the paper's position-only task leaves the sensors {min(axis):.1f}° to "
         f"{max(axis):.1f}° off the surface's normal.\n"
     )
 
@@ -144,7 +144,7 @@ def free_axis() -> str:
 def kyn28a_normal() -> str:
     normal = report("missions/kyn28a-normal.yaml")
     straight = report(variant("missions/kyn28a-normal.yaml", detours=False), expect=(0, 1))  # straight moves may collide
-    free = report("missions/kyn28a.yaml")
+    free = report("missions/kyn28a-paper.yaml")
     targets = normal["targets"]
     clear = sum(1 for t in targets if not t["collision"])
     facing = sum(1 for t in targets if t["within_tolerance"])
@@ -155,7 +155,7 @@ def kyn28a_normal() -> str:
         f"the lower window at z = 354.58 mm included (worst errors {worst_mm:.1e} mm and {worst_deg:.1e}°); "
         f"{clear} of them keep clear, their poses and the moves into them. The plan costs {energy(normal):.2f} J, "
         f"returns {returns(normal):.2f} J apart. With straight moves (`detours: false`, as "
-        f"`missions/kyn28a.yaml` plans), it costs {energy(straight):.2f} J (returns {returns(straight):.2f} J), "
+        f"`missions/kyn28a-paper.yaml` plans), it costs {energy(straight):.2f} J (returns {returns(straight):.2f} J), "
         f"against {energy(free):.2f} J (returns {returns(free):.2f} J) for the position-only mission.\n"
     )
 
@@ -163,23 +163,23 @@ def kyn28a_normal() -> str:
 def branch_rule() -> str:
     normal = report("missions/kyn28a-normal.yaml")
     normal_energy = report(variant("missions/kyn28a-normal.yaml", branch_rule="energy"))
-    analytic = report("missions/kyn28a.yaml", "--solver", "analytic", "--solver", "spline")
+    analytic = report("missions/kyn28a-paper.yaml", "--solver", "analytic", "--solver", "spline")
     analytic_energy = report(
-        variant("missions/kyn28a.yaml", branch_rule="energy"), "--solver", "analytic", "--solver", "spline"
+        variant("missions/kyn28a-paper.yaml", branch_rule="energy"), "--solver", "analytic", "--solver", "spline"
     )
-    lm = report("missions/kyn28a.yaml")
+    lm = report("missions/kyn28a-paper.yaml")
     return (
         f"`missions/kyn28a-normal.yaml` costs {energy(normal_energy):.2f} J (returns "
         f"{returns(normal_energy):.2f} J) by the energy rule against {energy(normal):.2f} J by motion; the "
-        f"free `missions/kyn28a.yaml` with `--solver analytic --solver spline` costs "
+        f"free `missions/kyn28a-paper.yaml` with `--solver analytic --solver spline` costs "
         f"{energy(analytic_energy):.2f} J (returns {returns(analytic_energy):.2f} J) by the energy rule and "
         f"{energy(analytic):.2f} J by motion, against {energy(lm):.2f} J for `lm`.\n"
     )
 
 
 def dynamics() -> str:
-    paper = report("missions/kyn28a.yaml")
-    result = report("missions/kyn28a.yaml", "--energy", "dynamics")
+    paper = report("missions/kyn28a-paper.yaml")
+    result = report("missions/kyn28a-paper.yaml", "--energy", "dynamics")
     moves = result["targets"]
     totals = [t["energy_j"]["total"] for t in moves]
     watts = sorted(t["energy_j"]["total"] / t["duration_s"] for t in moves)

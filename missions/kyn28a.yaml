@@ -1,15 +1,21 @@
-# KYN28A-12 metal-clad switchgear inspected by AE, TEV and UHF (Luo et al. 2025, Section 7, Table 11).
-# Cabinet frame: origin at the midpoint of the front face at floor level; x along the depth (front face
-# x = 0, back face x = -1500), y along the width, z up. Millimetres and degrees throughout.
-# Stations are omitted: each is derived by the rule of docs/paper-reading.md#stations (base on the
-# surface's midline, the home-pose tool point 100 mm from the surface). A gap lists its start first (visit order).
+# The KYN28A-12 inspection of Luo et al. 2025 (Section 7, Table 11) planned as a robot can run it: the paper's
+# 42 targets (AE on the cabinet gaps, TEV on the gaps and windows, UHF on the windows), every sensor facing its
+# surface (the tool axis along the inward normal within 2°), each target reached through its own approach,
+# dwell and retreat (docs/safety.md#contact-stages), every transit planned clear of the cabinet and the floor by
+# the 20 mm margin with the sensors' real housings, every joint limit kept by the timing. Stations from
+# `pdmission stations`. missions/kyn28a-paper.yaml keeps the paper's plan as published, for Table 12.
 name: KYN28A-12 PD inspection
 seed: 2025
 cabinet: {name: KYN28A-12, width: 650, depth: 1500, height: 2300}
 methods: [ae, tev, uhf]
+method_overrides:  # every sensor faces its surface: the tool axis along the inward normal, within 2°
+  ae: {approach: normal, axis_tolerance: 2}
+  tev: {approach: normal, axis_tolerance: 2}
+  uhf: {approach: normal, axis_tolerance: 2}
+branch_rule: motion  # of the exact branches, the one with the least joint motion from the pose before
 pipeline:
-  - solver: lm
-    settings: {tolerance: 1.0e-6, max_iterations: 100, restarts: 64}
+  - solver: analytic
+    settings: {tolerance: 1.0e-6}
   - solver: spline
     settings: {samples_per_move: 200}
 energy:            # Table 7 and Section 5
@@ -21,16 +27,55 @@ energy:            # Table 7 and Section 5
       inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]    # kg·m², per joint
       friction: 0.05                             # k
 station_clearance: 100
-# The paper's plan as published: one station per surface, straight joint-space moves between the targets
-# (no motion planning), and every pose or move that comes closer than the 20 mm clearance margin to the
-# cabinet or the floor listed (HITS) rather than failed (docs/safety.md). Most of them do: the paper's
-# plan is not one a real arm could run. missions/kyn28a-normal.yaml is the safe reference mission.
-detours: false
-collisions: report
+beside_paper: true  # the paper's Table 12 figures beside ours, cell by cell
+arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limits for `--timing topp`
+  name: luo2025-pd
+  dh:
+    - {a: 0, alpha: -90, d: 895}
+    - {a: 658, alpha: 0, d: 0}
+    - {a: 35, alpha: -90, d: 0}
+    - {a: 0, alpha: 90, d: 477}
+    - {a: 0, alpha: -90, d: 0}
+    - {a: 0, alpha: 0, d: 68}
+  limits:
+    - {min: -160, max: 160}
+    - {min: -150, max: 15}
+    - {min: -200, max: 80}
+    - {min: -180, max: 180}
+    - {min: -120, max: 120}
+    - {min: -180, max: 180}
+  home: [0, -90, 0, 180, -90, 0]
+  # The paper gives no speed or acceleration limits. max_speed is 2.25 × Table 7's mean speeds, the peak of
+  # the rest-to-rest profile, so the paper's own timing never exceeds it; max_acceleration is assumed.
+  max_speed: [257.8, 193.4, 128.9, 322.3, 386.7, 257.8]        # deg/s
+  max_acceleration: [180, 180, 180, 360, 360, 360]              # deg/s²
+# Blocked moves are planned around the obstacles (detours, the default), and any pose or move closer than
+# the margin fails the mission (collisions: fail, the default).
 surfaces:
   - name: front
     plane: {axis: x, value: 0}
     normal: [1, 0, 0]
+    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+      - x: 100
+        y: -400
+        z: 0
+        heading: 180
+        serves: ["tev: upper observation window #1", "uhf: upper observation window #1"]
+      - x: 800
+        y: 100
+        z: 0
+        heading: 180
+        serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
+      - x: 1000
+        y: -300
+        z: 0
+        heading: 180
+        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
+      - x: 1000
+        y: 400
+        z: 0
+        heading: 180
+        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[0, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[0, -325, 1562.08], [0, 325, 1562.08]]}
@@ -40,6 +85,32 @@ surfaces:
   - name: lateral
     plane: {axis: y, value: 325}
     normal: [0, 1, 0]
+    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+      - x: 50
+        y: 925
+        z: 0
+        heading: -90
+        serves: ["ae: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #1"]
+      - x: -750
+        y: 925
+        z: 0
+        heading: -90
+        serves: ["ae: upper-middle cabinet gap #2", "tev: upper observation window #1", "tev: upper-middle cabinet gap #2", "uhf: upper observation window #1"]
+      - x: -850
+        y: 1125
+        z: 0
+        heading: -90
+        serves: ["tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
+      - x: -50
+        y: 1325
+        z: 0
+        heading: -90
+        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
+      - x: -1550
+        y: 1325
+        z: 0
+        heading: -90
+        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[-750, 325, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[0, 325, 1562.08], [-1500, 325, 1562.08]]}
@@ -49,6 +120,27 @@ surfaces:
   - name: back
     plane: {axis: x, value: -1500}
     normal: [-1, 0, 0]
+    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+      - x: -1600
+        y: 400
+        z: 0
+        heading: 0
+        serves: ["tev: upper observation window #1", "uhf: upper observation window #1"]
+      - x: -2300
+        y: -100
+        z: 0
+        heading: 0
+        serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
+      - x: -2500
+        y: 300
+        z: 0
+        heading: 0
+        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
+      - x: -2500
+        y: -400
+        z: 0
+        heading: 0
+        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
     features:
       - {name: upper observation window, kind: window, points: [[-1500, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[-1500, -325, 1562.08], [-1500, 325, 1562.08]]}

@@ -27,7 +27,7 @@ from .model.approach import (
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
 from .model.loader import load_mission
-from .model.methods import DetectionMethod
+from .model.methods import DetectionMethod, SensorBody
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
 from .plan.solvers import (
@@ -61,7 +61,7 @@ from .storage.cache import ModelCache, cache_key
 
 class _PlanPackage(types.ModuleType):
     """``pdmission.plan`` is the planner's subpackage and, called, the Python API's :func:`pdmission.api.plan`:
-    ``pdmission.plan("missions/kyn28a.yaml")`` plans a mission (the subpackage keeps its name for imports)."""
+    ``pdmission.plan("missions/kyn28a-paper.yaml")`` plans a mission (the subpackage keeps its name for imports)."""
 
     def __call__(self, mission, **options):
         from .api import plan
@@ -98,6 +98,7 @@ __all__ = [
     "Branches",
     "DHRow",
     "DetectionMethod",
+    "SensorBody",
     "EnergyModel",
     "EnergyParameters",
     "EnergyParts",

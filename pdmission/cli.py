@@ -332,6 +332,11 @@ def export(
         f"peak joint speed {worst.max_speed_deg_s:.1f}°/s; " + ("; ".join(broken) if broken else limits),
         err=True,
     )
+    if not result.ok:  # written, but not a plan to run: every reason on stderr
+        from .output.report import failure_lines
+
+        for line in failure_lines(result):
+            typer.echo(line, err=True)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
 
 

@@ -7,7 +7,7 @@ The bottom floor of the house: it imports nothing of pdmission's, and every laye
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -119,6 +119,9 @@ class Trajectory:
     """Whether that jump is within the planner's own tolerance."""
 
 
+CONTACT_STAGES = ("approach", "dwell", "retreat")
+"""The stages of a target in which the sensor may touch the surface (docs/safety.md#contact-stages)."""
+
 PAPER_TOLERANCE_MM = 15.0
 """Section 4.5: the paper applies the gap tolerance to every target."""
 
@@ -162,17 +165,22 @@ class TargetResult:
     """Which of the surface's stations serves it (0: the first)."""
     slow_move: str = ""
     """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
-    retract_error_mm: float | None = None
-    """How far the backed-off pose (the mission's ``retract``) misses its point, mm; None without a retract."""
+    approach_error_mm: float | None = None
+    """How far the pre-contact pose misses its point ``approach_distance`` out, mm; None without an approach."""
+    approach_straightness_mm: float | None = None
+    """How far the tool point strays from the approach's straight line, mm; None without an approach."""
+    contact_gap_mm: float | None = None
+    """The smallest distance between the sensor's body and the cabinet during the target's contact stages, mm
+    (0: touching; negative: inside it); None where it has none."""
 
     @property
     def within_position_tolerance(self) -> bool:
         return self.error_mm <= self.tolerance_mm
 
     @property
-    def within_retract_tolerance(self) -> bool:
-        """The backed-off pose, checked like the target itself: within the same tolerance."""
-        return self.retract_error_mm is None or self.retract_error_mm <= self.tolerance_mm
+    def within_approach_tolerance(self) -> bool:
+        """The pre-contact pose, checked like the target itself: within the same tolerance."""
+        return self.approach_error_mm is None or self.approach_error_mm <= self.tolerance_mm
 
     @property
     def within_axis_tolerance(self) -> bool:
@@ -180,9 +188,9 @@ class TargetResult:
 
     @property
     def within_tolerance(self) -> bool:
-        """Position within the feature's tolerance (and the backed-off pose too, with a retract) and, for a normal
-        approach, the axis within the method's."""
-        return self.within_position_tolerance and self.within_axis_tolerance and self.within_retract_tolerance
+        """Position within the feature's tolerance (and the pre-contact pose too, with an approach) and, for a
+        normal approach, the axis within the method's."""
+        return self.within_position_tolerance and self.within_axis_tolerance and self.within_approach_tolerance
 
     @property
     def within_paper_tolerance(self) -> bool:
@@ -229,11 +237,26 @@ class TourMotion:
     qdd: np.ndarray | None
     """(S, n) joint accelerations, rad/s²."""
     knots: np.ndarray
-    """(K,) sample index of each stop (home, targets, retract and via poses, home)."""
+    """(K,) sample index of each stop (home, pre-contact, contact, dwell and via poses, home)."""
     touches: tuple[int, ...]
     """The stop index at which each target, in visit order, is touched."""
     timing: str = "paper"
     """How the samples are timed: 'paper' (synchronised durations) or 'topp' (time-optimal)."""
+    stages: tuple[StageSpan, ...] = ()
+    """The tour's stages in order, covering it from its first sample to its last."""
+
+
+@dataclass(frozen=True)
+class StageSpan:
+    """One stage of a tour: what the arm does between two samples (docs/safety.md#contact-stages)."""
+
+    stage: str
+    """'transit', 'approach', 'dwell' or 'retreat'."""
+    target: int | None
+    """The target (index in the tour, from 0) whose stage it is; None for the transits between them."""
+    start: int
+    end: int
+    """Sample indices of its first and last sample."""
 
 
 @dataclass(frozen=True)
@@ -255,6 +278,8 @@ class StationRun:
     return_slow_move: str = ""
     motion: TourMotion | None = field(default=None, compare=False, repr=False)
     """This station's tour's planned joint motion (in its own base frame)."""
+    index: int = 0
+    """Which of the surface's stations it is, in the mission file's order (0: the first)."""
 
 
 @dataclass(frozen=True)
@@ -363,7 +388,8 @@ class MissionResult:
     branch_rule: str = "motion"
     """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.plan.branches`)."""
     collisions: str = "report"
-    """'report': moves that enter the cabinet are listed; 'fail': they also fail the mission."""
+    """How the report labels a move that comes too close: 'fail' (FAIL lines) or 'report' (HITS lines); either way
+    the plan is not ok."""
     energy_parts: tuple[str, ...] = ()
     """The parts the energy model names, e.g. ('rot', 'pot', 'trans', 'fric')."""
     timing: str = "paper"
@@ -372,6 +398,11 @@ class MissionResult:
     """Per table (methods, solvers, energy_models), each name used → 'distribution version' that supplied it."""
     warnings: list[str] = field(default_factory=list)
     """What the plan left out that a user may not expect, one line each (a feature no method inspects)."""
+    beside_paper: bool = False
+    """Whether the report shows the paper's Table 12 figures beside ours."""
+    sensor_bodies: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Per method, the sensor body its collision checks saw: {'shape': 'box', 'size_mm': [w, h, depth]} or
+    {'shape': 'cylinder', 'radius_mm': r, 'length_mm': depth} (the allowance included), or {} for none."""
 
     @property
     def targets(self) -> list[TargetResult]:
@@ -402,9 +433,9 @@ class MissionResult:
 
     @property
     def ok(self) -> bool:
-        """Every target within tolerance, every trajectory within limits and C2, and, where the mission
-        makes collisions failures, every move clear of the cabinet."""
-        clear = self.collisions == "report" or not any(run.collisions for run in self.runs)
+        """Every target within tolerance, every trajectory within limits and C2, and every move clear: a plan a
+        robot can run. ``collisions: report`` lists the hits as HITS rather than FAIL; it never makes them pass."""
+        clear = not any(run.collisions for run in self.runs)
         return all(t.within_tolerance for t in self.targets) and all(run.trajectory.ok for run in self.runs) and clear
 
 

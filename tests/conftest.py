@@ -25,7 +25,7 @@ def registry() -> Registry:
 
 @pytest.fixture(scope="session")
 def kyn28a() -> Mission:
-    """``missions/kyn28a.yaml``, the paper's mission."""
+    """``missions/kyn28a-paper.yaml``, the paper's mission."""
     return load_mission(KYN28A)
 
 

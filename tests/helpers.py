@@ -13,7 +13,7 @@ from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT
 
 ROOT = Path(__file__).resolve().parents[1]
-KYN28A = ROOT / "missions" / "kyn28a.yaml"
+KYN28A = ROOT / "missions" / "kyn28a-paper.yaml"
 KYN28A_NORMAL = ROOT / "missions" / "kyn28a-normal.yaml"
 ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
 """CliRunner environment: unset the plugin filter, so every installed plugin loads."""
@@ -41,7 +41,7 @@ def assert_one_line_error(result, file: str, field: str | None, reasons: tuple[s
 
 
 def kyn28a_data() -> dict[str, Any]:
-    """A fresh parse of ``missions/kyn28a.yaml`` as plain data, the caller's to change."""
+    """A fresh parse of ``missions/kyn28a-paper.yaml`` as plain data, the caller's to change."""
     return yaml.safe_load(KYN28A.read_text(encoding="utf-8"))
 
 

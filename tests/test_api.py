@@ -32,7 +32,7 @@ def test_the_readme_session_runs(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_plan_returns_the_results_the_report_is_made_from():
-    planned = pdmission.plan(ROOT / "missions" / "kyn28a.yaml", solvers=["lm"])
+    planned = pdmission.plan(ROOT / "missions" / "kyn28a-paper.yaml", solvers=["lm"])
     assert isinstance(planned.result, pdmission.MissionResult)
     assert planned.targets == planned.result.targets and planned.ok == planned.result.ok
     assert planned.to_dict() == to_dict(planned.result)
@@ -49,6 +49,6 @@ def test_bad_input_raises_a_mission_error():
 
 def test_frame_has_a_row_per_target():
     pd = pytest.importorskip("pandas")
-    planned = pdmission.plan(ROOT / "missions" / "kyn28a.yaml")
+    planned = pdmission.plan(ROOT / "missions" / "kyn28a-paper.yaml")
     frame = planned.frame()
     assert isinstance(frame, pd.DataFrame) and len(frame) == len(planned.targets)

@@ -22,7 +22,7 @@ from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
 
 NORMAL = "missions/kyn28a-normal.yaml"
-KYN28A = "missions/kyn28a.yaml"
+KYN28A = "missions/kyn28a-paper.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,7 @@ def test_reported_axis_error_is_recomputed_from_the_joints(normal, registry):
 def test_the_paper_mission_stays_free_and_reports_how_far_off_the_normal_it_is(kyn28a_result):
     result = kyn28a_result
     assert all(t.approach == "free" and t.axis_tolerance_deg is None for t in result.targets)
-    assert result.ok and max(t.axis_error_deg for t in result.targets) > 2  # informative only
+    assert all(t.within_tolerance for t in result.targets) and max(t.axis_error_deg for t in result.targets) > 2  # informative
     assert not any("axis error" in row[0] for row in table12(result)[1])
 
 

@@ -8,7 +8,7 @@ from pdmission.plan.checks import check_trajectory
 from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
 
-KYN28A = "missions/kyn28a.yaml"
+KYN28A = "missions/kyn28a-paper.yaml"
 
 
 def _linear(arm, waypoints, durations, per=50, push=0.0):

@@ -17,7 +17,7 @@ from helpers import invoke
 from pdmission.errors import EXIT_BAD_INPUT
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSION = ROOT / "missions" / "kyn28a.yaml"
+MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
 def run_module(*args: str) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
     return subprocess.run(
@@ -97,18 +97,18 @@ def test_module_entry_point_rejects_a_bad_file(tmp_path):
 
 
 def test_module_entry_point_validates_the_paper_mission():
-    done = run_module("validate", "missions/kyn28a.yaml")
+    done = run_module("validate", "missions/kyn28a-paper.yaml")
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
-    assert done.stdout.startswith("missions/kyn28a.yaml: ok: KYN28A-12 PD inspection, 3 surfaces, 42 targets")
+    assert done.stdout.startswith("missions/kyn28a-paper.yaml: ok: KYN28A-12 PD inspection, 3 surfaces, 42 targets")
 
 
 @pytest.mark.parametrize(
     "args, words",
     [
-        (["run", "missions/kyn28a.yaml", "--format", "nope"], "Invalid value for '--format'"),
+        (["run", "missions/kyn28a-paper.yaml", "--format", "nope"], "Invalid value for '--format'"),
         (["run"], "Missing argument"),
-        (["run", "missions/kyn28a.yaml", "--seed", "-1"], "'--seed'"),
+        (["run", "missions/kyn28a-paper.yaml", "--seed", "-1"], "'--seed'"),
         (["launch"], "No such command 'launch'"),
     ],
 )
@@ -124,7 +124,7 @@ def test_usage_errors_are_one_line_with_exit_2(args, words):
 def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
     out = tmp_path / "reports" / "kyn28a.json"
     out.parent.mkdir()  # a missing folder is bad input (docs/robustness.md)
-    done = run_module("run", "missions/kyn28a.yaml", "--format", "json", "--output", str(out))
+    done = run_module("run", "missions/kyn28a-paper.yaml", "--format", "json", "--output", str(out))
     assert done.returncode == 0, done.stderr
     assert json.loads(out.read_text())["ok"] is True
     assert [p.name for p in out.parent.iterdir()] == ["kyn28a.json"]

@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 from pdmission.cli import app
 from pdmission.plan.solvers import IterativeIK
 
-MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
+MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a-paper.yaml"
 SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
 SMALL["methods"] = ["uhf"]
 SMALL["surfaces"] = SMALL["surfaces"][:1]

@@ -13,7 +13,7 @@ from pdmission.output.compare_report import table5_rows, to_dict
 from pdmission.plan.solvers import SolverContext
 from pdmission.studies.compare import compare, comparison_points, run_to_json
 
-MISSION = load_mission("missions/kyn28a.yaml")
+MISSION = load_mission("missions/kyn28a-paper.yaml")
 
 
 def test_points_are_reachable_and_seeded():
@@ -79,7 +79,7 @@ def test_only_ik_solvers_can_be_compared():
 def test_compare_command_writes_json_and_figures(tmp_path):
     out = tmp_path / "cmp"
     result = CliRunner().invoke(
-        app, ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--points", "5", "--repeats", "1", "-o", str(out)]
+        app, ["compare", "missions/kyn28a-paper.yaml", "--solvers", "lm", "--points", "5", "--repeats", "1", "-o", str(out)]
     )
     assert result.exit_code == 0, result.output
     assert "Table 5" in result.stdout and "Table 6" in result.stdout
@@ -97,7 +97,7 @@ def test_compare_command_writes_json_and_figures(tmp_path):
     ],
 )
 def test_compare_bad_options(args, words):
-    result = CliRunner().invoke(app, ["compare", "missions/kyn28a.yaml", *args])
+    result = CliRunner().invoke(app, ["compare", "missions/kyn28a-paper.yaml", *args])
     assert result.exit_code == 2
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {words}"), result.stderr

@@ -10,7 +10,7 @@ from pdmission.plan.solvers import SolverContext
 from pdmission.studies.compare import compare, comparison_points, region_box
 from pdmission.studies.published import TABLE13
 
-MISSION = load_mission("missions/kyn28a.yaml")
+MISSION = load_mission("missions/kyn28a-paper.yaml")
 FAST_CMSA = Stage(solver="cm-sa", settings={"iterations": 8, "chains": 2, "stop_temperature": 20.0})
 
 

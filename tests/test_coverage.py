@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pdmission import DetectionMethod, hookimpl
+from pdmission import DetectionMethod, SensorBody, hookimpl
 from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT
 from pdmission.model.loader import load_mission
@@ -39,7 +39,7 @@ class WindowSensor:
     METHOD = DetectionMethod(
         name="window", title="Window camera", instrument="a camera behind a 300 mm hood", sensor_mass=0.3,
         inspects=("window",), tolerance={"window": 75.0}, standoff=300.0, approach="normal",
-        sensor_length=120.0, sensor_radius=40.0,
+        body=SensorBody(shape="cylinder", diameter=80.0, depth=120.0),
     )  # fmt: skip
 
     @hookimpl

@@ -24,7 +24,7 @@ from pdmission.plan.runner import run_mission
 from pdmission.plan.slow_moves import slow_moves, timing_joint
 from pdmission.plugins import load_registry
 
-KYN28A = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
+KYN28A = Path(__file__).resolve().parents[1] / "missions" / "kyn28a-paper.yaml"
 MISSION = load_mission(KYN28A)
 ARM = MISSION.arm
 HOME = ARM.home_rad

@@ -13,7 +13,7 @@ from pdmission.plan.pipeline import build_energy
 from pdmission.plugins import load_registry
 from pdmission.records import IKResult
 
-MISSION = load_mission("missions/kyn28a.yaml")
+MISSION = load_mission("missions/kyn28a-paper.yaml")
 ARM = MISSION.arm
 ENERGY = PaperEnergy(ARM, MISSION.energy)
 HOME = ARM.home_rad

@@ -29,7 +29,7 @@ from pdmission.studies.executor import DaskExecutor, Executor, Unit, local_clust
 from pdmission.studies.lineup import plan_lineup
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSION = load_mission(ROOT / "missions" / "kyn28a.yaml")
+MISSION = load_mission(ROOT / "missions" / "kyn28a-paper.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +122,7 @@ def test_an_interrupted_sweep_keeps_its_units_and_a_rerun_does_not_redo_them(tmp
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    command = ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--regions", "workspace", "--points", "3", "--repeats", "4", "-o", str(tmp_path)]
+    command = ["compare", "missions/kyn28a-paper.yaml", "--solvers", "lm", "--regions", "workspace", "--points", "3", "--repeats", "4", "-o", str(tmp_path)]
     monkeypatch.setattr(compare_module, "run_repeat", interrupted_at_the_third)
     stopped = CliRunner().invoke(app, command)
     kept = sweep_folder(tmp_path, MISSION, 3, MISSION.seed, ["none"])
@@ -153,7 +153,7 @@ def test_an_interrupted_sweep_keeps_its_units_and_a_rerun_does_not_redo_them(tmp
 @pytest.mark.parametrize("command", ["run", "compare"])
 def test_bad_executor_options_are_one_line_with_exit_2(command, args, reason, monkeypatch):
     monkeypatch.setattr(executor_module, "CONNECT_TIMEOUT_S", 0.5)
-    result = CliRunner().invoke(app, [command, "missions/kyn28a.yaml", *args])
+    result = CliRunner().invoke(app, [command, "missions/kyn28a-paper.yaml", *args])
     assert result.exit_code == EXIT_BAD_INPUT, result.output
     assert result.stdout == "" and "Traceback" not in result.output
     (line,) = result.stderr.splitlines()
@@ -163,7 +163,7 @@ def test_bad_executor_options_are_one_line_with_exit_2(command, args, reason, mo
 @pytest.mark.slow
 def test_an_in_process_run_does_not_import_dask():
     code = (
-        "import sys\nfrom pdmission.cli import main\nsys.argv = ['pdmission', 'run', 'missions/kyn28a.yaml']\n"
+        "import sys\nfrom pdmission.cli import main\nsys.argv = ['pdmission', 'run', 'missions/kyn28a-paper.yaml']\n"
         "try:\n    main()\nexcept SystemExit as done:\n    print(done.code, 'distributed' in sys.modules, 'dask' in sys.modules)"
     )
     env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
@@ -180,7 +180,7 @@ def test_a_sweep_unit_that_raises_is_listed_and_the_others_are_kept(tmp_path, mo
         return real(*args, **kwargs)
 
     monkeypatch.setattr(compare_module, "run_repeat", fails_on_repeat_1)
-    command = ["compare", "missions/kyn28a.yaml", "--solvers", "lm", "--regions", "workspace", "--points", "2", "--repeats", "3", "-o", str(tmp_path)]
+    command = ["compare", "missions/kyn28a-paper.yaml", "--solvers", "lm", "--regions", "workspace", "--points", "2", "--repeats", "3", "-o", str(tmp_path)]
     result = CliRunner().invoke(app, command)
     kept = sweep_folder(tmp_path, MISSION, 2, MISSION.seed, ["none"])
     assert result.exit_code == 1, result.output

@@ -121,7 +121,7 @@ def test_csv_and_json_hold_the_same_samples(paper):
 
 
 def test_topp_without_the_limits_is_bad_input():
-    data = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text())
+    data = yaml.safe_load((ROOT / "missions" / "kyn28a-paper.yaml").read_text())
     with pytest.raises(pdmission.MissionError, match="arm.max_speed"):
         pdmission.plan(parse_mission({**data, "timing": "topp"}))
 

@@ -18,7 +18,7 @@ from pdmission.errors import EXIT_INTERRUPTED
 
 ROOT = Path(__file__).resolve().parents[1]
 TERMINAL_CODES = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
-MISSION = ROOT / "missions" / "kyn28a.yaml"
+MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
 
 
 def _group(pgid: int) -> list[int]:

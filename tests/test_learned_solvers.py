@@ -17,7 +17,7 @@ from pdmission.plugins import load_registry
 TINY = {"pool": 300, "draw": 200, "n_particles": 6, "n_iterations": 4, "finetune_epochs": 5, "lstm_epochs": 2,
         "starts": 2, "region": "workspace"}
 TINY_BP = {"pool": 300, "draw": 200, "max_epochs": 20, "finetune_epochs": 5, "starts": 2, "region": "workspace"}
-MISSION = load_mission("missions/kyn28a.yaml")
+MISSION = load_mission("missions/kyn28a-paper.yaml")
 
 
 def tiny(cls, cache_dir, seed=3, warnings=None, **extra):
@@ -105,7 +105,7 @@ def test_impossible_settings_exit_2_with_one_line(tmp_path, settings, words):
 
 
 def test_cuda_without_a_gpu_is_bad_input():
-    result = CliRunner().invoke(app, ["run", "missions/kyn28a.yaml", "--solver", "bp", "--device", "cuda"])
+    result = CliRunner().invoke(app, ["run", "missions/kyn28a-paper.yaml", "--solver", "bp", "--device", "cuda"])
     assert result.exit_code == 2
     assert result.stderr.splitlines() == ["error: --device: CUDA was asked for but no CUDA device is available"]
 

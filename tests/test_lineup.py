@@ -41,7 +41,8 @@ def test_every_cabinet_is_planned_as_its_types_own_mission():
     expected = {**to_dict(alone), "mission": None}
     for cabinet in result.cabinets:
         assert {**to_dict(cabinet.result), "mission": None} == expected
-    assert result.targets == 3 * len(alone.targets) and result.failures == 0 and result.ok
+    assert result.targets == 3 * len(alone.targets) and result.failures == 0
+    assert result.ok == alone.ok  # the paper's plan: reached, but not clear of the cabinet
     energy = sum(run.energy.total for run in alone.runs)
     returns = sum(run.return_energy.total for run in alone.runs)
     assert result.energy_j == pytest.approx(3 * energy)
@@ -62,12 +63,12 @@ def test_the_path_orders_the_report_and_the_travel():
     assert lineup.travel_m == pytest.approx(1.3 + 0.65)
 
 
-def test_run_exits_0_and_writes_csv_with_a_cabinet_column(tmp_path):
+def test_run_writes_csv_with_a_cabinet_column_and_exits_1_for_the_papers_unsafe_plan(tmp_path):
     path = tmp_path / "row.yaml"
     path.write_text(yaml.safe_dump(small_lineup([0, 650])), encoding="utf-8")
     out = tmp_path / "row.csv"
     result = CliRunner().invoke(app, ["run", str(path), "--format", "csv", "--output", str(out)])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1, result.output
     lines = out.read_text().splitlines()
     assert lines[0].startswith("cabinet,method,surface,")
     assert [line.split(",")[0] for line in lines[1:]] == ["Q1"] * 3 + ["Q2"] * 3

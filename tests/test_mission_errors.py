@@ -19,7 +19,7 @@ from pdmission.model.arm import paper_arm
 from pdmission.model.loader import load_mission, parse_mission
 from pdmission.model.mission import Mission
 
-MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a.yaml"
+MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a-paper.yaml"
 VALID: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
 
 
@@ -210,7 +210,7 @@ CASES: list[tuple[str, Callable[[Path], Path], str | None, tuple[str, ...]]] = [
         ("unknown key",),
     ),
     ("negative-seed", _from_dict(_set(("seed",), -1)), "seed", ("greater than or equal to 0",)),
-    ("duplicate-key", _valid_text_with("seed: 2025\n", "seed: 2025\nseed: 7\n"), "seed", ("appears twice", "line 8")),
+    ("duplicate-key", _valid_text_with("seed: 2025\n", "seed: 2025\nseed: 7\n"), "seed", ("appears twice", "line 10")),
     (
         "duplicate-key-nested",
         _valid_text_with(CABINET_LINE, CABINET_LINE.replace("width: 650,", "width: 650, width: 700,")),

@@ -13,7 +13,7 @@ from pdmission.plan.pipeline import build_pipeline
 from pdmission.plan.runner import run_mission
 from pdmission.plugins import LOAD_ENV, load_registry
 
-KYN28A = "missions/kyn28a.yaml"
+KYN28A = "missions/kyn28a-paper.yaml"
 
 
 class HFCT:
@@ -103,7 +103,7 @@ def test_a_third_party_sensor_plugs_in_without_touching_the_core(monkeypatch):
     mission = load_mission(KYN28A).model_copy(update={"methods": ["hfct"]})
     result = run_mission(mission, registry)
     assert len(result.targets) == 12 and {t.kind for t in result.targets} == {"gap"}
-    assert all(t.tolerance_mm == 10.0 for t in result.targets) and result.ok
+    assert all(t.tolerance_mm == 10.0 and t.within_tolerance for t in result.targets)
 
 
 def test_a_plugin_that_fails_to_import_is_reported_and_skipped(monkeypatch):

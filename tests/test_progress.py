@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def small_mission():
-    data = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text())
+    data = yaml.safe_load((ROOT / "missions" / "kyn28a-paper.yaml").read_text())
     data["surfaces"] = data["surfaces"][:2]
     data["methods"] = ["ae", "uhf"]
     return parse_mission(data)

@@ -17,7 +17,7 @@ from pdmission.plan.runner import run_mission
 from pdmission.plugins import load_registry
 from pdmission.records import IKResult
 
-KYN28A = "missions/kyn28a.yaml"
+KYN28A = "missions/kyn28a-paper.yaml"
 MISSION = load_mission(KYN28A)
 ARM = MISSION.arm
 ENERGY = PaperEnergy(MISSION.arm, MISSION.energy)

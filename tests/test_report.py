@@ -32,7 +32,8 @@ def test_json_contract(kyn28a_result):
         mine = [t for t in data["targets"] if (t["method"], t["surface"]) == (cell["method"], cell["surface"])]
         assert cell["avg_error_mm"] == pytest.approx(sum(t["error_mm"] for t in mine) / len(mine))
         assert cell["energy_j"] == pytest.approx(sum(t["energy_j"]["total"] for t in mine))
-    assert data["pipeline"] == ["lm", "spline"] and data["energy_model"] == "paper" and data["ok"] is True
+    assert data["pipeline"] == ["lm", "spline"] and data["energy_model"] == "paper"
+    assert data["ok"] is False and all(t["collision"] for t in data["targets"])  # the paper's plan is not clear
 
 
 def test_table12_layout(kyn28a_result):

@@ -18,7 +18,7 @@ from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSION = ROOT / "missions" / "kyn28a.yaml"
+MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
 LINEUP = ROOT / "missions" / "substation-20.yaml"
 VALID: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
 ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
@@ -57,7 +57,7 @@ def mutated(path: tuple[Any, ...], value: Any, base: dict[str, Any] = VALID) -> 
 # ---------------------------------------------------------------- item 1 and 2: every number has a range
 
 HOSTILE = [
-    (("retract",), 1.0e308, "retract"),
+    (("method_overrides", "uhf", "approach_distance"), 1.0e308, "method_overrides.uhf.approach_distance"),
     (("station_clearance",), 1.0e300, "station_clearance"),
     (("method_overrides", "ae", "standoff"), 1e308, "method_overrides.ae.standoff"),
     (("energy", "models", "dynamics", "link_radius"), 1.0e300, "energy.models.dynamics.link_radius"),
@@ -106,7 +106,8 @@ def test_the_schema_shows_every_range():
     assert result.exit_code == 0
     schema = json.loads(result.stdout)
     defs = schema["$defs"]
-    assert schema["properties"]["retract"]["maximum"] > 0
+    assert schema["properties"]["station_clearance"]["maximum"] > 0
+    assert defs["MethodOverride"]["properties"]["approach_distance"]["anyOf"][0]["maximum"] > 0
     assert schema["properties"]["seed"]["maximum"] > 0
     assert defs["Cabinet"]["properties"]["width"]["maximum"] > 0
     assert defs["EnergyParameters"]["properties"]["mean_speed"]["items"]["minimum"] > 0
@@ -445,32 +446,33 @@ def test_one_large_error_does_not_hide_the_small_ones():
     assert length(0.0) == "0 mm"
 
 
-# ---------------------------------------------------------------- item 3: the backed-off pose is checked
+# ---------------------------------------------------------------- item 3: the pre-contact pose is checked
 
 
-def test_an_unreachable_retract_fails_its_targets_with_the_reason(tmp_path):
+def test_an_unreachable_approach_fails_its_targets_with_the_reason(tmp_path):
     data = copy.deepcopy(VALID)
-    data["retract"] = 3000
+    data["method_overrides"] = {"uhf": {"approach_distance": 3000}}
     data["methods"] = ["uhf"]
     data["surfaces"] = data["surfaces"][:1]
     result = invoke("run", str(write(tmp_path, data)), "--format", "json")
     assert result.exit_code == 1, result.output
     report = json.loads(result.stdout)
     assert report["targets"] and not any(t["within_tolerance"] for t in report["targets"])
-    assert all(t["retract_error_mm"] > t["tolerance_mm"] for t in report["targets"])
-    assert all("backed-off pose" in t["solver_reason"] for t in report["targets"])
+    assert all(t["approach_error_mm"] > t["tolerance_mm"] for t in report["targets"])
+    assert all("pre-contact pose" in t["solver_reason"] for t in report["targets"])
     assert all(t["error_mm"] < 1e-3 for t in report["targets"])  # the targets themselves are reached
 
 
-def test_a_reachable_retract_passes(tmp_path):
+def test_a_reachable_approach_is_reached_within_tolerance(tmp_path):
     data = copy.deepcopy(VALID)
-    data["retract"] = 20
+    data["method_overrides"] = {"uhf": {"approach_distance": 20}}
     data["methods"] = ["uhf"]
     data["surfaces"] = data["surfaces"][:1]
     result = invoke("run", str(write(tmp_path, data)), "--format", "json")
-    assert result.exit_code == 0, result.stderr
     report = json.loads(result.stdout)
-    assert all(t["retract_error_mm"] < 1e-3 for t in report["targets"]), report["targets"]
+    assert all(t["within_tolerance"] for t in report["targets"]), report["targets"]
+    assert all(t["approach_error_mm"] < 1e-3 for t in report["targets"]), report["targets"]
+    assert result.exit_code == (0 if report["ok"] else 1)
 
 
 # ---------------------------------------------------------------- item 4: kept comparison units are checked

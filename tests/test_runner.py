@@ -15,7 +15,8 @@ def test_all_42_targets_are_reached_exactly(kyn28a_result):
     counts = {m: sum(t.method == m for t in kyn28a_result.targets) for m in ("ae", "tev", "uhf")}
     assert counts == {"ae": 12, "tev": 21, "uhf": 9}
     assert max(t.error_mm for t in kyn28a_result.targets) < 1e-3
-    assert kyn28a_result.ok and all(run.trajectory.ok for run in kyn28a_result.runs)
+    assert all(t.within_tolerance for t in kyn28a_result.targets) and all(run.trajectory.ok for run in kyn28a_result.runs)
+    assert not kyn28a_result.ok  # the paper's plan: every target reached, but its moves go through the cabinet
 
 
 def test_reported_error_is_recomputed_from_the_joints(kyn28a_result, kyn28a):

@@ -27,8 +27,10 @@ def test_the_safe_mission_reaches_every_target_clear_and_plans_the_same_twice():
     assert result.ok
 
 
-def test_the_papers_plan_lists_its_collisions_and_still_exits_0():
-    mission = load_mission("missions/kyn28a.yaml")
+def test_the_papers_plan_lists_its_collisions_and_exits_1():
+    mission = load_mission("missions/kyn28a-paper.yaml")
     assert mission.collisions == "report" and not mission.detours
-    ran = CliRunner().invoke(app, ["run", "missions/kyn28a.yaml", "--format", "json"])
-    assert ran.exit_code == 0 and '"collision": "link' in ran.output
+    ran = CliRunner().invoke(app, ["run", "missions/kyn28a-paper.yaml", "--format", "json"])
+    assert ran.exit_code == 1 and '"collision": "link' in ran.output and '"ok": false' in ran.output
+    table = CliRunner().invoke(app, ["run", "missions/kyn28a-paper.yaml"])
+    assert table.exit_code == 1 and "NOT SAFE TO RUN" in table.output and "HITS AE front" in table.output

@@ -1,6 +1,8 @@
 """The scene: capsules against boxes (numpy against coal), the contact patch, the motion resolution, OMPL moves,
 and the bad input the geometry shows."""
 
+from functools import partial
+
 import numpy as np
 import pytest
 
@@ -103,17 +105,40 @@ def test_home_is_clear_and_a_pose_through_the_panel_is_not():
     assert s.report(arm.home_rad)[1] == ""
 
 
-def test_contact_sensors_may_touch_their_surface_and_nothing_else_may():
+def test_the_sensor_may_touch_its_surface_only_in_a_contact_stage_and_never_go_in():
     plan = check_mission(MISSION, REGISTRY)
     arm = MISSION.arm
     from pdmission.model.frames import targets_for
 
-    target = targets_for(FRONT, plan.methods[1], POSE)[2]  # TEV, the middle window: reached clear
-    q = plan.pipeline.solve(target.goal[None], arm.home_rad[None], plan.energy, TEV.sensor_mass, np.array([1.0]), scene().clear).q
-    assert scene().clear(q)[0]
-    held_off = TEV.model_copy(update={"standoff": 1.0})  # the same pose, but the sensor may not touch
-    assert not scene(held_off).clear(q)[0]
-    assert scene(TEV, margin=200.0).clear(q)[0] == False  # noqa: E712 - the arm behind the patch keeps the margin
+    target = targets_for(FRONT, plan.methods[1], POSE)[2]  # TEV, the middle window, its box flat on the panel
+    touching = partial(scene().clear, contact=True)
+    q = plan.pipeline.solve(target.goal[None], arm.home_rad[None], plan.energy, TEV.sensor_mass, np.array([1.0]), touching).q
+    assert scene().clear(q, contact=True)[0] and abs(scene().touch(q)[0]) < 1e-3
+    assert not scene().clear(q)[0]  # in a transit the housing keeps the margin like every other body
+    tilted = q.copy()
+    tilted[0, 4] += np.radians(3)  # the wrist tilts the 60 mm face: one edge goes into the panel
+    assert scene().touch(tilted)[0] < -0.1 and not scene().clear(tilted, contact=True)[0]
+    assert "goes" in scene().report(tilted[0], contact=True)[1]
+    assert scene(TEV, margin=200.0).clear(q, contact=True)[0] == False  # noqa: E712 - the arm behind keeps the margin
+
+
+def test_the_housing_is_its_own_shape_and_its_enclosing_capsule_a_lower_bound():
+    s = scene()
+    q = np.random.default_rng(4).uniform(MISSION.arm.lower, MISSION.arm.upper, (300, 6))
+    placed = s.place(q)
+    a, b, exempt = s._pairs(placed.bodies)
+    from pdmission.plan.clearance_kernel import pair_distances
+
+    sensor = s.tool
+    bound = pair_distances(
+        a[:, sensor].reshape(-1, 3), b[:, sensor].reshape(-1, 3), np.full(a[:, sensor].size // 3, s.radii[sensor]),
+        exempt[:, sensor].reshape(-1), np.tile(s._lower, (len(q), 1)), np.tile(s._upper, (len(q), 1)), np.inf,
+    ).reshape(len(q), -1)  # fmt: skip
+    exact = s.distances(q)[:, sensor]
+    near = exact < 100
+    assert near.any() and (bound[near] <= exact[near] + 1e-9).all()
+    corner = TEV.body.radius - np.hypot(30.0, 30.0)  # the box's corner lies on the enclosing cylinder
+    assert abs(corner) < 1e-9
 
 
 def test_no_point_moves_more_than_the_resolution_between_checks():

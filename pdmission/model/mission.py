@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from ..errors import MissionError
 from .approach import Approach
 from .arm import Arm, paper_arm
-from .methods import check_axis_tolerance, check_standoff
+from .methods import MAX_DWELL_S, check_axis_tolerance, check_standoff
 from .ranges import (
     MAX_GRAVITY_M_S2,
     MAX_LENGTH_MM,
@@ -23,6 +23,7 @@ from .ranges import (
     MAX_SEED,
     MAX_TRAVEL_J_PER_M,
     Angle,
+    Distance,
     Length,
     Speed,
     UnitComponent,
@@ -147,6 +148,8 @@ class EnergyParameters(_Strict):
 
 _AxisTolerance = Annotated[float, Field(json_schema_extra={"exclusiveMinimum": 0, "exclusiveMaximum": 90})]
 _Standoff = Annotated[float, Field(le=MAX_LENGTH_MM, json_schema_extra={"minimum": 0})]
+_Dwell = Annotated[float, Field(ge=0, le=MAX_DWELL_S)]
+_Speed = Annotated[float, Field(gt=0, le=MAX_LENGTH_MM)]
 """Their lower bounds are checked by :func:`check_axis_tolerance` and :func:`check_standoff`, which say why."""
 
 
@@ -156,6 +159,11 @@ class MethodOverride(_Strict):
     approach: Approach | None = Field(None, description="free (position only) or normal (facing the surface)")
     axis_tolerance: _AxisTolerance | None = Field(None, description="degrees, greater than 0 and less than 90")
     standoff: _Standoff | None = Field(None, description="mm out from the surface along its outward normal, >= 0")
+    approach_distance: Distance | None = Field(
+        None, description="mm out along the normal where the approach starts and the retreat ends (0: no approach stage)"
+    )
+    approach_speed: _Speed | None = Field(None, description="mm/s along the approach and the retreat")
+    dwell_s: _Dwell | None = Field(None, description="s the sensor stays at each target")
 
     @field_validator("axis_tolerance")
     @classmethod
@@ -202,9 +210,6 @@ class Mission(_Strict):
     station_clearance: float = Field(
         100.0, gt=0, le=MAX_LENGTH_MM, description="mm between the home-pose tool point and the surface, for derived stations"
     )
-    retract: float = Field(
-        0.0, ge=0, le=MAX_LENGTH_MM, description="mm the sensor backs off along the surface normal before and after each target; 0: none"
-    )
     detours: bool = Field(
         True, description="plan a clear move (OMPL) wherever the straight joint-space move is not clear"
     )
@@ -228,6 +233,14 @@ class Mission(_Strict):
         "max_speed and max_acceleration (rest at every stop)",
     )
     seed: int = Field(0, ge=0, le=MAX_SEED, description="seed of every random choice")
+    contact_stages: bool = Field(
+        True,
+        description="reach each target through its approach, dwell and retreat (docs/safety.md#contact-stages); "
+        "false: the paper's plan, each target reached straight from the last",
+    )
+    beside_paper: bool = Field(
+        False, description="show the paper's Table 12 figures beside ours, cell by cell (the KYN28A-12 missions)"
+    )
 
 
 def check_geometry(mission: Mission) -> None:

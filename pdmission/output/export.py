@@ -47,6 +47,12 @@ class Samples:
     """(S, n) rad/s."""
     qdd: np.ndarray
     """(S, n) rad/s²."""
+    station: int = 1
+    """Its station in the mission file's numbering (from 1)."""
+    base_pose: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    """The base frame in the cabinet frame: x, y, z (mm) and the heading of its x axis (degrees)."""
+    stages: tuple[tuple[str, int | None, float, float], ...] = ()
+    """(stage, target from 1 or None, start s, end s) covering the tour."""
 
 
 def at_rate(tour: Tour, rate: float) -> Samples:
@@ -64,10 +70,17 @@ def at_rate(tour: Tour, rate: float) -> Samples:
     at = np.arange(0.0, end, 1.0 / rate)
     at = np.append(at, end) if end - at[-1] > 1e-9 else at
     positions = CubicHermiteSpline(times, q, qd, axis=0)(at)
+    station = tour.station
+    stages = tuple(
+        (span.stage, None if span.target is None else span.target + 1, float(motion.times[span.start]),
+         float(motion.times[span.end]))
+        for span in motion.stages
+    )  # fmt: skip
     return Samples(
         tour.name, tour.run.method, tour.run.surface, at, positions,
         np.stack([np.interp(at, times, qd[:, j]) for j in range(q.shape[1])], axis=1),
         np.stack([np.interp(at, times, qdd[:, j]) for j in range(q.shape[1])], axis=1),
+        station.index + 1, (station.x, station.y, station.z, station.heading), stages,
     )  # fmt: skip
 
 
@@ -88,19 +101,27 @@ def to_csv(tours: list[Samples], names: list[str]) -> str:
     return buffer.getvalue()
 
 
-def to_json(tours: list[Samples], names: list[str], rate: float, result: MissionResult) -> str:
+def to_json(tours: list[Samples], names: list[str], rate: float, result: MissionResult, mission: Mission) -> str:
     document = {
         "mission": result.mission,
         "arm": result.arm,
         "timing": result.timing,
         "rate_hz": rate,
         "joint_names": names,
-        "units": {"time": "s", "position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2"},
+        "units": {"time": "s", "position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "length": "mm"},
+        "clearance_margin_mm": mission.clearance_margin,
+        "bodies": {"link_radii_mm": mission.arm.radii.tolist(), "sensors": result.sensor_bodies},
         "tours": [
             {
                 "name": tour.name,
                 "method": tour.method,
                 "surface": tour.surface,
+                "station": tour.station,
+                "base_pose": dict(zip(("x_mm", "y_mm", "z_mm", "heading_deg"), tour.base_pose)),
+                "stages": [
+                    {"stage": stage, "target": target, "start_s": start, "end_s": end}
+                    for stage, target, start, end in tour.stages
+                ],
                 "times": tour.times.tolist(),
                 "positions": tour.q.tolist(),
                 "velocities": tour.qd.tolist(),
@@ -171,7 +192,7 @@ def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, 
     if fmt == "csv":
         return to_csv(sampled, names)
     if fmt == "json":
-        return to_json(sampled, names, rate, result)
+        return to_json(sampled, names, rate, result, mission)
     return to_ros2(sampled, names, result)
 
 

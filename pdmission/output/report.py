@@ -14,6 +14,7 @@ from typing import Any
 
 from ..errors import MissionError
 from ..plan.slow_moves import SLOW_MOVE_MM
+from ..studies.table12 import paper_cell, paper_surface
 from ..records import (
     PAPER_TOLERANCE_MM,
     CabinetPlan,
@@ -59,6 +60,21 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
     def first_of_method(run: SurfaceRun, text: str) -> str:
         return text if result.runs_of(run.method)[0] is run else ""
 
+    def paper(run: SurfaceRun, feature: str, which: int, unit: str) -> str:
+        cell = paper_cell(run.method, run.surface, feature)
+        return "" if cell is None else f"{cell[which]:.2f}{unit}"
+
+    def paper_rows(feature: str, which: int, unit: str) -> list[list[str]]:
+        if not result.beside_paper:
+            return []
+        return [["  Table 12", *cells(lambda r: paper(r, feature, which, unit))]]
+
+    def paper_total(which: int, unit: str) -> list[list[str]]:
+        if not result.beside_paper:
+            return []
+        figures = [paper_surface(r.method, r.surface) for r in runs]
+        return [["  Table 12", *("" if f is None else f"{f[which]:.2f}{unit}" for f in figures)]]
+
     rows: list[list[str]] = []
     for feature in features:
         rows.append(
@@ -67,7 +83,9 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
                 *cells(lambda r, f=feature: per_feature(r, f, lambda ts: length(_mean(t.error_mm for t in ts)))),
             ]
         )
+        rows += paper_rows(feature, 0, " mm")
     rows.append(["Average error per surface", *cells(lambda r: length(r.avg_error_mm))])
+    rows += paper_total(0, " mm")
     rows.append(
         ["Total average error", *cells(lambda r: first_of_method(r, length(result.method_avg_error_mm(r.method))))]
     )
@@ -87,7 +105,9 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
                 *cells(lambda r, f=feature: per_feature(r, f, lambda ts: f"{sum(t.energy.total for t in ts):.2f}")),
             ]
         )
+        rows += paper_rows(feature, 1, "")
     rows.append(["Total energy per surface /J", *cells(lambda r: f"{r.energy.total:.2f}")])
+    rows += paper_total(1, "")
     rows.append(["Total energy /J", *cells(lambda r: first_of_method(r, f"{result.method_energy(r.method).total:.2f}"))])
     rows.append(["Return move energy /J", *cells(lambda r: f"{r.return_energy.total:.2f}")])
     rows.append(["Within tolerance", *cells(lambda r: f"{sum(t.within_tolerance for t in r.targets)}/{len(r.targets)}")])
@@ -142,6 +162,12 @@ def summary_lines(result: MissionResult) -> list[str]:
         f"{nearest:.1f} mm); worst error {length(worst.error_mm)} "
         f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
     ]
+    hits = sum(len(run.collisions) for run in result.runs)
+    if hits:
+        lines.append(
+            f"NOT SAFE TO RUN: {hits} move{'s' if hits > 1 else ''} come closer than the clearance margin to an "
+            "obstacle, or touch a surface outside their contact stages (the HITS/FAIL lines below)"
+        )
     facing = [t for t in targets if t.axis_tolerance_deg is not None]
     if facing:
         tilted = max(facing, key=lambda t: t.axis_error_deg)
@@ -158,8 +184,8 @@ def summary_lines(result: MissionResult) -> list[str]:
             misses = []
             if not t.within_position_tolerance:
                 misses.append(f"error {length(t.error_mm)} > {t.tolerance_mm:g} mm")
-            if not t.within_retract_tolerance:
-                misses.append(f"backed-off pose error {length(t.retract_error_mm or 0.0)} > {t.tolerance_mm:g} mm")
+            if not t.within_approach_tolerance:
+                misses.append(f"pre-contact pose error {length(t.approach_error_mm or 0.0)} > {t.tolerance_mm:g} mm")
             if not t.within_axis_tolerance:
                 misses.append(f"axis error {t.axis_error_deg:.3f}° > {t.axis_tolerance_deg:g}°")
             lines.append(
@@ -190,6 +216,11 @@ def summary_lines(result: MissionResult) -> list[str]:
     if result.plugins:
         lines.append(f"plugins: {plugin_origins(result.plugins)}")
     return lines
+
+
+def failure_lines(result: MissionResult) -> list[str]:
+    """The lines of :func:`summary_lines` that say why the plan is not ok."""
+    return [line for line in summary_lines(result) if line.startswith(("NOT SAFE", "FAIL", "HITS"))]
 
 
 def plugin_origins(plugins: dict[str, dict[str, str]]) -> str:
@@ -321,7 +352,10 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "clearance_mm": t.clearance_mm,
                 "station": t.station + 1,
                 "slow_move": t.slow_move,
-                **({} if t.retract_error_mm is None else {"retract_error_mm": t.retract_error_mm}),
+                **({} if t.approach_error_mm is None else {
+                    "approach_error_mm": t.approach_error_mm, "approach_straightness_mm": t.approach_straightness_mm,
+                }),
+                **({} if t.contact_gap_mm is None else {"contact_gap_mm": t.contact_gap_mm}),
             }
             for t in result.targets
         ],
@@ -334,6 +368,9 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "within_tolerance": len(run.targets) - run.failures,
                 "avg_error_mm": run.avg_error_mm,
                 "max_axis_error_deg": run.max_axis_error_deg,
+                **({} if not result.beside_paper or (paper := paper_surface(run.method, run.surface)) is None else {
+                    "table12": {"avg_error_mm": paper[0], "energy_j": paper[1]},
+                }),
                 "energy_j": run.energy.total,
                 "energy_parts_j": run.energy.as_dict(),
                 "return_energy_j": run.return_energy.total,

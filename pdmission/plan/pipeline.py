@@ -283,9 +283,12 @@ def check_mission(
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:
-    """The mission's detection methods with its ``method_overrides`` applied, or a :class:`MissionError`."""
+    """The mission's detection methods with its ``method_overrides`` applied (and, for a plan without
+    ``contact_stages``, no approach and no dwell), or a :class:`MissionError`."""
     methods = [registry.method(name, field_path=f"methods[{i}]") for i, name in enumerate(mission.methods)]
-    return [
-        m.model_copy(update=mission.method_overrides[m.name].changes()) if m.name in mission.method_overrides else m
-        for m in methods
-    ]
+    stages = {} if mission.contact_stages else {"approach_distance": 0.0, "dwell_s": 0.0}
+    return [m.model_copy(update={**stages, **_override(mission, m.name)}) for m in methods]
+
+
+def _override(mission: Mission, name: str) -> dict:
+    return mission.method_overrides[name].changes() if name in mission.method_overrides else {}

@@ -4,13 +4,16 @@ For each detection method and surface the base stands at the surface's station a
 targets are taken to the base frame. Then one tour is made in six steps, each a function of plain data:
 
 1. :func:`solve`: each target in visit order, seeded from the pose before it, through the pipeline's
-   layers (and its backed-off pose, with a ``retract``), keeping to poses clear of the cabinet;
-2. :func:`route`: the stops home → targets → home, each move straight where it keeps the clearance
-   margin, else planned around the obstacles by :mod:`pdmission.plan.motion` (``detours``);
-3. :func:`time`: each move's synchronised duration, and the trajectory planner's samples through the stops;
+   layers: its contact pose and, with an approach, its pre-contact pose and the straight approach between
+   them, laid out as stages (transit → approach → dwell → retreat, :mod:`pdmission.plan.stages`);
+2. :func:`route`: each transit straight where it keeps the clearance margin, else planned around the
+   obstacles by :mod:`pdmission.plan.motion` (``detours``); the contact stages stay straight;
+3. :func:`time`: each move's synchronised duration (the dwell's its own, the approach at the method's
+   speed), and the trajectory planner's samples through the stops;
 4. :func:`cost`: the energy model's parts of every planned move;
 5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (limits and C2 by
-   :mod:`pdmission.plan.checks`; clearance, by :mod:`pdmission.plan.scene`, and slow moves per move);
+   :mod:`pdmission.plan.checks`; clearance, by :mod:`pdmission.plan.scene`, each move by the rules of its
+   stage, and slow moves per move);
 6. :func:`collect`: the per-target and per-tour results a report reads.
 
 A surface with several stations makes one tour per station (each over the targets it serves, in visit
@@ -30,6 +33,7 @@ from ..model.mission import Mission, Station, Surface
 from ..plugins import Registry
 from ..records import (
     MissionResult,
+    StageSpan,
     StationRun,
     SurfaceRun,
     TargetResult,
@@ -41,9 +45,10 @@ from ..seeds import seed_for
 from .checks import check_trajectory
 from .motion import plan_move
 from .pipeline import Plan, check_mission
-from .scene import SELF_MARGIN_MM, Scene, scene_boxes
+from .scene import CONTACT_TOLERANCE_MM, SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
 from .solvers import SolverContext
+from .stages import Staged, in_contact, stage_targets
 from .timing import time_optimal, with_speed_limits
 
 PATH_STRIDE = 4
@@ -67,17 +72,15 @@ class Tour:
 
 
 @dataclass
-class Solved:
-    """Step 1's answer: each target's joints and the solver's word on it, and the stops to visit."""
+class Route:
+    """Step 2's answer: the stops with any via poses, and per move its stage and the target it belongs to."""
 
-    joints: list[np.ndarray]
-    reasons: list[str]
     stops: list[np.ndarray]
-    """Home, then per target its stop (or backed-off pose, target, backed-off pose), then home."""
+    stages: list[str]
+    owners: list[int]
+    """Per move, the target (index in the tour) whose moves it is one of; -1 for the move back home."""
     touches: list[int]
     """The index in ``stops`` at which each target is touched."""
-    retract_errors: list[float | None] = field(default_factory=list)
-    """Per target, how far its backed-off pose misses the point ``retract`` mm out, mm; None without a retract."""
 
 
 @dataclass
@@ -92,13 +95,15 @@ class Timed:
 
 @dataclass
 class Checked:
-    """Step 5's answer: the core's verdict on the samples, and per planned move its clearance, collision
-    and slow flag."""
+    """Step 5's answer: the core's verdict on the samples, and per planned move its clearance, collision,
+    slow flag and, in a contact stage, the sensor's smallest distance to the cabinet."""
 
     trajectory: TrajectoryCheck
     clearance: list[float]
     collisions: list[str]
     slow: list[str]
+    gaps: list[float]
+    """Per move, the sensor's smallest distance to the cabinet in a contact stage, mm; inf in a transit."""
 
 
 @dataclass
@@ -146,6 +151,8 @@ def run_plan(plan: Plan) -> MissionResult:
         timing=mission.timing,
         plugins=plan.plugins,
         warnings=plan.warnings,
+        beside_paper=mission.beside_paper,
+        sensor_bodies={method.name: method.body.as_shape() if method.body else {} for method in plan.methods},
     )
 
 
@@ -165,12 +172,12 @@ def make_tours(mission: Mission, method: DetectionMethod, surface: Surface) -> l
 
 def run_tour(plan: Plan, tour: Tour) -> Toured:
     """The six steps, in order, for one tour."""
-    solved = solve(plan, tour)
-    stops, touches = route(plan, tour, solved)
-    timed = time(plan, stops, touches)
+    staged = solve(plan, tour)
+    routed = route(plan, tour, staged)
+    timed = time(plan, tour, routed)
     parts = cost(plan, tour, timed)
-    checked = check(plan, tour, timed)
-    return collect(plan, tour, solved, timed, parts, checked)
+    checked = check(plan, tour, routed, timed)
+    return collect(plan, tour, staged, routed, timed, parts, checked)
 
 
 def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
@@ -205,62 +212,54 @@ def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
     )
 
 
-def solve(plan: Plan, tour: Tour) -> Solved:
-    """Step 1: each target from the pose before it, through every layer, keeping to clear poses."""
-    arm, pipeline, mission = plan.mission.arm, plan.pipeline, plan.mission
-    mass, clear = tour.method.sensor_mass, tour.scene.clear
-    previous = arm.home_rad
-    stops, touches, joints, reasons, retracts = [arm.home_rad], [], [], [], []
-    for target in tour.targets:
-        tolerance = np.array([target.tolerance_mm])
-        goal = target.goal[None]
-        answer = pipeline.solve(goal, previous[None], plan.energy, mass, tolerance, clear)
-        previous = answer.q[0]
-        joints.append(previous)
-        reasons.append(answer.reason[0])
-        if mission.retract > 0:
-            away = goal.copy()
-            away[0, :3] -= mission.retract * target.axis_base
-            back = pipeline.solve(away, answer.q, plan.energy, mass, tolerance, clear)
-            backed = back.q[0]
-            stops += [backed, previous, backed]
-            retracts.append(float(np.linalg.norm(arm.fk(backed) - away[0, :3])))  # checked like the target
-            if retracts[-1] > target.tolerance_mm:
-                reasons[-1] += f"; backed-off pose: {back.reason[0]}"
-        else:
-            stops.append(previous)
-            retracts.append(None)
-        touches.append(len(stops) - (2 if mission.retract > 0 else 1))
-    stops.append(arm.home_rad)
-    return Solved(joints, reasons, stops, touches, retracts)
+def solve(plan: Plan, tour: Tour) -> Staged:
+    """Step 1: each target's contact pose from the pose before it, through every layer, keeping to poses the
+    scene allows, and its stages (:func:`pdmission.plan.stages.stage_targets`)."""
+    pipeline, energy, mass = plan.pipeline, plan.energy, tour.method.sensor_mass
+
+    def through(goals, starts, tolerance, accept):
+        return pipeline.solve(goals, starts, energy, mass, tolerance, accept)
+
+    return stage_targets(plan.mission.arm, tour.method, tour.targets, through, tour.scene)
 
 
-def route(plan: Plan, tour: Tour, solved: Solved) -> tuple[list[np.ndarray], list[int]]:
-    """Step 2: the stops, with a planned move's via poses wherever the straight one is not clear (``detours``).
+def route(plan: Plan, tour: Tour, staged: Staged) -> Route:
+    """Step 2: the stops, with a planned move's via poses wherever a straight transit is not clear (``detours``).
 
-    A move that no plan clears stays straight, for the check to report."""
+    A move that no plan clears stays straight, for the check to report; the contact stages are never detoured."""
     mission = plan.mission
-    if not mission.detours:
-        return solved.stops, solved.touches
-    out, where = [solved.stops[0]], {0: 0}
-    for k, (a, b) in enumerate(zip(solved.stops[:-1], solved.stops[1:]), start=1):
-        seed = seed_for(mission.seed, tour.method.name, tour.surface.name, tour.index, k)
-        out += plan_move(tour.scene, a, b, seed).via or []
-        out.append(b)
+    out, stages, owners, where = [staged.stops[0]], [], [], {0: 0}
+    for k, (a, b) in enumerate(zip(staged.stops[:-1], staged.stops[1:]), start=1):
+        stage, owner = staged.stages[k - 1], staged.owners[k - 1]
+        via = []
+        if mission.detours and stage == "transit":
+            seed = seed_for(mission.seed, tour.method.name, tour.surface.name, tour.index, k)
+            via = plan_move(tour.scene, a, b, seed).via or []
+        out += [*via, b]
+        stages += [stage] * (len(via) + 1)
+        owners += [owner] * (len(via) + 1)
         where[k] = len(out) - 1
-    return out, [where[t] for t in solved.touches]
+    return Route(out, stages, owners, [where[t] for t in staged.touches])
 
 
-def time(plan: Plan, stops: list[np.ndarray], touches: list[int]) -> Timed:
-    """Step 3: each move's synchronised duration, and the trajectory planner's samples through the stops;
-    with ``timing: topp``, those samples' path re-timed time-optimally (:mod:`pdmission.plan.timing`)."""
-    waypoints = np.vstack(stops)
+def time(plan: Plan, tour: Tour, routed: Route) -> Timed:
+    """Step 3: each move's synchronised duration (a dwell's the method's ``dwell_s``; an approach or a retreat
+    at least its tool travel at the method's ``approach_speed``), and the trajectory planner's samples through
+    the stops; with ``timing: topp``, those samples' path re-timed time-optimally (:mod:`pdmission.plan.timing`)."""
+    method, arm = tour.method, plan.mission.arm
+    waypoints = np.vstack(routed.stops)
     durations = plan.energy.duration(waypoints[:-1], waypoints[1:])
+    stages = np.array(routed.stages)
+    tool = arm.fk(waypoints)
+    gentle = np.linalg.norm(np.diff(tool, axis=0), axis=1) / method.approach_speed
+    contact = (stages == "approach") | (stages == "retreat")
+    durations = np.where(contact, np.maximum(durations, gentle), durations)
+    durations = np.where(stages == "dwell", method.dwell_s, durations)
     trajectory = plan.pipeline.trajectory.plan(waypoints, durations)
     if plan.mission.timing == "topp":
-        trajectory = time_optimal(plan.mission.arm, trajectory)
+        trajectory = time_optimal(arm, trajectory, holds=np.where(stages == "dwell", method.dwell_s, 0.0))
         durations = np.diff(trajectory.times[trajectory.knots])
-    return Timed(waypoints, touches, durations, trajectory)
+    return Timed(waypoints, routed.touches, durations, trajectory)
 
 
 def cost(plan: Plan, tour: Tour, timed: Timed) -> np.ndarray:
@@ -268,29 +267,41 @@ def cost(plan: Plan, tour: Tour, timed: Timed) -> np.ndarray:
     return plan.energy.along(timed.trajectory, tour.method.sensor_mass)
 
 
-def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
-    """Step 5: the samples' limits and C2, and each planned move's clearance (its samples densified to the
-    motion resolution; the closest one measured again by coal) and slow flag."""
-    arm, trajectory = plan.mission.arm, timed.trajectory
+def check(plan: Plan, tour: Tour, routed: Route, timed: Timed) -> Checked:
+    """Step 5: the samples' limits and C2, and each planned move's clearance by the rules of its stage (its
+    samples densified to the motion resolution; the closest one measured again by coal), the sensor's distance
+    to the cabinet in a contact stage, and the slow flag."""
+    arm, trajectory, scene = plan.mission.arm, timed.trajectory, tour.scene
     knots = trajectory.knots
-    clearance, collisions = [], []
-    for a, b in zip(knots[:-1], knots[1:]):
-        samples = tour.scene.path_samples(trajectory.q[a : b + 1])
-        nearest, own = tour.scene.nearest(samples, within=tour.scene.margin + NEAR_MM)
-        value, hit = tour.scene.report(samples[int(np.argmin(nearest))])
-        if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: say so first
-            hit = tour.scene.report(samples[int(np.argmin(own))])[1]
+    clearance, collisions, gaps = [], [], []
+    for a, b, stage in zip(knots[:-1], knots[1:], routed.stages):
+        samples = scene.path_samples(trajectory.q[a : b + 1])
+        contact = in_contact(stage)
+        nearest, own = scene.nearest(samples, within=scene.margin + NEAR_MM, contact=contact)
+        value, hit = scene.report(samples[int(np.argmin(nearest))], contact)
+        gap = np.inf
+        if contact:
+            touch = scene.touch(samples)
+            gap = float(touch.min())
+            if gap < -CONTACT_TOLERANCE_MM:  # the sensor goes into the surface: say so first
+                hit = scene.report(samples[int(np.argmin(touch))], contact)[1]
+        if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: that first of all
+            hit = scene.report(samples[int(np.argmin(own))], contact)[1]
         clearance.append(value)
         collisions.append(hit)
+        gaps.append(gap)
     slow = slow_moves(arm, plan.energy.mean_speed, timed.waypoints[:-1], timed.waypoints[1:])
+    slow = [w if stage == "transit" else "" for w, stage in zip(slow, routed.stages)]  # a gentle approach is meant
     verdict = check_trajectory(arm, trajectory)
     if plan.mission.timing == "topp":
         verdict = with_speed_limits(arm, trajectory, verdict)
-    return Checked(verdict, clearance, collisions, slow)
+    return Checked(verdict, clearance, collisions, slow, gaps)
 
 
-def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndarray, checked: Checked) -> Toured:
-    """Step 6: the tour's results per target (the moves into it summed) and its return move apart."""
+def collect(
+    plan: Plan, tour: Tour, staged: Staged, routed: Route, timed: Timed, parts: np.ndarray, checked: Checked
+) -> Toured:
+    """Step 6: the tour's results per target (its transit and its stages summed) and its return move apart."""
     arm, energy, trajectory = plan.mission.arm, plan.energy, timed.trajectory
     touches = timed.touches
     reached_q = trajectory.q[trajectory.knots]  # where the samples really are at each stop
@@ -298,14 +309,14 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
     touched = reached_q[touches]
     axis_error = np.degrees(axis_angle(tool_axis(arm, touched), np.array([t.axis_base for t in tour.targets])))
     branches = plan.pipeline.branch_of(touched)
-    # the move into target k is every planned move from the stop before it (home, or target k-1) to it
-    bounds = [0, *touches, len(timed.waypoints) - 1]
-    moves = [slice(start, end) for start, end in zip(bounds[:-1], bounds[1:])]
+    owners = np.array(routed.owners)
+    moves = [np.flatnonzero(owners == k) for k in [*range(len(tour.targets)), -1]]  # per target, then the return
+    clearance, hits = np.array(checked.clearance), checked.collisions
     move_parts = [parts[m].sum(axis=0) for m in moves]
-    closest = [m.start + int(np.argmin(checked.clearance[m])) for m in moves]  # each move's planned move nearest an obstacle
-    move_clearance = [checked.clearance[i] for i in closest]
-    move_hits = [checked.collisions[i] for i in closest]
-    move_slow = [next((w for w in checked.slow[m] if w), "") for m in moves]
+    move_clearance = [float(clearance[m].min()) for m in moves]
+    move_hits = [next((hits[i] for i in m[np.argsort(clearance[m], kind="stable")] if hits[i]), "") for m in moves]
+    move_slow = [next((checked.slow[i] for i in m if checked.slow[i]), "") for m in moves]
+    gaps = np.array(checked.gaps)
     results = [
         TargetResult(
             method=tour.method.name,
@@ -331,9 +342,11 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
             clearance_mm=move_clearance[k],
             station=tour.index,
             slow_move=move_slow[k],
-            retract_error_mm=solved.retract_errors[k] if solved.retract_errors else None,
+            approach_error_mm=staged.approach_errors[k],
+            approach_straightness_mm=staged.straightness[k],
+            contact_gap_mm=float(gaps[moves[k]].min()) if np.isfinite(gaps[moves[k]]).any() else None,
         )
-        for k, (target, reason) in enumerate(zip(tour.targets, solved.reasons))
+        for k, (target, reason) in enumerate(zip(tour.targets, staged.reasons))
     ]
     station = tour.station
     back = StationRun(
@@ -348,13 +361,27 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
         return_clearance_mm=move_clearance[-1],
         return_slow_move=move_slow[-1],
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
-                          plan.mission.timing),
+                          plan.mission.timing, stage_spans(routed, trajectory.knots)),
+        index=tour.index,
     )
     segments = tour.scene.segments(touched)
     radii = tour.scene.radii
     capsules = [tuple(tuple(float(v) for v in (*seg[0], *seg[1], r)) for seg, r in zip(pose, radii)) for pose in segments]
     tool_path = list(map(_triple, tour.pose.to_cabinet(arm.fk(trajectory.q[::PATH_STRIDE]))))
     return Toured(results, back, checked.trajectory, tool_path, capsules)
+
+
+def stage_spans(routed: Route, knots: np.ndarray) -> tuple[StageSpan, ...]:
+    """The tour's stages as spans of samples: consecutive moves of one stage and one target joined (a transit
+    planned through via poses is one transit)."""
+    spans: list[StageSpan] = []
+    for k, (stage, owner) in enumerate(zip(routed.stages, routed.owners)):
+        target = owner if in_contact(stage) else None
+        if spans and spans[-1].stage == stage and spans[-1].target == target:
+            spans[-1] = StageSpan(stage, target, spans[-1].start, int(knots[k + 1]))
+        else:
+            spans.append(StageSpan(stage, target, int(knots[k]), int(knots[k + 1])))
+    return tuple(spans)
 
 
 def _triple(values: np.ndarray) -> tuple[float, float, float]:

@@ -1,23 +1,25 @@
-"""The scene one station sees: obstacle boxes, and the arm as capsules, with clearance queries.
+"""The scene one station sees: obstacle boxes, and the arm as capsules with the sensor's housing, with clearance queries.
 
 Obstacles are axis-aligned boxes in the cabinet frame: the cabinet, the floor and the mission's
 ``obstacles`` (in a line-up, the neighbouring cabinets too). The arm is a chain of capsules: link i
-around the segment between frame origins i-1 and i with the arm's ``link_radii[i]``; the method's
-sensor body (``sensor_length``, ``sensor_radius``) is a capsule along the tool axis that ends at the
-tool point, and the last link then ends where the sensor begins. A pose's clearance is the smallest
-signed distance from any body to any obstacle (negative: inside), less the pairs that may touch: the
-base column and the floor it stands on, and, for a contact method, the contact patch — the sensor and
-the last link within ``clearance_margin + radius + CONTACT_ALLOWANCE_MM`` of the tool point, along the
-tool axis, against the cabinet its target lies on. A pose is clear when its clearance is at least the
-mission's ``clearance_margin`` and no two of its bodies overlap: every pair of them but those that
-overlap by construction (neighbours, and links either side of a short elbow or wrist link,
-:meth:`Scene._pairs_that_can_meet`) (docs/safety.md).
+around the segment between frame origins i-1 and i with the arm's ``link_radii[i]``; the method's sensor
+body (:class:`~pdmission.model.methods.SensorBody`, a box or a cylinder whose front face is at the tool
+point) is measured as the shape it is (:mod:`.sensor_body`), and the last link ends where it begins.
 
-Two engines answer the same questions. :meth:`Scene.clear` and :meth:`Scene.nearest` are batched over poses, its pairs'
-distances compiled (:mod:`.clearance_kernel`: the exact distance from a segment to a box, with
-penetration counted as negative where it decides the sign, and between two segments): the solvers'
-``accept`` and the motion checks use it. :meth:`Scene.report` asks coal, one call per pair of body and
-obstacle or of two bodies, for the figures a report prints.
+A pose's clearance is the smallest signed distance from any body to any obstacle (negative: inside), less
+the base column against the floor it stands on. A pose is clear when every body keeps the mission's
+``clearance_margin`` from every obstacle and no two of its bodies overlap: every pair of them but those
+that overlap by construction (neighbours, and links either side of a short elbow or wrist link,
+:meth:`Scene._pairs_that_can_meet`). Contact is its own stage: only a check asked with ``contact=True``
+(the approach, dwell and retreat of a target, :mod:`.stages`) lets the sensor's body (the last link, for a
+method that declares none) come within the margin of the cabinet, down to touching it; it may never go
+in, and every other body keeps the margin there too (docs/safety.md).
+
+Two engines answer the same questions. :meth:`Scene.clear` and :meth:`Scene.nearest` are batched over
+poses, the capsules' distances compiled (:mod:`.clearance_kernel`), the housing's bounded by the capsule
+that encloses it and measured exactly (coal) only where that bound does not clear it: the solvers'
+``accept`` and the motion checks use them. :meth:`Scene.report` asks coal, one call per pair of body
+and obstacle or of two bodies, for the figures a report prints.
 """
 
 from __future__ import annotations
@@ -32,9 +34,11 @@ from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
 from .clearance_kernel import capsule_distances, pair_distances
+from .sensor_body import ExactBody, capsule_shape
 
-CONTACT_ALLOWANCE_MM = 5.0
-"""How much further back than margin + radius the contact patch reaches along the tool axis."""
+CONTACT_TOLERANCE_MM = 1e-3
+"""How far the sensor's body may seem to go into the surface at a contact and still count as touching it:
+round-off of a face laid flat on the panel, not a penetration."""
 MOTION_STEP_MM = 5.0
 """The most any point of the arm moves between two checks of a move."""
 COARSE_STRIDE = 8
@@ -77,17 +81,31 @@ def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper:
     return pair_distances(flat[0], flat[1], none, none.astype(bool), flat[2], flat[3], np.inf).reshape(shape)
 
 
+@dataclass(frozen=True)
+class Placed:
+    """A batch of poses as the checks see them: the DH frames, each body's segment, the housing's frames."""
+
+    frames: np.ndarray
+    """(N, n+1, 4, 4) base frame."""
+    bodies: np.ndarray
+    """(N, B, 2, 3) cabinet frame: the links, then the sensor's enclosing capsule if it has a body."""
+    housing: np.ndarray | None
+    """(N, 4, 4) the sensor body's centre frames, cabinet frame; None without a body."""
+
+
 class Scene:
     """What one station sees, for one detection method: clearance of poses and of moves."""
 
     def __init__(self, arm: Arm, pose: Pose, boxes: list[Box], margin: float, method: DetectionMethod | None) -> None:
         self.arm, self.pose, self.boxes, self.margin = arm, pose, boxes, margin
-        self.sensor_length = method.sensor_length if method else 0.0
-        self.sensor_radius = method.sensor_radius if method else 0.0
-        self.contact = method is not None and method.standoff == 0.0
+        self.body = method.body if method else None
+        self._exact = ExactBody(self.body) if self.body else None
         n = arm.n_joints
         self.names = [f"link {i + 1}" for i in range(n)] + (["sensor"] if self.has_sensor else [])
-        self.radii = np.concatenate([arm.radii, [self.sensor_radius] if self.has_sensor else []])
+        self.radii = np.concatenate([arm.radii, [self.body.radius] if self.body else []])
+        self.tool = len(self.names) - 1
+        """The body that meets the surface: the sensor, or the last link of a method that declares no body."""
+        self.cabinet = next((k for k, box in enumerate(boxes) if box.name == "cabinet"), -1)
         self._lower = np.stack([box.lower for box in boxes])
         self._upper = np.stack([box.upper for box in boxes])
         self._reach = self._reach_per_joint()
@@ -95,10 +113,25 @@ class Scene:
 
     @property
     def has_sensor(self) -> bool:
-        return self.sensor_length > 0
+        return self.body is not None
+
+    @property
+    def sensor_length(self) -> float:
+        """mm the sensor's body reaches back from the tool point along the tool axis (0: none)."""
+        return self.body.length if self.body else 0.0
+
+    def place(self, q: np.ndarray) -> Placed:
+        """The frames, body segments and housing frames of the joint vectors ``q`` (N, n) or (n,)."""
+        frames = self.arm.frames(np.atleast_2d(q))
+        bodies = self.segments(q, frames)
+        housing = None
+        if self._exact is not None:
+            tip = self.pose.to_cabinet(frames[:, -1, :3, 3])
+            housing = self._exact.placements(tip, self.pose.rotation @ frames[:, -1, :3, :3])
+        return Placed(frames, bodies, housing)
 
     def segments(self, q: np.ndarray, frames: np.ndarray | None = None) -> np.ndarray:
-        """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor body if any."""
+        """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor's enclosing capsule if any."""
         frames = self.arm.frames(np.atleast_2d(q)) if frames is None else frames
         origins = self.pose.to_cabinet(frames[..., :3, 3])  # (N, n+1, 3)
         tip, axis = origins[:, -1], frames[:, -1, :3, 2] @ self.pose.rotation.T  # tool point and axis, cabinet frame
@@ -110,100 +143,103 @@ class Scene:
         end[:, -1] = end[:, -1] - cut * unit  # the last link ends where the sensor (or the tool point) begins
         bodies = np.stack([start, end], axis=2)
         if self.has_sensor:
-            r, far = self.sensor_radius, max(self.sensor_length - self.sensor_radius, self.sensor_radius)
-            sensor = np.stack([tip - r * axis, tip - far * axis], axis=1)
+            sensor = np.stack([tip, tip - self.sensor_length * axis], axis=1)
             bodies = np.concatenate([bodies, sensor[:, None]], axis=1)
         return bodies
 
-    def _patch_segments(self, frames: np.ndarray, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The tool bodies (last link, sensor) with the contact patch cut off, and whether anything is left."""
-        tip = self.pose.to_cabinet(frames[:, -1, :3, 3])
-        axis = frames[:, -1, :3, 2] @ self.pose.rotation.T
-        tool = bodies[:, self.arm.n_joints - 1 :]  # (N, T, 2, 3)
-        patch = self.margin + self.radii[self.arm.n_joints - 1 :] + CONTACT_ALLOWANCE_MM  # (T,)
-        back = ((tip[:, None, None, :] - tool) * axis[:, None, None, :]).sum(-1)  # (N, T, 2) mm back from the tip
-        s0, s1 = back[..., 0], back[..., 1]
-        left = np.maximum(s0, s1) > patch
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f = np.clip((patch - s0) / (s1 - s0), 0.0, 1.0)
-        point = tool[..., 0, :] + f[..., None] * (tool[..., 1, :] - tool[..., 0, :])
-        start = np.where((s0 < patch)[..., None], point, tool[..., 0, :])
-        end = np.where((s1 < patch)[..., None], point, tool[..., 1, :])
-        return np.stack([start, end], axis=2), left
-
     def pairs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Each (pose, body, obstacle) pair's segment ends (N, B, O, 3) twice, and whether it is exempt (N, B, O).
+        """Each (pose, body, obstacle) pair's segment ends (N, B, O, 3) twice, and whether it is exempt (N, B, O):
+        the base column on the floor it stands on."""
+        return self._pairs(self.segments(q))
 
-        A pair is exempt for the base column on the floor, and, for a contact method, for the last
-        link and the sensor against the cabinet where nothing of them is left beyond the contact patch
-        (where something is, that part is the pair's segment)."""
-        frames = self.arm.frames(np.atleast_2d(q))
-        return self._pairs(frames, self.segments(q, frames))
-
-    def _pairs(self, frames: np.ndarray, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _pairs(self, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         count = len(self.boxes)
         a = np.repeat(bodies[:, :, None, 0], count, axis=2)
         b = np.repeat(bodies[:, :, None, 1], count, axis=2)
         exempt = np.zeros(a.shape[:3], dtype=bool)
         exempt[:, 0, 1] = True  # the base column stands on the floor
-        if self.contact:
-            cut, left = self._patch_segments(frames, bodies)
-            tool = slice(self.arm.n_joints - 1, None)
-            a[:, tool, 0], b[:, tool, 0] = cut[..., 0, :], cut[..., 1, :]
-            exempt[:, tool, 0] = ~left
         return a, b, exempt
+
+    def required(self, contact: bool = False) -> np.ndarray:
+        """(B, O) the distance each body must keep from each obstacle, mm: the margin, and, in a contact stage,
+        the tool body against the cabinet only not going in (:data:`CONTACT_TOLERANCE_MM`)."""
+        out = np.full((len(self.names), len(self.boxes)), float(self.margin))
+        if contact and self.cabinet >= 0:
+            out[self.tool, self.cabinet] = -CONTACT_TOLERANCE_MM
+        return out
 
     def distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
         """(N, B, O) signed distance from each body's surface to each obstacle, mm; inf for exempt pairs.
 
         Pairs whose bounding boxes are ``within`` mm or more apart get that lower bound instead of the
         exact distance (a broad phase: the exact one is computed for the near pairs only)."""
-        frames = self.arm.frames(np.atleast_2d(q))
-        return self._obstacle_distances(frames, self.segments(q, frames), within)
+        return self._obstacle_distances(self.place(q), within)
 
-    def _obstacle_distances(self, frames: np.ndarray, bodies: np.ndarray, within: float) -> np.ndarray:
-        a, b, exempt = self._pairs(frames, bodies)
+    def _obstacle_distances(self, placed: Placed, within: float) -> np.ndarray:
+        a, b, exempt = self._pairs(placed.bodies)
         shape = exempt.shape
         radius = np.broadcast_to(self.radii[None, :, None], shape).reshape(-1)
         lower, upper = (np.broadcast_to(box, a.shape).reshape(-1, 3) for box in (self._lower, self._upper))
         flat = pair_distances(a.reshape(-1, 3), b.reshape(-1, 3), radius, exempt.reshape(-1), lower, upper, within)
-        return flat.reshape(shape)
+        out = flat.reshape(shape)
+        if self._exact is not None:  # the enclosing capsule's bound did not clear these: the housing itself
+            sensor = out[:, self.tool]
+            for i, k in zip(*np.nonzero(sensor < within)):
+                sensor[i, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+        return out
 
     def self_distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
         """(N, P) distance between the surfaces of each pair of :attr:`self_pairs`, mm (negative: overlap).
 
         Pairs whose bounding spheres are ``within`` mm or more apart get that lower bound instead."""
-        return self._self_distances(self.segments(q), within)
+        return self._self_distances(self.place(q), within)
 
-    def _self_distances(self, bodies: np.ndarray, within: float) -> np.ndarray:
-        return capsule_distances(bodies[:, :, 0], bodies[:, :, 1], self.radii, self.self_pairs, within)
+    def _self_distances(self, placed: Placed, within: float) -> np.ndarray:
+        bodies = placed.bodies
+        out = capsule_distances(bodies[:, :, 0], bodies[:, :, 1], self.radii, self.self_pairs, within)
+        if self._exact is not None:
+            for p in np.flatnonzero(self.self_pairs[:, 1] == self.tool):
+                link = self.self_pairs[p, 0]
+                for i in np.flatnonzero(out[:, p] < within):
+                    a, b = bodies[i, link]
+                    out[i, p] = self._exact.to_capsule(placed.housing[i], a, b, float(self.radii[link]))
+        return out
 
-    def nearest(self, q: np.ndarray, within: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
-        """(N,) the smallest distance from any body to any obstacle, and (N,) between two bodies of the arm
-        that can meet (inf: none can), mm, from one kinematics pass.
+    def nearest(self, q: np.ndarray, within: float = np.inf, contact: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) the smallest distance from any body to any obstacle (in a contact stage, the tool body against the
+        cabinet left out: :meth:`touch` measures it), and (N,) between two bodies of the arm that can meet
+        (inf: none can), mm, from one kinematics pass.
 
         Pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`); two bodies, as
         ``within`` or :data:`NEAR_SELF_MM`, whichever is less."""
-        frames = self.arm.frames(np.atleast_2d(q))
-        bodies = self.segments(q, frames)
-        obstacles = self._obstacle_distances(frames, bodies, within).min(axis=(1, 2))
-        return obstacles, self._self_nearest(bodies, min(within, SELF_MARGIN_MM + NEAR_SELF_MM))
+        placed = self.place(q)
+        obstacles = self._obstacle_distances(placed, within)
+        if contact and self.cabinet >= 0:
+            obstacles[:, self.tool, self.cabinet] = np.inf
+        return obstacles.min(axis=(1, 2)), self._self_nearest(placed, min(within, SELF_MARGIN_MM + NEAR_SELF_MM))
 
-    def _self_nearest(self, bodies: np.ndarray, within: float) -> np.ndarray:
+    def touch(self, q: np.ndarray) -> np.ndarray:
+        """(N,) the tool body's exact distance to the cabinet, mm (negative: inside it); inf without a cabinet."""
+        if self.cabinet < 0:
+            return np.full(len(np.atleast_2d(q)), np.inf)
+        return self._obstacle_distances(self.place(q), np.inf)[:, self.tool, self.cabinet]
+
+    def _self_nearest(self, placed: Placed, within: float) -> np.ndarray:
         if not len(self.self_pairs):
-            return np.full(len(bodies), np.inf)
-        return self._self_distances(bodies, within).min(axis=1)
+            return np.full(len(placed.bodies), np.inf)
+        return self._self_distances(placed, within).min(axis=1)
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """(N,) the smallest distance from any body to any obstacle, mm (the batched engine)."""
         return self.distances(q).min(axis=(1, 2))
 
-    def clear(self, q: np.ndarray) -> np.ndarray:
-        """(N,) whether each joint vector keeps the margin from every obstacle and its bodies apart (``accept``)."""
-        frames = self.arm.frames(np.atleast_2d(q))
-        bodies = self.segments(q, frames)
-        apart = self._self_nearest(bodies, SELF_MARGIN_MM) >= SELF_MARGIN_MM
-        return apart & (self._obstacle_distances(frames, bodies, self.margin).min(axis=(1, 2)) >= self.margin)
+    def clear(self, q: np.ndarray, contact: bool = False) -> np.ndarray:
+        """(N,) whether each joint vector keeps every body the distance it must from every obstacle
+        (:meth:`required`) and its bodies apart (``accept``)."""
+        placed = self.place(q)
+        apart = self._self_nearest(placed, SELF_MARGIN_MM) >= SELF_MARGIN_MM
+        kept = self._obstacle_distances(placed, self.margin) >= self.required(contact)[None]
+        return apart & kept.all(axis=(1, 2))
 
     def _pairs_that_can_meet(self) -> np.ndarray:
         """(P, 2) the pairs of bodies that must stay apart: every pair but those that overlap by construction,
@@ -213,11 +249,11 @@ class Scene:
         √(a² + d²), does not change with the joints), so where those lengths add up to less than both radii,
         the two always overlap: neighbours, and the links either side of a short elbow or wrist link. The
         sensor's far end lies a fixed distance from the last link's start (the last DH row's a and d and the
-        sensor's reach back along the tool axis, whatever the last joint), so it counts as one more length."""
+        body's length back along the tool axis, whatever the last joint), so it counts as one more length."""
         n, last = self.arm.n_joints, self.arm.dh[-1]
         lengths = np.hypot([row.a for row in self.arm.dh], [row.d for row in self.arm.dh])
         between = np.concatenate([[0.0], np.cumsum(lengths)])  # between[k]: the links before link k + 1
-        reach = max(self.sensor_length - self.sensor_radius, self.sensor_radius)  # as :meth:`segments` places it
+        reach = self.sensor_length  # as :meth:`segments` places the sensor's far end
         alpha = np.radians(last.alpha)
         to_sensor = np.sqrt(last.a**2 + (reach * np.sin(alpha)) ** 2 + (last.d - reach * np.cos(alpha)) ** 2)
 
@@ -252,13 +288,13 @@ class Scene:
         s = np.linspace(0.0, 1.0, int(self.steps(a, b)[0]) + 1)[:, None]
         return a + s * (b - a)
 
-    def move_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Whether the straight joint move a → b keeps the margin at the motion resolution (coarse samples first)."""
+    def move_clear(self, a: np.ndarray, b: np.ndarray, contact: bool = False) -> bool:
+        """Whether the straight joint move a → b keeps the clearance at the motion resolution (coarse samples first)."""
         q = self.along(a, b)
         coarse = np.zeros(len(q), dtype=bool)
-        coarse[:: COARSE_STRIDE] = True
+        coarse[::COARSE_STRIDE] = True
         coarse[-1] = True
-        return bool(self.clear(q[coarse]).all() and self.clear(q[~coarse]).all())
+        return bool(self.clear(q[coarse], contact).all() and self.clear(q[~coarse], contact).all())
 
     def path_samples(self, q: np.ndarray) -> np.ndarray:
         """Samples ``q`` (S, n) of a trajectory, densified so that no point moves > MOTION_STEP_MM between them."""
@@ -268,19 +304,27 @@ class Scene:
         filled = q[piece] + within[:, None] * (q[piece + 1] - q[piece])
         return np.vstack([q[:1], filled])
 
-    def report(self, q: np.ndarray) -> tuple[float, str]:
-        """The clearance of one pose, from coal, and '' or what overlaps (two of its bodies first) or comes
-        closer than the margin to what."""
+    def report(self, q: np.ndarray, contact: bool = False) -> tuple[float, str]:
+        """The clearance of one pose, from coal (in a contact stage, the tool body against the cabinet left out),
+        and '' or what overlaps (two of its bodies first), goes into the surface, or comes closer than the margin
+        to what."""
         distances = coal_distances(self, q[None])[0]
+        touching = contact and self.cabinet >= 0
+        gap = float(distances[self.tool, self.cabinet]) if touching else np.inf
+        if touching:
+            distances[self.tool, self.cabinet] = np.inf
         body, box = np.unravel_index(np.argmin(distances), distances.shape)
         value = float(distances[body, box])
         what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
-        if self._self_nearest(self.segments(q), NEAR_SELF_MM)[0] < NEAR_SELF_MM:  # coal only where two come near
+        placed = self.place(q)
+        if self._self_nearest(placed, NEAR_SELF_MM)[0] < NEAR_SELF_MM:  # coal only where two come near
             own = coal_self_distances(self, q[None])[0]
             pair = int(np.argmin(own))
             if own[pair] < SELF_MARGIN_MM:
                 i, j = self.self_pairs[pair]
                 return value, f"{self.names[i]} and {self.names[j]} overlap by {-own[pair]:.1f} mm"
+        if gap < -CONTACT_TOLERANCE_MM:
+            return value, f"{self.names[self.tool]} goes {-gap:.2f} mm into the cabinet"
         if value >= self.margin:
             return value, ""
         if value < 0:
@@ -289,21 +333,26 @@ class Scene:
 
 
 def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
-    """(N, B, O) the same distances as :meth:`Scene.distances`, each pair one coal query (the reference)."""
+    """(N, B, O) the same distances as :meth:`Scene.distances`, each pair one coal query (the reference): the
+    links as capsules, the sensor as its exact body."""
     import coal
 
-    a, b, exempt = scene.pairs(np.atleast_2d(q))
+    placed = scene.place(np.atleast_2d(q))
+    a, b, exempt = scene._pairs(placed.bodies)
     boxes = []
     for box in scene.boxes:
-        placed = coal.Transform3s()
-        placed.setTranslation((box.lower + box.upper) / 2)
-        boxes.append((coal.Box(*(box.upper - box.lower)), placed))
+        where = coal.Transform3s()
+        where.setTranslation((box.lower + box.upper) / 2)
+        boxes.append((coal.Box(*(box.upper - box.lower)), where))
     out = np.full(exempt.shape, np.inf)
     request = coal.DistanceRequest()
     for i, j, k in zip(*np.nonzero(~exempt)):
-        capsule, where = _capsule(coal, a[i, j, k], b[i, j, k], float(scene.radii[j]))
-        shape, placed = boxes[k]
-        out[i, j, k] = coal.distance(capsule, where, shape, placed, request, coal.DistanceResult())
+        if scene._exact is not None and j == scene.tool:
+            out[i, j, k] = scene._exact.to_box(placed.housing[i], scene.boxes[k].lower, scene.boxes[k].upper)
+            continue
+        capsule, where = capsule_shape(coal, a[i, j, k], b[i, j, k], float(scene.radii[j]))
+        shape, box_where = boxes[k]
+        out[i, j, k] = coal.distance(capsule, where, shape, box_where, request, coal.DistanceResult())
     return out
 
 
@@ -311,28 +360,17 @@ def coal_self_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
     """(N, P) the same distances as :meth:`Scene.self_distances`, each pair one coal query (the reference)."""
     import coal
 
-    bodies = scene.segments(np.atleast_2d(q))
-    out = np.empty((len(bodies), len(scene.self_pairs)))
+    placed = scene.place(np.atleast_2d(q))
+    out = np.empty((len(placed.bodies), len(scene.self_pairs)))
     request = coal.DistanceRequest()
-    for n, pose in enumerate(bodies):
+    for n, pose in enumerate(placed.bodies):
         for k, (i, j) in enumerate(scene.self_pairs):
-            first, second = (_capsule(coal, *pose[m], float(scene.radii[m])) for m in (i, j))
+            if scene._exact is not None and j == scene.tool:
+                out[n, k] = scene._exact.to_capsule(placed.housing[n], *pose[i], float(scene.radii[i]))
+                continue
+            first, second = (capsule_shape(coal, *pose[m], float(scene.radii[m])) for m in (i, j))
             out[n, k] = coal.distance(*first, *second, request, coal.DistanceResult())
     return out
-
-
-def _capsule(coal, a: np.ndarray, b: np.ndarray, radius: float):
-    """A coal capsule around the segment a → b and its placement."""
-    length = float(np.linalg.norm(b - a))
-    placed = coal.Transform3s()
-    placed.setTranslation((a + b) / 2)
-    if length > 0:
-        z = (b - a) / length
-        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        x = np.cross(helper, z)
-        x /= np.linalg.norm(x)
-        placed.setRotation(np.column_stack([x, np.cross(z, x), z]))
-    return coal.Capsule(radius, length), placed
 
 
 def check_scene(mission: Mission, methods: list[DetectionMethod]) -> None:

@@ -43,8 +43,11 @@ def limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
     return np.radians(arm.max_speed), np.radians(arm.max_acceleration)
 
 
-def time_optimal(arm: Arm, trajectory: Trajectory, samples_per_move: int | None = None) -> Trajectory:
-    """The same path, re-timed time-optimally move by move (rest at every stop), sampled uniformly in time."""
+def time_optimal(
+    arm: Arm, trajectory: Trajectory, samples_per_move: int | None = None, holds: np.ndarray | None = None
+) -> Trajectory:
+    """The same path, re-timed time-optimally move by move (rest at every stop), sampled uniformly in time; a
+    move of no length lasts its entry of ``holds`` (s, per move: a dwell), or :data:`HOLD_S` where that is 0."""
     import toppra
     import toppra.algorithm as algorithm
     import toppra.constraint as constraint
@@ -56,13 +59,14 @@ def time_optimal(arm: Arm, trajectory: Trajectory, samples_per_move: int | None 
     velocity = constraint.JointVelocityConstraint(np.c_[-speed, speed] * (1 - MARGIN))
     accel = constraint.JointAccelerationConstraint(np.c_[-acceleration, acceleration] * (1 - MARGIN))
     times, q, qd, qdd, new_knots, start = [], [], [], [], [0], 0.0
-    for a, b in zip(knots[:-1], knots[1:]):
+    holds = np.zeros(len(knots) - 1) if holds is None else holds
+    for a, b, hold in zip(knots[:-1], knots[1:], holds):
         path = trajectory.q[a : b + 1]
         chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
         if chord[-1] < STILL:
-            t = np.linspace(0.0, HOLD_S, per, endpoint=False)
+            duration = float(hold) if hold > 0 else HOLD_S
+            t = np.linspace(0.0, duration, per, endpoint=False)
             move = (np.repeat(path[:1], per, axis=0), np.zeros((per, arm.n_joints)), np.zeros((per, arm.n_joints)))
-            duration = HOLD_S
         else:
             keep = np.concatenate([[True], np.diff(chord) > STILL * 1e-3])
             geometric = toppra.SplineInterpolator(chord[keep] / chord[-1], path[keep])

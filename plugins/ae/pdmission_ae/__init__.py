@@ -1,6 +1,6 @@
 """Acoustic-emission detection: a contact sensor pressed on the cabinet gaps (Table 10, Table 11)."""
 
-from pdmission import DetectionMethod, hookimpl
+from pdmission import DetectionMethod, SensorBody, hookimpl
 
 AE = DetectionMethod(
     name="ae",
@@ -9,8 +9,7 @@ AE = DetectionMethod(
     sensor_mass=0.02,
     inspects=("gap",),
     tolerance={"gap": 15.0},
-    sensor_length=30.0,  # the 16.5 mm sensor in its magnetic holder, docs/safety.md
-    sensor_radius=12.0,  # the 17.8 mm OD with the holder's rim
+    body=SensorBody(shape="cylinder", diameter=24.0, depth=30.0),  # the Ø17.8 × 16.5 mm sensor in its magnetic holder
 )
 
 

@@ -1,6 +1,6 @@
 """Transient-earth-voltage detection: a contact sensor on the windows and the gaps (Table 10, Table 11)."""
 
-from pdmission import DetectionMethod, hookimpl
+from pdmission import DetectionMethod, SensorBody, hookimpl
 
 TEV = DetectionMethod(
     name="tev",
@@ -9,8 +9,7 @@ TEV = DetectionMethod(
     sensor_mass=0.10,
     inspects=("window", "gap"),
     tolerance={"window": 75.0, "gap": 15.0},
-    sensor_length=35.0,  # the 35 mm housing, docs/safety.md
-    sensor_radius=43.0,  # the circle round its 60 × 60 mm face
+    body=SensorBody(shape="box", width=60.0, height=60.0, depth=35.0),  # its housing, Table 10
 )
 
 

@@ -1,6 +1,6 @@
 """Ultra-high-frequency detection: an antenna held on the observation windows (Table 10, Table 11)."""
 
-from pdmission import DetectionMethod, hookimpl
+from pdmission import DetectionMethod, SensorBody, hookimpl
 
 UHF = DetectionMethod(
     name="uhf",
@@ -9,8 +9,7 @@ UHF = DetectionMethod(
     sensor_mass=0.46,
     inspects=("window",),
     tolerance={"window": 75.0},
-    sensor_length=40.0,  # the Ø95 × 40 mm antenna, docs/safety.md
-    sensor_radius=48.0,
+    body=SensorBody(shape="cylinder", diameter=95.0, depth=40.0),  # the antenna's housing, Table 10
 )
 
 
