@@ -69,8 +69,10 @@ def once(function: Callable) -> Callable:
     return shared
 
 
-def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
-    """``pdmission ARGS`` in the repository root, its stdout with trailing blanks stripped from each line."""
+def pdmission(*args: str, expect: tuple[int, ...] | None = None) -> str:
+    """``pdmission ARGS`` in the repository root, its stdout with trailing blanks stripped from each line; it must
+    exit as ``expect`` says (default: 0, and 1 for the paper's unsafe plan and its variants)."""
+    expect = expect or ((1,) if any("kyn28a-paper" in arg for arg in args) else (0,))
     env = {**os.environ, "COLUMNS": COLUMNS, "NO_COLOR": "1", "TERM": "dumb"}
     done = subprocess.run(
         [sys.executable, "-m", "pdmission", *args], cwd=ROOT, env=env, capture_output=True, text=True
@@ -81,7 +83,7 @@ def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
 
 
 @once
-def report(mission: str, *args: str, expect: tuple[int, ...] = (0,)) -> dict:
+def report(mission: str, *args: str, expect: tuple[int, ...] | None = None) -> dict:
     """The JSON report of ``pdmission run MISSION ARGS``, run once per distinct command."""
     return json.loads(pdmission("run", mission, *args, "--format", "json", expect=expect))
 
@@ -115,7 +117,7 @@ def code(text: str, language: str = "") -> str:
 def kyn28a_report() -> str:
     """The sample report: the table and its summary, each kind of listed line cut to its first few."""
     lines, seen, counts = [], {}, {}
-    out = pdmission("run", "missions/kyn28a-paper.yaml").splitlines()
+    out = pdmission("run", "missions/kyn28a.yaml").splitlines()
     for line in out:
         kind = line.split(" ", 1)[0]
         counts[kind] = counts.get(kind, 0) + 1

@@ -164,16 +164,16 @@ def test_a_blocked_move_is_planned_clear_and_the_same_seed_plans_it_again():
 
 
 @pytest.mark.slow
-def test_collisions_are_reported_and_fail_only_when_asked():
+def test_collisions_are_listed_either_way_and_never_pass():
     derived = [surface.model_copy(update={"stations": []}) for surface in MISSION.surfaces]  # one station each
     plan = MISSION.model_copy(update={"methods": ["uhf"], "collisions": "report", "surfaces": derived})
     reported = run_mission(plan, REGISTRY)
     hits = [hit for run in reported.runs for hit in run.collisions]
-    assert hits and reported.ok  # the lower windows from one floor station: listed, not failing
+    assert hits and not reported.ok  # the lower windows from one floor station: listed as HITS, not safe to run
     assert all(t.clearance_mm >= MISSION.clearance_margin for t in reported.targets if not t.collision)
     assert all(t.clearance_mm < MISSION.clearance_margin for t in reported.targets if t.collision)
     failing = run_mission(plan.model_copy(update={"collisions": "fail"}), REGISTRY)
-    assert not failing.ok
+    assert not failing.ok and [h for run in failing.runs for h in run.collisions] == hits
 
 
 def _bad(change) -> str:

@@ -34,7 +34,7 @@ from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
 from .clearance_kernel import capsule_distances, pair_distances
-from .sensor_body import ExactBody, capsule_shape
+from .sensor_body import ExactBody, capsule_shape, pieces
 
 CONTACT_TOLERANCE_MM = 1e-3
 """How far the sensor's body may seem to go into the surface at a contact and still count as touching it:
@@ -100,6 +100,7 @@ class Scene:
         self.arm, self.pose, self.boxes, self.margin = arm, pose, boxes, margin
         self.body = method.body if method else None
         self._exact = ExactBody(self.body) if self.body else None
+        self._pieces, self._piece_radius = pieces(self.body) if self.body else (np.zeros((0, 2, 3)), 0.0)
         n = arm.n_joints
         self.names = [f"link {i + 1}" for i in range(n)] + (["sensor"] if self.has_sensor else [])
         self.radii = np.concatenate([arm.radii, [self.body.radius] if self.body else []])
@@ -173,20 +174,47 @@ class Scene:
 
         Pairs whose bounding boxes are ``within`` mm or more apart get that lower bound instead of the
         exact distance (a broad phase: the exact one is computed for the near pairs only)."""
-        return self._obstacle_distances(self.place(q), within)
+        return self._obstacle_distances(self.place(q), within, within)
 
-    def _obstacle_distances(self, placed: Placed, within: float) -> np.ndarray:
+    def _obstacle_distances(
+        self, placed: Placed, within: float, exact_below: float, contact: bool = False
+    ) -> np.ndarray:
+        """(N, B, O) as :meth:`distances`; the sensor's pairs a lower bound (:mod:`.sensor_body`) except where that
+        bound is under ``exact_below`` and, with ``contact``, against the cabinet: there the body itself."""
         a, b, exempt = self._pairs(placed.bodies)
         shape = exempt.shape
         radius = np.broadcast_to(self.radii[None, :, None], shape).reshape(-1)
         lower, upper = (np.broadcast_to(box, a.shape).reshape(-1, 3) for box in (self._lower, self._upper))
         flat = pair_distances(a.reshape(-1, 3), b.reshape(-1, 3), radius, exempt.reshape(-1), lower, upper, within)
         out = flat.reshape(shape)
-        if self._exact is not None:  # the enclosing capsule's bound did not clear these: the housing itself
-            sensor = out[:, self.tool]
-            for i, k in zip(*np.nonzero(sensor < within)):
-                sensor[i, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+        if self._exact is not None:
+            self._sensor_distances(placed, out[:, self.tool], within, exact_below, contact)
         return out
+
+    def _sensor_distances(
+        self, placed: Placed, sensor: np.ndarray, within: float, exact_below: float, contact: bool
+    ) -> None:
+        """Tighten the sensor's (N, O) enclosing-capsule bounds in place: its pieces where they are under ``within``,
+        then the exact body where the pieces' bound is under ``exact_below`` (or, with ``contact``, against the
+        cabinet)."""
+        rows, cols = np.nonzero(sensor < within)
+        if not len(rows):
+            return
+        frames = placed.housing[rows]  # (K, 4, 4)
+        ends = np.einsum("kij,psj->kpsi", frames[:, :3, :3], self._pieces) + frames[:, None, None, :3, 3]
+        count = ends.shape[1]
+        flat = pair_distances(
+            ends[:, :, 0].reshape(-1, 3), ends[:, :, 1].reshape(-1, 3), np.full(len(rows) * count, self._piece_radius),
+            np.zeros(len(rows) * count, dtype=bool), np.repeat(self._lower[cols], count, axis=0),
+            np.repeat(self._upper[cols], count, axis=0), within,
+        )  # fmt: skip
+        bound = flat.reshape(len(rows), count).min(axis=1)
+        sensor[rows, cols] = np.maximum(sensor[rows, cols], bound)
+        exact = bound < exact_below
+        if contact:
+            exact |= cols == self.cabinet
+        for i, k in zip(rows[exact], cols[exact]):
+            sensor[i, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
 
     def self_distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
         """(N, P) distance between the surfaces of each pair of :attr:`self_pairs`, mm (negative: overlap).
@@ -213,16 +241,17 @@ class Scene:
         Pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`); two bodies, as
         ``within`` or :data:`NEAR_SELF_MM`, whichever is less."""
         placed = self.place(q)
-        obstacles = self._obstacle_distances(placed, within)
+        obstacles = self._obstacle_distances(placed, within, self.margin)  # exact wherever it may decide a hit
         if contact and self.cabinet >= 0:
             obstacles[:, self.tool, self.cabinet] = np.inf
         return obstacles.min(axis=(1, 2)), self._self_nearest(placed, min(within, SELF_MARGIN_MM + NEAR_SELF_MM))
 
     def touch(self, q: np.ndarray) -> np.ndarray:
-        """(N,) the tool body's exact distance to the cabinet, mm (negative: inside it); inf without a cabinet."""
+        """(N,) the tool body's distance to the cabinet, mm (negative: inside it), exact within the margin (a lower
+        bound beyond it); inf without a cabinet."""
         if self.cabinet < 0:
             return np.full(len(np.atleast_2d(q)), np.inf)
-        return self._obstacle_distances(self.place(q), np.inf)[:, self.tool, self.cabinet]
+        return self._obstacle_distances(self.place(q), np.inf, self.margin)[:, self.tool, self.cabinet]
 
     def _self_nearest(self, placed: Placed, within: float) -> np.ndarray:
         if not len(self.self_pairs):
@@ -238,8 +267,8 @@ class Scene:
         (:meth:`required`) and its bodies apart (``accept``)."""
         placed = self.place(q)
         apart = self._self_nearest(placed, SELF_MARGIN_MM) >= SELF_MARGIN_MM
-        kept = self._obstacle_distances(placed, self.margin) >= self.required(contact)[None]
-        return apart & kept.all(axis=(1, 2))
+        distances = self._obstacle_distances(placed, self.margin, -np.inf, contact)  # the pieces decide, conservatively
+        return apart & (distances >= self.required(contact)[None]).all(axis=(1, 2))
 
     def _pairs_that_can_meet(self) -> np.ndarray:
         """(P, 2) the pairs of bodies that must stay apart: every pair but those that overlap by construction,

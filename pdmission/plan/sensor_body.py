@@ -1,18 +1,48 @@
 """The sensor's housing as the exact shape it is: a coal box or cylinder on the flange, and its distances.
 
-The batched checks (:mod:`.scene`) see the housing first through the capsule that encloses it (the
-cylinder round the tool axis that holds the whole body, from its front face back to its far end, with
-round caps): that capsule's distance is a lower bound of the housing's, so a pair it clears needs no
-more. Only the pairs it does not clear are measured again here, one coal query each, against the body
-itself (:class:`~pdmission.model.methods.SensorBody`: its front face at the tool point, ``depth`` back
-along the tool axis, a box's width and height along the last DH frame's x and y).
+The batched checks (:mod:`.scene`) see the housing in three steps, each a lower bound of the next:
+
+1. the capsule that encloses it (round the tool axis, from the front face to the far end, its radius the
+   body's): one pair per obstacle, in the compiled kernel with the links;
+2. where that does not clear it, the body's **pieces** (:func:`pieces`): capsules parallel to the front face,
+   in its middle plane, whose union holds the body and reaches at most :data:`AHEAD_MM` in front of the face;
+3. where the mission needs the exact figure (a contact, a report), the body itself, one coal query a pair
+   (:class:`~pdmission.model.methods.SensorBody`: its front face at the tool point, ``depth`` back along the
+   tool axis, a box's width and height along the last DH frame's x and y).
+
+A transit's check takes the pieces' bound as its answer, which is conservative by at most the pieces' reach
+beyond the body: :data:`AHEAD_MM` in front, half a piece's thickness to the sides.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..model.methods import SensorBody
+
+AHEAD_MM = 1.5
+"""How far in front of the body's face its pieces may reach, mm: what a transit's check adds to the margin there."""
+
+
+def pieces(body: SensorBody) -> tuple[np.ndarray, float]:
+    """(P, 2, 3) segments and their common radius, mm, in the body's centre frame (its middle plane z = 0, the
+    axis along z): bands across the face whose capsules hold the whole body and reach at most
+    :data:`AHEAD_MM` in front of it (and behind it)."""
+    half = body.length / 2
+    band = math.sqrt((half + AHEAD_MM) ** 2 - half**2)  # a band this wide (half) keeps the capsule within AHEAD_MM
+    ex, ey = body.extent
+    count = max(1, math.ceil(ey / band))
+    edges = np.linspace(-ey, ey, count + 1)
+    radius = math.sqrt((ey / count) ** 2 + half**2)
+    segments = []
+    for low, high in zip(edges[:-1], edges[1:]):
+        nearest = 0.0 if low < 0 < high else min(abs(low), abs(high))
+        reach = ex if body.shape == "box" else math.sqrt(max(ex**2 - nearest**2, 0.0))  # the disk's chord
+        y = 0.5 * (low + high)
+        segments.append([[-reach, y, 0.0], [reach, y, 0.0]])
+    return np.array(segments), radius
 
 
 class ExactBody:
