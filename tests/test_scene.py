@@ -223,3 +223,21 @@ def test_a_surface_with_two_stations_makes_two_tours_and_prices_the_travel_betwe
     front["stations"][1]["serves"] = ["middle observation window", "upper observation window"]
     with pytest.raises(MissionError, match="stations 1, 2 all serve uhf: upper observation window #1"):
         check_mission(parse_mission(data), REGISTRY)
+
+
+@pytest.mark.parametrize("method", ["ae", "tev", "uhf"])
+def test_the_housings_pieces_hold_the_whole_body_and_reach_little_beyond_its_face(method):
+    from pdmission.plan.sensor_body import AHEAD_MM, pieces
+
+    body = REGISTRY.method(method).body
+    segments, radius = pieces(body)
+    ex, ey = body.extent
+    rng = np.random.default_rng(11)
+    points = rng.uniform([-ex, -ey, -body.length / 2], [ex, ey, body.length / 2], (20000, 3))
+    if body.shape == "cylinder":
+        points = points[np.hypot(points[:, 0], points[:, 1]) <= ex]
+    a, b = segments[:, 0], segments[:, 1]  # (P, 3)
+    t = np.clip(((points[:, None] - a) * (b - a)).sum(-1) / ((b - a) ** 2).sum(-1), 0, 1)
+    nearest = np.linalg.norm(points[:, None] - (a + t[..., None] * (b - a)), axis=-1).min(axis=1)
+    assert (nearest <= radius + 1e-9).all()  # every point of the body lies inside a piece
+    assert radius - body.length / 2 <= AHEAD_MM + 1e-9  # and no piece reaches further in front of the face
