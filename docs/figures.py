@@ -279,7 +279,7 @@ def potential_sign() -> str:
     """Eq. 19 read signed against |Δh|: the KYN28A report's lower-window moves (downhill) beside Table 12's."""
     from pdmission.studies.published import TABLE12_LOWER_WINDOW_J
 
-    result = report("missions/kyn28a.yaml")
+    result = report("missions/kyn28a-paper.yaml", expect=(0, 1))  # the paper's plan: its hits exit 1
     rows = ["| method, surface | Δh / mm | ours, m g \\|Δh\\| / J | Eq. 19 signed / J | the paper's Table 12 / J |",
             "| --- | --- | --- | --- | --- |"]  # fmt: skip
     last: dict[tuple, float] = {}
