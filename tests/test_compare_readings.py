@@ -12,7 +12,7 @@ from pdmission.plugins import load_registry
 from pdmission.studies.compare import Comparison, SolverRun, compare, detection_inputs
 from pdmission.studies.published import TABLE8_PATH_MM
 
-MISSION = load_mission("missions/kyn28a.yaml")
+MISSION = load_mission("missions/kyn28a-paper.yaml")  # the paper's plan: one station a surface
 
 
 def test_kyn28a_targets_are_eleven_distinct_inputs():
