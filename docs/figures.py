@@ -268,7 +268,24 @@ def topp_timing() -> str:
     )
 
 
+def contact_stages() -> str:
+    """The flagship's contact stages as its report measures them: the sensor against the panel, the rest apart."""
+    flagship = report("missions/kyn28a.yaml")
+    targets = flagship["targets"]
+    gaps = [t["contact_gap_mm"] for t in targets]
+    straight = max(t["approach_straightness_mm"] for t in targets)
+    nearest = min(t["clearance_mm"] for t in targets)
+    returns = min(st["return_clearance_mm"] for s in flagship["summary"] for st in s["stations"])
+    return (
+        f"On `missions/kyn28a.yaml` each of the {len(targets)} sensors lies on the panel through its dwell (the "
+        f"smallest distance between the housing and the cabinet in its contact stages is {min(gaps):.4f} mm, the "
+        f"largest {max(gaps):.4f} mm), its approach strays at most {straight:.2f} mm from the straight line, and "
+        f"nothing else comes closer than {nearest:.1f} mm to an obstacle ({returns:.1f} mm on the return moves).\n"
+    )
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
+    "contact-stages": contact_stages,
     "kyn28a-report": kyn28a_report,
     "free-axis": free_axis,
     "kyn28a-normal": kyn28a_normal,

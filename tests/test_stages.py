@@ -8,6 +8,7 @@ import pytest
 from pdmission.model.loader import load_mission
 from pdmission.output.export import render_export
 from pdmission.plan.runner import run_mission
+from pdmission.plan.stages import STRAIGHT_MM, slide
 from pdmission.plugins import load_registry
 
 REGISTRY = load_registry()
@@ -51,7 +52,7 @@ def test_the_sensor_touches_inside_its_stages_and_the_approach_is_straight(plann
     tev = REGISTRY.method("tev")
     for t in result.targets:
         assert -1e-3 <= t.contact_gap_mm < 1e-3  # the box lies flat on the panel: touching, not in
-        assert t.approach_error_mm < 1e-6 and t.approach_straightness_mm <= 0.5
+        assert t.approach_error_mm < 1e-6 and t.approach_straightness_mm <= STRAIGHT_MM
         assert t.clearance_mm >= mission.clearance_margin  # every other pair keeps the margin meanwhile
         assert t.duration_s >= tev.dwell_s + 2 * tev.approach_distance / tev.approach_speed - 1e-9
 
@@ -77,3 +78,16 @@ def test_without_an_approach_the_contact_is_a_transit_and_the_plan_is_not_safe()
     assert not result.ok
     assert all("sensor and the cabinet" in t.collision for t in result.targets)
     assert all(t.approach_error_mm is None and t.contact_gap_mm is None for t in result.targets)
+
+
+def test_slide_moves_the_tool_in_a_straight_line_holding_its_orientation(planned):
+    mission, result = planned
+    arm = mission.arm
+    touched = np.radians(result.targets[2].joints_deg)
+    frame = arm.frames(touched)[-1]
+    out = slide(arm, touched, -30.0 * frame[:3, 2])
+    assert out is not None
+    moved = arm.frames(out)[-1]
+    assert np.allclose(moved[:3, 3], frame[:3, 3] - 30.0 * frame[:3, 2], atol=1e-8)
+    assert np.allclose(moved[:3, :3], frame[:3, :3], atol=1e-10)
+    assert slide(arm, touched, np.array([5000.0, 0.0, 0.0])) is None  # out of reach: no pose, not a wrong one

@@ -30,12 +30,17 @@ from ..model.frames import Target
 from ..model.methods import DetectionMethod
 from ..records import CONTACT_STAGES
 
-STRAIGHT_MM = 0.5
+STRAIGHT_MM = 1.0
 """How far the tool point may stray from the approach's straight line, mm."""
 MAX_SPLITS = 4
 """At most 2⁴ = 16 pieces per approach; a line still crooked after that is reported as it is."""
 LINE_SAMPLES = 16
 """Points per piece at which the tool point's distance from the straight line is measured."""
+SLIDE_ITERATIONS = 30
+SLIDE_STEP_MM = 10.0
+"""How far along the line each Newton solve goes from the last, so that it stays on the arm's nearest solution."""
+SLIDE_MM, SLIDE_RAD = 1e-9, 1e-12
+"""When a pose on the approach's line counts as reached: position and orientation error."""
 
 
 @dataclass
@@ -79,12 +84,17 @@ def stage_targets(arm: Arm, method: DetectionMethod, targets: list[Target], solv
         staged.reasons.append(answer.reason[0])
         if method.approach_distance > 0:
             out = _out(goal, target, method.approach_distance)
-            back = solve(out, answer.q, tolerance, transit)
-            pre = back.q[0]
+            pre = slide(arm, touched, -method.approach_distance * target.axis_base)
+            held = pre is not None and bool(transit(pre[None])[0])
+            if not held:  # the contact's pose slid out is out of reach or not clear: the pipeline's pose out there
+                back = solve(out, answer.q, tolerance, transit)
+                pre = back.q[0]
+                if float(np.linalg.norm(arm.fk(pre) - out[0, :3])) > target.tolerance_mm:
+                    staged.reasons[-1] += f"; pre-contact pose: {back.reason[0]}"
             error = float(np.linalg.norm(arm.fk(pre) - out[0, :3]))
-            if error > target.tolerance_mm:
-                staged.reasons[-1] += f"; pre-contact pose: {back.reason[0]}"
-            line = _straight_line(arm, pre, touched, goal, target, method.approach_distance, solve, tolerance, contact)
+            line = _straight_line(
+                arm, pre, touched, goal, target, method.approach_distance, solve if not held else None, tolerance, contact
+            )
             staged.add(pre, "transit", k)
             for q in line[1:]:
                 staged.add(q, "approach", k)
@@ -119,8 +129,10 @@ def _straight_line(
     arm: Arm, pre: np.ndarray, touched: np.ndarray, goal: np.ndarray, target: Target, distance: float,
     solve, tolerance: np.ndarray, contact,
 ) -> list[np.ndarray]:
-    """The approach's poses from the pre-contact pose to the contact: the two ends, and intermediate poses
-    solved on the straight line wherever the joint-space line between two of them strays from it."""
+    """The approach's poses from the pre-contact pose to the contact: the two ends, and intermediate poses on the
+    straight line wherever the joint-space line between two of them strays from it: the contact's pose slid
+    along it (:func:`slide`), or, where ``solve`` is given (the pre-contact pose is the pipeline's, its roll
+    about the tool axis its own), the pipeline's poses there."""
     line = [(0.0, pre), (1.0, touched)]  # (fraction of the way in, joints)
     tip, axis = goal[0, :3], target.axis_base
     for _ in range(MAX_SPLITS):
@@ -128,14 +140,49 @@ def _straight_line(
         for (s0, q0), (s1, q1) in zip(line[:-1], line[1:]):
             if stray(arm, [q0, q1], tip, axis) > STRAIGHT_MM:
                 middle = 0.5 * (s0 + s1)
-                answer = solve(_out(goal, target, (1 - middle) * distance), (0.5 * (q0 + q1))[None], tolerance, contact)
-                out.append((middle, answer.q[0]))
-                split = True
+                away = (1 - middle) * distance
+                if solve is None:  # on the way the pre-contact pose was slid out by: reachable
+                    q = slide(arm, touched, -away * axis)
+                else:
+                    q = solve(_out(goal, target, away), (0.5 * (q0 + q1))[None], tolerance, contact).q[0]
+                if q is not None:
+                    out.append((middle, q))
+                    split = True
             out.append((s1, q1))
         line = out
         if not split:
             break
     return [q for _, q in line]
+
+
+def slide(arm: Arm, start: np.ndarray, shift: np.ndarray) -> np.ndarray | None:
+    """The joints that put the tool frame of ``start`` ``shift`` mm away (base frame), its orientation kept, by
+    Newton steps on the tool's pose, :data:`SLIDE_STEP_MM` at a time from ``start``; None where they do not
+    converge within the joint limits.
+
+    How MoveIt's Cartesian path moves a tool in a straight line: the whole pose is held, so the arm's free
+    rotation about the tool axis cannot drift along the approach."""
+    goal = arm.frames(start)[-1]
+    rotation, origin = goal[:3, :3], goal[:3, 3]
+    q: np.ndarray | None = np.array(start, dtype=float)
+    steps = max(1, int(np.ceil(np.linalg.norm(shift) / SLIDE_STEP_MM)))
+    for k in range(1, steps + 1):
+        q = _newton(arm, q, rotation, origin + shift * k / steps)
+        if q is None or not arm.within_limits(q):
+            return None
+    return q
+
+
+def _newton(arm: Arm, q: np.ndarray, rotation: np.ndarray, point: np.ndarray) -> np.ndarray | None:
+    for _ in range(SLIDE_ITERATIONS):
+        frame = arm.frames(q)[-1]
+        turn = rotation @ frame[:3, :3].T
+        error = np.concatenate([point - frame[:3, 3], 0.5 * np.array([turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0],
+                                                                       turn[1, 0] - turn[0, 1]])])  # fmt: skip
+        if np.abs(error[:3]).max() < SLIDE_MM and np.abs(error[3:]).max() < SLIDE_RAD:
+            return q
+        q = q + np.linalg.lstsq(arm.jacobian(q), error, rcond=None)[0]
+    return None
 
 
 def stray(arm: Arm, line: list[np.ndarray], tip: np.ndarray, axis: np.ndarray) -> float:
