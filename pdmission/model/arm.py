@@ -171,6 +171,11 @@ class Arm(BaseModel):
         q = np.asarray(q, dtype=float)
         if q.shape[-1] != self.n_joints:
             raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.n_joints}")
+        if q.ndim == 2:  # a batch: the compiled chain
+            from ..kinematics.chain import dh_frames
+
+            a, d, cos_alpha, sin_alpha, offset = self._dh
+            return dh_frames(np.ascontiguousarray(q), a, d, cos_alpha, sin_alpha, offset)
         theta = q + self._offset
         ct, st = np.cos(theta), np.sin(theta)
         links = np.zeros(q.shape + (4, 4))

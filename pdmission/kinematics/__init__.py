@@ -1,0 +1,1 @@
+"""The compiled kinematics every check shares: the DH chain's frames for a batch of poses (:mod:`.chain`)."""
