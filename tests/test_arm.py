@@ -117,3 +117,13 @@ def test_fused_kinematics_match_the_frames_and_jacobian(make, batch):
     np.testing.assert_allclose(axis, frames[:, -1, :3, 2], atol=1e-12)
     np.testing.assert_allclose(jacobian, arm.jacobian(q), atol=1e-9)
     np.testing.assert_array_equal(arm.tool_kinematics(q, jacobian=False)[0], point)
+
+
+def test_the_compiled_chain_gives_the_frames_numpy_gives_pose_by_pose():
+    arm = paper_arm()
+    q = np.random.default_rng(21).uniform(arm.lower, arm.upper, (64, arm.n_joints))
+    batched = arm.frames(q)  # (N, n): the compiled chain
+    one_by_one = np.stack([arm.frames(row) for row in q])  # (n,): numpy's stacked products
+    assert batched.shape == (64, arm.n_joints + 1, 4, 4)
+    assert np.abs(batched - one_by_one).max() < 1e-9
+    assert np.allclose(arm.fk(np.radians(arm.home))[None], arm.frames(np.radians([arm.home]))[:, -1, :3, 3])
