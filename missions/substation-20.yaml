@@ -20,7 +20,8 @@ energy:            # Table 7 and Section 5
       inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]    # kg·m², per joint
       friction: 0.05                             # k
 station_clearance: 100
-detours: false             # each cabinet is the paper's KYN28A-12 plan (see missions/kyn28a.yaml)
+detours: false             # each cabinet is the paper's KYN28A-12 plan (see missions/kyn28a-paper.yaml)
+contact_stages: false
 collisions: report
 lineup:
   # an assumption, not the paper's: a 200 kg tracked chassis at rolling resistance 0.05 (0.05 × 200 × 9.81 N)
