@@ -1,0 +1,662 @@
+"""A second opinion on an exported plan: the geometry rebuilt from the export and the mission file alone, and
+every tour checked on samples at least ten times denser than the export's.
+
+Nothing of pdmission is imported. The arm is its own forward kinematics: standard DH rows from the mission
+file, or, for a URDF arm, rows built here from the joints that pinocchio reads from the URDF (checked against
+pinocchio's own tip placement). The obstacles are coal boxes built from the mission file (the cabinet, the
+floor as a box under z = 0, the mission's ``obstacles``); the links are coal capsules between consecutive DH
+frame origins, of the radii the export states, the last ending where the sensor body begins; the sensor body
+is a coal box or cylinder whose front face lies at the tool point. Distances are ``coal.distance`` (signed:
+negative inside), after a numpy bounding-box bound that skips pairs too far apart to matter.
+
+An export without the keys of issue 20 (``limits``, ``clearance_margin_mm``, ``bodies``, per tour
+``station``, ``base_pose`` and ``stages``) is read through :func:`legacy_keys`: the base pose from the
+mission file's stations (given, or derived as docs/paper-reading.md#stations says), the limits, margin and
+link radii from the mission file; what neither says (the stages, the sensor bodies) is left out, and the
+checks that need it are listed in :attr:`Report.skipped` rather than passed.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+import yaml
+
+DENSITY = 10
+"""Dense samples per exported interval: the geometry is checked this much more finely than the export."""
+LIMIT_SLACK = 1.05
+"""Peak joint speed and acceleration (finite differences of the export) may reach this multiple of the limit."""
+TOLERANCE_MM = 1e-3
+"""How far below the margin (or into an obstacle) a distance may be and still pass: rounding, not modelling."""
+FLOOR_DEPTH_MM = 1_000.0
+FLOOR_HALF_MM = 100_000.0
+DEFAULT_MARGIN_MM = 20.0
+DEFAULT_STATION_CLEARANCE_MM = 100.0
+DEFAULT_LINK_RADIUS_MM = 50.0
+PAPER_DH = [(0.0, -90.0, 895.0), (658.0, 0.0, 0.0), (35.0, -90.0, 0.0), (0.0, 90.0, 477.0), (0.0, -90.0, 0.0), (0.0, 0.0, 68.0)]
+"""The paper arm's rows (a mm, alpha deg, d mm), Table 1: an arm with these rows and no radii gets :data:`PAPER_RADII_MM`."""
+PAPER_RADII_MM = (80.0, 60.0, 55.0, 45.0, 45.0, 35.0)
+"""docs/safety.md's link radii of the paper arm."""
+CONTACT_STAGES = ("approach", "dwell", "retreat")
+
+
+# ---------------------------------------------------------------------------------------------- bodies
+
+
+@dataclass(frozen=True)
+class SensorBody:
+    """A sensor housing: its front face at the tool point, normal to the tool axis, ``depth`` mm back along −z.
+
+    ``size`` is (w, h) for a box (along the last frame's x and y) or (radius,) for a cylinder."""
+
+    shape: str
+    size: tuple[float, ...]
+    depth: float
+
+    @classmethod
+    def from_export(cls, data: dict[str, Any]) -> SensorBody:
+        if data["shape"] == "box":
+            w, h, depth = data["size_mm"]
+            return cls("box", (float(w), float(h)), float(depth))
+        if data["shape"] == "cylinder":
+            return cls("cylinder", (float(data["radius_mm"]),), float(data["length_mm"]))
+        raise ValueError(f"unknown sensor body shape {data['shape']!r}")
+
+    def geometry(self) -> coal.CollisionGeometry:
+        if self.shape == "box":
+            return coal.Box(self.size[0], self.size[1], self.depth)
+        return coal.Cylinder(self.size[0], self.depth)
+
+    @property
+    def bounding_radius(self) -> float:
+        """The radius of a sphere round the body's centre that holds it."""
+        across = math.hypot(*self.size[:2]) if self.shape == "box" else self.size[0]
+        return math.hypot(across, self.depth / 2)
+
+
+HOUSINGS = {
+    "tev": SensorBody("box", (60.0, 60.0), 35.0),
+    "uhf": SensorBody("cylinder", (47.5,), 40.0),
+    "ae": SensorBody("cylinder", (12.0,), 30.0),
+}
+"""The built-in instruments' housings, Table 10: the iTEV 60 × 60 × 35 mm, the KPD2-UHF Ø95 × 40 mm, the
+WD acoustic sensor in its magnetic holder Ø24 × 30 mm."""
+METHOD_KINDS = {"ae": ("gap",), "tev": ("window", "gap"), "uhf": ("window",)}
+"""The feature kinds the built-in methods inspect (Table 11): which stations serving a bare 'FEATURE' a method visits."""
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned obstacle in the cabinet frame, mm."""
+
+    name: str
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def geometry(self) -> tuple[coal.Box, coal.Transform3s]:
+        size = self.upper - self.lower
+        return coal.Box(*size), coal.Transform3s(np.eye(3), (self.lower + self.upper) / 2)
+
+
+# ---------------------------------------------------------------------------------------------- kinematics
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A serial arm as standard DH rows: T_i = Rz(θ_i + offset_i) · Tz(d_i) · Tx(a_i) · Rx(α_i); mm, rad."""
+
+    a: np.ndarray
+    alpha: np.ndarray
+    d: np.ndarray
+    offset: np.ndarray
+
+    @classmethod
+    def from_rows(cls, rows: list[dict[str, float]]) -> Chain:
+        return cls(
+            np.array([r["a"] for r in rows], float), np.radians([r["alpha"] for r in rows]),
+            np.array([r["d"] for r in rows], float), np.radians([r.get("offset", 0.0) for r in rows]),
+        )  # fmt: skip
+
+    @property
+    def n(self) -> int:
+        return len(self.a)
+
+    def frames(self, q: np.ndarray) -> np.ndarray:
+        """Frames 0..n in the base frame for joint vectors (S, n): (S, n+1, 4, 4)."""
+        q = np.atleast_2d(q)
+        out = np.zeros((len(q), self.n + 1, 4, 4))
+        out[:, 0] = np.eye(4)
+        ca, sa = np.cos(self.alpha), np.sin(self.alpha)
+        for i in range(self.n):
+            ct, st = np.cos(q[:, i] + self.offset[i]), np.sin(q[:, i] + self.offset[i])
+            link = np.zeros((len(q), 4, 4))
+            link[:, 0] = np.stack([ct, -st * ca[i], st * sa[i], self.a[i] * ct], axis=1)
+            link[:, 1] = np.stack([st, ct * ca[i], -ct * sa[i], self.a[i] * st], axis=1)
+            link[:, 2] = [0.0, sa[i], ca[i], self.d[i]]
+            link[:, 3, 3] = 1.0
+            out[:, i + 1] = out[:, i] @ link
+        return out
+
+
+def urdf_chain(path: Path, base_link: str, tip_link: str) -> tuple[Chain, dict[str, np.ndarray]]:
+    """DH rows of the URDF's chain from ``base_link`` to ``tip_link``, built from pinocchio's joint axes and the
+    tip's placement at the zero pose (frame i: z on joint i+1's axis, x along the common normal), and the
+    URDF's position and speed limits (rad, rad/s). The rows are checked against pinocchio's tip on random poses."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    base, tip = model.getFrameId(base_link), model.getFrameId(tip_link)
+    joints, j = [], model.frames[tip].parentJoint
+    while j != model.frames[base].parentJoint:
+        joints.append(j)
+        j = model.parents[j]
+    joints.reverse()
+    if any(model.joints[j].nq != 1 for j in joints):
+        raise ValueError(f"{path}: only revolute joints with one coordinate are rebuilt")
+    columns = [model.joints[j].idx_q for j in joints]
+
+    def placements(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        config = pin.neutral(model)
+        config[columns] = angles
+        pin.forwardKinematics(model, data, config)
+        pin.updateFramePlacements(model, data)
+        root = data.oMf[base].inverse()
+        jacobian = pin.computeFrameJacobian(model, data, config, tip, pin.LOCAL_WORLD_ALIGNED)
+        rot = root.rotation
+        axes = np.array([rot @ jacobian[3:, c] for c in columns])
+        points = np.array([(root * data.oMi[j]).translation * 1000.0 for j in joints])
+        tip_pose = (root * data.oMf[tip]).homogeneous.copy()
+        tip_pose[:3, 3] *= 1000.0
+        return axes, points, tip_pose
+
+    axes, points, tip_pose = placements(np.zeros(len(joints)))
+    chain = Chain.from_rows(_dh_rows(axes, points, tip_pose))
+    for angles in np.random.default_rng(1).uniform(-np.pi, np.pi, (16, len(joints))):
+        want = placements(angles)[2]
+        got = chain.frames(angles)[0, -1]
+        if np.abs(got[:3, 3] - want[:3, 3]).max() > 1e-6 or np.abs(got[:3, 2] - want[:3, 2]).max() > 1e-9:
+            raise ValueError(f"{path}: the rebuilt DH rows miss pinocchio's tip by {np.abs(got - want).max():.3g}")
+    limits = {
+        "lower": model.lowerPositionLimit[columns], "upper": model.upperPositionLimit[columns],
+        "velocity": model.velocityLimit[columns],
+    }  # fmt: skip
+    return chain, limits
+
+
+def _dh_rows(axes: np.ndarray, points: np.ndarray, tip: np.ndarray) -> list[dict[str, float]]:
+    """Standard DH rows of joints with world ``axes`` through ``points`` (mm), the tool frame at ``tip``."""
+    z_prev, x_prev, o_prev = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.zeros(3)
+    if np.linalg.norm(axes[0] - z_prev) > 1e-9 or np.linalg.norm(points[0][:2]) > 1e-6:
+        raise ValueError("joint 1's axis must be the base's z axis through its origin")
+    rows = []
+    for i in range(len(axes)):
+        last = i + 1 == len(axes)
+        z = tip[:3, 2] if last else axes[i + 1]
+        point = tip[:3, 3] if last else points[i + 1]
+        cross = np.cross(z_prev, z)
+        if last:
+            o = point
+            across = (o - o_prev) - ((o - o_prev) @ z_prev) * z_prev
+            if np.linalg.norm(cross) > 1e-12:
+                x = cross / np.linalg.norm(cross)
+            else:
+                x = across / np.linalg.norm(across) if np.linalg.norm(across) > 1e-9 else tip[:3, 0]
+            d, a = (o - o_prev) @ z_prev, (o - o_prev) @ x
+        elif np.linalg.norm(cross) > 1e-12:  # skew or crossing axes: the common normal's feet
+            x = cross / np.linalg.norm(cross)
+            w, b = o_prev - point, z_prev @ z
+            t_prev = (b * (z @ w) - z_prev @ w) / (1 - b * b)
+            t_next = ((z @ w) - b * (z_prev @ w)) / (1 - b * b)
+            foot, o = o_prev + t_prev * z_prev, point + t_next * z
+            d, a = t_prev, (o - foot) @ x
+        else:  # parallel: the normal through the frame before
+            o = point + ((o_prev - point) @ z) * z
+            span = o - o_prev
+            x = span / np.linalg.norm(span) if np.linalg.norm(span) > 1e-9 else x_prev
+            d, a = 0.0, float(np.linalg.norm(span))
+        offset = math.atan2(np.cross(x_prev, x) @ z_prev, x_prev @ x)
+        twist = math.atan2(np.cross(z_prev, z) @ x, z_prev @ z)
+        rows.append({"a": float(a), "alpha": math.degrees(twist), "d": float(d), "offset": math.degrees(offset)})
+        z_prev, x_prev, o_prev = z, x, o
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------- the mission file
+
+
+@dataclass(frozen=True)
+class MissionGeometry:
+    """What the mission file says that the checks need: the arm, its limits, the obstacles, the stations."""
+
+    chain: Chain
+    home: np.ndarray
+    position_limits: np.ndarray
+    """(n, 2) rad."""
+    speed_limits: np.ndarray | None
+    acceleration_limits: np.ndarray | None
+    link_radii: np.ndarray
+    margin: float
+    obstacles: list[Box]
+    surfaces: list[dict[str, Any]]
+    station_clearance: float
+
+    @classmethod
+    def read(cls, path: str | Path) -> MissionGeometry:
+        path = Path(path)
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if "lineup" in data:
+            raise ValueError(f"{path} is a line-up: check one cabinet's mission")
+        arm = data.get("arm") or {}
+        urdf = None
+        if arm.get("urdf"):
+            chain, urdf = urdf_chain(path.parent / arm["urdf"], arm["base_link"], arm["tip_link"])
+        else:
+            rows = arm.get("dh") or [{"a": a, "alpha": al, "d": d} for a, al, d in PAPER_DH]
+            chain = Chain.from_rows(rows)
+        n = chain.n
+        if arm.get("limits"):
+            limits = np.radians([[lim["min"], lim["max"]] for lim in arm["limits"]])
+        elif urdf is not None:
+            limits = np.stack([urdf["lower"], urdf["upper"]], axis=1)
+        else:
+            limits = np.radians([[-160, 160], [-150, 15], [-200, 80], [-180, 180], [-120, 120], [-180, 180]])
+        speed = np.radians(arm["max_speed"]) if arm.get("max_speed") else None
+        if speed is None and urdf is not None and np.all(urdf["velocity"] > 0):
+            speed = urdf["velocity"]
+        acceleration = np.radians(arm["max_acceleration"]) if arm.get("max_acceleration") else None
+        home = np.radians(arm.get("home", [0, -90, 0, 180, -90, 0]))
+        cabinet = data["cabinet"]
+        obstacles = [
+            Box("cabinet", np.array([-cabinet["depth"], -cabinet["width"] / 2, 0.0]),
+                np.array([0.0, cabinet["width"] / 2, cabinet["height"]])),
+            Box("floor", np.array([-FLOOR_HALF_MM, -FLOOR_HALF_MM, -FLOOR_DEPTH_MM]),
+                np.array([FLOOR_HALF_MM, FLOOR_HALF_MM, 0.0])),
+            *[Box(o["name"], np.array(o["min"], float), np.array(o["max"], float)) for o in data.get("obstacles", [])],
+        ]  # fmt: skip
+        return cls(
+            chain, home, limits, speed, acceleration, _link_radii(arm, chain, path), float(data.get("clearance_margin", DEFAULT_MARGIN_MM)),
+            obstacles, data["surfaces"], float(data.get("station_clearance", DEFAULT_STATION_CLEARANCE_MM)),
+        )  # fmt: skip
+
+    def home_reach(self) -> float:
+        """How far ahead of the base axis the home pose puts the tool point (base x, mm)."""
+        return float(self.chain.frames(self.home)[0, -1, 0, 3])
+
+    def station(self, surface: str, method: str, k: int) -> tuple[int, dict[str, float]]:
+        """The file's index (1-based) and the base pose of the k-th station (1-based) that ``method`` visits on
+        ``surface``: its stations that serve a target of the method, in the file's order, or the derived one."""
+        (where,) = [s for s in self.surfaces if s["name"] == surface]
+        given = where.get("stations") or ([where["station"]] if where.get("station") else [])
+        if not given:
+            if k != 1:
+                raise ValueError(f"surface {surface} has one derived station, not a station {k}")
+            return 1, self.derived_station(where)
+        visited = [i for i, s in enumerate(given) if _serves(s, method, where)]
+        s = given[visited[k - 1]]
+        pose = {"x_mm": float(s["x"]), "y_mm": float(s["y"]), "z_mm": float(s.get("z", 0.0)), "heading_deg": float(s["heading"])}
+        return visited[k - 1] + 1, pose
+
+    def derived_station(self, surface: dict[str, Any]) -> dict[str, float]:
+        """docs/paper-reading.md#stations: facing the surface from its horizontal midline, the home-pose tool point
+        ``station_clearance`` mm from it."""
+        cabinet = self.obstacles[0]
+        centre = (cabinet.lower + cabinet.upper) / 2
+        centre["xy".index(surface["plane"]["axis"])] = surface["plane"]["value"]
+        normal = np.asarray(surface["normal"], float)
+        origin = centre + (self.home_reach() + self.station_clearance) * normal
+        heading = math.degrees(math.atan2(-normal[1], -normal[0]))
+        return {"x_mm": float(origin[0]), "y_mm": float(origin[1]), "z_mm": 0.0, "heading_deg": heading}
+
+
+def _link_radii(arm: dict[str, Any], chain: Chain, path: Path) -> np.ndarray:
+    """The mission's ``link_radii``; else a URDF's round collision shapes; else the paper arm's; else 50 mm each."""
+    if arm.get("link_radii"):
+        return np.array(arm["link_radii"], float)
+    if arm.get("urdf"):
+        radii = _urdf_radii(path.parent / arm["urdf"], arm["base_link"], arm["tip_link"])
+        if radii is not None:
+            return radii
+    rows = [(r["a"], r["alpha"], r["d"]) for r in arm.get("dh", [])] if arm.get("dh") else PAPER_DH
+    paper = [tuple(map(float, r)) for r in rows] == PAPER_DH and not any(r.get("offset") for r in arm.get("dh") or [])
+    return np.array(PAPER_RADII_MM if paper else [DEFAULT_LINK_RADIUS_MM] * chain.n)
+
+
+def _urdf_radii(path: Path, base_link: str, tip_link: str) -> np.ndarray | None:
+    """The radius of each moving joint's child link's first cylinder, capsule or sphere, mm (None if one has none)."""
+    root = ET.parse(path).getroot()
+    into = {j.find("child").get("link"): j for j in root.iter("joint")}
+    radii, link = [], tip_link
+    while link != base_link:
+        joint = into[link]
+        if joint.get("type") != "fixed":
+            shape = root.find(f"link[@name='{link}']/collision/geometry/*[@radius]")
+            if shape is None:
+                return None
+            radii.append(float(shape.get("radius")) * 1000.0)
+        link = joint.find("parent").get("link")
+    return np.array(radii[::-1])
+
+
+def _serves(station: dict[str, Any], method: str, surface: dict[str, Any]) -> bool:
+    """Whether a station serves any of ``method``'s targets on ``surface``: it lists none, or names the method,
+    or names a bare feature of a kind the method inspects."""
+    if station.get("serves") is None:
+        return True
+    kinds = {f["name"]: f["kind"] for f in surface["features"]}
+    for entry in station["serves"]:
+        who, _, what = entry.partition(":") if ":" in entry else ("", "", entry)
+        feature = what.strip().rsplit(" #", 1)[0]
+        if who.strip() == method or (not who.strip() and kinds.get(feature) in METHOD_KINDS.get(method, (kinds.get(feature),))):
+            return True
+    return False
+
+
+# ---------------------------------------------------------------------------------------------- the export
+
+
+NEW_KEYS = ("limits", "clearance_margin_mm", "bodies")
+NEW_TOUR_KEYS = ("station", "base_pose", "stages")
+
+
+def legacy_keys(export: dict[str, Any], mission: MissionGeometry) -> tuple[dict[str, Any], dict[str, str]]:
+    """The export with the keys it lacks filled from the mission file where the file says them, and, for each
+    check whose inputs neither gives, why it cannot run."""
+    out, missing = dict(export), {}
+    if "limits" not in out:
+        out["limits"] = {
+            "position_rad": mission.position_limits.tolist(),
+            "velocity_rad_s": None if mission.speed_limits is None else mission.speed_limits.tolist(),
+            "acceleration_rad_s2": None if mission.acceleration_limits is None else mission.acceleration_limits.tolist(),
+        }
+    out.setdefault("clearance_margin_mm", mission.margin)
+    bodies = out.get("bodies")
+    if bodies is None:
+        out["bodies"] = {"link_radii_mm": mission.link_radii.tolist(), "sensors": {}}
+        missing["sensor"] = "the export states no sensor bodies (bodies.sensors)"
+        missing["last link"] = "the last link ends where the sensor body begins, which the export does not state"
+    tours = []
+    for tour in out["tours"]:
+        tour = dict(tour)
+        if "base_pose" not in tour or "station" not in tour:
+            k = int(tour["name"].rsplit("station ", 1)[1]) if " · station " in tour["name"] else 1
+            tour["station"], tour["base_pose"] = mission.station(tour["surface"], tour["method"], k)
+        if "stages" not in tour:
+            tour["stages"] = [{"stage": "transit", "target": None, "start_s": tour["times"][0], "end_s": tour["times"][-1]}]
+            missing["contact"] = "the export states no stages: contact and transit cannot be told apart"
+        tours.append(tour)
+    out["tours"] = tours
+    return out, missing
+
+
+# ---------------------------------------------------------------------------------------------- the report
+
+
+@dataclass(frozen=True)
+class Finding:
+    """A measured extreme and where it is: a distance (mm) or a ratio to a limit, at t (s) of the tour."""
+
+    value: float
+    t_s: float
+    what: str
+
+    def __str__(self) -> str:
+        return f"{self.value:.3f} at t = {self.t_s:.3f} s ({self.what})"
+
+
+@dataclass
+class TourReport:
+    """One tour's extremes, and the stretches of time where it breaks a rule."""
+
+    name: str
+    station: int
+    base_pose: dict[str, float]
+    link_clearance: Finding
+    sensor_penetration: Finding | None = None
+    """The deepest point of the sensor body inside any obstacle, mm (0: none inside)."""
+    sensor_clearance: Finding | None = None
+    """The sensor body's smallest signed distance to any obstacle outside its target's contact stages, mm."""
+    speed_ratio: Finding | None = None
+    acceleration_ratio: Finding | None = None
+    position_excess: Finding | None = None
+    """The farthest a joint goes past its position limit, rad (0: within)."""
+    violations: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Report:
+    """Every tour's findings, the margin and limits checked against, and the checks that could not run."""
+
+    mission: str
+    margin: float
+    density: int
+    tours: list[TourReport]
+    skipped: dict[str, str]
+
+    @property
+    def clear(self) -> bool:
+        return not self.violations()
+
+    def violations(self) -> list[str]:
+        return [f"{t.name} (station {t.station}): {v}" for t in self.tours for v in t.violations]
+
+    def text(self) -> str:
+        """The report as lines a failing test prints."""
+        lines = [f"second opinion on {self.mission}: margin {self.margin:g} mm, {self.density}x denser than the export"]
+        lines += [f"  not checked: {why}" for why in self.skipped.values()]
+        for t in self.tours:
+            lines.append(f"  {t.name} (station {t.station}): links {t.link_clearance} mm")
+            for label, finding in (("sensor inside", t.sensor_penetration), ("sensor outside contact", t.sensor_clearance),
+                                   ("speed", t.speed_ratio), ("acceleration", t.acceleration_ratio)):  # fmt: skip
+                if finding is not None:
+                    lines.append(f"    {label}: {finding}")
+            lines += [f"    VIOLATION {v}" for v in t.violations]
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------- the checks
+
+
+def check(export: dict[str, Any], mission_path: str | Path, sensors: dict[str, SensorBody] | None = None,
+          density: int = DENSITY, tolerance_mm: float = TOLERANCE_MM) -> Report:  # fmt: skip
+    """Check every tour of ``export`` (the parsed JSON) against the mission file, sampled ``density`` times as
+    densely; ``sensors`` replaces the export's sensor bodies (the built-in housings: :data:`HOUSINGS`)."""
+    mission = MissionGeometry.read(mission_path)
+    plan, skipped = legacy_keys(export, mission)
+    bodies = {m: SensorBody.from_export(b) for m, b in plan["bodies"]["sensors"].items()}
+    if sensors is not None:
+        bodies = dict(sensors)
+        skipped.pop("sensor", None)
+        skipped.pop("last link", None)
+    limits = plan["limits"]
+    for key, label in (("velocity_rad_s", "speed"), ("acceleration_rad_s2", "acceleration")):
+        if limits.get(key) is None:
+            skipped[label] = f"neither the export nor the mission states joint {label} limits"
+    margin = float(plan["clearance_margin_mm"])
+    radii = np.asarray(plan["bodies"]["link_radii_mm"], float)
+    tours = [
+        _check_tour(tour, mission, radii, None if "sensor" in skipped else bodies.get(tour["method"]), limits,
+                    margin, density, tolerance_mm, "contact" not in skipped, "last link" not in skipped)  # fmt: skip
+        for tour in plan["tours"]
+    ]
+    if "sensor" not in skipped:
+        unknown = sorted({t["method"] for t in plan["tours"]} - set(bodies))
+        if unknown:
+            skipped["sensor"] = f"no sensor body for {', '.join(unknown)}"
+    return Report(plan.get("mission", str(mission_path)), margin, density, tours, skipped)
+
+
+def densify(times: np.ndarray, q: np.ndarray, qd: np.ndarray, density: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cubic Hermite curve through the samples and their velocities, ``density`` points per interval."""
+    h = np.diff(times)[:, None, None]
+    s = (np.arange(density) / density)[None, :, None]
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    inner = h00 * q[:-1, None] + h10 * h * qd[:-1, None] + h01 * q[1:, None] + h11 * h * qd[1:, None]
+    at = times[:-1, None] + np.diff(times)[:, None] * s[..., 0]
+    return np.append(at.ravel(), times[-1]), np.concatenate([inner.reshape(-1, q.shape[1]), q[-1:]])
+
+
+def _base(pose: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    c, s = math.cos(math.radians(pose["heading_deg"])), math.sin(math.radians(pose["heading_deg"]))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([pose["x_mm"], pose["y_mm"], pose["z_mm"]])
+
+
+def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarray, sensor: SensorBody | None,
+                limits: dict[str, Any], margin: float, density: int, tolerance: float,
+                stages_known: bool, last_link: bool) -> TourReport:  # fmt: skip
+    times = np.asarray(tour["times"], float)
+    q, qd = np.asarray(tour["positions"], float), np.asarray(tour["velocities"], float)
+    at, dense = densify(times, q, qd, density)
+    rotation, origin = _base(tour["base_pose"])
+    frames = mission.chain.frames(dense)
+    points = frames[:, :, :3, 3] @ rotation.T + origin
+    axes = frames[:, :, :3, :3]
+    axes = np.einsum("ij,sfjk->sfik", rotation, axes)
+    tool, tool_axis = points[:, -1], axes[:, -1, :, 2]
+    report = TourReport(tour["name"], tour["station"], tour["base_pose"], Finding(math.inf, 0.0, "nothing near"))
+
+    ends = points[:, 1:].copy()
+    if sensor is not None:
+        ends[:, -1] = tool - sensor.depth * tool_axis
+    best = Finding(math.inf, 0.0, "nothing near")
+    for i in range(mission.chain.n if last_link else mission.chain.n - 1):
+        start, end = points[:, i], ends[:, i]
+        for box in mission.obstacles:
+            if i == 0 and box.name == "floor":
+                continue  # the base column stands on the floor
+            d = _capsule_distances(start, end, radii[i], box, margin)
+            k = int(np.argmin(d))
+            if d[k] < best.value:
+                best = Finding(float(d[k]), float(at[k]), f"link {i + 1} and {box.name}")
+            report.violations += _stretches(at, d < margin - tolerance, d, f"link {i + 1} within {margin:g} mm of {box.name}")
+    report.link_clearance = best
+
+    if sensor is not None:
+        centres = tool - sensor.depth / 2 * tool_axis
+        deepest, nearest = Finding(0.0, 0.0, "nothing inside"), Finding(math.inf, 0.0, "nothing near")
+        contact = _contact(at, tour["stages"]) if stages_known else None
+        for box in mission.obstacles:
+            d = _body_distances(sensor, centres, axes[:, -1], box, margin)
+            k = int(np.argmin(d))
+            if -d[k] > deepest.value:
+                deepest = Finding(float(-d[k]), float(at[k]), f"sensor in {box.name}")
+            report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}")
+            if contact is not None:
+                free = np.where(contact, np.inf, d)
+                k = int(np.argmin(free))
+                if free[k] < nearest.value:
+                    nearest = Finding(float(free[k]), float(at[k]), f"sensor and {box.name} outside contact stages")
+                report.violations += _stretches(at, free < margin - tolerance, free,
+                                                f"sensor within {margin:g} mm of {box.name} outside contact stages")
+        report.sensor_penetration = deepest
+        report.sensor_clearance = nearest if contact is not None else None
+
+    _check_limits(report, times, q, limits)
+    return report
+
+
+def _check_limits(report: TourReport, times: np.ndarray, q: np.ndarray, limits: dict[str, Any]) -> None:
+    """Peak speed and acceleration by finite differences of the exported samples, against the limits × 1.05."""
+    bounds = np.asarray(limits["position_rad"], float)
+    excess = np.maximum(bounds[:, 0] - q, q - bounds[:, 1]).max(axis=0)
+    j = int(np.argmax(excess))
+    report.position_excess = Finding(float(max(excess[j], 0.0)), 0.0, f"joint {j + 1}")
+    if excess[j] > 1e-6:
+        report.violations.append(f"joint {j + 1} {excess[j]:.3g} rad past its position limit")
+    dt = np.diff(times)
+    speed = np.diff(q, axis=0) / dt[:, None]
+    acceleration = np.diff(speed, axis=0) / ((dt[:-1] + dt[1:]) / 2)[:, None]
+    for attribute, key, values, at in (("speed_ratio", "velocity_rad_s", speed, times[:-1] + dt / 2),
+                                       ("acceleration_ratio", "acceleration_rad_s2", acceleration, times[1:-1])):  # fmt: skip
+        if limits.get(key) is None or len(values) == 0:
+            continue
+        ratio = np.abs(values) / np.asarray(limits[key], float)
+        k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        finding = Finding(float(ratio[k, j]), float(at[k]), f"joint {j + 1}")
+        setattr(report, attribute, finding)
+        if finding.value > LIMIT_SLACK:
+            report.violations.append(f"{attribute.split('_')[0]} {finding.value:.2f}x the limit at t = {finding.t_s:.3f} s (joint {j + 1})")
+
+
+def _contact(at: np.ndarray, stages: list[dict[str, Any]]) -> np.ndarray:
+    """Whether each dense sample lies in an approach, dwell or retreat stage (ends included)."""
+    inside = np.zeros(len(at), bool)
+    for stage in stages:
+        if stage["stage"] in CONTACT_STAGES:
+            inside |= (at >= stage["start_s"] - 1e-9) & (at <= stage["end_s"] + 1e-9)
+    return inside
+
+
+def _stretches(at: np.ndarray, bad: np.ndarray, d: np.ndarray, what: str) -> list[str]:
+    """One line per run of consecutive bad samples: when it starts and ends, and its worst distance."""
+    if not bad.any():
+        return []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
+    return [
+        f"{what}: {d[a:b].min():.3f} mm at t = {at[a + int(np.argmin(d[a:b]))]:.3f} s (t = {at[a]:.3f}–{at[b - 1]:.3f} s)"
+        for a, b in zip(edges[::2], edges[1::2])
+    ]
+
+
+def _gap(lower: np.ndarray, upper: np.ndarray, box: Box) -> np.ndarray:
+    """Distance between each sample's bounding box and ``box``: a lower bound on the bodies' distance."""
+    outside = np.maximum(0.0, np.maximum(box.lower - upper, lower - box.upper))
+    return np.linalg.norm(outside, axis=1)
+
+
+def _exact_where_it_matters(bound: np.ndarray, distance, below: float) -> np.ndarray:
+    """Exact distances (``distance(k)``) wherever the bound is under ``below`` and at the nearest sample; the bound
+    (no larger than the truth, and no smaller than either) elsewhere."""
+    out, best = bound.copy(), math.inf
+    for k in np.argsort(bound, kind="stable"):
+        if bound[k] >= below and bound[k] >= best:
+            break
+        out[k] = distance(k)
+        best = min(best, out[k])
+    return out
+
+
+def _capsule_distances(start: np.ndarray, end: np.ndarray, radius: float, box: Box, below: float) -> np.ndarray:
+    """Signed distances (mm) of the capsule ``start``–``end`` of ``radius`` to ``box`` at every sample."""
+    shape_box, at_box = box.geometry()
+    span = end - start
+    length = np.linalg.norm(span, axis=1)
+    bound = _gap(np.minimum(start, end) - radius, np.maximum(start, end) + radius, box)
+    rotations = _z_onto(span / np.maximum(length, 1e-12)[:, None])
+    centres = (start + end) / 2
+    request, sphere = coal.DistanceRequest(), coal.Sphere(radius)
+
+    def distance(k: int) -> float:
+        shape = sphere if length[k] < 1e-9 else coal.Capsule(radius, float(length[k]))
+        pose = coal.Transform3s(rotations[k], centres[k])
+        return coal.distance(shape, pose, shape_box, at_box, request, coal.DistanceResult())
+
+    return _exact_where_it_matters(bound, distance, below)
+
+
+def _body_distances(sensor: SensorBody, centres: np.ndarray, rotations: np.ndarray, box: Box, below: float) -> np.ndarray:
+    """Signed distances (mm) of the sensor body at every sample to ``box``."""
+    shape_box, at_box = box.geometry()
+    shape, reach = sensor.geometry(), sensor.bounding_radius
+    bound = _gap(centres - reach, centres + reach, box)
+    request = coal.DistanceRequest()
+
+    def distance(k: int) -> float:
+        pose = coal.Transform3s(rotations[k], centres[k])
+        return coal.distance(shape, pose, shape_box, at_box, request, coal.DistanceResult())
+
+    return _exact_where_it_matters(bound, distance, below)
+
+
+def _z_onto(directions: np.ndarray) -> np.ndarray:
+    """Rotations (S, 3, 3) whose z axes are the unit ``directions`` (S, 3)."""
+    helper = np.where(np.abs(directions[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    x = np.cross(helper, directions)
+    x /= np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-12)
+    return np.stack([x, np.cross(directions, x), directions], axis=2)
