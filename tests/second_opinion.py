@@ -39,8 +39,10 @@ FLOOR_HALF_MM = 100_000.0
 DEFAULT_MARGIN_MM = 20.0
 DEFAULT_STATION_CLEARANCE_MM = 100.0
 DEFAULT_LINK_RADIUS_MM = 50.0
-PAPER_DH = [(0.0, -90.0, 895.0), (658.0, 0.0, 0.0), (35.0, -90.0, 0.0), (0.0, 90.0, 477.0), (0.0, -90.0, 0.0), (0.0, 0.0, 68.0)]
-"""The paper arm's rows (a mm, alpha deg, d mm), Table 1: an arm with these rows and no radii gets :data:`PAPER_RADII_MM`."""
+PAPER_DH = [
+    (0.0, -90.0, 895.0), (658.0, 0.0, 0.0), (35.0, -90.0, 0.0), (0.0, 90.0, 477.0), (0.0, -90.0, 0.0), (0.0, 0.0, 68.0),
+]  # fmt: skip
+"""The paper arm's rows (a mm, alpha deg, d mm), Table 1; with these rows and no radii, :data:`PAPER_RADII_MM`."""
 PAPER_RADII_MM = (80.0, 60.0, 55.0, 45.0, 45.0, 35.0)
 """docs/safety.md's link radii of the paper arm."""
 CONTACT_STAGES = ("approach", "dwell", "retreat")
@@ -88,7 +90,7 @@ HOUSINGS = {
 """The built-in instruments' housings, Table 10: the iTEV 60 × 60 × 35 mm, the KPD2-UHF Ø95 × 40 mm, the
 WD acoustic sensor in its magnetic holder Ø24 × 30 mm."""
 METHOD_KINDS = {"ae": ("gap",), "tev": ("window", "gap"), "uhf": ("window",)}
-"""The feature kinds the built-in methods inspect (Table 11): which stations serving a bare 'FEATURE' a method visits."""
+"""The feature kinds the built-in methods inspect (Table 11): which stations serving a bare 'FEATURE' they visit."""
 
 
 @dataclass(frozen=True)
@@ -281,8 +283,9 @@ class MissionGeometry:
             *[Box(o["name"], np.array(o["min"], float), np.array(o["max"], float)) for o in data.get("obstacles", [])],
         ]  # fmt: skip
         return cls(
-            chain, home, limits, speed, acceleration, _link_radii(arm, chain, path), float(data.get("clearance_margin", DEFAULT_MARGIN_MM)),
-            obstacles, data["surfaces"], float(data.get("station_clearance", DEFAULT_STATION_CLEARANCE_MM)),
+            chain, home, limits, speed, acceleration, _link_radii(arm, chain, path),
+            float(data.get("clearance_margin", DEFAULT_MARGIN_MM)), obstacles, data.get("surfaces") or [],
+            float(data.get("station_clearance", DEFAULT_STATION_CLEARANCE_MM)),
         )  # fmt: skip
 
     def home_reach(self) -> float:
@@ -300,7 +303,8 @@ class MissionGeometry:
             return 1, self.derived_station(where)
         visited = [i for i, s in enumerate(given) if _serves(s, method, where)]
         s = given[visited[k - 1]]
-        pose = {"x_mm": float(s["x"]), "y_mm": float(s["y"]), "z_mm": float(s.get("z", 0.0)), "heading_deg": float(s["heading"])}
+        pose = {"x_mm": float(s["x"]), "y_mm": float(s["y"]), "z_mm": float(s.get("z", 0.0))}
+        pose["heading_deg"] = float(s["heading"])
         return visited[k - 1] + 1, pose
 
     def derived_station(self, surface: dict[str, Any]) -> dict[str, float]:
@@ -353,7 +357,8 @@ def _serves(station: dict[str, Any], method: str, surface: dict[str, Any]) -> bo
     for entry in station["serves"]:
         who, _, what = entry.partition(":") if ":" in entry else ("", "", entry)
         feature = what.strip().rsplit(" #", 1)[0]
-        if who.strip() == method or (not who.strip() and kinds.get(feature) in METHOD_KINDS.get(method, (kinds.get(feature),))):
+        inspected = METHOD_KINDS.get(method, (kinds.get(feature),))
+        if who.strip() == method or (not who.strip() and kinds.get(feature) in inspected):
             return True
     return False
 
@@ -373,7 +378,9 @@ def legacy_keys(export: dict[str, Any], mission: MissionGeometry) -> tuple[dict[
         out["limits"] = {
             "position_rad": mission.position_limits.tolist(),
             "velocity_rad_s": None if mission.speed_limits is None else mission.speed_limits.tolist(),
-            "acceleration_rad_s2": None if mission.acceleration_limits is None else mission.acceleration_limits.tolist(),
+            "acceleration_rad_s2": (
+                None if mission.acceleration_limits is None else mission.acceleration_limits.tolist()
+            ),
         }
     out.setdefault("clearance_margin_mm", mission.margin)
     bodies = out.get("bodies")
@@ -388,7 +395,8 @@ def legacy_keys(export: dict[str, Any], mission: MissionGeometry) -> tuple[dict[
             k = int(tour["name"].rsplit("station ", 1)[1]) if " · station " in tour["name"] else 1
             tour["station"], tour["base_pose"] = mission.station(tour["surface"], tour["method"], k)
         if "stages" not in tour:
-            tour["stages"] = [{"stage": "transit", "target": None, "start_s": tour["times"][0], "end_s": tour["times"][-1]}]
+            whole = {"start_s": tour["times"][0], "end_s": tour["times"][-1]}
+            tour["stages"] = [{"stage": "transit", "target": None, **whole}]
             missing["contact"] = "the export states no stages: contact and transit cannot be told apart"
         tours.append(tour)
     out["tours"] = tours
@@ -452,8 +460,9 @@ class Report:
         lines += [f"  not checked: {why}" for why in self.skipped.values()]
         for t in self.tours:
             lines.append(f"  {t.name} (station {t.station}): links {t.link_clearance} mm")
-            for label, finding in (("sensor inside", t.sensor_penetration), ("sensor outside contact", t.sensor_clearance),
-                                   ("speed", t.speed_ratio), ("acceleration", t.acceleration_ratio)):  # fmt: skip
+            findings = (("sensor inside", t.sensor_penetration), ("sensor outside contact", t.sensor_clearance),
+                        ("speed", t.speed_ratio), ("acceleration", t.acceleration_ratio))  # fmt: skip
+            for label, finding in findings:
                 if finding is not None:
                     lines.append(f"    {label}: {finding}")
             lines += [f"    VIOLATION {v}" for v in t.violations]
@@ -534,7 +543,8 @@ def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarra
             k = int(np.argmin(d))
             if d[k] < best.value:
                 best = Finding(float(d[k]), float(at[k]), f"link {i + 1} and {box.name}")
-            report.violations += _stretches(at, d < margin - tolerance, d, f"link {i + 1} within {margin:g} mm of {box.name}")
+            what = f"link {i + 1} within {margin:g} mm of {box.name}"
+            report.violations += _stretches(at, d < margin - tolerance, d, what)
     report.link_clearance = best
 
     if sensor is not None:
@@ -572,16 +582,17 @@ def _check_limits(report: TourReport, times: np.ndarray, q: np.ndarray, limits: 
     dt = np.diff(times)
     speed = np.diff(q, axis=0) / dt[:, None]
     acceleration = np.diff(speed, axis=0) / ((dt[:-1] + dt[1:]) / 2)[:, None]
-    for attribute, key, values, at in (("speed_ratio", "velocity_rad_s", speed, times[:-1] + dt / 2),
-                                       ("acceleration_ratio", "acceleration_rad_s2", acceleration, times[1:-1])):  # fmt: skip
+    checks = (("speed", "velocity_rad_s", speed, times[:-1] + dt / 2),
+              ("acceleration", "acceleration_rad_s2", acceleration, times[1:-1]))  # fmt: skip
+    for name, key, values, at in checks:
         if limits.get(key) is None or len(values) == 0:
             continue
         ratio = np.abs(values) / np.asarray(limits[key], float)
         k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
         finding = Finding(float(ratio[k, j]), float(at[k]), f"joint {j + 1}")
-        setattr(report, attribute, finding)
+        setattr(report, f"{name}_ratio", finding)
         if finding.value > LIMIT_SLACK:
-            report.violations.append(f"{attribute.split('_')[0]} {finding.value:.2f}x the limit at t = {finding.t_s:.3f} s (joint {j + 1})")
+            report.violations.append(f"{name} {finding.value:.2f}x the limit at {finding.t_s:.3f} s ({finding.what})")
 
 
 def _contact(at: np.ndarray, stages: list[dict[str, Any]]) -> np.ndarray:
@@ -598,10 +609,11 @@ def _stretches(at: np.ndarray, bad: np.ndarray, d: np.ndarray, what: str) -> lis
     if not bad.any():
         return []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
-    return [
-        f"{what}: {d[a:b].min():.3f} mm at t = {at[a + int(np.argmin(d[a:b]))]:.3f} s (t = {at[a]:.3f}–{at[b - 1]:.3f} s)"
-        for a, b in zip(edges[::2], edges[1::2])
-    ]
+    out = []
+    for a, b in zip(edges[::2], edges[1::2]):
+        worst = a + int(np.argmin(d[a:b]))
+        out.append(f"{what}: {d[worst]:.3f} mm at t = {at[worst]:.3f} s (t = {at[a]:.3f}–{at[b - 1]:.3f} s)")
+    return out
 
 
 def _gap(lower: np.ndarray, upper: np.ndarray, box: Box) -> np.ndarray:
@@ -640,7 +652,9 @@ def _capsule_distances(start: np.ndarray, end: np.ndarray, radius: float, box: B
     return _exact_where_it_matters(bound, distance, below)
 
 
-def _body_distances(sensor: SensorBody, centres: np.ndarray, rotations: np.ndarray, box: Box, below: float) -> np.ndarray:
+def _body_distances(
+    sensor: SensorBody, centres: np.ndarray, rotations: np.ndarray, box: Box, below: float
+) -> np.ndarray:
     """Signed distances (mm) of the sensor body at every sample to ``box``."""
     shape_box, at_box = box.geometry()
     shape, reach = sensor.geometry(), sensor.bounding_radius
@@ -660,3 +674,24 @@ def _z_onto(directions: np.ndarray) -> np.ndarray:
     x = np.cross(helper, directions)
     x /= np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-12)
     return np.stack([x, np.cross(directions, x), directions], axis=2)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python tests/second_opinion.py EXPORT.json MISSION.yaml [--housings]``: print the report; exit 1 on a
+    violation. ``--housings`` checks the built-in sensors as :data:`HOUSINGS` whatever the export states."""
+    import argparse
+    import json
+
+    parser = argparse.ArgumentParser(description="A second opinion on an exported plan.")
+    parser.add_argument("export")
+    parser.add_argument("mission")
+    parser.add_argument("--housings", action="store_true", help="the built-in sensors' housings, Table 10")
+    args = parser.parse_args(argv)
+    export = json.loads(Path(args.export).read_text(encoding="utf-8"))
+    report = check(export, args.mission, sensors=HOUSINGS if args.housings else None)
+    print(report.text())
+    return 0 if report.clear else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -215,14 +215,15 @@ def test_an_export_without_the_new_keys_is_read_from_the_mission_file():
     tours = [{"name": n, "method": n.split()[0].lower(), "surface": n.split()[2], "times": [0.0, 0.004],
               "positions": q.tolist(), "velocities": np.zeros_like(q).tolist()} for n in names]  # fmt: skip
     report = check({"mission": "today", "tours": tours}, mission)
-    assert [(t.station, t.base_pose["x_mm"], t.base_pose["y_mm"]) for t in report.tours] == [(2, 800, 100), (3, -850, 1125)]
+    got = [(t.station, t.base_pose["x_mm"], t.base_pose["y_mm"]) for t in report.tours]
+    assert got == [(2, 800, 100), (3, -850, 1125)]
     assert set(report.skipped) == {"sensor", "last link", "contact"}
     assert report.tours[0].sensor_penetration is None and report.tours[0].sensor_clearance is None
     assert report.tours[0].speed_ratio.value == 0.0
 
 
 def test_derived_stations_are_the_paper_readings():
-    """docs/paper-reading.md#stations: (577, 0) at 180°, (−750, 902) at −90°, (−2077, 0) at 0° for kyn28a.yaml."""
+    """docs/paper-reading.md#stations, kyn28a.yaml: (577, 0) at 180°, (−750, 902) at −90°, (−2077, 0) at 0°."""
     mission = MissionGeometry.read(ROOT / "missions" / "kyn28a.yaml")
     poses = [mission.station(surface, "tev", 1)[1] for surface in ("front", "lateral", "back")]
     got = [(round(p["x_mm"], 9), round(p["y_mm"], 9), p["heading_deg"] % 360) for p in poses]
@@ -270,7 +271,8 @@ def _cabinet_mission(lineup: Path, name: str, folder: Path) -> Path:
     arm = data.get("arm") or {}
     if arm.get("urdf"):
         arm["urdf"] = str((lineup.parent / arm["urdf"]).resolve())
-    data.update(name=f"{data['name']}, cabinet {name}", cabinet=kind["cabinet"], surfaces=kind["surfaces"], obstacles=obstacles)
+    data.update(name=f"{data['name']}, cabinet {name}", cabinet=kind["cabinet"], surfaces=kind["surfaces"])
+    data["obstacles"] = obstacles
     path = folder / f"{lineup.stem}-{name}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
@@ -318,7 +320,9 @@ def _missed(hits: list[str], violations: list[str], links: int, plan: Report) ->
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mission, cabinet", _cases(), ids=lambda v: v.name if isinstance(v, Path) else (v or "mission"))
+@pytest.mark.parametrize(
+    "mission, cabinet", _cases(), ids=lambda v: v.name if isinstance(v, Path) else (v or "mission")
+)
 def test_the_report_agrees_with_a_second_opinion(mission: Path, cabinet: str | None, tmp_path: Path, request):
     """Report ok ⇒ the second opinion finds everything clear (equivalently: a violation it finds ⇒ not ok);
     report not ok ⇒ it finds at least the hits the report lists, tour by tour, body by obstacle."""
@@ -337,7 +341,7 @@ def test_the_report_agrees_with_a_second_opinion(mission: Path, cabinet: str | N
         {k for tour in export["tours"] for k in NEW_TOUR_KEYS if k not in tour}
     )
     if legacy:
-        request.node.add_marker(pytest.mark.xfail(strict=True, reason=(
+        request.node.add_marker(pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
             f"issue 20: the export lacks {', '.join(legacy)}; today's plans break the rules the report says they keep "
             "(the default timing's accelerations, the flagship's collisions)")))  # fmt: skip
     opinion = check(export, mission)
@@ -346,5 +350,6 @@ def test_the_report_agrees_with_a_second_opinion(mission: Path, cabinet: str | N
     else:
         links = len(MissionGeometry.read(mission).link_radii)
         violations = {t.name: t.violations for t in opinion.tours}
-        missed = {name: _missed(hits, violations[name], links, opinion) for name, hits in _report_tours(report, export, opinion)}
+        tours = _report_tours(report, export, opinion)
+        missed = {name: _missed(hits, violations[name], links, opinion) for name, hits in tours}
         assert not any(missed.values()), f"{ {k: v for k, v in missed.items() if v} }\n{opinion.text()}"
