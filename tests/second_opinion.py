@@ -418,6 +418,25 @@ class Finding:
         return f"{self.value:.3f} at t = {self.t_s:.3f} s ({self.what})"
 
 
+@dataclass(frozen=True)
+class Violation:
+    """A stretch of a tour that breaks a rule: which body (a link, the sensor, a joint) against what, how far
+    (mm, rad or a ratio to the limit) at its worst and when, and the stretch's first and last sample (s)."""
+
+    rule: str
+    body: str
+    obstacle: str | None
+    value: float
+    unit: str
+    t_s: float
+    start_s: float
+    end_s: float
+
+    def __str__(self) -> str:
+        return (f"{self.rule}: {self.value:.3f} {self.unit} at t = {self.t_s:.3f} s "
+                f"(t = {self.start_s:.3f}–{self.end_s:.3f} s)")  # fmt: skip
+
+
 @dataclass
 class TourReport:
     """One tour's extremes, and the stretches of time where it breaks a rule."""
@@ -434,7 +453,7 @@ class TourReport:
     acceleration_ratio: Finding | None = None
     position_excess: Finding | None = None
     """The farthest a joint goes past its position limit, rad (0: within)."""
-    violations: list[str] = field(default_factory=list)
+    violations: list[Violation] = field(default_factory=list)
 
 
 @dataclass
@@ -544,28 +563,29 @@ def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarra
             if d[k] < best.value:
                 best = Finding(float(d[k]), float(at[k]), f"link {i + 1} and {box.name}")
             what = f"link {i + 1} within {margin:g} mm of {box.name}"
-            report.violations += _stretches(at, d < margin - tolerance, d, what)
+            report.violations += _stretches(at, d < margin - tolerance, d, what, f"link {i + 1}", box.name)
     report.link_clearance = best
 
     if sensor is not None:
-        centres = tool - sensor.depth / 2 * tool_axis
+        centres, rotations = tool - sensor.depth / 2 * tool_axis, axes[:, -1]
         deepest, nearest = Finding(0.0, 0.0, "nothing inside"), Finding(math.inf, 0.0, "nothing near")
-        contact = _contact(at, tour["stages"]) if stages_known else None
+        free = np.flatnonzero(~_contact(at, tour["stages"])) if stages_known else None
         for box in mission.obstacles:
-            d = _body_distances(sensor, centres, axes[:, -1], box, margin)
+            d = _body_distances(sensor, centres, rotations, box, 0.0)
             k = int(np.argmin(d))
             if -d[k] > deepest.value:
                 deepest = Finding(float(-d[k]), float(at[k]), f"sensor in {box.name}")
-            report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}")
-            if contact is not None:
-                free = np.where(contact, np.inf, d)
-                k = int(np.argmin(free))
-                if free[k] < nearest.value:
-                    nearest = Finding(float(free[k]), float(at[k]), f"sensor and {box.name} outside contact stages")
-                report.violations += _stretches(at, free < margin - tolerance, free,
-                                                f"sensor within {margin:g} mm of {box.name} outside contact stages")
+            report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}", "sensor", box.name)
+            if free is not None and len(free):
+                d = np.full(len(at), np.inf)
+                d[free] = _body_distances(sensor, centres[free], rotations[free], box, margin)
+                k = int(np.argmin(d))
+                if d[k] < nearest.value:
+                    nearest = Finding(float(d[k]), float(at[k]), f"sensor and {box.name} outside contact stages")
+                what = f"sensor within {margin:g} mm of {box.name} outside contact stages"
+                report.violations += _stretches(at, d < margin - tolerance, d, what, "sensor", box.name)
         report.sensor_penetration = deepest
-        report.sensor_clearance = nearest if contact is not None else None
+        report.sensor_clearance = nearest if free is not None else None
 
     _check_limits(report, times, q, limits)
     return report
@@ -578,7 +598,10 @@ def _check_limits(report: TourReport, times: np.ndarray, q: np.ndarray, limits: 
     j = int(np.argmax(excess))
     report.position_excess = Finding(float(max(excess[j], 0.0)), 0.0, f"joint {j + 1}")
     if excess[j] > 1e-6:
-        report.violations.append(f"joint {j + 1} {excess[j]:.3g} rad past its position limit")
+        past = np.flatnonzero(np.maximum(bounds[j, 0] - q[:, j], q[:, j] - bounds[j, 1]) > 1e-6)
+        worst = past[int(np.argmax(np.abs(q[past, j])))]
+        report.violations.append(Violation(f"joint {j + 1} past its position limit", f"joint {j + 1}", None,
+                                           float(excess[j]), "rad", times[worst], times[past[0]], times[past[-1]]))
     dt = np.diff(times)
     speed = np.diff(q, axis=0) / dt[:, None]
     acceleration = np.diff(speed, axis=0) / ((dt[:-1] + dt[1:]) / 2)[:, None]
@@ -592,7 +615,10 @@ def _check_limits(report: TourReport, times: np.ndarray, q: np.ndarray, limits: 
         finding = Finding(float(ratio[k, j]), float(at[k]), f"joint {j + 1}")
         setattr(report, f"{name}_ratio", finding)
         if finding.value > LIMIT_SLACK:
-            report.violations.append(f"{name} {finding.value:.2f}x the limit at {finding.t_s:.3f} s ({finding.what})")
+            over = np.flatnonzero(ratio.max(axis=1) > LIMIT_SLACK)
+            rule = f"{finding.what} {name} over {LIMIT_SLACK:g}x its limit"
+            report.violations.append(Violation(rule, finding.what, None, finding.value, "x the limit", finding.t_s,
+                                               float(at[over[0]]), float(at[over[-1]])))
 
 
 def _contact(at: np.ndarray, stages: list[dict[str, Any]]) -> np.ndarray:
@@ -604,15 +630,14 @@ def _contact(at: np.ndarray, stages: list[dict[str, Any]]) -> np.ndarray:
     return inside
 
 
-def _stretches(at: np.ndarray, bad: np.ndarray, d: np.ndarray, what: str) -> list[str]:
-    """One line per run of consecutive bad samples: when it starts and ends, and its worst distance."""
-    if not bad.any():
-        return []
+def _stretches(at: np.ndarray, bad: np.ndarray, d: np.ndarray, rule: str, body: str, obstacle: str) -> list[Violation]:
+    """One violation per run of consecutive bad samples: its worst distance, when, and when it starts and ends."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
     out = []
     for a, b in zip(edges[::2], edges[1::2]):
         worst = a + int(np.argmin(d[a:b]))
-        out.append(f"{what}: {d[worst]:.3f} mm at t = {at[worst]:.3f} s (t = {at[a]:.3f}–{at[b - 1]:.3f} s)")
+        when = float(at[worst]), float(at[a]), float(at[b - 1])
+        out.append(Violation(rule, body, obstacle, float(d[worst]), "mm", *when))
     return out
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
-from helpers import ROOT, invoke
+from helpers import KYN28A, ROOT, invoke
 from second_opinion import (
     HOUSINGS,
     NEW_KEYS,
@@ -124,6 +124,20 @@ def test_the_same_link_48_mm_above_a_lower_cabinet_passes(tmp_path):
     assert report.tours[0].link_clearance.value == pytest.approx(43.0, abs=1e-6)
     assert report.clear, report.text()
     assert report.skipped == {}
+
+
+def test_the_samples_are_checked_between_the_exported_ones(tmp_path):
+    """The forearm swept from 70° to one side to 70° to the other in one exported step: clear at both samples,
+    5 mm inside the cabinet around the middle, where only the densified curve looks."""
+    q = np.radians([[-70, *OVER_THE_TOP[1:]], [70, *OVER_THE_TOP[1:]]])
+    qd = np.zeros_like(q)
+    qd[:, 0] = math.radians(140)
+    export, mission = _export([0.0, 1.0], q, qd, FACING), _mission(tmp_path, height=1548, depth=100)
+    assert check(export, mission, density=1).clear
+    report = check(export, mission)
+    assert report.tours[0].link_clearance.value == pytest.approx(-5.0, abs=1e-6)
+    (inside,) = [v for v in report.tours[0].violations if v.body == "link 4"]
+    assert 0 < inside.start_s < 0.5 < inside.end_s < 1
 
 
 def _facing_the_panel(gap: float, tilt_deg: float) -> dict[str, float]:
@@ -278,44 +292,64 @@ def _cabinet_mission(lineup: Path, name: str, folder: Path) -> Path:
     return path
 
 
-HIT = re.compile(r"^(link (\d+)|sensor) and (?:the )?(.+?) (?:overlap by|are) ")
+HIT = re.compile(r"^(link \d+|sensor) and (?:the )?(.+?) (?:overlap by|are) ")
+"""A report's hit: ``link 4 and the cabinet overlap by 12.0 mm``, ``sensor and wall are 9.3 mm apart (…)``."""
 
 
-def _report_tours(report: dict[str, Any], export: dict[str, Any], plan: Report) -> list[tuple[str, list[str]]]:
-    """Each exported tour's name and the hits the report lists for it (its targets' and its return move's),
-    after checking that the report puts the tour's base where the second opinion does."""
+def _windows(tour: dict[str, Any], targets: int) -> list[tuple[float, float]]:
+    """When each of the tour's targets is reached (from the end of the target before to the end of its own
+    stages), then its return home; the whole tour for each where the export states no stages."""
+    whole = (tour["times"][0], tour["times"][-1])
+    stages = tour.get("stages")
+    if not stages:
+        return [whole] * (targets + 1)
+    ends = [max((s["end_s"] for s in stages if s["target"] == k), default=None) for k in range(1, targets + 1)]
+    if None in ends:
+        return [whole] * (targets + 1)
+    starts = [whole[0], *ends]
+    return [*zip(starts[:-1], ends), (starts[-1], whole[1])]
+
+
+def _report_hits(report: dict[str, Any], export: dict[str, Any], opinion: Report) -> dict[str, list[tuple]]:
+    """Each exported tour's hits as the report lists them (its targets', in visit order, and its return move's),
+    each with the stretch of the tour it belongs to; checking on the way that the report stands the tour's base
+    where the second opinion does."""
     runs = {(run["method"], run["surface"]): run for run in report["summary"]}
     seen: dict[tuple[str, str], int] = {}
-    out = []
-    for tour, opinion in zip(export["tours"], plan.tours):
+    out = {}
+    for tour, checked in zip(export["tours"], opinion.tours):
         key = (tour["method"], tour["surface"])
         seen[key] = seen.get(key, 0) + 1
-        station = runs[key]["stations"][seen[key] - 1]
-        pose = opinion.base_pose
-        assert (station["x_mm"], station["y_mm"], station["z_mm"]) == pytest.approx(
-            (pose["x_mm"], pose["y_mm"], pose["z_mm"]), abs=1e-6
-        ), tour["name"]
+        station, pose = runs[key]["stations"][seen[key] - 1], checked.base_pose
+        where = (station["x_mm"], station["y_mm"], station["z_mm"])
+        assert where == pytest.approx((pose["x_mm"], pose["y_mm"], pose["z_mm"]), abs=1e-6), tour["name"]
         assert (station["heading_deg"] - pose["heading_deg"]) % 360 == pytest.approx(0, abs=1e-9), tour["name"]
-        hits = [t["collision"] for t in report["targets"]
-                if (t["method"], t["surface"], t["station"]) == (*key, opinion.station) and t["collision"]]  # fmt: skip
-        out.append((tour["name"], hits + ([station["return_collision"]] if station["return_collision"] else [])))
+        targets = [t for t in report["targets"] if (t["method"], t["surface"], t["station"]) == (*key, checked.station)]
+        assert len(targets) == station["targets"], tour["name"]
+        windows = _windows(tour, len(targets))
+        hits = [(t["collision"], w) for t, w in zip(targets, windows) if t["collision"]]
+        out[tour["name"]] = hits + ([(station["return_collision"], windows[-1])] if station["return_collision"] else [])
     return out
 
 
-def _missed(hits: list[str], violations: list[str], links: int, plan: Report) -> list[str]:
+def _missed(hits: list[tuple], checked: Any, links: int, opinion: Report) -> list[str]:
     """The report's hits the second opinion does not find: a hit of a body on an obstacle needs a violation of
-    the same body on the same obstacle; hits between two of the arm's bodies, or of a body it did not check,
-    are not its to find."""
+    the same body on the same obstacle in the same stretch of the tour; hits between two of the arm's bodies,
+    or of a body the second opinion could not check, are not its to find."""
     missed = []
-    for hit in hits:
+    for hit, (start, end) in hits:
         match = HIT.match(hit)
-        if match is None or re.match(r"(link \d+|sensor)\b", match.group(3)):
+        if match is None or re.match(r"(link \d+|sensor)\b", match.group(2)):
             continue  # the arm against itself
-        body = match.group(1)
-        if (body == "sensor" and "sensor" in plan.skipped) or (body == f"link {links}" and "last link" in plan.skipped):
+        body, obstacle = match.groups()
+        unchecked = (body == "sensor" and "sensor" in opinion.skipped) or (
+            body == f"link {links}" and "last link" in opinion.skipped
+        )
+        if unchecked:
             continue
-        if not any(v.startswith(f"{body} ") and f" {match.group(3)}" in v for v in violations):
-            missed.append(hit)
+        if not any(v.body == body and v.obstacle == obstacle and v.start_s <= end + 1e-9 and v.end_s >= start - 1e-9
+                   for v in checked.violations):  # fmt: skip
+            missed.append(f"{hit} (t = {start:.3f}–{end:.3f} s)")
     return missed
 
 
@@ -328,6 +362,24 @@ def test_the_report_agrees_with_a_second_opinion(mission: Path, cabinet: str | N
     report not ok ⇒ it finds at least the hits the report lists, tour by tour, body by obstacle."""
     if cabinet is not None:
         mission = _cabinet_mission(mission, cabinet, tmp_path)
+    _agree(mission, tmp_path, request)
+
+
+@pytest.mark.slow
+def test_the_hits_of_a_failed_plan_are_found_by_the_second_opinion(tmp_path: Path, request):
+    """The paper's plan with ``collisions: fail``: not ok, and every hit it lists is found again."""
+    paper = next(p for p in (ROOT / "missions" / "kyn28a-paper.yaml", KYN28A) if p.exists())
+    data = yaml.safe_load(paper.read_text(encoding="utf-8"))
+    data.update(collisions="fail", detours=False)
+    mission = tmp_path / "paper-failing.yaml"
+    mission.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    ok, hits = _agree(mission, tmp_path, request)
+    assert not ok and sum(map(len, hits.values())) >= 40, hits  # 40 of the 42 targets, and every return move
+
+
+def _agree(mission: Path, tmp_path: Path, request) -> tuple[bool, dict[str, list[tuple]]]:
+    """Export and run ``mission``, check the export, and assert that the report and the second opinion agree
+    (see :func:`test_the_report_agrees_with_a_second_opinion`); the report's ``ok`` and its hits per tour."""
     output = tmp_path / "plan.json"
     exported = invoke("export", str(mission), "-o", str(output), "--format", "json")
     ran = invoke("run", str(mission), "--format", "json")
@@ -337,19 +389,19 @@ def test_the_report_agrees_with_a_second_opinion(mission: Path, cabinet: str | N
         assert not report["ok"], "an ok plan must be exported"
         pytest.skip("the unsafe plan was not exported: nothing to check")
     export = json.loads(output.read_text(encoding="utf-8"))
+    opinion = check(export, mission)
+    hits = _report_hits(report, export, opinion)
+    if not report["ok"]:
+        links = len(MissionGeometry.read(mission).link_radii)
+        missed = {t.name: _missed(hits[t.name], t, links, opinion) for t in opinion.tours}
+        assert not any(missed.values()), f"{ {k: v for k, v in missed.items() if v} }\n{opinion.text()}"
+        return False, hits
     legacy = [k for k in NEW_KEYS if k not in export] + sorted(
         {k for tour in export["tours"] for k in NEW_TOUR_KEYS if k not in tour}
     )
     if legacy:
         request.node.add_marker(pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-            f"issue 20: the export lacks {', '.join(legacy)}; today's plans break the rules the report says they keep "
-            "(the default timing's accelerations, the flagship's collisions)")))  # fmt: skip
-    opinion = check(export, mission)
-    if report["ok"]:
-        assert opinion.clear, opinion.text()
-    else:
-        links = len(MissionGeometry.read(mission).link_radii)
-        violations = {t.name: t.violations for t in opinion.tours}
-        tours = _report_tours(report, export, opinion)
-        missed = {name: _missed(hits, violations[name], links, opinion) for name, hits in tours}
-        assert not any(missed.values()), f"{ {k: v for k, v in missed.items() if v} }\n{opinion.text()}"
+            f"issue 20: the export lacks {', '.join(legacy)}; today's plans break rules that the report says they "
+            "keep (the default timing's accelerations, the flagship's collisions)")))  # fmt: skip
+    assert opinion.clear, opinion.text()
+    return True, hits
