@@ -34,6 +34,8 @@ LIMIT_SLACK = 1.05
 """Peak joint speed and acceleration (finite differences of the export) may reach this multiple of the limit."""
 TOLERANCE_MM = 1e-3
 """How far below the margin (or into an obstacle) a distance may be and still pass: rounding, not modelling."""
+PIECES = 4
+"""A capsule's bounding boxes for the broad phase: one per quarter of its segment."""
 FLOOR_DEPTH_MM = 1_000.0
 FLOOR_HALF_MM = 100_000.0
 DEFAULT_MARGIN_MM = 20.0
@@ -62,7 +64,10 @@ class SensorBody:
     depth: float
 
     @classmethod
-    def from_export(cls, data: dict[str, Any]) -> SensorBody:
+    def from_export(cls, data: dict[str, Any]) -> SensorBody | None:
+        """The export's body of one method; None for ``{}``, a method that declares none (a bare tool point)."""
+        if not data:
+            return None
         if data["shape"] == "box":
             w, h, depth = data["size_mm"]
             return cls("box", (float(w), float(h)), float(depth))
@@ -75,11 +80,13 @@ class SensorBody:
             return coal.Box(self.size[0], self.size[1], self.depth)
         return coal.Cylinder(self.size[0], self.depth)
 
-    @property
-    def bounding_radius(self) -> float:
-        """The radius of a sphere round the body's centre that holds it."""
-        across = math.hypot(*self.size[:2]) if self.shape == "box" else self.size[0]
-        return math.hypot(across, self.depth / 2)
+    def reach(self, rotations: np.ndarray) -> np.ndarray:
+        """(S, 3) the half-size along the cabinet's axes of the body turned by each of ``rotations`` (S, 3, 3):
+        its bounding box about its centre."""
+        if self.shape == "box":
+            return np.abs(rotations) @ np.array([self.size[0] / 2, self.size[1] / 2, self.depth / 2])
+        z = rotations[:, :, 2]
+        return np.abs(z) * self.depth / 2 + self.size[0] * np.sqrt(np.clip(1.0 - z**2, 0.0, 1.0))
 
 
 HOUSINGS = {
@@ -448,7 +455,8 @@ class TourReport:
     sensor_penetration: Finding | None = None
     """The deepest point of the sensor body inside any obstacle, mm (0: none inside)."""
     sensor_clearance: Finding | None = None
-    """The sensor body's smallest signed distance to any obstacle outside its target's contact stages, mm."""
+    """The sensor body's smallest signed distance where it must keep the margin, mm: from every obstacle, but
+    from the cabinet only outside its target's approach, dwell and retreat."""
     speed_ratio: Finding | None = None
     acceleration_ratio: Finding | None = None
     position_excess: Finding | None = None
@@ -498,6 +506,7 @@ def check(export: dict[str, Any], mission_path: str | Path, sensors: dict[str, S
     mission = MissionGeometry.read(mission_path)
     plan, skipped = legacy_keys(export, mission)
     bodies = {m: SensorBody.from_export(b) for m, b in plan["bodies"]["sensors"].items()}
+    bodies = {m: b for m, b in bodies.items() if b is not None}
     if sensors is not None:
         bodies = dict(sensors)
         skipped.pop("sensor", None)
@@ -514,9 +523,9 @@ def check(export: dict[str, Any], mission_path: str | Path, sensors: dict[str, S
         for tour in plan["tours"]
     ]
     if "sensor" not in skipped:
-        unknown = sorted({t["method"] for t in plan["tours"]} - set(bodies))
-        if unknown:
-            skipped["sensor"] = f"no sensor body for {', '.join(unknown)}"
+        bare = sorted({t["method"] for t in plan["tours"]} - set(bodies))
+        if bare:
+            skipped["sensor"] = f"no sensor body for {', '.join(bare)}: its last link meets the surface"
     return Report(plan.get("mission", str(mission_path)), margin, density, tours, skipped)
 
 
@@ -544,51 +553,72 @@ def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarra
     rotation, origin = _base(tour["base_pose"])
     frames = mission.chain.frames(dense)
     points = frames[:, :, :3, 3] @ rotation.T + origin
-    axes = frames[:, :, :3, :3]
-    axes = np.einsum("ij,sfjk->sfik", rotation, axes)
+    axes = rotation @ frames[:, :, :3, :3]
     tool, tool_axis = points[:, -1], axes[:, -1, :, 2]
     report = TourReport(tour["name"], tour["station"], tour["base_pose"], Finding(math.inf, 0.0, "nothing near"))
 
+    n = mission.chain.n
+    contact = _contact(at, tour["stages"]) if stages_known else np.zeros(len(at), bool)
     ends = points[:, 1:].copy()
-    if sensor is not None:
-        ends[:, -1] = tool - sensor.depth * tool_axis
+    last = ends[:, -1] - points[:, -2]
+    length = np.linalg.norm(last, axis=1, keepdims=True)
+    cut = np.minimum(length, (sensor.depth if sensor else 0.0) + radii[n - 1])
+    ends[:, -1] -= cut * last / np.maximum(length, 1e-12)  # the capsule ends where the sensor (or tool point) begins
     best = Finding(math.inf, 0.0, "nothing near")
-    for i in range(mission.chain.n if last_link else mission.chain.n - 1):
+    for i in range(n if last_link else n - 1):
         start, end = points[:, i], ends[:, i]
         for box in mission.obstacles:
             if i == 0 and box.name == "floor":
                 continue  # the base column stands on the floor
             d = _capsule_distances(start, end, radii[i], box, margin)
-            k = int(np.argmin(d))
-            if d[k] < best.value:
-                best = Finding(float(d[k]), float(at[k]), f"link {i + 1} and {box.name}")
+            keep = d.copy()
+            if i == n - 1 and sensor is None and box.name == "cabinet":  # a bare tool point meets the surface
+                keep[contact] = np.inf
+                inside = _stretches(at, d < -tolerance, d, f"link {n} inside cabinet", f"link {n}", box.name)
+                report.violations += inside
+            k = int(np.argmin(keep))
+            if keep[k] < best.value:
+                best = Finding(float(keep[k]), float(at[k]), f"link {i + 1} and {box.name}")
             what = f"link {i + 1} within {margin:g} mm of {box.name}"
-            report.violations += _stretches(at, d < margin - tolerance, d, what, f"link {i + 1}", box.name)
+            report.violations += _stretches(at, keep < margin - tolerance, keep, what, f"link {i + 1}", box.name)
     report.link_clearance = best
 
     if sensor is not None:
-        centres, rotations = tool - sensor.depth / 2 * tool_axis, axes[:, -1]
-        deepest, nearest = Finding(0.0, 0.0, "nothing inside"), Finding(math.inf, 0.0, "nothing near")
-        free = np.flatnonzero(~_contact(at, tour["stages"])) if stages_known else None
-        for box in mission.obstacles:
-            d = _body_distances(sensor, centres, rotations, box, 0.0)
-            k = int(np.argmin(d))
-            if -d[k] > deepest.value:
-                deepest = Finding(float(-d[k]), float(at[k]), f"sensor in {box.name}")
-            report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}", "sensor", box.name)
-            if free is not None and len(free):
-                d = np.full(len(at), np.inf)
-                d[free] = _body_distances(sensor, centres[free], rotations[free], box, margin)
-                k = int(np.argmin(d))
-                if d[k] < nearest.value:
-                    nearest = Finding(float(d[k]), float(at[k]), f"sensor and {box.name} outside contact stages")
-                what = f"sensor within {margin:g} mm of {box.name} outside contact stages"
-                report.violations += _stretches(at, d < margin - tolerance, d, what, "sensor", box.name)
-        report.sensor_penetration = deepest
-        report.sensor_clearance = nearest if free is not None else None
+        known = contact if stages_known else None
+        _check_sensor(report, sensor, tool, axes[:, -1], at, known, mission, margin, tolerance)
 
     _check_limits(report, times, q, limits)
     return report
+
+
+def _check_sensor(
+    report: TourReport, sensor: SensorBody, tool: np.ndarray, rotations: np.ndarray, at: np.ndarray,
+    contact: np.ndarray | None, mission: MissionGeometry, margin: float, tolerance: float,
+) -> None:  # fmt: skip
+    """No part of the body inside any obstacle; the margin from every obstacle but the cabinet always, and from
+    the cabinet outside the contact stages (not checked where ``contact`` is unknown)."""
+    centres = tool - sensor.depth / 2 * rotations[:, :, 2]
+    deepest, nearest = Finding(0.0, 0.0, "nothing inside"), Finding(math.inf, 0.0, "nothing near")
+    for box in mission.obstacles:
+        d = _body_distances(sensor, centres, rotations, box, 0.0)
+        k = int(np.argmin(d))
+        if -d[k] > deepest.value:
+            deepest = Finding(float(-d[k]), float(at[k]), f"sensor in {box.name}")
+        report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}", "sensor", box.name)
+        if box.name != "cabinet":
+            where, label = np.arange(len(at)), f"sensor within {margin:g} mm of {box.name}"
+        elif contact is not None:
+            where, label = np.flatnonzero(~contact), f"sensor within {margin:g} mm of cabinet outside contact stages"
+        else:
+            continue
+        d = np.full(len(at), np.inf)
+        d[where] = _body_distances(sensor, centres[where], rotations[where], box, margin)
+        k = int(np.argmin(d))
+        if d[k] < nearest.value:
+            nearest = Finding(float(d[k]), float(at[k]), label.replace(f"within {margin:g} mm of", "and"))
+        report.violations += _stretches(at, d < margin - tolerance, d, label, "sensor", box.name)
+    report.sensor_penetration = deepest
+    report.sensor_clearance = nearest if contact is not None else None
 
 
 def _check_limits(report: TourReport, times: np.ndarray, q: np.ndarray, limits: dict[str, Any]) -> None:
@@ -660,19 +690,24 @@ def _exact_where_it_matters(bound: np.ndarray, distance, below: float) -> np.nda
 
 
 def _capsule_distances(start: np.ndarray, end: np.ndarray, radius: float, box: Box, below: float) -> np.ndarray:
-    """Signed distances (mm) of the capsule ``start``–``end`` of ``radius`` to ``box`` at every sample."""
+    """Signed distances (mm) of the capsule ``start``–``end`` of ``radius`` to ``box`` at every sample (measured
+    once where it stands still all tour, as the base column does)."""
+    if len(start) > 1 and np.all(start == start[0]) and np.all(end == end[0]):
+        return np.full(len(start), _capsule_distances(start[:1], end[:1], radius, box, below)[0])
     shape_box, at_box = box.geometry()
     span = end - start
     length = np.linalg.norm(span, axis=1)
-    bound = _gap(np.minimum(start, end) - radius, np.maximum(start, end) + radius, box)
+    pieces = start[:, None] + np.linspace(0.0, 1.0, PIECES + 1)[None, :, None] * span[:, None]  # (S, P+1, 3)
+    lower = np.minimum(pieces[:, :-1], pieces[:, 1:]) - radius
+    upper = np.maximum(pieces[:, :-1], pieces[:, 1:]) + radius
+    bound = np.min([_gap(lower[:, j], upper[:, j], box) for j in range(PIECES)], axis=0)
     rotations = _z_onto(span / np.maximum(length, 1e-12)[:, None])
     centres = (start + end) / 2
     request, sphere = coal.DistanceRequest(), coal.Sphere(radius)
 
     def distance(k: int) -> float:
         shape = sphere if length[k] < 1e-9 else coal.Capsule(radius, float(length[k]))
-        pose = coal.Transform3s(rotations[k], centres[k])
-        return coal.distance(shape, pose, shape_box, at_box, request, coal.DistanceResult())
+        return _signed(shape, coal.Transform3s(rotations[k], centres[k]), shape_box, at_box, request)
 
     return _exact_where_it_matters(bound, distance, below)
 
@@ -682,15 +717,25 @@ def _body_distances(
 ) -> np.ndarray:
     """Signed distances (mm) of the sensor body at every sample to ``box``."""
     shape_box, at_box = box.geometry()
-    shape, reach = sensor.geometry(), sensor.bounding_radius
+    shape, reach = sensor.geometry(), sensor.reach(rotations)
     bound = _gap(centres - reach, centres + reach, box)
     request = coal.DistanceRequest()
 
     def distance(k: int) -> float:
-        pose = coal.Transform3s(rotations[k], centres[k])
-        return coal.distance(shape, pose, shape_box, at_box, request, coal.DistanceResult())
+        return _signed(shape, coal.Transform3s(rotations[k], centres[k]), shape_box, at_box, request)
 
     return _exact_where_it_matters(bound, distance, below)
+
+
+def _signed(a, at_a: coal.Transform3s, b, at_b: coal.Transform3s, request: coal.DistanceRequest) -> float:
+    """coal's signed distance between two placed shapes. Its EPA can fail on two faces in contact to within
+    1e-5 mm (it answers −1.8e308); the same query with the shapes swapped then answers, and a second failure
+    raises rather than pass a body through."""
+    for first, second in (((a, at_a), (b, at_b)), ((b, at_b), (a, at_a))):
+        d = coal.distance(*first, *second, request, coal.DistanceResult())
+        if math.isfinite(d) and abs(d) < 1e12:
+            return d
+    raise RuntimeError("coal could not measure a distance between two shapes in contact")
 
 
 def _z_onto(directions: np.ndarray) -> np.ndarray:

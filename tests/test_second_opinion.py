@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
-from helpers import KYN28A, ROOT, invoke
+from helpers import ROOT, invoke
 from second_opinion import (
     HOUSINGS,
     NEW_KEYS,
@@ -237,8 +237,8 @@ def test_an_export_without_the_new_keys_is_read_from_the_mission_file():
 
 
 def test_derived_stations_are_the_paper_readings():
-    """docs/paper-reading.md#stations, kyn28a.yaml: (577, 0) at 180°, (−750, 902) at −90°, (−2077, 0) at 0°."""
-    mission = MissionGeometry.read(ROOT / "missions" / "kyn28a.yaml")
+    """docs/paper-reading.md#stations, the paper's plan: (577, 0) at 180°, (−750, 902) at −90°, (−2077, 0) at 0°."""
+    mission = MissionGeometry.read(ROOT / "missions" / "kyn28a-paper.yaml")
     poses = [mission.station(surface, "tev", 1)[1] for surface in ("front", "lateral", "back")]
     got = [(round(p["x_mm"], 9), round(p["y_mm"], 9), p["heading_deg"] % 360) for p in poses]
     assert got == [(577, 0, 180), (-750, 902, 270), (-2077, 0, 0)]
@@ -368,8 +368,7 @@ def test_the_report_agrees_with_a_second_opinion(mission: Path, cabinet: str | N
 @pytest.mark.slow
 def test_the_hits_of_a_failed_plan_are_found_by_the_second_opinion(tmp_path: Path, request):
     """The paper's plan with ``collisions: fail``: not ok, and every hit it lists is found again."""
-    paper = next(p for p in (ROOT / "missions" / "kyn28a-paper.yaml", KYN28A) if p.exists())
-    data = yaml.safe_load(paper.read_text(encoding="utf-8"))
+    data = yaml.safe_load((ROOT / "missions" / "kyn28a-paper.yaml").read_text(encoding="utf-8"))
     data.update(collisions="fail", detours=False)
     mission = tmp_path / "paper-failing.yaml"
     mission.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
