@@ -5,9 +5,11 @@ Nothing of pdmission is imported. The arm is its own forward kinematics: standar
 file, or, for a URDF arm, rows built here from the joints that pinocchio reads from the URDF (checked against
 pinocchio's own tip placement). The obstacles are coal boxes built from the mission file (the cabinet, the
 floor as a box under z = 0, the mission's ``obstacles``); the links are coal capsules between consecutive DH
-frame origins, of the radii the export states, the last ending where the sensor body begins; the sensor body
-is a coal box or cylinder whose front face lies at the tool point. Distances are ``coal.distance`` (signed:
-negative inside), after a numpy bounding-box bound that skips pairs too far apart to matter.
+frame origins, of the radii the export states, the last one's capsule (its round end included) ending where
+the sensor body begins; the sensor body is a coal box or cylinder whose front face lies at the tool point (a
+method with no body is a bare tool point, and its last link is what meets the surface). Distances are
+``coal.distance`` (signed: negative inside), after a numpy bounding-box bound that skips pairs too far apart
+to matter.
 
 An export without the keys of issue 20 (``limits``, ``clearance_margin_mm``, ``bodies``, per tour
 ``station``, ``base_pose`` and ``stages``) is read through :func:`legacy_keys`: the base pose from the

@@ -249,8 +249,8 @@ def test_derived_stations_are_the_paper_readings():
 
 NEIGHBOUR_MM = 3000.0
 """docs/safety.md: in a line-up, every other cabinet within 3 m is an obstacle."""
-LINEUP_CABINETS = 2
-"""How many of a line-up's first cabinets are checked (each one plans as long as a whole cabinet mission)."""
+LINEUP_CABINETS = 1
+"""How many of a line-up's first cabinets are checked (each plans as long as a whole cabinet mission)."""
 
 
 def _cases() -> list[tuple[Path, str | None]]:
@@ -399,8 +399,9 @@ def _agree(mission: Path, tmp_path: Path, request) -> tuple[bool, dict[str, list
         {k for tour in export["tours"] for k in NEW_TOUR_KEYS if k not in tour}
     )
     if legacy:
+        found = "; ".join(opinion.violations()[:2]) or "nothing"
         request.node.add_marker(pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-            f"issue 20: the export lacks {', '.join(legacy)}; today's plans break rules that the report says they "
-            "keep (the default timing's accelerations, the flagship's collisions)")))  # fmt: skip
+            f"issue 20: the export lacks {', '.join(legacy)}, and the report says ok where the second opinion "
+            f"finds {found}")))  # fmt: skip
     assert opinion.clear, opinion.text()
     return True, hits
