@@ -237,7 +237,7 @@ def test_an_export_without_the_new_keys_is_read_from_the_mission_file():
 
 
 def test_derived_stations_are_the_paper_readings():
-    """docs/paper-reading.md#stations, the paper's plan: (577, 0) at 180°, (−750, 902) at −90°, (−2077, 0) at 0°."""
+    """docs/paper-reading.md#stations, paper plan: (577, 0) at 180°, (−750, 902) at −90°, (−2077, 0) at 0°."""
     mission = MissionGeometry.read(ROOT / "missions" / "kyn28a-paper.yaml")
     poses = [mission.station(surface, "tev", 1)[1] for surface in ("front", "lateral", "back")]
     got = [(round(p["x_mm"], 9), round(p["y_mm"], 9), p["heading_deg"] % 360) for p in poses]
