@@ -15,14 +15,12 @@ import pytest
 import yaml
 from helpers import ROOT, invoke
 from second_opinion import (
-    HOUSINGS,
     NEW_KEYS,
     NEW_TOUR_KEYS,
     PAPER_DH,
     Chain,
     MissionGeometry,
     Report,
-    SensorBody,
     check,
     densify,
 )
