@@ -511,6 +511,12 @@ def validate(mission: MissionArg) -> None:
 def stations(
     mission: MissionArg,
     write: Annotated[Optional[str], typer.Option("--write", help="write a copy of the mission with the stations")] = None,
+    write_partial: Annotated[
+        bool, typer.Option("--write-partial", help="with --write: write the copy even with targets unserved (still exit 1)")
+    ] = False,
+    replace: Annotated[
+        bool, typer.Option("--replace", help="replace every station of the mission [default: keep them, place the rest]")
+    ] = False,
     step: Annotated[float, typer.Option("--step", min=1.0, max=MAX_LENGTH_MM, help="grid step of distance and offset, mm")] = 100.0,
     heights: Annotated[
         str, typer.Option("--heights", help="base heights to try, mm, comma-separated (e.g. 0,300,600)")
@@ -518,15 +524,17 @@ def stations(
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:
-    """Cover each surface with the fewest base stations, then the least energy: every target reached by a clear
-    pose and move (exit 1 if a target is left out; each is named with why)."""
-    from .model.loader import load_mission
+    """Place base stations for every target the mission's (or line-up's) stations do not serve: the fewest per
+    surface, then the least energy, every target reached by a clear pose and move (exit 1 if a target is left
+    out; each is named with why, and nothing is written unless --write-partial)."""
+    from .model.lineup import Lineup
+    from .model.loader import load_plan
     from .model.mission import STATION_HEIGHT_MM
     from .output.progress import Progress
     from .storage.atomic import writable_target
-    from .studies.coverage import cover_stations, default_grid, render_coverage, write_with_stations
+    from .studies.coverage import cover_stations, default_grid, render_coverage, unserved_lines, write_with_stations
 
-    with _told(mission, "--heights"):
+    with _told(mission, "--heights", "--write-partial"):
         try:
             levels = tuple(float(h) for h in heights.split(","))
         except ValueError:
@@ -535,24 +543,33 @@ def stations(
         outside = [h for h in levels if not low <= h <= high]
         if outside:
             raise MissionError(f"height {outside[0]:g} mm is outside [{low:g}, {high:g}] mm", field="--heights")
+        if write_partial and not write:
+            raise MissionError("says what --write writes; give --write OUT too", field="--write-partial")
         context = _context(cache_dir, device)
-        plan = load_mission(mission)
+        plan = load_plan(mission)
+        cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
         if write:
             with _writing("--write", "the mission with its stations"):
                 writable_target(write)
         registry = _registry()
         with Progress("stations") as bar:
             coverages = cover_stations(
-                plan, registry, default_grid(plan, step, levels), context, lambda surface, done, total: bar.update(surface, done, total, None)
-            )
-        warnings = _uninspected([plan], registry)
+                plan, registry, default_grid(cabinets[0], step, levels), context,
+                lambda surface, done, total: bar.update(surface, done, total, None), replace=replace,
+            )  # fmt: skip
+        warnings = _uninspected(cabinets, registry)
     sys.stdout.write(render_coverage(coverages))
-    if write:
+    unserved = unserved_lines(coverages)
+    for line in unserved:
+        typer.echo(f"unserved: {line}", err=True)
+    if write and (write_partial or not unserved):
         with _writing("--write", "the mission with its stations"):
             write_with_stations(mission, write, coverages)
-        typer.echo(f"wrote {write}")
+        typer.echo(f"wrote {write}" + (f" (partial: {len(unserved)} target(s) unserved)" if unserved else ""))
+    elif write:
+        typer.echo(f"not written: {write}: {len(unserved)} target(s) unserved (--write-partial writes it anyway)", err=True)
     _warn(warnings)
-    raise typer.Exit(EXIT_OK if not any(c.unserved for c in coverages) else EXIT_OUT_OF_TOLERANCE)
+    raise typer.Exit(EXIT_OK if not unserved else EXIT_OUT_OF_TOLERANCE)
 
 
 @app.command()

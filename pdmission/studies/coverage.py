@@ -2,53 +2,78 @@
 
 Candidates stand on a grid in front of the surface, facing it (the base's x axis along the inward
 normal): distances from the surface along its outward normal, offsets along it from its midline, and
-the base heights asked for (``--heights``). A candidate serves a method's target when the mission's IK
-layers reach it with a pose that keeps the clearance margin (:mod:`pdmission.plan.scene`) and the
-straight joint moves home → pose → home keep it too, at the motion resolution (or, failing that, a move
-OMPL plans). A station's tour then
-joins its targets through home at worst, so the runner's motion planner always has a clear path to
-find. The energy of serving a target from a candidate is that of the two straight moves (the paper's
-energy model over their tool path): a proxy for its share of the tour.
+the base heights asked for (``--heights``). Whether a candidate serves a method's target is decided by
+one function, :func:`serves_from`: the mission's IK layers reach it with a pose that keeps the clearance
+margin (:mod:`pdmission.plan.scene`) and the straight joint moves home → pose → home keep it too, at the
+motion resolution (or, failing that, a move OMPL plans). A station's tour then joins its targets through
+home at worst, so the runner's motion planner always has a clear path to find. The energy of serving a
+target from a candidate is that of the two straight moves (the paper's energy model over their tool
+path): a proxy for its share of the tour.
 
 The choice is a set cover solved exactly by ``scipy.optimize.milp``: one binary per candidate (chosen)
 and one per candidate and target it serves (assigned), each target assigned once, only to a chosen
 candidate; first the fewest stations, then, with that many, the least energy. A target that no
 candidate serves is named with how far it got: reached, reached clear, or reached by a clear move.
 
+The work is batched: one IK call per surface and method for every candidate's targets (a solver that
+offers its branches, as ``analytic`` does, is asked once and its branches checked per candidate; any
+other is asked per candidate, with the candidate's scene as ``accept``), and each candidate's poses and
+move samples are checked in one :meth:`Scene.clear` call. The moves are decided lazily: every candidate's
+moves are screened at every :data:`SCREEN_STRIDE`-th check (a necessary condition), the cover is solved
+on what passes, and only the moves it assigns are checked at every step; a move that fails is struck
+and the cover solved again, until every assigned move is clear. That is the cover of the full check,
+with a fraction of its move checks.
+
 Where no straight move from home serves a target, OMPL (:mod:`pdmission.plan.motion`) is asked for a
 clear move from the cheapest candidates that reach it clear, up to :data:`PLANNED_TRIES`, until one
 has one.
+
+A mission's own stations are kept (unless ``replace``): the targets their ``serves`` name stay theirs,
+they are candidates for the others, and stations are placed only for what no kept station serves. A
+line-up's stations live in its cabinet types, so each type is covered once, against the neighbours of
+every cabinet of that type at once (:func:`type_missions`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace as with_fields
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from ..energy.base import EnergyModel
-from ..model.frames import Pose, derived_station, target_label, targets_for
+from ..errors import MissionError
+from ..model.frames import Pose, Target, derived_station, serves, target_label, targets_for
+from ..model.lineup import Lineup
 from ..model.loader import read_mission_data
-from ..model.urdf import relocated
 from ..model.methods import DetectionMethod
-from ..model.mission import Mission, Station, Surface
+from ..model.mission import Mission, Obstacle, Station, Surface
+from ..model.urdf import relocated
 from ..plan.branches import choose_branch, move_energy
 from ..plan.motion import plan_move
 from ..plan.pipeline import Pipeline, check_mission
 from ..plan.scene import Scene, scene_boxes
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
+from ..records import Branches
 from ..seeds import seed_for
 from ..storage.atomic import write_atomic
 
 PLANNED_TRIES = 6
 """For a target no straight move from home serves: how many candidates (cheapest first) OMPL may try."""
+SCREEN_STRIDE = 16
+"""Every candidate's moves are first checked at every 16th check of the motion resolution (and at the pose)."""
 Progress = Callable[[str, int, int], None]
 """Called as progress(surface, candidates done, candidates) while a surface's grid is searched."""
+WHY = {
+    0: "no candidate's IK reaches it",
+    1: "reached, but never by a clear pose",
+    2: f"reached clear, but no clear move from home to it (straight, or planned from the {PLANNED_TRIES} cheapest)",
+}
+"""Why a target is unserved, by how far it got from its best candidate."""
 
 
 @dataclass(frozen=True)
@@ -65,15 +90,44 @@ class Grid:
 
 @dataclass
 class Coverage:
-    """The outcome on one surface: the chosen stations, each with the targets it serves, or what is left out."""
+    """The outcome on one surface: its stations, each with the targets it serves, and what is left out."""
 
     surface: str
     searched: int
+    """Candidates searched (0: every target was served by the mission's own stations)."""
     stations: list[Station] = field(default_factory=list)
+    """Every station of the surface: the kept ones first (their ``serves`` extended), then the placed ones."""
+    kept: int = 0
+    """How many of :attr:`stations` are the mission's own."""
     energy_j: float | None = None
-    """The chosen stations' energy proxy (the straight moves home → target → home), joules."""
+    """The energy proxy of the targets assigned here (the straight moves home → target → home), joules."""
     unserved: list[str] = field(default_factory=list)
     """Each target no candidate serves, with why."""
+    cabinet_type: str | None = None
+    """In a line-up: the cabinet type whose surface this is."""
+
+    @property
+    def where(self) -> str:
+        return f"{self.cabinet_type} {self.surface}" if self.cabinet_type else self.surface
+
+
+@dataclass
+class Trial:
+    """One candidate station tried for one method: its scene and what the IK found for the open targets."""
+
+    candidate: int
+    method: DetectionMethod
+    scene: Scene
+    columns: np.ndarray
+    """(T,) the surface's target columns these rows are."""
+    q: np.ndarray
+    """(T, n) the pose chosen for each target, radians."""
+    reached: np.ndarray
+    """(T,) whether the IK reached the target."""
+    clear: np.ndarray
+    """(T,) whether the pose keeps the margin (the scene's verdict, given to the IK as ``accept``)."""
+    cost: np.ndarray
+    """(T,) the energy proxy of serving each target from here (inf where the pose is not clear), joules."""
 
 
 def default_grid(mission: Mission, step: float, heights: tuple[float, ...] = (0.0,)) -> Grid:
@@ -83,17 +137,64 @@ def default_grid(mission: Mission, step: float, heights: tuple[float, ...] = (0.
 
 
 def cover_stations(
-    mission: Mission,
+    plan: Mission | Lineup,
     registry: Registry,
     grid: Grid,
     context: SolverContext | None = None,
     progress: Progress | None = None,
+    replace: bool = False,
 ) -> list[Coverage]:
-    """Solve every surface's coverage (see the module's docstring)."""
-    plan = check_mission(mission, registry, context=context)
-    return [
-        _cover(mission, surface, plan.methods, plan.pipeline, plan.energy, grid, progress) for surface in mission.surfaces
-    ]
+    """Solve every surface's coverage (see the module's docstring): a mission's surfaces, or each cabinet
+    type's of a line-up; the mission's own stations are kept unless ``replace``."""
+    out = []
+    for kind, mission in type_missions(plan):
+        checked = check_mission(_for_checking(mission, replace), registry, context=context)
+        prefix = f"lineup.cabinet_types.{kind}." if kind else ""
+        for i, surface in enumerate(mission.surfaces):
+            coverage = _cover(mission, surface, checked.methods, checked.pipeline, checked.energy, grid, progress,
+                              [] if replace else _kept(surface), f"{prefix}surfaces[{i}].stations")  # fmt: skip
+            coverage.cabinet_type = kind
+            out.append(coverage)
+    return out
+
+
+def type_missions(plan: Mission | Lineup) -> list[tuple[str | None, Mission]]:
+    """What to cover: a mission as it is; for a line-up, each cabinet type once, as the mission of its first
+    cabinet with the neighbours of every cabinet of the type as obstacles, each box once.
+
+    A type's stations serve every cabinet of that type, so a candidate must be clear of each one's
+    neighbours; clearance is a minimum over obstacles, so being clear of all their boxes at once is
+    exactly being clear in every cabinet of the type."""
+    if isinstance(plan, Mission):
+        return [(None, plan)]
+    types: dict[str, list[Mission]] = {}
+    for row, mission in plan.cabinets:
+        types.setdefault(row.type, []).append(mission)
+    out = []
+    for kind, missions in types.items():
+        boxes: dict[tuple, Obstacle] = {}
+        for mission in missions:
+            for o in mission.obstacles:
+                boxes.setdefault((tuple(o.min), tuple(o.max)), o)
+        name = f"{plan.name}, cabinet type {kind}"
+        out.append((kind, missions[0].model_copy(update={"name": name, "obstacles": list(boxes.values())})))
+    return out
+
+
+def _for_checking(mission: Mission, replace: bool) -> Mission:
+    """The mission as :func:`check_mission` can take it before its targets are all served: each surface with
+    only its first own station (unless ``replace``), serving everything, so that its base is checked."""
+    surfaces = []
+    for surface in mission.surfaces:
+        first = None if replace else (surface.stations[0] if surface.stations else surface.station)
+        station = first.model_copy(update={"serves": None}) if first is not None else None
+        surfaces.append(surface.model_copy(update={"stations": [], "station": station}))
+    return mission.model_copy(update={"surfaces": surfaces})
+
+
+def _kept(surface: Surface) -> list[Station]:
+    """The mission's own stations of a surface (a derived one is not kept: it was never placed)."""
+    return list(surface.stations) if surface.stations else [surface.station] if surface.station is not None else []
 
 
 def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
@@ -125,87 +226,261 @@ def _cover(
     energy: EnergyModel,
     grid: Grid,
     progress: Progress | None,
+    kept: list[Station],
+    where: str,
 ) -> Coverage:
-    stations = candidates(mission, surface, grid)
-    arm, boxes = mission.arm, scene_boxes(mission)
-    home = arm.home_rad
-    work = [(m, targets_for(surface, m, Pose.from_station(stations[0]))) for m in methods]
+    work = [(m, targets_for(surface, m, Pose.from_station(derived_station(mission, surface)))) for m in methods]
     labels = [target_label(m.name, t.feature.name, t.index) for m, targets in work for t in targets]
+    owners = _owners(kept, work, where)
+    open_ = owners < 0
+    if not open_.any():
+        return Coverage(surface.name, 0, list(kept), kept=len(kept))
+    stations = kept + candidates(mission, surface, grid)
+    home = mission.arm.home_rad
+    trials: list[Trial] = []
+    column = 0
+    for method, targets in work:
+        rows = np.flatnonzero(open_[column : column + len(targets)])
+        if rows.size:
+            inward = -np.asarray(surface.normal, dtype=float)
+            trials += _trials(mission, stations, method, [targets[r] for r in rows], column + rows, inward, pipeline, energy)
+        column += len(targets)
     served = np.zeros((len(stations), len(labels)), dtype=bool)
     cost = np.full(served.shape, np.inf)
-    stage = np.zeros(len(labels), dtype=int)  # how far each target got from its best candidate: 1 reached, 2 clear, 3 moves clear
-    blocked: dict[int, list[tuple[float, int, Scene, np.ndarray]]] = {}  # clear poses whose straight move is not
-    for c, station in enumerate(stations):
-        pose = Pose.from_station(station)
-        column = 0
-        for method, targets in work:
-            if not targets:
-                continue
-            scene = Scene(arm, pose, boxes, mission.clearance_margin, method)
-            goals = np.stack([t.goal for t in targets_for(surface, method, pose)])
-            q, reached = _solve(pipeline, goals, home, energy, method, scene)
-            clear = reached & scene.clear(q)
-            moves = _moves_clear(scene, home, q, clear)
-            span = slice(column, column + len(targets))
-            served[c, span] = moves
-            cost[c, span] = np.where(clear, _round_trip(energy, method, home, q), np.inf)
-            stage[span] = np.maximum(stage[span], reached.astype(int) + clear + moves)
-            for t in np.flatnonzero(clear & ~moves):
-                blocked.setdefault(column + t, []).append((float(cost[c, column + t]), c, scene, q[t]))
-            column += len(targets)
+    stage = np.zeros(len(labels), dtype=int)  # how far each target got from its best candidate: 1 reached, 2 clear
+    for done, trial in enumerate(trials):
+        np.maximum.at(stage, trial.columns, trial.reached.astype(int) + trial.clear)
+        rows = np.flatnonzero(trial.clear)
+        served[trial.candidate, trial.columns[rows]] = serves_from(trial, rows, home, SCREEN_STRIDE)
+        cost[trial.candidate, trial.columns] = trial.cost
         if progress:
-            progress(surface.name, c + 1, len(stations))
-    for t, tries in blocked.items():  # targets no straight move serves: OMPL from home, from the cheapest candidates
-        if served[:, t].any():
-            continue
-        for _, c, scene, q in sorted(tries, key=lambda item: item[:2])[:PLANNED_TRIES]:
-            move = plan_move(scene, home, q, seed=seed_for(mission.seed, c, t))
-            if move.clear:
-                served[c, t], stage[t] = True, 3
-                break
-    cost = np.where(served, cost, np.inf)
-    out = Coverage(surface.name, len(stations))
-    why = {
-        0: "no candidate's IK reaches it",
-        1: "reached, but never by a clear pose",
-        2: f"reached clear, but no clear move from home to it (straight, or planned from the {PLANNED_TRIES} cheapest)",
-    }
-    out.unserved = [f"{label}: {why[int(s)]}" for label, s, ok in zip(labels, stage, served.any(axis=0)) if not ok]
-    chosen, assigned, total = _set_cover(served, cost)
-    if chosen is None:
-        return out
-    out.energy_j = total
-    for c in chosen:
+            progress(surface.name, done + 1, len(trials))
+    served &= open_[None, :]
+    chosen, assigned = _lazy_cover(mission, trials, served, cost, open_, home, len(kept))
+    out = Coverage(surface.name, len(stations) - len(kept), kept=len(kept))
+    out.unserved = [
+        f"{label}: {WHY[min(int(s), 2)]}" for label, s, free, ok in zip(labels, stage, open_, assigned.any(axis=0))
+        if free and not ok
+    ]  # fmt: skip
+    out.energy_j = float(cost[assigned].sum()) if assigned.any() else None
+    keep = set(range(len(kept)))
+    for c in sorted(keep | set(chosen)):
         names = [labels[t] for t in np.flatnonzero(assigned[c])]
-        out.stations.append(stations[c].model_copy(update={"serves": names}))
+        if c in keep:
+            own = kept[c].serves
+            out.stations.append(kept[c] if not names else kept[c].model_copy(update={"serves": [*(own or []), *names]}))
+        else:
+            out.stations.append(stations[c].model_copy(update={"serves": names}))
     return out
+
+
+def _owners(kept: list[Station], work: list[tuple[DetectionMethod, list[Target]]], where: str) -> np.ndarray:
+    """(T,) which kept station serves each of the surface's targets by its ``serves`` (-1: none), or a
+    :class:`MissionError` where several do."""
+    out = []
+    for method, targets in work:
+        for target in targets:
+            serving = [k for k, station in enumerate(kept) if serves(station, method.name, target)]
+            if len(serving) > 1:
+                raise MissionError(
+                    f"stations {', '.join(str(k + 1) for k in serving)} all serve "
+                    f"{target_label(method.name, target.feature.name, target.index)}",
+                    field=where,
+                )
+            out.append(serving[0] if serving else -1)
+    return np.array(out, dtype=int)
+
+
+def _trials(
+    mission: Mission,
+    stations: list[Station],
+    method: DetectionMethod,
+    targets: list[Target],
+    columns: np.ndarray,
+    inward: np.ndarray,
+    pipeline: Pipeline,
+    energy: EnergyModel,
+) -> list[Trial]:
+    """Every candidate tried for one method's open targets: the IK for all of them in one call where the solver
+    offers branches (each candidate's branches checked against its own scene in one call), else one call each."""
+    arm, boxes = mission.arm, scene_boxes(mission)
+    poses = [Pose.from_station(s) for s in stations]
+    count, n = len(targets), arm.n_joints
+    goals = _goals(poses, targets, inward)  # (C, T, g)
+    scenes: dict[int, Scene] = {}
+
+    def scene(c: int) -> Scene:
+        if c not in scenes:
+            scenes[c] = Scene(arm, poses[c], boxes, mission.clearance_margin, method)
+        return scenes[c]
+
+    def accept(owner: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """(N,) each row's verdict from its own candidate's scene: one clear call per candidate (rows by owner)."""
+        ok = np.zeros(len(q), dtype=bool)
+        cuts = np.flatnonzero(np.diff(owner)) + 1
+        for part in np.split(np.arange(len(q)), cuts):
+            if part.size:
+                ok[part] = scene(int(owner[part[0]])).clear(q[part])
+        return ok
+
+    home = arm.home_rad
+    flat = goals.reshape(-1, goals.shape[-1])
+    near = np.flatnonzero(within_reach(arm, flat[:, :3]))  # the others no IK can reach
+    q = np.broadcast_to(home, (len(flat), n)).copy()
+    reached, clear = np.zeros(len(flat), dtype=bool), np.zeros(len(flat), dtype=bool)
+    if near.size:
+        owner = near // count
+        q[near], reached[near], clear[near] = _solve(pipeline, flat[near], owner, home, energy, method, accept, scene)
+    cost = np.full(len(flat), np.inf)
+    cost[clear] = _round_trip(energy, method, home, q[clear])
+    q, reached, clear, cost = q.reshape(-1, count, n), reached.reshape(-1, count), clear.reshape(-1, count), cost.reshape(-1, count)
+    return [
+        Trial(c, method, scene(c), columns, q[c], reached[c], clear[c], cost[c])
+        for c in range(len(stations))
+        if reached[c].any()
+    ]
+
+
+def within_reach(arm, points: np.ndarray) -> np.ndarray:
+    """(B,) whether each tool point (B, 3) mm, base frame, lies within the arm's reach: no farther from the
+    circle joint 2's origin turns on (radius a1, height d1) than the lengths of the links after it add up to,
+    √(a² + d²) each (a DH link's length, whatever its joint). A bound for any solver: beyond it, nothing reaches."""
+    first = arm.dh[0]
+    reach = sum(math.hypot(row.a, row.d) for row in arm.dh[1:])
+    radial = np.hypot(points[:, 0], points[:, 1])
+    return np.hypot(radial - abs(first.a), points[:, 2] - first.d) <= reach + 1e-6
+
+
+def _goals(poses: list[Pose], targets: list[Target], inward: np.ndarray) -> np.ndarray:
+    """(C, T, 3 or 6) each target's IK goal in each candidate's base frame (what ``Target.goal`` gives, batched)."""
+    origins = np.stack([p.origin for p in poses])[:, None, :]
+    rotations = np.stack([p.rotation for p in poses])
+    points = np.stack([t.cabinet_mm for t in targets])[None]
+    base = np.einsum("ctj,cjk->ctk", points - origins, rotations)
+    if targets[0].approach != "normal":
+        return base
+    axis = np.einsum("j,cjk->ck", inward, rotations)[:, None, :]  # the surface's inward normal, base frame
+    return np.concatenate([base, np.broadcast_to(axis, base.shape)], axis=-1)
 
 
 def _solve(
-    pipeline: Pipeline, goals: np.ndarray, home: np.ndarray, energy: EnergyModel, method: DetectionMethod, scene: Scene
-) -> tuple[np.ndarray, np.ndarray]:
-    """The pipeline's IK layers on ``goals`` from home, keeping to the scene's clear poses: joints and success."""
+    pipeline: Pipeline,
+    goals: np.ndarray,
+    owner: np.ndarray,
+    home: np.ndarray,
+    energy: EnergyModel,
+    method: DetectionMethod,
+    accept: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    scene: Callable[[int], Scene],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pipeline's IK layers on every candidate's goals (``owner``: each row's candidate, in order) from home,
+    keeping to each candidate's clear poses: joints, success and whether the pose is clear.
+
+    A layer that offers its branches is asked once without ``accept`` and its feasible branches narrowed to
+    the accepted ones where a goal has any, as a solver does with ``accept``; any other layer is asked per
+    candidate with its scene's ``clear`` as ``accept``."""
     starts = np.broadcast_to(home, (len(goals), len(home))).copy()
-    answer = None
-    for layer in pipeline.layers:
-        if isinstance(layer, IKSolver):
-            answer = layer.solve(goals, starts if answer is None else answer.q, scene.clear)
-            answer = choose_branch(answer, goals, starts, pipeline.branch_rule, pipeline.arm, energy, method.sensor_mass)
+    answer, clear = None, None
+    for layer in (layer for layer in pipeline.layers if isinstance(layer, IKSolver)):
+        seeds = starts if answer is None else answer.q
+        answer = layer.solve(goals, seeds, None)
+        if answer.branches is not None:
+            feasible = answer.branches.feasible
+            rows, cols = np.nonzero(feasible)
+            ok = np.zeros_like(feasible)
+            ok[rows, cols] = accept(owner[rows], answer.branches.q[rows, cols])
+            some = ok.any(axis=1)
+            answer = with_fields(answer, branches=Branches(answer.branches.q, np.where(some[:, None], ok, feasible)))
+            clear = some
+        else:
+            answer = _per_candidate(layer, goals, seeds, owner, scene)
+            clear = None
+        answer = choose_branch(answer, goals, starts, pipeline.branch_rule, pipeline.arm, energy, method.sensor_mass)
     assert answer is not None  # a pipeline starts with an IK solver
-    return answer.q, answer.success
+    if clear is None:
+        clear = accept(owner, answer.q)
+    return answer.q, answer.success, clear & answer.success
 
 
-def _moves_clear(scene: Scene, home: np.ndarray, q: np.ndarray, clear: np.ndarray) -> np.ndarray:
-    """(B,) whether each straight move home → q[b] keeps the margin, for the clear poses; one batched check."""
-    out = np.zeros(len(q), dtype=bool)
-    rows = np.flatnonzero(clear)
-    if rows.size == 0:
-        return out
-    samples = [scene.along(home, q[r]) for r in rows]
-    owner = np.repeat(np.arange(rows.size), [len(p) for p in samples])
-    ok = scene.clear(np.vstack(samples))
-    out[rows] = np.logical_and.reduceat(ok, np.searchsorted(owner, np.arange(rows.size)))
+def _per_candidate(layer: IKSolver, goals: np.ndarray, seeds: np.ndarray, owner: np.ndarray, scene: Callable[[int], Scene]):
+    """One IK call per candidate, its scene's ``clear`` as ``accept`` (a solver without branches), joined."""
+    from ..records import IKResult
+
+    parts = [
+        layer.solve(goals[rows], seeds[rows], scene(int(owner[rows[0]])).clear)
+        for rows in np.split(np.arange(len(goals)), np.flatnonzero(np.diff(owner)) + 1)
+    ]
+    return IKResult(
+        q=np.concatenate([p.q for p in parts]),
+        success=np.concatenate([p.success for p in parts]),
+        residual=np.concatenate([p.residual for p in parts]),
+        iterations=np.concatenate([p.iterations for p in parts]),
+        searches=np.concatenate([p.searches for p in parts]),
+        reason=[r for p in parts for r in p.reason],
+    )
+
+
+def serves_from(
+    trial: Trial, targets: np.ndarray, home: np.ndarray, stride: int = 1, plan_seeds: Sequence[int] | None = None
+) -> np.ndarray:
+    """The acceptance test: (len(targets),) whether the trial's candidate serves each of these of its targets.
+
+    Served: the IK reached it, and every check of the straight joint move home → pose (the pose itself
+    included; the way back is the same line) keeps the margin, at the motion resolution; all the targets'
+    checks in one batched :meth:`Scene.clear` call. With ``stride`` > 1, only every ``stride``-th check and
+    the pose: a necessary condition, with which every candidate is screened before the cover (it must stay
+    one: the cover is solved on what passes it). With ``plan_seeds`` (one per target), a target whose
+    straight move is blocked is served by a clear move OMPL plans from home (:func:`plan_move`)."""
+    out = np.zeros(len(targets), dtype=bool)
+    rows = np.asarray(targets, dtype=int)[trial.reached[targets]]
+    if rows.size:
+        samples = [trial.scene.along(home, trial.q[t]) for t in rows]
+        picked = [np.unique(np.r_[np.arange(0, len(s), stride), len(s) - 1]) for s in samples]
+        ok = trial.scene.clear(np.vstack([s[p] for s, p in zip(samples, picked)]))
+        starts = np.cumsum([0] + [len(p) for p in picked[:-1]])
+        out[trial.reached[targets]] = np.logical_and.reduceat(ok, starts)
+    if plan_seeds is not None:
+        for k in np.flatnonzero(~out & trial.clear[targets]):
+            out[k] = plan_move(trial.scene, home, trial.q[targets[k]], seed=plan_seeds[k]).clear
     return out
+
+
+def _lazy_cover(
+    mission: Mission,
+    trials: list[Trial],
+    screened: np.ndarray,
+    cost: np.ndarray,
+    open_: np.ndarray,
+    home: np.ndarray,
+    forced: int,
+) -> tuple[list[int], np.ndarray]:
+    """The cover of the full acceptance test from the screened pairs: solve, check the assigned pairs fully
+    (:func:`serves_from`), strike those that fail, solve again, until every assigned pair is served; a target
+    left with no pair gets OMPL's chance from its cheapest candidates. (chosen rows, assigned (C, T))."""
+    by_pair = {(t.candidate, int(col)): (t, k) for t in trials for k, col in enumerate(t.columns)}
+    possible, verified = screened.copy(), np.zeros_like(screened)
+    tried = np.zeros(len(open_), dtype=bool)  # targets OMPL had its chance at
+    while True:
+        for col in np.flatnonzero(open_ & ~possible.any(axis=0) & ~tried):
+            tried[col] = True
+            clear = [(cost[c, col], c) for c in range(len(cost)) if np.isfinite(cost[c, col])]
+            for _, c in sorted(clear)[:PLANNED_TRIES]:
+                trial, k = by_pair[(c, int(col))]
+                if serves_from(trial, np.array([k]), home, plan_seeds=[seed_for(mission.seed, c, int(col))])[0]:
+                    possible[c, col] = verified[c, col] = True
+                    break
+        chosen, assigned, _ = _set_cover(possible, cost, forced)
+        todo = np.argwhere(assigned & ~verified)
+        if not len(todo):
+            return chosen, assigned
+        groups: dict[int, tuple[Trial, list[int], list[tuple[int, int]]]] = {}
+        for c, col in todo:
+            trial, k = by_pair[(int(c), int(col))]
+            groups.setdefault(id(trial), (trial, [], []))[1].append(k)
+            groups[id(trial)][2].append((int(c), int(col)))
+        for trial, ks, pairs in groups.values():  # one batched check per candidate and method
+            for (c, col), ok in zip(pairs, serves_from(trial, np.array(ks), home)):
+                verified[c, col] = possible[c, col] = ok
 
 
 def _round_trip(energy: EnergyModel, method: DetectionMethod, home: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -214,67 +489,92 @@ def _round_trip(energy: EnergyModel, method: DetectionMethod, home: np.ndarray, 
     return move_energy(energy, method.sensor_mass, start, q) + move_energy(energy, method.sensor_mass, q, start)
 
 
-def _set_cover(served: np.ndarray, cost: np.ndarray) -> tuple[list[int] | None, np.ndarray, float]:
+def _set_cover(served: np.ndarray, cost: np.ndarray, forced: int = 0) -> tuple[list[int], np.ndarray, float]:
     """The fewest candidates (rows) whose served targets (columns) cover every coverable target, then the
-    least total cost of the assignment: (chosen rows, assigned (C, T) matrix, cost); None if nothing to do."""
+    least total cost of the assignment: (chosen rows, assigned (C, T) matrix, cost). The first ``forced`` rows
+    (the kept stations) are chosen whatever they serve, and count as chosen."""
     from scipy.optimize import Bounds, LinearConstraint, milp
-    from scipy.sparse import coo_matrix, hstack, vstack
+    from scipy.sparse import coo_matrix, hstack
 
     coverable = served.any(axis=0)
     rows = np.flatnonzero(served[:, coverable].any(axis=1))
     if rows.size == 0:
-        return None, np.zeros_like(served), 0.0
-    pairs = np.argwhere(served[np.ix_(rows, np.flatnonzero(coverable))])  # (P, 2): local row, local target
-    count, targets, p = len(rows), int(coverable.sum()), len(pairs)
+        return [], np.zeros_like(served), 0.0
+    columns = np.flatnonzero(coverable)
+    pairs = np.argwhere(served[np.ix_(rows, columns)])  # (P, 2): local row, local target
+    count, targets, p = len(rows), len(columns), len(pairs)
     index = np.arange(p)
     cover = hstack([coo_matrix((targets, count)), coo_matrix((np.ones(p), (pairs[:, 1], index)), shape=(targets, p))])
     link = hstack([-coo_matrix((np.ones(p), (index, pairs[:, 0])), shape=(p, count)), coo_matrix((np.ones(p), (index, index)))])
     chosen_count = hstack([coo_matrix(np.ones((1, count))), coo_matrix((1, p))])
     constraints = [LinearConstraint(cover, 1, 1), LinearConstraint(link, -np.inf, 0)]
     integrality = np.ones(count + p)
-    bounds = Bounds(0, 1)
-    fewest = milp(np.concatenate([np.ones(count), np.zeros(p)]), constraints=constraints, integrality=integrality, bounds=bounds)
+    bounds = Bounds(np.r_[(rows < forced).astype(float), np.zeros(p)], 1)
+    fewest = milp(np.r_[np.ones(count), np.zeros(p)], constraints=constraints, integrality=integrality, bounds=bounds)
     k = round(fewest.fun)
-    energy = cost[rows[pairs[:, 0]], np.flatnonzero(coverable)[pairs[:, 1]]]
+    energy = cost[rows[pairs[:, 0]], columns[pairs[:, 1]]]
     cheapest = milp(
-        np.concatenate([np.zeros(count), energy]),
-        constraints=[*constraints, LinearConstraint(vstack([chosen_count]), k, k)],
+        np.r_[np.zeros(count), energy],
+        constraints=[*constraints, LinearConstraint(chosen_count, k, k)],
         integrality=integrality,
         bounds=bounds,
     )
     x = np.round(cheapest.x).astype(bool)
     assigned = np.zeros_like(served)
-    for (r, t), on in zip(pairs, x[count:]):
-        if on:
-            assigned[rows[r], np.flatnonzero(coverable)[t]] = True
-    chosen = [int(rows[r]) for r in np.flatnonzero(x[:count])]
+    on = pairs[x[count:]]
+    assigned[rows[on[:, 0]], columns[on[:, 1]]] = True
+    chosen = [int(r) for r in rows[x[:count]]]
     return chosen, assigned, float(energy[x[count:]].sum())
 
 
 def render_coverage(coverages: list[Coverage]) -> str:
-    """One block per surface: its stations, each with what it serves, and any target left out, with why."""
+    """One block per surface: its stations, each with what it serves (kept or placed), and any target left
+    out, with why."""
     lines = []
     for c in coverages:
-        lines.append(f"{c.surface}: {len(c.stations)} station(s) of {c.searched} candidates" + (
-            f", {c.energy_j:.2f} J (straight moves home → target → home)" if c.energy_j is not None else ""))  # fmt: skip
+        if not c.searched:
+            lines.append(f"{c.where}: every target served by its {c.kept} station(s); nothing placed")
+            continue
+        placed = len(c.stations) - c.kept
+        kept = f"{c.kept} kept + " if c.kept else ""
+        energy = f", {c.energy_j:.2f} J (straight moves home → target → home)" if c.energy_j is not None else ""
+        lines.append(f"{c.where}: {kept}{placed} station(s) placed of {c.searched} candidates{energy}")
         for k, s in enumerate(c.stations, 1):
-            lines.append(f"  station {k}: x = {s.x:.1f}, y = {s.y:.1f}, z = {s.z:g} mm, heading {s.heading:g}°: {'; '.join(s.serves or [])}")
+            label = " (kept)" if k <= c.kept else ""
+            lines.append(
+                f"  station {k}{label}: x = {s.x:.1f}, y = {s.y:.1f}, z = {s.z:g} mm, heading {s.heading:g}°: "
+                f"{'; '.join(s.serves) if s.serves is not None else 'every target'}"
+            )
         lines += [f"  UNSERVED {name}" for name in c.unserved]
     return "\n".join(lines) + "\n"
 
 
+def unserved_lines(coverages: list[Coverage]) -> list[str]:
+    """Each target no candidate serves, with its surface and why: what a failed run tells on stderr."""
+    return [f"{c.where}: {name}" for c in coverages for name in c.unserved]
+
+
 def write_with_stations(source: str | Path, target: str | Path, coverages: list[Coverage]) -> None:
-    """A copy of the mission file ``source`` with each covered surface's stations, written atomically; a relative
-    URDF path is rewritten relative to ``target``'s folder, so the copy names the same arm wherever it is written."""
+    """A copy of the mission (or line-up) file ``source`` with each searched surface's stations, written
+    atomically; a relative URDF path is rewritten relative to ``target``'s folder, so the copy names the same
+    arm wherever it is written. Where targets are unserved (a partial copy), a comment at the top names them."""
     data = relocated(read_mission_data(source), Path(source), Path(target))
-    chosen = {c.surface: c.stations for c in coverages if c.stations and not c.unserved}
-    for surface in data["surfaces"]:
-        stations = chosen.get(surface["name"])
-        if stations:
-            surface.pop("station", None)
-            surface["stations"] = [
-                {"x": round(s.x, 3) + 0.0, "y": round(s.y, 3) + 0.0, "z": round(s.z, 3) + 0.0, "heading": s.heading, "serves": s.serves}
-                for s in stations
-            ]  # fmt: skip
+    for c in coverages:
+        if not c.searched:
+            continue
+        holder = data["lineup"]["cabinet_types"][c.cabinet_type] if c.cabinet_type else data
+        (surface,) = [s for s in holder["surfaces"] if s["name"] == c.surface]
+        surface.pop("station", None)
+        surface["stations"] = [
+            {"x": round(s.x, 3) + 0.0, "y": round(s.y, 3) + 0.0, "z": round(s.z, 3) + 0.0, "heading": s.heading}
+            | ({"serves": s.serves} if s.serves is not None else {})
+            for s in c.stations
+        ]
+        if not surface["stations"]:
+            surface.pop("stations")
     header = f"# {Path(source).name} with stations from `pdmission stations` (fewest per surface, then least energy)\n"
+    missing = unserved_lines(coverages)
+    if missing:
+        header += f"# PARTIAL: {len(missing)} target(s) unserved; this copy does not run until each is served:\n"
+        header += "".join(f"#   {line}\n" for line in missing)
     write_atomic(target, header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=120))
