@@ -1,19 +1,41 @@
-"""Station coverage: the set cover's choice, targets no candidate serves, a third party's window sensor, the CLI."""
+"""Station coverage: the set cover's choice, targets no candidate serves, a third party's window sensor added to a
+mission with stations, kept and replaced stations, line-ups, nothing written on failure, the CLI."""
 
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from pdmission import DetectionMethod, hookimpl
 from pdmission.cli import app
-from pdmission.errors import EXIT_BAD_INPUT
-from pdmission.model.loader import load_mission
+from pdmission.errors import EXIT_BAD_INPUT, EXIT_OUT_OF_TOLERANCE, MissionError
+from pdmission.model.lineup import Lineup, parse_lineup
+from pdmission.model.loader import load_mission, load_plan, parse_mission
+from pdmission.plan.pipeline import check_mission
 from pdmission.plugins import load_registry
-from pdmission.studies.coverage import Grid, _set_cover, cover_stations, default_grid
+from pdmission.studies.coverage import Grid, _set_cover, cover_stations, default_grid, type_missions
 
 NORMAL = Path("missions/kyn28a-normal.yaml")
+
+
+def normal_data(methods: list[str], surfaces: slice = slice(None)) -> dict:
+    """kyn28a-normal.yaml as data, with only ``methods`` (their overrides kept) and the surfaces asked for."""
+    data = yaml.safe_load(NORMAL.read_text())
+    data["methods"] = methods
+    data["method_overrides"] = {m: o for m, o in data["method_overrides"].items() if m in methods}
+    data["surfaces"] = data["surfaces"][surfaces]
+    return data
+
+
+def write(path: Path, data: dict) -> Path:
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def stations_cli(*args: str):
+    return CliRunner().invoke(app, ["stations", *map(str, args)])
 
 
 def test_the_set_cover_takes_the_fewest_stations_then_the_cheapest():
@@ -25,11 +47,20 @@ def test_the_set_cover_takes_the_fewest_stations_then_the_cheapest():
     assert sorted(two) == [0, 1] and assigned.sum() == 3 and total == pytest.approx(3.0)  # the shared target once
 
 
+def test_a_kept_station_stays_chosen_and_takes_what_it_serves_cheapest():
+    served = np.array([[1, 0, 0], [1, 1, 1], [0, 1, 1]], dtype=bool)
+    cost = np.array([[1.0, 9, 9], [5, 5, 5], [9, 2, 2]])
+    chosen, assigned, total = _set_cover(served, cost, forced=1)  # row 0 is a kept station
+    assert sorted(chosen) == [0, 2] and assigned[0, 0] and assigned[2, 1:].all() and total == pytest.approx(5.0)
+    free, _, _ = _set_cover(served, cost)
+    assert free == [1]  # with nothing kept, the one station that serves all
+
+
 def test_a_target_no_candidate_serves_is_named_with_why():
     mission = load_mission(NORMAL).model_copy(update={"methods": ["uhf"], "method_overrides": {}})
     mission = mission.model_copy(update={"surfaces": mission.surfaces[:1]})
     grid = Grid(min_distance=1200.0, max_distance=1300.0, step=100.0, overhang=0.0)  # too far for the upper window
-    (front,) = cover_stations(mission, load_registry(), grid)
+    (front,) = cover_stations(mission, load_registry(), grid, replace=True)
     assert any(name.startswith("uhf: upper observation window #1: no candidate's IK reaches it") for name in front.unserved)
 
 
@@ -47,19 +78,138 @@ class WindowSensor:
         register(self.METHOD)
 
 
-@pytest.mark.slow
-def test_a_window_sensor_with_a_300_mm_standoff_gets_every_window_served():
-    normal = load_mission(NORMAL)  # its stations serve its own methods' targets: the window sensor starts afresh
-    surfaces = [s.model_copy(update={"stations": [], "station": None}) for s in normal.surfaces]
-    mission = normal.model_copy(update={"methods": ["window"], "method_overrides": {}, "surfaces": surfaces})
-    coverages = cover_stations(mission, load_registry(extra=[WindowSensor()]), default_grid(mission, 100.0))
-    assert [c.unserved for c in coverages] == [[], [], []]
-    served = [name for c in coverages for s in c.stations for name in s.serves]
-    windows = [f.name for s in mission.surfaces for f in s.features if f.kind == "window"]
-    assert sorted(served) == sorted(f"window: {name} #1" for name in windows)
+def test_a_third_party_sensor_added_to_the_normal_mission_gets_stations_and_the_rest_stays(tmp_path, monkeypatch):
+    monkeypatch.setattr("pdmission.plugins.load_registry", lambda: load_registry(extra=[WindowSensor()]))
+    data = yaml.safe_load(NORMAL.read_text())
+    data["methods"].append("window")  # what a user does to add the sensor; the stations stay as they are
+    out = tmp_path / "with-window.yaml"
+    result = stations_cli(write(tmp_path / "mission.yaml", data), "--write", out)
+    assert result.exit_code == 0, result.output
+    written = yaml.safe_load(out.read_text())
+    for before, after in zip(data["surfaces"], written["surfaces"]):
+        kept = after["stations"][: len(before["stations"])]
+        for old, new in zip(before["stations"], kept):  # every station stays, with what it served
+            assert (new["x"], new["y"], new["heading"]) == (old["x"], old["y"], old["heading"])
+            assert new["serves"][: len(old["serves"])] == old["serves"]
+            assert all(e.startswith("window: ") for e in new["serves"][len(old["serves"]) :])
+        windows = [f["name"] for f in before["features"] if f["kind"] == "window"]
+        served = [e for s in after["stations"] for e in s["serves"] if e.startswith("window: ")]
+        assert sorted(served) == sorted(f"window: {name} #1" for name in windows)
+    check_mission(load_mission(out), load_registry(extra=[WindowSensor()]))  # every target served exactly once
+
+
+def partial_front(tmp_path: Path) -> tuple[Path, dict]:
+    """The normal mission's front for UHF and TEV, its stations serving only the UHF targets (TEV added later)."""
+    data = normal_data(["uhf", "tev"], slice(0, 1))
+    stations = []
+    for station in data["surfaces"][0]["stations"]:
+        station["serves"] = [e for e in station["serves"] if e.startswith("uhf: ")]
+        stations += [station] if station["serves"] else []
+    data["surfaces"][0]["stations"] = stations
+    return write(tmp_path / "partial.yaml", data), data
+
+
+def test_a_mission_whose_stations_serve_some_methods_gets_stations_for_the_rest(tmp_path):
+    mission, data = partial_front(tmp_path)
+    with pytest.raises(MissionError, match="no station serves tev"):
+        check_mission(load_mission(mission), load_registry())  # as given, it cannot run
+    kept = stations_cli(mission, "--write", tmp_path / "kept.yaml")
+    assert kept.exit_code == 0, kept.output
+    (front,) = yaml.safe_load((tmp_path / "kept.yaml").read_text())["surfaces"]
+    old = data["surfaces"][0]["stations"]
+    for before, after in zip(old, front["stations"]):
+        assert (after["x"], after["y"]) == (before["x"], before["y"])
+        assert [e for e in after["serves"] if e.startswith("uhf: ")] == before["serves"]  # the UHF's own, untouched
+    assert not [e for s in front["stations"][len(old) :] for e in s["serves"] if e.startswith("uhf: ")]
+    check_mission(load_mission(tmp_path / "kept.yaml"), load_registry())  # now every target is served once
+
+    replaced = stations_cli(mission, "--replace", "--write", tmp_path / "replaced.yaml")
+    assert replaced.exit_code == 0, replaced.output
+    (anew,) = yaml.safe_load((tmp_path / "replaced.yaml").read_text())["surfaces"]
+    check_mission(load_mission(tmp_path / "replaced.yaml"), load_registry())
+    # the kept stations stand on the grid, so replacing them all can only do as well or better
+    assert len(anew["stations"]) <= len(front["stations"])
+    assert "placed of" in replaced.output and "(kept)" not in replaced.output and "(kept)" in kept.output
+
+
+def lineup_data(gap: float, surface: int = 1) -> dict:
+    """Two cabinets of the normal mission's type ``gap`` mm apart, AE on one surface (the lateral), no stations."""
+    data = normal_data(["ae"], slice(surface, surface + 1))
+    (inspected,) = data.pop("surfaces")
+    inspected.pop("stations")
+    kind = {"cabinet": data.pop("cabinet"), "surfaces": [inspected]}
+    cabinets = [{"name": "A", "type": "kyn", "position": 0.0}, {"name": "B", "type": "kyn", "position": 650.0 + gap}]
+    return dict(data, lineup={"cabinet_types": {"kyn": kind}, "cabinets": cabinets})
+
+
+def test_a_lineup_gets_stations_clear_of_every_cabinets_neighbours_and_stays_a_lineup(tmp_path):
+    data = lineup_data(gap=1000.0)  # cabinet B's side faces A's lateral surface 1000 mm away
+    out = tmp_path / "lineup-stations.yaml"
+    result = stations_cli(write(tmp_path / "lineup.yaml", data), "--write", out)
+    assert result.exit_code == 0, result.output
+    plan = load_plan(out)
+    assert isinstance(plan, Lineup)
+    (lateral,) = yaml.safe_load(out.read_text())["lineup"]["cabinet_types"]["kyn"]["surfaces"]
+    check_mission(plan.cabinets[0][1], load_registry())  # every target served once, in each cabinet
+
+    def in_b(s: dict) -> bool:  # B, in A's frame: x from -1500 to 0, y from 1325; the base column 80 mm + 20 mm
+        return -1600 < s["x"] < 100 and s["y"] > 1225
+
+    assert lateral["stations"] and not any(in_b(s) for s in lateral["stations"])
+    alone = normal_data(["ae"], slice(1, 2))  # the same cabinet on its own
+    alone["surfaces"][0].pop("stations")
+    mission = parse_mission(alone, None)
+    (own,) = cover_stations(mission, load_registry(), default_grid(mission, 100.0))
+    assert any(in_b(s.model_dump()) for s in own.stations)  # without the neighbour, the cheapest stand where B is
+
+
+def test_a_lineup_type_is_covered_against_the_neighbours_of_all_its_cabinets():
+    data = lineup_data(gap=0.0, surface=0)  # side by side, inspected from the front
+    data["lineup"]["cabinets"].append({"name": "C", "type": "kyn", "position": 1300.0})
+    ((kind, mission),) = type_missions(parse_lineup(data))
+    assert kind == "kyn"
+    sides = sorted((o.min[1], o.max[1]) for o in mission.obstacles)
+    # each cabinet's neighbours in its own frame, each box once: one and two cabinets to either side
+    assert sides == [(-1625.0, -975.0), (-975.0, -325.0), (325.0, 975.0), (975.0, 1625.0)]
+
+
+def unreachable_front(tmp_path: Path) -> Path:
+    """UHF on the normal mission's front, with a window near the cabinet's top that no station reaches."""
+    data = normal_data(["uhf"], slice(0, 1))
+    front = data["surfaces"][0]
+    front.pop("stations")
+    front["features"].append({"name": "top window", "kind": "window", "points": [[0, 0, 2290]]})
+    return write(tmp_path / "top.yaml", data)
+
+
+def test_a_failed_cover_writes_nothing_and_names_every_unserved_target(tmp_path):
+    out = tmp_path / "out.yaml"
+    result = CliRunner().invoke(app, ["stations", str(unreachable_front(tmp_path)), "--write", str(out)])
+    assert result.exit_code == EXIT_OUT_OF_TOLERANCE
+    assert not out.exists()
+    assert "unserved: front: uhf: top window #1: no candidate's IK reaches it" in result.stderr.splitlines()
+    assert "not written" in result.stderr
+
+
+def test_write_partial_writes_what_was_found_and_says_what_is_unserved(tmp_path):
+    out = tmp_path / "partial.yaml"
+    result = CliRunner().invoke(app, ["stations", str(unreachable_front(tmp_path)), "--write", str(out), "--write-partial"])
+    assert result.exit_code == EXIT_OUT_OF_TOLERANCE
+    text = out.read_text()
+    assert "# PARTIAL: 1 target(s) unserved" in text and "#   front: uhf: top window #1: no candidate's IK" in text
+    (front,) = yaml.safe_load(text)["surfaces"]
+    served = sorted(e for s in front["stations"] for e in s["serves"])
+    assert served == ["uhf: lower observation window #1", "uhf: middle observation window #1", "uhf: upper observation window #1"]
+    with pytest.raises(MissionError, match="no station serves uhf: top window #1"):
+        check_mission(load_mission(out), load_registry())  # the copy does not run as if it were good
 
 
 def test_bad_heights_are_one_line_and_exit_2():
     for heights, reason in (("0,abc", "not a comma-separated list"), ("0,5000", "outside [0, 1000] mm")):
         result = CliRunner().invoke(app, ["stations", str(NORMAL), "--heights", heights])
         assert result.exit_code == EXIT_BAD_INPUT and reason in result.output and len(result.output.strip().splitlines()) == 1
+
+
+def test_write_partial_without_write_is_bad_input():
+    result = CliRunner().invoke(app, ["stations", str(NORMAL), "--write-partial"])
+    assert result.exit_code == EXIT_BAD_INPUT and "--write-partial" in result.stderr
