@@ -10,7 +10,7 @@ throughput sets the planner's speed; the report's figures come from coal, one qu
    ``coal.distance`` call per capsule and box, and per pair of capsules. ``clear()`` asks both.
 2. End to end: ``python -m pdmission run missions/kyn28a-normal.yaml`` (Python start included), against the
    paper's plan ``missions/kyn28a.yaml`` (one station per surface, straight moves) in the same run.
-3. Coverage: ``python -m pdmission stations missions/kyn28a-normal.yaml`` (100 mm grid), against the same
+3. Coverage: ``python -m pdmission stations missions/kyn28a-normal.yaml --replace`` (100 mm grid), against the same
    command on a 200 mm grid in the same run.
 
 Wall time and the CPU time of the child (the machine is shared: wall time includes waiting for a core).
@@ -96,8 +96,8 @@ def main() -> None:
     paper = timed("baseline: run kyn28a.yaml (paper's plan)", "run", "missions/kyn28a.yaml")
     print(f"ratio safe/paper (wall): {safe / paper:.2f}")
     if not options.skip_stations:
-        fine = timed("stations kyn28a-normal.yaml --step 100", "stations", MISSION, "--step", "100")
-        coarse = timed("baseline: stations --step 200", "stations", MISSION, "--step", "200")
+        fine = timed("stations kyn28a-normal.yaml --step 100", "stations", MISSION, "--replace", "--step", "100")
+        coarse = timed("baseline: stations --step 200", "stations", MISSION, "--replace", "--step", "200")
         print(f"ratio 100 mm/200 mm grid (wall): {fine / coarse:.2f}")
 
 

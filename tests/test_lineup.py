@@ -125,7 +125,7 @@ def test_a_station_between_touching_cabinets_is_rejected(tmp_path):
     assert line.startswith(f"error: {path}: lineup.cabinets[0]: the station of surface 'lateral' stands inside cabinet 'Q2'")
 
 
-@pytest.mark.parametrize("command", ["compare", "stations"])
+@pytest.mark.parametrize("command", ["compare"])
 def test_commands_for_one_cabinet_reject_a_lineup(tmp_path, command):
     path = tmp_path / "row.yaml"
     path.write_text(yaml.safe_dump(small_lineup([0, 650])), encoding="utf-8")

@@ -248,29 +248,43 @@ def _cover(
     served = np.zeros((len(stations), len(labels)), dtype=bool)
     cost = np.full(served.shape, np.inf)
     stage = np.zeros(len(labels), dtype=int)  # how far each target got from its best candidate: 1 reached, 2 clear
-    for done, trial in enumerate(trials):
-        np.maximum.at(stage, trial.columns, trial.reached.astype(int) + trial.clear)
-        rows = np.flatnonzero(trial.clear)
-        served[trial.candidate, trial.columns[rows]] = serves_from(trial, rows, home, SCREEN_STRIDE)
-        cost[trial.candidate, trial.columns] = trial.cost
+    by_candidate: dict[int, list[Trial]] = {}
+    for trial in trials:
+        by_candidate.setdefault(trial.candidate, []).append(trial)
+    for c in range(len(stations)):
+        for trial in by_candidate.get(c, []):
+            np.maximum.at(stage, trial.columns, trial.reached.astype(int) + trial.clear)
+            rows = np.flatnonzero(trial.clear)
+            served[c, trial.columns[rows]] = serves_from(trial, rows, home, SCREEN_STRIDE)
+            cost[c, trial.columns] = trial.cost
         if progress:
-            progress(surface.name, done + 1, len(trials))
+            progress(surface.name, c + 1, len(stations))
     served &= open_[None, :]
     chosen, assigned = _lazy_cover(mission, trials, served, cost, open_, home, len(kept))
     out = Coverage(surface.name, len(stations) - len(kept), kept=len(kept))
     out.unserved = [
-        f"{label}: {WHY[min(int(s), 2)]}" for label, s, free, ok in zip(labels, stage, open_, assigned.any(axis=0))
+        f"{label}: {WHY[int(s)]}" for label, s, free, ok in zip(labels, stage, open_, assigned.any(axis=0))
         if free and not ok
     ]  # fmt: skip
     out.energy_j = float(cost[assigned].sum()) if assigned.any() else None
-    keep = set(range(len(kept)))
-    for c in sorted(keep | set(chosen)):
+    out.stations = _chosen_stations(stations, len(kept), chosen, assigned, labels)
+    return out
+
+
+def _chosen_stations(
+    stations: list[Station], kept: int, chosen: list[int], assigned: np.ndarray, labels: list[str]
+) -> list[Station]:
+    """The kept stations (the first ``kept``; each with the targets assigned to it added to its ``serves``),
+    then the chosen candidates, each serving what it was assigned."""
+    out = []
+    for c in sorted(set(range(kept)) | set(chosen)):
         names = [labels[t] for t in np.flatnonzero(assigned[c])]
-        if c in keep:
-            own = kept[c].serves
-            out.stations.append(kept[c] if not names else kept[c].model_copy(update={"serves": [*(own or []), *names]}))
+        if c >= kept:
+            out.append(stations[c].model_copy(update={"serves": names}))
+        elif names:
+            out.append(stations[c].model_copy(update={"serves": [*(stations[c].serves or []), *names]}))
         else:
-            out.stations.append(stations[c].model_copy(update={"serves": names}))
+            out.append(stations[c])
     return out
 
 

@@ -1,0 +1,121 @@
+"""Benchmark ``pdmission stations``: the batched search on the safe mission, against the per-candidate path it
+replaced, measured in the same run.
+
+Why: the coverage tries every candidate station of a grid against every target of every method (611
+candidates and 42 targets on ``missions/kyn28a-normal.yaml``); it was one IK call and three clearance calls
+per candidate and method, and every sample of every clear pose's move from home was checked.
+
+1. End to end: ``python -m pdmission stations missions/kyn28a-normal.yaml --replace`` (every surface searched
+   afresh on the 100 mm grid, Python's start included): CPU seconds of the child (user + sys) and wall.
+2. In process, the same search: CPU and wall, and how many ``Scene.clear`` calls and rows it made.
+3. Baseline in the same run: the per-candidate path (``bench/coverage_reference.py``, the code before the
+   batching) and the batched one on a subset (the front surface, a ``--subset-step`` grid): CPU of each,
+   their ratio, and whether both choose the same stations with the same energy.
+
+CPU time is what is compared: the machine is shared, so wall time includes waiting for a core; the load
+average is printed before and after.
+
+Run: ``python bench/bench_stations.py [--subset-step MM] [--skip-command]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from coverage_reference import cover_surface  # noqa: E402
+
+from pdmission.model.loader import load_mission  # noqa: E402
+from pdmission.plan import scene as scene_module  # noqa: E402
+from pdmission.plan.pipeline import check_mission  # noqa: E402
+from pdmission.plugins import load_registry  # noqa: E402
+from pdmission.studies.coverage import Grid, cover_stations, default_grid  # noqa: E402
+
+MISSION = "missions/kyn28a-normal.yaml"
+
+
+def load() -> str:
+    return "load average " + ", ".join(f"{v:.1f}" for v in os.getloadavg())
+
+
+def command(*args: str) -> tuple[float, float, int]:
+    """CPU seconds (user + sys) and wall seconds of ``python -m pdmission ARGS``, and its exit code."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "pdmission", *args], capture_output=True, env=os.environ)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), wall, done.returncode
+
+
+class Counting:
+    """Counts Scene.clear calls and rows while in use."""
+
+    def __enter__(self) -> Counting:
+        self.calls, self.rows, self.original = 0, 0, scene_module.Scene.clear
+        counting = self
+
+        def clear(scene, q):
+            counting.calls += 1
+            counting.rows += len(np.atleast_2d(q))
+            return counting.original(scene, q)
+
+        scene_module.Scene.clear = clear
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        scene_module.Scene.clear = self.original
+
+
+def timed(run):
+    cpu, wall = time.process_time(), time.perf_counter()
+    out = run()
+    return out, time.process_time() - cpu, time.perf_counter() - wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--subset-step", type=float, default=200.0, help="grid step of the baseline's subset, mm")
+    parser.add_argument("--skip-command", action="store_true")
+    options = parser.parse_args()
+    print(f"numpy {np.__version__}, {os.cpu_count()} CPU cores, {load()}")
+    if not options.skip_command:
+        cpu, wall, code = command("stations", MISSION, "--replace")
+        print(f"stations {MISSION} --replace (end to end)  {cpu:7.2f} s CPU (user + sys)  {wall:7.2f} s wall  exit {code}")
+    mission, registry = load_mission(MISSION), load_registry()
+    cover_stations(mission.model_copy(update={"surfaces": mission.surfaces[:1]}), registry,
+                   Grid(600.0, 600.0, 600.0), replace=True)  # compiles / loads numba's kernels once: not the search's cost  # fmt: skip
+    with Counting() as count:
+        coverages, cpu, wall = timed(lambda: cover_stations(mission, registry, default_grid(mission, 100.0), replace=True))
+    total = sum(len(c.stations) for c in coverages)
+    print(f"batched, in process, 3 surfaces     {cpu:7.2f} s CPU  {wall:7.2f} s wall  {total} stations, "
+          f"{sum(c.energy_j or 0 for c in coverages):.2f} J; Scene.clear: {count.calls} calls, {count.rows} rows")
+
+    front = mission.model_copy(update={"surfaces": mission.surfaces[:1]})
+    grid = default_grid(front, options.subset_step)
+    plan = check_mission(front.model_copy(update={"surfaces": [front.surfaces[0].model_copy(update={"stations": []})]}), registry)
+    with Counting() as old_count:
+        (old, old_j, _), old_cpu, old_wall = timed(lambda: cover_surface(front, front.surfaces[0], plan, grid))
+    with Counting() as new_count:
+        (new,), new_cpu, new_wall = timed(lambda: cover_stations(front, registry, grid, replace=True))
+    print(f"baseline: per candidate, front, {options.subset_step:g} mm grid  {old_cpu:7.2f} s CPU  {old_wall:7.2f} s wall  "
+          f"{len(old)} stations, {old_j:.2f} J; Scene.clear: {old_count.calls} calls, {old_count.rows} rows")  # fmt: skip
+    print(f"batched,          front, {options.subset_step:g} mm grid  {new_cpu:7.2f} s CPU  {new_wall:7.2f} s wall  "
+          f"{len(new.stations)} stations, {new.energy_j or 0:.2f} J; Scene.clear: {new_count.calls} calls, {new_count.rows} rows")  # fmt: skip
+    same = [(s.x, s.y, s.z, tuple(s.serves)) for s in old] == [(s.x, s.y, s.z, tuple(s.serves)) for s in new.stations]
+    print(f"speed ratio batched/per candidate (CPU, same subset): {old_cpu / new_cpu:.1f}x; same stations: "
+          f"{'yes' if same else 'no'}, energy {old_j:.2f} J against {new.energy_j or 0:.2f} J")
+    print(load())
+
+
+if __name__ == "__main__":
+    main()
