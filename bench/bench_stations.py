@@ -90,27 +90,31 @@ def main() -> None:
     print(f"numpy {np.__version__}, {os.cpu_count()} CPU cores, {load()}")
     if not options.skip_command:
         cpu, wall, code = command("stations", MISSION, "--replace")
-        print(f"stations {MISSION} --replace (end to end)  {cpu:7.2f} s CPU (user + sys)  {wall:7.2f} s wall  exit {code}")
+        print(f"stations {MISSION} --replace (end to end)  {cpu:7.2f} s CPU (user + sys)  {wall:7.2f} s wall  "
+              f"exit {code}")  # fmt: skip
     mission, registry = load_mission(MISSION), load_registry()
-    cover_stations(mission.model_copy(update={"surfaces": mission.surfaces[:1]}), registry,
-                   Grid(600.0, 600.0, 600.0), replace=True)  # compiles / loads numba's kernels once: not the search's cost  # fmt: skip
+    first = mission.model_copy(update={"surfaces": mission.surfaces[:1]})
+    cover_stations(first, registry, Grid(600.0, 600.0, 600.0), replace=True)  # loads numba's kernels: not the search
     with Counting() as count:
-        coverages, cpu, wall = timed(lambda: cover_stations(mission, registry, default_grid(mission, 100.0), replace=True))
+        grid = default_grid(mission, 100.0)
+        coverages, cpu, wall = timed(lambda: cover_stations(mission, registry, grid, replace=True))
     total = sum(len(c.stations) for c in coverages)
     print(f"batched, in process, 3 surfaces     {cpu:7.2f} s CPU  {wall:7.2f} s wall  {total} stations, "
           f"{sum(c.energy_j or 0 for c in coverages):.2f} J; Scene.clear: {count.calls} calls, {count.rows} rows")
 
-    front = mission.model_copy(update={"surfaces": mission.surfaces[:1]})
+    front = first
     grid = default_grid(front, options.subset_step)
-    plan = check_mission(front.model_copy(update={"surfaces": [front.surfaces[0].model_copy(update={"stations": []})]}), registry)
+    plan = check_mission(front.model_copy(update={"surfaces": [front.surfaces[0].model_copy(update={"stations": []})]}),
+                         registry)  # fmt: skip
     with Counting() as old_count:
         (old, old_j, _), old_cpu, old_wall = timed(lambda: cover_surface(front, front.surfaces[0], plan, grid))
     with Counting() as new_count:
         (new,), new_cpu, new_wall = timed(lambda: cover_stations(front, registry, grid, replace=True))
-    print(f"baseline: per candidate, front, {options.subset_step:g} mm grid  {old_cpu:7.2f} s CPU  {old_wall:7.2f} s wall  "
-          f"{len(old)} stations, {old_j:.2f} J; Scene.clear: {old_count.calls} calls, {old_count.rows} rows")  # fmt: skip
-    print(f"batched,          front, {options.subset_step:g} mm grid  {new_cpu:7.2f} s CPU  {new_wall:7.2f} s wall  "
-          f"{len(new.stations)} stations, {new.energy_j or 0:.2f} J; Scene.clear: {new_count.calls} calls, {new_count.rows} rows")  # fmt: skip
+    subset = f"front, {options.subset_step:g} mm grid"
+    print(f"baseline: per candidate, {subset}  {old_cpu:7.2f} s CPU  {old_wall:7.2f} s wall  {len(old)} stations, "
+          f"{old_j:.2f} J; Scene.clear: {old_count.calls} calls, {old_count.rows} rows")  # fmt: skip
+    print(f"batched,          {subset}  {new_cpu:7.2f} s CPU  {new_wall:7.2f} s wall  {len(new.stations)} stations, "
+          f"{new.energy_j or 0:.2f} J; Scene.clear: {new_count.calls} calls, {new_count.rows} rows")  # fmt: skip
     same = [(s.x, s.y, s.z, tuple(s.serves)) for s in old] == [(s.x, s.y, s.z, tuple(s.serves)) for s in new.stations]
     print(f"speed ratio batched/per candidate (CPU, same subset): {old_cpu / new_cpu:.1f}x; same stations: "
           f"{'yes' if same else 'no'}, energy {old_j:.2f} J against {new.energy_j or 0:.2f} J")

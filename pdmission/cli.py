@@ -512,10 +512,12 @@ def stations(
     mission: MissionArg,
     write: Annotated[Optional[str], typer.Option("--write", help="write a copy of the mission with the stations")] = None,
     write_partial: Annotated[
-        bool, typer.Option("--write-partial", help="with --write: write the copy even with targets unserved (still exit 1)")
+        bool,
+        typer.Option("--write-partial", help="with --write: write the copy even with targets unserved (still exit 1)"),
     ] = False,
     replace: Annotated[
-        bool, typer.Option("--replace", help="replace every station of the mission [default: keep them, place the rest]")
+        bool,
+        typer.Option("--replace", help="replace every station of the mission [default: keep them, place the rest]"),
     ] = False,
     step: Annotated[float, typer.Option("--step", min=1.0, max=MAX_LENGTH_MM, help="grid step of distance and offset, mm")] = 100.0,
     heights: Annotated[
@@ -567,7 +569,8 @@ def stations(
             write_with_stations(mission, write, coverages)
         typer.echo(f"wrote {write}" + (f" (partial: {len(unserved)} target(s) unserved)" if unserved else ""))
     elif write:
-        typer.echo(f"not written: {write}: {len(unserved)} target(s) unserved (--write-partial writes it anyway)", err=True)
+        typer.echo(f"not written: {write}: {len(unserved)} target(s) unserved (--write-partial writes it anyway)",
+                   err=True)  # fmt: skip
     _warn(warnings)
     raise typer.Exit(EXIT_OK if not unserved else EXIT_OUT_OF_TOLERANCE)
 

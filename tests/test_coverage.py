@@ -184,7 +184,7 @@ def unreachable_front(tmp_path: Path) -> Path:
 
 def test_a_failed_cover_writes_nothing_and_names_every_unserved_target(tmp_path):
     out = tmp_path / "out.yaml"
-    result = CliRunner().invoke(app, ["stations", str(unreachable_front(tmp_path)), "--write", str(out)])
+    result = stations_cli(unreachable_front(tmp_path), "--write", out)
     assert result.exit_code == EXIT_OUT_OF_TOLERANCE
     assert not out.exists()
     assert "unserved: front: uhf: top window #1: no candidate's IK reaches it" in result.stderr.splitlines()
@@ -193,13 +193,13 @@ def test_a_failed_cover_writes_nothing_and_names_every_unserved_target(tmp_path)
 
 def test_write_partial_writes_what_was_found_and_says_what_is_unserved(tmp_path):
     out = tmp_path / "partial.yaml"
-    result = CliRunner().invoke(app, ["stations", str(unreachable_front(tmp_path)), "--write", str(out), "--write-partial"])
+    result = stations_cli(unreachable_front(tmp_path), "--write", out, "--write-partial")
     assert result.exit_code == EXIT_OUT_OF_TOLERANCE
     text = out.read_text()
     assert "# PARTIAL: 1 target(s) unserved" in text and "#   front: uhf: top window #1: no candidate's IK" in text
     (front,) = yaml.safe_load(text)["surfaces"]
     served = sorted(e for s in front["stations"] for e in s["serves"])
-    assert served == ["uhf: lower observation window #1", "uhf: middle observation window #1", "uhf: upper observation window #1"]
+    assert served == [f"uhf: {level} observation window #1" for level in ("lower", "middle", "upper")]
     with pytest.raises(MissionError, match="no station serves uhf: top window #1"):
         check_mission(load_mission(out), load_registry())  # the copy does not run as if it were good
 

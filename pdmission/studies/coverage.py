@@ -58,7 +58,7 @@ from ..plan.pipeline import Pipeline, check_mission
 from ..plan.scene import Scene, scene_boxes
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
-from ..records import Branches
+from ..records import Branches, IKResult
 from ..seeds import seed_for
 from ..storage.atomic import write_atomic
 
@@ -243,7 +243,8 @@ def _cover(
         rows = np.flatnonzero(open_[column : column + len(targets)])
         if rows.size:
             inward = -np.asarray(surface.normal, dtype=float)
-            trials += _trials(mission, stations, method, [targets[r] for r in rows], column + rows, inward, pipeline, energy)
+            chosen_targets = [targets[r] for r in rows]
+            trials += _trials(mission, stations, method, chosen_targets, column + rows, inward, pipeline, energy)
         column += len(targets)
     served = np.zeros((len(stations), len(labels)), dtype=bool)
     cost = np.full(served.shape, np.inf)
@@ -347,7 +348,8 @@ def _trials(
         q[near], reached[near], clear[near] = _solve(pipeline, flat[near], owner, home, energy, method, accept, scene)
     cost = np.full(len(flat), np.inf)
     cost[clear] = _round_trip(energy, method, home, q[clear])
-    q, reached, clear, cost = q.reshape(-1, count, n), reached.reshape(-1, count), clear.reshape(-1, count), cost.reshape(-1, count)
+    q = q.reshape(-1, count, n)
+    reached, clear, cost = (v.reshape(-1, count) for v in (reached, clear, cost))
     return [
         Trial(c, method, scene(c), columns, q[c], reached[c], clear[c], cost[c])
         for c in range(len(stations))
@@ -416,10 +418,10 @@ def _solve(
     return answer.q, answer.success, clear & answer.success
 
 
-def _per_candidate(layer: IKSolver, goals: np.ndarray, seeds: np.ndarray, owner: np.ndarray, scene: Callable[[int], Scene]):
+def _per_candidate(
+    layer: IKSolver, goals: np.ndarray, seeds: np.ndarray, owner: np.ndarray, scene: Callable[[int], Scene]
+) -> IKResult:
     """One IK call per candidate, its scene's ``clear`` as ``accept`` (a solver without branches), joined."""
-    from ..records import IKResult
-
     parts = [
         layer.solve(goals[rows], seeds[rows], scene(int(owner[rows[0]])).clear)
         for rows in np.split(np.arange(len(goals)), np.flatnonzero(np.diff(owner)) + 1)
@@ -519,7 +521,9 @@ def _set_cover(served: np.ndarray, cost: np.ndarray, forced: int = 0) -> tuple[l
     count, targets, p = len(rows), len(columns), len(pairs)
     index = np.arange(p)
     cover = hstack([coo_matrix((targets, count)), coo_matrix((np.ones(p), (pairs[:, 1], index)), shape=(targets, p))])
-    link = hstack([-coo_matrix((np.ones(p), (index, pairs[:, 0])), shape=(p, count)), coo_matrix((np.ones(p), (index, index)))])
+    link = hstack(
+        [-coo_matrix((np.ones(p), (index, pairs[:, 0])), shape=(p, count)), coo_matrix((np.ones(p), (index, index)))]
+    )
     chosen_count = hstack([coo_matrix(np.ones((1, count))), coo_matrix((1, p))])
     constraints = [LinearConstraint(cover, 1, 1), LinearConstraint(link, -np.inf, 0)]
     integrality = np.ones(count + p)
