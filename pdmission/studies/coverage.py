@@ -46,6 +46,7 @@ import yaml
 
 from ..energy.base import EnergyModel
 from ..errors import MissionError
+from ..model.arm import Arm
 from ..model.frames import Pose, Target, derived_station, serves, target_label, targets_for
 from ..model.lineup import Lineup
 from ..model.loader import read_mission_data
@@ -64,8 +65,10 @@ from ..storage.atomic import write_atomic
 
 PLANNED_TRIES = 6
 """For a target no straight move from home serves: how many candidates (cheapest first) OMPL may try."""
-SCREEN_STRIDE = 16
-"""Every candidate's moves are first checked at every 16th check of the motion resolution (and at the pose)."""
+SCREEN_STRIDE = 64
+"""Every candidate's moves are first checked at every 64th check of the motion resolution (and at the pose):
+cheap, and it strikes most blocked moves, so that the cover is solved about twice per surface (16 checked the
+same pairs twice as slowly; 256 needed 10 covers where 64 needs 6 on ``missions/kyn28a-normal.yaml``)."""
 Progress = Callable[[str, int, int], None]
 """Called as progress(surface, candidates done, candidates) while a surface's grid is searched."""
 WHY = {
@@ -357,7 +360,7 @@ def _trials(
     ]
 
 
-def within_reach(arm, points: np.ndarray) -> np.ndarray:
+def within_reach(arm: Arm, points: np.ndarray) -> np.ndarray:
     """(B,) whether each tool point (B, 3) mm, base frame, lies within the arm's reach: no farther from the
     circle joint 2's origin turns on (radius a1, height d1) than the lengths of the links after it add up to,
     √(a² + d²) each (a DH link's length, whatever its joint). A bound for any solver: beyond it, nothing reaches."""
