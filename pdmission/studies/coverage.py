@@ -153,9 +153,11 @@ def cover_stations(
     for kind, mission in type_missions(plan):
         checked = check_mission(_for_checking(mission, replace), registry, context=context)
         prefix = f"lineup.cabinet_types.{kind}." if kind else ""
+        told = progress and kind and (lambda name, done, total, kind=kind: progress(f"{kind} {name}", done, total))
         for i, surface in enumerate(mission.surfaces):
-            coverage = _cover(mission, surface, checked.methods, checked.pipeline, checked.energy, grid, progress,
-                              [] if replace else _kept(surface), f"{prefix}surfaces[{i}].stations")  # fmt: skip
+            kept = [] if replace else _kept(surface)
+            coverage = _cover(mission, surface, checked.methods, checked.pipeline, checked.energy, grid,
+                              told or progress, kept, f"{prefix}surfaces[{i}].stations")  # fmt: skip
             coverage.cabinet_type = kind
             out.append(coverage)
     return out
@@ -201,7 +203,8 @@ def _kept(surface: Surface) -> list[Station]:
 
 
 def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
-    """The grid's stations in front of ``surface``, facing it."""
+    """The grid's stations in front of ``surface``, facing it (where a filter of whole stations belongs: a
+    candidate left out here is never tried)."""
     facing = derived_station(mission, surface)
     normal = np.asarray(surface.normal, dtype=float)
     along = np.array([-normal[1], normal[0], 0.0])
