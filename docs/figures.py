@@ -69,8 +69,10 @@ def once(function: Callable) -> Callable:
     return shared
 
 
-def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
-    """``pdmission ARGS`` in the repository root, its stdout with trailing blanks stripped from each line."""
+def pdmission(*args: str, expect: tuple[int, ...] | None = None) -> str:
+    """``pdmission ARGS`` in the repository root, its stdout with trailing blanks stripped from each line; it must
+    exit as ``expect`` says (default: 0, and 1 for the paper's unsafe plan and its variants)."""
+    expect = expect or ((1,) if any("kyn28a-paper" in arg for arg in args) else (0,))
     env = {**os.environ, "COLUMNS": COLUMNS, "NO_COLOR": "1", "TERM": "dumb"}
     done = subprocess.run(
         [sys.executable, "-m", "pdmission", *args], cwd=ROOT, env=env, capture_output=True, text=True
@@ -81,7 +83,7 @@ def pdmission(*args: str, expect: tuple[int, ...] = (0,)) -> str:
 
 
 @once
-def report(mission: str, *args: str, expect: tuple[int, ...] = (0,)) -> dict:
+def report(mission: str, *args: str, expect: tuple[int, ...] | None = None) -> dict:
     """The JSON report of ``pdmission run MISSION ARGS``, run once per distinct command."""
     return json.loads(pdmission("run", mission, *args, "--format", "json", expect=expect))
 
@@ -133,10 +135,10 @@ def kyn28a_report() -> str:
 
 
 def free_axis() -> str:
-    targets = report("missions/kyn28a.yaml")["targets"]
+    targets = report("missions/kyn28a-paper.yaml")["targets"]
     axis = [t["axis_error_deg"] for t in targets]
     return (
-        f"on `missions/kyn28a.yaml` the paper's position-only task leaves the sensors {min(axis):.1f}° to "
+        f"on `missions/kyn28a-paper.yaml` the paper's position-only task leaves the sensors {min(axis):.1f}° to "
         f"{max(axis):.1f}° off the surface's normal.\n"
     )
 
@@ -144,7 +146,7 @@ def free_axis() -> str:
 def kyn28a_normal() -> str:
     normal = report("missions/kyn28a-normal.yaml")
     straight = report(variant("missions/kyn28a-normal.yaml", detours=False), expect=(0, 1))  # straight moves may collide
-    free = report("missions/kyn28a.yaml")
+    free = report("missions/kyn28a-paper.yaml")
     targets = normal["targets"]
     clear = sum(1 for t in targets if not t["collision"])
     facing = sum(1 for t in targets if t["within_tolerance"])
@@ -155,7 +157,7 @@ def kyn28a_normal() -> str:
         f"the lower window at z = 354.58 mm included (worst errors {worst_mm:.1e} mm and {worst_deg:.1e}°); "
         f"{clear} of them keep clear, their poses and the moves into them. The plan costs {energy(normal):.2f} J, "
         f"returns {returns(normal):.2f} J apart. With straight moves (`detours: false`, as "
-        f"`missions/kyn28a.yaml` plans), it costs {energy(straight):.2f} J (returns {returns(straight):.2f} J), "
+        f"`missions/kyn28a-paper.yaml` plans), it costs {energy(straight):.2f} J (returns {returns(straight):.2f} J), "
         f"against {energy(free):.2f} J (returns {returns(free):.2f} J) for the position-only mission.\n"
     )
 
@@ -163,23 +165,23 @@ def kyn28a_normal() -> str:
 def branch_rule() -> str:
     normal = report("missions/kyn28a-normal.yaml")
     normal_energy = report(variant("missions/kyn28a-normal.yaml", branch_rule="energy"))
-    analytic = report("missions/kyn28a.yaml", "--solver", "analytic", "--solver", "spline")
+    analytic = report("missions/kyn28a-paper.yaml", "--solver", "analytic", "--solver", "spline")
     analytic_energy = report(
-        variant("missions/kyn28a.yaml", branch_rule="energy"), "--solver", "analytic", "--solver", "spline"
+        variant("missions/kyn28a-paper.yaml", branch_rule="energy"), "--solver", "analytic", "--solver", "spline"
     )
-    lm = report("missions/kyn28a.yaml")
+    lm = report("missions/kyn28a-paper.yaml")
     return (
         f"`missions/kyn28a-normal.yaml` costs {energy(normal_energy):.2f} J (returns "
         f"{returns(normal_energy):.2f} J) by the energy rule against {energy(normal):.2f} J by motion; the "
-        f"free `missions/kyn28a.yaml` with `--solver analytic --solver spline` costs "
+        f"free `missions/kyn28a-paper.yaml` with `--solver analytic --solver spline` costs "
         f"{energy(analytic_energy):.2f} J (returns {returns(analytic_energy):.2f} J) by the energy rule and "
         f"{energy(analytic):.2f} J by motion, against {energy(lm):.2f} J for `lm`.\n"
     )
 
 
 def dynamics() -> str:
-    paper = report("missions/kyn28a.yaml")
-    result = report("missions/kyn28a.yaml", "--energy", "dynamics")
+    paper = report("missions/kyn28a-paper.yaml")
+    result = report("missions/kyn28a-paper.yaml", "--energy", "dynamics")
     moves = result["targets"]
     totals = [t["energy_j"]["total"] for t in moves]
     watts = sorted(t["energy_j"]["total"] / t["duration_s"] for t in moves)
@@ -266,7 +268,24 @@ def topp_timing() -> str:
     )
 
 
+def contact_stages() -> str:
+    """The flagship's contact stages as its report measures them: the sensor against the panel, the rest apart."""
+    flagship = report("missions/kyn28a.yaml")
+    targets = flagship["targets"]
+    gaps = [t["contact_gap_mm"] for t in targets]
+    straight = max(t["approach_straightness_mm"] for t in targets)
+    nearest = min(t["clearance_mm"] for t in targets)
+    returns = min(st["return_clearance_mm"] for s in flagship["summary"] for st in s["stations"])
+    return (
+        f"On `missions/kyn28a.yaml` each of the {len(targets)} sensors lies on the panel through its dwell (the "
+        f"smallest distance between the housing and the cabinet in its contact stages is {min(gaps):.4f} mm, the "
+        f"largest {max(gaps):.4f} mm), its approach strays at most {straight:.2f} mm from the straight line, and "
+        f"nothing else comes closer than {nearest:.1f} mm to an obstacle ({returns:.1f} mm on the return moves).\n"
+    )
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
+    "contact-stages": contact_stages,
     "kyn28a-report": kyn28a_report,
     "free-axis": free_axis,
     "kyn28a-normal": kyn28a_normal,

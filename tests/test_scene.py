@@ -1,6 +1,8 @@
 """The scene: capsules against boxes (numpy against coal), the contact patch, the motion resolution, OMPL moves,
 and the bad input the geometry shows."""
 
+from functools import partial
+
 import numpy as np
 import pytest
 
@@ -103,17 +105,40 @@ def test_home_is_clear_and_a_pose_through_the_panel_is_not():
     assert s.report(arm.home_rad)[1] == ""
 
 
-def test_contact_sensors_may_touch_their_surface_and_nothing_else_may():
+def test_the_sensor_may_touch_its_surface_only_in_a_contact_stage_and_never_go_in():
     plan = check_mission(MISSION, REGISTRY)
     arm = MISSION.arm
     from pdmission.model.frames import targets_for
 
-    target = targets_for(FRONT, plan.methods[1], POSE)[2]  # TEV, the middle window: reached clear
-    q = plan.pipeline.solve(target.goal[None], arm.home_rad[None], plan.energy, TEV.sensor_mass, np.array([1.0]), scene().clear).q
-    assert scene().clear(q)[0]
-    held_off = TEV.model_copy(update={"standoff": 1.0})  # the same pose, but the sensor may not touch
-    assert not scene(held_off).clear(q)[0]
-    assert scene(TEV, margin=200.0).clear(q)[0] == False  # noqa: E712 - the arm behind the patch keeps the margin
+    target = targets_for(FRONT, plan.methods[1], POSE)[2]  # TEV, the middle window, its box flat on the panel
+    touching = partial(scene().clear, contact=True)
+    q = plan.pipeline.solve(target.goal[None], arm.home_rad[None], plan.energy, TEV.sensor_mass, np.array([1.0]), touching).q
+    assert scene().clear(q, contact=True)[0] and abs(scene().touch(q)[0]) < 1e-3
+    assert not scene().clear(q)[0]  # in a transit the housing keeps the margin like every other body
+    tilted = q.copy()
+    tilted[0, 4] += np.radians(3)  # the wrist tilts the 60 mm face: one edge goes into the panel
+    assert scene().touch(tilted)[0] < -0.1 and not scene().clear(tilted, contact=True)[0]
+    assert "goes" in scene().report(tilted[0], contact=True)[1]
+    assert scene(TEV, margin=200.0).clear(q, contact=True)[0] == False  # noqa: E712 - the arm behind keeps the margin
+
+
+def test_the_housing_is_its_own_shape_and_its_enclosing_capsule_a_lower_bound():
+    s = scene()
+    q = np.random.default_rng(4).uniform(MISSION.arm.lower, MISSION.arm.upper, (300, 6))
+    placed = s.place(q)
+    a, b, exempt = s._pairs(placed.bodies)
+    from pdmission.plan.clearance_kernel import pair_distances
+
+    sensor = s.tool
+    bound = pair_distances(
+        a[:, sensor].reshape(-1, 3), b[:, sensor].reshape(-1, 3), np.full(a[:, sensor].size // 3, s.radii[sensor]),
+        exempt[:, sensor].reshape(-1), np.tile(s._lower, (len(q), 1)), np.tile(s._upper, (len(q), 1)), np.inf,
+    ).reshape(len(q), -1)  # fmt: skip
+    exact = s.distances(q)[:, sensor]
+    near = exact < 100
+    assert near.any() and (bound[near] <= exact[near] + 1e-9).all()
+    corner = TEV.body.radius - np.hypot(30.0, 30.0)  # the box's corner lies on the enclosing cylinder
+    assert abs(corner) < 1e-9
 
 
 def test_no_point_moves_more_than_the_resolution_between_checks():
@@ -139,16 +164,16 @@ def test_a_blocked_move_is_planned_clear_and_the_same_seed_plans_it_again():
 
 
 @pytest.mark.slow
-def test_collisions_are_reported_and_fail_only_when_asked():
+def test_collisions_are_listed_either_way_and_never_pass():
     derived = [surface.model_copy(update={"stations": []}) for surface in MISSION.surfaces]  # one station each
     plan = MISSION.model_copy(update={"methods": ["uhf"], "collisions": "report", "surfaces": derived})
     reported = run_mission(plan, REGISTRY)
     hits = [hit for run in reported.runs for hit in run.collisions]
-    assert hits and reported.ok  # the lower windows from one floor station: listed, not failing
+    assert hits and not reported.ok  # the lower windows from one floor station: listed as HITS, not safe to run
     assert all(t.clearance_mm >= MISSION.clearance_margin for t in reported.targets if not t.collision)
     assert all(t.clearance_mm < MISSION.clearance_margin for t in reported.targets if t.collision)
     failing = run_mission(plan.model_copy(update={"collisions": "fail"}), REGISTRY)
-    assert not failing.ok
+    assert not failing.ok and [h for run in failing.runs for h in run.collisions] == hits
 
 
 def _bad(change) -> str:
@@ -198,3 +223,21 @@ def test_a_surface_with_two_stations_makes_two_tours_and_prices_the_travel_betwe
     front["stations"][1]["serves"] = ["middle observation window", "upper observation window"]
     with pytest.raises(MissionError, match="stations 1, 2 all serve uhf: upper observation window #1"):
         check_mission(parse_mission(data), REGISTRY)
+
+
+@pytest.mark.parametrize("method", ["ae", "tev", "uhf"])
+def test_the_housings_pieces_hold_the_whole_body_and_reach_little_beyond_its_face(method):
+    from pdmission.plan.sensor_body import AHEAD_MM, pieces
+
+    body = REGISTRY.method(method).body
+    segments, radius = pieces(body)
+    ex, ey = body.extent
+    rng = np.random.default_rng(11)
+    points = rng.uniform([-ex, -ey, -body.length / 2], [ex, ey, body.length / 2], (20000, 3))
+    if body.shape == "cylinder":
+        points = points[np.hypot(points[:, 0], points[:, 1]) <= ex]
+    a, b = segments[:, 0], segments[:, 1]  # (P, 3)
+    t = np.clip(((points[:, None] - a) * (b - a)).sum(-1) / ((b - a) ** 2).sum(-1), 0, 1)
+    nearest = np.linalg.norm(points[:, None] - (a + t[..., None] * (b - a)), axis=-1).min(axis=1)
+    assert (nearest <= radius + 1e-9).all()  # every point of the body lies inside a piece
+    assert radius - body.length / 2 <= AHEAD_MM + 1e-9  # and no piece reaches further in front of the face
