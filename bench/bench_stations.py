@@ -3,14 +3,15 @@ replaced, measured in the same run.
 
 Why: the coverage tries every candidate station of a grid against every target of every method (611
 candidates and 42 targets on ``missions/kyn28a-normal.yaml``); it was one IK call and three clearance calls
-per candidate and method, and every sample of every clear pose's move from home was checked.
+per candidate and method, and every check of every clear pose's move from home was made.
 
 1. End to end: ``python -m pdmission stations missions/kyn28a-normal.yaml --replace`` (every surface searched
    afresh on the 100 mm grid, Python's start included): CPU seconds of the child (user + sys) and wall.
 2. In process, the same search: CPU and wall, and how many ``Scene.clear`` calls and rows it made.
-3. Baseline in the same run: the per-candidate path (``bench/coverage_reference.py``, the code before the
-   batching) and the batched one on a subset (the front surface, a ``--subset-step`` grid): CPU of each,
-   their ratio, and whether both choose the same stations with the same energy.
+3. Baseline in the same run: the per-candidate path (``bench/coverage_reference.py``: the coverage as it
+   worked before the batching, one IK call per candidate and method and every move checked in full, with
+   the same acceptance test) and the batched one on a subset (the front surface, a ``--subset-step`` grid):
+   CPU of each, their ratio, and whether both choose the same stations with the same energy.
 
 CPU time is what is compared: the machine is shared, so wall time includes waiting for a core; the load
 average is printed before and after.
@@ -64,10 +65,10 @@ class Counting:
         self.calls, self.rows, self.original = 0, 0, scene_module.Scene.clear
         counting = self
 
-        def clear(scene, q):
+        def clear(scene, q, *args, **options):
             counting.calls += 1
             counting.rows += len(np.atleast_2d(q))
-            return counting.original(scene, q)
+            return counting.original(scene, q, *args, **options)
 
         scene_module.Scene.clear = clear
         return self
@@ -107,7 +108,7 @@ def main() -> None:
     plan = check_mission(front.model_copy(update={"surfaces": [front.surfaces[0].model_copy(update={"stations": []})]}),
                          registry)  # fmt: skip
     with Counting() as old_count:
-        (old, old_j, _), old_cpu, old_wall = timed(lambda: cover_surface(front, front.surfaces[0], plan, grid))
+        (old, old_j), old_cpu, old_wall = timed(lambda: cover_surface(front, front.surfaces[0], plan, grid))
     with Counting() as new_count:
         (new,), new_cpu, new_wall = timed(lambda: cover_stations(front, registry, grid, replace=True))
     subset = f"front, {options.subset_step:g} mm grid"

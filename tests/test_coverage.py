@@ -143,7 +143,7 @@ def lineup_data(gap: float, surface: int = 1) -> dict:
 
 
 def test_a_lineup_gets_stations_clear_of_every_cabinets_neighbours_and_stays_a_lineup(tmp_path):
-    data = lineup_data(gap=1000.0)  # cabinet B's side faces A's lateral surface 1000 mm away
+    data = lineup_data(gap=800.0)  # cabinet B's side faces A's lateral surface 800 mm away
     out = tmp_path / "lineup-stations.yaml"
     result = stations_cli(write(tmp_path / "lineup.yaml", data), "--write", out)
     assert result.exit_code == 0, result.output
@@ -152,8 +152,8 @@ def test_a_lineup_gets_stations_clear_of_every_cabinets_neighbours_and_stays_a_l
     (lateral,) = yaml.safe_load(out.read_text())["lineup"]["cabinet_types"]["kyn"]["surfaces"]
     check_mission(plan.cabinets[0][1], load_registry())  # every target served once, in each cabinet
 
-    def in_b(s: dict) -> bool:  # B, in A's frame: x from -1500 to 0, y from 1325; the base column 80 mm + 20 mm
-        return -1600 < s["x"] < 100 and s["y"] > 1225
+    def in_b(s: dict) -> bool:  # B, in A's frame: x from -1500 to 0, y from 1125; the base column 80 mm + 20 mm
+        return -1600 < s["x"] < 100 and s["y"] > 1025
 
     assert lateral["stations"] and not any(in_b(s) for s in lateral["stations"])
     alone = normal_data(["ae"], slice(1, 2))  # the same cabinet on its own

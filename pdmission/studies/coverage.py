@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from functools import partial
 from dataclasses import dataclass, field, replace as with_fields
 from pathlib import Path
 
@@ -124,11 +125,14 @@ class Trial:
     columns: np.ndarray
     """(T,) the surface's target columns these rows are."""
     q: np.ndarray
-    """(T, n) the pose chosen for each target, radians."""
+    """(T, n) the contact (or standoff) pose chosen for each target, radians."""
+    pre: np.ndarray
+    """(T, n) the pre-contact pose ``approach_distance`` out along the surface's normal, the IK's branch nearest
+    ``q`` (``q`` itself without an approach); its clearance is the transit's to check."""
     reached: np.ndarray
-    """(T,) whether the IK reached the target."""
+    """(T,) whether the IK reached the target and its pre-contact point."""
     clear: np.ndarray
-    """(T,) whether the pose keeps the margin (the scene's verdict, given to the IK as ``accept``)."""
+    """(T,) whether the contact pose is clear by the contact stage's rule (the scene's verdict, the IK's ``accept``)."""
     cost: np.ndarray
     """(T,) the energy proxy of serving each target from here (inf where the pose is not clear), joules."""
 
@@ -328,6 +332,7 @@ def _trials(
     poses = [Pose.from_station(s) for s in stations]
     count, n = len(targets), arm.n_joints
     goals = _goals(poses, targets, inward)  # (C, T, g)
+    inward_base = np.einsum("j,cjk->ck", inward, np.stack([p.rotation for p in poses]))[:, None, :]
     scenes: dict[int, Scene] = {}
 
     def scene(c: int) -> Scene:
@@ -335,40 +340,57 @@ def _trials(
             scenes[c] = Scene(arm, poses[c], boxes, mission.clearance_margin, method)
         return scenes[c]
 
-    def accept(owner: np.ndarray, q: np.ndarray) -> np.ndarray:
+    def accept(owner: np.ndarray, q: np.ndarray, contact: bool) -> np.ndarray:
         """(N,) each row's verdict from its own candidate's scene: one clear call per candidate (rows by owner)."""
         ok = np.zeros(len(q), dtype=bool)
-        cuts = np.flatnonzero(np.diff(owner)) + 1
-        for part in np.split(np.arange(len(q)), cuts):
+        for part in np.split(np.arange(len(q)), np.flatnonzero(np.diff(owner)) + 1):
             if part.size:
-                ok[part] = scene(int(owner[part[0]])).clear(q[part])
+                ok[part] = scene(int(owner[part[0]])).clear(q[part], contact=contact)
         return ok
 
     home = arm.home_rad
     flat = goals.reshape(-1, goals.shape[-1])
-    near = np.flatnonzero(within_reach(arm, flat[:, :3]))  # the others no IK can reach
     q = np.broadcast_to(home, (len(flat), n)).copy()
     reached, clear = np.zeros(len(flat), dtype=bool), np.zeros(len(flat), dtype=bool)
+    near = np.flatnonzero(within_reach(arm, flat))  # the others no IK can reach
     if near.size:
-        owner = near // count
-        q[near], reached[near], clear[near] = _solve(pipeline, flat[near], owner, home, energy, method, accept, scene)
+        q[near], reached[near], clear[near] = _solve(
+            pipeline, flat[near], near // count, q[near], energy, method, partial(accept, contact=True)
+        )
+    pre = q.copy()
+    if method.approach_distance > 0:  # the pre-contact pose: the branch nearest the contact's (the stage slides it)
+        out = flat.copy()
+        out[:, :3] -= method.approach_distance * np.broadcast_to(inward_base, goals.shape[:2] + (3,)).reshape(-1, 3)
+        rows = near[reached[near]]
+        far = rows[within_reach(arm, out[rows])]
+        reached[np.setdiff1d(rows, far)] = False
+        if far.size:
+            pre[far], ok, _ = _solve(pipeline, out[far], far // count, q[far], energy, method, None)
+            reached[far] &= ok
+    clear &= reached
     cost = np.full(len(flat), np.inf)
-    cost[clear] = _round_trip(energy, method, home, q[clear])
-    q = q.reshape(-1, count, n)
+    cost[clear] = _round_trip(energy, method, home, pre[clear]) + _round_trip(energy, method, pre[clear], q[clear])
+    q, pre = q.reshape(-1, count, n), pre.reshape(-1, count, n)
     reached, clear, cost = (v.reshape(-1, count) for v in (reached, clear, cost))
     return [
-        Trial(c, method, scene(c), columns, q[c], reached[c], clear[c], cost[c])
+        Trial(c, method, scene(c), columns, q[c], pre[c], reached[c], clear[c], cost[c])
         for c in range(len(stations))
         if reached[c].any()
     ]
 
 
-def within_reach(arm: Arm, points: np.ndarray) -> np.ndarray:
-    """(B,) whether each tool point (B, 3) mm, base frame, lies within the arm's reach: no farther from the
-    circle joint 2's origin turns on (radius a1, height d1) than the lengths of the links after it add up to,
-    √(a² + d²) each (a DH link's length, whatever its joint). A bound for any solver: beyond it, nothing reaches."""
-    first = arm.dh[0]
-    reach = sum(math.hypot(row.a, row.d) for row in arm.dh[1:])
+def within_reach(arm: Arm, goals: np.ndarray) -> np.ndarray:
+    """(B,) whether each goal (B, 3 or 6: tool point, mm, and axis, base frame) lies within the arm's reach: its
+    point no farther from the circle joint 2's origin turns on (radius a1, height d1) than the lengths of the
+    links after it add up to, √(a² + d²) each (a DH link's length, whatever its joint). Where the tool point
+    lies on the last joint's axis (a = α = 0 in the last row) and the goal has an axis, the last frame's origin
+    stands d back along it: that point within the links before. A bound for any solver: beyond it, nothing
+    reaches (the IK is not asked)."""
+    first, last = arm.dh[0], arm.dh[-1]
+    lengths = [math.hypot(row.a, row.d) for row in arm.dh[1:]]
+    points, reach = goals[:, :3], sum(lengths)
+    if goals.shape[1] == 6 and last.a == 0 and last.alpha == 0:
+        points, reach = points - last.d * goals[:, 3:], sum(lengths[:-1])
     radial = np.hypot(points[:, 0], points[:, 1])
     return np.hypot(radial - abs(first.a), points[:, 2] - first.d) <= reach + 1e-6
 
@@ -389,24 +411,25 @@ def _solve(
     pipeline: Pipeline,
     goals: np.ndarray,
     owner: np.ndarray,
-    home: np.ndarray,
+    starts: np.ndarray,
     energy: EnergyModel,
     method: DetectionMethod,
-    accept: Callable[[np.ndarray, np.ndarray], np.ndarray],
-    scene: Callable[[int], Scene],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The pipeline's IK layers on every candidate's goals (``owner``: each row's candidate, in order) from home,
-    keeping to each candidate's clear poses: joints, success and whether the pose is clear.
+    accept: Callable[[np.ndarray, np.ndarray], np.ndarray] | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The pipeline's IK layers on every candidate's goals (``owner``: each row's candidate, in order) from
+    ``starts``, keeping to each candidate's clear poses (``accept(owner, q)``): joints, success and whether the
+    pose is clear.
 
-    A layer that offers its branches is asked once without ``accept`` and its feasible branches narrowed to
-    the accepted ones where a goal has any, as a solver does with ``accept``; any other layer is asked per
-    candidate with its scene's ``clear`` as ``accept``."""
-    starts = np.broadcast_to(home, (len(goals), len(home))).copy()
+    A layer that offers its branches (as a probe of one goal tells) is asked once without ``accept`` and its
+    feasible branches narrowed to the accepted ones where a goal has any, as a solver does with ``accept``; any
+    other layer is asked per candidate with its scene's verdict as ``accept``. Without ``accept`` (no
+    preference: the clearance is checked later), every layer is asked once; the clear flags are then None."""
     answer, clear = None, None
     for layer in (layer for layer in pipeline.layers if isinstance(layer, IKSolver)):
         seeds = starts if answer is None else answer.q
-        answer = layer.solve(goals, seeds, None)
-        if answer.branches is not None:
+        batched = accept is None or layer.solve(goals[:1], seeds[:1], None).branches is not None  # a probe
+        answer = layer.solve(goals, seeds, None) if batched else _per_candidate(layer, goals, seeds, owner, accept)
+        if batched and accept is not None:
             feasible = answer.branches.feasible
             rows, cols = np.nonzero(feasible)
             ok = np.zeros_like(feasible)
@@ -415,21 +438,20 @@ def _solve(
             answer = with_fields(answer, branches=Branches(answer.branches.q, np.where(some[:, None], ok, feasible)))
             clear = some
         else:
-            answer = _per_candidate(layer, goals, seeds, owner, scene)
             clear = None
         answer = choose_branch(answer, goals, starts, pipeline.branch_rule, pipeline.arm, energy, method.sensor_mass)
     assert answer is not None  # a pipeline starts with an IK solver
-    if clear is None:
+    if clear is None and accept is not None:
         clear = accept(owner, answer.q)
-    return answer.q, answer.success, clear & answer.success
+    return answer.q, answer.success, None if clear is None else clear & answer.success
 
 
 def _per_candidate(
-    layer: IKSolver, goals: np.ndarray, seeds: np.ndarray, owner: np.ndarray, scene: Callable[[int], Scene]
+    layer: IKSolver, goals: np.ndarray, seeds: np.ndarray, owner: np.ndarray, accept: Callable
 ) -> IKResult:
-    """One IK call per candidate, its scene's ``clear`` as ``accept`` (a solver without branches), joined."""
+    """One IK call per candidate, its scene's verdict as ``accept`` (a solver without branches), joined."""
     parts = [
-        layer.solve(goals[rows], seeds[rows], scene(int(owner[rows[0]])).clear)
+        layer.solve(goals[rows], seeds[rows], partial(_own, accept, int(owner[rows[0]])))
         for rows in np.split(np.arange(len(goals)), np.flatnonzero(np.diff(owner)) + 1)
     ]
     return IKResult(
@@ -442,29 +464,49 @@ def _per_candidate(
     )
 
 
+def _own(accept: Callable, candidate: int, q: np.ndarray) -> np.ndarray:
+    """``accept`` for rows that are all one candidate's."""
+    return accept(np.full(len(q), candidate), q)
+
+
 def serves_from(
     trial: Trial, targets: np.ndarray, home: np.ndarray, stride: int = 1, plan_seeds: Sequence[int] | None = None
 ) -> np.ndarray:
     """The acceptance test: (len(targets),) whether the trial's candidate serves each of these of its targets.
 
-    Served: the IK reached it, and every check of the straight joint move home → pose (the pose itself
-    included; the way back is the same line) keeps the margin, at the motion resolution; all the targets'
-    checks in one batched :meth:`Scene.clear` call. With ``stride`` > 1, only every ``stride``-th check and
-    the pose: a necessary condition, with which every candidate is screened before the cover (it must stay
-    one: the cover is solved on what passes it). With ``plan_seeds`` (one per target), a target whose
-    straight move is blocked is served by a clear move OMPL plans from home (:func:`plan_move`)."""
-    out = np.zeros(len(targets), dtype=bool)
-    rows = np.asarray(targets, dtype=int)[trial.reached[targets]]
-    if rows.size:
-        samples = [trial.scene.along(home, trial.q[t]) for t in rows]
-        picked = [np.unique(np.r_[np.arange(0, len(s), stride), len(s) - 1]) for s in samples]
-        ok = trial.scene.clear(np.vstack([s[p] for s, p in zip(samples, picked)]))
-        starts = np.cumsum([0] + [len(p) for p in picked[:-1]])
-        out[trial.reached[targets]] = np.logical_and.reduceat(ok, starts)
+    Served, in the target's stages (:mod:`pdmission.plan.stages`): the IK reached the contact pose and the
+    pre-contact pose ``approach_distance`` out; every check of the transit, the straight joint move home →
+    pre-contact pose (the way back is the same line), keeps every body the margin (``contact=False``); and
+    every check of the approach, pre-contact → contact (the retreat is its reverse), keeps the contact
+    stage's rule (``contact=True``), at the motion resolution: all the targets' checks in one batched
+    :meth:`Scene.clear` call per rule. With ``stride`` > 1, only every ``stride``-th check of the transit and
+    its end (the approach's ends are clear already: the contact pose by the IK's ``accept``): a necessary
+    condition, with which every candidate is screened before the cover (it must stay one: the cover is solved
+    on what passes it). With ``plan_seeds`` (one per target), a target whose transit is blocked is
+    served by a clear move OMPL plans from home to its pre-contact pose (:func:`plan_move`)."""
+    targets = np.asarray(targets, dtype=int)
+    out = trial.reached[targets].copy()
+    moves = [(False, np.broadcast_to(home, trial.pre.shape), trial.pre)]  # the transit
+    if stride == 1:  # the approach: short, its ends already clear (the IK's accept, the transit's end)
+        moves.append((True, trial.pre, trial.q))
+    for contact, starts, ends in moves:
+        rows = np.flatnonzero(out)
+        if rows.size:
+            out[rows] = _line_clear(trial.scene, starts[targets[rows]], ends[targets[rows]], stride, contact)
     if plan_seeds is not None:
         for k in np.flatnonzero(~out & trial.clear[targets]):
-            out[k] = plan_move(trial.scene, home, trial.q[targets[k]], seed=plan_seeds[k]).clear
+            t = targets[k]
+            moved = plan_move(trial.scene, home, trial.pre[t], seed=plan_seeds[k]).clear
+            out[k] = moved and bool(_line_clear(trial.scene, trial.pre[t : t + 1], trial.q[t : t + 1], 1, True)[0])
     return out
+
+
+def _line_clear(scene: Scene, a: np.ndarray, b: np.ndarray, stride: int, contact: bool) -> np.ndarray:
+    """(P,) whether each straight joint move a[p] → b[p] passes every ``stride``-th check and its end, one call."""
+    samples = [scene.along(x, y) for x, y in zip(a, b)]
+    picked = [np.unique(np.r_[np.arange(0, len(q), stride), len(q) - 1]) for q in samples]
+    ok = scene.clear(np.vstack([q[p] for q, p in zip(samples, picked)]), contact=contact)
+    return np.logical_and.reduceat(ok, np.cumsum([0] + [len(p) for p in picked[:-1]]))
 
 
 def _lazy_cover(
