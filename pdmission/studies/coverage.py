@@ -3,29 +3,31 @@
 Candidates stand on a grid in front of the surface, facing it (the base's x axis along the inward
 normal): distances from the surface along its outward normal, offsets along it from its midline, and
 the base heights asked for (``--heights``). Whether a candidate serves a method's target is decided by
-one function, :func:`serves_from`: the mission's IK layers reach it with a pose that keeps the clearance
-margin (:mod:`pdmission.plan.scene`) and the straight joint moves home → pose → home keep it too, at the
-motion resolution (or, failing that, a move OMPL plans). A station's tour then joins its targets through
-home at worst, so the runner's motion planner always has a clear path to find. The energy of serving a
-target from a candidate is that of the two straight moves (the paper's energy model over their tool
-path): a proxy for its share of the tour.
+one function, :func:`serves_from`, in the target's stages (:mod:`pdmission.plan.stages`): the mission's IK
+layers reach its contact pose, clear by the contact stage's rule, and its pre-contact pose; the transit,
+the straight joint move home → pre-contact pose, keeps every body the clearance margin
+(:mod:`pdmission.plan.scene`), and the approach, pre-contact → contact, keeps the contact stage's rule, at
+the motion resolution (or, failing a straight transit, one OMPL plans). A station's tour then joins its
+targets through home at worst, so the runner's motion planner always has a clear path to find. The energy of serving a
+target from a candidate is that of the straight moves home → pre-contact pose → target and back (the
+paper's energy model over their tool path): a proxy for its share of the tour.
 
 The choice is a set cover solved exactly by ``scipy.optimize.milp``: one binary per candidate (chosen)
 and one per candidate and target it serves (assigned), each target assigned once, only to a chosen
 candidate; first the fewest stations, then, with that many, the least energy. A target that no
-candidate serves is named with how far it got: reached, reached clear, or reached by a clear move.
+candidate serves is named with how far it got: reached, reached clear, or neither.
 
 The work is batched: one IK call per surface and method for every candidate's targets (a solver that
 offers its branches, as ``analytic`` does, is asked once and its branches checked per candidate; any
-other is asked per candidate, with the candidate's scene as ``accept``), and each candidate's poses and
-move samples are checked in one :meth:`Scene.clear` call. The moves are decided lazily: every candidate's
+other is asked per candidate, with the candidate's scene as ``accept``), and each candidate's poses, and
+its moves' checks, are checked in one :meth:`Scene.clear` call per rule. The moves are decided lazily: every candidate's
 moves are screened at every :data:`SCREEN_STRIDE`-th check (a necessary condition), the cover is solved
 on what passes, and only the moves it assigns are checked at every step; a move that fails is struck
 and the cover solved again, until every assigned move is clear. That is the cover of the full check,
 with a fraction of its move checks.
 
-Where no straight move from home serves a target, OMPL (:mod:`pdmission.plan.motion`) is asked for a
-clear move from the cheapest candidates that reach it clear, up to :data:`PLANNED_TRIES`, until one
+Where no straight transit from home serves a target, OMPL (:mod:`pdmission.plan.motion`) is asked for a
+clear one from the cheapest candidates whose contact pose is clear, up to :data:`PLANNED_TRIES`, until one
 has one.
 
 A mission's own stations are kept (unless ``replace``): the targets their ``serves`` name stay theirs,
@@ -104,7 +106,7 @@ class Coverage:
     kept: int = 0
     """How many of :attr:`stations` are the mission's own."""
     energy_j: float | None = None
-    """The energy proxy of the targets assigned here (the straight moves home → target → home), joules."""
+    """The energy proxy of the targets assigned here (straight moves home → pre-contact → target and back), J."""
     unserved: list[str] = field(default_factory=list)
     """Each target no candidate serves, with why."""
     cabinet_type: str | None = None
@@ -502,11 +504,15 @@ def serves_from(
 
 
 def _line_clear(scene: Scene, a: np.ndarray, b: np.ndarray, stride: int, contact: bool) -> np.ndarray:
-    """(P,) whether each straight joint move a[p] → b[p] passes every ``stride``-th check and its end, one call."""
-    samples = [scene.along(x, y) for x, y in zip(a, b)]
-    picked = [np.unique(np.r_[np.arange(0, len(q), stride), len(q) - 1]) for q in samples]
-    ok = scene.clear(np.vstack([q[p] for q, p in zip(samples, picked)]), contact=contact)
-    return np.logical_and.reduceat(ok, np.cumsum([0] + [len(p) for p in picked[:-1]]))
+    """(P,) whether each straight joint move a[p] → b[p] passes every ``stride``-th of its checks (those
+    :meth:`Scene.along` makes, :meth:`Scene.steps` of them) and its end: all the moves' checks in one call."""
+    steps = scene.steps(a, b)
+    picked = steps // stride + 1 + (steps % stride > 0)  # checks 0, stride, 2·stride, … and the last
+    owner = np.repeat(np.arange(len(steps)), picked)
+    index = np.arange(picked.sum()) - np.repeat(np.cumsum(picked) - picked, picked)
+    fraction = np.minimum(index * stride, steps[owner]) / steps[owner]
+    ok = scene.clear(a[owner] + fraction[:, None] * (b[owner] - a[owner]), contact=contact)
+    return np.logical_and.reduceat(ok, np.cumsum(picked) - picked)
 
 
 def _lazy_cover(
@@ -603,7 +609,8 @@ def render_coverage(coverages: list[Coverage]) -> str:
             continue
         placed = len(c.stations) - c.kept
         kept = f"{c.kept} kept + " if c.kept else ""
-        energy = f", {c.energy_j:.2f} J (straight moves home → target → home)" if c.energy_j is not None else ""
+        moves = "straight moves home → pre-contact → target and back"
+        energy = f", {c.energy_j:.2f} J ({moves})" if c.energy_j is not None else ""
         lines.append(f"{c.where}: {kept}{placed} station(s) placed of {c.searched} candidates{energy}")
         for k, s in enumerate(c.stations, 1):
             label = " (kept)" if k <= c.kept else ""
