@@ -551,7 +551,8 @@ def stations(
         if outside:
             raise MissionError(f"height {outside[0]:g} mm is outside [{low:g}, {high:g}] mm", field="--heights")
         if write_partial and not write:
-            raise MissionError("says what --write writes; give --write OUT too", field="--write-partial")
+            raise MissionError("goes with --write OUT (it writes the copy even with targets unserved)",
+                               field="--write-partial")  # fmt: skip
         context = _context(cache_dir, device)
         plan = load_plan(mission)
         cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
