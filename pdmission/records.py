@@ -237,6 +237,19 @@ class TourMotion:
 
 
 @dataclass(frozen=True)
+class BasePath:
+    """The base's planned travel into a station (:mod:`pdmission.plan.travel`), cabinet frame."""
+
+    poses: tuple[tuple[float, float, float], ...]
+    """Where it stops: x, y (mm) and heading (degrees), from the station before to this one; between two of
+    equal position it turns in place, between two of equal heading it drives straight."""
+    length_mm: float
+    """How far the base axis travels."""
+    clearance_mm: float
+    """The smallest distance along it from the chassis or the stowed arm to any obstacle."""
+
+
+@dataclass(frozen=True)
 class StationRun:
     """One station of a surface: where the base stands, and the move back home before it leaves."""
 
@@ -255,6 +268,12 @@ class StationRun:
     return_slow_move: str = ""
     motion: TourMotion | None = field(default=None, compare=False, repr=False)
     """This station's tour's planned joint motion (in its own base frame)."""
+    base_path: BasePath | None = None
+    """The base's travel into this station from the one before it in run order; None into the first."""
+    travel_failure: str = ""
+    """'' unless no clear travel into this station was found: then why."""
+    footprint_mm: tuple[tuple[float, float], ...] = ()
+    """The chassis' corners at this station, x and y (mm, cabinet frame), for the figures."""
 
 
 @dataclass(frozen=True)
@@ -269,7 +288,8 @@ class SurfaceRun:
     stations: list[StationRun]
     trajectory: TrajectoryCheck
     travel_m: float = 0.0
-    """How far the base travels between the surface's stations, metres."""
+    """How far the base travels into the run's stations (each from the station before it in run order, the
+    previous run's included), along the planned paths, metres."""
     travel_energy_per_metre: float | None = None
     """J per metre of that travel; None leaves it unpriced."""
     tool_path_mm: tuple[tuple[float, float, float], ...] = ()
@@ -339,7 +359,12 @@ class SurfaceRun:
             if t.collision
         ]
         returns = [f"return move{self._station(k)}: {s.return_collision}" for k, s in enumerate(self.stations) if s.return_collision]
-        return named + returns
+        return named + returns + self.travel_failures
+
+    @property
+    def travel_failures(self) -> list[str]:
+        """Every travel into this run's stations that no clear path was found for: where, and why."""
+        return [f"travel into station {k + 1}: {s.travel_failure}" for k, s in enumerate(self.stations) if s.travel_failure]
 
     @property
     def slow_moves(self) -> list[str]:
@@ -405,7 +430,8 @@ class MissionResult:
         """Every target within tolerance, every trajectory within limits and C2, and, where the mission
         makes collisions failures, every move clear of the cabinet."""
         clear = self.collisions == "report" or not any(run.collisions for run in self.runs)
-        return all(t.within_tolerance for t in self.targets) and all(run.trajectory.ok for run in self.runs) and clear
+        travelled = not any(run.travel_failures for run in self.runs)  # an unplanned travel fails, whatever ``collisions``
+        return all(t.within_tolerance for t in self.targets) and all(run.trajectory.ok for run in self.runs) and clear and travelled
 
 
 @dataclass(frozen=True)

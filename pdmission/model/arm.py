@@ -13,6 +13,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
+from .chassis import Chassis
 from .ranges import MAX_LENGTH_MM, Angle, JointAcceleration, JointSpeed, Length
 
 
@@ -84,6 +85,8 @@ class Arm(BaseModel):
         f"consecutive frame origins (docs/safety.md); empty: the paper arm's for its DH rows, else "
         f"{DEFAULT_LINK_RADIUS_MM:g} mm each",
     )
+    chassis: Chassis | None = Field(None, description="the mobile base it stands on (docs/safety.md); a mission's wins")
+    stow: list[Angle] | None = Field(None, description="degrees: the pose the arm rides in between stations; default home")
 
     _a: np.ndarray = PrivateAttr()
     _d: np.ndarray = PrivateAttr()
@@ -99,7 +102,7 @@ class Arm(BaseModel):
             raise ValueError(f"limits has {len(self.limits)} entries but dh has {n} joints")
         if len(self.home) != n:
             raise ValueError(f"home has {len(self.home)} entries but dh has {n} joints")
-        for name in ("max_speed", "max_acceleration", "joint_names"):
+        for name in ("max_speed", "max_acceleration", "joint_names", "stow"):
             values = getattr(self, name)
             if values is not None and len(values) != n:
                 raise ValueError(f"{name} has {len(values)} entries but dh has {n} joints")
@@ -108,9 +111,10 @@ class Arm(BaseModel):
         for i, radius in enumerate(self.link_radii):
             if radius < 0:
                 raise ValueError(f"link_radii[{i}] = {radius:g} mm is negative (a capsule radius is >= 0)")
-        for i, (value, limit) in enumerate(zip(self.home, self.limits)):
-            if not limit.min <= value <= limit.max:
-                raise ValueError(f"home[{i}] = {value:g} is outside [{limit.min:g}, {limit.max:g}]")
+        for name in ("home", "stow"):
+            for i, (value, limit) in enumerate(zip(getattr(self, name) or [], self.limits)):
+                if not limit.min <= value <= limit.max:
+                    raise ValueError(f"{name}[{i}] = {value:g} is outside [{limit.min:g}, {limit.max:g}]")
         return self
 
     def model_post_init(self, __context: object) -> None:

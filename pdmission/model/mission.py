@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from ..errors import MissionError
 from .approach import Approach
 from .arm import Arm, paper_arm
+from .chassis import Chassis
 from .methods import check_axis_tolerance, check_standoff
 from .ranges import (
     MAX_GRAVITY_M_S2,
@@ -199,6 +200,9 @@ class Mission(_Strict):
     )  # fmt: skip
     energy: EnergyParameters = Field(default_factory=EnergyParameters)
     arm: Arm = Field(default_factory=paper_arm)
+    chassis: Chassis | None = Field(
+        None, description="the mobile base the arm stands on (docs/safety.md#the-chassis); default: the arm's, else 700 × 500 × 300 mm"
+    )
     station_clearance: float = Field(
         100.0, gt=0, le=MAX_LENGTH_MM, description="mm between the home-pose tool point and the surface, for derived stations"
     )
@@ -304,8 +308,8 @@ PER_ARM_ENERGY = {
 energy model checks its own settings' per-arm defaults, as ``paper`` does its moments of inertia)."""
 
 
-RESERVED_OBSTACLES = ("cabinet", "floor")
-"""The scene's own obstacles, which a mission's ``obstacles`` may not be named after."""
+RESERVED_OBSTACLES = ("cabinet", "floor", "chassis", "pedestal")
+"""The scene's own obstacles (the robot's own base among them), which a mission's ``obstacles`` may not be named after."""
 
 
 def _check_stations(mission: Mission, surface: Surface, where: str) -> None:

@@ -105,11 +105,18 @@ def to_json(tours: list[Samples], names: list[str], rate: float, result: Mission
                 "positions": tour.q.tolist(),
                 "velocities": tour.qd.tolist(),
                 "accelerations": tour.qdd.tolist(),
+                "base_path": path,
             }
-            for tour in tours
+            for tour, path in zip(tours, _base_paths(result))
         ],
     }
     return json.dumps(document, indent=1) + "\n"
+
+
+def _base_paths(result: MissionResult) -> list[list[list[float]]]:
+    """Per tour, the base's planned travel into its station (cabinet frame): [x_mm, y_mm, heading_deg] at each
+    stop, turning in place between two of equal position; [] into the first station."""
+    return [[list(p) for p in t.station.base_path.poses] if t.station.base_path else [] for t in tours(result)]
 
 
 def _duration(t: float) -> dict[str, int]:

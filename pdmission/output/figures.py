@@ -323,6 +323,17 @@ def _stations(result: MissionResult) -> list[tuple[str, float, float, float]]:
     return list(seen.values())
 
 
+def _base_travel(result: MissionResult) -> list[tuple[np.ndarray, tuple]]:
+    """Per station in run order, the base's planned path into it ((P, 2) mm; empty into the first) and the
+    chassis' footprint there."""
+    out = []
+    for run in result.runs:
+        for station in run.stations:
+            line = np.array([p[:2] for p in station.base_path.poses]) if station.base_path else np.zeros((0, 2))
+            out.append((line, station.footprint_mm))
+    return out
+
+
 def _cabinet_outline(ax, cabinet: Cabinet) -> None:
     (x0, y0, _), (x1, y1, _) = cabinet.bounds()
     ax.fill([x0, x1, x1, x0], [y0, y0, y1, y1], color="0.85", edgecolor="0.3", label=f"cabinet {cabinet.name}")
@@ -346,14 +357,21 @@ def _home_reach(result: MissionResult) -> np.ndarray | None:
 
 def figure15(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
     """The cabinet from above, each base station with its heading, where the initial pose's tool point
-    projects in front of its surface, and the base's path between the stations in red (Figure 15)."""
+    projects in front of its surface, the chassis there, and the base's planned path between the stations in
+    red (Figure 15)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 7), constrained_layout=True)
     _cabinet_outline(ax, cabinet)
     stations = _stations(result)
     home = _home_reach(result)
     xs, ys = [s[1] for s in stations], [s[2] for s in stations]
-    ax.plot(xs, ys, "-", color="red", linewidth=1.5, label="base path")
+    labels = {"line": "base path (planned)", "footprint": "chassis at its stations"}
+    for line, footprint in _base_travel(result):
+        if len(line):
+            ax.plot(line[:, 0], line[:, 1], "-", color="red", linewidth=1.5, label=labels.pop("line", None))
+        if len(footprint):
+            ax.fill(*np.asarray(footprint).T, facecolor="tab:blue", alpha=0.12, edgecolor="tab:blue", linewidth=0.8,
+                    label=labels.pop("footprint", None))  # fmt: skip
     for surface, x, y, heading in stations:
         dx, dy = np.cos(np.radians(heading)), np.sin(np.radians(heading))
         ax.arrow(x, y, 150 * dx, 150 * dy, width=12, color="tab:blue", length_includes_head=True)
@@ -374,8 +392,8 @@ def figure15(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
 
 
 def figure16(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
-    """Per method, the tool's detection paths on every surface and the base's path between the stations
-    (Figure 16), in 3-D with the cabinet box."""
+    """Per method, the tool's detection paths on every surface and the base's planned path between its
+    stations (Figure 16), in 3-D with the cabinet box."""
     plt = _pyplot()
     methods = result.methods
     fig = plt.figure(figsize=(6 * len(methods), 6), constrained_layout=True)
@@ -388,7 +406,11 @@ def figure16(result: MissionResult, cabinet: Cabinet, path: Path) -> Path:
             ax.plot(*corners[[a, b]].T, color="0.6", linewidth=0.8)
         runs = result.runs_of(method)
         base = np.array([[s.x, s.y, 0.0] for run in runs for s in run.stations])
-        ax.plot(*base.T, "-o", color="red", linewidth=1.5, markersize=4, label="base path")
+        ax.scatter(*base.T, color="red", s=16)
+        paths = [np.array(s.base_path.poses)[:, :2] for run in runs for s in run.stations if s.base_path]
+        for n, line in enumerate(paths):
+            ax.plot(line[:, 0], line[:, 1], np.zeros(len(line)), "-", color="red", linewidth=1.5,
+                    label="base path (planned)" if n == 0 else None)  # fmt: skip
         for run in runs:
             if run.tool_path_mm:
                 ax.plot(*np.asarray(run.tool_path_mm).T, linewidth=1.0, label=f"tool, {run.surface}")

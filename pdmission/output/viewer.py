@@ -1,5 +1,6 @@
-"""A planned mission as one self-contained HTML page: the cabinet, the stations, the targets coloured by
-outcome, and the arm drawn as its link capsules, animated along each tour's planned trajectory.
+"""A planned mission as one self-contained HTML page: the cabinet, the stations with the chassis at each, the
+base's planned path between them, the targets coloured by outcome, and the arm drawn as its link capsules,
+animated along each tour's planned trajectory.
 
 The page is plotly (its JavaScript embedded, so it opens without a network) plus a small script of our
 own: a tour chooser (one tour per method × surface × station), play/pause and a time slider. The script gets, per
@@ -76,19 +77,62 @@ def tour_data(tour: Tour, mission: Mission) -> dict[str, Any]:
     }
 
 
+_BOX_FACES = (
+    [0, 0, 4, 4, 0, 0, 3, 3, 0, 0, 1, 1],
+    [1, 2, 5, 6, 1, 5, 2, 6, 3, 7, 2, 6],
+    [2, 3, 6, 7, 5, 4, 6, 7, 7, 4, 6, 5],
+)
+"""The 12 triangles of a box whose 8 corners are the 4 of its base (counter-clockwise), then the 4 above them."""
+
+
 def _box_mesh(lower, upper, name: str, color: str, opacity: float):
     """A box as a plotly Mesh3d (12 triangles)."""
+    (x0, y0, z0), (x1, y1, z1) = lower, upper
+    return _prism_mesh([[((x0, y0), (x1, y0), (x1, y1), (x0, y1)), z0, z1]], name, color, opacity)
+
+
+def _prism_mesh(prisms: list, name: str, color: str, opacity: float):
+    """Upright prisms, each (4 corners (x, y) counter-clockwise, z0, z1), as one plotly Mesh3d."""
     import plotly.graph_objects as go
 
-    (x0, y0, z0), (x1, y1, z1) = lower, upper
-    x = [x0, x1, x1, x0, x0, x1, x1, x0]
-    y = [y0, y0, y1, y1, y0, y0, y1, y1]
-    z = [z0, z0, z0, z0, z1, z1, z1, z1]
-    i = [0, 0, 4, 4, 0, 0, 3, 3, 0, 0, 1, 1]
-    j = [1, 2, 5, 6, 1, 5, 2, 6, 3, 7, 2, 6]
-    k = [2, 3, 6, 7, 5, 4, 6, 7, 7, 4, 6, 5]
-    return go.Mesh3d(x=x, y=y, z=z, i=i, j=j, k=k, color=color, opacity=opacity, name=name, hoverinfo="name",
-                     showlegend=True, flatshading=True)
+    x, y, z, faces = [], [], [], [[], [], []]
+    for n, (corners, z0, z1) in enumerate(prisms):
+        for height in (z0, z1):
+            x += [float(c[0]) for c in corners]
+            y += [float(c[1]) for c in corners]
+            z += [float(height)] * 4
+        for axis in range(3):
+            faces[axis] += [8 * n + v for v in _BOX_FACES[axis]]
+    return go.Mesh3d(x=x, y=y, z=z, i=faces[0], j=faces[1], k=faces[2], color=color, opacity=opacity, name=name,
+                     hoverinfo="name", showlegend=True, flatshading=True)
+
+
+def _base_traces(result: MissionResult, mission: Mission) -> list:
+    """The chassis (and pedestal) at every station, and the base's planned paths between them, a little above
+    the floor."""
+    import plotly.graph_objects as go
+
+    from ..plan.chassis import chassis_of
+
+    chassis, prisms, x, y = chassis_of(mission), [], [], []
+    for tour in tours(result):
+        station = tour.station
+        prisms.append((station.footprint_mm, 0.0, chassis.height))
+        if station.z > chassis.height:
+            pose = station_pose(station)
+            half = (chassis.pedestal.length / 2, chassis.pedestal.width / 2)
+            square = [(sx * half[0], sy * half[1], 0.0) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            prisms.append((pose.to_cabinet(np.array(square))[:, :2], chassis.height, station.z))
+        if station.base_path:
+            path = np.array(station.base_path.poses)
+            x += [*path[:, 0], None]
+            y += [*path[:, 1], None]
+    drawn = [p for p in prisms if len(p[0])]
+    return [
+        _prism_mesh(drawn, "chassis at the stations", "#17becf", 0.3),
+        go.Scatter3d(x=x, y=y, z=[None if v is None else 5.0 for v in x], mode="lines", line={"color": "#d62728", "width": 4},
+                     name="base path (planned)", hoverinfo="name"),
+    ]  # fmt: skip
 
 
 def _obstacle_boxes(mission: Mission) -> list[tuple[tuple, tuple, str]]:
@@ -121,6 +165,7 @@ def figure(result: MissionResult, mission: Mission):
         )
     traces.append(go.Mesh3d(x=[], y=[], z=[], i=[], j=[], k=[], color="#4a78b5", name="arm", showlegend=True,
                             lighting={"ambient": 0.75, "diffuse": 0.6, "specular": 0.2}, flatshading=False))
+    traces += _base_traces(result, mission)
     fig = go.Figure(traces)
     points = np.vstack([stations[:, :3], lower, upper])
     span = np.array([points.min(axis=0) - 700, points.max(axis=0) + 700])

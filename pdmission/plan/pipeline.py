@@ -27,6 +27,7 @@ from ..records import Accept, IKResult
 from ..seeds import seed_for
 from .branches import BranchRule, choose_branch
 from .timing import limits as timing_limits
+from .chassis import check_chassis
 from .scene import check_scene
 from .solvers import (
     IKSolver,
@@ -275,6 +276,7 @@ def check_mission(
     if mission.timing == "topp":
         timing_limits(mission.arm)  # the limits it needs are there
     check_scene(mission, methods)
+    check_chassis(mission)
     pipeline = build_pipeline(mission, registry, solvers, context, methods)
     energy = build_energy(mission, registry, energy_model)
     used = {"methods": [m.name for m in methods], "solvers": pipeline.names, "energy_models": [energy.name]}

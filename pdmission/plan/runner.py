@@ -38,6 +38,7 @@ from ..records import (
     TrajectoryCheck,
 )
 from ..seeds import seed_for
+from .chassis import chassis_boxes
 from .checks import check_trajectory
 from .motion import plan_move
 from .pipeline import Plan, check_mission
@@ -45,6 +46,7 @@ from .scene import SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
 from .solvers import SolverContext
 from .timing import time_optimal, with_speed_limits
+from .travel import with_travel
 
 PATH_STRIDE = 4
 """Every how many trajectory samples the tool path is kept for figures."""
@@ -140,7 +142,7 @@ def run_plan(plan: Plan) -> MissionResult:
         energy_model=plan.energy.name,
         energy_parts=plan.energy.part_names,
         seed=mission.seed,
-        runs=runs,
+        runs=with_travel(mission, plan.methods, runs),
         branch_rule=mission.branch_rule,
         collisions=mission.collisions,
         timing=mission.timing,
@@ -158,7 +160,7 @@ def make_tours(mission: Mission, method: DetectionMethod, surface: Surface) -> l
         pose = Pose.from_station(station)
         targets = [t for t in targets_for(surface, method, pose) if serves(station, method.name, t)]
         if targets:
-            scene = Scene(mission.arm, pose, boxes, mission.clearance_margin, method)
+            scene = Scene(mission.arm, pose, boxes + chassis_boxes(mission, station), mission.clearance_margin, method)
             tours.append(Tour(method, surface, station, pose, targets, scene, index))
     return tours
 
@@ -174,10 +176,9 @@ def run_tour(plan: Plan, tour: Tour) -> Toured:
 
 
 def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
-    """One surface's run: its tours station by station, and the base's travel between the stations."""
+    """One surface's run: its tours station by station (the base's travel into them is :func:`~.travel.with_travel`'s)."""
     done = [run_tour(plan, tour) for tour in tours]
     checks = [d.trajectory for d in done]
-    places = np.array([[t.station.x, t.station.y] for t in tours])
     first = tours[0]
     return SurfaceRun(
         method=first.method.name,
@@ -197,7 +198,6 @@ def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
             c1=all(c.c1 for c in checks),
             timing=plan.mission.timing,
         ),
-        travel_m=float(np.linalg.norm(np.diff(places, axis=0), axis=-1).sum()) / 1000.0,
         travel_energy_per_metre=plan.mission.travel_energy_per_metre,
         tool_path_mm=tuple(p for d in done for p in d.tool_path),
         motion=done[0].station.motion,

@@ -46,6 +46,8 @@ NEAR_SELF_MM = 50.0
 """Two bodies further apart than this (bounding spheres) are not measured exactly when only the nearest matters."""
 FLOOR_MM = (20000.0, 1000.0)
 """The floor as a box: half its extent in x and y, and its thickness below z = 0."""
+BASE_BOXES = ("floor", "chassis", "pedestal")
+"""The boxes the base column stands on (:mod:`.chassis`): it may touch them."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,7 @@ class Scene:
         self.radii = np.concatenate([arm.radii, [self.sensor_radius] if self.has_sensor else []])
         self._lower = np.stack([box.lower for box in boxes])
         self._upper = np.stack([box.upper for box in boxes])
+        self._stands_on = np.array([box.name in BASE_BOXES for box in boxes])
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
 
@@ -145,7 +148,7 @@ class Scene:
         a = np.repeat(bodies[:, :, None, 0], count, axis=2)
         b = np.repeat(bodies[:, :, None, 1], count, axis=2)
         exempt = np.zeros(a.shape[:3], dtype=bool)
-        exempt[:, 0, 1] = True  # the base column stands on the floor
+        exempt[:, 0] = self._stands_on  # the base column stands on the floor and the chassis
         if self.contact:
             cut, left = self._patch_segments(frames, bodies)
             tool = slice(self.arm.n_joints - 1, None)

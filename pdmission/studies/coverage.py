@@ -39,6 +39,7 @@ from ..model.mission import Mission, Station, Surface
 from ..plan.branches import choose_branch, move_energy
 from ..plan.motion import plan_move
 from ..plan.pipeline import Pipeline, check_mission
+from ..plan.chassis import fits
 from ..plan.scene import Scene, scene_boxes
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
@@ -97,7 +98,7 @@ def cover_stations(
 
 
 def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
-    """The grid's stations in front of ``surface``, facing it."""
+    """The grid's stations in front of ``surface``, facing it, where the chassis fits (:func:`~pdmission.plan.chassis.fits`)."""
     facing = derived_station(mission, surface)
     normal = np.asarray(surface.normal, dtype=float)
     along = np.array([-normal[1], normal[0], 0.0])
@@ -108,13 +109,14 @@ def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
     half = width / 2 + grid.overhang
     distances = np.arange(grid.min_distance, grid.max_distance + 1e-9, grid.step)
     offsets = np.arange(-math.floor(half / grid.step) * grid.step, half + 1e-9, grid.step)
-    return [
+    grid_stations = [
         Station(x=float(p[0]) + 0.0, y=float(p[1]) + 0.0, heading=facing.heading, z=float(z))
         for z in grid.heights
         for d in distances
         for o in offsets
         for p in [midline + d * normal + o * along]
     ]
+    return [station for station in grid_stations if fits(mission, station)]  # where the chassis keeps the margin
 
 
 def _cover(

@@ -1,0 +1,288 @@
+"""The base's travel between stations, planned in the plane and checked with the arm stowed.
+
+The chassis is tracked: it drives along its heading (forward or in reverse) and turns in place. Between two
+stations of the run order the travel is a polyline with a turn in place at each of its vertices:
+
+1. the straight drive, turning in place at both ends, where it is clear;
+2. else the shortest path of a visibility graph: every obstacle's footprint (a box that reaches below the
+   robot's top) grown by the robot's radius (the farthest point of the chassis, the pedestal or the stowed
+   arm from the base axis) and the clearance margin, as a convex polygon round the rounded rectangle; its
+   vertices are the graph's nodes. Outside the grown footprints the robot keeps the margin at any heading,
+   so it may turn anywhere on that path. It leaves its station in reverse along its heading until it is out
+   of them, and comes into the next one forward along that one's heading.
+
+Every pose of the chosen path is checked at a resolution that moves no point of the robot more than
+:data:`STEP_MM` (and turns it at most :data:`TURN_DEG` at a time): the chassis and pedestal exactly
+(:func:`~pdmission.plan.chassis.prism_box_distance`), the stowed arm's capsules (the arriving tour's sensor
+on) against every obstacle, each at least the margin. Where the base's height changes (a lifting column),
+the path is checked at both heights. A path that no route clears is a failure the report lists. Nothing
+is random: the same mission gives the same path (docs/safety.md#the-bases-travel).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..model.frames import Pose
+from ..model.methods import DetectionMethod
+from ..model.mission import Mission, Station
+from ..records import BasePath, SurfaceRun
+from .chassis import base_clearance, chassis_boxes, chassis_of, footprint, obstacle_boxes, prisms
+from .scene import Box, Scene, scene_boxes, segment_box_distance
+
+STEP_MM = 5.0
+"""The most any point of the robot moves between two checks of its travel."""
+TURN_DEG = 1.0
+"""The most the base turns between two checks."""
+SIDES = 16
+"""Each grown corner is a 16-gon round its circle (circumscribed: it encloses the rounded rectangle)."""
+PAD_MM = 1.0
+"""How far outside the grown footprints the graph's nodes stand, so that its edges run outside them."""
+MAX_RETREAT_MM = 5000.0
+"""How far the base may back out of its station before it counts as boxed in."""
+
+
+@dataclass(frozen=True)
+class Robot:
+    """What travels: the chassis (with its pedestal) and the arm in its stowed pose, base frame."""
+
+    mission: Mission
+    stow: np.ndarray
+    """(n,) rad."""
+    bodies: np.ndarray
+    """(B, 2, 3) the stowed arm's segments, mm, base frame with the base at z = 0."""
+    radii: np.ndarray
+    names: list[str]
+    top: float
+    """mm above the base: the highest point of the stowed arm."""
+
+    def radius(self, z: float) -> float:
+        """How far from the base axis any point of the robot reaches in the plane, mm."""
+        arm = np.linalg.norm(self.bodies[..., :2], axis=-1).max(axis=1) + self.radii
+        corners = [np.abs(c) + h for _, c, h, _ in prisms(chassis_of(self.mission), z)]
+        return float(max(arm.max(), *(np.linalg.norm(c) for c in corners)))
+
+
+def stowed(mission: Mission, method: DetectionMethod | None) -> Robot:
+    """The robot with its arm in ``arm.stow`` (default: home), carrying ``method``'s sensor."""
+    arm = mission.arm
+    stow = np.radians(arm.stow) if arm.stow is not None else arm.home_rad
+    scene = Scene(arm, Pose.from_station(Station(x=0.0, y=0.0, heading=0.0)), scene_boxes(mission), 0.0, method)
+    bodies = scene.segments(stow)[0]
+    top = float((bodies[..., 2].max(axis=1) + scene.radii).max())
+    return Robot(mission, stow, bodies, scene.radii, scene.names, top)
+
+
+def plan_travel(robot: Robot, start: Station, goal: Station) -> tuple[BasePath | None, str]:
+    """The base's path from ``start`` to ``goal`` and '', or None and why no route is clear."""
+    mission = robot.mission
+    if (reason := _stow_clear(robot, start)) or (reason := _stow_clear(robot, goal)):
+        return None, reason
+    a, b = np.array([start.x, start.y]), np.array([goal.x, goal.y])
+    heights = sorted({start.z, goal.z})
+    routes = [[a, b]]
+    top = max(robot.top + max(heights), *_tops(mission, heights))
+    boxes = [box for box in obstacle_boxes(mission) if box.lower[2] < top]  # the others pass over it
+    grown = [_grow(box, robot.radius(max(heights)) + mission.clearance_margin) for box in boxes]
+    graph = _graph_route(a, start.heading, b, goal.heading, grown)
+    if graph is not None:
+        routes.append(graph)
+    reason = "no route: the station is boxed in by the grown footprints of the obstacles"
+    for points in routes:
+        poses = _key_poses(points, start.heading, goal.heading)
+        value, what, where = _clearance(robot, poses, heights)
+        if value >= mission.clearance_margin:
+            length = float(sum(np.linalg.norm(np.diff(np.array(points), axis=0), axis=-1)))
+            return BasePath(tuple(tuple(map(float, p)) for p in poses), length, value), ""
+        reason = f"{what} {_how(value, mission.clearance_margin)} at x = {where[0]:.0f}, y = {where[1]:.0f} mm, heading {where[2]:.0f}°"
+    return None, reason
+
+
+def with_travel(mission: Mission, methods: list[DetectionMethod], runs: list[SurfaceRun]) -> list[SurfaceRun]:
+    """The runs with the base's travel planned into each station from the one before it in run order (none
+    into the first), each run's ``travel_m`` that travel's length (a failed one: the straight line's)."""
+    robots = {m.name: stowed(mission, m) for m in methods}
+    out, before = [], None
+    for run in runs:
+        stations, travel = [], 0.0
+        for station in run.stations:
+            here = Station(x=station.x, y=station.y, z=station.z, heading=station.heading)
+            path, failure = plan_travel(robots[run.method], before, here) if before is not None else (None, "")
+            if before is not None and path is None:
+                travel += math.hypot(here.x - before.x, here.y - before.y)
+            travel += path.length_mm if path else 0.0
+            corners = footprint(mission, here)
+            stations.append(replace(station, base_path=path, travel_failure=failure, footprint_mm=corners))
+            before = here
+        out.append(replace(run, stations=stations, travel_m=travel / 1000.0))
+    return out
+
+
+def _tops(mission: Mission, heights: list[float]) -> list[float]:
+    """The chassis' and pedestal's tops at each base height, mm above the floor."""
+    return [part[3][1] for z in heights for part in prisms(chassis_of(mission), z)]
+
+
+def _how(value: float, margin: float) -> str:
+    return f"overlap by {-value:.1f} mm" if value < 0 else f"are {value:.1f} mm apart (margin {margin:g} mm)"
+
+
+def _stow_clear(robot: Robot, station: Station) -> str:
+    """'' when the stowed arm keeps the margin from the chassis at ``station`` and its own bodies apart."""
+    mission = robot.mission
+    scene = Scene(mission.arm, Pose.from_station(station), chassis_boxes(mission, station), mission.clearance_margin, None)
+    if scene.clear(robot.stow)[0]:
+        return ""
+    return f"the stowed arm is not clear of the chassis: {scene.report(robot.stow)[1]} (declare arm.stow)"
+
+
+def _grow(box: Box, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The box's footprint grown by ``radius``: a convex polygon (vertices CCW, outward normals, offsets)."""
+    from scipy.spatial import ConvexHull
+
+    angles = (np.arange(SIDES) + 0.5) * 2 * np.pi / SIDES
+    ring = radius / math.cos(math.pi / SIDES) * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    lo, hi = box.lower[:2], box.upper[:2]
+    corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+    points = (corners[:, None] + ring[None]).reshape(-1, 2)
+    vertices = points[ConvexHull(points).vertices]
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    return vertices, normals, (normals * vertices).sum(-1)
+
+
+def _inside(points: np.ndarray, polygons: list, pad: float = 0.0) -> np.ndarray:
+    """(P,) whether each point lies within ``pad`` of any polygon (or inside it)."""
+    out = np.zeros(len(points), dtype=bool)
+    for _, normals, offsets in polygons:
+        out |= (points @ normals.T - offsets < pad).all(axis=1)
+    return out
+
+
+def _blocked(a: np.ndarray, b: np.ndarray, polygons: list) -> np.ndarray:
+    """(M,) whether each segment a → b (M, 2) passes through the inside of any polygon (clipped, Cyrus–Beck)."""
+    out = np.zeros(len(a), dtype=bool)
+    length = np.linalg.norm(b - a, axis=1)
+    for _, normals, offsets in polygons:
+        num = offsets[None] - a @ normals.T
+        den = (b - a) @ normals.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = num / den
+        lo = np.where(den < 0, t, -np.inf).max(axis=1, initial=0.0)
+        hi = np.where(den > 0, t, np.inf).min(axis=1, initial=1.0)
+        apart = ((den == 0) & (num < 0)).any(axis=1)
+        out |= ~apart & ((np.minimum(hi, 1.0) - np.maximum(lo, 0.0)) * length > 1e-6)
+    return out
+
+
+def _retreat(point: np.ndarray, heading: float, polygons: list) -> np.ndarray | None:
+    """The nearest point straight behind ``point`` (against its heading) outside the grown footprints."""
+    back = -np.array([math.cos(math.radians(heading)), math.sin(math.radians(heading))])
+    distances = np.arange(0.0, MAX_RETREAT_MM + STEP_MM, STEP_MM)
+    line = point + distances[:, None] * back
+    free = ~_inside(line, polygons, PAD_MM)
+    return line[int(np.argmax(free))] if free.any() else None
+
+
+def _graph_route(a: np.ndarray, ha: float, b: np.ndarray, hb: float, polygons: list) -> list[np.ndarray] | None:
+    """The shortest route a → out of ``a``'s station → the visibility graph → into ``b``'s → b, or None."""
+    from scipy.sparse.csgraph import dijkstra
+
+    out, into = _retreat(a, ha, polygons), _retreat(b, hb, polygons)
+    if out is None or into is None:
+        return None
+    grown = [_grow_polygon(p, PAD_MM) for p in polygons]
+    corners = np.vstack([p[0] for p in grown]) if grown else np.zeros((0, 2))
+    corners = corners[~_inside(corners, polygons, PAD_MM / 2)]
+    nodes = np.vstack([out, into, corners])
+    i, j = np.triu_indices(len(nodes), k=1)
+    open_ = ~_blocked(nodes[i], nodes[j], polygons)
+    weights = np.zeros((len(nodes), len(nodes)))
+    lengths = np.linalg.norm(nodes[i] - nodes[j], axis=1) + 1e-9
+    weights[i[open_], j[open_]] = lengths[open_]
+    weights = weights + weights.T
+    distance, previous = dijkstra(weights, directed=False, indices=0, return_predecessors=True)
+    if not np.isfinite(distance[1]):
+        return None
+    chain, k = [], 1
+    while k >= 0:
+        chain.append(nodes[k])
+        k = previous[k]
+    return [a, *chain[::-1], b]
+
+
+def _grow_polygon(polygon: tuple, pad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The polygon's vertices pushed ``pad`` mm out along their corners' bisectors (its nodes stand there)."""
+    vertices, normals, offsets = polygon
+    bisector = normals + np.roll(normals, 1, axis=0)
+    bisector /= np.linalg.norm(bisector, axis=1, keepdims=True)
+    cos = (bisector * normals).sum(-1)
+    return vertices + pad / cos[:, None] * bisector, normals, offsets + pad
+
+
+def _key_poses(points: list[np.ndarray], start: float, goal: float) -> list[tuple[float, float, float]]:
+    """(x, y, heading°) where the base stops: a turn in place between two of equal position, a drive along
+    the heading (forward or reverse, whichever needs the smaller turn) between two of equal heading."""
+    points = [p for k, p in enumerate(points) if k == 0 or np.linalg.norm(p - points[k - 1]) > 1e-6]
+    heading = start
+    poses = [(*points[0], heading)]
+    for k, (p, q) in enumerate(zip(points[:-1], points[1:])):
+        course = math.degrees(math.atan2(q[1] - p[1], q[0] - p[0]))
+        towards = goal if k == len(points) - 2 else heading
+        new = min((course, course + 180.0), key=lambda h: abs(_wrap(h - towards)))
+        new = heading + _wrap(new - heading)
+        if abs(new - heading) > 1e-9:
+            poses.append((*p, new))
+        poses.append((*q, new))
+        heading = new
+    if abs(_wrap(goal - heading)) > 1e-9:
+        poses.append((*points[-1], heading + _wrap(goal - heading)))
+    return [(float(x), float(y), float(h)) for x, y, h in poses]
+
+
+def _wrap(angle: float) -> float:
+    """``angle`` (degrees) in (-180, 180]."""
+    return -((-angle + 180.0) % 360.0 - 180.0)
+
+
+def dense(poses: list[tuple[float, float, float]], radius: float) -> np.ndarray:
+    """(N, 3) the key poses filled in so that no point within ``radius`` of the base axis moves more than
+    :data:`STEP_MM`, nor the base turns more than :data:`TURN_DEG`, between two of them."""
+    turn = min(TURN_DEG, math.degrees(STEP_MM / max(radius, 1e-9)))
+    out = [np.array(poses[:1], dtype=float)]
+    for p, q in zip(poses[:-1], poses[1:]):
+        p, q = np.array(p), np.array(q)
+        steps = max(math.ceil(np.linalg.norm(q[:2] - p[:2]) / STEP_MM), math.ceil(abs(q[2] - p[2]) / turn), 1)
+        s = np.linspace(0.0, 1.0, steps + 1)[1:, None]
+        out.append(p + s * (q - p))
+    return np.vstack(out)
+
+
+def _clearance(robot: Robot, poses: list, heights: list[float]) -> tuple[float, str, np.ndarray]:
+    """The smallest distance along the path from the chassis, pedestal or stowed arm to any obstacle, what
+    it is between, and the pose (x, y, heading°) where."""
+    mission = robot.mission
+    boxes = obstacle_boxes(mission)
+    best = (np.inf, "", np.zeros(3))
+    for z in heights:
+        path = dense(poses, robot.radius(z))
+        heading = np.radians(path[:, 2])
+        values, names = base_clearance(mission, path[:, :2], heading, z)
+        c, s = np.cos(heading), np.sin(heading)
+        turn = np.zeros((len(path), 3, 3))
+        turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1], turn[:, 2, 2] = c, -s, s, c, 1.0
+        place = np.concatenate([path[:, :2], np.full((len(path), 1), z)], axis=1)
+        ends = np.einsum("nij,bkj->nbki", turn, robot.bodies) + place[:, None, None]  # (N, B, 2, 3)
+        lower, upper = np.stack([b.lower for b in boxes]), np.stack([b.upper for b in boxes])
+        arm = segment_box_distance(
+            ends[:, :, None, 0], ends[:, :, None, 1], lower[None, None], upper[None, None]
+        ) - robot.radii[None, :, None]  # (N, B, O)
+        arm_names = [f"{body} and {'the ' if box.name == 'cabinet' else ''}{box.name}" for body in robot.names for box in boxes]
+        every = np.concatenate([values, arm.reshape(len(path), -1)], axis=1)
+        n, k = np.unravel_index(int(np.argmin(every)), every.shape)
+        if every[n, k] < best[0]:
+            best = (float(every[n, k]), ([*names, *arm_names])[k], path[n])
+    return best
