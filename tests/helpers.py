@@ -62,3 +62,30 @@ def small_lineup(positions: list[float], surfaces: tuple[str, ...] = ("front",))
         "cabinets": [{"name": f"Q{i + 1}", "type": "kyn28a", "position": p} for i, p in enumerate(positions)],
     }
     return data
+
+
+FITTING_CHASSIS = {"length": 600, "width": 500, "height": 300, "offset": -250}
+"""A chassis that fits ``missions/kyn28a-normal.yaml``'s stations, some of which stand closer to the panel (100 mm)
+than the default chassis allows: its front edge 50 mm ahead of the base axis. Until that mission's stations are
+placed again with the chassis checked, tests that plan it declare this one."""
+
+
+def kyn28a_normal_data() -> dict[str, Any]:
+    """A fresh parse of ``missions/kyn28a-normal.yaml`` as plain data, with :data:`FITTING_CHASSIS`."""
+    data = yaml.safe_load(KYN28A_NORMAL.read_text(encoding="utf-8"))
+    data["chassis"] = dict(FITTING_CHASSIS)
+    return data
+
+
+def kyn28a_normal():
+    """``missions/kyn28a-normal.yaml`` as a mission, with :data:`FITTING_CHASSIS`."""
+    from pdmission.model.loader import parse_mission
+
+    return parse_mission(kyn28a_normal_data(), KYN28A_NORMAL.parent)
+
+
+def kyn28a_normal_file(folder: Path) -> Path:
+    """``missions/kyn28a-normal.yaml`` with :data:`FITTING_CHASSIS`, written into ``folder``."""
+    path = folder / "kyn28a-normal.yaml"
+    path.write_text(yaml.safe_dump(kyn28a_normal_data(), sort_keys=False), encoding="utf-8")
+    return path

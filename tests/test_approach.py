@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import kyn28a_normal, kyn28a_normal_data
+
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.analytic import Analytic
 from pdmission_solvers.spline import CubicSplinePlanner
@@ -14,7 +16,7 @@ from pdmission_solvers.spline import CubicSplinePlanner
 from pdmission import IterativeIK, MissionError, hookimpl
 from pdmission.model.approach import axis_angle, tool_axis
 from pdmission.model.frames import Pose, station_for, targets_for
-from pdmission.model.loader import load_mission, parse_mission
+from pdmission.model.loader import parse_mission
 from pdmission.output.report import render, table12, to_dict
 from pdmission.plan.branches import choose_branch, move_energy
 from pdmission.plan.pipeline import resolve_methods
@@ -27,7 +29,7 @@ KYN28A = "missions/kyn28a.yaml"
 
 @pytest.fixture(scope="module")
 def normal(registry):
-    return run_mission(load_mission(NORMAL), registry)
+    return run_mission(kyn28a_normal(), registry)
 
 
 @pytest.mark.slow
@@ -41,7 +43,7 @@ def test_every_target_faces_its_surface_exactly(normal):
 
 @pytest.mark.slow
 def test_reported_axis_error_is_recomputed_from_the_joints(normal, registry):
-    mission = load_mission(NORMAL)
+    mission = kyn28a_normal()
     arm = mission.arm
     inward = {s.name: Pose.from_station(station_for(mission, s)).direction_to_base(-np.array(s.normal)) for s in mission.surfaces}
     for t in normal.targets:
@@ -109,21 +111,21 @@ class _PositionOnlyPlugin:
 def test_a_position_only_solver_is_refused_for_a_facing_method():
     registry = load_registry(extra=[_PositionOnlyPlugin()])
     with pytest.raises(MissionError) as caught:
-        run_mission(load_mission(NORMAL), registry, ["position-only"])
+        run_mission(kyn28a_normal(), registry, ["position-only"])
     assert caught.value.field == "--solver"
     assert "'position-only' meets positions only" in caught.value.reason and "ae, tev, uhf" in caught.value.reason
 
 
 @pytest.mark.slow
 def test_lm_meets_the_normal_mission_too(registry):
-    mission = load_mission(NORMAL).model_copy(update={"methods": ["uhf"]})
+    mission = kyn28a_normal().model_copy(update={"methods": ["uhf"]})
     result = run_mission(mission, registry, ["lm"])
     assert result.ok
     assert max(t.axis_error_deg for t in result.targets) < 1e-2 and max(t.error_mm for t in result.targets) < 1e-3
 
 
 def test_energy_rule_picks_the_cheapest_branch_as_the_spline_moves_it():
-    mission = load_mission(NORMAL)
+    mission = kyn28a_normal()
     arm, energy = mission.arm, PaperEnergy(mission.arm, mission.energy)
     start = arm.home_rad[None]
     goal = np.array([[577.0, 325.0, 737.92, 1.0, 0.0, 0.0]])
@@ -143,7 +145,7 @@ def test_energy_rule_picks_the_cheapest_branch_as_the_spline_moves_it():
 
 @pytest.mark.slow
 def test_energy_rule_runs_the_whole_mission_and_costs_no_more_on_the_first_moves(registry):
-    data = yaml.safe_load(Path(NORMAL).read_text())
+    data = kyn28a_normal_data()
     data["detours"] = False  # the rule prices the straight move; a detour would change the move it priced
     data["collisions"] = "report"  # straight moves between the stations' targets may come close; listed, not failed
     by_motion = run_mission(parse_mission(data), registry)

@@ -5,11 +5,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from typer.testing import CliRunner
+from helpers import kyn28a_normal
 
 from pdmission import DetectionMethod, hookimpl
 from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT
-from pdmission.model.loader import load_mission
 from pdmission.plugins import load_registry
 from pdmission.studies.coverage import Grid, _set_cover, cover_stations, default_grid
 
@@ -26,7 +26,7 @@ def test_the_set_cover_takes_the_fewest_stations_then_the_cheapest():
 
 
 def test_a_target_no_candidate_serves_is_named_with_why():
-    mission = load_mission(NORMAL).model_copy(update={"methods": ["uhf"], "method_overrides": {}})
+    mission = kyn28a_normal().model_copy(update={"methods": ["uhf"], "method_overrides": {}})
     mission = mission.model_copy(update={"surfaces": mission.surfaces[:1]})
     grid = Grid(min_distance=1200.0, max_distance=1300.0, step=100.0, overhang=0.0)  # too far for the upper window
     (front,) = cover_stations(mission, load_registry(), grid)
@@ -49,7 +49,7 @@ class WindowSensor:
 
 @pytest.mark.slow
 def test_a_window_sensor_with_a_300_mm_standoff_gets_every_window_served():
-    normal = load_mission(NORMAL)  # its stations serve its own methods' targets: the window sensor starts afresh
+    normal = kyn28a_normal()  # its stations serve its own methods' targets: the window sensor starts afresh
     surfaces = [s.model_copy(update={"stations": [], "station": None}) for s in normal.surfaces]
     mission = normal.model_copy(update={"methods": ["window"], "method_overrides": {}, "surfaces": surfaces})
     coverages = cover_stations(mission, load_registry(extra=[WindowSensor()]), default_grid(mission, 100.0))

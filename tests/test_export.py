@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import kyn28a_normal_data
 
 import pdmission
 from pdmission.model.loader import parse_mission
@@ -25,7 +26,7 @@ pytestmark = pytest.mark.slow  # each fixture plans two tours
 
 def small_mission(**changes):
     """The sensors-facing mission (whose arm has speed and acceleration limits), front surface, AE and UHF."""
-    data = yaml.safe_load((ROOT / "missions" / "kyn28a-normal.yaml").read_text())
+    data = kyn28a_normal_data()
     data["surfaces"] = data["surfaces"][:1]
     data["methods"] = ["ae", "uhf"]
     data["method_overrides"] = {k: v for k, v in data["method_overrides"].items() if k in data["methods"]}
@@ -132,7 +133,7 @@ def test_the_export_command_writes_the_timed_tours(tmp_path):
     from pdmission.cli import app
 
     mission = tmp_path / "mission.yaml"
-    data = yaml.safe_load((ROOT / "missions" / "kyn28a-normal.yaml").read_text())
+    data = kyn28a_normal_data()
     data["surfaces"], data["methods"] = data["surfaces"][:1], ["uhf"]
     data["method_overrides"] = {"uhf": data["method_overrides"]["uhf"]}
     mission.write_text(yaml.safe_dump(data))

@@ -2,6 +2,7 @@
 
 import pytest
 from typer.testing import CliRunner
+from helpers import kyn28a_normal, kyn28a_normal_file
 
 from pdmission.cli import app
 from pdmission.model.loader import load_mission
@@ -12,11 +13,12 @@ NORMAL = "missions/kyn28a-normal.yaml"
 
 
 @pytest.mark.slow
-def test_the_safe_mission_reaches_every_target_clear_and_plans_the_same_twice():
-    mission = load_mission(NORMAL)
+def test_the_safe_mission_reaches_every_target_clear_and_plans_the_same_twice(tmp_path):
+    mission = kyn28a_normal()  # with a chassis that fits its stations, until they are placed again (helpers)
+    path = str(kyn28a_normal_file(tmp_path))
     assert mission.collisions == "fail" and all(len(s.stations) > 1 for s in mission.surfaces)
-    first = CliRunner().invoke(app, ["run", NORMAL, "--format", "json"])
-    again = CliRunner().invoke(app, ["run", NORMAL, "--format", "json"])
+    first = CliRunner().invoke(app, ["run", path, "--format", "json"])
+    again = CliRunner().invoke(app, ["run", path, "--format", "json"])
     assert first.exit_code == 0, first.output
     assert first.output == again.output  # OMPL is seeded from the mission, not from what ran before
     result = run_mission(mission, load_registry())

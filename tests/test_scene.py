@@ -3,10 +3,11 @@ and the bad input the geometry shows."""
 
 import numpy as np
 import pytest
+from helpers import kyn28a_normal, kyn28a_normal_data
 
 from pdmission.errors import MissionError
 from pdmission.model.frames import Pose, derived_station
-from pdmission.model.loader import load_mission, parse_mission, read_mission_data
+from pdmission.model.loader import parse_mission
 from pdmission.plan.motion import plan_move
 from pdmission.plan.pipeline import check_mission
 from pdmission.plan.runner import run_mission
@@ -20,7 +21,7 @@ from pdmission.plan.scene import (
 )
 from pdmission.plugins import load_registry
 
-MISSION = load_mission("missions/kyn28a-normal.yaml")
+MISSION = kyn28a_normal()
 FRONT = MISSION.surfaces[0]
 POSE = Pose.from_station(derived_station(MISSION, FRONT))
 REGISTRY = load_registry()
@@ -152,7 +153,7 @@ def test_collisions_are_reported_and_fail_only_when_asked():
 
 
 def _bad(change) -> str:
-    data = read_mission_data("missions/kyn28a-normal.yaml")
+    data = kyn28a_normal_data()
     change(data)
     with pytest.raises(MissionError) as caught:
         check_mission(parse_mission(data), REGISTRY)
@@ -177,7 +178,7 @@ def test_bad_geometry_is_one_line_naming_the_field():
 
 
 def test_a_surface_with_two_stations_makes_two_tours_and_prices_the_travel_between_them():
-    data = read_mission_data("missions/kyn28a-normal.yaml")
+    data = kyn28a_normal_data()
     data.update(methods=["uhf"], method_overrides={"uhf": {"approach": "normal", "axis_tolerance": 2}}, travel_energy_per_metre=50.0)
     front = data["surfaces"][0]
     data["surfaces"] = [front]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
+from helpers import kyn28a_normal_data
 
 import pdmission
 from pdmission.model.loader import parse_mission
@@ -29,7 +29,7 @@ FLAGS = [
 @pytest.fixture(scope="module")
 def planned():
     """The sensors-facing mission on its front surface, AE and UHF: two tours, planned once."""
-    data = yaml.safe_load((ROOT / "missions" / "kyn28a-normal.yaml").read_text())
+    data = kyn28a_normal_data()
     data["surfaces"] = data["surfaces"][:1]
     data["methods"] = ["ae", "uhf"]
     data["method_overrides"] = {k: v for k, v in data["method_overrides"].items() if k in data["methods"]}

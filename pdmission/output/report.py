@@ -172,7 +172,7 @@ def summary_lines(result: MissionResult) -> list[str]:
                     f"station {run.method.upper()} {run.surface} {k + 1}: x = {st.x:.1f}, y = {st.y:.1f}, z = {st.z:g} mm, "
                     f"heading {st.heading:g}°, {st.targets} targets; return clearance {st.return_clearance_mm:.1f} mm"
                 )
-        if run.travel_m:
+        if run.travel_m and (run.travel_energy_j is not None or len(run.stations) > 1):  # the rest is in the JSON
             priced = f", {run.travel_energy_j:.2f} J" if run.travel_energy_j is not None else " (unpriced)"
             lines.append(f"travel {run.method.upper()} {run.surface}: {run.travel_m:.2f} m of base travel into its stations{priced}")
     label = "FAIL" if result.collisions == "fail" else "HITS"

@@ -90,7 +90,6 @@ def plan_travel(robot: Robot, start: Station, goal: Station) -> tuple[BasePath |
     graph = _graph_route(a, start.heading, b, goal.heading, grown)
     if graph is not None:
         routes.append(graph)
-    reason = "no route: the station is boxed in by the grown footprints of the obstacles"
     for points in routes:
         poses = _key_poses(points, start.heading, goal.heading)
         value, what, where = _clearance(robot, poses, heights)
@@ -98,7 +97,9 @@ def plan_travel(robot: Robot, start: Station, goal: Station) -> tuple[BasePath |
             length = float(sum(np.linalg.norm(np.diff(np.array(points), axis=0), axis=-1)))
             return BasePath(tuple(tuple(map(float, p)) for p in poses), length, value), ""
         reason = f"{what} {_how(value, mission.clearance_margin)} at x = {where[0]:.0f}, y = {where[1]:.0f} mm, heading {where[2]:.0f}°"
-    return None, reason
+    if graph is None:
+        return None, f"no route round the obstacles' grown footprints (the straight drive: {reason})"
+    return None, f"the shortest route round the obstacles is not clear: {reason}"
 
 
 def with_travel(mission: Mission, methods: list[DetectionMethod], runs: list[SurfaceRun]) -> list[SurfaceRun]:
