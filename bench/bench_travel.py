@@ -75,7 +75,8 @@ def main() -> None:
     parser.add_argument("--radius", type=float, default=50.0)
     args = parser.parse_args()
     data = kyn28a_normal_data()
-    print(f"missions/kyn28a-normal.yaml with chassis {yaml.safe_dump(data['chassis'], default_flow_style=True).strip()}")
+    chassis = yaml.safe_dump(data["chassis"], default_flow_style=True).strip()
+    print(f"missions/kyn28a-normal.yaml with chassis {chassis}")
     mission = parse_mission(data)
     methods = resolve_methods(mission, load_registry())
     robot = stowed(mission, methods[0])
@@ -93,7 +94,8 @@ def main() -> None:
         graph = path.length_mm if path else float("nan")
         totals += [graph, spent, length or 0.0, rrt]
         shown = f"{length:13.0f}" if length is not None else f"{'none':>13}"
-        print(f"{k:>3} ({a.x:5.0f},{a.y:5.0f})→ {graph:11.0f} {spent:10.3f} {shown} {rrt:9.3f}" + (f"  {why}" if why else ""))
+        leg = f"{k:>3} ({a.x:5.0f},{a.y:5.0f})→ {graph:11.0f} {spent:10.3f} {shown} {rrt:9.3f}"
+        print(leg + (f"  {why}" if why else ""))
     print(f"total: graph {totals[0]:.0f} mm in {totals[1]:.2f} s; RRT* (Reeds–Shepp, r = {args.radius:g} mm, "
           f"{args.budget:g} s a leg) found {found} of {len(order) - 1}, {totals[2]:.0f} mm in {totals[3]:.2f} s")
 

@@ -389,7 +389,8 @@ class SurfaceRun:
     @property
     def travel_failures(self) -> list[str]:
         """Every travel into this run's stations that no clear path was found for: where, and why."""
-        return [f"travel into station {k + 1}: {s.travel_failure}" for k, s in enumerate(self.stations) if s.travel_failure]
+        stations = enumerate(self.stations)
+        return [f"travel into station {k + 1}: {s.travel_failure}" for k, s in stations if s.travel_failure]
 
     @property
     def slow_moves(self) -> list[str]:

@@ -67,9 +67,8 @@ def test_a_station_whose_chassis_overlaps_the_cabinet_is_bad_input_naming_the_st
     data = kyn28a_data()
     data["surfaces"][0]["station"] = {"x": 100, "y": 0, "heading": 180}  # the base axis 100 mm from the panel
     path = _write(tmp_path, data)
-    line = assert_one_line_error(
-        invoke("validate", str(path)), str(path), "surfaces[0].station", ("the chassis and the cabinet overlap by 100.0 mm",)
-    )
+    reason = ("the chassis and the cabinet overlap by 100.0 mm",)
+    line = assert_one_line_error(invoke("validate", str(path)), str(path), "surfaces[0].station", reason)
     assert "station 1 (x = 100, y = 0 mm" in line
 
 
@@ -77,15 +76,14 @@ def test_a_chassis_within_the_margin_of_a_wall_is_bad_input_naming_the_station(t
     data = kyn28a_data()  # front station at x = 577: the default chassis reaches back to x = 1077
     data["obstacles"] = [{"name": "wall", "min": [1087, -2000, 0], "max": [1200, 2000, 2500]}]
     path = _write(tmp_path, data)
-    assert_one_line_error(
-        invoke("validate", str(path)), str(path), "surfaces[0].station", ("the chassis and wall are 10.0 mm apart (margin 20 mm)",)
-    )
+    reason = ("the chassis and wall are 10.0 mm apart (margin 20 mm)",)
+    assert_one_line_error(invoke("validate", str(path)), str(path), "surfaces[0].station", reason)
 
 
 def test_a_line_ups_neighbour_counts_for_the_chassis():
     data = small_lineup([0.0, 650.0])
     front = data["lineup"]["cabinet_types"]["kyn28a"]["surfaces"][0]
-    front["station"] = {"x": 250, "y": 650, "heading": 180}  # in front of the neighbour: its chassis 50 mm off Q2's panel
+    front["station"] = {"x": 250, "y": 650, "heading": 180}  # before the neighbour: the chassis 50 mm off Q2's panel
     check_chassis(parse_lineup(copy.deepcopy(data)).cabinets[0][1])
     front["station"]["x"] = 150
     with pytest.raises(MissionError, match="the chassis and cabinet Q2 overlap by 50.0 mm") as caught:

@@ -98,7 +98,7 @@ def test_the_path_from_front_station_1_to_2_keeps_the_margin_where_the_straight_
 def test_the_path_turns_only_in_place_and_drives_only_along_its_heading():
     mission = parse_mission(kyn28a_normal_data())
     stations = [s for surface in mission.surfaces for s in stations_for(mission, surface)]
-    path, _ = plan_travel(stowed(mission, None), stations[3], stations[4])  # front station 4 round the corner to lateral 1
+    path, _ = plan_travel(stowed(mission, None), stations[3], stations[4])  # front 4 round the corner to lateral 1
     poses = np.array(path.poses)
     for p, q in zip(poses[:-1], poses[1:]):
         moved = q[:2] - p[:2]

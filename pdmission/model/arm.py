@@ -86,7 +86,9 @@ class Arm(BaseModel):
         f"{DEFAULT_LINK_RADIUS_MM:g} mm each",
     )
     chassis: Chassis | None = Field(None, description="the mobile base it stands on (docs/safety.md); a mission's wins")
-    stow: list[Angle] | None = Field(None, description="degrees: the pose the arm rides in between stations; default home")
+    stow: list[Angle] | None = Field(
+        None, description="degrees: the pose the arm rides in between stations; default home"
+    )
 
     _a: np.ndarray = PrivateAttr()
     _d: np.ndarray = PrivateAttr()

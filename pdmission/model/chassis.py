@@ -32,7 +32,8 @@ class Chassis(BaseModel):
     width: Size = Field(500.0, description="mm along the base frame's y")
     height: float = Field(300.0, gt=0, le=MAX_LENGTH_MM, description="mm above the floor, its top face")
     offset: Length = Field(
-        -150.0, description="mm along the base frame's x from the base axis to the footprint's centre (negative: behind)"
+        -150.0,
+        description="mm along the base frame's x from the base axis to the footprint's centre (negative: behind)",
     )
     pedestal: Pedestal = Field(default_factory=Pedestal, description="under a station whose z is above the chassis top")
 

@@ -209,7 +209,9 @@ class Mission(_Strict):
     energy: EnergyParameters = Field(default_factory=EnergyParameters)
     arm: Arm = Field(default_factory=paper_arm)
     chassis: Chassis | None = Field(
-        None, description="the mobile base the arm stands on (docs/safety.md#the-chassis); default: the arm's, else 700 × 500 × 300 mm"
+        None,
+        description="the mobile base the arm stands on (docs/safety.md#the-chassis); default: the arm's, "
+        "else 700 × 500 × 300 mm",
     )
     station_clearance: float = Field(
         100.0, gt=0, le=MAX_LENGTH_MM, description="mm between the home-pose tool point and the surface, for derived stations"
@@ -322,7 +324,8 @@ energy model checks its own settings' per-arm defaults, as ``paper`` does its mo
 
 
 RESERVED_OBSTACLES = ("cabinet", "floor", "chassis", "pedestal")
-"""The scene's own obstacles (the robot's own base among them), which a mission's ``obstacles`` may not be named after."""
+"""The scene's own obstacles (the robot's own base among them), which a mission's ``obstacles`` may not be
+named after."""
 
 
 def _check_stations(mission: Mission, surface: Surface, where: str) -> None:

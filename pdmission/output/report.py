@@ -200,7 +200,8 @@ def summary_lines(result: MissionResult) -> list[str]:
                 )
         if run.travel_m and (run.travel_energy_j is not None or len(run.stations) > 1):  # the rest is in the JSON
             priced = f", {run.travel_energy_j:.2f} J" if run.travel_energy_j is not None else " (unpriced)"
-            lines.append(f"travel {run.method.upper()} {run.surface}: {run.travel_m:.2f} m of base travel into its stations{priced}")
+            travel = f"{run.travel_m:.2f} m of base travel into its stations"
+            lines.append(f"travel {run.method.upper()} {run.surface}: {travel}{priced}")
     label = "FAIL" if result.collisions == "fail" else "HITS"
     for run in result.runs:
         for hit in run.collisions:

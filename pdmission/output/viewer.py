@@ -130,8 +130,8 @@ def _base_traces(result: MissionResult, mission: Mission) -> list:
     drawn = [p for p in prisms if len(p[0])]
     return [
         _prism_mesh(drawn, "chassis at the stations", "#17becf", 0.3),
-        go.Scatter3d(x=x, y=y, z=[None if v is None else 5.0 for v in x], mode="lines", line={"color": "#d62728", "width": 4},
-                     name="base path (planned)", hoverinfo="name"),
+        go.Scatter3d(x=x, y=y, z=[None if v is None else 5.0 for v in x], mode="lines",
+                     line={"color": "#d62728", "width": 4}, name="base path (planned)", hoverinfo="name"),
     ]  # fmt: skip
 
 

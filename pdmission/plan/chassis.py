@@ -30,7 +30,8 @@ def chassis_of(mission: Mission) -> Chassis:
 def prisms(chassis: Chassis, z: float) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]]:
     """The chassis and, with the arm's base at ``z`` above its top, the pedestal: each its name, its
     rectangle's centre and half extents in the base frame (mm) and its height range above the floor."""
-    out = [("chassis", np.array([chassis.offset, 0.0]), np.array([chassis.length, chassis.width]) / 2, (0.0, chassis.height))]
+    half = np.array([chassis.length, chassis.width]) / 2
+    out = [("chassis", np.array([chassis.offset, 0.0]), half, (0.0, chassis.height))]
     if z > chassis.height:
         half = np.array([chassis.pedestal.length, chassis.pedestal.width]) / 2
         out.append(("pedestal", np.zeros(2), half, (chassis.height, z)))
@@ -107,7 +108,8 @@ def base_clearance(mission: Mission, xy: np.ndarray, heading: np.ndarray, z: flo
 
 def station_clearance(mission: Mission, station: Station) -> tuple[float, str]:
     """The chassis' smallest distance at ``station`` to any obstacle, mm, and what it is between."""
-    values, names = base_clearance(mission, np.array([[station.x, station.y]]), np.radians([station.heading]), station.z)
+    xy, heading = np.array([[station.x, station.y]]), np.radians([station.heading])
+    values, names = base_clearance(mission, xy, heading, station.z)
     k = int(np.argmin(values[0]))
     return float(values[0, k]), names[k]
 
@@ -125,7 +127,8 @@ def check_chassis(mission: Mission) -> None:
             if value >= mission.clearance_margin:
                 continue
             where = f"surfaces[{i}].stations[{k}]" if surface.stations else f"surfaces[{i}].station"
-            how = f"overlap by {-value:.1f} mm" if value < 0 else f"are {value:.1f} mm apart (margin {mission.clearance_margin:g} mm)"
+            margin = mission.clearance_margin
+            how = f"overlap by {-value:.1f} mm" if value < 0 else f"are {value:.1f} mm apart (margin {margin:g} mm)"
             raise MissionError(
                 f"at surface '{surface.name}' station {k + 1} (x = {station.x:g}, y = {station.y:g} mm, heading "
                 f"{station.heading:g}°) {what} {how}: move the station or declare a smaller chassis",

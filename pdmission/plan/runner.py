@@ -183,7 +183,8 @@ def run_tour(plan: Plan, tour: Tour) -> Toured:
 
 
 def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
-    """One surface's run: its tours station by station (the base's travel into them is :func:`~.travel.with_travel`'s)."""
+    """One surface's run: its tours station by station (the base's travel into them is
+    :func:`~.travel.with_travel`'s)."""
     done = [run_tour(plan, tour) for tour in tours]
     checks = [d.trajectory for d in done]
     first = tours[0]

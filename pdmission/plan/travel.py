@@ -83,23 +83,31 @@ def plan_travel(robot: Robot, start: Station, goal: Station) -> tuple[BasePath |
         return None, reason
     a, b = np.array([start.x, start.y]), np.array([goal.x, goal.y])
     heights = sorted({start.z, goal.z})
-    routes = [[a, b]]
+    path, reason = _checked(robot, [a, b], start, goal, heights)
+    if path is not None:
+        return path, ""
     top = max(robot.top + max(heights), *_tops(mission, heights))
     boxes = [box for box in obstacle_boxes(mission) if box.lower[2] < top]  # the others pass over it
     grown = [_grow(box, robot.radius(max(heights)) + mission.clearance_margin) for box in boxes]
     graph = _graph_route(a, start.heading, b, goal.heading, grown)
-    if graph is not None:
-        routes.append(graph)
-    for points in routes:
-        poses = _key_poses(points, start.heading, goal.heading)
-        value, what, where = _clearance(robot, poses, heights)
-        if value >= mission.clearance_margin:
-            length = float(sum(np.linalg.norm(np.diff(np.array(points), axis=0), axis=-1)))
-            return BasePath(tuple(tuple(map(float, p)) for p in poses), length, value), ""
-        reason = f"{what} {_how(value, mission.clearance_margin)} at x = {where[0]:.0f}, y = {where[1]:.0f} mm, heading {where[2]:.0f}°"
     if graph is None:
         return None, f"no route round the obstacles' grown footprints (the straight drive: {reason})"
-    return None, f"the shortest route round the obstacles is not clear: {reason}"
+    path, reason = _checked(robot, graph, start, goal, heights)
+    return (path, "") if path is not None else (None, f"the shortest route round the obstacles is not clear: {reason}")
+
+
+def _checked(
+    robot: Robot, points: list, start: Station, goal: Station, heights: list[float]
+) -> tuple[BasePath | None, str]:
+    """The route through ``points`` as a path if it keeps the margin all along, else None and where it does not."""
+    margin = robot.mission.clearance_margin
+    poses = _key_poses(points, start.heading, goal.heading)
+    value, what, where = _clearance(robot, poses, heights)
+    if value >= margin:
+        length = float(sum(np.linalg.norm(np.diff(np.array(points), axis=0), axis=-1)))
+        return BasePath(tuple(tuple(map(float, p)) for p in poses), length, value), ""
+    at = f"x = {where[0]:.0f}, y = {where[1]:.0f} mm, heading {where[2]:.0f}°"
+    return None, f"{what} {_how(value, margin)} at {at}"
 
 
 def with_travel(mission: Mission, methods: list[DetectionMethod], runs: list[SurfaceRun]) -> list[SurfaceRun]:
@@ -134,7 +142,8 @@ def _how(value: float, margin: float) -> str:
 def _stow_clear(robot: Robot, station: Station) -> str:
     """'' when the stowed arm keeps the margin from the chassis at ``station`` and its own bodies apart."""
     mission = robot.mission
-    scene = Scene(mission.arm, Pose.from_station(station), chassis_boxes(mission, station), mission.clearance_margin, None)
+    boxes = chassis_boxes(mission, station)
+    scene = Scene(mission.arm, Pose.from_station(station), boxes, mission.clearance_margin, None)
     if scene.clear(robot.stow)[0]:
         return ""
     return f"the stowed arm is not clear of the chassis: {scene.report(robot.stow)[1]} (declare arm.stow)"
@@ -281,7 +290,9 @@ def _clearance(robot: Robot, poses: list, heights: list[float]) -> tuple[float, 
         arm = segment_box_distance(
             ends[:, :, None, 0], ends[:, :, None, 1], lower[None, None], upper[None, None]
         ) - robot.radii[None, :, None]  # (N, B, O)
-        arm_names = [f"{body} and {'the ' if box.name == 'cabinet' else ''}{box.name}" for body in robot.names for box in boxes]
+        arm_names = [
+            f"{body} and {'the ' if box.name == 'cabinet' else ''}{box.name}" for body in robot.names for box in boxes
+        ]
         every = np.concatenate([values, arm.reshape(len(path), -1)], axis=1)
         n, k = np.unravel_index(int(np.argmin(every)), every.shape)
         if every[n, k] < best[0]:

@@ -98,7 +98,8 @@ def cover_stations(
 
 
 def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
-    """The grid's stations in front of ``surface``, facing it, where the chassis fits (:func:`~pdmission.plan.chassis.fits`)."""
+    """The grid's stations in front of ``surface``, facing it, where the chassis fits
+    (:func:`~pdmission.plan.chassis.fits`)."""
     facing = derived_station(mission, surface)
     normal = np.asarray(surface.normal, dtype=float)
     along = np.array([-normal[1], normal[0], 0.0])
