@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 from typer.testing import CliRunner
+from helpers import kyn28a_normal
 
 from pdmission import DetectionMethod, SensorBody, hookimpl
 from pdmission.cli import app
@@ -57,7 +58,7 @@ def test_a_kept_station_stays_chosen_and_takes_what_it_serves_cheapest():
 
 
 def test_a_target_no_candidate_serves_is_named_with_why():
-    mission = load_mission(NORMAL).model_copy(update={"methods": ["uhf"], "method_overrides": {}})
+    mission = kyn28a_normal().model_copy(update={"methods": ["uhf"], "method_overrides": {}})
     mission = mission.model_copy(update={"surfaces": mission.surfaces[:1]})
     grid = Grid(min_distance=1200.0, max_distance=1300.0, step=100.0, overhang=0.0)  # too far for the upper window
     (front,) = cover_stations(mission, load_registry(), grid, replace=True)
