@@ -2,7 +2,7 @@
 standard DH rows every solver of pdmission works with.
 
 ``arm: {urdf: PATH, base_link: NAME, tip_link: NAME}`` in a mission (PATH relative to the mission file)
-is read with ``yourdfpy``: the chain's joints (fixed joints folded into their neighbours), their limits
+is read strictly by :mod:`pdmission.model.urdf_xml`: the chain's joints (fixed joints folded into their neighbours), their limits
 (``limit lower/upper``; a continuous joint gets ±180°), speed limits (``limit velocity``), names, and,
 where a link's collision geometry is a cylinder, capsule or sphere, its radius. Every other arm field
 given beside ``urdf`` (``home``, ``max_acceleration``, a ``name`` …) wins over the URDF's.
@@ -26,8 +26,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
 from ..errors import MissionError
+from .field_errors import from_validation
+from .urdf_xml import read_urdf
 
 EPS = 1e-12
 """Unit-vector tolerance: axes whose cross product is shorter than this are parallel."""
@@ -35,6 +38,8 @@ CHECK_MM = 1e-6
 """How far the DH rows' tool point may be from the URDF chain's on the check's random joint vectors, mm."""
 CHECK_SAMPLES = 64
 REVOLUTE = ("revolute", "continuous")
+LISTED_LINKS = 20
+"""The most link names an error about a missing link lists."""
 
 
 def expand(data: Any, folder: Path | None) -> Any:
@@ -73,8 +78,12 @@ def arm_fields(path: str | Path, base_link: str, tip_link: str, given: dict[str,
     from .arm import Arm
 
     chain = _chain(path, base_link, tip_link)
-    dh, origins = dh_rows(chain["axes"], chain["points"], chain["tip"])
-    _check(chain, dh)
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            dh, origins = dh_rows(chain["axes"], chain["points"], chain["tip"])
+            _check(chain, dh)
+    except FloatingPointError as exc:  # numbers each within range, but not together
+        raise MissionError(f"the URDF's chain cannot be written as DH rows: its numbers overflow ({exc})", field="arm.urdf") from None
     lower, upper = np.degrees(chain["lower"]), np.degrees(chain["upper"])
     home = np.where((lower <= 0) & (upper >= 0), 0.0, (lower + upper) / 2)
     fields: dict[str, Any] = {
@@ -95,20 +104,14 @@ def arm_fields(path: str | Path, base_link: str, tip_link: str, given: dict[str,
 
 def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
     """The joints from ``base_link`` to ``tip_link`` at the zero pose, in base_link's frame (mm)."""
-    import yourdfpy
-
-    if not Path(path).is_file():
-        raise MissionError(f"no such URDF file: {path}", field="arm.urdf")
-    try:
-        robot = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
-    except Exception as exc:  # the parser's own errors are many kinds; each is bad input
-        raise MissionError(f"cannot read the URDF {path}: {type(exc).__name__}: {exc}", field="arm.urdf") from None
+    robot = read_urdf(path)
     for name, where in ((base_link, "arm.base_link"), (tip_link, "arm.tip_link")):
-        if name not in robot.link_map:
-            raise MissionError(f"the URDF has no link '{name}' (links: {', '.join(robot.link_map)})", field=where)
-    into = {joint.child: joint for joint in robot.joint_map.values()}
+        if name not in robot.links:
+            known = ", ".join(list(robot.links)[:LISTED_LINKS]) + (", …" if len(robot.links) > LISTED_LINKS else "")
+            raise MissionError(f"the URDF has no link '{name}' (links: {known})", field=where)
+    into = {joint.child: joint for joint in robot.joints.values()}
     joints, link = [], tip_link
-    while link != base_link:
+    while link != base_link:  # the joints are a tree (read_urdf checks), so this walk ends
         if link not in into:
             raise MissionError(f"'{tip_link}' does not hang from '{base_link}' in the URDF", field="arm.tip_link")
         joints.append(into[link])
@@ -124,8 +127,7 @@ def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
             raise MissionError(
                 f"joint '{joint.name}' is {joint.type}; pdmission plans serial chains of revolute joints", field="arm.urdf"
             )
-        axis = np.asarray(joint.axis if joint.axis is not None else [1.0, 0.0, 0.0], dtype=float)
-        axes.append(pose[:3, :3] @ (axis / np.linalg.norm(axis)))
+        axes.append(pose[:3, :3] @ joint.axis)
         points.append(pose[:3, 3] * 1000.0)
         names.append(joint.name)
         limit = joint.limit
@@ -133,26 +135,17 @@ def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
         lower.append(-np.pi if continuous else float(limit.lower))
         upper.append(np.pi if continuous else float(limit.upper))
         velocity.append(float(limit.velocity) if limit is not None and limit.velocity else 0.0)
-        radii.append(_radius(robot.link_map[joint.child]))
+        radius = robot.links[joint.child].radius
+        radii.append(None if radius is None else radius * 1000.0)
     if not axes:
         raise MissionError(f"no revolute joint between '{base_link}' and '{tip_link}'", field="arm.tip_link")
     tip = pose.copy()
     tip[:3, 3] *= 1000.0
     return {
-        "name": robot.robot.name or Path(path).stem, "joints": joints, "axes": np.array(axes),
+        "name": robot.name or Path(path).stem, "joints": joints, "axes": np.array(axes),
         "points": np.array(points), "tip": tip, "names": names, "lower": np.array(lower), "upper": np.array(upper),
         "velocity": np.array(velocity), "radii": radii,
     }  # fmt: skip
-
-
-def _radius(link) -> float | None:
-    """The radius (mm) of a link's first round collision shape, if it has one."""
-    for collision in link.collisions or []:
-        geometry = collision.geometry
-        for shape in (geometry.cylinder, getattr(geometry, "capsule", None), geometry.sphere):
-            if shape is not None and getattr(shape, "radius", None):
-                return float(shape.radius) * 1000.0
-    return None
 
 
 def dh_rows(axes: np.ndarray, points: np.ndarray, tip: np.ndarray) -> tuple[list[dict[str, float]], np.ndarray]:
@@ -224,7 +217,11 @@ def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> None:
     from .arm import Arm, JointLimit
 
     n = len(dh)
-    arm = Arm(dh=dh, limits=[JointLimit(min=-360, max=360)] * n, home=[0.0] * n)
+    try:
+        arm = Arm(dh=dh, limits=[JointLimit(min=-360, max=360)] * n, home=[0.0] * n)
+    except ValidationError as exc:  # a row beyond the ranges every arm keeps (a link longer than 100 m)
+        error = from_validation(exc, Arm)
+        raise MissionError(f"the chain's DH rows are out of range: {error.field}: {error.reason}", field="arm.urdf") from None
     q = np.random.default_rng(0).uniform(-np.pi, np.pi, (CHECK_SAMPLES, n))
     gap = np.abs(arm.fk(q) - chain_fk(chain, q)).max()
     if gap > CHECK_MM:
