@@ -10,7 +10,7 @@ import types
 
 from .energy.base import MM, EnergyModel, EnergySettings, straight_line
 from .energy.motion_profile import REST_PIECES, rest_profile
-from .errors import MissionError
+from .errors import MissionError, PluginError
 from .hookspecs import hookimpl
 from .model.approach import (
     AXIS_SCALE_MM,
@@ -112,6 +112,7 @@ __all__ = [
     "MissionResult",
     "ModelCache",
     "PlannedMission",
+    "PluginError",
     "Refiner",
     "Role",
     "Solver",

@@ -25,6 +25,7 @@ from .errors import (
     EXIT_OUT_OF_TOLERANCE,
     Interrupted,
     MissionError,
+    PluginError,
 )
 from .model.ranges import MAX_LENGTH_MM, MAX_SEED
 
@@ -88,7 +89,7 @@ TimingOption = Annotated[
 ]
 OPTION_FIELDS = (
     "--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy", "--html",
-    "--timing", "--rate", "--cache-dir",
+    "--timing", "--rate", "--cache-dir", "--output", "--write",
 )  # fmt: skip
 """Errors in these name a command-line option, not a field of the mission file."""
 
@@ -143,6 +144,14 @@ def _told(mission: str, *options: str):
         yield
     except MissionError as error:
         _fail(error if error.field in (*OPTION_FIELDS, *options) else error.with_file(mission))
+    except PluginError as error:
+        _plugin_failed(error)
+
+
+def _plugin_failed(error: PluginError) -> None:
+    """A plugin's answer refused at the boundary: its fault, not the input's, in one line (exit 1)."""
+    typer.echo(f"error: {error}", err=True)
+    raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
 
 
 @contextlib.contextmanager
@@ -153,6 +162,17 @@ def _writing(option: str, what: str):
     except OSError as error:
         where = f" to {error.filename}" if error.filename else ""
         _fail(MissionError(f"cannot write {what}{where}: {error.strerror or error}", field=option))
+
+
+def _refuse_inputs(mission: str, plan, outputs: dict[str, str | None]) -> None:
+    """No output (by its option) may be an input of the command: the mission file or an arm's URDF."""
+    from .model.lineup import Lineup
+    from .storage.paths import mission_inputs, refuse_inputs
+
+    missions = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
+    inputs = mission_inputs(mission, [m.arm.urdf for m in missions])
+    for option, path in outputs.items():
+        refuse_inputs(path, option, inputs)
 
 
 def _registry(warn: bool = True):
@@ -233,6 +253,7 @@ def run(
             raise MissionError("figures are drawn for one cabinet; run a cabinet's own mission for them", field="--figures")
         if isinstance(plan, Lineup) and html:
             raise MissionError("the viewer draws one cabinet; run a cabinet's own mission for it", field="--html")
+        _refuse_inputs(mission, plan, {"--output": output, "--html": html})
         if output:
             with _writing("--output", "the report"):
                 writable_target(output)
@@ -311,6 +332,7 @@ def export(
     with _told(mission):
         context = _context(cache_dir, device)
         plan = load_mission(mission)
+        _refuse_inputs(mission, plan, {"--output": output})
         changes: dict = {} if seed is None else {"seed": seed}
         if timing:
             changes["timing"] = timing.value
@@ -537,6 +559,7 @@ def stations(
             raise MissionError(f"height {outside[0]:g} mm is outside [{low:g}, {high:g}] mm", field="--heights")
         context = _context(cache_dir, device)
         plan = load_mission(mission)
+        _refuse_inputs(mission, plan, {"--write": write})
         if write:
             with _writing("--write", "the mission with its stations"):
                 writable_target(write)
@@ -656,6 +679,9 @@ def main() -> None:
         where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
         typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
         code = EXIT_BAD_INPUT
+    except PluginError as error:  # refused outside a command's own handling (a report's render)
+        typer.echo(f"error: {error}", err=True)
+        code = EXIT_OUT_OF_TOLERANCE
     except (typer.Abort, Interrupted, KeyboardInterrupt):
         typer.echo("error: interrupted", err=True)
         code = EXIT_INTERRUPTED

@@ -25,6 +25,7 @@ from ..model.mission import Mission, Stage
 from ..plugins import Registry
 from ..records import Accept, IKResult
 from ..seeds import seed_for
+from .answers import guard_energy, guard_solver
 from .branches import BranchRule, choose_branch
 from .timing import limits as timing_limits
 from .scene import check_scene
@@ -203,12 +204,13 @@ def solver_from_stage(
     mission: Mission, registry: Registry, stage: Stage, where: str, seed: int, context: SolverContext | None
 ) -> Solver:
     """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option).
-    A :class:`Trainable` solver is told where the mission's targets are."""
+    A :class:`Trainable` solver is told where the mission's targets are; its answers are checked as they come back
+    (:mod:`pdmission.plan.answers`)."""
     cls, settings = check_stage(registry, stage, where)
     solver = cls(mission.arm, settings, seed, context)
     if isinstance(solver, Trainable):
         solver.mission_points_mm = mission_points_base(mission)
-    return solver
+    return guard_solver(solver, registry.origin("solvers", cls.name))
 
 
 def check_stage(registry: Registry, stage: Stage, where: str) -> tuple[type[Solver], BaseModel]:
@@ -240,7 +242,7 @@ def build_energy(mission: Mission, registry: Registry, name: str | None = None) 
     where = f"energy.models.{chosen}"
     settings = _settings(chosen, cls.Settings, mission.energy.models.get(chosen, {}), where)
     try:
-        return cls(mission.arm, mission.energy, settings)
+        return guard_energy(cls(mission.arm, mission.energy, settings), registry.origin("energy_models", chosen))
     except MissionError as exc:  # about one of the model's settings: its field inside them
         raise MissionError(exc.reason, field=f"{where}.{exc.field}" if exc.field else where) from None
     except ValueError as exc:
