@@ -89,9 +89,10 @@ TimingOption = Annotated[
 ]
 OPTION_FIELDS = (
     "--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy", "--html",
-    "--timing", "--rate", "--cache-dir", "--output", "--write",
+    "--timing", "--rate", "--cache-dir", "--output", "--write", "PDMISSION_CACHE", "XDG_CACHE_HOME", "~/.cache",
 )  # fmt: skip
-"""Errors in these name a command-line option, not a field of the mission file."""
+"""Errors in these name a command-line option (or the environment variable that stands for one), not a field of
+the mission file."""
 
 
 def _context(cache_dir: str | None, device: str, retrain: bool = False):
@@ -99,7 +100,7 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     from pathlib import Path
 
     from .plan.solvers import SolverContext
-    from .storage.cache import default_cache_dir
+    from .storage.cache import default_cache_dir, default_cache_source
 
     if device != "cpu" and not device.startswith("cuda"):
         raise MissionError(f"unknown device '{device}' (use cpu, cuda or cuda:N)", field="--device")
@@ -109,7 +110,7 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
         if not torch.cuda.is_available():
             raise MissionError("CUDA was asked for but no CUDA device is available", field="--device")
     folder = Path(cache_dir) if cache_dir else default_cache_dir()
-    _check_cache_dir(folder)
+    _check_cache_dir(folder, "--cache-dir" if cache_dir else default_cache_source())
     return SolverContext(
         cache_dir=folder,
         device=device,
@@ -118,17 +119,18 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     )
 
 
-def _check_cache_dir(folder) -> None:
-    """The cache folder is a folder, or can be made one where it would go, before any work starts."""
+def _check_cache_dir(folder, source: str) -> None:
+    """The cache folder is a folder, or can be made one where it would go, before any work starts; an error names
+    where the folder came from (``--cache-dir``, or the environment variable that set it)."""
     import os
 
     if folder.exists() and not folder.is_dir():
-        raise MissionError(f"{folder} is a file, not a folder", field="--cache-dir")
+        raise MissionError(f"{folder} is a file, not a folder", field=source)
     existing = next(p for p in (folder, *folder.parents) if p.exists())
     if not existing.is_dir():
-        raise MissionError(f"{existing} is a file, so {folder} cannot be a folder", field="--cache-dir")
+        raise MissionError(f"{existing} is a file, so {folder} cannot be a folder", field=source)
     if not os.access(existing, os.W_OK | os.X_OK):
-        raise MissionError(f"{existing} cannot be written", field="--cache-dir")
+        raise MissionError(f"{existing} cannot be written", field=source)
 
 
 def _fail(error: MissionError) -> None:
@@ -139,13 +141,21 @@ def _fail(error: MissionError) -> None:
 @contextlib.contextmanager
 def _told(mission: str, *options: str):
     """Bad input in the block ends the command in one line (exit 2): naming the option it is about, or the
-    mission file and the field."""
+    mission file and the field; a plugin's refused answer in one line naming the plugin (exit 1). The plugins that
+    failed to load are told as warnings once the block is through, not before bad input's one line."""
     try:
         yield
     except MissionError as error:
+        _UNTOLD.clear()  # the one line is the error's; a plugin that failed to load is named in it where it matters
         _fail(error if error.field in (*OPTION_FIELDS, *options) else error.with_file(mission))
     except PluginError as error:
+        _tell_plugin_failures()
         _plugin_failed(error)
+    except (Interrupted, KeyboardInterrupt):
+        _UNTOLD.clear()  # the one line is 'interrupted'
+        raise
+    finally:
+        _tell_plugin_failures()
 
 
 def _plugin_failed(error: PluginError) -> None:
@@ -175,13 +185,24 @@ def _refuse_inputs(mission: str, plan, outputs: dict[str, str | None]) -> None:
         refuse_inputs(path, option, inputs)
 
 
+_UNTOLD: list = []
+"""Registries whose plugin failures (a plugin that did not import, a name two plugins register) are still to be
+told: once the input is sure, as warnings, so that bad input stays one line."""
+
+
 def _registry(warn: bool = True):
     from .plugins import load_registry
 
     registry = load_registry()
-    for failure in registry.failures if warn else []:
-        typer.echo(f"warning: {failure.line()}", err=True)
+    if warn:
+        _UNTOLD.append(registry)
     return registry
+
+
+def _tell_plugin_failures() -> None:
+    """One warning line per plugin failure of the registries loaded so far, each once."""
+    _warn(failure.line() for registry in _UNTOLD for failure in registry.failures)
+    _UNTOLD.clear()
 
 
 def _warn(lines) -> None:
@@ -666,33 +687,42 @@ def main() -> None:
         from click.exceptions import NoArgsIsHelpError, UsageError
 
     command = typer.main.get_command(app)
-    signal.signal(signal.SIGINT, _interrupt)
     sys.unraisablehook = _quiet_after_interrupt
-    try:
-        code = command.main(standalone_mode=False)
-        if code != EXIT_INTERRUPTED and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # swallowed on its way
-            raise Interrupted
-    except NoArgsIsHelpError as shown:
-        typer.echo(shown.ctx.get_help() if shown.ctx else "")
-        code = EXIT_OK
-    except UsageError as error:
-        where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
-        typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
-        code = EXIT_BAD_INPUT
-    except PluginError as error:  # refused outside a command's own handling (a report's render)
-        typer.echo(f"error: {error}", err=True)
-        code = EXIT_OUT_OF_TOLERANCE
+    code: int | None = None
+    try:  # a Ctrl-C may land anywhere, even in a handler below: it is told once, after them, however it ended
+        signal.signal(signal.SIGINT, _interrupt)
+        try:
+            code = command.main(standalone_mode=False)
+        except NoArgsIsHelpError as shown:
+            typer.echo(shown.ctx.get_help() if shown.ctx else "")
+            code = EXIT_OK
+        except UsageError as error:
+            where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
+            typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
+            code = EXIT_BAD_INPUT
+        except PluginError as error:  # refused outside a command's own handling
+            typer.echo(f"error: {error}", err=True)
+            code = EXIT_OUT_OF_TOLERANCE
+        finally:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # from here on nothing is cut short: the command has ended
     except (typer.Abort, Interrupted, KeyboardInterrupt):
+        _INTERRUPTED.append(True)
+        code = None
+    if _INTERRUPTED and code != EXIT_INTERRUPTED:  # a command that tells its own interruption returns 130 itself
         typer.echo("error: interrupted", err=True)
         code = EXIT_INTERRUPTED
     sys.exit(code or EXIT_OK)
+
+
+_INTERRUPTED: list[bool] = []
+"""Holds True once a Ctrl-C has ended the command (set by :func:`_interrupt`), whatever caught its exception."""
 
 
 def _quiet_after_interrupt(unraisable: sys.UnraisableHookArgs) -> None:
     """Python's report of an exception it swallowed (in a garbage-collector callback or a ``__del__``): none
     for the interrupt itself, nor, once the command is interrupted, for what it broke on its way out (a
     library's half-run callback); anything else as Python reports it."""
-    if isinstance(unraisable.exc_value, Interrupted) or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    if isinstance(unraisable.exc_value, Interrupted) or _INTERRUPTED:
         return
     sys.__unraisablehook__(unraisable)
 
@@ -703,9 +733,12 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
     asked for again a moment later, where it can end the command as the command ends itself when
     interrupted (``compare`` saying what it kept); should it still be swallowed, :func:`main` ends the command."""
     if _swallowing(frame):
-        threading.Timer(REDELIVER_S, signal.raise_signal, (signal.SIGINT,)).start()
+        redeliver = threading.Timer(REDELIVER_S, signal.raise_signal, (signal.SIGINT,))
+        redeliver.daemon = True  # a command that ends first does not wait for it
+        redeliver.start()
         return
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _INTERRUPTED.append(True)
     raise Interrupted
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -344,7 +345,9 @@ def _with_entry_point(monkeypatch, name: str, value: str, dist: _FakeDist) -> No
 
     real = importlib.metadata.entry_points
 
-    def entry_points(group):
+    def entry_points(group=None, **selection):
+        if group != "pdmission":  # another library's look-up
+            return real(group=group, **selection) if group else real(**selection)
         extra = importlib.metadata.EntryPoint(name, value, group)
         object.__setattr__(extra, "dist", dist)
         return [*real(group=group), extra]
@@ -715,3 +718,70 @@ def test_a_trajectory_of_two_samples_a_move_is_checked_without_a_crash(tmp_path)
     result = invoke("run", str(write(tmp_path, data)), "--format", "json")
     assert result.exit_code in (0, 1) and isinstance(result.exception, (SystemExit, type(None))), result.exception
     assert json.loads(result.stdout)["summary"][0]["trajectory"]["within_limits"]
+
+
+# ---------------------------------------------------------------- issue 23: one line, whatever a plugin or a name holds
+
+
+def test_a_mission_using_a_refused_name_is_one_line_with_no_warning_before_it(monkeypatch):
+    _rival_module(monkeypatch)
+    _with_entry_point(monkeypatch, "a-rival", "rival_uhf_plugin:plugin", _FakeDist("rival-uhf", "9.9"))
+    one_line(CliRunner().invoke(app, ["validate", str(MISSION)], env=ALL_PLUGINS), "methods[2]", "rival-uhf 9.9")
+
+
+def test_a_plugin_failure_is_a_warning_once_the_input_is_sure(monkeypatch):
+    _with_entry_point(monkeypatch, "broken", "pdmission_no_such_module_xyz", _FakeDist("broken-dist", "1.2"))
+    result = CliRunner().invoke(app, ["validate", str(MISSION)], env=ALL_PLUGINS)
+    assert result.exit_code == 0, result.output
+    assert [line.startswith("warning: plugin 'broken' (broken-dist 1.2) skipped") for line in result.stderr.splitlines()] == [True]
+
+
+def test_an_import_error_spanning_lines_is_told_in_one(monkeypatch):
+    import types
+
+    module = types.ModuleType("multi_line_plugin")
+
+    def broken():
+        raise ImportError("first line\nsecond line")
+
+    module.__getattr__ = lambda name: broken()
+    monkeypatch.setitem(sys.modules, "multi_line_plugin", module)
+    _with_entry_point(monkeypatch, "multi", "multi_line_plugin:plugin", _FakeDist("multi-dist", "0.1"))
+    result = CliRunner().invoke(app, ["validate", str(MISSION)], env=ALL_PLUGINS)
+    warnings = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+    assert len(warnings) == 1 and "first line second line" in warnings[0], result.stderr
+    assert not any(line.startswith("second line") for line in result.stderr.splitlines())
+
+
+@pytest.mark.parametrize("value", ["bad\0name", "ansi \x1b[31m red", "bell\x07"])
+@pytest.mark.parametrize("path", [("name",), ("surfaces", 0, "name"), ("cabinet", "name")])
+def test_a_control_character_in_any_value_is_bad_input_naming_the_field(tmp_path, path, value):
+    field = "name" if path == ("name",) else ("surfaces[0].name" if path[0] == "surfaces" else "cabinet.name")
+    one_line(invoke("validate", str(write(tmp_path, mutated(path, value)))), f": {field}: ", "control character")
+
+
+def test_an_unusable_pdmission_cache_is_named_as_such_not_as_an_option(tmp_path):
+    file = tmp_path / "cache"
+    file.write_text("x")
+    result = CliRunner().invoke(app, ["run", str(MISSION)], env={**ALL_PLUGINS, "PDMISSION_CACHE": str(file)})
+    line = one_line(result, "PDMISSION_CACHE: ", "is a file")
+    assert "--cache-dir" not in line and str(MISSION) not in line
+
+
+def test_a_temporary_a_killed_write_left_is_removed_by_the_next_write(tmp_path):
+    from pdmission.storage.atomic import write_atomic
+
+    target = tmp_path / "report.json"
+    target.write_text("old")
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # a process that no longer runs, as one killed with -9 mid-write
+    stale = tmp_path / f".report.json.{gone.pid}.abcd1234.tmp"
+    live = tmp_path / f".report.json.{os.getpid()}.wxyz5678.tmp"  # a write of this process still going on
+    other = tmp_path / f".other.json.{gone.pid}.abcd1234.tmp"  # another file's
+    mine = tmp_path / ".report.json.notours.tmp"
+    for path in (stale, live, other, mine):
+        path.write_text("half")
+    write_atomic(target, "new")
+    assert target.read_text() == "new" and not stale.exists()
+    assert live.exists() and other.exists() and mine.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in (target, live, other, mine))

@@ -6,6 +6,7 @@ before it is read as a mission, so that no file takes long to reject (see ``docs
 
 from __future__ import annotations
 
+import re
 from collections.abc import Hashable
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,9 @@ PLAIN_TAGS = frozenset(
     f"tag:yaml.org,2002:{name}" for name in ("str", "int", "float", "bool", "null", "seq", "map", "merge")
 )
 """The tags of plain data; any other (``!!set``, ``!!binary``, ``!!timestamp``, a Python tag) is refused."""
+
+CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+"""The control characters no value may hold (a NUL, an escape sequence); tab and line breaks are text."""
 
 _BaseLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser where installed: 5-10× faster
 
@@ -83,8 +87,8 @@ def _node_locations(root: yaml.Node) -> dict[int, tuple[Any, ...]]:
 
 
 def _check_plain(root: yaml.Node, locations: dict[int, tuple[Any, ...]]) -> None:
-    """Every node of the document carries a plain-data tag and nests at most :data:`MAX_DEPTH` deep, or a
-    :class:`MissionError` names the first that does not."""
+    """Every node of the document carries a plain-data tag, nests at most :data:`MAX_DEPTH` deep and holds no
+    :data:`CONTROL` character, or a :class:`MissionError` names the first that does not."""
     stack = [root]
     seen: set[int] = set()
     while stack:
@@ -105,6 +109,13 @@ def _check_plain(root: yaml.Node, locations: dict[int, tuple[Any, ...]]) -> None
             stack += [part for pair in node.value for part in pair]
         elif isinstance(node, yaml.SequenceNode):
             stack += node.value
+        elif CONTROL.search(node.value):
+            mark = node.start_mark
+            raise MissionError(
+                f"line {mark.line + 1}, column {mark.column + 1}: holds the control character "
+                f"U+{ord(CONTROL.search(node.value).group()):04X}; names and text may not",
+                field=field_path(locations.get(id(node), ())) or None,
+            )
 
 
 def _check_count(text: str, file: str) -> None:
