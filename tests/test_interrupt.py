@@ -118,18 +118,19 @@ def test_an_interrupt_python_swallows_is_not_reported_but_other_swallowed_errors
     "Exception ignored … Traceback"; main() still ends the command as interrupted."""
     import gc
 
+    from pdmission import cli
     from pdmission.cli import _quiet_after_interrupt
     from pdmission.errors import Interrupted
 
     monkeypatch.setattr(sys, "unraisablehook", _quiet_after_interrupt)
-    monkeypatch.setattr(signal, "getsignal", lambda signum: signal.SIG_DFL)  # not interrupted yet
+    monkeypatch.setattr(cli, "_INTERRUPTED", [])  # not interrupted yet
     _DroppedWith(Interrupted())
     gc.collect()
     assert capsys.readouterr().err == ""
     _DroppedWith(ValueError("a real fault"))
     gc.collect()
     assert "ValueError: a real fault" in capsys.readouterr().err
-    monkeypatch.setattr(signal, "getsignal", lambda signum: signal.SIG_IGN)  # interrupted: shutting down
+    cli._INTERRUPTED.append(True)  # interrupted: shutting down
     _DroppedWith(AssertionError("a callback the interrupt cut short"))
     gc.collect()
     assert capsys.readouterr().err == ""
@@ -164,6 +165,7 @@ def test_a_ctrl_c_inside_a_garbage_collector_callback_is_asked_for_again_not_rai
 
     monkeypatch.setattr(cli.threading, "Timer", Timer)
     monkeypatch.setattr(cli.signal, "signal", lambda *args: None)
+    monkeypatch.setattr(cli, "_INTERRUPTED", [])
     gc.callbacks.append(callback)
     try:
         cli._interrupt(signal.SIGINT, seen["frame"])  # inside the callback: not raised, asked for again

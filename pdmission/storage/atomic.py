@@ -2,7 +2,8 @@
 
 A write keeps what it replaces as it was, besides the content: an existing file keeps its mode (a new
 one follows the umask, as ``open`` would make it), a symbolic link is written through to its target
-(the link stays a link), and a device, pipe, socket or folder is never replaced. The folder it goes in
+(the link stays a link), and a device, pipe, socket or folder is never replaced. The temporary is named
+``.NAME.PID.XXXXXXXX.tmp``; one that a killed process left beside the file is removed by the next write. The folder it goes in
 must exist: a missing one is the caller's mistake, told as an :class:`OSError` naming the path, not
 created silently (owners of their own folders, such as a cache, create them first). See
 ``docs/robustness.md``.
@@ -10,8 +11,10 @@ created silently (owners of their own folders, such as a cache, create them firs
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
+import re
 import stat
 import tempfile
 from pathlib import Path
@@ -52,7 +55,8 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
         mode = stat.S_IMODE(target.stat().st_mode)
     except FileNotFoundError:
         mode = 0o666 & ~_umask()
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    remove_stale_temporaries(target)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp", dir=target.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(raw)
@@ -63,6 +67,36 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def remove_stale_temporaries(target: Path) -> list[Path]:
+    """Remove the temporaries that writes of ``target`` left behind when their process was killed (``kill -9``
+    between the temporary and the rename): ``.NAME.PID.XXXXXXXX.tmp`` of a process that no longer runs. One of a
+    process still running (another write of the same file going on) is left alone. Returns what was removed."""
+    pattern = re.compile(rf"\.{re.escape(target.name)}\.(\d+)\.[A-Za-z0-9_]+\.tmp")
+    removed = []
+    try:
+        names = os.listdir(target.parent)
+    except OSError:
+        return removed
+    for name in names:
+        match = pattern.fullmatch(name)
+        if match and not _running(int(match.group(1))):
+            with contextlib.suppress(OSError):  # another write removed it first, or it is not ours to remove
+                (target.parent / name).unlink()
+                removed.append(target.parent / name)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (one of another user's counts as running)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True
+    return True
 
 
 def make_folder(path: str | Path) -> Path:

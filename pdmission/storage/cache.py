@@ -19,12 +19,21 @@ from .atomic import make_folder, write_atomic
 CACHE_ENV = "PDMISSION_CACHE"
 
 
+SOURCES = (CACHE_ENV, "XDG_CACHE_HOME", "~/.cache")
+"""Where the default cache folder comes from, first set first, as errors about it name it."""
+
+
 def default_cache_dir() -> Path:
     """``$PDMISSION_CACHE``, else ``$XDG_CACHE_HOME/pdmission``, else ``~/.cache/pdmission``."""
     if os.environ.get(CACHE_ENV):
         return Path(os.environ[CACHE_ENV])
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
     return Path(base) / "pdmission"
+
+
+def default_cache_source() -> str:
+    """Which of :data:`SOURCES` :func:`default_cache_dir` took its folder from."""
+    return next((name for name in SOURCES[:2] if os.environ.get(name)), SOURCES[2])
 
 
 def cache_key(**parts: Any) -> str:

@@ -15,8 +15,10 @@ import contextlib
 import hashlib
 import json
 import logging
+import os
 import signal
 import threading
+import time
 import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -28,6 +30,8 @@ from ..errors import MissionError
 from ..storage.atomic import make_folder, write_atomic
 
 CONNECT_TIMEOUT_S = 10.0
+END_WAIT_S = 5.0
+"""How long a local worker left running after its cluster closed is given to end on SIGTERM, before SIGKILL."""
 """How long to try an existing scheduler's address before calling it unreachable."""
 
 
@@ -177,23 +181,57 @@ class DaskExecutor(Executor):
         return outcomes  # type: ignore[return-value]  # every slot is filled once as_completed ends
 
     def close(self) -> None:
-        self.client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        workers = self._worker_pids()
+        try:
+            self.client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+        finally:
+            _end_processes(workers)
 
     def _close_quietly(self) -> None:
-        """Close after an interruption: the cluster's own complaints about tasks cut short are not the user's news."""
+        """Close after an interruption: the cluster's own complaints about tasks cut short are not the user's news;
+        a worker process the cluster's shutdown left running is ended, so that none outlives the command."""
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        workers = self._worker_pids()
         for part in (getattr(self, "client", None), self._cluster):
             if part is not None:
                 with contextlib.suppress(Exception):
                     part.close()
+        _end_processes(workers)
+
+    def _worker_pids(self) -> list[int]:
+        """The process ids of the local cluster's workers (none for an existing scheduler's)."""
+        nannies = getattr(self._cluster, "workers", {}) if self._cluster is not None else {}
+        return [pid for nanny in list(nannies.values()) if isinstance(pid := getattr(nanny, "pid", None), int)]
 
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, tb: TracebackType | None) -> None:
         if kind is not None and not issubclass(kind, Exception):  # Ctrl-C or exit: shut down without a word
             self._close_quietly()
         else:
             self.close()
+
+
+def _end_processes(pids: list[int]) -> None:
+    """End each process of ``pids`` still running: SIGTERM, then SIGKILL for one still there after :data:`END_WAIT_S`."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        alive = [pid for pid in pids if _signalled(pid, sig)]
+        deadline = time.monotonic() + END_WAIT_S
+        while alive and time.monotonic() < deadline:
+            time.sleep(0.05)
+            alive = [pid for pid in alive if _signalled(pid, 0)]
+        if not alive:
+            return
+        pids = alive
+
+
+def _signalled(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` still runs (sent ``sig``; 0 only asks)."""
+    try:
+        os.kill(pid, sig)
+    except (ProcessLookupError, PermissionError):
+        return False
+    return True
 
 
 def open_executor(workers: int | None, scheduler: str | None) -> Executor:
