@@ -26,7 +26,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
-from .model.loader import load_mission
+from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
@@ -139,6 +139,7 @@ __all__ = [
     "latin_hypercube",
     "load_mission",
     "paper_arm",
+    "parse_mission",
     "pose_errors",
     "rest_profile",
     "solver",

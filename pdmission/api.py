@@ -5,18 +5,26 @@ YAML file, or a :class:`~pdmission.model.mission.Mission` already loaded) and re
 :class:`PlannedMission`: the :class:`~pdmission.records.MissionResult` itself (its ``runs``, ``targets``
 and ``ok`` are reachable on the answer directly), with ``to_dict()`` (the JSON report's data),
 ``frame()`` (a pandas DataFrame of the targets, where pandas is installed), ``report(fmt)``, ``html(path)``
-(the 3-D viewer) and ``export(path, ...)`` (the controller trajectories). Bad input raises
-:class:`~pdmission.errors.MissionError`, as the command line would report it.
+(the 3-D viewer) and ``export(path, ...)`` (the controller trajectories).
+
+What it raises (docs/python-api.md): :class:`~pdmission.errors.MissionError` for bad input, arguments of the
+wrong type or range included, as the command line would report it; :class:`~pdmission.errors.PluginError` for
+a plugin's refused answer; :class:`OSError` for an output that cannot be written; :class:`ImportError` from
+``frame()`` without pandas.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .model.loader import load_mission
+from .errors import MissionError
+from .model.loader import load_mission, parse_mission
 from .model.mission import Mission
+from .model.ranges import MAX_SEED
 from .output.report import csv_rows, render, to_dict
 from .model.mission import Stage
 from .plan.pipeline import build_energy, solver_from_stage
@@ -27,6 +35,10 @@ from .energy.base import EnergyModel
 from .plan.solvers import Solver
 from .records import MissionResult
 from .seeds import seed_for
+from .storage.paths import mission_inputs, refuse_inputs
+
+MissionLike = str | Path | Mission | dict[str, Any]
+"""A mission as the API takes it: the path of its YAML file, a :class:`Mission`, or its data as a mapping."""
 
 
 @dataclass(frozen=True)
@@ -35,6 +47,8 @@ class PlannedMission:
 
     result: MissionResult
     mission: Mission
+    inputs: tuple[Path, ...] = field(default=(), repr=False)
+    """The files the mission was read from (its file and URDF), which :meth:`html` and :meth:`export` never replace."""
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.result, name)  # runs, targets, ok, methods, ... of the result itself
@@ -60,37 +74,70 @@ class PlannedMission:
         """Write the 3-D plan viewer (one self-contained HTML page)."""
         from .output.viewer import write_page
 
+        refuse_inputs(path, "path", self.inputs)
         return write_page(self.result, self.mission, path)
 
     def export(self, path: str | Path, rate: float = 250.0, format: str = "csv") -> Path:
         """Write every tour's joint positions, velocities and accelerations at ``rate`` Hz (csv, json or ros2)."""
         from .output.export import write_export
 
+        refuse_inputs(path, "path", self.inputs)
         return write_export(self.result, self.mission, path, rate, format)
 
 
 def plan(
-    mission: str | Path | Mission,
-    solvers: list[str] | None = None,
+    mission: MissionLike,
+    solvers: Sequence[str] | str | None = None,
     energy: str | None = None,
     seed: int | None = None,
     registry: Registry | None = None,
     context: SolverContext | None = None,
 ) -> PlannedMission:
-    """Plan one cabinet's mission: ``solvers`` replaces its pipeline (as ``--solver``), ``energy`` its energy
-    model (as ``--energy``) and ``seed`` its seed."""
-    loaded = mission if isinstance(mission, Mission) else load_mission(mission)
-    changes: dict[str, Any] = {} if seed is None else {"seed": seed}
-    if changes:
-        loaded = loaded.model_copy(update=changes)
-    result = run_mission(loaded, registry or load_registry(), solvers, context, energy)
-    return PlannedMission(result, loaded)
+    """Plan one cabinet's mission: ``solvers`` replaces its pipeline (as ``--solver``; one name or a list of them),
+    ``energy`` its energy model (as ``--energy``) and ``seed`` its seed."""
+    if mission is None:
+        raise MissionError("name the mission to plan: a file's path, a Mission or mission data", field="mission")
+    loaded = _mission(mission)
+    if seed is not None:
+        loaded = loaded.model_copy(update={"seed": _seed(seed)})
+    names = _names(solvers)
+    if energy is not None and not (isinstance(energy, str) and energy):
+        raise MissionError(f"must be an energy model's name, got {energy!r}", field="energy")
+    result = run_mission(loaded, registry or load_registry(), names, context, energy)
+    inputs = mission_inputs(mission, [loaded.arm.urdf]) if isinstance(mission, (str, Path)) else []
+    return PlannedMission(result, loaded, tuple(inputs))
 
 
-def _mission(mission: str | Path | Mission | None) -> Mission:
+def _seed(seed: object) -> int:
+    """``seed`` if it is a whole number a mission's seed may be (0 to 2**63 - 1), else a :class:`MissionError`."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise MissionError(f"must be a whole number, got {seed!r}", field="seed")
+    if not 0 <= seed <= MAX_SEED:
+        raise MissionError(f"{seed} is outside [0, {MAX_SEED}]", field="seed")
+    return int(seed)
+
+
+def _names(solvers: object) -> list[str] | None:
+    """The solvers' names: None, one name, or a list or tuple of names; anything else a :class:`MissionError`."""
+    if solvers is None:
+        return None
+    names = [solvers] if isinstance(solvers, str) else solvers
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n for n in names):
+        raise MissionError(f"must be a solver's name or a list of them, got {solvers!r}", field="solvers")
+    return list(names)
+
+
+def _mission(mission: object) -> Mission:
+    """The mission ``mission`` names: a file (path), a :class:`Mission`, or mission data; the paper arm's without one."""
     if mission is None:
         return Mission.model_validate(_PAPER_MISSION)
-    return mission if isinstance(mission, Mission) else load_mission(mission)
+    if isinstance(mission, Mission):
+        return mission
+    if isinstance(mission, dict):
+        return parse_mission(mission)
+    if isinstance(mission, (str, Path)) and str(mission):
+        return load_mission(mission)
+    raise MissionError(f"expected a mission file's path, a Mission or mission data (a dict), got {mission!r}", field="mission")
 
 
 _PAPER_MISSION = {
@@ -105,23 +152,24 @@ _PAPER_MISSION = {
 """A minimal mission around the paper's arm, for solvers and energy models used without a mission file."""
 
 
-def solver(
-    name: str, mission: str | Path | Mission | None = None, registry: Registry | None = None, **settings: Any
-) -> Solver:
+def solver(name: str, mission: MissionLike | None = None, registry: Registry | None = None, **settings: Any) -> Solver:
     """One solver plugin built on its own for a mission's arm (the paper's arm without one), with ``settings``
     (checked as in a mission's pipeline) and the seed a run would give it."""
     loaded = _mission(mission)
+    if not (isinstance(name, str) and name):
+        raise MissionError(f"must be a solver's name, got {name!r}", field="solver")
     stage = Stage(solver=name, settings=settings)
     return solver_from_stage(loaded, registry or load_registry(), stage, "solver", seed_for(loaded.seed, name, 0), None)
 
 
 def energy_model(
-    name: str | None = None, mission: str | Path | Mission | None = None, registry: Registry | None = None,
-    **settings: Any,
-) -> EnergyModel:  # fmt: skip
+    name: str | None = None, mission: MissionLike | None = None, registry: Registry | None = None, **settings: Any
+) -> EnergyModel:
     """An energy model built on its own for a mission's arm and ``energy`` section (the paper's without one):
     ``name`` (default: the mission's model) with ``settings`` (as ``energy.models.<name>``)."""
     loaded = _mission(mission)
+    if name is not None and not (isinstance(name, str) and name):
+        raise MissionError(f"must be an energy model's name, got {name!r}", field="energy_model")
     chosen = name or loaded.energy.model
     if settings:
         models = {**loaded.energy.models, chosen: settings}
