@@ -128,7 +128,8 @@ def _names(solvers: object) -> list[str] | None:
 
 
 def _mission(mission: object) -> Mission:
-    """The mission ``mission`` names: a file (path), a :class:`Mission`, or mission data; the paper arm's without one."""
+    """The mission ``mission`` names: a file (path), a :class:`Mission` or mission data; without one, the paper
+    arm's."""
     if mission is None:
         return Mission.model_validate(_PAPER_MISSION)
     if isinstance(mission, Mission):
@@ -137,7 +138,9 @@ def _mission(mission: object) -> Mission:
         return parse_mission(mission)
     if isinstance(mission, (str, Path)) and str(mission):
         return load_mission(mission)
-    raise MissionError(f"expected a mission file's path, a Mission or mission data (a dict), got {mission!r}", field="mission")
+    raise MissionError(
+        f"expected a mission file's path, a Mission or mission data (a dict), got {mission!r}", field="mission"
+    )
 
 
 _PAPER_MISSION = {

@@ -48,4 +48,5 @@ class PluginError(Exception):
         self.reason = reason
 
     def __str__(self) -> str:
-        return " ".join(f"{self.plugin} ({self.distribution}) {self.reason}; the plugin is at fault, not the mission".split())
+        line = f"{self.plugin} ({self.distribution}) {self.reason}; the plugin is at fault, not the mission"
+        return " ".join(line.split())

@@ -45,7 +45,8 @@ class PluginFailure:
     """Whether this is a name two plugins registered (``plugin`` then lists both), not a plugin that failed."""
 
     def line(self) -> str:
-        """The failure in one line (a reason that spans lines, as an import error's may, joined), naming the distribution."""
+        """The failure in one line (a reason that spans lines, as an import error's may, joined), naming the
+        distribution."""
         reason = " ".join(self.reason.split())
         if self.conflict:
             return f"name refused: {reason}"

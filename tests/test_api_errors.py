@@ -60,8 +60,15 @@ def test_one_solver_name_is_one_solver_not_its_letters():
     assert planned.result.pipeline == ["lm", "spline"] and planned.result.seed == 2**63 - 1
 
 
-@pytest.mark.parametrize("call", [lambda: pdmission.solver("lm", mission=42), lambda: pdmission.solver(5),
-                                  lambda: pdmission.energy_model(5), lambda: pdmission.energy_model(mission=object())])  # fmt: skip
+WRONG_KINDS = [
+    lambda: pdmission.solver("lm", mission=42),
+    lambda: pdmission.solver(5),
+    lambda: pdmission.energy_model(5),
+    lambda: pdmission.energy_model(mission=object()),
+]
+
+
+@pytest.mark.parametrize("call", WRONG_KINDS)
 def test_solver_and_energy_model_arguments_of_the_wrong_kind_are_mission_errors(call):
     with pytest.raises(pdmission.MissionError):
         call()

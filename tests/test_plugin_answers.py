@@ -63,6 +63,12 @@ def _plugin_module() -> types.ModuleType:
         def solve(self, targets, q0=None, accept=None):
             return _ik_damaged(super().solve(targets, q0, accept), DAMAGE.get("ik", ""))
 
+    class BadRefiner(pdmission.Refiner):
+        name = "bad-refine"
+
+        def refine(self, targets, previous, first, energy, sensor_mass, tolerance, accept=None):
+            return _ik_damaged(first, DAMAGE.get("refine", ""))
+
     class BadPlanner(CubicSplinePlanner):
         name = "bad-spline"
 
@@ -95,6 +101,7 @@ def _plugin_module() -> types.ModuleType:
         @hookimpl
         def register_solvers(self, register):
             register(BadIK)
+            register(BadRefiner)
             register(BadPlanner)
 
         @hookimpl
@@ -124,13 +131,19 @@ def bad_plugins(monkeypatch):
     DAMAGE.clear()
 
 
-def _mission(tmp_path: Path, ik: str = "bad-ik", trajectory: str = "bad-spline", energy: str = "bad-energy") -> Path:
+def _mission(tmp_path: Path) -> Path:
     data = copy.deepcopy(SMALL)
-    data["pipeline"] = [{"solver": ik}, {"solver": trajectory}]
-    data["energy"]["model"] = energy
+    data["pipeline"] = [{"solver": "bad-ik"}, {"solver": "bad-refine"}, {"solver": "bad-spline"}]
+    data["energy"]["model"] = "bad-energy"
     file = tmp_path / "mission.yaml"
     file.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return file
+
+
+def _run(tmp_path: Path):
+    """``run`` on the small mission with every bad plugin, every installed plugin loaded."""
+    args = ["run", str(_mission(tmp_path)), "--format", "json"]
+    return CliRunner().invoke(app, args, env={"PDMISSION_LOAD_PLUGINS": None})
 
 
 def _refused(result, plugin: str, reason: str) -> None:
@@ -149,6 +162,8 @@ def _refused(result, plugin: str, reason: str) -> None:
         ("ik", "short", "solver 'bad-ik'", "shape (0, 6)"),
         ("ik", "nan", "solver 'bad-ik'", "not finite"),
         ("ik", "outside", "solver 'bad-ik'", "outside its limits"),
+        ("refine", "wide", "solver 'bad-refine'", "shape (1, 8)"),
+        ("refine", "nan", "solver 'bad-refine'", "not finite"),
         ("trajectory", "backwards", "solver 'bad-spline'", "increase strictly"),
         ("trajectory", "nan", "solver 'bad-spline'", "samples that are not finite"),
         ("trajectory", "knots", "solver 'bad-spline'", "knots of shape"),
@@ -158,14 +173,15 @@ def _refused(result, plugin: str, reason: str) -> None:
         ("energy", "shape", "energy model 'bad-energy'", "energy parts of shape"),
     ],
 )
-def test_a_plugins_bad_answer_is_exit_1_naming_the_plugin_and_its_distribution(tmp_path, bad_plugins, role, how, plugin, reason):
+def test_a_plugins_bad_answer_is_exit_1_naming_the_plugin_and_its_distribution(
+    tmp_path, bad_plugins, role, how, plugin, reason
+):
     bad_plugins[role] = how
-    result = CliRunner().invoke(app, ["run", str(_mission(tmp_path)), "--format", "json"], env={"PDMISSION_LOAD_PLUGINS": None})
-    _refused(result, plugin, reason)
+    _refused(_run(tmp_path), plugin, reason)
 
 
 def test_good_answers_of_the_same_plugins_pass(tmp_path, bad_plugins):
-    result = CliRunner().invoke(app, ["run", str(_mission(tmp_path)), "--format", "json"], env={"PDMISSION_LOAD_PLUGINS": None})
+    result = _run(tmp_path)
     assert result.exit_code in (0, 1) and '"energy_model": "bad-energy"' in result.stdout, result.output
 
 

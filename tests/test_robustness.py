@@ -733,7 +733,8 @@ def test_a_plugin_failure_is_a_warning_once_the_input_is_sure(monkeypatch):
     _with_entry_point(monkeypatch, "broken", "pdmission_no_such_module_xyz", _FakeDist("broken-dist", "1.2"))
     result = CliRunner().invoke(app, ["validate", str(MISSION)], env=ALL_PLUGINS)
     assert result.exit_code == 0, result.output
-    assert [line.startswith("warning: plugin 'broken' (broken-dist 1.2) skipped") for line in result.stderr.splitlines()] == [True]
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: plugin 'broken' (broken-dist 1.2) skipped"), lines
 
 
 def test_an_import_error_spanning_lines_is_told_in_one(monkeypatch):

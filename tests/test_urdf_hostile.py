@@ -36,14 +36,16 @@ def _extra_joint(parent: str, child: str) -> str:
 
 def _reparented(first_parent: str) -> str:
     """The UR5e with its first joint hung from ``first_parent``: a loop that misses base_link."""
-    return UR5E.replace('<parent link="base_link"/><child link="shoulder_link"/>', f'<parent link="{first_parent}"/><child link="shoulder_link"/>')
+    first = '<parent link="base_link"/><child link="shoulder_link"/>'
+    return UR5E.replace(first, first.replace("base_link", first_parent))
 
 
 def _joint_attribute(joint: str, element: str, key: str, value: str) -> str:
-    """The UR5e with ``element``'s ``key`` of ``joint`` set to ``value``."""
+    """The UR5e with ``element``'s ``key`` of ``joint`` set to ``value`` (it has one to set)."""
     head, _, tail = UR5E.partition(f'<joint name="{joint}"')
     body, end, rest = tail.partition("</joint>")
-    body = re.sub(rf'(<{element}\b[^>]*?\s{key}=")[^"]*(")', lambda m: m.group(1) + value + m.group(2), body)
+    body, count = re.subn(rf'(<{element}\b[^>]*?\s{key}=")[^"]*(")', lambda m: m.group(1) + value + m.group(2), body)
+    assert count == 1, (joint, element, key)
     return f'{head}<joint name="{joint}"{body}{end}{rest}'
 
 
@@ -52,7 +54,8 @@ def _nested(depth: int) -> str:
 
 
 def _doctype(declarations: str, use: str = "") -> str:
-    return UR5E.replace("<robot ", f"<!DOCTYPE robot [{declarations}]>\n<robot ", 1).replace('name="ur5e"', f'name="ur5e{use}"', 1)
+    declared = UR5E.replace("<robot ", f"<!DOCTYPE robot [{declarations}]>\n<robot ", 1)
+    return declared.replace('name="ur5e"', f'name="ur5e{use}"', 1)
 
 
 LAUGHS = '<!ENTITY a "lol">' + "".join(f'<!ENTITY {chr(98 + i)} "{("&" + chr(97 + i) + ";") * 10}">' for i in range(9))
@@ -62,13 +65,11 @@ HOSTILE = st.one_of(
     st.tuples(st.sampled_from(LINKS), st.sampled_from(LINKS[1:] + ["tool0"])).map(
         lambda pair: UR5E.replace("</robot>", _extra_joint(*pair))
     ),
-    st.builds(
-        _joint_attribute,
+    st.tuples(
         st.sampled_from(JOINTS),
-        st.sampled_from(["origin", "axis"]),
-        st.sampled_from(["xyz", "rpy"]),
+        st.sampled_from([("origin", "xyz"), ("origin", "rpy"), ("axis", "xyz")]),
         st.tuples(st.sampled_from(HOSTILE_NUMBERS), st.sampled_from(["0", "1"])).map(lambda p: f"{p[0]} 0 {p[1]}"),
-    ),
+    ).map(lambda t: _joint_attribute(t[0], *t[1], t[2])),
     st.builds(_joint_attribute, st.sampled_from(JOINTS), st.just("axis"), st.just("xyz"), st.just("0 0 0")),
     st.builds(
         _joint_attribute, st.sampled_from(JOINTS), st.just("limit"),
@@ -99,7 +100,7 @@ def _refused_in_one_line(result) -> None:
     assert re.search(r": arm\.(urdf|tip_link|base_link): ", result.stderr), result.stderr
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(text=HOSTILE)
 def test_a_hostile_urdf_is_bad_input_in_one_line(text):
     with tempfile.TemporaryDirectory() as folder:
@@ -120,7 +121,7 @@ def test_a_hostile_urdf_is_bad_input_in_one_line(text):
         (_nested(300), "nest more than"),
         (UR5E.replace('name="ur5e"', 'name="ur5e&nope;"', 1), "undefined entity"),
     ],
-    ids=["loop-missing-base", "loop-through-base", "two-parents", "zero-axis", "inf-rpy", "entity", "depth", "undefined"],
+    ids=["loop-off-base", "loop-through-base", "two-parents", "zero-axis", "inf-rpy", "entity", "depth", "undefined"],
 )
 def test_each_kind_of_hostile_urdf_says_why(tmp_path, text, reason):
     urdf = tmp_path / "arm.urdf"
@@ -137,7 +138,8 @@ def test_a_loop_ends_validate_at_once_in_a_fresh_process_with_no_third_party_lin
         [sys.executable, "-m", "pdmission", "validate", str(_mission(tmp_path, urdf))],
         capture_output=True, text=True, cwd=ROOT, timeout=120,
     )  # fmt: skip
-    assert done.returncode == 2 and done.stderr.startswith("error: ") and len(done.stderr.splitlines()) == 1, done.stderr
+    assert done.returncode == 2 and done.stderr.startswith("error: "), done.stderr
+    assert len(done.stderr.splitlines()) == 1 and "form a loop" in done.stderr, done.stderr
 
 
 def test_malformed_xml_is_one_line_with_no_parser_log(tmp_path):

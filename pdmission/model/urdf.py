@@ -2,7 +2,8 @@
 standard DH rows every solver of pdmission works with.
 
 ``arm: {urdf: PATH, base_link: NAME, tip_link: NAME}`` in a mission (PATH relative to the mission file)
-is read strictly by :mod:`pdmission.model.urdf_xml`: the chain's joints (fixed joints folded into their neighbours), their limits
+is read strictly by :mod:`pdmission.model.urdf_xml`: the chain's joints (fixed joints folded into their
+neighbours), their limits
 (``limit lower/upper``; a continuous joint gets ±180°), speed limits (``limit velocity``), names, and,
 where a link's collision geometry is a cylinder, capsule or sphere, its radius. Every other arm field
 given beside ``urdf`` (``home``, ``max_acceleration``, a ``name`` …) wins over the URDF's.
@@ -83,7 +84,8 @@ def arm_fields(path: str | Path, base_link: str, tip_link: str, given: dict[str,
             dh, origins = dh_rows(chain["axes"], chain["points"], chain["tip"])
             _check(chain, dh)
     except FloatingPointError as exc:  # numbers each within range, but not together
-        raise MissionError(f"the URDF's chain cannot be written as DH rows: its numbers overflow ({exc})", field="arm.urdf") from None
+        reason = f"the URDF's chain cannot be written as DH rows: its numbers overflow ({exc})"
+        raise MissionError(reason, field="arm.urdf") from None
     lower, upper = np.degrees(chain["lower"]), np.degrees(chain["upper"])
     home = np.where((lower <= 0) & (upper >= 0), 0.0, (lower + upper) / 2)
     fields: dict[str, Any] = {
@@ -221,7 +223,8 @@ def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> None:
         arm = Arm(dh=dh, limits=[JointLimit(min=-360, max=360)] * n, home=[0.0] * n)
     except ValidationError as exc:  # a row beyond the ranges every arm keeps (a link longer than 100 m)
         error = from_validation(exc, Arm)
-        raise MissionError(f"the chain's DH rows are out of range: {error.field}: {error.reason}", field="arm.urdf") from None
+        reason = f"the chain's DH rows are out of range: {error.field}: {error.reason}"
+        raise MissionError(reason, field="arm.urdf") from None
     q = np.random.default_rng(0).uniform(-np.pi, np.pi, (CHECK_SAMPLES, n))
     gap = np.abs(arm.fk(q) - chain_fk(chain, q)).max()
     if gap > CHECK_MM:

@@ -98,7 +98,8 @@ def _read(path: Path) -> bytes:
     except OSError as exc:
         raise MissionError(f"cannot read the URDF {path}: {exc.strerror or exc}", field=FIELD) from None
     if len(raw) > MAX_URDF_BYTES:
-        raise MissionError(f"the URDF {path} is larger than {MAX_URDF_BYTES:,} bytes, the most a URDF may hold", field=FIELD)
+        reason = f"the URDF {path} is larger than {MAX_URDF_BYTES:,} bytes, the most a URDF may hold"
+        raise MissionError(reason, field=FIELD)
     return raw
 
 
@@ -156,7 +157,8 @@ def robot_of(robot: _Element, file: str) -> Robot:
             raise MissionError(f"the URDF {file} has two joints named '{joint.name}'", field=FIELD)
         for role, link in (("parent", joint.parent), ("child", joint.child)):
             if link not in links:
-                raise MissionError(f"joint '{joint.name}' of the URDF {file} names {role} link '{link}', which it does not define", field=FIELD)
+                reason = f"joint '{joint.name}' of the URDF {file} names {role} link '{link}', which it does not define"
+                raise MissionError(reason, field=FIELD)
         joints[joint.name] = joint
     _check_tree(joints, file)
     return Robot(robot.attrib.get("name", ""), links, joints)
@@ -191,7 +193,8 @@ def _joint(element: _Element, file: str) -> Joint:
         if velocity is not None and velocity < 0:
             raise MissionError(f"{where}: limit velocity {velocity:g} is negative", field=FIELD)
         limit = Limit(lower, upper, velocity)
-    return Joint(name, element.attrib.get("type", ""), ends["parent"], ends["child"], pose, axis / np.linalg.norm(axis), limit)
+    kind = element.attrib.get("type", "")
+    return Joint(name, kind, ends["parent"], ends["child"], pose, axis / np.linalg.norm(axis), limit)
 
 
 def _pose(origin: _Element, where: str) -> np.ndarray:
@@ -218,7 +221,8 @@ def _numbers(element: _Element, key: str, count: int, where: str, default: str) 
         values = []
     if len(values) != count or not all(math.isfinite(v) and abs(v) <= MAX_URDF_NUMBER for v in values):
         raise MissionError(
-            f"{where}: {element.tag} {key}='{text}' is not {count} finite numbers of at most {MAX_URDF_NUMBER:g} in size",
+            f"{where}: {element.tag} {key}='{text}' is not {count} finite numbers of at most "
+            f"{MAX_URDF_NUMBER:g} in size",
             field=FIELD,
         )
     return np.array(values)
@@ -261,7 +265,8 @@ def _check_tree(joints: dict[str, Joint], file: str) -> None:
         while link in into and link not in settled:
             if link in path:
                 loop = [into[name].name for name in list(path)[path[link]:]]
-                raise MissionError(f"the joints {', '.join(loop)} of the URDF {file} form a loop; a URDF's joints form a tree", field=FIELD)
+                reason = f"the joints {', '.join(loop)} of the URDF {file} form a loop; a URDF's joints form a tree"
+                raise MissionError(reason, field=FIELD)
             path[link] = len(path)
             link = into[link].parent
         settled.update(path)

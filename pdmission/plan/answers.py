@@ -113,12 +113,18 @@ def guard_solver(solver: S, origin: str) -> S:
 
         return call
 
+    def ik(answer: object, goals: np.ndarray, *_: object) -> str:
+        return check_ik(answer, len(goals), lower, upper)
+
+    def trajectory(answer: object, stops: np.ndarray, *_: object) -> str:
+        return check_trajectory(answer, len(stops), joints)
+
     if isinstance(solver, IKSolver):
-        solver.solve = checked(solver.solve, lambda a, goals, *_: check_ik(a, len(goals), lower, upper))  # type: ignore[method-assign]
+        solver.solve = checked(solver.solve, ik)  # type: ignore[method-assign]
     elif isinstance(solver, Refiner):
-        solver.refine = checked(solver.refine, lambda a, goals, *_: check_ik(a, len(goals), lower, upper))  # type: ignore[method-assign]
+        solver.refine = checked(solver.refine, ik)  # type: ignore[method-assign]
     elif isinstance(solver, TrajectoryPlanner):
-        solver.plan = checked(solver.plan, lambda a, stops, *_: check_trajectory(a, len(stops), joints))  # type: ignore[method-assign]
+        solver.plan = checked(solver.plan, trajectory)  # type: ignore[method-assign]
     return solver
 
 

@@ -3,7 +3,8 @@
 A write keeps what it replaces as it was, besides the content: an existing file keeps its mode (a new
 one follows the umask, as ``open`` would make it), a symbolic link is written through to its target
 (the link stays a link), and a device, pipe, socket or folder is never replaced. The temporary is named
-``.NAME.PID.XXXXXXXX.tmp``; one that a killed process left beside the file is removed by the next write. The folder it goes in
+``.NAME.PID.XXXXXXXX.tmp``; one that a killed process left beside the file is removed by the next write.
+The folder it goes in
 must exist: a missing one is the caller's mistake, told as an :class:`OSError` naming the path, not
 created silently (owners of their own folders, such as a cache, create them first). See
 ``docs/robustness.md``.

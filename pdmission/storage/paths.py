@@ -31,7 +31,8 @@ def refuse_inputs(output: str | Path | None, option: str, inputs: Iterable[str |
     for source in inputs:
         if same_file(output, source):
             raise MissionError(
-                f"{output} is the input file {source}; writing there would replace it (choose another path)", field=option
+                f"{output} is the input file {source}; writing there would replace it (choose another path)",
+                field=option,
             )
 
 

@@ -213,7 +213,8 @@ class DaskExecutor(Executor):
 
 
 def _end_processes(pids: list[int]) -> None:
-    """End each process of ``pids`` still running: SIGTERM, then SIGKILL for one still there after :data:`END_WAIT_S`."""
+    """End each process of ``pids`` still running: SIGTERM, then SIGKILL for one still there after
+    :data:`END_WAIT_S`."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
         alive = [pid for pid in pids if _signalled(pid, sig)]
         deadline = time.monotonic() + END_WAIT_S
