@@ -12,7 +12,7 @@ import yaml
 import pdmission
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSION = ROOT / "missions" / "kyn28a.yaml"
+MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
 SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
 SMALL["methods"] = ["uhf"]
 SMALL["surfaces"] = SMALL["surfaces"][:1]

@@ -24,7 +24,7 @@ from pdmission.errors import EXIT_OUT_OF_TOLERANCE, PluginError
 from pdmission.plan.answers import check_ik, check_parts, check_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSION = ROOT / "missions" / "kyn28a.yaml"
+MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
 SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
 SMALL["methods"] = ["uhf"]
 SMALL["surfaces"] = SMALL["surfaces"][:1]
