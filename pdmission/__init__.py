@@ -10,7 +10,7 @@ import types
 
 from .energy.base import MM, EnergyModel, EnergySettings, straight_line
 from .energy.motion_profile import REST_PIECES, rest_profile
-from .errors import MissionError
+from .errors import MissionError, PluginError
 from .hookspecs import hookimpl
 from .model.approach import (
     AXIS_SCALE_MM,
@@ -26,7 +26,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
-from .model.loader import load_mission
+from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
@@ -113,6 +113,7 @@ __all__ = [
     "MissionResult",
     "ModelCache",
     "PlannedMission",
+    "PluginError",
     "Refiner",
     "Role",
     "Solver",
@@ -139,6 +140,7 @@ __all__ = [
     "latin_hypercube",
     "load_mission",
     "paper_arm",
+    "parse_mission",
     "pose_errors",
     "rest_profile",
     "solver",
