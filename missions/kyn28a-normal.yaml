@@ -28,7 +28,7 @@ energy:            # Table 7 and Section 5
       inertia: [0.5, 0.3, 0.4, 0.6, 0.2, 0.4]    # kg·m², per joint
       friction: 0.05                             # k
 station_clearance: 100
-arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limits for `--timing topp`
+arm:  # the paper's arm (Tables 1 and 2), with the joint speed and acceleration limits every timing keeps
   name: luo2025-pd
   dh:
     - {a: 0, alpha: -90, d: 895}
@@ -45,9 +45,10 @@ arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limi
     - {min: -120, max: 120}
     - {min: -180, max: 180}
   home: [0, -90, 0, 180, -90, 0]
-  # The paper gives no speed or acceleration limits. max_speed is 2.25 × Table 7's mean speeds, the peak of
-  # the rest-to-rest profile, so the paper's own timing never exceeds it; max_acceleration is assumed.
-  max_speed: [257.8, 193.4, 128.9, 322.3, 386.7, 257.8]        # deg/s
+  # The paper gives no speed or acceleration limits (the paper arm's defaults are these). max_speed is 2.25 ×
+  # Table 7's mean speeds, the peak of the rest-to-rest profile, rounded up to 0.01 deg/s, so the paper's own
+  # timing never exceeds it; max_acceleration is assumed. Moves too fast for them are stretched.
+  max_speed: [257.84, 193.38, 128.92, 322.29, 386.75, 257.84]   # deg/s
   max_acceleration: [180, 180, 180, 360, 360, 360]              # deg/s²
 # Blocked moves are planned around the obstacles (detours, the default), and any pose or move closer than
 # the margin fails the mission (collisions: fail, the default).

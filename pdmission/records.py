@@ -164,6 +164,9 @@ class TargetResult:
     """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
     retract_error_mm: float | None = None
     """How far the backed-off pose (the mission's ``retract``) misses its point, mm; None without a retract."""
+    stretched: str = ""
+    """'' unless the timing made the move into it longer than the paper's to keep the arm's speed and
+    acceleration limits: which joint needs how long, and which limit (:func:`pdmission.plan.timing.respect_limits`)."""
 
     @property
     def within_position_tolerance(self) -> bool:
@@ -197,7 +200,7 @@ class TrajectoryCheck:
     path_mm: float
     within_limits: bool
     limit_violations: list[str]
-    """One line per joint that leaves its limits: by how much and when."""
+    """One line per joint that leaves a limit it is checked against (``checked``): by how much and when."""
     c2: bool
     """Whether position, velocity and acceleration are continuous at every breakpoint."""
     c2_jump: float
@@ -207,8 +210,11 @@ class TrajectoryCheck:
     c1: bool = True
     """Whether position and velocity are continuous at every waypoint."""
     timing: str = "paper"
-    """'paper': synchronised durations, C2 required; 'topp': time-optimal, bang-bang in acceleration, so C1
-    is required, and ``within_limits`` covers the arm's speed and acceleration limits too."""
+    """'paper': the paper's synchronised durations, each move too fast for the arm's limits stretched, C2 required;
+    'topp': time-optimal, bang-bang in acceleration, so C1 is required."""
+    checked: tuple[str, ...] = ("position",)
+    """The joint limits ``within_limits`` covers, on the samples: 'position', and 'speed' and 'acceleration'
+    where the arm declares them (``max_speed``, ``max_acceleration``)."""
 
     @property
     def ok(self) -> bool:
@@ -253,6 +259,8 @@ class StationRun:
     """'' when the move back home keeps the clearance margin."""
     return_clearance_mm: float = float("inf")
     return_slow_move: str = ""
+    return_stretched: str = ""
+    """'' unless the timing made the move back home longer than the paper's (as :attr:`TargetResult.stretched`)."""
     motion: TourMotion | None = field(default=None, compare=False, repr=False)
     """This station's tour's planned joint motion (in its own base frame)."""
 
@@ -347,6 +355,13 @@ class SurfaceRun:
         named = [f"{t.feature} #{t.point + 1}: {t.slow_move}" for t in self.targets if t.slow_move]
         returns = [f"return move{self._station(k)}: {s.return_slow_move}" for k, s in enumerate(self.stations) if s.return_slow_move]
         return named + returns
+
+    @property
+    def stretched_moves(self) -> list[str]:
+        """Every move of this run the timing made longer than the paper's to keep the arm's limits, returns included."""
+        named = [f"{t.feature} #{t.point + 1}: {t.stretched}" for t in self.targets if t.stretched]
+        returns = [f"return move{self._station(k)}: {s.return_stretched}" for k, s in enumerate(self.stations)]
+        return named + [line for line, s in zip(returns, self.stations) if s.return_stretched]
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ from pdmission_solvers.spline import CubicSplinePlanner, continuity_jump, rest_t
 
 from pdmission.model.arm import paper_arm
 from pdmission.plan.checks import check_trajectory, sampled_acceleration_jump
+from pdmission.plan.timing import respect_limits
 
 ARM = paper_arm()
 
@@ -47,8 +48,10 @@ def test_rest_shape_never_leaves_the_limits_even_with_waypoints_on_them():
     w = waypoints(2)
     w[2] = ARM.upper
     w[3] = ARM.lower
-    traj = planner().plan(w, np.full(len(w) - 1, 0.7))
-    assert check_trajectory(ARM, traj).within_limits and check_trajectory(ARM, traj).limit_violations == [] and check_trajectory(ARM, traj).c2
+    fast = check_trajectory(ARM, planner().plan(w, np.full(len(w) - 1, 0.7)))
+    assert fast.c2 and not any("leaves its limits" in v for v in fast.limit_violations)  # too fast, never out of range
+    timed = check_trajectory(ARM, planner().plan(w, respect_limits(ARM, w, np.full(len(w) - 1, 0.7)).durations))
+    assert timed.within_limits and timed.limit_violations == [] and timed.c2
 
 
 def test_pass_shape_overshoot_is_reported():

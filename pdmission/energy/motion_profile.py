@@ -29,3 +29,17 @@ def rest_profile(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     u = tau - piece / 3
     c3, c2, c1, c0 = (REST_PIECES[piece, k] for k in range(4))
     return c3 * u**3 + c2 * u**2 + c1 * u + c0, 3 * c3 * u**2 + 2 * c2 * u + c1, 6 * c3 * u + 2 * c2
+
+
+def profile_peaks(pieces: np.ndarray = REST_PIECES) -> tuple[float, float]:
+    """The largest |ds/dτ| and |d²s/dτ²| of a profile given as cubic pieces on equal parts of [0, 1] (as
+    :data:`REST_PIECES`): 2.25 and 9 for the rest-to-rest profile. A joint moving Δq in T seconds on it peaks
+    at 2.25 |Δq| / T in speed and 9 |Δq| / T² in acceleration, which is what lets a timing stretch a move
+    to its limits in closed form (:func:`pdmission.plan.timing.respect_limits`)."""
+    width = 1.0 / len(pieces)
+    speed, acceleration = 0.0, 0.0
+    for c3, c2, c1, _ in pieces:
+        at = [0.0, width] + ([-c2 / (3 * c3)] if c3 and 0.0 < -c2 / (3 * c3) < width else [])
+        speed = max(speed, *(abs(3 * c3 * u**2 + 2 * c2 * u + c1) for u in at))
+        acceleration = max(acceleration, abs(2 * c2), abs(6 * c3 * width + 2 * c2))
+    return float(speed), float(acceleration)

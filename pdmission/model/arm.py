@@ -55,6 +55,13 @@ DEFAULT_LINK_RADIUS_MM = 50.0
 """The radius of every link of an arm that gives no ``link_radii``."""
 PAPER_LINK_RADII_MM = (80.0, 60.0, 55.0, 45.0, 45.0, 35.0)
 """The paper arm's link capsules (docs/safety.md): the base column, upper arm, elbow, forearm, wrist, flange."""
+PAPER_MAX_SPEED_DEG_S = (257.84, 193.38, 128.92, 322.29, 386.75, 257.84)
+"""The paper arm's joint speed limits, deg/s; the paper gives none. 2.25 × Table 7's mean speeds (2.0, 1.5, 1.0,
+2.5, 3.0, 2.0 rad/s), the peak of the rest-to-rest profile, rounded up to 0.01 deg/s: the paper's own timing
+reaches them and never exceeds them (docs/viewer-and-export.md#timing-paper-or-topp)."""
+PAPER_MAX_ACCELERATION_DEG_S2 = (180.0, 180.0, 180.0, 360.0, 360.0, 360.0)
+"""The paper arm's joint acceleration limits, deg/s²: assumed (the paper gives none), 180 for the three
+heavy joints, 360 for the wrist's."""
 
 
 class Arm(BaseModel):
@@ -67,10 +74,10 @@ class Arm(BaseModel):
     limits: list[JointLimit]
     home: list[Angle] = Field(description="home pose, degrees")
     max_speed: list[JointSpeed] | None = Field(
-        None, description="deg/s per joint: the joints' speed limits (time-optimal timing needs them)"
+        None, description="deg/s per joint: the joints' speed limits (every timing keeps them; topp needs them too)"
     )
     max_acceleration: list[JointAcceleration] | None = Field(
-        None, description="deg/s² per joint: the joints' acceleration limits (time-optimal timing needs them)"
+        None, description="deg/s² per joint: the joints' acceleration limits (every timing keeps them; topp too)"
     )
     joint_names: list[str] | None = Field(None, description="the controller's joint names; default joint_1 … joint_n")
     urdf: str | None = Field(
@@ -296,6 +303,8 @@ def paper_arm() -> Arm:
             JointLimit(min=-180, max=180),
         ],
         home=[0, -90, 0, 180, -90, 0],
+        max_speed=list(PAPER_MAX_SPEED_DEG_S),
+        max_acceleration=list(PAPER_MAX_ACCELERATION_DEG_S2),
         link_radii=list(PAPER_LINK_RADII_MM),
     )
 

@@ -7,9 +7,11 @@ targets are taken to the base frame. Then one tour is made in six steps, each a 
    layers (and its backed-off pose, with a ``retract``), keeping to poses clear of the cabinet;
 2. :func:`route`: the stops home → targets → home, each move straight where it keeps the clearance
    margin, else planned around the obstacles by :mod:`pdmission.plan.motion` (``detours``);
-3. :func:`time`: each move's synchronised duration, and the trajectory planner's samples through the stops;
+3. :func:`time`: each move's synchronised duration (stretched where it breaks the arm's speed or acceleration
+   limits), and the trajectory planner's samples through the stops;
 4. :func:`cost`: the energy model's parts of every planned move;
-5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (limits and C2 by
+5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (position, speed and
+   acceleration limits and C2 by
    :mod:`pdmission.plan.checks`; clearance, by :mod:`pdmission.plan.scene`, and slow moves per move);
 6. :func:`collect`: the per-target and per-tour results a report reads.
 
@@ -44,7 +46,7 @@ from .pipeline import Plan, check_mission
 from .scene import SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
 from .solvers import SolverContext
-from .timing import time_optimal, with_speed_limits
+from .timing import Stretch, stretched_timing, time_optimal
 
 PATH_STRIDE = 4
 """Every how many trajectory samples the tool path is kept for figures."""
@@ -88,6 +90,8 @@ class Timed:
     touches: list[int]
     durations: np.ndarray
     trajectory: Trajectory
+    stretch: Stretch | None = None
+    """Under ``timing: paper``: the paper's durations against those kept, and why each stretched move is longer."""
 
 
 @dataclass
@@ -196,6 +200,7 @@ def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
             max_acceleration_deg_s2=max(c.max_acceleration_deg_s2 for c in checks),
             c1=all(c.c1 for c in checks),
             timing=plan.mission.timing,
+            checked=checks[0].checked,
         ),
         travel_m=float(np.linalg.norm(np.diff(places, axis=0), axis=-1).sum()) / 1000.0,
         travel_energy_per_metre=plan.mission.travel_energy_per_metre,
@@ -252,15 +257,16 @@ def route(plan: Plan, tour: Tour, solved: Solved) -> tuple[list[np.ndarray], lis
 
 
 def time(plan: Plan, stops: list[np.ndarray], touches: list[int]) -> Timed:
-    """Step 3: each move's synchronised duration, and the trajectory planner's samples through the stops;
-    with ``timing: topp``, those samples' path re-timed time-optimally (:mod:`pdmission.plan.timing`)."""
+    """Step 3: each move's synchronised duration, stretched where it breaks the arm's speed or acceleration
+    limits, and the trajectory planner's samples through the stops; with ``timing: topp``, those samples' path
+    re-timed time-optimally instead (:mod:`pdmission.plan.timing`)."""
     waypoints = np.vstack(stops)
     durations = plan.energy.duration(waypoints[:-1], waypoints[1:])
-    trajectory = plan.pipeline.trajectory.plan(waypoints, durations)
     if plan.mission.timing == "topp":
-        trajectory = time_optimal(plan.mission.arm, trajectory)
-        durations = np.diff(trajectory.times[trajectory.knots])
-    return Timed(waypoints, touches, durations, trajectory)
+        trajectory = time_optimal(plan.mission.arm, plan.pipeline.trajectory.plan(waypoints, durations))
+        return Timed(waypoints, touches, np.diff(trajectory.times[trajectory.knots]), trajectory)
+    trajectory, stretch = stretched_timing(plan.mission.arm, waypoints, durations, plan.pipeline.trajectory.plan)
+    return Timed(waypoints, touches, stretch.durations, trajectory, stretch)
 
 
 def cost(plan: Plan, tour: Tour, timed: Timed) -> np.ndarray:
@@ -283,9 +289,7 @@ def check(plan: Plan, tour: Tour, timed: Timed) -> Checked:
         clearance.append(value)
         collisions.append(hit)
     slow = slow_moves(arm, plan.energy.mean_speed, timed.waypoints[:-1], timed.waypoints[1:])
-    verdict = check_trajectory(arm, trajectory)
-    if plan.mission.timing == "topp":
-        verdict = with_speed_limits(arm, trajectory, verdict)
+    verdict = check_trajectory(arm, trajectory, plan.mission.timing)
     return Checked(verdict, clearance, collisions, slow)
 
 
@@ -306,6 +310,7 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
     move_clearance = [checked.clearance[i] for i in closest]
     move_hits = [checked.collisions[i] for i in closest]
     move_slow = [next((w for w in checked.slow[m] if w), "") for m in moves]
+    move_stretched = [timed.stretch.note(m) if timed.stretch else "" for m in moves]
     results = [
         TargetResult(
             method=tour.method.name,
@@ -331,6 +336,7 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
             clearance_mm=move_clearance[k],
             station=tour.index,
             slow_move=move_slow[k],
+            stretched=move_stretched[k],
             retract_error_mm=solved.retract_errors[k] if solved.retract_errors else None,
         )
         for k, (target, reason) in enumerate(zip(tour.targets, solved.reasons))
@@ -347,6 +353,7 @@ def collect(plan: Plan, tour: Tour, solved: Solved, timed: Timed, parts: np.ndar
         return_collision=move_hits[-1],
         return_clearance_mm=move_clearance[-1],
         return_slow_move=move_slow[-1],
+        return_stretched=move_stretched[-1],
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
                           plan.mission.timing),
     )

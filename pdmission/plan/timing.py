@@ -8,18 +8,29 @@ every target. The limits are solved with a small margin (:data:`MARGIN`) so that
 inside the limits themselves, which :func:`check` then measures on the samples.
 
 A time-optimal move is bang-bang: its acceleration jumps between the limits, so it is C1, not C2; its
-check says so (``c2`` false) and counts speed and acceleration limits in its place (``timing`` 'topp').
+check says so (``c2`` false; ``timing`` 'topp').
+
+Under ``timing: paper`` the paper's synchronised durations (T = max_i |Δθ_i| / ω̄_i) are kept for every move
+that respects the arm's declared limits, and each move that does not is stretched to the shortest duration
+that does (:func:`respect_limits`, :func:`stretched_timing`): on the rest-to-rest profile a joint's peak speed
+and acceleration scale as 1/T and 1/T², so the stretch is closed-form; the planned samples are then measured
+and any move still beyond a limit (another planner's shape) stretched again by what they show. Which moves
+were stretched, by which joint's which limit, the report says. The core's check (:mod:`pdmission.plan.checks`)
+measures every timing's samples against the limits all the same.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..energy.motion_profile import REST_PIECES, profile_peaks
 from ..errors import MissionError
 from ..model.arm import Arm
-from ..records import Trajectory, TrajectoryCheck
+from ..records import Trajectory
+from .checks import RATE_TOLERANCE, declared_limits, move_peaks
 
 MARGIN = 1e-3
 """The fraction of each limit held back when solving, so that the samples keep within the limit itself."""
@@ -29,6 +40,8 @@ STILL = 1e-12
 """rad: a move shorter than this in joint space is a hold, not a move."""
 HOLD_S = 1e-3
 """How long a hold (a move of no length) lasts."""
+ROUNDS = 4
+"""How many times :func:`stretched_timing` re-plans a move its samples still show beyond a limit."""
 
 
 def limits(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
@@ -92,17 +105,94 @@ def time_optimal(arm: Arm, trajectory: Trajectory, samples_per_move: int | None 
     )  # fmt: skip
 
 
-def with_speed_limits(arm: Arm, trajectory: Trajectory, verdict: TrajectoryCheck) -> TrajectoryCheck:
-    """The core's verdict on a time-optimal trajectory, its speed and acceleration limits measured on the
-    samples as well (a time-optimal trajectory is judged C1: see the module's docstring)."""
-    speed, acceleration = limits(arm)
-    violations = list(verdict.limit_violations)
-    for what, values, limit, unit in (("speed", trajectory.qd, speed, "°/s"), ("acceleration", trajectory.qdd, acceleration, "°/s²")):
-        excess = np.abs(values) - limit
-        for joint in np.flatnonzero(excess.max(axis=0) > LIMIT_TOLERANCE * limit):
-            i = int(np.argmax(excess[:, joint]))
-            violations.append(
-                f"joint {joint + 1} exceeds its {what} limit by {np.degrees(excess[i, joint]):.3g}{unit} "
-                f"at t = {trajectory.times[i]:.2f} s"
-            )
-    return replace(verdict, within_limits=not violations, limit_violations=violations, timing="topp")
+@dataclass(frozen=True)
+class Stretch:
+    """The durations a tour's moves keep under ``timing: paper``, against the paper's, and why each differs."""
+
+    paper: np.ndarray
+    """(K-1,) s: the paper's synchronised durations."""
+    durations: np.ndarray
+    """(K-1,) s: the durations kept, each the paper's or longer."""
+    joint: np.ndarray
+    """(K-1,) the joint whose limit sets each stretched move's duration (0-based)."""
+    limit: tuple[str, ...]
+    """Per move, which of that joint's limits: 'speed', 'acceleration', or '' where the move is the paper's."""
+
+    def note(self, moves: slice | np.ndarray) -> str:
+        """'' when none of ``moves`` (a slice or indices of moves) is stretched, else e.g. 'joint 4 needs 2.31 s,
+        not 0.42 s (acceleration)': the moves' durations together, and the joint and limit of the one stretched most."""
+        longer = [int(k) for k in np.arange(len(self.durations))[moves] if self.limit[k]]
+        if not longer:
+            return ""
+        k = max(longer, key=lambda m: self.durations[m] / max(self.paper[m], 1e-300))
+        return (
+            f"joint {self.joint[k] + 1} needs {self.durations[moves].sum():.3g} s, "
+            f"not {self.paper[moves].sum():.3g} s ({self.limit[k]})"
+        )
+
+
+def respect_limits(
+    arm: Arm, waypoints: np.ndarray, durations: np.ndarray, profile: np.ndarray = REST_PIECES
+) -> Stretch:
+    """The paper's ``durations`` (K-1,) of the moves between ``waypoints`` (K, n), each move that breaks the arm's
+    declared speed or acceleration limits on ``profile`` stretched to the shortest duration that keeps them.
+
+    On a profile s(τ) whose |ds/dτ| peaks at P₁ and |d²s/dτ²| at P₂
+    (:func:`~pdmission.energy.motion_profile.profile_peaks`), joint i moving Δq_i in T peaks at P₁ |Δq_i| / T and
+    P₂ |Δq_i| / T². A move is kept when both stay within the limits (up to round-off); else it lasts
+    max_i max(P₁ |Δq_i| / v_i, √(P₂ |Δq_i| / a_i)), the limits held back by :data:`MARGIN` so that the samples
+    keep within the limits themselves."""
+    durations = np.asarray(durations, dtype=float)
+    delta = np.abs(np.diff(np.asarray(waypoints, dtype=float), axis=0))
+    speed_peak, acceleration_peak = profile_peaks(profile)
+    need = np.zeros((2,) + delta.shape)  # (limit, move, joint): the duration each joint needs for each limit
+    over = np.zeros(len(durations), dtype=bool)
+    safe = np.where(durations > 0, durations, np.inf)[:, None]
+    speed, acceleration = declared_limits(arm)
+    if speed is not None:
+        need[0] = speed_peak * delta / (speed * (1 - MARGIN))
+        over |= np.any(speed_peak * delta / safe > speed * (1 + RATE_TOLERANCE), axis=1)
+    if acceleration is not None:
+        need[1] = np.sqrt(acceleration_peak * delta / (acceleration * (1 - MARGIN)))
+        over |= np.any(acceleration_peak * delta / safe**2 > acceleration * (1 + RATE_TOLERANCE), axis=1)
+    return _stretch(durations, durations, over, need)
+
+
+def stretched_timing(
+    arm: Arm, waypoints: np.ndarray, durations: np.ndarray, plan: Callable[[np.ndarray, np.ndarray], Trajectory]
+) -> tuple[Trajectory, Stretch]:
+    """The trajectory ``plan`` makes through ``waypoints`` at the paper's ``durations``, each move too fast for the
+    arm's declared limits stretched: first in closed form for the rest-to-rest profile (:func:`respect_limits`),
+    then, for a move whose samples still exceed a limit (a planner of another shape), by the factor its samples
+    show (peaks scale as 1/T and 1/T² for any shape that is a function of t / T), at most :data:`ROUNDS` times;
+    a move still beyond then is left for the core's check to report."""
+    stretch = respect_limits(arm, waypoints, durations)
+    speed, acceleration = declared_limits(arm)
+    trajectory = plan(waypoints, stretch.durations)
+    for _ in range(ROUNDS if speed is not None or acceleration is not None else 0):
+        peaks = move_peaks(trajectory)
+        ratio = np.stack([p / v if v is not None else np.zeros_like(p) for p, v in zip(peaks, (speed, acceleration))])
+        over = ratio.max(axis=(0, 2)) > 1 + RATE_TOLERANCE
+        now = stretch.durations[:, None]
+        need = np.stack([now * ratio[0] / (1 - MARGIN), now * np.sqrt(ratio[1] / (1 - MARGIN))])
+        if not over.any():
+            break
+        stretch = _stretch(stretch.paper, stretch.durations, over, need, stretch)
+        trajectory = plan(waypoints, stretch.durations)
+    return trajectory, stretch
+
+
+def _stretch(
+    paper: np.ndarray, now: np.ndarray, over: np.ndarray, need: np.ndarray, before: Stretch | None = None
+) -> Stretch:
+    """``now`` with each move flagged ``over`` lengthened to what ``need`` (limit, move, joint) asks, and why."""
+    worst = need.reshape(len(need), len(now), -1).transpose(1, 0, 2).reshape(len(now), -1)  # (move, limit · joint)
+    which = np.argmax(worst, axis=1)
+    durations = np.where(over, np.maximum(now, worst.max(axis=1, initial=0.0)), now)
+    joints = need.shape[-1]
+    limit = list(before.limit) if before is not None else [""] * len(now)
+    joint = before.joint.copy() if before is not None else np.zeros(len(now), dtype=int)
+    for k in np.flatnonzero(over & (durations > now)):
+        limit[k] = ("speed", "acceleration")[which[k] // joints]
+        joint[k] = which[k] % joints
+    return Stretch(paper, durations, joint, tuple(limit))
