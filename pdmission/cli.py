@@ -305,6 +305,7 @@ def export(
     from .model.loader import load_mission
     from .output.export import render_export
     from .output.progress import Progress
+    from .output.report import within_limits_sentence
     from .plan.runner import run_mission
     from .storage.atomic import write_atomic
 
@@ -324,7 +325,7 @@ def export(
     _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
-    limits = "every sample within the joint limits" + (" and the speed and acceleration limits" if result.timing == "topp" else "")
+    limits = within_limits_sentence(result.runs[0].trajectory.checked if result.runs else ("position",))
     broken = [f"{run.method} {run.surface}: {line}" for run in result.runs for line in run.trajectory.limit_violations]
     typer.echo(
         f"wrote {output}: {sum(len(run.stations) for run in result.runs)} tours at {rate:g} Hz, timing {result.timing}, "

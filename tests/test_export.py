@@ -109,7 +109,8 @@ def test_the_ros2_yaml_is_a_joint_trajectory_message(topp):
 
 
 def test_csv_and_json_hold_the_same_samples(paper):
-    rows = list(csv.reader(io.StringIO(render_export(paper.result, paper.mission, 100.0, "csv"))))
+    text = render_export(paper.result, paper.mission, 100.0, "csv")
+    rows = list(csv.reader(io.StringIO("".join(line for line in text.splitlines(True) if not line.startswith("#")))))
     document = json.loads(render_export(paper.result, paper.mission, 100.0, "json"))
     assert rows[0][:5] == ["tour", "name", "method", "surface", "t_s"] and len(rows[0]) == 5 + 3 * 6
     assert len(rows) - 1 == sum(len(t["times"]) for t in document["tours"])
@@ -122,8 +123,9 @@ def test_csv_and_json_hold_the_same_samples(paper):
 
 def test_topp_without_the_limits_is_bad_input():
     data = yaml.safe_load((ROOT / "missions" / "kyn28a.yaml").read_text())
+    arm = pdmission.paper_arm().model_dump(exclude={"max_speed", "max_acceleration"}, exclude_none=True)
     with pytest.raises(pdmission.MissionError, match="arm.max_speed"):
-        pdmission.plan(parse_mission({**data, "timing": "topp"}))
+        pdmission.plan(parse_mission({**data, "arm": arm, "timing": "topp"}))
 
 
 def test_the_export_command_writes_the_timed_tours(tmp_path):
@@ -145,4 +147,50 @@ def test_the_export_command_writes_the_timed_tours(tmp_path):
     document = json.loads(out.read_text())
     assert document["timing"] == "topp" and document["rate_hz"] == 50 and document["tours"]
     assert all(t["name"].startswith("UHF · front · station ") for t in document["tours"])
-    assert "timing topp" in done.stderr and "within the joint limits and the speed and acceleration limits" in done.stderr
+    assert "timing topp" in done.stderr and "within the joint position, speed and acceleration limits" in done.stderr
+
+
+def test_paper_timing_stretches_what_the_limits_need_and_topp_is_left_as_it_is(topp, paper):
+    stretched = [line for run in paper.runs for line in run.stretched_moves]
+    assert stretched and all(" needs " in line and ", not " in line for line in stretched)
+    assert all(not run.stretched_moves and run.trajectory.ok for run in topp.runs)  # topp is not stretched
+    for fast, slow in zip(tours(topp.result), tours(paper.result)):  # time-optimal: no feasible timing is faster
+        assert fast.station.motion.times[-1] <= slow.station.motion.times[-1]
+    report = to_dict(paper.result)
+    for run, summary in zip(paper.runs, report["summary"]):
+        assert summary["trajectory"]["stretched"] == run.stretched_moves
+        assert summary["trajectory"]["limits_checked"] == ["position", "speed", "acceleration"]
+    assert [t["stretched"] for t in report["targets"]] == [t.stretched for t in paper.result.targets]
+
+
+def test_the_exported_samples_differentiate_within_the_limits_under_paper_timing(paper):
+    """What the issue's reviewer measures: finite differences of the exported positions, against the stated limits."""
+    document = json.loads(render_export(paper.result, paper.mission, RATE, "json"))
+    speed, acceleration = (np.array(document["limits"][k]) for k in ("velocity_rad_s", "acceleration_rad_s2"))
+    for tour in document["tours"]:
+        t, q = np.array(tour["times"]), np.array(tour["positions"])
+        velocity = np.gradient(q, t, axis=0)
+        slopes = np.diff(q, axis=0) / np.diff(t)[:, None]
+        second = 2 * np.diff(slopes, axis=0) / (t[2:] - t[:-2])[:, None]
+        assert np.all(np.abs(slopes) <= speed) and np.all(np.abs(velocity) <= speed)
+        assert np.all(np.abs(second) <= 1.05 * acceleration)
+        assert np.all(np.abs(np.gradient(velocity, t, axis=0)) <= 1.05 * acceleration)
+
+
+def test_every_format_states_the_limits_it_was_checked_against(paper):
+    arm = paper.mission.arm
+    stated = {
+        "position_rad": [[float(lo), float(hi)] for lo, hi in zip(arm.lower, arm.upper)],
+        "velocity_rad_s": list(np.radians(arm.max_speed)),
+        "acceleration_rad_s2": list(np.radians(arm.max_acceleration)),
+    }
+    document = json.loads(render_export(paper.result, paper.mission, 50.0, "json"))
+    assert document["limits"] == pytest.approx(stated)
+    for fmt in ("csv", "ros2"):
+        text = render_export(paper.result, paper.mission, 50.0, fmt)
+        head = text.splitlines()[:8]  # the CSV's first lines, the first ROS 2 document's
+        comments = {k: json.loads(line[len(f"# {k}: ") :]) for k in stated for line in head if line.startswith(f"# {k}: ")}
+        assert comments == pytest.approx(stated)
+    free = paper.mission.model_copy(update={"arm": arm.model_copy(update={"max_speed": None, "max_acceleration": None})})
+    limits = json.loads(render_export(paper.result, free, 50.0, "json"))["limits"]
+    assert limits["velocity_rad_s"] is None and limits["acceleration_rad_s2"] is None

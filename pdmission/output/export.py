@@ -8,6 +8,10 @@ the planner's cubic pieces), velocities and accelerations linearly between the p
 resampled value leaves the range of its two neighbours, and a limit the plan keeps, the export keeps).
 Units: seconds, radians, rad/s, rad/s²; joints in the base frame's order, named by ``arm.joint_names``.
 
+Every format states the joint limits the samples were checked against (:func:`limits`), so that a controller
+can check them too: JSON under ``limits``, CSV and ROS 2 YAML as ``#`` comment lines at the top (each ROS 2
+document's). A limit the arm does not declare is ``null`` there, and was not checked.
+
 ROS 2: one ``JointTrajectory`` message per tour, as the YAML that ``ros2 topic pub`` accepts, each tour
 its own YAML document (``---``), headed by a comment naming the tour; no ROS installation is needed to
 write it.
@@ -24,7 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from ..model.arm import Arm
 from ..model.mission import Mission
+from ..plan.checks import declared_limits
 from ..records import MissionResult
 from ..storage.atomic import write_atomic
 from .tours import Tour, tours
@@ -71,9 +77,30 @@ def at_rate(tour: Tour, rate: float) -> Samples:
     )  # fmt: skip
 
 
-def to_csv(tours: list[Samples], names: list[str]) -> str:
-    """One row per sample: tour, method, surface, t_s, then each joint's position, velocity, acceleration."""
+def limits(arm: Arm) -> dict[str, list | None]:
+    """The joint limits every sample was checked against (:mod:`pdmission.plan.checks`), in the export's units:
+    position [lower, upper] per joint, rad; speed, rad/s, and acceleration, rad/s², per joint, or None where the
+    arm declares none (then unchecked)."""
+    speed, acceleration = declared_limits(arm)
+    return {
+        "position_rad": [[float(lo), float(hi)] for lo, hi in zip(arm.lower, arm.upper)],
+        "velocity_rad_s": None if speed is None else [float(v) for v in speed],
+        "acceleration_rad_s2": None if acceleration is None else [float(v) for v in acceleration],
+    }
+
+
+def limit_comments(arm: Arm) -> list[str]:
+    """:func:`limits` as ``#`` comment lines, each value as JSON (null: not declared, not checked)."""
+    head = f"# joint limits every sample was checked against, per joint ({', '.join(arm.names)}):"
+    return [head] + [f"# {key}: {json.dumps(value)}" for key, value in limits(arm).items()]
+
+
+def to_csv(tours: list[Samples], names: list[str], arm: Arm | None = None) -> str:
+    """One row per sample: tour, method, surface, t_s, then each joint's position, velocity, acceleration; headed,
+    with an ``arm``, by the limits as comment lines (:func:`limit_comments`)."""
     buffer = io.StringIO()
+    if arm is not None:
+        buffer.write("\n".join(limit_comments(arm)) + "\n")
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
         ["tour", "name", "method", "surface", "t_s"]
@@ -88,7 +115,8 @@ def to_csv(tours: list[Samples], names: list[str]) -> str:
     return buffer.getvalue()
 
 
-def to_json(tours: list[Samples], names: list[str], rate: float, result: MissionResult) -> str:
+def to_json(tours: list[Samples], names: list[str], rate: float, result: MissionResult, arm: Arm | None = None) -> str:
+    """Every tour as lists of samples, with the limits they were checked against (``limits``, given an ``arm``)."""
     document = {
         "mission": result.mission,
         "arm": result.arm,
@@ -96,6 +124,7 @@ def to_json(tours: list[Samples], names: list[str], rate: float, result: Mission
         "rate_hz": rate,
         "joint_names": names,
         "units": {"time": "s", "position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2"},
+        **({} if arm is None else {"limits": limits(arm)}),
         "tours": [
             {
                 "name": tour.name,
@@ -139,13 +168,17 @@ def _flow(values: np.ndarray) -> str:
     return "[" + ", ".join(map(repr, values.tolist())) + "]"
 
 
-def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link") -> str:
-    """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line)."""
+def to_ros2(
+    tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link", arm: Arm | None = None
+) -> str:
+    """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line),
+    each headed by comments naming it and, given an ``arm``, the limits (:func:`limit_comments`)."""
     documents = []
     for k, tour in enumerate(tours):
         lines = [
             f"# tour {k + 1} of {len(tours)}: {tour.name}, {result.mission}, timing {result.timing}",
             '# ros2 topic pub --once /joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            *(limit_comments(arm) if arm is not None else []),
             "header:",
             "  stamp: {sec: 0, nanosec: 0}",
             f"  frame_id: {json.dumps(frame_id)}",
@@ -167,12 +200,12 @@ def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, 
     if fmt not in FORMATS:
         raise ValueError(f"unknown export format '{fmt}' (use {', '.join(FORMATS)})")
     sampled = [at_rate(tour, rate) for tour in tours(result)]
-    names = mission.arm.names
+    arm = mission.arm
     if fmt == "csv":
-        return to_csv(sampled, names)
+        return to_csv(sampled, arm.names, arm)
     if fmt == "json":
-        return to_json(sampled, names, rate, result)
-    return to_ros2(sampled, names, result)
+        return to_json(sampled, arm.names, rate, result, arm)
+    return to_ros2(sampled, arm.names, result, arm=arm)
 
 
 def write_export(result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv") -> Path:

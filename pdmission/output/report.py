@@ -186,10 +186,30 @@ def summary_lines(result: MissionResult) -> list[str]:
     for run in result.runs:
         for slow in run.slow_moves:
             lines.append(f"SLOW {run.method.upper()} {run.surface} {slow}")
+    for run in result.runs:
+        for stretched in run.stretched_moves:
+            lines.append(f"STRETCHED {run.method.upper()} {run.surface} {stretched}")
+    if result.runs and (unchecked := limits_unchecked(checked := result.runs[0].trajectory.checked)):
+        covered = " and ".join(checked)
+        lines.append(f"limits: the samples checked for joint {covered} only (the arm declares no {unchecked})")
     lines += [f"warning: {warning}" for warning in result.warnings]
     if result.plugins:
         lines.append(f"plugins: {plugin_origins(result.plugins)}")
     return lines
+
+
+def limits_unchecked(checked: tuple[str, ...]) -> str:
+    """'' when a check covered the joints' speed and acceleration as well as their position, else the arm fields
+    whose absence left them out, e.g. 'max_speed or max_acceleration'."""
+    return " or ".join(f"max_{name}" for name in ("speed", "acceleration") if name not in checked)
+
+
+def within_limits_sentence(checked: tuple[str, ...]) -> str:
+    """What a plan within its limits keeps, in words: 'every sample within the joint position, speed and
+    acceleration limits', and which limits went unchecked for want of a declaration."""
+    named = ", ".join(checked[:-1]) + " and " + checked[-1] if len(checked) > 1 else checked[0]
+    unchecked = limits_unchecked(checked)
+    return f"every sample within the joint {named} limits" + (f" (no {unchecked} declared: not checked)" if unchecked else "")
 
 
 def plugin_origins(plugins: dict[str, dict[str, str]]) -> str:
@@ -321,6 +341,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "clearance_mm": t.clearance_mm,
                 "station": t.station + 1,
                 "slow_move": t.slow_move,
+                "stretched": t.stretched,
                 **({} if t.retract_error_mm is None else {"retract_error_mm": t.retract_error_mm}),
             }
             for t in result.targets
@@ -346,7 +367,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                         "x_mm": st.x, "y_mm": st.y, "z_mm": st.z, "heading_deg": st.heading, "targets": st.targets,
                         "return_energy_j": st.return_energy.total, "return_path_mm": st.return_path_mm,
                         "return_collision": st.return_collision, "return_clearance_mm": st.return_clearance_mm,
-                        "return_slow_move": st.return_slow_move,
+                        "return_slow_move": st.return_slow_move, "return_stretched": st.return_stretched,
                     }  # fmt: skip
                     for st in run.stations
                 ],
@@ -361,6 +382,8 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                     "c2_jump": run.trajectory.c2_jump,
                     "max_speed_deg_s": run.trajectory.max_speed_deg_s,
                     "max_acceleration_deg_s2": run.trajectory.max_acceleration_deg_s2,
+                    "limits_checked": list(run.trajectory.checked),
+                    "stretched": run.stretched_moves,
                 },
             }
             for run in result.runs
