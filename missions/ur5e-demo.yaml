@@ -21,7 +21,7 @@ arm:
     - {min: 0, max: 240}
     - {min: 0, max: 120}
     - {min: -180, max: 180}
-  max_acceleration: [300, 300, 300, 600, 600, 600]   # deg/s², assumed (a URDF has no acceleration limits)
+  max_acceleration: [300, 300, 300, 600, 600, 600]   # deg/s², assumed (a URDF has none); max_speed is its velocity
 pipeline:
   - solver: lm
   - solver: spline

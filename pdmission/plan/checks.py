@@ -1,5 +1,4 @@
-"""The core's checks of a planned trajectory, whoever wrote the planner or the timing: joint limits and C2 on
-its samples.
+"""The core's checks of a planned trajectory, whoever planned or timed it: joint limits and C2 on its samples.
 
 A planner returns samples (and, where it knows them, q̇ and q̈ and its own measure of continuity across
 its polynomial breakpoints); :func:`check_trajectory` measures on the samples themselves:

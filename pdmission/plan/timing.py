@@ -1,22 +1,22 @@
-"""Time-optimal timing of a planned trajectory under the arm's joint speed and acceleration limits (TOPP).
+"""Timing within the arm's joint speed and acceleration limits: the paper's durations, stretched where needed, or TOPP.
 
-The trajectory planner gives the path: each move, stop to stop, is the curve its samples trace in joint
-space (for the ``spline`` planner's ``rest`` shape, a straight line). ``toppra`` (reachability analysis,
-Pham & Pham 2018) finds the fastest speed along each move's path that keeps every joint within
-``arm.max_speed`` and ``arm.max_acceleration``, starting and ending at rest, so the arm still stops at
-every target. The limits are solved with a small margin (:data:`MARGIN`) so that the sampled result stays
-inside the limits themselves, which :func:`check` then measures on the samples.
+``timing: paper`` (the default): the paper's synchronised durations (T = max_i |Δθ_i| / ω̄_i) are kept for every
+move that respects the arm's declared limits, and each move that does not is stretched to the shortest
+duration that does (:func:`respect_limits`, :func:`stretched_timing`): on the rest-to-rest profile a joint's
+peak speed and acceleration scale as 1/T and 1/T², so the stretch is closed-form; the planned samples are
+then measured and any move still beyond a limit (another planner's shape) stretched again by what they
+show. Which moves were stretched, by which joint's which limit, the report says (:class:`Stretch`).
 
-A time-optimal move is bang-bang: its acceleration jumps between the limits, so it is C1, not C2; its
-check says so (``c2`` false; ``timing`` 'topp').
+``timing: topp``: the trajectory planner gives the path: each move, stop to stop, is the curve its samples
+trace in joint space (for the ``spline`` planner's ``rest`` shape, a straight line). ``toppra``
+(reachability analysis, Pham & Pham 2018) finds the fastest speed along each move's path that keeps every
+joint within ``arm.max_speed`` and ``arm.max_acceleration``, starting and ending at rest, so the arm still
+stops at every target. A time-optimal move is bang-bang: its acceleration jumps between the limits, so it
+is C1, not C2; its check says so (``c2`` false; ``timing`` 'topp').
 
-Under ``timing: paper`` the paper's synchronised durations (T = max_i |Δθ_i| / ω̄_i) are kept for every move
-that respects the arm's declared limits, and each move that does not is stretched to the shortest duration
-that does (:func:`respect_limits`, :func:`stretched_timing`): on the rest-to-rest profile a joint's peak speed
-and acceleration scale as 1/T and 1/T², so the stretch is closed-form; the planned samples are then measured
-and any move still beyond a limit (another planner's shape) stretched again by what they show. Which moves
-were stretched, by which joint's which limit, the report says. The core's check (:mod:`pdmission.plan.checks`)
-measures every timing's samples against the limits all the same.
+Either way the limits are met with a small margin (:data:`MARGIN`) so that the sampled result stays inside
+the limits themselves, which :func:`~pdmission.plan.checks.check_trajectory` then measures on the samples,
+whoever made the timing.
 """
 
 from __future__ import annotations
