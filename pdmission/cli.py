@@ -76,6 +76,8 @@ class ExportFormat(str, enum.Enum):
     csv = "csv"
     json = "json"
     ros2 = "ros2"
+    mcap = "mcap"
+    ros2_goal = "ros2-goal"
 
 
 TimingOption = Annotated[
@@ -290,7 +292,15 @@ def export(
     mission: MissionArg,
     output: Annotated[str, typer.Option("--output", "-o", help="write the trajectories here (atomically)")],
     rate: Annotated[float, typer.Option("--rate", min=1.0, max=100_000.0, help="samples per second")] = 250.0,
-    format: Annotated[ExportFormat, typer.Option("--format", "-f", help="csv, json or ros2 (JointTrajectory YAML)")] = ExportFormat.csv,
+    format: Annotated[
+        ExportFormat,
+        typer.Option("--format", "-f", help="csv, json, ros2 (JointTrajectory YAML), mcap (a ROS 2 bag) or ros2-goal "
+                     "(a folder of FollowJointTrajectory goals)"),
+    ] = ExportFormat.csv,
+    topic: Annotated[
+        Optional[str], typer.Option("--topic", help="the JointTrajectory topic (ros2, mcap); default "
+                                    "/joint_trajectory_controller/joint_trajectory")
+    ] = None,
     timing: TimingOption = None,
     solver: Annotated[
         Optional[list[str]],
@@ -303,12 +313,15 @@ def export(
 ) -> None:
     """Plan a mission and write every tour's joint positions, velocities and accelerations at a fixed rate."""
     from .model.loader import load_mission
-    from .output.export import render_export
+    from .output.export import write_export
     from .output.progress import Progress
     from .plan.runner import run_mission
-    from .storage.atomic import write_atomic
 
-    with _told(mission):
+    with _told(mission, "--topic"):
+        if topic is not None:
+            from .output.ros2 import topic_name
+
+            topic_name(topic)
         context = _context(cache_dir, device)
         plan = load_mission(mission)
         changes: dict = {} if seed is None else {"seed": seed}
@@ -318,9 +331,8 @@ def export(
         with Progress("training") as progress:
             context.progress = progress.update
             result = run_mission(plan, _registry(), solver or None, context, energy)
-    text = render_export(result, plan, rate, format.value)
     with _writing("--output", "the trajectories"):
-        write_atomic(output, text)
+        write_export(result, plan, output, rate, format.value, topic)
     _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory

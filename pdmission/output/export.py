@@ -29,7 +29,8 @@ from ..records import MissionResult
 from ..storage.atomic import write_atomic
 from .tours import Tour, tours
 
-FORMATS = ("csv", "json", "ros2")
+FORMATS = ("csv", "json", "ros2", "mcap", "ros2-goal")
+"""``mcap`` (a ROS 2 bag) and ``ros2-goal`` (a folder of action goals): :mod:`pdmission.output.ros2`."""
 
 
 @dataclass(frozen=True)
@@ -156,17 +157,18 @@ def joint_trajectory(tour: Samples, names: list[str], frame_id: str = "base_link
     }
 
 
-def _flow(values: np.ndarray) -> str:
-    return "[" + ", ".join(map(repr, values.tolist())) + "]"
-
-
-def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link") -> str:
+def to_ros2(
+    tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link",
+    topic: str = "/joint_trajectory_controller/joint_trajectory",
+) -> str:  # fmt: skip
     """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line)."""
+    from .ros2 import flow as _flow
+
     documents = []
     for k, tour in enumerate(tours):
         lines = [
             f"# tour {k + 1} of {len(tours)}: {tour.name}, {result.mission}, timing {result.timing}",
-            '# ros2 topic pub --once /joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            f'# ros2 topic pub --once {topic} trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)" (under 128 KiB)',
             "header:",
             "  stamp: {sec: 0, nanosec: 0}",
             f"  frame_id: {json.dumps(frame_id)}",
@@ -183,20 +185,40 @@ def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame
     return "---\n".join(documents)
 
 
-def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv") -> str:
-    """Every tour of ``result`` at ``rate`` Hz in format ``fmt``."""
+def _sampled(result: MissionResult, mission: Mission, rate: float, fmt: str) -> list[Samples]:
     if fmt not in FORMATS:
         raise ValueError(f"unknown export format '{fmt}' (use {', '.join(FORMATS)})")
-    sampled = [at_rate(tour, rate) for tour in tours(result)]
+    return [at_rate(tour, rate) for tour in tours(result)]
+
+
+def render_export(
+    result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv", topic: str | None = None
+) -> str | bytes:
+    """Every tour of ``result`` at ``rate`` Hz in format ``fmt`` (``mcap`` as bytes, on ``topic``; ``ros2-goal``,
+    a folder, only through :func:`write_export`)."""
+    sampled = _sampled(result, mission, rate, fmt)
     names = mission.arm.names
     if fmt == "csv":
         return to_csv(sampled, names)
     if fmt == "json":
         return to_json(sampled, names, rate, result, mission)
-    return to_ros2(sampled, names, result)
+    from . import ros2
+
+    if fmt == "mcap":
+        return ros2.render_bag(sampled, names, mission, topic or ros2.TRAJECTORY_TOPIC)
+    if fmt == "ros2-goal":
+        raise ValueError("ros2-goal writes a folder of goal files: use write_export")
+    return to_ros2(sampled, names, result, ros2.frame_id(mission.arm), topic or ros2.TRAJECTORY_TOPIC)
 
 
-def write_export(result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv") -> Path:
-    """Write the export atomically."""
-    write_atomic(path, render_export(result, mission, rate, fmt))
+def write_export(
+    result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv",
+    topic: str | None = None,
+) -> Path:  # fmt: skip
+    """Write the export atomically (``ros2-goal``: one goal file per tour into the folder ``path``)."""
+    if fmt == "ros2-goal":
+        from .ros2 import write_goals
+
+        return write_goals(_sampled(result, mission, rate, fmt), mission.arm.names, mission, path)
+    write_atomic(path, render_export(result, mission, rate, fmt, topic))
     return Path(path)
