@@ -7,6 +7,8 @@ The hooks a plugin implements, and the methods each role's class writes, are in 
 
 import sys
 import types
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 from .energy.base import MM, EnergyModel, EnergySettings, straight_line
 from .energy.motion_profile import REST_PIECES, rest_profile
@@ -59,6 +61,13 @@ from .records import (
 from .storage.cache import ModelCache, cache_key
 
 
+try:
+    __version__ = _version("pdmission")
+    """The installed distribution's version (pyproject.toml's)."""
+except PackageNotFoundError:  # a source tree never installed: a version that sorts below every release
+    __version__ = "0+unknown"
+
+
 class _PlanPackage(types.ModuleType):
     """``pdmission.plan`` is the planner's subpackage and, called, the Python API's :func:`pdmission.api.plan`:
     ``pdmission.plan("missions/kyn28a-paper.yaml")`` plans a mission (the subpackage keeps its name for imports)."""
@@ -83,6 +92,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
+    "__version__",
     "AXIS_SCALE_MM",
     "MISSION_REGION_MARGIN_MM",
     "MAX_COUNT",

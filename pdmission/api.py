@@ -4,8 +4,10 @@
 YAML file, or a :class:`~pdmission.model.mission.Mission` already loaded) and returns a
 :class:`PlannedMission`: the :class:`~pdmission.records.MissionResult` itself (its ``runs``, ``targets``
 and ``ok`` are reachable on the answer directly), with ``to_dict()`` (the JSON report's data),
-``frame()`` (a pandas DataFrame of the targets, where pandas is installed), ``report(fmt)``, ``html(path)``
-(the 3-D viewer) and ``export(path, ...)`` (the controller trajectories). Bad input raises
+``to_frame()`` (a pandas DataFrame of the targets: ``pip install pdmission[pandas]``), ``trajectories(rate)``
+(every tour's joint samples), ``report(fmt)``, ``html(path)`` (the 3-D viewer) and ``export(path, ...)`` (the
+controller trajectories). What the API hands out counts targets and stations from 1, as the reports do; only the
+records themselves (``TargetResult.point``, ``.station``, ``StageSpan.target``) count from 0. Bad input raises
 :class:`~pdmission.errors.MissionError`, as the command line would report it.
 """
 
@@ -13,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .model.loader import load_mission
 from .model.mission import Mission
@@ -27,6 +29,9 @@ from .energy.base import EnergyModel
 from .plan.solvers import Solver
 from .records import MissionResult
 from .seeds import seed_for
+
+if TYPE_CHECKING:
+    from .output.export import Samples
 
 
 @dataclass(frozen=True)
@@ -43,14 +48,27 @@ class PlannedMission:
         """The JSON report's data (``pdmission run --format json``)."""
         return to_dict(self.result)
 
-    def frame(self):
-        """The targets as a pandas DataFrame, one row per target (the CSV report's columns)."""
+    def to_frame(self):
+        """The targets as a pandas DataFrame, one row per target: the CSV report's columns (``point`` and ``station``
+        from 1), numbers as numbers (a missing axis error or tolerance as NaN)."""
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("frame() needs pandas: pip install pandas") from None
+            raise ImportError("to_frame() needs pandas, the pdmission[pandas] extra: pip install 'pdmission[pandas]'") from None
         header, rows = csv_rows(self.result)
-        return pd.DataFrame(rows, columns=header)
+        frame = pd.DataFrame(rows, columns=header)
+        for column in ("error_mm", "axis_error_deg", "axis_tolerance_deg"):  # the CSV writes these as text
+            frame[column] = pd.Series([getattr(t, column) for t in self.result.targets], dtype="float64")
+        return frame
+
+    def trajectories(self, rate: float = 250.0) -> list[Samples]:
+        """Every tour (method × surface × station, in run order) at ``rate`` Hz: what ``export`` writes, as arrays
+        (``times``, ``q``, ``qd``, ``qdd``; s, rad, rad/s, rad/s²), with its ``station`` (the mission file's
+        numbering, from 1), ``base_pose`` and ``stages`` (targets from 1)."""
+        from .output.export import at_rate
+        from .output.tours import tours
+
+        return [at_rate(tour, rate) for tour in tours(self.result)]
 
     def report(self, fmt: str = "markdown") -> str:
         """The report as text: table, markdown, csv or json."""
@@ -62,11 +80,12 @@ class PlannedMission:
 
         return write_page(self.result, self.mission, path)
 
-    def export(self, path: str | Path, rate: float = 250.0, format: str = "csv") -> Path:
-        """Write every tour's joint positions, velocities and accelerations at ``rate`` Hz (csv, json or ros2)."""
+    def export(self, path: str | Path, rate: float = 250.0, format: str = "csv", topic: str | None = None) -> Path:
+        """Write every tour's joint positions, velocities and accelerations at ``rate`` Hz (csv, json, ros2, mcap, or
+        ros2-goal into the folder ``path``), as ``pdmission export`` does."""
         from .output.export import write_export
 
-        return write_export(self.result, self.mission, path, rate, format)
+        return write_export(self.result, self.mission, path, rate, format, topic)
 
 
 def plan(

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import re
+import sys
 from pathlib import Path
 
 import pytest
 
 import pdmission
+from pdmission.output.export import render_export
 from pdmission.output.report import to_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,8 +50,47 @@ def test_bad_input_raises_a_mission_error():
         pdmission.plan(ROOT / "missions" / "no-such-mission.yaml")
 
 
-def test_frame_has_a_row_per_target():
+@pytest.fixture(scope="module")
+def front_uhf():
+    """kyn28a-normal's front surface, UHF only: a few stations, planned quickly."""
+    mission = pdmission.load_mission(ROOT / "missions" / "kyn28a-normal.yaml")
+    mission = mission.model_copy(update={
+        "methods": ["uhf"], "surfaces": mission.surfaces[:1], "method_overrides": {"uhf": mission.method_overrides["uhf"]},
+    })  # fmt: skip
+    return pdmission.plan(mission)
+
+
+def test_to_frame_has_a_row_per_target_numbered_as_the_report(front_uhf):
     pd = pytest.importorskip("pandas")
-    planned = pdmission.plan(ROOT / "missions" / "kyn28a-paper.yaml")
-    frame = planned.frame()
-    assert isinstance(frame, pd.DataFrame) and len(frame) == len(planned.targets)
+    frame = front_uhf.to_frame()
+    assert isinstance(frame, pd.DataFrame) and len(frame) == len(front_uhf.targets)
+    report = to_dict(front_uhf.result)["targets"]
+    assert frame["point"].tolist() == [t["point"] for t in report] == [t.point + 1 for t in front_uhf.targets]
+    assert frame["station"].tolist() == [t["station"] for t in report]
+    assert min(frame["point"]) == 1 and min(frame["station"]) == 1  # from 1, as the reports
+    assert frame["error_mm"].dtype == "float64" and frame["error_mm"].tolist() == [t["error_mm"] for t in report]
+    assert frame[["feature", "within_tolerance"]].values.tolist() == [[t["feature"], t["within_tolerance"]] for t in report]
+
+
+def test_to_frame_without_pandas_names_the_extra(front_uhf, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    with pytest.raises(ImportError, match=re.escape("pip install 'pdmission[pandas]'")):
+        front_uhf.to_frame()
+
+
+def test_the_trajectories_are_the_exports_tours_numbered_from_1(front_uhf):
+    sampled = front_uhf.trajectories(rate=100.0)
+    document = json.loads(render_export(front_uhf.result, front_uhf.mission, 100.0, "json"))
+    assert [s.name for s in sampled] == [t["name"] for t in document["tours"]]
+    for samples, tour in zip(sampled, document["tours"]):
+        assert samples.q.tolist() == tour["positions"] and samples.times.tolist() == tour["times"]
+        assert samples.station == tour["station"] >= 1
+        targets = [k for _, k, _, _ in samples.stages if k is not None]
+        assert min(targets) == 1
+    assert {s.station for s in sampled} <= set(range(1, len(front_uhf.mission.surfaces[0].stations) + 1))
+
+
+def test_the_version_is_the_installed_distributions():
+    from importlib.metadata import version
+
+    assert pdmission.__version__ == version("pdmission") and pdmission.__version__[0].isdigit()
