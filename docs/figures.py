@@ -261,7 +261,9 @@ def topp_timing() -> str:
     seconds = {k: sum(s["trajectory"]["duration_s"] for s in r["summary"]) for k, r in timed.items()}
     joules = {k: sum(s["energy_j"] for s in r["summary"]) for k, r in timed.items()}
     return (
-        f"The {len(timed['topp']['summary'])} tours take {seconds['topp']:.1f} s against {seconds['paper']:.1f} s "
+        f"The {len(timed['topp']['summary'])} method × surface runs "
+        f"({sum(len(s['stations']) for s in timed['topp']['summary'])} tours, one per station each serves) take "
+        f"{seconds['topp']:.1f} s against {seconds['paper']:.1f} s "
         f"with the paper's timing, and their moves into the targets cost {joules['topp']:,.0f} J against "
         f"{joules['paper']:,.0f} J under the `paper` model: slower moves cost less under it (Section 5 charges "
         "nothing for time).\n"

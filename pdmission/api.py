@@ -54,7 +54,8 @@ class PlannedMission:
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("to_frame() needs pandas, the pdmission[pandas] extra: pip install 'pdmission[pandas]'") from None
+            extra = "pip install 'pdmission[pandas]'"
+            raise ImportError(f"to_frame() needs pandas, the pdmission[pandas] extra: {extra}") from None
         header, rows = csv_rows(self.result)
         frame = pd.DataFrame(rows, columns=header)
         for column in ("error_mm", "axis_error_deg", "axis_tolerance_deg"):  # the CSV writes these as text

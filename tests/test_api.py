@@ -55,7 +55,8 @@ def front_uhf():
     """kyn28a-normal's front surface, UHF only: a few stations, planned quickly."""
     mission = pdmission.load_mission(ROOT / "missions" / "kyn28a-normal.yaml")
     mission = mission.model_copy(update={
-        "methods": ["uhf"], "surfaces": mission.surfaces[:1], "method_overrides": {"uhf": mission.method_overrides["uhf"]},
+        "methods": ["uhf"], "surfaces": mission.surfaces[:1],
+        "method_overrides": {"uhf": mission.method_overrides["uhf"]},
     })  # fmt: skip
     return pdmission.plan(mission)
 
@@ -69,7 +70,8 @@ def test_to_frame_has_a_row_per_target_numbered_as_the_report(front_uhf):
     assert frame["station"].tolist() == [t["station"] for t in report]
     assert min(frame["point"]) == 1 and min(frame["station"]) == 1  # from 1, as the reports
     assert frame["error_mm"].dtype == "float64" and frame["error_mm"].tolist() == [t["error_mm"] for t in report]
-    assert frame[["feature", "within_tolerance"]].values.tolist() == [[t["feature"], t["within_tolerance"]] for t in report]
+    columns = ["feature", "within_tolerance"]
+    assert frame[columns].values.tolist() == [[t[c] for c in columns] for t in report]
 
 
 def test_to_frame_without_pandas_names_the_extra(front_uhf, monkeypatch):

@@ -54,7 +54,9 @@ def bag(planned, tmp_path_factory):
     write_export(result, mission, path, RATE, "mcap")
     with AnyReader([path]) as reader:
         counts = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
-        messages = [(c.topic, c.msgtype, stamp, raw, reader.deserialize(raw, c.msgtype)) for c, stamp, raw in reader.messages()]
+        messages = [
+            (c.topic, c.msgtype, stamp, raw, reader.deserialize(raw, c.msgtype)) for c, stamp, raw in reader.messages()
+        ]
     return counts, messages
 
 
@@ -63,7 +65,7 @@ def _fields(typestore_defs, name):
     return sorted(constants), fields
 
 
-@pytest.mark.parametrize("name", [n for n in msgs.DEFINITIONS if msgs.short(n).replace("/", "/msg/") in HUMBLE.fielddefs])
+@pytest.mark.parametrize("name", [n for n in msgs.DEFINITIONS if n.replace("/", "/msg/") in HUMBLE.fielddefs])
 def test_each_definition_is_the_ros2_humble_one(name):
     full = name.replace("/", "/msg/")
     ours = get_types_from_msg(msgs.DEFINITIONS[name], full)
@@ -118,8 +120,10 @@ def test_the_bag_holds_per_tour_a_scene_a_base_pose_its_stages_and_its_trajector
 def test_the_base_poses_and_stages_are_the_json_exports(planned, bag):
     mission, _, document = planned
     _, messages = bag
-    poses = [HUMBLE.deserialize_cdr(raw, msgs.POSE_STAMPED) for topic, _, _, raw, _ in messages if topic == ros2.BASE_POSE_TOPIC]
-    stages = [HUMBLE.deserialize_cdr(raw, msgs.STRING) for topic, _, _, raw, _ in messages if topic == ros2.STAGES_TOPIC]
+    topics = (ros2.BASE_POSE_TOPIC, ros2.STAGES_TOPIC)
+    raws = {t: [raw for topic, _, _, raw, _ in messages if topic == t] for t in topics}
+    poses = [HUMBLE.deserialize_cdr(raw, msgs.POSE_STAMPED) for raw in raws[ros2.BASE_POSE_TOPIC]]
+    stages = [HUMBLE.deserialize_cdr(raw, msgs.STRING) for raw in raws[ros2.STAGES_TOPIC]]
     stations = mission.surfaces[0].stations
     for k, (pose, text, tour) in enumerate(zip(poses, stages, document["tours"])):
         station = stations[tour["station"] - 1]  # the mission file's numbering, from 1
@@ -203,6 +207,7 @@ def test_a_bad_topic_is_bad_input_before_anything_is_planned(tmp_path):
                     "--format", "mcap", "--topic", "joint trajectory")  # fmt: skip
     assert result.exit_code == EXIT_BAD_INPUT and "Traceback" not in result.output, result.output
     assert result.stderr.splitlines() == [
-        "error: --topic: 'joint trajectory' is not a ROS 2 topic name (e.g. /joint_trajectory_controller/joint_trajectory)"
+        "error: --topic: 'joint trajectory' is not a ROS 2 topic name (e.g. "
+        "/joint_trajectory_controller/joint_trajectory)"
     ]
     assert not (tmp_path / "p.mcap").exists()

@@ -1,5 +1,6 @@
 """Trajectories a controller can run: every tour's joint positions, velocities and accelerations at a fixed
-rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML.
+rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML (and, through
+:mod:`pdmission.output.ros2`, a ROS 2 bag or a folder of FollowJointTrajectory goals).
 
 The samples are the planned ones (:class:`~pdmission.records.TourMotion`, timed as the mission says:
 ``paper`` or ``topp``), resampled at ``rate`` Hz from the start of each tour to its end (the end
@@ -168,7 +169,8 @@ def to_ros2(
     for k, tour in enumerate(tours):
         lines = [
             f"# tour {k + 1} of {len(tours)}: {tour.name}, {result.mission}, timing {result.timing}",
-            f'# ros2 topic pub --once {topic} trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)" (under 128 KiB)',
+            f'# ros2 topic pub --once {topic} trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            "# (one argument holds at most 128 KiB: for a longer tour, export --format mcap or ros2-goal)",
             "header:",
             "  stamp: {sec: 0, nanosec: 0}",
             f"  frame_id: {json.dumps(frame_id)}",

@@ -26,7 +26,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,6 +36,9 @@ from ..model.mission import Mission
 from ..plan.scene import scene_boxes
 from ..storage.atomic import write_atomic
 from . import ros2_messages as msgs
+
+if TYPE_CHECKING:
+    from .export import Samples
 
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
 """The topic ros2_control's joint trajectory controller (named ``joint_trajectory_controller``) listens on."""
@@ -80,7 +83,7 @@ def _about_z(degrees: float) -> dict[str, float]:
     return {"x": 0.0, "y": 0.0, "z": math.sin(half), "w": math.cos(half)}
 
 
-def stages_json(tour: Any, number: int) -> str:
+def stages_json(tour: Samples, number: int) -> str:
     """The tour's stages as the ``/pdmission/stages`` message's data (the JSON export's fields)."""
     return json.dumps({
         "tour": number, "name": tour.name, "method": tour.method, "surface": tour.surface, "station": tour.station,
@@ -88,7 +91,7 @@ def stages_json(tour: Any, number: int) -> str:
     })  # fmt: skip
 
 
-def planning_scene(mission: Mission, tour: Any, frame: str) -> dict[str, Any]:
+def planning_scene(mission: Mission, tour: Samples, frame: str) -> dict[str, Any]:
     """The scene's boxes, metres, in the base frame of ``tour``'s station, as a PlanningScene diff."""
     x, y, z, heading = tour.base_pose
     c, s = math.cos(math.radians(heading)), math.sin(math.radians(heading))
@@ -107,7 +110,7 @@ def planning_scene(mission: Mission, tour: Any, frame: str) -> dict[str, Any]:
     return {"name": mission.name, "world": {"collision_objects": objects}, "is_diff": True}
 
 
-def trajectory_message(tour: Any, names: list[str], frame: str) -> dict[str, Any]:
+def trajectory_message(tour: Samples, names: list[str], frame: str) -> dict[str, Any]:
     """The dense tour as a JointTrajectory: positions, velocities and accelerations at every sample."""
     return {
         "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": frame},
@@ -120,7 +123,7 @@ def trajectory_message(tour: Any, names: list[str], frame: str) -> dict[str, Any
     }  # fmt: skip
 
 
-def render_bag(tours: list[Any], names: list[str], mission: Mission, topic: str = TRAJECTORY_TOPIC) -> bytes:
+def render_bag(tours: list[Samples], names: list[str], mission: Mission, topic: str = TRAJECTORY_TOPIC) -> bytes:
     """Every tour as MCAP bag bytes (see the module's docstring)."""
     from mcap_ros2.writer import Writer
 
@@ -142,7 +145,8 @@ def render_bag(tours: list[Any], names: list[str], mission: Mission, topic: str 
         writer.write_message(STAGES_TOPIC, schemas[msgs.STRING], {"data": stages_json(tour, number)}, now, now)
         clock += CONTEXT_LEAD_S
         start = int(round(clock * 1e9))
-        writer.write_message(topic, schemas[msgs.JOINT_TRAJECTORY], trajectory_message(tour, names, frame), start, start)
+        trajectory = trajectory_message(tour, names, frame)
+        writer.write_message(topic, schemas[msgs.JOINT_TRAJECTORY], trajectory, start, start)
         clock += float(tour.times[-1])
     writer.add_metadata("pdmission", {"mission": mission.name, "timing": mission.timing, "tours": str(len(tours))})
     writer.finish()
@@ -210,7 +214,7 @@ def flow(values: np.ndarray, digits: int | None = None) -> str:
     return "[" + ", ".join(yaml_float(v, digits) for v in values.tolist()) + "]"
 
 
-def goal_document(tour: Any, number: int, count: int, names: list[str], mission: Mission) -> str:
+def goal_document(tour: Samples, number: int, count: int, names: list[str], mission: Mission) -> str:
     """One tour as a FollowJointTrajectory goal, YAML, headed by comments naming it and its bound."""
     tolerance = math.radians(THIN_TOLERANCE_DEG) * (1 - 1e-6)  # the file's 12 digits stay within the bound
     keep = thin(tour.times, tour.q, tour.qd, tolerance)
@@ -231,21 +235,21 @@ def goal_document(tour: Any, number: int, count: int, names: list[str], mission:
             f"  - {{positions: {flow(tour.q[i], 12)}, velocities: {flow(tour.qd[i], 12)}, "
             f"time_from_start: {{sec: {stamp['sec']}, nanosec: {stamp['nanosec']}}}}}"
         )
-    lines.append("path_tolerance:")
-    lines += [f"- {{name: {json.dumps(n)}, position: {yaml_float(path, 9)}, velocity: 0.0, acceleration: 0.0}}" for n in names]
-    lines.append("goal_tolerance:")
-    lines += [f"- {{name: {json.dumps(n)}, position: {yaml_float(path, 9)}, velocity: 0.0, acceleration: 0.0}}" for n in names]
+    for key in ("path_tolerance", "goal_tolerance"):
+        lines.append(f"{key}:")
+        lines += [f"- {{name: {json.dumps(n)}, position: {yaml_float(path, 9)}, velocity: 0.0, acceleration: 0.0}}"
+                  for n in names]  # fmt: skip
     lines.append(f"goal_time_tolerance: {{sec: {int(GOAL_TIME_TOLERANCE_S)}, nanosec: 0}}")
     return "\n".join(lines) + "\n"
 
 
-def goal_file_name(tour: Any, number: int) -> str:
+def goal_file_name(tour: Samples, number: int) -> str:
     """``NN-method-surface-station-K.yaml``, in run order."""
     stem = re.sub(r"[^A-Za-z0-9_-]+", "_", f"{number:02d}-{tour.method}-{tour.surface}-station-{tour.station}")
     return stem + ".yaml"
 
 
-def write_goals(tours: list[Any], names: list[str], mission: Mission, folder: str | Path) -> Path:
+def write_goals(tours: list[Samples], names: list[str], mission: Mission, folder: str | Path) -> Path:
     """One goal file per tour into ``folder`` (created if missing; its parent must exist), each atomically."""
     folder = Path(folder)
     folder.mkdir(exist_ok=True)
