@@ -7,6 +7,7 @@ import re
 import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 import pdmission
@@ -62,7 +63,6 @@ def front_uhf():
 
 
 def test_to_frame_has_a_row_per_target_numbered_as_the_report(front_uhf):
-    pd = pytest.importorskip("pandas")
     frame = front_uhf.to_frame()
     assert isinstance(frame, pd.DataFrame) and len(frame) == len(front_uhf.targets)
     report = to_dict(front_uhf.result)["targets"]

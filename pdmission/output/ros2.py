@@ -26,7 +26,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -37,8 +37,8 @@ from ..plan.scene import scene_boxes
 from ..storage.atomic import write_atomic
 from . import ros2_messages as msgs
 
-if TYPE_CHECKING:
-    from .export import Samples
+Samples = Any
+"""A tour at a fixed rate, :class:`pdmission.output.export.Samples` (not imported: export imports this module)."""
 
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
 """The topic ros2_control's joint trajectory controller (named ``joint_trajectory_controller``) listens on."""
