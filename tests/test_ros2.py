@@ -14,7 +14,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from helpers import invoke
-from pdmission.errors import EXIT_BAD_INPUT
+from pdmission.errors import EXIT_BAD_INPUT, MissionError
 from pdmission.model.loader import load_mission
 from pdmission.output import ros2
 from pdmission.output import ros2_messages as msgs
@@ -211,3 +211,15 @@ def test_a_bad_topic_is_bad_input_before_anything_is_planned(tmp_path):
         "/joint_trajectory_controller/joint_trajectory)"
     ]
     assert not (tmp_path / "p.mcap").exists()
+
+
+def test_the_topic_is_a_setting_and_a_bad_one_a_mission_error(planned, tmp_path):
+    mission, result, _ = planned
+    path = tmp_path / "arm.mcap"
+    write_export(result, mission, path, 20.0, "mcap", "/arm_controller/joint_trajectory")
+    with AnyReader([path]) as reader:
+        topics = {c.topic: c.msgcount for c in reader.connections}
+    assert topics["/arm_controller/joint_trajectory"] == 4 and ros2.TRAJECTORY_TOPIC not in topics
+    with pytest.raises(MissionError, match="is not a ROS 2 topic name") as told:
+        render_export(result, mission, RATE, "mcap", "/arm_controller//joint_trajectory")
+    assert told.value.field == "--topic"

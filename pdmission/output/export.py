@@ -207,10 +207,10 @@ def render_export(
     from . import ros2
 
     if fmt == "mcap":
-        return ros2.render_bag(sampled, names, mission, topic or ros2.TRAJECTORY_TOPIC)
+        return ros2.render_bag(sampled, names, mission, ros2.topic_name(topic or ros2.TRAJECTORY_TOPIC))
     if fmt == "ros2-goal":
         raise ValueError("ros2-goal writes a folder of goal files: use write_export")
-    return to_ros2(sampled, names, result, ros2.frame_id(mission.arm), topic or ros2.TRAJECTORY_TOPIC)
+    return to_ros2(sampled, names, result, ros2.frame_id(mission.arm), ros2.topic_name(topic or ros2.TRAJECTORY_TOPIC))
 
 
 def write_export(

@@ -132,22 +132,20 @@ def render_bag(tours: list[Samples], names: list[str], mission: Mission, topic: 
     schemas = {name: writer.register_msgdef(name, msgs.schema(name)) for name in (
         msgs.PLANNING_SCENE, msgs.POSE_STAMPED, msgs.STRING, msgs.JOINT_TRAJECTORY)}  # fmt: skip
     frame = frame_id(mission.arm)
-    clock = 0.0
+    now = 0  # ns on the bag's clock, kept whole so that every tour starts exactly where the previous one ends
     for number, tour in enumerate(tours, start=1):
-        now = int(round(clock * 1e9))
         x, y, z, heading = tour.base_pose
         pose = {
-            "header": {"stamp": _stamp(clock), "frame_id": CABINET_FRAME},
+            "header": {"stamp": _stamp(now * 1e-9), "frame_id": CABINET_FRAME},
             "pose": {"position": {"x": x / 1000.0, "y": y / 1000.0, "z": z / 1000.0}, "orientation": _about_z(heading)},
         }
         writer.write_message(SCENE_TOPIC, schemas[msgs.PLANNING_SCENE], planning_scene(mission, tour, frame), now, now)
         writer.write_message(BASE_POSE_TOPIC, schemas[msgs.POSE_STAMPED], pose, now, now)
         writer.write_message(STAGES_TOPIC, schemas[msgs.STRING], {"data": stages_json(tour, number)}, now, now)
-        clock += CONTEXT_LEAD_S
-        start = int(round(clock * 1e9))
+        start = now + int(round(CONTEXT_LEAD_S * 1e9))
         trajectory = trajectory_message(tour, names, frame)
         writer.write_message(topic, schemas[msgs.JOINT_TRAJECTORY], trajectory, start, start)
-        clock += float(tour.times[-1])
+        now = start + int(round(float(tour.times[-1]) * 1e9))
     writer.add_metadata("pdmission", {"mission": mission.name, "timing": mission.timing, "tours": str(len(tours))})
     writer.finish()
     return buffer.getvalue()
