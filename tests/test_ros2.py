@@ -142,7 +142,7 @@ def test_the_planning_scene_puts_the_cabinet_where_the_base_sees_it(planned, bag
     scenes = [message for topic, _, _, _, message in messages if topic == ros2.SCENE_TOPIC]
     lower, upper = (np.array(c) / 1000 for c in mission.cabinet.bounds())
     for scene, tour in zip(scenes, document["tours"]):
-        assert scene.is_diff
+        assert scene.is_diff and scene.robot_state.is_diff and not scene.robot_state.joint_state.name
         objects = {o.id: o for o in scene.world.collision_objects}
         assert set(objects) == {"cabinet", "floor", *(o.name for o in mission.obstacles)}
         cabinet = objects["cabinet"]

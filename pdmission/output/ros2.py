@@ -107,7 +107,9 @@ def planning_scene(mission: Mission, tour: Samples, frame: str) -> dict[str, Any
             "primitive_poses": [{"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": _about_z(0.0)}],
             "operation": 0,
         })  # fmt: skip
-    return {"name": mission.name, "world": {"collision_objects": objects}, "is_diff": True}
+    return {  # a diff that adds boxes and leaves the robot's state as it is
+        "name": mission.name, "robot_state": {"is_diff": True}, "world": {"collision_objects": objects}, "is_diff": True,
+    }
 
 
 def trajectory_message(tour: Samples, names: list[str], frame: str) -> dict[str, Any]:
