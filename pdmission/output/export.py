@@ -1,5 +1,6 @@
 """Trajectories a controller can run: every tour's joint positions, velocities and accelerations at a fixed
-rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML.
+rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML (and, through
+:mod:`pdmission.output.ros2`, a ROS 2 bag or a folder of FollowJointTrajectory goals).
 
 The samples are the planned ones (:class:`~pdmission.records.TourMotion`, timed as the mission says:
 ``paper`` or ``topp``), resampled at ``rate`` Hz from the start of each tour to its end (the end
@@ -35,7 +36,8 @@ from ..records import MissionResult
 from ..storage.atomic import write_atomic
 from .tours import Tour, tours
 
-FORMATS = ("csv", "json", "ros2")
+FORMATS = ("csv", "json", "ros2", "mcap", "ros2-goal")
+"""``mcap`` (a ROS 2 bag) and ``ros2-goal`` (a folder of action goals): :mod:`pdmission.output.ros2`."""
 
 
 @dataclass(frozen=True)
@@ -192,20 +194,20 @@ def joint_trajectory(tour: Samples, names: list[str], frame_id: str = "base_link
     }
 
 
-def _flow(values: np.ndarray) -> str:
-    return "[" + ", ".join(map(repr, values.tolist())) + "]"
-
-
 def to_ros2(
-    tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link", arm: Arm | None = None
-) -> str:
+    tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link",
+    topic: str = "/joint_trajectory_controller/joint_trajectory", arm: Arm | None = None,
+) -> str:  # fmt: skip
     """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line),
     each headed by comments naming it and, given an ``arm``, the limits (:func:`limit_comments`)."""
+    from .ros2 import flow as _flow
+
     documents = []
     for k, tour in enumerate(tours):
         lines = [
             f"# tour {k + 1} of {len(tours)}: {tour.name}, {result.mission}, timing {result.timing}",
-            '# ros2 topic pub --once /joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            f'# ros2 topic pub --once {topic} trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            "# (one argument holds at most 128 KiB: for a longer tour, export --format mcap or ros2-goal)",
             *(limit_comments(arm) if arm is not None else []),
             "header:",
             "  stamp: {sec: 0, nanosec: 0}",
@@ -223,20 +225,41 @@ def to_ros2(
     return "---\n".join(documents)
 
 
-def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv") -> str:
-    """Every tour of ``result`` at ``rate`` Hz in format ``fmt``."""
+def _sampled(result: MissionResult, mission: Mission, rate: float, fmt: str) -> list[Samples]:
     if fmt not in FORMATS:
         raise ValueError(f"unknown export format '{fmt}' (use {', '.join(FORMATS)})")
-    sampled = [at_rate(tour, rate) for tour in tours(result)]
+    return [at_rate(tour, rate) for tour in tours(result)]
+
+
+def render_export(
+    result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv", topic: str | None = None
+) -> str | bytes:
+    """Every tour of ``result`` at ``rate`` Hz in format ``fmt`` (``mcap`` as bytes, on ``topic``; ``ros2-goal``,
+    a folder, only through :func:`write_export`)."""
+    sampled = _sampled(result, mission, rate, fmt)
     arm = mission.arm
     if fmt == "csv":
         return to_csv(sampled, arm.names, arm)
     if fmt == "json":
         return to_json(sampled, arm.names, rate, result, mission)
-    return to_ros2(sampled, arm.names, result, arm=arm)
+    from . import ros2
+
+    if fmt == "mcap":
+        return ros2.render_bag(sampled, arm.names, mission, ros2.topic_name(topic or ros2.TRAJECTORY_TOPIC))
+    if fmt == "ros2-goal":
+        raise ValueError("ros2-goal writes a folder of goal files: use write_export")
+    topic_name = ros2.topic_name(topic or ros2.TRAJECTORY_TOPIC)
+    return to_ros2(sampled, arm.names, result, ros2.frame_id(arm), topic_name, arm=arm)
 
 
-def write_export(result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv") -> Path:
-    """Write the export atomically."""
-    write_atomic(path, render_export(result, mission, rate, fmt))
+def write_export(
+    result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv",
+    topic: str | None = None,
+) -> Path:  # fmt: skip
+    """Write the export atomically (``ros2-goal``: one goal file per tour into the folder ``path``)."""
+    if fmt == "ros2-goal":
+        from .ros2 import write_goals
+
+        return write_goals(_sampled(result, mission, rate, fmt), mission.arm.names, mission, path)
+    write_atomic(path, render_export(result, mission, rate, fmt, topic))
     return Path(path)
