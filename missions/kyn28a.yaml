@@ -56,8 +56,8 @@ surfaces:
   - name: front
     plane: {axis: x, value: 0}
     normal: [1, 0, 0]
-    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
-      - x: 100
+    stations:  # from `pdmission stations missions/kyn28a.yaml --replace --write`
+      - x: 300
         y: -400
         z: 0
         heading: 180
@@ -67,16 +67,11 @@ surfaces:
         z: 0
         heading: 180
         serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
-      - x: 1000
-        y: -300
+      - x: 1100
+        y: -100
         z: 0
         heading: 180
-        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
-      - x: 1000
-        y: 400
-        z: 0
-        heading: 180
-        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
+        serves: ["ae: middle-lower cabinet gap #1", "ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[0, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[0, -325, 1562.08], [0, 325, 1562.08]]}
@@ -86,7 +81,7 @@ surfaces:
   - name: lateral
     plane: {axis: y, value: 325}
     normal: [0, 1, 0]
-    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+    stations:  # from `pdmission stations missions/kyn28a.yaml --replace --write`
       - x: 50
         y: 925
         z: 0
@@ -121,8 +116,8 @@ surfaces:
   - name: back
     plane: {axis: x, value: -1500}
     normal: [-1, 0, 0]
-    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
-      - x: -1600
+    stations:  # from `pdmission stations missions/kyn28a.yaml --replace --write`
+      - x: -1800
         y: 400
         z: 0
         heading: 0
@@ -132,16 +127,11 @@ surfaces:
         z: 0
         heading: 0
         serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
-      - x: -2500
-        y: 300
+      - x: -2600
+        y: 100
         z: 0
         heading: 0
-        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
-      - x: -2500
-        y: -400
-        z: 0
-        heading: 0
-        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
+        serves: ["ae: middle-lower cabinet gap #1", "ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[-1500, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[-1500, -325, 1562.08], [-1500, 325, 1562.08]]}
