@@ -35,11 +35,24 @@ energy:  # the UR5e's own values for the paper's model; the paper's defaults are
       # 8.058, 2.846, 1.37, 1.3, 0.365 kg) at the middle of their DH segments, about the joint's axis at home.
       inertia: [0.7294, 1.9036, 0.5071, 0.0075, 0.0009, 0.0]  # kg·m² (joint 6 turns its point mass on its axis)
 station_clearance: 100
+# A compact cart for the 20 kg UR5e (an assumption, as is the paper arm's default chassis): 500 × 400 mm, 150 mm
+# tall, the arm's axis 100 mm ahead of its centre, and a 180 × 180 mm lifting column under a raised station.
+chassis: {length: 500, width: 400, height: 150, offset: -100, pedestal: {length: 180, width: 180}}
 surfaces:
   - name: front
     plane: {axis: x, value: 0}
     normal: [1, 0, 0]
-    station: {x: 500, y: 0, z: 300, heading: 180}   # on a 300 mm pedestal, 500 mm out from the face
+    stations:  # from `pdmission stations missions/ur5e-demo.yaml --replace --heights 0,150,300,450 --write`
+      - x: 800
+        y: 0
+        z: 150
+        heading: 180
+        serves: ["ae: door gap #1", "ae: door gap #2", "tev: door gap #1", "tev: door gap #2", "tev: lower observation window #1", "uhf: lower observation window #1"]
+      - x: 500
+        y: 100
+        z: 300
+        heading: 180
+        serves: ["tev: upper observation window #1", "uhf: upper observation window #1"]
     features:
       - {name: upper observation window, kind: window, points: [[0, 0, 850]]}
       - {name: door gap, kind: gap, points: [[0, -200, 600], [0, 200, 600]]}

@@ -59,7 +59,7 @@ from ..model.urdf import relocated
 from ..plan.branches import choose_branch, move_energy
 from ..plan.motion import plan_move
 from ..plan.pipeline import Pipeline, check_mission
-from ..plan.chassis import fits
+from ..plan.chassis import chassis_boxes, fits
 from ..plan.scene import Scene, scene_boxes
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
@@ -341,7 +341,8 @@ def _trials(
 
     def scene(c: int) -> Scene:
         if c not in scenes:
-            scenes[c] = Scene(arm, poses[c], boxes, mission.clearance_margin, method)
+            seen = boxes + chassis_boxes(mission, stations[c])  # the arm keeps the margin from its own chassis too
+            scenes[c] = Scene(arm, poses[c], seen, mission.clearance_margin, method)
         return scenes[c]
 
     def accept(owner: np.ndarray, q: np.ndarray, contact: bool) -> np.ndarray:
