@@ -4,7 +4,7 @@ Both are rectangles in the base frame (x towards the surface, y to the left, doc
 standing on the floor: the chassis from z = 0 to ``height``, its centre ``offset`` mm along x from the
 base axis (the arm's first joint axis); the pedestal, centred on the base axis, from the chassis top up
 to the arm's base where a station's ``z`` is above it. A mission's ``chassis`` wins over its arm's, and
-either over :data:`PAPER_CHASSIS`, the default (docs/safety.md#the-chassis).
+either over :data:`PAPER_CHASSIS`, the paper arm's default (docs/safety.md#the-chassis).
 """
 
 from __future__ import annotations

@@ -117,8 +117,9 @@ def _base_traces(result: MissionResult, mission: Mission) -> list:
     chassis, prisms, x, y = chassis_of(mission), [], [], []
     for tour in tours(result):
         station = tour.station
-        prisms.append((station.footprint_mm, 0.0, chassis.height))
-        if station.z > chassis.height:
+        if chassis is not None:
+            prisms.append((station.footprint_mm, 0.0, chassis.height))
+        if chassis is not None and station.z > chassis.height:
             pose = station_pose(station)
             half = (chassis.pedestal.length / 2, chassis.pedestal.width / 2)
             square = [(sx * half[0], sy * half[1], 0.0) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
@@ -129,7 +130,7 @@ def _base_traces(result: MissionResult, mission: Mission) -> list:
             y += [*path[:, 1], None]
     drawn = [p for p in prisms if len(p[0])]
     return [
-        _prism_mesh(drawn, "chassis at the stations", "#17becf", 0.3),
+        _prism_mesh(drawn, "chassis at the stations", "#17becf", 0.3 if drawn else 0.0),
         go.Scatter3d(x=x, y=y, z=[None if v is None else 5.0 for v in x], mode="lines",
                      line={"color": "#d62728", "width": 4}, name="base path (planned)", hoverinfo="name"),
     ]  # fmt: skip

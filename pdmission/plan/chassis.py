@@ -22,14 +22,18 @@ from ..model.mission import Mission, Station
 from .scene import Box, scene_boxes
 
 
-def chassis_of(mission: Mission) -> Chassis:
-    """The mission's chassis, else its arm's, else the default (:data:`~pdmission.model.chassis.PAPER_CHASSIS`)."""
-    return mission.chassis or mission.arm.chassis or PAPER_CHASSIS
+def chassis_of(mission: Mission) -> Chassis | None:
+    """The mission's chassis, else its arm's, else for the paper's arm the default
+    (:data:`~pdmission.model.chassis.PAPER_CHASSIS`); None for another arm that declares none."""
+    default = PAPER_CHASSIS if mission.arm.has_paper_geometry else None
+    return mission.chassis or mission.arm.chassis or default
 
 
-def prisms(chassis: Chassis, z: float) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]]:
+def prisms(chassis: Chassis | None, z: float) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]]:
     """The chassis and, with the arm's base at ``z`` above its top, the pedestal: each its name, its
     rectangle's centre and half extents in the base frame (mm) and its height range above the floor."""
+    if chassis is None:
+        return []
     half = np.array([chassis.length, chassis.width]) / 2
     out = [("chassis", np.array([chassis.offset, 0.0]), half, (0.0, chassis.height))]
     if z > chassis.height:
@@ -55,7 +59,9 @@ def chassis_boxes(mission: Mission, station: Station) -> list[Box]:
 def footprint(mission: Mission, station: Station) -> tuple[tuple[float, float], ...]:
     """The chassis' corners at ``station``, x and y in the cabinet frame, mm, counter-clockwise."""
     c, s = math.cos(math.radians(station.heading)), math.sin(math.radians(station.heading))
-    return tuple((station.x + c * x - s * y, station.y + s * x + c * y) for x, y in chassis_of(mission).corners())
+    chassis = chassis_of(mission)
+    corners = chassis.corners() if chassis is not None else []
+    return tuple((station.x + c * x - s * y, station.y + s * x + c * y) for x, y in corners)
 
 
 def obstacle_boxes(mission: Mission) -> list[Box]:
@@ -103,13 +109,15 @@ def base_clearance(mission: Mission, xy: np.ndarray, heading: np.ndarray, z: flo
         for box in obstacle_boxes(mission):
             values.append(prism_box_distance(xy, heading, centre, half, height, box.lower, box.upper))
             names.append(f"the {part} and {'the ' if box.name == 'cabinet' else ''}{box.name}")
-    return np.stack(values, axis=1), names
+    return (np.stack(values, axis=1) if values else np.full((len(np.atleast_2d(xy)), 0), np.inf)), names
 
 
 def station_clearance(mission: Mission, station: Station) -> tuple[float, str]:
     """The chassis' smallest distance at ``station`` to any obstacle, mm, and what it is between."""
     xy, heading = np.array([[station.x, station.y]]), np.radians([station.heading])
     values, names = base_clearance(mission, xy, heading, station.z)
+    if not names:
+        return np.inf, ""
     k = int(np.argmin(values[0]))
     return float(values[0, k]), names[k]
 

@@ -63,7 +63,7 @@ class Robot:
         """How far from the base axis any point of the robot reaches in the plane, mm."""
         arm = np.linalg.norm(self.bodies[..., :2], axis=-1).max(axis=1) + self.radii
         corners = [np.abs(c) + h for _, c, h, _ in prisms(chassis_of(self.mission), z)]
-        return float(max(arm.max(), *(np.linalg.norm(c) for c in corners)))
+        return float(max([arm.max(), *(np.linalg.norm(c) for c in corners)]))
 
 
 def stowed(mission: Mission, method: DetectionMethod | None) -> Robot:
@@ -143,6 +143,8 @@ def _stow_clear(robot: Robot, station: Station) -> str:
     """'' when the stowed arm keeps the margin from the chassis at ``station`` and its own bodies apart."""
     mission = robot.mission
     boxes = chassis_boxes(mission, station)
+    if not boxes:
+        return ""
     scene = Scene(mission.arm, Pose.from_station(station), boxes, mission.clearance_margin, None)
     if scene.clear(robot.stow)[0]:
         return ""
