@@ -261,11 +261,41 @@ def topp_timing() -> str:
     seconds = {k: sum(s["trajectory"]["duration_s"] for s in r["summary"]) for k, r in timed.items()}
     joules = {k: sum(s["energy_j"] for s in r["summary"]) for k, r in timed.items()}
     return (
-        f"The {len(timed['topp']['summary'])} tours take {seconds['topp']:.1f} s against {seconds['paper']:.1f} s "
-        f"with the paper's timing, and their moves into the targets cost {joules['topp']:,.0f} J against "
+        f"The {len(timed['topp']['summary'])} method × surface runs "
+        f"({sum(len(s['stations']) for s in timed['topp']['summary'])} tours, one per station each serves) take "
+        f"{seconds['topp']:.1f} s against {seconds['paper']:.1f} s "
+        f"with the paper's timing stretched to the same limits, and their moves into the targets cost {joules['topp']:,.0f} J against "
         f"{joules['paper']:,.0f} J under the `paper` model: slower moves cost less under it (Section 5 charges "
         "nothing for time).\n"
     )
+
+
+def paper_disagrees() -> str:
+    """The paper's conflicting figures, each checked by arithmetic on its own figures."""
+    from pdmission.studies.disagreements import markdown
+
+    return markdown()
+
+
+def potential_sign() -> str:
+    """Eq. 19 read signed against |Δh|: the KYN28A report's lower-window moves (downhill) beside Table 12's."""
+    from pdmission.studies.published import TABLE12_LOWER_WINDOW_J
+
+    result = report("missions/kyn28a-paper.yaml", expect=(0, 1))  # the paper's plan: its hits exit 1
+    rows = ["| method, surface | Δh / mm | ours, m g \\|Δh\\| / J | Eq. 19 signed / J | the paper's Table 12 / J |",
+            "| --- | --- | --- | --- | --- |"]  # fmt: skip
+    last: dict[tuple, float] = {}
+    for t in result["targets"]:
+        key = (t["method"], t["surface"], t["station"])
+        rise = t["reached_base_mm"][2] - last.get(key, 1520.0)  # a tour starts at the home pose's height
+        last[key] = t["reached_base_mm"][2]
+        if t["feature"] != "lower observation window":
+            continue
+        total, pot = t["energy_j"]["total"], t["energy_j"]["pot"]
+        signed = total - 2 * pot if rise < 0 else total
+        paper = TABLE12_LOWER_WINDOW_J[t["method"]][("front", "lateral", "back").index(t["surface"])]
+        rows.append(f"| {t['method'].upper()}, {t['surface']} | {rise:.0f} | {total:.1f} | {signed:.1f} | {paper:g} |")
+    return "\n".join(rows) + "\n"
 
 
 def contact_stages() -> str:
@@ -295,6 +325,8 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "substation-20": substation_20,
     "topp-timing": topp_timing,
     "layout": layout,
+    "paper-disagrees": paper_disagrees,
+    "potential-sign": potential_sign,
 }
 
 

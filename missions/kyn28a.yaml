@@ -28,7 +28,7 @@ energy:            # Table 7 and Section 5
       friction: 0.05                             # k
 station_clearance: 100
 beside_paper: true  # the paper's Table 12 figures beside ours, cell by cell
-arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limits for `--timing topp`
+arm:  # the paper's arm (Tables 1 and 2), with the joint speed and acceleration limits every timing keeps
   name: luo2025-pd
   dh:
     - {a: 0, alpha: -90, d: 895}
@@ -45,9 +45,10 @@ arm:  # the paper's arm (Tables 1 and 2), with joint speed and acceleration limi
     - {min: -120, max: 120}
     - {min: -180, max: 180}
   home: [0, -90, 0, 180, -90, 0]
-  # The paper gives no speed or acceleration limits. max_speed is 2.25 × Table 7's mean speeds, the peak of
-  # the rest-to-rest profile, so the paper's own timing never exceeds it; max_acceleration is assumed.
-  max_speed: [257.8, 193.4, 128.9, 322.3, 386.7, 257.8]        # deg/s
+  # The paper gives no speed or acceleration limits (the paper arm's defaults are these). max_speed is 2.25 ×
+  # Table 7's mean speeds, the peak of the rest-to-rest profile, rounded up to 0.01 deg/s, so the paper's own
+  # timing never exceeds it; max_acceleration is assumed. Moves too fast for them are stretched.
+  max_speed: [257.84, 193.38, 128.92, 322.29, 386.75, 257.84]   # deg/s
   max_acceleration: [180, 180, 180, 360, 360, 360]              # deg/s²
 # Blocked moves are planned around the obstacles (detours, the default), and any pose or move closer than
 # the margin fails the mission (collisions: fail, the default).
@@ -55,8 +56,8 @@ surfaces:
   - name: front
     plane: {axis: x, value: 0}
     normal: [1, 0, 0]
-    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
-      - x: 100
+    stations:  # from `pdmission stations missions/kyn28a.yaml --replace --write`
+      - x: 300
         y: -400
         z: 0
         heading: 180
@@ -66,16 +67,11 @@ surfaces:
         z: 0
         heading: 180
         serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
-      - x: 1000
-        y: -300
+      - x: 1100
+        y: -100
         z: 0
         heading: 180
-        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
-      - x: 1000
-        y: 400
-        z: 0
-        heading: 180
-        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
+        serves: ["ae: middle-lower cabinet gap #1", "ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[0, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[0, -325, 1562.08], [0, 325, 1562.08]]}
@@ -85,7 +81,7 @@ surfaces:
   - name: lateral
     plane: {axis: y, value: 325}
     normal: [0, 1, 0]
-    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
+    stations:  # from `pdmission stations missions/kyn28a.yaml --replace --write`
       - x: 50
         y: 925
         z: 0
@@ -120,8 +116,8 @@ surfaces:
   - name: back
     plane: {axis: x, value: -1500}
     normal: [-1, 0, 0]
-    stations:  # from `pdmission stations missions/kyn28a-normal.yaml --write`
-      - x: -1600
+    stations:  # from `pdmission stations missions/kyn28a.yaml --replace --write`
+      - x: -1800
         y: 400
         z: 0
         heading: 0
@@ -131,16 +127,11 @@ surfaces:
         z: 0
         heading: 0
         serves: ["ae: upper-middle cabinet gap #1", "ae: upper-middle cabinet gap #2", "tev: upper-middle cabinet gap #1", "tev: upper-middle cabinet gap #2", "tev: middle observation window #1", "tev: lower observation window #1", "uhf: middle observation window #1", "uhf: lower observation window #1"]
-      - x: -2500
-        y: 300
+      - x: -2600
+        y: 100
         z: 0
         heading: 0
-        serves: ["ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #2"]
-      - x: -2500
-        y: -400
-        z: 0
-        heading: 0
-        serves: ["ae: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #1"]
+        serves: ["ae: middle-lower cabinet gap #1", "ae: middle-lower cabinet gap #2", "tev: middle-lower cabinet gap #1", "tev: middle-lower cabinet gap #2"]
     features:
       - {name: upper observation window, kind: window, points: [[-1500, 0, 1878.33]]}
       - {name: upper-middle cabinet gap, kind: gap, points: [[-1500, -325, 1562.08], [-1500, 325, 1562.08]]}

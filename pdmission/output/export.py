@@ -1,5 +1,6 @@
 """Trajectories a controller can run: every tour's joint positions, velocities and accelerations at a fixed
-rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML.
+rate, with the time, as CSV, JSON or ROS 2 ``trajectory_msgs/msg/JointTrajectory`` YAML (and, through
+:mod:`pdmission.output.ros2`, a ROS 2 bag or a folder of FollowJointTrajectory goals).
 
 The samples are the planned ones (:class:`~pdmission.records.TourMotion`, timed as the mission says:
 ``paper`` or ``topp``), resampled at ``rate`` Hz from the start of each tour to its end (the end
@@ -7,6 +8,10 @@ included): positions by the cubic Hermite curve through the planned positions an
 the planner's cubic pieces), velocities and accelerations linearly between the planned ones (so no
 resampled value leaves the range of its two neighbours, and a limit the plan keeps, the export keeps).
 Units: seconds, radians, rad/s, rad/s²; joints in the base frame's order, named by ``arm.joint_names``.
+
+Every format states the joint limits the samples were checked against (:func:`limits`), so that a controller
+can check them too: JSON under ``limits``, CSV and ROS 2 YAML as ``#`` comment lines at the top (each ROS 2
+document's). A limit the arm does not declare is ``null`` there, and was not checked.
 
 ROS 2: one ``JointTrajectory`` message per tour, as the YAML that ``ros2 topic pub`` accepts, each tour
 its own YAML document (``---``), headed by a comment naming the tour; no ROS installation is needed to
@@ -24,12 +29,15 @@ from typing import Any
 
 import numpy as np
 
+from ..model.arm import Arm
 from ..model.mission import Mission
+from ..plan.checks import declared_limits
 from ..records import MissionResult
 from ..storage.atomic import write_atomic
 from .tours import Tour, tours
 
-FORMATS = ("csv", "json", "ros2")
+FORMATS = ("csv", "json", "ros2", "mcap", "ros2-goal")
+"""``mcap`` (a ROS 2 bag) and ``ros2-goal`` (a folder of action goals): :mod:`pdmission.output.ros2`."""
 
 
 @dataclass(frozen=True)
@@ -84,9 +92,30 @@ def at_rate(tour: Tour, rate: float) -> Samples:
     )  # fmt: skip
 
 
-def to_csv(tours: list[Samples], names: list[str]) -> str:
-    """One row per sample: tour, method, surface, t_s, then each joint's position, velocity, acceleration."""
+def limits(arm: Arm) -> dict[str, list | None]:
+    """The joint limits every sample was checked against (:mod:`pdmission.plan.checks`), in the export's units:
+    position [lower, upper] per joint, rad; speed, rad/s, and acceleration, rad/s², per joint, or None where the
+    arm declares none (then unchecked)."""
+    speed, acceleration = declared_limits(arm)
+    return {
+        "position_rad": [[float(lo), float(hi)] for lo, hi in zip(arm.lower, arm.upper)],
+        "velocity_rad_s": None if speed is None else [float(v) for v in speed],
+        "acceleration_rad_s2": None if acceleration is None else [float(v) for v in acceleration],
+    }
+
+
+def limit_comments(arm: Arm) -> list[str]:
+    """:func:`limits` as ``#`` comment lines, each value as JSON (null: not declared, not checked)."""
+    head = f"# joint limits every sample was checked against, per joint ({', '.join(arm.names)}):"
+    return [head] + [f"# {key}: {json.dumps(value)}" for key, value in limits(arm).items()]
+
+
+def to_csv(tours: list[Samples], names: list[str], arm: Arm | None = None) -> str:
+    """One row per sample: tour, method, surface, t_s, then each joint's position, velocity, acceleration; headed,
+    with an ``arm``, by the limits as comment lines (:func:`limit_comments`)."""
     buffer = io.StringIO()
+    if arm is not None:
+        buffer.write("\n".join(limit_comments(arm)) + "\n")
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
         ["tour", "name", "method", "surface", "t_s"]
@@ -102,6 +131,7 @@ def to_csv(tours: list[Samples], names: list[str]) -> str:
 
 
 def to_json(tours: list[Samples], names: list[str], rate: float, result: MissionResult, mission: Mission) -> str:
+    """Every tour as lists of samples, with the limits they were checked against (``limits``)."""
     document = {
         "mission": result.mission,
         "arm": result.arm,
@@ -111,6 +141,7 @@ def to_json(tours: list[Samples], names: list[str], rate: float, result: Mission
         "units": {"time": "s", "position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "length": "mm"},
         "clearance_margin_mm": mission.clearance_margin,
         "bodies": {"link_radii_mm": mission.arm.radii.tolist(), "sensors": result.sensor_bodies},
+        "limits": limits(mission.arm),
         "tours": [
             {
                 "name": tour.name,
@@ -163,17 +194,21 @@ def joint_trajectory(tour: Samples, names: list[str], frame_id: str = "base_link
     }
 
 
-def _flow(values: np.ndarray) -> str:
-    return "[" + ", ".join(map(repr, values.tolist())) + "]"
+def to_ros2(
+    tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link",
+    topic: str = "/joint_trajectory_controller/joint_trajectory", arm: Arm | None = None,
+) -> str:  # fmt: skip
+    """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line),
+    each headed by comments naming it and, given an ``arm``, the limits (:func:`limit_comments`)."""
+    from .ros2 import flow as _flow
 
-
-def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame_id: str = "base_link") -> str:
-    """Every tour as a JointTrajectory YAML document (the message of :func:`joint_trajectory`, one point a line)."""
     documents = []
     for k, tour in enumerate(tours):
         lines = [
             f"# tour {k + 1} of {len(tours)}: {tour.name}, {result.mission}, timing {result.timing}",
-            '# ros2 topic pub --once /joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            f'# ros2 topic pub --once {topic} trajectory_msgs/msg/JointTrajectory "$(cat THIS_DOCUMENT)"',
+            "# (one argument holds at most 128 KiB: for a longer tour, export --format mcap or ros2-goal)",
+            *(limit_comments(arm) if arm is not None else []),
             "header:",
             "  stamp: {sec: 0, nanosec: 0}",
             f"  frame_id: {json.dumps(frame_id)}",
@@ -190,20 +225,41 @@ def to_ros2(tours: list[Samples], names: list[str], result: MissionResult, frame
     return "---\n".join(documents)
 
 
-def render_export(result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv") -> str:
-    """Every tour of ``result`` at ``rate`` Hz in format ``fmt``."""
+def _sampled(result: MissionResult, mission: Mission, rate: float, fmt: str) -> list[Samples]:
     if fmt not in FORMATS:
         raise ValueError(f"unknown export format '{fmt}' (use {', '.join(FORMATS)})")
-    sampled = [at_rate(tour, rate) for tour in tours(result)]
-    names = mission.arm.names
+    return [at_rate(tour, rate) for tour in tours(result)]
+
+
+def render_export(
+    result: MissionResult, mission: Mission, rate: float = 250.0, fmt: str = "csv", topic: str | None = None
+) -> str | bytes:
+    """Every tour of ``result`` at ``rate`` Hz in format ``fmt`` (``mcap`` as bytes, on ``topic``; ``ros2-goal``,
+    a folder, only through :func:`write_export`)."""
+    sampled = _sampled(result, mission, rate, fmt)
+    arm = mission.arm
     if fmt == "csv":
-        return to_csv(sampled, names)
+        return to_csv(sampled, arm.names, arm)
     if fmt == "json":
-        return to_json(sampled, names, rate, result, mission)
-    return to_ros2(sampled, names, result)
+        return to_json(sampled, arm.names, rate, result, mission)
+    from . import ros2
+
+    if fmt == "mcap":
+        return ros2.render_bag(sampled, arm.names, mission, ros2.topic_name(topic or ros2.TRAJECTORY_TOPIC))
+    if fmt == "ros2-goal":
+        raise ValueError("ros2-goal writes a folder of goal files: use write_export")
+    topic_name = ros2.topic_name(topic or ros2.TRAJECTORY_TOPIC)
+    return to_ros2(sampled, arm.names, result, ros2.frame_id(arm), topic_name, arm=arm)
 
 
-def write_export(result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv") -> Path:
-    """Write the export atomically."""
-    write_atomic(path, render_export(result, mission, rate, fmt))
+def write_export(
+    result: MissionResult, mission: Mission, path: str | Path, rate: float = 250.0, fmt: str = "csv",
+    topic: str | None = None,
+) -> Path:  # fmt: skip
+    """Write the export atomically (``ros2-goal``: one goal file per tour into the folder ``path``)."""
+    if fmt == "ros2-goal":
+        from .ros2 import write_goals
+
+        return write_goals(_sampled(result, mission, rate, fmt), mission.arm.names, mission, path)
+    write_atomic(path, render_export(result, mission, rate, fmt, topic))
     return Path(path)

@@ -32,8 +32,8 @@ from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
 from ..model.frames import mission_points_base
-from ..plan.pipeline import build_energy, check_mission, check_stage, solver_from_stage, with_feedback
-from ..plan.runner import run_mission
+from ..plan.pipeline import build_energy, check_mission, check_stage, resolve_methods, solver_from_stage, with_feedback
+from ..plan.runner import make_tours, run_mission
 from ..plan.solvers import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
 from ..records import MISSION_REGION_MARGIN_MM, PAPER_TOLERANCE_MM
@@ -71,6 +71,9 @@ class SolverRun:
     """Where the points were drawn (and a learned first layer trained)."""
     feedback: int = 0
     """Rounds of mutual feedback the refinement had (0: one pass)."""
+    priced: str = ""
+    """What the refinement priced: 'move' (the move from home), 'tour' (home → point → home, a refiner's
+    ``objective: tour``); '' for the single layer."""
 
 
 @dataclass
@@ -96,6 +99,14 @@ class Comparison:
     """The points of each further region."""
     feedback: int = 0
     """Rounds of mutual feedback measured beside the refinements' single pass (0: none)."""
+    detection_inputs_mm: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    """(D, 3) the distinct goals (base frame) among the mission's targets: a learned layer's distinct inputs."""
+    detection_input_of: list[int] = field(default_factory=list)
+    """Per mission target, which of :attr:`detection_inputs_mm` it is (front and back mirror each other, and
+    the methods share features, so many targets are one input)."""
+    equal_terms_errors_mm: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    """(first layer, refinement) → the error at each distinct input solved as a random point is (one move from
+    home, the uniform 15 mm, the first repeat's seeds): Table 13 on equal terms."""
 
     def of(
         self, solver: str, refine: str = NO_REFINEMENT, objective: str | None = None, region: str | None = None,
@@ -189,23 +200,47 @@ def comparison_points(mission: Mission, count: int, seed: int, region: str = "wo
     return np.concatenate(found)[:count]
 
 
+def solver_spec(spec: str) -> tuple[str, dict[str, Any]]:
+    """A compared solver as ``--solvers`` names it: ``NAME``, or ``NAME:KEY=VALUE[:KEY=VALUE…]`` for the solver
+    with those settings changed (each value read as YAML: ``stpso-bp:finetune_epochs=0``, an ablation), into its
+    name and the changes. The spec is the pipeline's label in every table; its seeds are the solver's own, so a
+    variant starts from the same data and seeds as the solver it varies."""
+    import yaml
+
+    name, *pairs = spec.split(":")
+    changes: dict[str, Any] = {}
+    for pair in pairs:
+        key, equals, value = pair.partition("=")
+        if not equals or not key.strip():
+            raise MissionError(f"'{spec}': a setting is KEY=VALUE, got '{pair}'", field="--solvers")
+        changes[key.strip()] = yaml.safe_load(value)
+    return name.strip(), changes
+
+
+def _stage(mission: Mission, spec: str) -> Stage:
+    """The mission's stage for the spec's solver (or a new one), with the spec's changes to its settings."""
+    name, changes = solver_spec(spec)
+    stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
+    return stage.model_copy(update={"settings": {**stage.settings, **changes}}) if changes else stage
+
+
 def build_solver(
     mission: Mission, registry: Registry, name: str, role: Role, seed: int, context: SolverContext, repeat: int = 0,
     region: str | None = None,
 ) -> Solver:  # fmt: skip
-    """Solver ``name`` of ``role`` with the mission's settings for it (or its defaults), seeded for ``repeat``;
-    a solver with a ``region`` setting trains in ``region`` where one is given."""
+    """Solver ``name`` (a :func:`solver_spec`) of ``role`` with the mission's settings for it (or its defaults),
+    seeded for ``repeat``; a solver with a ``region`` setting trains in ``region`` where one is given."""
     stage, option = check_compared(mission, registry, name, role)
-    if region is not None and "region" in registry.solver(name).Settings.model_fields:
+    if region is not None and "region" in registry.solver(stage.solver).Settings.model_fields:
         stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
-    return solver_from_stage(mission, registry, stage, option, seed_for(seed, name, repeat), context)
+    return solver_from_stage(mission, registry, stage, option, seed_for(seed, stage.solver, repeat), context)
 
 
 def check_compared(mission: Mission, registry: Registry, name: str, role: Role) -> tuple[Stage, str]:
-    """The stage of a compared solver (the mission's settings for it, or its defaults) and the option that
-    names it, its class, role and settings checked without building it."""
+    """The stage of a compared solver (the mission's settings for it, or its defaults, with a spec's changes) and
+    the option that names it, its class, role and settings checked without building it."""
     option = "--solvers" if role is Role.IK else "--refine"
-    stage = {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
+    stage = _stage(mission, name) if role is Role.IK else {s.solver: s for s in mission.pipeline}.get(name, Stage(solver=name))
     cls, _ = check_stage(registry, stage, option)
     if cls.role is not role:
         raise MissionError(f"solver '{name}' is a {cls.role.value} solver, not {_ROLE_NAMES[role]}", field=option)
@@ -252,6 +287,8 @@ def run_repeat(
                 refiner: Refiner = second[r]  # type: ignore[assignment]
 
                 def again(rows, current, refiner=refiner, model=models[m]):
+                    if priced_as(refiner) == "tour":  # a point's tour: home → point → home
+                        return refiner.refine(point[None], home, current, model, 0.0, tolerance, following=home)
                     return refiner.refine(point[None], home, current, model, 0.0, tolerance)
 
                 refined = with_feedback(again(None, answer), f, again)
@@ -278,9 +315,15 @@ def run_repeat(
                 train_time_s=first.fit_time_ if isinstance(first, Trainable) else None,
                 region=region,
                 feedback=f,
+                priced="" if r == NO_REFINEMENT else priced_as(second[r]),
             )
         )
     return out
+
+
+def priced_as(refiner: Solver) -> str:
+    """'tour' for a refiner whose settings say ``objective: tour``, else 'move'."""
+    return "tour" if getattr(refiner.settings, "objective", "move") == "tour" else "move"
 
 
 class SweepIncomplete(Exception):
@@ -392,7 +435,7 @@ def sweep_units(
     own = next(iter(points))
     return [
         Unit(
-            f"{name}-seed{seed}-repeat{r}" + ("" if region == own else f"-{region}"),
+            f"{name.replace(':', '+')}-seed{seed}-repeat{r}" + ("" if region == own else f"-{region}"),
             f"{name} × seed {seed} × repeat {r}" + ("" if region == own else f" ({region})"),
             run_repeat,
             (mission, name, where, seed, r, carried, plugins, refinements if region == own else [NO_REFINEMENT],
@@ -479,10 +522,12 @@ def compare(
         mission.model_copy(update={"seed": seed}), registry, solvers, refinements, context, energy_models[0], progress,
         regions[0],
     )
+    inputs, input_of = detection_inputs(mission, registry) if detection else (np.zeros((0, 3)), [])
+    equal = equal_terms(mission, registry, solvers, refinements, context, energy_models[0], regions[0], seed, inputs)
     held = len({r.repeat for r in runs})  # what the sample holds, which the report's header counts
     return Comparison(
         mission.name, solvers, drawn[regions[0]], held, seed, runs, refinements, energy_models, detection,
-        cells, regions, {r: p for r, p in drawn.items() if r != regions[0]}, feedback,
+        cells, regions, {r: p for r, p in drawn.items() if r != regions[0]}, feedback, inputs, input_of, equal,
     )  # fmt: skip
 
 
@@ -490,17 +535,19 @@ def detection_plan(mission: Mission, registry: Registry, name: str, region: str)
     """The mission whose stage for solver ``name`` (its own, else a new one) learns in ``region``; the file's stages
     keep their places, so that an error in one is named as the file has it (``pipeline[1].settings…``)."""
     stages = list(mission.pipeline)
-    index = next((i for i, s in enumerate(stages) if s.solver == name), len(stages))
-    stage = stages[index] if index < len(stages) else Stage(solver=name)
-    if "region" in registry.solver(name).Settings.model_fields:
+    stage = _stage(mission, name)
+    index = next((i for i, s in enumerate(stages) if s.solver == stage.solver), len(stages))
+    if "region" in registry.solver(stage.solver).Settings.model_fields:
         stage = stage.model_copy(update={"settings": {**stage.settings, "region": region}})
     stages[index:index + 1] = [stage]
     return mission.model_copy(update={"pipeline": stages})
 
 
 def detection_layers(name: str, refine: str) -> list[str]:
-    """The layers a pipeline of Table 13 plans the mission's targets with: ``name``, then ``refine`` if any."""
-    return [name] if refine == NO_REFINEMENT else [name, refine]
+    """The layers a pipeline of Table 13 plans the mission's targets with: ``name``'s solver (its spec's changes
+    are in the plan's stage, :func:`detection_plan`), then ``refine`` if any."""
+    first = solver_spec(name)[0]
+    return [first] if refine == NO_REFINEMENT else [first, refine]
 
 
 def detection_errors(
@@ -521,3 +568,36 @@ def detection_errors(
             if progress is not None:
                 progress("pipelines planned on the mission's targets", len(out), len(solvers) * len(refinements))
     return out, cells
+
+
+INPUT_DECIMALS = 6
+"""Goals that agree to this many decimals of a millimetre are one input."""
+
+
+def detection_inputs(mission: Mission, registry: Registry) -> tuple[np.ndarray, list[int]]:
+    """The distinct goal positions (D, 3), base frame, among the mission's targets in the order a run plans
+    them, and per target which of them it is."""
+    goals = np.array([
+        t.base_mm for method in resolve_methods(mission, registry) for surface in mission.surfaces
+        for tour in make_tours(mission, method, surface) for t in tour.targets
+    ]).reshape(-1, 3)  # fmt: skip
+    _, first, index = np.unique(np.round(goals, INPUT_DECIMALS), axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)  # the inputs in the order their first target comes
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return goals[first[order]], [int(rank[i]) for i in np.ravel(index)]
+
+
+def equal_terms(
+    mission: Mission, registry: Registry, solvers: list[str], refinements: list[str], context: SolverContext,
+    energy_model: str, region: str, seed: int, inputs: np.ndarray,
+) -> dict[tuple[str, str], np.ndarray]:  # fmt: skip
+    """Each pipeline's errors at the mission's distinct inputs, solved as the random points are (:func:`run_repeat`,
+    the first repeat's seeds): one move from home, every refinement under the uniform 15 mm."""
+    if not len(inputs):
+        return {}
+    out = {}
+    for name in solvers:
+        for run in run_repeat(mission, name, inputs, seed, 0, context, registry, refinements, [energy_model], region):
+            out[(name, run.refine)] = run.errors_mm
+    return out
