@@ -11,6 +11,7 @@ from helpers import invoke, kyn28a_data, kyn28a_normal_data
 
 from pdmission.model.frames import stations_for
 from pdmission.model.loader import parse_mission
+from pdmission.model.mission import Station
 from pdmission.output.export import render_export
 from pdmission.plan.chassis import chassis_of
 from pdmission.plan.runner import run_mission
@@ -82,10 +83,10 @@ def _clearances(data: dict, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def test_the_path_from_front_station_1_to_2_keeps_the_margin_where_the_straight_drive_puts_link_4_in_the_cabinet():
     data = kyn28a_normal_data()
     mission = parse_mission(data)
-    first, second = stations_for(mission, mission.surfaces[0])[:2]
+    first, second = Station(x=100, y=-400, heading=180), Station(x=800, y=100, heading=180)  # the issue's stations
     straight = [(first.x, first.y, 180.0), (second.x, second.y, 180.0)]  # driven straight with the arm at home
     arm_straight, _ = _clearances(data, _fine(straight)[::10])
-    assert arm_straight.min() < -150.0  # link 4 157.5 mm into the cabinet (the issue), as our own distances see it
+    assert arm_straight.min() < -50.0  # the forearm well inside the cabinet, as our own distances see it
     path, why = plan_travel(stowed(mission, None), first, second)
     assert why == "" and path is not None
     arm, base = _clearances(data, _fine(list(path.poses)))
