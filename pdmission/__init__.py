@@ -28,6 +28,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from .model.frames import mission_points_base
 from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
 from .model.mission import EnergyParameters, Mission
@@ -149,6 +150,7 @@ __all__ = [
     "hookimpl",
     "latin_hypercube",
     "load_mission",
+    "mission_points_base",
     "paper_arm",
     "parse_mission",
     "pose_errors",

@@ -17,6 +17,7 @@ LAYERS = [
     "seeds",
     "errors",
     "storage",
+    "kinematics",
     "model",
     "energy",
     "plan.solvers",

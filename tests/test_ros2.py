@@ -29,7 +29,7 @@ IIWA_BASE = "lbr_iiwa_link_0"
 
 
 def front_tev():
-    """kyn28a-normal's front surface, TEV only (four stations), time-optimal under the arm's limits; its base link
+    """kyn28a-normal's front surface, TEV only (one tour per station), time-optimal under the arm's limits; its base link
     named as a URDF arm's would be, so that the frame is the arm's and not a constant."""
     mission = load_mission(ROOT / "missions" / "kyn28a-normal.yaml")
     mission = mission.model_copy(update={
@@ -91,7 +91,7 @@ def test_the_bag_holds_per_tour_a_scene_a_base_pose_its_stages_and_its_trajector
         ros2.STAGES_TOPIC: (msgs.STRING, len(tours)),
         ros2.TRAJECTORY_TOPIC: (msgs.JOINT_TRAJECTORY, len(tours)),
     }
-    assert len(tours) == sum(len(run.stations) for run in result.runs) == 4
+    assert len(tours) == sum(len(run.stations) for run in result.runs) == len(planned[0].surfaces[0].stations)
     stamps = [stamp for *_, stamp, _, _ in messages]
     assert stamps == sorted(stamps)
     trajectories = [(stamp, raw) for topic, _, stamp, raw, _ in messages if topic == ros2.TRAJECTORY_TOPIC]
@@ -133,7 +133,7 @@ def test_the_base_poses_and_stages_are_the_json_exports(planned, bag):
         assert math.degrees(2 * math.atan2(o.z, o.w)) % 360 == pytest.approx(station.heading % 360, abs=1e-9)
         told = json.loads(text.data)
         assert told["tour"] == k + 1 and told["station"] == tour["station"] and told["stages"] == tour["stages"]
-    assert [t["station"] for t in document["tours"]] == [1, 2, 3, 4]
+    assert [t["station"] for t in document["tours"]] == list(range(1, len(mission.surfaces[0].stations) + 1))
 
 
 def test_the_planning_scene_puts_the_cabinet_where_the_base_sees_it(planned, bag):
@@ -165,7 +165,8 @@ def test_the_goal_files_load_as_follow_joint_trajectory_goals_within_the_bound(p
     mission, result, document = planned
     folder = write_export(result, mission, tmp_path / "goals", RATE, "ros2-goal")
     files = sorted(folder.iterdir())
-    assert [f.name for f in files] == [f"{k + 1:02d}-tev-front-station-{k + 1}.yaml" for k in range(4)]
+    count = len(planned[0].surfaces[0].stations)
+    assert [f.name for f in files] == [f"{k + 1:02d}-tev-front-station-{k + 1}.yaml" for k in range(count)]
     bound = math.radians(ros2.THIN_TOLERANCE_DEG)
     for file, tour in zip(files, document["tours"]):
         assert file.stat().st_size < ros2.ARGUMENT_LIMIT_BYTES / 4  # well under what one argument may carry
@@ -219,7 +220,8 @@ def test_the_topic_is_a_setting_and_a_bad_one_a_mission_error(planned, tmp_path)
     write_export(result, mission, path, 20.0, "mcap", "/arm_controller/joint_trajectory")
     with AnyReader([path]) as reader:
         topics = {c.topic: c.msgcount for c in reader.connections}
-    assert topics["/arm_controller/joint_trajectory"] == 4 and ros2.TRAJECTORY_TOPIC not in topics
+    tours = len(planned[0].surfaces[0].stations)
+    assert topics["/arm_controller/joint_trajectory"] == tours and ros2.TRAJECTORY_TOPIC not in topics
     with pytest.raises(MissionError, match="is not a ROS 2 topic name") as told:
         render_export(result, mission, RATE, "mcap", "/arm_controller//joint_trajectory")
     assert told.value.field == "--topic"

@@ -193,7 +193,7 @@ def test_bad_geometry_is_one_line_naming_the_field():
     assert "clearance_margin" in _bad(lambda d: d.update(clearance_margin=-5))
     wall = {"name": "wall", "min": [-100, -200, 0], "max": [100, 200, 2000]}  # through the front panel
     assert "contains the target" in _bad(lambda d: d.update(obstacles=[wall]))
-    post = {"name": "post", "min": [50, -450, 0], "max": [150, -350, 2000]}  # where the first front station stands
+    post = {"name": "post", "min": [250, -450, 0], "max": [350, -350, 2000]}  # where the first front station stands
     assert "overlaps the base" in _bad(lambda d: d.update(obstacles=[post])) and "obstacles[0]" in _bad(lambda d: d.update(obstacles=[post]))
 
     def high(d):

@@ -80,7 +80,7 @@ HOSTILE = st.one_of(
     st.just(_doctype('<!ENTITY % p SYSTEM "http://example.invalid/p.dtd"> %p;')),
     st.just(UR5E.replace('name="ur5e"', 'name="ur5e&undefined;"', 1)),
     st.integers(MAX_URDF_DEPTH, 400).map(_nested),
-    st.integers(1, len(UR5E) - 1).map(lambda cut: UR5E[:cut]),
+    st.integers(1, len(UR5E.rstrip()) - 1).map(lambda cut: UR5E[:cut]),  # a cut inside the document, not its last newline
     st.sampled_from(["", "   ", "not xml at all", "root:x:0:0:root:/root:/bin/bash\n", "<robot", "<other/>"]),
 )
 

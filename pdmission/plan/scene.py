@@ -108,7 +108,9 @@ class Scene:
         self.radii = np.concatenate([arm.radii, [self.body.radius] if self.body else []])
         self.tool = len(self.names) - 1
         """The body that meets the surface: the sensor, or the last link of a method that declares no body."""
-        self.cabinet = next((k for k, box in enumerate(boxes) if box.name == "cabinet"), -1)
+        self.cabinets = np.array([k for k, box in enumerate(boxes) if _is_cabinet(box.name)], dtype=np.int64)
+        """The boxes a sensor may touch in a contact stage: the cabinet and, in a line-up, its neighbours, whose
+        panels lie flush with its own (a gap's end is where two cabinets meet)."""
         self._lower = np.stack([box.lower for box in boxes])
         self._upper = np.stack([box.upper for box in boxes])
         self._stands_on = np.array([box.name in BASE_BOXES for box in boxes])
@@ -168,8 +170,8 @@ class Scene:
         """(B, O) the distance each body must keep from each obstacle, mm: the margin, and, in a contact stage,
         the tool body against the cabinet only not going in (:data:`CONTACT_TOLERANCE_MM`)."""
         out = np.full((len(self.names), len(self.boxes)), float(self.margin))
-        if contact and self.cabinet >= 0:
-            out[self.tool, self.cabinet] = -CONTACT_TOLERANCE_MM
+        if contact:
+            out[self.tool, self.cabinets] = -CONTACT_TOLERANCE_MM
         return out
 
     def distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
@@ -215,7 +217,7 @@ class Scene:
         sensor[rows, cols] = np.maximum(sensor[rows, cols], bound)
         exact = bound < exact_below
         if contact:
-            exact |= cols == self.cabinet
+            exact |= np.isin(cols, self.cabinets)
         for i, k in zip(rows[exact], cols[exact]):
             sensor[i, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
 
@@ -245,16 +247,16 @@ class Scene:
         ``within`` or :data:`NEAR_SELF_MM`, whichever is less."""
         placed = self.place(q)
         obstacles = self._obstacle_distances(placed, within, self.margin)  # exact wherever it may decide a hit
-        if contact and self.cabinet >= 0:
-            obstacles[:, self.tool, self.cabinet] = np.inf
+        if contact:
+            obstacles[:, self.tool, self.cabinets] = np.inf
         return obstacles.min(axis=(1, 2)), self._self_nearest(placed, min(within, SELF_MARGIN_MM + NEAR_SELF_MM))
 
     def touch(self, q: np.ndarray) -> np.ndarray:
         """(N,) the tool body's distance to the cabinet, mm (negative: inside it), exact within the margin (a lower
         bound beyond it); inf without a cabinet."""
-        if self.cabinet < 0:
+        if not len(self.cabinets):
             return np.full(len(np.atleast_2d(q)), np.inf)
-        return self._obstacle_distances(self.place(q), np.inf, self.margin)[:, self.tool, self.cabinet]
+        return self._obstacle_distances(self.place(q), np.inf, self.margin)[:, self.tool, self.cabinets].min(axis=1)
 
     def _self_nearest(self, placed: Placed, within: float) -> np.ndarray:
         if not len(self.self_pairs):
@@ -341,10 +343,10 @@ class Scene:
         and '' or what overlaps (two of its bodies first), goes into the surface, or comes closer than the margin
         to what."""
         distances = coal_distances(self, q[None])[0]
-        touching = contact and self.cabinet >= 0
-        gap = float(distances[self.tool, self.cabinet]) if touching else np.inf
+        touching = contact and len(self.cabinets) > 0
+        gap = float(distances[self.tool, self.cabinets].min()) if touching else np.inf
         if touching:
-            distances[self.tool, self.cabinet] = np.inf
+            distances[self.tool, self.cabinets] = np.inf
         body, box = np.unravel_index(np.argmin(distances), distances.shape)
         value = float(distances[body, box])
         what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
@@ -362,6 +364,11 @@ class Scene:
         if value < 0:
             return value, f"{what} overlap by {-value:.1f} mm"
         return value, f"{what} are {value:.1f} mm apart (margin {self.margin:g} mm)"
+
+
+def _is_cabinet(name: str) -> bool:
+    """The cabinet's box, or a line-up neighbour's (``cabinet Q02``)."""
+    return name == "cabinet" or name.startswith("cabinet ")
 
 
 def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:

@@ -28,8 +28,7 @@ PAPER_TOLERANCE_MM = 15.0
 
 def mission_box(path: str, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """The box around a mission's targets in their stations' frames, grown by ``margin`` mm (region ``mission``)."""
-    from pdmission.model.frames import mission_points_base
-    from pdmission.model.loader import load_mission
+    from pdmission import load_mission, mission_points_base
 
     points = mission_points_base(load_mission(path))
     return points.min(axis=0) - margin, points.max(axis=0) + margin
