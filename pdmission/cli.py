@@ -340,6 +340,55 @@ def export(
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
 
 
+class ReplayFormat(str, enum.Enum):
+    table = "table"
+    json = "json"
+
+
+@app.command()
+def replay(
+    mission: MissionArg,
+    format: Annotated[ReplayFormat, typer.Option("--format", "-f", help="report format")] = ReplayFormat.table,
+    output: Annotated[Optional[str], typer.Option("--output", "-o", help="write the report here (atomically)")] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=MAX_SEED, help="override the mission's seed")] = None,
+    dynamic: Annotated[bool, typer.Option("--dynamic/--no-dynamic", help="also track the plan with position servos")] = True,
+    cache_dir: CacheOption = None,
+    device: DeviceOption = "cpu",
+) -> None:
+    """Plan a mission and replay every tour in MuJoCo at 1 kHz: its contacts per stage, its clearance and, with
+    servos, its tracking error and joint torques (exit 1 on a contact outside the contact stages or a penetration)."""
+    from pathlib import Path
+
+    from .model.loader import load_mission
+    from .output.progress import Progress
+    from .output.replay_report import render_replay
+    from .plan.runner import run_mission
+    from .storage.atomic import write_atomic
+    from .studies.replay import replay_mission
+
+    with _told(mission):
+        context = _context(cache_dir, device)
+        plan = load_mission(mission)
+        plan = plan if seed is None else plan.model_copy(update={"seed": seed})
+        registry = _registry()
+        with Progress("training") as progress:
+            context.progress = progress.update
+            result = run_mission(plan, registry, None, context)
+        tours = sum(len(run.stations) for run in result.runs)
+        with Progress() as bar:
+            done = iter(range(1, tours + 1))
+            refereed = replay_mission(plan, result, registry, Path(mission).parent, dynamic,
+                                      lambda: bar.count("replay", next(done), tours))  # fmt: skip
+    _warn(result.warnings)
+    text = render_replay(refereed, format.value)
+    if output:
+        with _writing("--output", "the replay"):
+            write_atomic(output, text)
+    else:
+        sys.stdout.write(text)
+    raise typer.Exit(EXIT_OK if refereed.ok else EXIT_OUT_OF_TOLERANCE)
+
+
 @app.command()
 def train(
     solver: Annotated[str, typer.Argument(help="learned solver plugin, e.g. stpso-bp", show_default=False)],
