@@ -40,5 +40,6 @@ nav:
   - Robustness: robustness.md
   - Python API: python-api.md
   - The 3-D viewer and the export: viewer-and-export.md
+  - The MuJoCo replay: replay.md
   - How the paper is read: paper-reading.md
   - Report changes: changes.md

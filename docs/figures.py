@@ -284,8 +284,37 @@ def contact_stages() -> str:
     )
 
 
+def replay() -> str:
+    """The MuJoCo replay of kyn28a-normal: its contacts per stage, its distances, the servos' error and torques."""
+    done = json.loads(pdmission("replay", "missions/kyn28a-normal.yaml", "--format", "json"))
+    tours = done["tours"]
+    steps = sum(t["steps"] for t in tours)
+    flagged = sum(t["flagged_steps"] for t in tours)
+
+    def nearest(contact: bool) -> float:
+        found = [s["nearest_mm"] for t in tours for s in t["stages"] if (s["stage"] != "transit") == contact]
+        return min(v for v in found if v is not None)
+
+    tracked = [t for t in tours if t["tracking"]]
+    peaks = [max(column) for column in zip(*(t["tracking"]["peak_torque_nm"] for t in tracked))]
+    top = max(tracked, key=lambda t: max(t["tracking"]["peak_torque_nm"]))
+    return (
+        f"On `missions/kyn28a-normal.yaml` MuJoCo replays {len(tours)} tours, {steps} steps at 1 kHz "
+        f"({steps / done['rate_hz']:.1f} s of motion): no contact outside the contact stages and none but the housing "
+        f"on the cabinet inside them ({flagged} flagged steps), the housing on the panel through "
+        f"{sum(t['touched'] for t in tours)} of {sum(t['targets'] for t in tours)} dwells (its smallest distance to "
+        f"the cabinet {min(t['gap_mm'] for t in tours):.4f} mm, nothing deeper than "
+        f"{max(t['penetration_mm'] for t in tours):.4f} mm), the nearest other distance {nearest(False):.2f} mm in the "
+        f"transits and {nearest(True):.2f} mm in the contact stages. Tracked by the servos, the largest error is "
+        f"{max(t['tracking']['error_deg'] for t in tracked):.3f}° and the peak torques are "
+        f"{', '.join(f'{v:.1f}' for v in peaks[:-1])} and {peaks[-1]:.1f} N·m (joints 1 to {len(peaks)}); the largest "
+        f"comes from {top['method']} {top['surface']} #{top['station']}.\n"
+    )
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "contact-stages": contact_stages,
+    "replay": replay,
     "kyn28a-report": kyn28a_report,
     "free-axis": free_axis,
     "kyn28a-normal": kyn28a_normal,

@@ -351,7 +351,7 @@ def replay(
     format: Annotated[ReplayFormat, typer.Option("--format", "-f", help="report format")] = ReplayFormat.table,
     output: Annotated[Optional[str], typer.Option("--output", "-o", help="write the report here (atomically)")] = None,
     seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=MAX_SEED, help="override the mission's seed")] = None,
-    dynamic: Annotated[bool, typer.Option("--dynamic/--no-dynamic", help="also track the plan with position servos")] = True,
+    dynamic: Annotated[bool, typer.Option("--dynamic/--no-dynamic", help="also track the plan with servos")] = True,
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:

@@ -16,7 +16,7 @@ from pdmission.output.replay_report import render_replay
 from pdmission.plan.runner import run_mission
 from pdmission.plan.scene import CONTACT_TOLERANCE_MM, Scene, coal_distances, scene_boxes
 from pdmission.plugins import load_registry
-from pdmission.studies.mjcf import M, Inertials, tour_scene
+from pdmission.studies.mjcf import M, tour_scene
 from pdmission.studies.replay import mission_inertials, pose_contacts, replay_mission
 
 REGISTRY = load_registry()
@@ -70,7 +70,7 @@ def test_mujoco_measures_the_distances_coal_measures():
             data.qpos[:] = q[n]
             mujoco.mj_kinematics(model, data)
             for p, (b, k, obstacle) in enumerate(built.pairs):
-                if not obstacle or not -5.0 < reference[n, b, k] < 200.0:  # deep overlaps: depths are defined differently
+                if not obstacle or not -5.0 < reference[n, b, k] < 200.0:  # deep overlaps: depths differ by definition
                     continue
                 got = mujoco.mj_geomDistance(model, data, model.pair_geom1[p], model.pair_geom2[p], 0.3, None) / M
                 assert got == pytest.approx(reference[n, b, k], abs=1e-3)

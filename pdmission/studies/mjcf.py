@@ -10,7 +10,7 @@ on the tool frame, front face at the tool point; the cabinet and the mission's o
 floor a plane. The base stands at the tour's station (:meth:`~pdmission.model.frames.Pose.from_station`).
 
 Which pairs are asked is said once, as explicit ``<pair>`` elements (every geom's own contact bits are
-off): each body of the arm against each obstacle, but the base column against the floor it stands on, and
+off): each body of the arm against each obstacle, but the base column against the floor (and chassis) it stands on, and
 the pairs of the arm's bodies that can meet (:attr:`pdmission.plan.scene.Scene.self_pairs`: those that do
 not overlap by construction). Each pair's ``margin`` is the distance up to which MuJoCo reports it, so
 that a contact's ``dist`` is the pair's distance wherever it is below that. Lengths are metres.
@@ -31,6 +31,8 @@ M = 1e-3
 """Metres per millimetre: MuJoCo's model is in metres, pdmission's in millimetres."""
 FLOOR = 1
 """The floor's index among a scene's boxes (:func:`pdmission.plan.scene.scene_boxes`): the cabinet, the floor, …"""
+STANDS_ON = ("floor", "chassis", "pedestal")
+"""The boxes the base column stands on, whose pairs with it are not asked (the names the chassis reserves)."""
 
 
 @dataclass(frozen=True)
@@ -159,7 +161,8 @@ def tour_scene(
     for i, row in enumerate(arm.dh):
         indent = " " * depth
         rotation = before[0] @ _rz(math.radians(row.offset))
-        lines.append(f'{indent}<body name="body{i + 1}" pos="{_vec(before[1] * M)}" quat="{_quat(rotation)}"{gravcomp}>')
+        where = f'pos="{_vec(before[1] * M)}" quat="{_quat(rotation)}"'
+        lines.append(f'{indent}<body name="body{i + 1}" {where}{gravcomp}>')
         grav = ' actuatorgravcomp="true"' if dynamic else ""
         armature = f' armature="{inertials.armature[i]:.17g}"' if dynamic else ""
         lines.append(f'{indent}  <joint name="joint{i + 1}" type="hinge" axis="0 0 1"{armature}{grav}/>')
@@ -197,8 +200,8 @@ def tour_scene(
     lines.append("  <contact>")
     for b, name in enumerate(names):
         for k in range(len(boxes)):
-            if b == 0 and k == FLOOR:
-                continue  # the base column stands on the floor
+            if b == 0 and boxes[k].name in STANDS_ON:
+                continue  # the base column stands on the floor (and the chassis)
             pairs.append((b, k, True))
             lines.append(f'    <pair geom1="{name}" geom2="obstacle{k}" margin="{margin:.17g}"/>')
     for i, j in self_pairs:
@@ -222,12 +225,10 @@ def _box(box: Box) -> str:
 
 def _capsule(name: str, start: np.ndarray, end: np.ndarray, radius: float) -> str:
     """A link's capsule from ``start`` to ``end`` (mm, its body's frame), a sphere where they meet."""
+    size = f'size="{radius * M:.17g}" contype="0" conaffinity="0"'
     if np.linalg.norm(end - start) < 1e-9:
-        return f'<geom name="{name}" type="sphere" pos="{_vec(start * M)}" size="{radius * M:.17g}" contype="0" conaffinity="0"/>'
-    return (
-        f'<geom name="{name}" type="capsule" fromto="{_vec(np.concatenate([start, end]) * M)}" '
-        f'size="{radius * M:.17g}" contype="0" conaffinity="0"/>'
-    )
+        return f'<geom name="{name}" type="sphere" pos="{_vec(start * M)}" {size}/>'
+    return f'<geom name="{name}" type="capsule" fromto="{_vec(np.concatenate([start, end]) * M)}" {size}/>'
 
 
 def _housing(body: SensorBody) -> str:

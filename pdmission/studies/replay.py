@@ -224,7 +224,7 @@ def replay_tour(
     import mujoco
 
     pose = Pose.from_station(_station(station))
-    boxes = scene_boxes(mission)
+    boxes = tour_boxes(mission, station)
     scene = Scene(mission.arm, pose, boxes, mission.clearance_margin, method)
     built = tour_scene(mission.arm, pose, boxes, method.body, scene.self_pairs, TOUCH_MM)
     model = mujoco.MjModel.from_xml_string(built.xml)
@@ -253,6 +253,15 @@ def replay_tour(
         gap_mm=seen.gap, penetration_mm=max(0.0, -seen.sensor_nearest), flags=tuple(seen.flags),
         flagged_steps=seen.flagged_steps, tracking=tracking,
     )  # fmt: skip
+
+
+def tour_boxes(mission: Mission, station: StationRun) -> list:
+    """The obstacles of one tour: the cabinet, the floor and the mission's obstacles.
+
+    SEAM (chassis): the mobile base's boxes join here, ``+ chassis_boxes(mission, station)``, once
+    :mod:`pdmission.plan.chassis` is on main; :mod:`.mjcf` already leaves the base column's pairs with boxes named
+    'chassis' and 'pedestal' unasked, as it does the floor's."""
+    return scene_boxes(mission)
 
 
 def _station(station: StationRun):
