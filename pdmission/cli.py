@@ -380,6 +380,11 @@ def replay(
             refereed = replay_mission(plan, result, registry, Path(mission).parent, dynamic,
                                       lambda: bar.count("replay", next(done), tours))  # fmt: skip
     _warn(result.warnings)
+    if not result.ok:  # the planner's own verdict beside the referee's: every reason on stderr
+        from .output.report import failure_lines
+
+        for line in failure_lines(result):
+            typer.echo(f"plan: {line}", err=True)
     text = render_replay(refereed, format.value)
     if output:
         with _writing("--output", "the replay"):
