@@ -13,11 +13,12 @@ from pdmission.cli import app
 from pdmission.model.frames import Pose, stations_for
 from pdmission.model.loader import load_mission
 from pdmission.output.replay_report import render_replay
+from pdmission.plan.pipeline import build_energy
 from pdmission.plan.runner import run_mission
 from pdmission.plan.scene import CONTACT_TOLERANCE_MM, Scene, coal_distances, scene_boxes
 from pdmission.plugins import load_registry
 from pdmission.studies.mjcf import M, tour_scene
-from pdmission.studies.replay import mission_inertials, pose_contacts, replay_mission
+from pdmission.studies.replay import mission_inertials, pose_contacts, replay_mission, track
 
 REGISTRY = load_registry()
 
@@ -99,8 +100,6 @@ def test_the_mjcf_inertials_give_the_dynamics_models_torques():
     bare = tev.model_copy(update={"sensor_mass": 0.0})  # the RNEA's sensor is a point mass; the MJCF's a solid box
     inertials, said = mission_inertials(mission, REGISTRY, bare)
     assert inertials is not None and "dynamics" in said
-    from pdmission.plan.pipeline import build_energy
-
     energy = build_energy(mission, REGISTRY, "dynamics")
     pose = Pose.from_station(stations_for(mission, mission.surfaces[0])[0])
     model, data = model_of(mission, tev, pose, inertials)
@@ -114,6 +113,24 @@ def test_the_mjcf_inertials_give_the_dynamics_models_torques():
         mujoco.mj_inverse(model, data)
         expected = energy.torques(q, qd, qdd, 0.0)
         assert np.allclose(data.qfrc_inverse, expected, rtol=1e-6, atol=1e-6)
+
+
+def test_servos_holding_a_pose_give_the_gravity_torques_and_no_error():
+    mission = load_mission("missions/kyn28a-normal.yaml")
+    bare = REGISTRY.method("tev").model_copy(update={"sensor_mass": 0.0})
+    inertials, _ = mission_inertials(mission, REGISTRY, bare)
+    pose = Pose.from_station(stations_for(mission, mission.surfaces[0])[0])
+    boxes = scene_boxes(mission)
+    scene = Scene(mission.arm, pose, boxes, mission.clearance_margin, bare)
+    built = tour_scene(mission.arm, pose, boxes, bare.body, scene.self_pairs, 0.01, inertials)
+    held = np.radians([10.0, -60.0, -30.0, 170.0, -80.0, 20.0])
+    times = np.arange(0.0, 0.3, 1e-3)
+    q = np.tile(held, (len(times), 1))
+    tracking = track(built.xml, times, q, np.zeros_like(q), ())
+    gravity = build_energy(mission, REGISTRY, "dynamics").torques(held, 0 * held, 0 * held, 0.0)
+    assert tracking.error_deg < 1e-9
+    assert np.allclose(tracking.peak_torque_nm, np.abs(gravity), atol=1e-6)
+    assert tracking.effort_nm == (None,) * 6 and tracking.over == []
 
 
 def test_a_mission_without_link_inertials_is_replayed_without_dynamics():
