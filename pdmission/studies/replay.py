@@ -20,6 +20,7 @@ Hermite curve through the planned positions and velocities.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,7 +31,7 @@ from ..model.frames import Pose
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
 from ..plan.pipeline import build_energy, resolve_methods
-from ..plan.scene import CONTACT_TOLERANCE_MM, Scene, scene_boxes
+from ..plan.scene import CONTACT_TOLERANCE_MM, Box, Scene, scene_boxes
 from ..plugins import Registry
 from ..records import CONTACT_STAGES, MissionResult, StationRun, SurfaceRun
 from .mjcf import FLOOR, M, Inertials, tour_scene
@@ -189,7 +190,7 @@ def replay_mission(
     registry: Registry,
     folder: Path | None = None,
     dynamic: bool = True,
-    on_tour=None,
+    on_tour: Callable[[], None] | None = None,
 ) -> MissionReplay:
     """Replay every tour of ``result`` (planned from ``mission``) in MuJoCo, kinematically and, with ``dynamic``
     and link inertials, dynamically. ``folder`` is the mission file's (the URDF's path is relative to it);
@@ -244,7 +245,8 @@ def replay_tour(
             mission.arm, pose, boxes, method.body, scene.self_pairs, TOUCH_MM, inertials, mission.energy.g
         )
         tracking = track(dynamic.xml, times, q, qd, efforts)
-    stages = tuple(seen.figures(kind, int(np.sum([spans[i].stage == kind for i in which]))) for kind in STAGE_KINDS)
+    kinds = np.array([span.stage for span in spans])[which]
+    stages = tuple(seen.figures(kind, int(np.count_nonzero(kinds == kind))) for kind in STAGE_KINDS)
     dwells = [span.target for span in spans if span.stage == "dwell"]
     return TourReplay(
         method=run.method, surface=run.surface, station=station.index + 1, duration_s=float(times[-1]),
@@ -255,7 +257,7 @@ def replay_tour(
     )  # fmt: skip
 
 
-def tour_boxes(mission: Mission, station: StationRun) -> list:
+def tour_boxes(mission: Mission, station: StationRun) -> list[Box]:
     """The obstacles of one tour: the cabinet, the floor and the mission's obstacles.
 
     SEAM (chassis): the mobile base's boxes join here, ``+ chassis_boxes(mission, station)``, once
