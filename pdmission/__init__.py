@@ -7,10 +7,12 @@ The hooks a plugin implements, and the methods each role's class writes, are in 
 
 import sys
 import types
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 from .energy.base import MM, EnergyModel, EnergySettings, straight_line
 from .energy.motion_profile import REST_PIECES, rest_profile
-from .errors import MissionError
+from .errors import MissionError, PluginError
 from .hookspecs import hookimpl
 from .model.approach import (
     AXIS_SCALE_MM,
@@ -26,7 +28,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
-from .model.loader import load_mission
+from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
@@ -59,6 +61,13 @@ from .records import (
 from .storage.cache import ModelCache, cache_key
 
 
+try:
+    __version__ = _version("pdmission")
+    """The installed distribution's version (pyproject.toml's)."""
+except PackageNotFoundError:  # a source tree never installed: a version that sorts below every release
+    __version__ = "0+unknown"
+
+
 class _PlanPackage(types.ModuleType):
     """``pdmission.plan`` is the planner's subpackage and, called, the Python API's :func:`pdmission.api.plan`:
     ``pdmission.plan("missions/kyn28a-paper.yaml")`` plans a mission (the subpackage keeps its name for imports)."""
@@ -83,6 +92,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
+    "__version__",
     "AXIS_SCALE_MM",
     "MISSION_REGION_MARGIN_MM",
     "MAX_COUNT",
@@ -113,6 +123,7 @@ __all__ = [
     "MissionResult",
     "ModelCache",
     "PlannedMission",
+    "PluginError",
     "Refiner",
     "Role",
     "Solver",
@@ -139,6 +150,7 @@ __all__ = [
     "latin_hypercube",
     "load_mission",
     "paper_arm",
+    "parse_mission",
     "pose_errors",
     "rest_profile",
     "solver",

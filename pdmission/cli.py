@@ -25,6 +25,7 @@ from .errors import (
     EXIT_OUT_OF_TOLERANCE,
     Interrupted,
     MissionError,
+    PluginError,
 )
 from .model.ranges import MAX_LENGTH_MM, MAX_SEED
 
@@ -76,6 +77,8 @@ class ExportFormat(str, enum.Enum):
     csv = "csv"
     json = "json"
     ros2 = "ros2"
+    mcap = "mcap"
+    ros2_goal = "ros2-goal"
 
 
 TimingOption = Annotated[
@@ -88,9 +91,10 @@ TimingOption = Annotated[
 ]
 OPTION_FIELDS = (
     "--solver", "--solvers", "--refine", "--device", "--workers", "--scheduler", "--figures", "--energy", "--html",
-    "--timing", "--rate", "--cache-dir",
+    "--timing", "--rate", "--cache-dir", "--output", "--write", "PDMISSION_CACHE", "XDG_CACHE_HOME", "~/.cache",
 )  # fmt: skip
-"""Errors in these name a command-line option, not a field of the mission file."""
+"""Errors in these name a command-line option (or the environment variable that stands for one), not a field of
+the mission file."""
 
 
 def _context(cache_dir: str | None, device: str, retrain: bool = False):
@@ -98,7 +102,7 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     from pathlib import Path
 
     from .plan.solvers import SolverContext
-    from .storage.cache import default_cache_dir
+    from .storage.cache import default_cache_dir, default_cache_source
 
     if device != "cpu" and not device.startswith("cuda"):
         raise MissionError(f"unknown device '{device}' (use cpu, cuda or cuda:N)", field="--device")
@@ -108,7 +112,7 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
         if not torch.cuda.is_available():
             raise MissionError("CUDA was asked for but no CUDA device is available", field="--device")
     folder = Path(cache_dir) if cache_dir else default_cache_dir()
-    _check_cache_dir(folder)
+    _check_cache_dir(folder, "--cache-dir" if cache_dir else default_cache_source())
     return SolverContext(
         cache_dir=folder,
         device=device,
@@ -117,17 +121,18 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     )
 
 
-def _check_cache_dir(folder) -> None:
-    """The cache folder is a folder, or can be made one where it would go, before any work starts."""
+def _check_cache_dir(folder, source: str) -> None:
+    """The cache folder is a folder, or can be made one where it would go, before any work starts; an error names
+    where the folder came from (``--cache-dir``, or the environment variable that set it)."""
     import os
 
     if folder.exists() and not folder.is_dir():
-        raise MissionError(f"{folder} is a file, not a folder", field="--cache-dir")
+        raise MissionError(f"{folder} is a file, not a folder", field=source)
     existing = next(p for p in (folder, *folder.parents) if p.exists())
     if not existing.is_dir():
-        raise MissionError(f"{existing} is a file, so {folder} cannot be a folder", field="--cache-dir")
+        raise MissionError(f"{existing} is a file, so {folder} cannot be a folder", field=source)
     if not os.access(existing, os.W_OK | os.X_OK):
-        raise MissionError(f"{existing} cannot be written", field="--cache-dir")
+        raise MissionError(f"{existing} cannot be written", field=source)
 
 
 def _fail(error: MissionError) -> None:
@@ -138,11 +143,27 @@ def _fail(error: MissionError) -> None:
 @contextlib.contextmanager
 def _told(mission: str, *options: str):
     """Bad input in the block ends the command in one line (exit 2): naming the option it is about, or the
-    mission file and the field."""
+    mission file and the field; a plugin's refused answer in one line naming the plugin (exit 1). The plugins that
+    failed to load are told as warnings once the block is through, not before bad input's one line."""
     try:
         yield
     except MissionError as error:
+        _UNTOLD.clear()  # the one line is the error's; a plugin that failed to load is named in it where it matters
         _fail(error if error.field in (*OPTION_FIELDS, *options) else error.with_file(mission))
+    except PluginError as error:
+        _tell_plugin_failures()
+        _plugin_failed(error)
+    except (Interrupted, KeyboardInterrupt):
+        _UNTOLD.clear()  # the one line is 'interrupted'
+        raise
+    finally:
+        _tell_plugin_failures()
+
+
+def _plugin_failed(error: PluginError) -> None:
+    """A plugin's answer refused at the boundary: its fault, not the input's, in one line (exit 1)."""
+    typer.echo(f"error: {error}", err=True)
+    raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
 
 
 @contextlib.contextmanager
@@ -155,13 +176,35 @@ def _writing(option: str, what: str):
         _fail(MissionError(f"cannot write {what}{where}: {error.strerror or error}", field=option))
 
 
+def _refuse_inputs(mission: str, plan, outputs: dict[str, str | None]) -> None:
+    """No output (by its option) may be an input of the command: the mission file or an arm's URDF."""
+    from .model.lineup import Lineup
+    from .storage.paths import mission_inputs, refuse_inputs
+
+    missions = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
+    inputs = mission_inputs(mission, [m.arm.urdf for m in missions])
+    for option, path in outputs.items():
+        refuse_inputs(path, option, inputs)
+
+
+_UNTOLD: list = []
+"""Registries whose plugin failures (a plugin that did not import, a name two plugins register) are still to be
+told: once the input is sure, as warnings, so that bad input stays one line."""
+
+
 def _registry(warn: bool = True):
     from .plugins import load_registry
 
     registry = load_registry()
-    for failure in registry.failures if warn else []:
-        typer.echo(f"warning: {failure.line()}", err=True)
+    if warn:
+        _UNTOLD.append(registry)
     return registry
+
+
+def _tell_plugin_failures() -> None:
+    """One warning line per plugin failure of the registries loaded so far, each once."""
+    _warn(failure.line() for registry in _UNTOLD for failure in registry.failures)
+    _UNTOLD.clear()
 
 
 def _warn(lines) -> None:
@@ -233,6 +276,7 @@ def run(
             raise MissionError("figures are drawn for one cabinet; run a cabinet's own mission for them", field="--figures")
         if isinstance(plan, Lineup) and html:
             raise MissionError("the viewer draws one cabinet; run a cabinet's own mission for it", field="--html")
+        _refuse_inputs(mission, plan, {"--output": output, "--html": html})
         if output:
             with _writing("--output", "the report"):
                 writable_target(output)
@@ -290,7 +334,15 @@ def export(
     mission: MissionArg,
     output: Annotated[str, typer.Option("--output", "-o", help="write the trajectories here (atomically)")],
     rate: Annotated[float, typer.Option("--rate", min=1.0, max=100_000.0, help="samples per second")] = 250.0,
-    format: Annotated[ExportFormat, typer.Option("--format", "-f", help="csv, json or ros2 (JointTrajectory YAML)")] = ExportFormat.csv,
+    format: Annotated[
+        ExportFormat,
+        typer.Option("--format", "-f", help="csv, json, ros2 (JointTrajectory YAML), mcap (a ROS 2 bag) or ros2-goal "
+                     "(a folder of FollowJointTrajectory goals)"),
+    ] = ExportFormat.csv,
+    topic: Annotated[
+        Optional[str], typer.Option("--topic", help="the JointTrajectory topic (ros2, mcap); default "
+                                    "/joint_trajectory_controller/joint_trajectory")
+    ] = None,
     timing: TimingOption = None,
     solver: Annotated[
         Optional[list[str]],
@@ -303,14 +355,19 @@ def export(
 ) -> None:
     """Plan a mission and write every tour's joint positions, velocities and accelerations at a fixed rate."""
     from .model.loader import load_mission
-    from .output.export import render_export
+    from .output.export import write_export
     from .output.progress import Progress
+    from .output.report import within_limits_sentence
     from .plan.runner import run_mission
-    from .storage.atomic import write_atomic
 
-    with _told(mission):
+    with _told(mission, "--topic"):
+        if topic is not None:
+            from .output.ros2 import topic_name
+
+            topic_name(topic)
         context = _context(cache_dir, device)
         plan = load_mission(mission)
+        _refuse_inputs(mission, plan, {"--output": output})
         changes: dict = {} if seed is None else {"seed": seed}
         if timing:
             changes["timing"] = timing.value
@@ -318,13 +375,12 @@ def export(
         with Progress("training") as progress:
             context.progress = progress.update
             result = run_mission(plan, _registry(), solver or None, context, energy)
-    text = render_export(result, plan, rate, format.value)
     with _writing("--output", "the trajectories"):
-        write_atomic(output, text)
+        write_export(result, plan, output, rate, format.value, topic)
     _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
-    limits = "every sample within the joint limits" + (" and the speed and acceleration limits" if result.timing == "topp" else "")
+    limits = within_limits_sentence(result.runs[0].trajectory.checked if result.runs else ("position",))
     broken = [f"{run.method} {run.surface}: {line}" for run in result.runs for line in run.trajectory.limit_violations]
     typer.echo(
         f"wrote {output}: {sum(len(run.stations) for run in result.runs)} tours at {rate:g} Hz, timing {result.timing}, "
@@ -570,6 +626,14 @@ def validate(mission: MissionArg) -> None:
 def stations(
     mission: MissionArg,
     write: Annotated[Optional[str], typer.Option("--write", help="write a copy of the mission with the stations")] = None,
+    write_partial: Annotated[
+        bool,
+        typer.Option("--write-partial", help="with --write: write the copy even with targets unserved (still exit 1)"),
+    ] = False,
+    replace: Annotated[
+        bool,
+        typer.Option("--replace", help="replace every station of the mission [default: keep them, place the rest]"),
+    ] = False,
     step: Annotated[float, typer.Option("--step", min=1.0, max=MAX_LENGTH_MM, help="grid step of distance and offset, mm")] = 100.0,
     heights: Annotated[
         str, typer.Option("--heights", help="base heights to try, mm, comma-separated (e.g. 0,300,600)")
@@ -577,15 +641,17 @@ def stations(
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:
-    """Cover each surface with the fewest base stations, then the least energy: every target reached by a clear
-    pose and move (exit 1 if a target is left out; each is named with why)."""
-    from .model.loader import load_mission
+    """Place base stations for every target the mission's (or line-up's) stations do not serve: the fewest per
+    surface, then the least energy, every target reached by a clear pose and move (exit 1 if a target is left
+    out; each is named with why, and nothing is written unless --write-partial)."""
+    from .model.lineup import Lineup
+    from .model.loader import load_plan
     from .model.mission import STATION_HEIGHT_MM
     from .output.progress import Progress
     from .storage.atomic import writable_target
-    from .studies.coverage import cover_stations, default_grid, render_coverage, write_with_stations
+    from .studies.coverage import cover_stations, default_grid, render_coverage, unserved_lines, write_with_stations
 
-    with _told(mission, "--heights"):
+    with _told(mission, "--heights", "--write-partial"):
         try:
             levels = tuple(float(h) for h in heights.split(","))
         except ValueError:
@@ -594,24 +660,36 @@ def stations(
         outside = [h for h in levels if not low <= h <= high]
         if outside:
             raise MissionError(f"height {outside[0]:g} mm is outside [{low:g}, {high:g}] mm", field="--heights")
+        if write_partial and not write:
+            raise MissionError("goes with --write OUT (it writes the copy even with targets unserved)",
+                               field="--write-partial")  # fmt: skip
         context = _context(cache_dir, device)
-        plan = load_mission(mission)
+        plan = load_plan(mission)
+        cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
+        _refuse_inputs(mission, plan, {"--write": write})
         if write:
             with _writing("--write", "the mission with its stations"):
                 writable_target(write)
         registry = _registry()
         with Progress("stations") as bar:
             coverages = cover_stations(
-                plan, registry, default_grid(plan, step, levels), context, lambda surface, done, total: bar.update(surface, done, total, None)
-            )
-        warnings = _uninspected([plan], registry)
+                plan, registry, default_grid(cabinets[0], step, levels), context,
+                lambda surface, done, total: bar.update(surface, done, total, None), replace=replace,
+            )  # fmt: skip
+        warnings = _uninspected(cabinets, registry)
     sys.stdout.write(render_coverage(coverages))
-    if write:
+    unserved = unserved_lines(coverages)
+    for line in unserved:
+        typer.echo(f"unserved: {line}", err=True)
+    if write and (write_partial or not unserved):
         with _writing("--write", "the mission with its stations"):
             write_with_stations(mission, write, coverages)
-        typer.echo(f"wrote {write}")
+        typer.echo(f"wrote {write}" + (f" (partial: {len(unserved)} target(s) unserved)" if unserved else ""))
+    elif write:
+        typer.echo(f"not written: {write}: {len(unserved)} target(s) unserved (--write-partial writes it anyway)",
+                   err=True)  # fmt: skip
     _warn(warnings)
-    raise typer.Exit(EXIT_OK if not any(c.unserved for c in coverages) else EXIT_OUT_OF_TOLERANCE)
+    raise typer.Exit(EXIT_OK if not unserved else EXIT_OUT_OF_TOLERANCE)
 
 
 @app.command()
@@ -702,30 +780,42 @@ def main() -> None:
         from click.exceptions import NoArgsIsHelpError, UsageError
 
     command = typer.main.get_command(app)
-    signal.signal(signal.SIGINT, _interrupt)
     sys.unraisablehook = _quiet_after_interrupt
-    try:
-        code = command.main(standalone_mode=False)
-        if code != EXIT_INTERRUPTED and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # swallowed on its way
-            raise Interrupted
-    except NoArgsIsHelpError as shown:
-        typer.echo(shown.ctx.get_help() if shown.ctx else "")
-        code = EXIT_OK
-    except UsageError as error:
-        where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
-        typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
-        code = EXIT_BAD_INPUT
+    code: int | None = None
+    try:  # a Ctrl-C may land anywhere, even in a handler below: it is told once, after them, however it ended
+        signal.signal(signal.SIGINT, _interrupt)
+        try:
+            code = command.main(standalone_mode=False)
+        except NoArgsIsHelpError as shown:
+            typer.echo(shown.ctx.get_help() if shown.ctx else "")
+            code = EXIT_OK
+        except UsageError as error:
+            where = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
+            typer.echo(f"error: {' '.join(error.format_message().split())}{where}", err=True)
+            code = EXIT_BAD_INPUT
+        except PluginError as error:  # refused outside a command's own handling
+            typer.echo(f"error: {error}", err=True)
+            code = EXIT_OUT_OF_TOLERANCE
+        finally:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # from here on nothing is cut short: the command has ended
     except (typer.Abort, Interrupted, KeyboardInterrupt):
+        _INTERRUPTED.append(True)
+        code = None
+    if _INTERRUPTED and code != EXIT_INTERRUPTED:  # a command that tells its own interruption returns 130 itself
         typer.echo("error: interrupted", err=True)
         code = EXIT_INTERRUPTED
     sys.exit(code or EXIT_OK)
+
+
+_INTERRUPTED: list[bool] = []
+"""Holds True once a Ctrl-C has ended the command (set by :func:`_interrupt`), whatever caught its exception."""
 
 
 def _quiet_after_interrupt(unraisable: sys.UnraisableHookArgs) -> None:
     """Python's report of an exception it swallowed (in a garbage-collector callback or a ``__del__``): none
     for the interrupt itself, nor, once the command is interrupted, for what it broke on its way out (a
     library's half-run callback); anything else as Python reports it."""
-    if isinstance(unraisable.exc_value, Interrupted) or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    if isinstance(unraisable.exc_value, Interrupted) or _INTERRUPTED:
         return
     sys.__unraisablehook__(unraisable)
 
@@ -736,9 +826,12 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
     asked for again a moment later, where it can end the command as the command ends itself when
     interrupted (``compare`` saying what it kept); should it still be swallowed, :func:`main` ends the command."""
     if _swallowing(frame):
-        threading.Timer(REDELIVER_S, signal.raise_signal, (signal.SIGINT,)).start()
+        redeliver = threading.Timer(REDELIVER_S, signal.raise_signal, (signal.SIGINT,))
+        redeliver.daemon = True  # a command that ends first does not wait for it
+        redeliver.start()
         return
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _INTERRUPTED.append(True)
     raise Interrupted
 
 

@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from helpers import kyn28a_normal
 
-from pdmission.model.loader import load_mission
 from pdmission.output.export import render_export
 from pdmission.plan.runner import run_mission
 from pdmission.plan.stages import STRAIGHT_MM, slide
@@ -16,7 +16,7 @@ REGISTRY = load_registry()
 
 def front_tev(**override):
     """kyn28a-normal's front surface, TEV only: four stations, seven targets flat on the panel."""
-    mission = load_mission("missions/kyn28a-normal.yaml")
+    mission = kyn28a_normal()  # with a chassis that fits its stations (helpers)
     tev = mission.method_overrides["tev"].model_copy(update=override)
     return mission.model_copy(
         update={"methods": ["tev"], "surfaces": mission.surfaces[:1], "method_overrides": {"tev": tev}}

@@ -9,9 +9,11 @@ targets are taken to the base frame. Then one tour is made in six steps, each a 
 2. :func:`route`: each transit straight where it keeps the clearance margin, else planned around the
    obstacles by :mod:`pdmission.plan.motion` (``detours``); the contact stages stay straight;
 3. :func:`time`: each move's synchronised duration (the dwell's its own, the approach at the method's
-   speed), and the trajectory planner's samples through the stops;
+   speed; stretched where it breaks the arm's speed or acceleration limits), and the trajectory planner's
+   samples through the stops;
 4. :func:`cost`: the energy model's parts of every planned move;
-5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (limits and C2 by
+5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (position, speed and
+   acceleration limits and C2 by
    :mod:`pdmission.plan.checks`; clearance, by :mod:`pdmission.plan.scene`, each move by the rules of its
    stage, and slow moves per move);
 6. :func:`collect`: the per-target and per-tour results a report reads.
@@ -42,6 +44,7 @@ from ..records import (
     TrajectoryCheck,
 )
 from ..seeds import seed_for
+from .chassis import chassis_boxes
 from .checks import check_trajectory
 from .motion import plan_move
 from .pipeline import Plan, check_mission
@@ -49,7 +52,8 @@ from .scene import CONTACT_TOLERANCE_MM, SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
 from .solvers import SolverContext
 from .stages import Staged, in_contact, stage_targets
-from .timing import time_optimal, with_speed_limits
+from .timing import Stretch, stretched_timing, time_optimal
+from .travel import with_travel
 
 PATH_STRIDE = 4
 """Every how many trajectory samples the tool path is kept for figures."""
@@ -91,6 +95,8 @@ class Timed:
     touches: list[int]
     durations: np.ndarray
     trajectory: Trajectory
+    stretch: Stretch | None = None
+    """Under ``timing: paper``: the paper's durations against those kept, and why each stretched move is longer."""
 
 
 @dataclass
@@ -145,7 +151,7 @@ def run_plan(plan: Plan) -> MissionResult:
         energy_model=plan.energy.name,
         energy_parts=plan.energy.part_names,
         seed=mission.seed,
-        runs=runs,
+        runs=with_travel(mission, plan.methods, runs),
         branch_rule=mission.branch_rule,
         collisions=mission.collisions,
         timing=mission.timing,
@@ -165,7 +171,7 @@ def make_tours(mission: Mission, method: DetectionMethod, surface: Surface) -> l
         pose = Pose.from_station(station)
         targets = [t for t in targets_for(surface, method, pose) if serves(station, method.name, t)]
         if targets:
-            scene = Scene(mission.arm, pose, boxes, mission.clearance_margin, method)
+            scene = Scene(mission.arm, pose, boxes + chassis_boxes(mission, station), mission.clearance_margin, method)
             tours.append(Tour(method, surface, station, pose, targets, scene, index))
     return tours
 
@@ -181,10 +187,10 @@ def run_tour(plan: Plan, tour: Tour) -> Toured:
 
 
 def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
-    """One surface's run: its tours station by station, and the base's travel between the stations."""
+    """One surface's run: its tours station by station (the base's travel into them is
+    :func:`~.travel.with_travel`'s)."""
     done = [run_tour(plan, tour) for tour in tours]
     checks = [d.trajectory for d in done]
-    places = np.array([[t.station.x, t.station.y] for t in tours])
     first = tours[0]
     return SurfaceRun(
         method=first.method.name,
@@ -203,8 +209,8 @@ def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
             max_acceleration_deg_s2=max(c.max_acceleration_deg_s2 for c in checks),
             c1=all(c.c1 for c in checks),
             timing=plan.mission.timing,
+            checked=checks[0].checked,
         ),
-        travel_m=float(np.linalg.norm(np.diff(places, axis=0), axis=-1).sum()) / 1000.0,
         travel_energy_per_metre=plan.mission.travel_energy_per_metre,
         tool_path_mm=tuple(p for d in done for p in d.tool_path),
         motion=done[0].station.motion,
@@ -244,8 +250,9 @@ def route(plan: Plan, tour: Tour, staged: Staged) -> Route:
 
 def time(plan: Plan, tour: Tour, routed: Route) -> Timed:
     """Step 3: each move's synchronised duration (a dwell's the method's ``dwell_s``; an approach or a retreat
-    at least its tool travel at the method's ``approach_speed``), and the trajectory planner's samples through
-    the stops; with ``timing: topp``, those samples' path re-timed time-optimally (:mod:`pdmission.plan.timing`)."""
+    at least its tool travel at the method's ``approach_speed``), stretched where it breaks the arm's speed or
+    acceleration limits, and the trajectory planner's samples through the stops; with ``timing: topp``, those
+    samples' path re-timed time-optimally instead (:mod:`pdmission.plan.timing`)."""
     method, arm = tour.method, plan.mission.arm
     waypoints = np.vstack(routed.stops)
     durations = plan.energy.duration(waypoints[:-1], waypoints[1:])
@@ -255,11 +262,12 @@ def time(plan: Plan, tour: Tour, routed: Route) -> Timed:
     contact = (stages == "approach") | (stages == "retreat")
     durations = np.where(contact, np.maximum(durations, gentle), durations)
     durations = np.where(stages == "dwell", method.dwell_s, durations)
-    trajectory = plan.pipeline.trajectory.plan(waypoints, durations)
     if plan.mission.timing == "topp":
-        trajectory = time_optimal(arm, trajectory, holds=np.where(stages == "dwell", method.dwell_s, 0.0))
-        durations = np.diff(trajectory.times[trajectory.knots])
-    return Timed(waypoints, routed.touches, durations, trajectory)
+        holds = np.where(stages == "dwell", method.dwell_s, 0.0)
+        trajectory = time_optimal(arm, plan.pipeline.trajectory.plan(waypoints, durations), holds=holds)
+        return Timed(waypoints, routed.touches, np.diff(trajectory.times[trajectory.knots]), trajectory)
+    trajectory, stretch = stretched_timing(arm, waypoints, durations, plan.pipeline.trajectory.plan)
+    return Timed(waypoints, routed.touches, stretch.durations, trajectory, stretch)
 
 
 def cost(plan: Plan, tour: Tour, timed: Timed) -> np.ndarray:
@@ -292,9 +300,7 @@ def check(plan: Plan, tour: Tour, routed: Route, timed: Timed) -> Checked:
         gaps.append(gap)
     slow = slow_moves(arm, plan.energy.mean_speed, timed.waypoints[:-1], timed.waypoints[1:])
     slow = [w if stage == "transit" else "" for w, stage in zip(slow, routed.stages)]  # a gentle approach is meant
-    verdict = check_trajectory(arm, trajectory)
-    if plan.mission.timing == "topp":
-        verdict = with_speed_limits(arm, trajectory, verdict)
+    verdict = check_trajectory(arm, trajectory, plan.mission.timing)
     return Checked(verdict, clearance, collisions, slow, gaps)
 
 
@@ -317,6 +323,7 @@ def collect(
     move_hits = [next((hits[i] for i in m[np.argsort(clearance[m], kind="stable")] if hits[i]), "") for m in moves]
     move_slow = [next((checked.slow[i] for i in m if checked.slow[i]), "") for m in moves]
     gaps = np.array(checked.gaps)
+    move_stretched = [timed.stretch.note(m) if timed.stretch else "" for m in moves]
     results = [
         TargetResult(
             method=tour.method.name,
@@ -342,6 +349,7 @@ def collect(
             clearance_mm=move_clearance[k],
             station=tour.index,
             slow_move=move_slow[k],
+            stretched=move_stretched[k],
             approach_error_mm=staged.approach_errors[k],
             approach_straightness_mm=staged.straightness[k],
             contact_gap_mm=float(gaps[moves[k]].min()) if np.isfinite(gaps[moves[k]]).any() else None,
@@ -360,6 +368,7 @@ def collect(
         return_collision=move_hits[-1],
         return_clearance_mm=move_clearance[-1],
         return_slow_move=move_slow[-1],
+        return_stretched=move_stretched[-1],
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
                           plan.mission.timing, stage_spans(routed, trajectory.knots)),
         index=tour.index,

@@ -50,6 +50,8 @@ NEAR_SELF_MM = 50.0
 """Two bodies further apart than this (bounding spheres) are not measured exactly when only the nearest matters."""
 FLOOR_MM = (20000.0, 1000.0)
 """The floor as a box: half its extent in x and y, and its thickness below z = 0."""
+BASE_BOXES = ("floor", "chassis", "pedestal")
+"""The boxes the base column stands on (:mod:`.chassis`): it may touch them."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +111,7 @@ class Scene:
         self.cabinet = next((k for k, box in enumerate(boxes) if box.name == "cabinet"), -1)
         self._lower = np.stack([box.lower for box in boxes])
         self._upper = np.stack([box.upper for box in boxes])
+        self._stands_on = np.array([box.name in BASE_BOXES for box in boxes])
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
 
@@ -158,7 +161,7 @@ class Scene:
         a = np.repeat(bodies[:, :, None, 0], count, axis=2)
         b = np.repeat(bodies[:, :, None, 1], count, axis=2)
         exempt = np.zeros(a.shape[:3], dtype=bool)
-        exempt[:, 0, 1] = True  # the base column stands on the floor
+        exempt[:, 0] = self._stands_on  # the base column stands on the floor and the chassis
         return a, b, exempt
 
     def required(self, contact: bool = False) -> np.ndarray:

@@ -25,14 +25,12 @@ import numpy as np
 from ..model.arm import Arm
 from ..model.frames import Pose
 from ..model.methods import SensorBody
-from ..plan.scene import Box
+from ..plan.scene import BASE_BOXES, Box
 
 M = 1e-3
 """Metres per millimetre: MuJoCo's model is in metres, pdmission's in millimetres."""
 FLOOR = 1
 """The floor's index among a scene's boxes (:func:`pdmission.plan.scene.scene_boxes`): the cabinet, the floor, …"""
-STANDS_ON = ("floor", "chassis", "pedestal")
-"""The boxes the base column stands on, whose pairs with it are not asked (the names the chassis reserves)."""
 
 
 @dataclass(frozen=True)
@@ -200,7 +198,7 @@ def tour_scene(
     lines.append("  <contact>")
     for b, name in enumerate(names):
         for k in range(len(boxes)):
-            if b == 0 and boxes[k].name in STANDS_ON:
+            if b == 0 and boxes[k].name in BASE_BOXES:
                 continue  # the base column stands on the floor (and the chassis)
             pairs.append((b, k, True))
             lines.append(f'    <pair geom1="{name}" geom2="obstacle{k}" margin="{margin:.17g}"/>')

@@ -30,6 +30,7 @@ from ..errors import MissionError
 from ..model.frames import Pose
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
+from ..plan.chassis import chassis_boxes
 from ..plan.pipeline import build_energy, resolve_methods
 from ..plan.scene import CONTACT_TOLERANCE_MM, Box, Scene, scene_boxes
 from ..plugins import Registry
@@ -258,12 +259,9 @@ def replay_tour(
 
 
 def tour_boxes(mission: Mission, station: StationRun) -> list[Box]:
-    """The obstacles of one tour: the cabinet, the floor and the mission's obstacles.
-
-    SEAM (chassis): the mobile base's boxes join here, ``+ chassis_boxes(mission, station)``, once
-    :mod:`pdmission.plan.chassis` is on main; :mod:`.mjcf` already leaves the base column's pairs with boxes named
-    'chassis' and 'pedestal' unasked, as it does the floor's."""
-    return scene_boxes(mission)
+    """The obstacles of one tour, as the planner's scene has them: the cabinet, the floor, the mission's obstacles
+    and the chassis (with its pedestal) at the station (:func:`pdmission.plan.chassis.chassis_boxes`)."""
+    return scene_boxes(mission) + chassis_boxes(mission, _station(station))
 
 
 def _station(station: StationRun):
