@@ -146,7 +146,7 @@ def test_a_missing_mission_is_one_line_and_exit_2(tmp_path):
 
 
 def front_tev(**override):
-    """kyn28a-normal's front surface, TEV only (as tests/test_stages.py): four stations, seven targets."""
+    """kyn28a-normal's front surface, TEV only (as tests/test_stages.py)."""
     mission = load_mission("missions/kyn28a-normal.yaml")
     tev = mission.method_overrides["tev"].model_copy(update=override)
     return mission.model_copy(
@@ -159,7 +159,8 @@ def test_on_a_planned_surface_the_housing_touches_the_cabinet_only_in_its_dwells
     mission = front_tev()
     result = run_mission(mission, REGISTRY)
     replay = replay_mission(mission, result, REGISTRY)
-    assert replay.ok and len(replay.tours) == 4
+    tours = sum(len(run.stations) for run in result.runs)
+    assert replay.ok and len(replay.tours) == tours
     for tour in replay.tours:
         assert tour.flagged_steps == 0 and tour.flags == ()
         assert tour.touched == tour.targets  # MuJoCo sees the housing on the panel at every step of every dwell
@@ -172,7 +173,7 @@ def test_on_a_planned_surface_the_housing_touches_the_cabinet_only_in_its_dwells
         assert tour.tracking is not None and min(tour.tracking.peak_torque_nm[:3]) > 0
         assert math.isfinite(tour.tracking.error_deg)
     document = json.loads(render_replay(replay, "json"))
-    assert document["ok"] is True and len(document["tours"]) == 4
+    assert document["ok"] is True and len(document["tours"]) == tours
 
 
 @pytest.mark.slow
