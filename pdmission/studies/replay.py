@@ -340,7 +340,8 @@ class _Seen:
                 if key not in self._flagged and len(self.flags) < MAX_FLAGS:
                     self._flagged.add(key)
                     target = f" (target {span.target + 1})" if span.target is not None else ""
-                    self.flags.append(f"{self.label(p)} in contact in a {kind}{target} at t = {time:.3f} s")
+                    article = "an" if kind[0] in "aeiou" else "a"
+                    self.flags.append(f"{self.label(p)} in contact in {article} {kind}{target} at t = {time:.3f} s")
         if kind == "dwell":
             was = self.dwell_all_touching.get(span.target, True)
             self.dwell_all_touching[span.target] = was and self.allowed in touching
