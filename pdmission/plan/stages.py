@@ -91,6 +91,10 @@ def stage_targets(arm: Arm, method: DetectionMethod, targets: list[Target], solv
                 pre = back.q[0]
                 if float(np.linalg.norm(arm.fk(pre) - out[0, :3])) > target.tolerance_mm:
                     staged.reasons[-1] += f"; pre-contact pose: {back.reason[0]}"
+                inward = slide(arm, pre, method.approach_distance * target.axis_base)  # and slid in from there
+                if inward is not None and bool(contact(inward[None])[0]) and _reaches(arm, inward, target):
+                    touched, held = inward, True  # one line, one branch, from the pre-contact pose to the contact
+                    staged.joints[-1] = touched
             error = float(np.linalg.norm(arm.fk(pre) - out[0, :3]))
             line = _straight_line(
                 arm, pre, touched, goal, target, method.approach_distance, solve if not held else None, tolerance, contact
@@ -118,6 +122,16 @@ def stage_targets(arm: Arm, method: DetectionMethod, targets: list[Target], solv
     return staged
 
 
+def _reaches(arm: Arm, q: np.ndarray, target: Target) -> bool:
+    """Whether ``q`` puts the tool point on the target within its tolerance (and, facing, the axis within its)."""
+    point, axis = arm.tool_kinematics(q[None], jacobian=False)[:2]
+    if np.linalg.norm(point[0] - target.base_mm) > target.tolerance_mm:
+        return False
+    return target.axis_tolerance_deg is None or np.degrees(np.arccos(np.clip(axis[0] @ target.axis_base, -1, 1))) <= (
+        target.axis_tolerance_deg
+    )
+
+
 def _out(goal: np.ndarray, target: Target, distance: float) -> np.ndarray:
     """The goal row ``distance`` mm out from ``goal`` along the surface's outward normal (the axis kept)."""
     away = goal.copy()
@@ -130,20 +144,23 @@ def _straight_line(
     solve, tolerance: np.ndarray, contact,
 ) -> list[np.ndarray]:
     """The approach's poses from the pre-contact pose to the contact: the two ends, and intermediate poses on the
-    straight line wherever the joint-space line between two of them strays from it: the contact's pose slid
-    along it (:func:`slide`), or, where ``solve`` is given (the pre-contact pose is the pipeline's, its roll
-    about the tool axis its own), the pipeline's poses there."""
+    straight line wherever the joint-space line between two of them strays from it, or breaks the contact
+    stage's rule (an overshoot into the panel, a tilted face): the pose at one end of the piece slid along it to
+    its middle (:func:`slide`, the inner end first), or, where neither slides and ``solve`` is given, the
+    pipeline's pose there."""
     line = [(0.0, pre), (1.0, touched)]  # (fraction of the way in, joints)
     tip, axis = goal[0, :3], target.axis_base
     for _ in range(MAX_SPLITS):
         out, split = [line[0]], False
         for (s0, q0), (s1, q1) in zip(line[:-1], line[1:]):
-            if stray(arm, [q0, q1], tip, axis) > STRAIGHT_MM:
+            between = q0 + np.linspace(0.0, 1.0, LINE_SAMPLES + 1)[:, None] * (q1 - q0)
+            if stray(arm, [q0, q1], tip, axis) > STRAIGHT_MM or not contact(between).all():
                 middle = 0.5 * (s0 + s1)
-                away = (1 - middle) * distance
-                if solve is None:  # on the way the pre-contact pose was slid out by: reachable
-                    q = slide(arm, touched, -away * axis)
-                else:
+                q = slide(arm, q1, -(s1 - middle) * distance * axis)  # from the piece's inner end, as it is turned
+                if q is None:
+                    q = slide(arm, q0, (middle - s0) * distance * axis)
+                if q is None and solve is not None:
+                    away = (1 - middle) * distance
                     q = solve(_out(goal, target, away), (0.5 * (q0 + q1))[None], tolerance, contact).q[0]
                 if q is not None:
                     out.append((middle, q))
