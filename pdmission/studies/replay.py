@@ -275,7 +275,7 @@ class _Seen:
 
     def __init__(self, model, built, scene: Scene, boxes, distmax: float) -> None:
         self.model, self.built, self.distmax = model, built, distmax
-        self.tool, self.cabinet = scene.tool, scene.cabinet
+        self.tool, cabinets = scene.tool, set(scene.cabinets.tolist())
         self.names = built.bodies
         self.geom = {}  # pair index → (geom1, geom2)
         by_geoms = {}
@@ -288,9 +288,8 @@ class _Seen:
         self.g2 = np.array([self.geom[p][1] for p in range(len(built.pairs))])
         self.obstacle = np.array([o for _, _, o in built.pairs])
         self.other = np.array([k for _, k, _ in built.pairs])
-        self.allowed = next(
-            (p for p, (b, k, o) in enumerate(built.pairs) if o and b == self.tool and k == self.cabinet), -1
-        )
+        self.allowed = {p for p, (b, k, o) in enumerate(built.pairs) if o and b == self.tool and k in cabinets}
+        """The housing's pairs with the cabinet (and a line-up's neighbours beside it): the touch a contact stage allows."""
         self.tool_pairs = {p for p, (b, _, o) in enumerate(built.pairs) if o and b == self.tool}
         self.lower = np.array([box.lower for box in boxes]) * M
         self.upper = np.array([box.upper for box in boxes]) * M
@@ -328,7 +327,7 @@ class _Seen:
         kind = span.stage
         contact = kind in CONTACT_STAGES
         touching = in_contact(data, self.by_geoms)
-        bad = [p for p in touching if not (contact and p == self.allowed)]
+        bad = [p for p in touching if not (contact and p in self.allowed)]
         if touching:
             self.contact_steps[kind] += 1
             for p in touching:
@@ -344,13 +343,13 @@ class _Seen:
                     self.flags.append(f"{self.label(p)} in contact in {article} {kind}{target} at t = {time:.3f} s")
         if kind == "dwell":
             was = self.dwell_all_touching.get(span.target, True)
-            self.dwell_all_touching[span.target] = was and self.allowed in touching
+            self.dwell_all_touching[span.target] = was and bool(self.allowed.intersection(touching))
         for p in map(int, self._near(data)):
             g1, g2 = self.geom[p]
             distance = mujoco.mj_geomDistance(self.model, data, g1, g2, self.distmax * M, None) / M
             if p in self.tool_pairs:
                 self.sensor_nearest = min(self.sensor_nearest, distance)
-            if p == self.allowed and contact:
+            if p in self.allowed and contact:
                 self.gap = min(self.gap, distance)
             elif distance < self.distmax:
                 self.nearest[kind] = min(self.nearest[kind], distance)
