@@ -44,6 +44,8 @@ COLUMNS = "250"
 KEEP_LINES = 2
 """Of each kind of listed line (``HITS``, ``SLOW``, ``FAIL``), the sample report keeps this many."""
 TMP = Path(tempfile.mkdtemp(prefix="pdmission-figures-"))
+UNSAFE = ("kyn28a-paper", "substation-20")
+"""The missions that are the paper's plan as published: not safe to run, they exit 1."""
 WORKERS = 2
 """Blocks computed at once, each running its commands in turn: two processes, a core each."""
 
@@ -71,8 +73,8 @@ def once(function: Callable) -> Callable:
 
 def pdmission(*args: str, expect: tuple[int, ...] | None = None) -> str:
     """``pdmission ARGS`` in the repository root, its stdout with trailing blanks stripped from each line; it must
-    exit as ``expect`` says (default: 0, and 1 for the paper's unsafe plan and its variants)."""
-    expect = expect or ((1,) if any("kyn28a-paper" in arg for arg in args) else (0,))
+    exit as ``expect`` says (default: 0, and 1 for the paper's unsafe plans, :data:`UNSAFE`, and their variants)."""
+    expect = expect or ((1,) if any(name in arg for arg in args for name in UNSAFE) else (0,))
     env = {**os.environ, "COLUMNS": COLUMNS, "NO_COLOR": "1", "TERM": "dumb"}
     done = subprocess.run(
         [sys.executable, "-m", "pdmission", *args], cwd=ROOT, env=env, capture_output=True, text=True
