@@ -42,7 +42,7 @@ BLOCK = re.compile(r"(<!-- figures:([\w-]+) -->\n)(.*?)(<!-- /figures:\2 -->)", 
 COLUMNS = "250"
 """The terminal width the quoted tables are printed at: wide enough for Table 12 on one line."""
 KEEP_LINES = 2
-"""Of each kind of listed line (``HITS``, ``SLOW``, ``FAIL``), the sample report keeps this many."""
+"""Of each kind of listed line (``HITS``, ``SLOW``, ``FAIL``, ``STRETCHED``), the sample report keeps this many."""
 TMP = Path(tempfile.mkdtemp(prefix="pdmission-figures-"))
 UNSAFE = ("kyn28a-paper", "substation-20")
 """The missions that are the paper's plan as published: not safe to run, they exit 1."""
@@ -125,7 +125,7 @@ def kyn28a_report() -> str:
         counts[kind] = counts.get(kind, 0) + 1
     for line in out:
         kind = line.split(" ", 1)[0]
-        if kind in ("HITS", "SLOW", "FAIL") and counts[kind] > KEEP_LINES:
+        if kind in ("HITS", "SLOW", "FAIL", "STRETCHED") and counts[kind] > KEEP_LINES:
             seen[kind] = seen.get(kind, 0) + 1
             if seen[kind] <= KEEP_LINES:
                 lines.append(line)
