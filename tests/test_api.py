@@ -28,10 +28,10 @@ def test_the_documented_session_runs(block, monkeypatch):
 
 @pytest.mark.slow
 def test_the_readme_session_runs(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # it writes plan.html and plan.yaml where it runs
+    monkeypatch.chdir(tmp_path)  # it writes plan.html and plan.mcap where it runs
     (code,) = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
     exec(compile(code.replace('"missions/', f'"{ROOT}/missions/'), "README.md", "exec"), {})
-    assert (tmp_path / "plan.html").stat().st_size > 0 and "points:" in (tmp_path / "plan.yaml").read_text()
+    assert (tmp_path / "plan.html").stat().st_size > 0 and (tmp_path / "plan.mcap").read_bytes()[:5] == b"\x89MCAP"
 
 
 @pytest.mark.slow

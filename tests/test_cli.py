@@ -121,19 +121,19 @@ def test_usage_errors_are_one_line_with_exit_2(args, words):
 
 
 @pytest.mark.slow
-def test_run_writes_the_report_atomically_and_exits_0(tmp_path):
+def test_run_writes_the_report_atomically_and_exits_as_the_plan_is(tmp_path):
     out = tmp_path / "reports" / "kyn28a.json"
     out.parent.mkdir()  # a missing folder is bad input (docs/robustness.md)
     done = run_module("run", "missions/kyn28a-paper.yaml", "--format", "json", "--output", str(out))
-    assert done.returncode == 0, done.stderr
-    assert json.loads(out.read_text())["ok"] is True
+    assert done.returncode == 1, done.stderr  # the paper's plan: written, and not safe to run
+    assert json.loads(out.read_text())["ok"] is False
     assert [p.name for p in out.parent.iterdir()] == ["kyn28a.json"]
 
 
 @pytest.mark.slow
 def test_run_writes_the_mission_figures(tmp_path):
     result = invoke("run", str(MISSION), "--figures", str(tmp_path / "figs"))
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1, result.output  # the paper's plan: figures written, not safe to run
     for name in ("figure18.png", "figure19.png", "figure20.png"):
         assert (tmp_path / "figs" / name).read_bytes()[:4] == b"\x89PNG"
 
