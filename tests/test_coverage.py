@@ -133,6 +133,10 @@ def test_a_mission_whose_stations_serve_some_methods_gets_stations_for_the_rest(
     assert "placed of" in replaced.output and "(kept)" not in replaced.output and "(kept)" in kept.output
 
 
+SMALL_CHASSIS = {"length": 300, "width": 300, "height": 200, "offset": 0}
+"""A base no larger than the column's reach, for the tests whose point is what stands beside the cabinet."""
+
+
 def lineup_data(gap: float, surface: int = 1) -> dict:
     """Two cabinets of the normal mission's type ``gap`` mm apart, AE on one surface (the lateral), no stations."""
     data = normal_data(["ae"], slice(surface, surface + 1))
@@ -145,6 +149,7 @@ def lineup_data(gap: float, surface: int = 1) -> dict:
 
 def test_a_lineup_gets_stations_clear_of_every_cabinets_neighbours_and_stays_a_lineup(tmp_path):
     data = lineup_data(gap=800.0)  # cabinet B's side faces A's lateral surface 800 mm away
+    data["chassis"] = SMALL_CHASSIS  # room for it between the two: the neighbour, not the chassis, is the point here
     out = tmp_path / "lineup-stations.yaml"
     result = stations_cli(write(tmp_path / "lineup.yaml", data), "--write", out)
     assert result.exit_code == 0, result.output
@@ -159,6 +164,7 @@ def test_a_lineup_gets_stations_clear_of_every_cabinets_neighbours_and_stays_a_l
     assert lateral["stations"] and not any(in_b(s) for s in lateral["stations"])
     alone = normal_data(["ae"], slice(1, 2))  # the same cabinet on its own
     alone["surfaces"][0].pop("stations")
+    alone["chassis"] = SMALL_CHASSIS
     mission = parse_mission(alone, None)
     (own,) = cover_stations(mission, load_registry(), default_grid(mission, 100.0))
     assert any(in_b(s.model_dump()) for s in own.stations)  # without the neighbour, the cheapest stand where B is

@@ -127,9 +127,12 @@ def fits(mission: Mission, station: Station) -> bool:
     return station_clearance(mission, station)[0] >= mission.clearance_margin
 
 
-def check_chassis(mission: Mission) -> None:
-    """Bad input: a station whose chassis (or pedestal) stands inside or within the margin of an obstacle."""
+def check_chassis(mission: Mission, derived: bool = True) -> None:
+    """Bad input: a station whose chassis (or pedestal) stands inside or within the margin of an obstacle; the
+    stations derived for a surface that gives none too, unless not ``derived`` (``stations`` places its own)."""
     for i, surface in enumerate(mission.surfaces):
+        if not derived and not surface.stations and surface.station is None:
+            continue
         for k, station in enumerate(stations_for(mission, surface)):
             value, what = station_clearance(mission, station)
             if value >= mission.clearance_margin:

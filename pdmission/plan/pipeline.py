@@ -271,14 +271,16 @@ def check_mission(
     solvers: list[str] | None = None,
     context: SolverContext | None = None,
     energy_model: str | None = None,
+    derived: bool = True,
 ) -> Plan:
     """Every plugin the mission (or ``--solver``, ``--energy``) names, and its settings, built once before any
-    work starts, so that bad input is told as such (exit 2) and not as a failure of the work."""
+    work starts, so that bad input is told as such (exit 2) and not as a failure of the work; a derived station's
+    chassis is checked too unless not ``derived`` (``stations`` places stations of its own)."""
     methods = resolve_methods(mission, registry)
     if mission.timing == "topp":
         timing_limits(mission.arm)  # the limits it needs are there
     check_scene(mission, methods)
-    check_chassis(mission)
+    check_chassis(mission, derived)
     pipeline = build_pipeline(mission, registry, solvers, context, methods)
     energy = build_energy(mission, registry, energy_model)
     used = {"methods": [m.name for m in methods], "solvers": pipeline.names, "energy_models": [energy.name]}

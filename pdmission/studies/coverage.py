@@ -158,7 +158,7 @@ def cover_stations(
     type's of a line-up; the mission's own stations are kept unless ``replace``."""
     out = []
     for kind, mission in type_missions(plan):
-        checked = check_mission(_for_checking(mission, replace), registry, context=context)
+        checked = check_mission(_for_checking(mission, replace), registry, context=context, derived=False)
         prefix = f"lineup.cabinet_types.{kind}." if kind else ""
         told = progress and kind and (lambda name, done, total, kind=kind: progress(f"{kind} {name}", done, total))
         for i, surface in enumerate(mission.surfaces):
@@ -332,6 +332,8 @@ def _trials(
 ) -> list[Trial]:
     """Every candidate tried for one method's open targets: the IK for all of them in one call where the solver
     offers branches (each candidate's branches checked against its own scene in one call), else one call each."""
+    if not stations:  # no candidate where the chassis fits: every target unserved, and said so
+        return []
     arm, boxes = mission.arm, scene_boxes(mission)
     poses = [Pose.from_station(s) for s in stations]
     count, n = len(targets), arm.n_joints
