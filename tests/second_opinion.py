@@ -593,12 +593,18 @@ def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarra
     return report
 
 
+def _touchable(name: str) -> bool:
+    """What docs/safety.md lets a sensor touch in its contact stages: the cabinet, and in a line-up the cabinets
+    beside it (their panels flush with its own), which a line-up's export names ``cabinet Q02``."""
+    return name == "cabinet" or name.startswith("cabinet ")
+
+
 def _check_sensor(
     report: TourReport, sensor: SensorBody, tool: np.ndarray, rotations: np.ndarray, at: np.ndarray,
     contact: np.ndarray | None, mission: MissionGeometry, margin: float, tolerance: float,
 ) -> None:  # fmt: skip
-    """No part of the body inside any obstacle; the margin from every obstacle but the cabinet always, and from
-    the cabinet outside the contact stages (not checked where ``contact`` is unknown)."""
+    """No part of the body inside any obstacle; the margin from every obstacle but the cabinets always, and from
+    the cabinets outside the contact stages (not checked where ``contact`` is unknown)."""
     centres = tool - sensor.depth / 2 * rotations[:, :, 2]
     deepest, nearest = Finding(0.0, 0.0, "nothing inside"), Finding(math.inf, 0.0, "nothing near")
     for box in mission.obstacles:
@@ -607,10 +613,10 @@ def _check_sensor(
         if -d[k] > deepest.value:
             deepest = Finding(float(-d[k]), float(at[k]), f"sensor in {box.name}")
         report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}", "sensor", box.name)
-        if box.name != "cabinet":
+        if not _touchable(box.name):
             where, label = np.arange(len(at)), f"sensor within {margin:g} mm of {box.name}"
         elif contact is not None:
-            where, label = np.flatnonzero(~contact), f"sensor within {margin:g} mm of cabinet outside contact stages"
+            where, label = np.flatnonzero(~contact), f"sensor within {margin:g} mm of {box.name} outside contact stages"
         else:
             continue
         d = np.full(len(at), np.inf)

@@ -135,7 +135,7 @@ def test_an_interrupted_sweep_keeps_its_units_and_a_rerun_does_not_redo_them(tmp
     resumed = CliRunner().invoke(app, command)
     assert resumed.exit_code == 0, resumed.output
     assert f"resuming: 2 finished units kept in {kept}" in resumed.stderr
-    assert calls == [2, 3]
+    assert calls == [2, 3, 0]  # the two units not kept, then Table 13's equal-terms rows at the first repeat's seeds
     fresh = compare(MISSION, ["lm"], points=3, repeats=4, seed=MISSION.seed, context=SolverContext())
     again = compare(MISSION, ["lm"], 3, 4, MISSION.seed, SolverContext(), keep=kept)
     for a, b in zip(sweep_arrays(again), sweep_arrays(fresh), strict=True):
@@ -168,7 +168,7 @@ def test_an_in_process_run_does_not_import_dask():
     )
     env = {k: v for k, v in os.environ.items() if k != "PDMISSION_LOAD_PLUGINS"}
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
-    assert done.stdout.splitlines()[-1] == "0 False False", done.stderr
+    assert done.stdout.splitlines()[-1] == "1 False False", done.stderr  # the paper's plan: planned, not safe
 
 
 def test_a_sweep_unit_that_raises_is_listed_and_the_others_are_kept(tmp_path, monkeypatch):

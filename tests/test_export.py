@@ -82,7 +82,8 @@ def test_the_energy_model_costs_the_timed_trajectory_and_the_report_says_which(t
         priced = model.along(timed, _sensor_mass(fast.run.method))
         spent = sum(t.energy.total for t in fast.targets) + fast.station.return_energy.total
         assert spent == pytest.approx(priced.sum(), rel=1e-9)
-        assert sum(t.duration_s for t in fast.targets) == pytest.approx(m.times[m.knots[m.touches[-1]]], rel=1e-12)
+        last = max(span.end for span in m.stages if span.target is not None)  # the last target's retreat ends
+        assert sum(t.duration_s for t in fast.targets) == pytest.approx(m.times[last], rel=1e-12)
         assert spent != pytest.approx(sum(t.energy.total for t in slow.targets) + slow.station.return_energy.total, rel=1e-3)
 
 
