@@ -153,8 +153,12 @@ def test_energy_rule_runs_the_whole_mission_and_costs_no_more_on_the_first_moves
     data["branch_rule"] = "energy"
     by_energy = run_mission(parse_mission(data), registry)
     assert all(t.within_tolerance for t in by_energy.targets) and by_energy.branch_rule == "energy"
-    for a, b in zip(by_motion.runs, by_energy.runs):
-        assert b.targets[0].energy.total <= a.targets[0].energy.total + 1e-6
+    mission = parse_mission(data)
+    energy, home = PaperEnergy(mission.arm, mission.energy), mission.arm.home_rad
+    masses = {m.name: m.sensor_mass for m in resolve_methods(mission, registry)}
+    for a, b in zip(by_motion.runs, by_energy.runs):  # what the rule prices: the straight move home → contact pose
+        first = [move_energy(energy, masses[run.method], home, np.radians(run.targets[0].joints_deg)) for run in (a, b)]
+        assert first[1] <= first[0] + 1e-6
 
 
 @pytest.mark.parametrize("with_axis", [False, True])
