@@ -15,6 +15,15 @@ from pdmission.errors import EXIT_BAD_INPUT
 ROOT = Path(__file__).resolve().parents[1]
 KYN28A = ROOT / "missions" / "kyn28a-paper.yaml"
 KYN28A_NORMAL = ROOT / "missions" / "kyn28a-normal.yaml"
+
+
+def uhf_front_windows() -> dict[str, Any]:
+    """The paper's plan cut to UHF on the front windows, as plain data: a small mission that plans in a second."""
+    data = yaml.safe_load(KYN28A.read_text(encoding="utf-8"))
+    data["methods"] = ["uhf"]
+    data["surfaces"] = data["surfaces"][:1]
+    data["surfaces"][0]["features"] = [f for f in data["surfaces"][0]["features"] if f["kind"] == "window"]
+    return data
 ALL_PLUGINS = {"PDMISSION_LOAD_PLUGINS": None}
 """CliRunner environment: unset the plugin filter, so every installed plugin loads."""
 

@@ -9,14 +9,13 @@ from typing import Any
 import pytest
 import yaml
 
+from helpers import uhf_front_windows
+
 import pdmission
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
-SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
-SMALL["methods"] = ["uhf"]
-SMALL["surfaces"] = SMALL["surfaces"][:1]
-SMALL["surfaces"][0]["features"] = [f for f in SMALL["surfaces"][0]["features"] if f["kind"] == "window"]
+SMALL: dict[str, Any] = uhf_front_windows()
 
 
 @pytest.mark.parametrize(

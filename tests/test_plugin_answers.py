@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from helpers import uhf_front_windows
 from typer.testing import CliRunner
 
 import pdmission
@@ -25,10 +26,7 @@ from pdmission.plan.answers import check_ik, check_parts, check_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "kyn28a-paper.yaml"
-SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
-SMALL["methods"] = ["uhf"]
-SMALL["surfaces"] = SMALL["surfaces"][:1]
-SMALL["surfaces"][0]["features"] = [f for f in SMALL["surfaces"][0]["features"] if f["kind"] == "window"]
+SMALL: dict[str, Any] = uhf_front_windows()
 DIST = "bad-answers 0.3"
 DAMAGE: dict[str, str] = {}
 """What each bad plugin does to its answer, set per test: role → damage."""
