@@ -21,7 +21,7 @@ import numpy as np
 
 HEAVY = ("scipy.optimize", "scipy.interpolate", "torch", "matplotlib", "distributed", "plotly")
 NUMBA = (
-    "import numpy as np, pydantic\nfrom pdmission.plan.clearance_kernel import pair_distances\n"
+    "import numpy as np, pydantic\nfrom pdmission.kinematics.distances import pair_distances\n"
     "pair_distances(np.zeros((1, 3)), np.ones((1, 3)), np.zeros(1), np.zeros(1, bool), np.ones((1, 3)), np.ones((1, 3)) * 2, 1.0)"
 )
 RUN = (

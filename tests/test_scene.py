@@ -128,7 +128,7 @@ def test_the_housing_is_its_own_shape_and_its_enclosing_capsule_a_lower_bound():
     q = np.random.default_rng(4).uniform(MISSION.arm.lower, MISSION.arm.upper, (300, 6))
     placed = s.place(q)
     a, b, exempt = s._pairs(placed.bodies)
-    from pdmission.plan.clearance_kernel import pair_distances
+    from pdmission.kinematics.distances import pair_distances
 
     sensor = s.tool
     bound = pair_distances(

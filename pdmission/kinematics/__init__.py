@@ -1,1 +1,2 @@
-"""The compiled kinematics every check shares: the DH chain's frames for a batch of poses (:mod:`.chain`)."""
+"""The compiled kinematics every check shares: the DH chain (:mod:`.chain`), the signed distances of capsules and
+boxes (:mod:`.distances`) and the clearance checks' pass from joint vectors to distances (:mod:`.bodies`)."""

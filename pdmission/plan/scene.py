@@ -16,9 +16,9 @@ method that declares none) come within the margin of the cabinet, down to touchi
 in, and every other body keeps the margin there too (docs/safety.md).
 
 Two engines answer the same questions. :meth:`Scene.clear` and :meth:`Scene.nearest` are batched over
-poses, the capsules' distances compiled (:mod:`.clearance_kernel`), the housing's bounded by the capsule
-that encloses it and measured exactly (coal) only where that bound does not clear it: the solvers'
-``accept`` and the motion checks use them. :meth:`Scene.report` asks coal, one call per pair of body
+poses, frames, bodies and distances in one compiled pass (:mod:`pdmission.kinematics.bodies`), the
+housing's bounded by the capsule that encloses it and by its pieces, and measured exactly (coal) only where
+those bounds do not decide: the solvers' ``accept`` and the motion checks use them. :meth:`Scene.report` asks coal, one call per pair of body
 and obstacle or of two bodies, for the figures a report prints.
 """
 
@@ -33,7 +33,8 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
-from .clearance_kernel import capsule_distances, pair_distances
+from ..kinematics.bodies import scene_pass
+from ..kinematics.distances import pair_distances
 from .sensor_body import ExactBody, capsule_shape, pieces
 
 CONTACT_TOLERANCE_MM = 1e-3
@@ -75,7 +76,7 @@ def scene_boxes(mission: Mission) -> list[Box]:
 
 
 def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Signed distance (...) from segments a → b (..., 3) to boxes [lower, upper] (..., 3), mm (:mod:`.clearance_kernel`)."""
+    """Signed distance (...) from segments a → b (..., 3) to boxes [lower, upper] (..., 3), mm (:mod:`pdmission.kinematics.distances`)."""
     a, b, lower, upper = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(a, b, lower, upper))
     shape = a.shape[:-1]
     flat = [v.reshape(-1, 3) for v in (a, b, lower, upper)]
@@ -85,14 +86,19 @@ def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper:
 
 @dataclass(frozen=True)
 class Placed:
-    """A batch of poses as the checks see them: the DH frames, each body's segment, the housing's frames."""
+    """A batch of poses as one compiled pass (:func:`~pdmission.kinematics.bodies.scene_pass`) saw them: each body's
+    segment and the housing's frames, and what the pass measured (see :meth:`Scene._measure`)."""
 
-    frames: np.ndarray
-    """(N, n+1, 4, 4) base frame."""
     bodies: np.ndarray
     """(N, B, 2, 3) cabinet frame: the links, then the sensor's enclosing capsule if it has a body."""
     housing: np.ndarray | None
     """(N, 4, 4) the sensor body's centre frames, cabinet frame; None without a body."""
+    obstacles: np.ndarray
+    """(N, B, O) each body's distance to each obstacle (a bound from ``within`` on; the sensor's its pieces')."""
+    pieces: np.ndarray
+    """(N, O) the sensor pieces' bound where the pass measured it, NaN elsewhere."""
+    own: np.ndarray
+    """(N, P) the distance of each pair of :attr:`Scene.self_pairs` (a bound from ``self_within`` on)."""
 
 
 class Scene:
@@ -114,8 +120,13 @@ class Scene:
         self._lower = np.stack([box.lower for box in boxes])
         self._upper = np.stack([box.upper for box in boxes])
         self._stands_on = np.array([box.name in BASE_BOXES for box in boxes])
+        self._is_cabinet = np.isin(np.arange(len(boxes)), self.cabinets)
+        self._dh = tuple(np.ascontiguousarray(v, dtype=float) for v in arm._dh)
+        self._rotation, self._origin = (np.ascontiguousarray(v, dtype=float) for v in (pose.rotation, pose.origin))
+        self._no_boxes, self._no_pairs = np.zeros((0, 3)), np.zeros((0, 2), dtype=np.int64)
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
+        self._required = {contact: self._required_for(contact) for contact in (False, True)}
 
     @property
     def has_sensor(self) -> bool:
@@ -127,31 +138,32 @@ class Scene:
         return self.body.length if self.body else 0.0
 
     def place(self, q: np.ndarray) -> Placed:
-        """The frames, body segments and housing frames of the joint vectors ``q`` (N, n) or (n,)."""
-        frames = self.arm.frames(np.atleast_2d(q))
-        bodies = self.segments(q, frames)
-        housing = None
-        if self._exact is not None:
-            tip = self.pose.to_cabinet(frames[:, -1, :3, 3])
-            housing = self._exact.placements(tip, self.pose.rotation @ frames[:, -1, :3, :3])
-        return Placed(frames, bodies, housing)
+        """The body segments and housing frames of the joint vectors ``q`` (N, n) or (n,)."""
+        return self._measure(q, None, None)
 
-    def segments(self, q: np.ndarray, frames: np.ndarray | None = None) -> np.ndarray:
-        """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor's enclosing capsule if any."""
-        frames = self.arm.frames(np.atleast_2d(q)) if frames is None else frames
-        origins = self.pose.to_cabinet(frames[..., :3, 3])  # (N, n+1, 3)
-        tip, axis = origins[:, -1], frames[:, -1, :3, 2] @ self.pose.rotation.T  # tool point and axis, cabinet frame
-        start, end = origins[:, :-1].copy(), origins[:, 1:].copy()
-        last = end[:, -1] - start[:, -1]
-        length = np.linalg.norm(last, axis=-1, keepdims=True)
-        unit = np.divide(last, length, out=np.zeros_like(last), where=length > 0)
-        cut = np.minimum(length, self.sensor_length + self.radii[self.arm.n_joints - 1])
-        end[:, -1] = end[:, -1] - cut * unit  # the last link ends where the sensor (or the tool point) begins
-        bodies = np.stack([start, end], axis=2)
-        if self.has_sensor:
-            sensor = np.stack([tip, tip - self.sensor_length * axis], axis=1)
-            bodies = np.concatenate([bodies, sensor[:, None]], axis=1)
-        return bodies
+    def _measure(self, q: np.ndarray, within: float | None, self_within: float | None) -> Placed:
+        """One compiled pass over ``q``: the bodies, and their distances to the obstacles (unless ``within`` is None)
+        and between the pairs that can meet (unless ``self_within`` is None), bounds from ``within`` and
+        ``self_within`` on; the sensor's to the obstacles raised to its pieces' bound where it comes within."""
+        q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
+        if q.shape[-1] != self.arm.n_joints:
+            raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.arm.n_joints}")
+        lower, upper = (self._lower, self._upper) if within is not None else (self._no_boxes, self._no_boxes)
+        pairs = self.self_pairs if self_within is not None else self._no_pairs
+        bodies, housing, obstacles, bound, own = scene_pass(
+            q, self._dh, self._rotation, self._origin, self.radii, float(self.sensor_length), self.has_sensor,
+            self._pieces, float(self._piece_radius), lower, upper, self._stands_on,
+            np.inf if within is None else within, pairs, np.inf if self_within is None else self_within,
+        )  # fmt: skip
+        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, own)
+
+    def segments(self, q: np.ndarray) -> np.ndarray:
+        """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor's enclosing capsule if any.
+
+        Link i runs between frame origins i-1 and i, the last one ending where the sensor (or the tool point)
+        begins: its radius, and the sensor's length, short of the tool point; the sensor's capsule runs from the
+        tool point back along the tool axis by the body's length."""
+        return self.place(q).bodies
 
     def pairs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each (pose, body, obstacle) pair's segment ends (N, B, O, 3) twice, and whether it is exempt (N, B, O):
@@ -169,6 +181,9 @@ class Scene:
     def required(self, contact: bool = False) -> np.ndarray:
         """(B, O) the distance each body must keep from each obstacle, mm: the margin, and, in a contact stage,
         the tool body against the cabinet only not going in (:data:`CONTACT_TOLERANCE_MM`)."""
+        return self._required[contact].copy()
+
+    def _required_for(self, contact: bool) -> np.ndarray:
         out = np.full((len(self.names), len(self.boxes)), float(self.margin))
         if contact:
             out[self.tool, self.cabinets] = -CONTACT_TOLERANCE_MM
@@ -179,57 +194,35 @@ class Scene:
 
         Pairs whose bounding boxes are ``within`` mm or more apart get that lower bound instead of the
         exact distance (a broad phase: the exact one is computed for the near pairs only)."""
-        return self._obstacle_distances(self.place(q), within, within)
+        return self._obstacle_distances(self._measure(q, within, None), within)
 
-    def _obstacle_distances(
-        self, placed: Placed, within: float, exact_below: float, contact: bool = False
-    ) -> np.ndarray:
-        """(N, B, O) as :meth:`distances`; the sensor's pairs a lower bound (:mod:`.sensor_body`) except where that
-        bound is under ``exact_below`` and, with ``contact``, against the cabinet: there the body itself."""
-        a, b, exempt = self._pairs(placed.bodies)
-        shape = exempt.shape
-        radius = np.broadcast_to(self.radii[None, :, None], shape).reshape(-1)
-        lower, upper = (np.broadcast_to(box, a.shape).reshape(-1, 3) for box in (self._lower, self._upper))
-        flat = pair_distances(a.reshape(-1, 3), b.reshape(-1, 3), radius, exempt.reshape(-1), lower, upper, within)
-        out = flat.reshape(shape)
-        if self._exact is not None:
-            self._sensor_distances(placed, out[:, self.tool], within, exact_below, contact)
-        return out
-
-    def _sensor_distances(
-        self, placed: Placed, sensor: np.ndarray, within: float, exact_below: float, contact: bool
-    ) -> None:
-        """Tighten the sensor's (N, O) enclosing-capsule bounds in place: its pieces where they are under ``within``,
-        then the exact body where the pieces' bound is under ``exact_below`` (or, with ``contact``, against the
-        cabinet)."""
-        rows, cols = np.nonzero(sensor < within)
-        if not len(rows):
-            return
-        frames = placed.housing[rows]  # (K, 4, 4)
-        ends = np.einsum("kij,psj->kpsi", frames[:, :3, :3], self._pieces) + frames[:, None, None, :3, 3]
-        count = ends.shape[1]
-        flat = pair_distances(
-            ends[:, :, 0].reshape(-1, 3), ends[:, :, 1].reshape(-1, 3), np.full(len(rows) * count, self._piece_radius),
-            np.zeros(len(rows) * count, dtype=bool), np.repeat(self._lower[cols], count, axis=0),
-            np.repeat(self._upper[cols], count, axis=0), within,
-        )  # fmt: skip
-        bound = flat.reshape(len(rows), count).min(axis=1)
-        sensor[rows, cols] = np.maximum(sensor[rows, cols], bound)
-        exact = bound < exact_below
+    def _obstacle_distances(self, placed: Placed, exact_below: float, contact: bool = False, where=None) -> np.ndarray:
+        """(N, B, O) the pass's distances (:meth:`_measure`), the sensor's made exact (coal) where its pieces' bound
+        is under ``exact_below`` and, with ``contact``, against the cabinet: only in the columns ``where`` (O,) is
+        true (all: None), the others' values being of no use to the caller."""
+        out = placed.obstacles
+        if self._exact is None:
+            return out
+        bound = placed.pieces
+        measured = ~np.isnan(bound)
+        exact = measured & (bound < exact_below)
         if contact:
-            exact |= np.isin(cols, self.cabinets)
-        for i, k in zip(rows[exact], cols[exact]):
-            sensor[i, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+            exact |= measured & self._is_cabinet[None]
+        if where is not None:
+            exact &= where[None]
+        for i, k in zip(*np.nonzero(exact)):
+            out[i, self.tool, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+        return out
 
     def self_distances(self, q: np.ndarray, within: float = np.inf) -> np.ndarray:
         """(N, P) distance between the surfaces of each pair of :attr:`self_pairs`, mm (negative: overlap).
 
         Pairs whose bounding spheres are ``within`` mm or more apart get that lower bound instead."""
-        return self._self_distances(self.place(q), within)
+        return self._self_distances(self._measure(q, None, within), within)
 
     def _self_distances(self, placed: Placed, within: float) -> np.ndarray:
-        bodies = placed.bodies
-        out = capsule_distances(bodies[:, :, 0], bodies[:, :, 1], self.radii, self.self_pairs, within)
+        """(N, P) the pass's self distances, the sensor's pairs exact (coal) where under ``within``."""
+        out, bodies = placed.own, placed.bodies
         if self._exact is not None:
             for p in np.flatnonzero(self.self_pairs[:, 1] == self.tool):
                 link = self.self_pairs[p, 0]
@@ -245,18 +238,21 @@ class Scene:
 
         Pairs ``within`` mm or more apart count as that lower bound (see :meth:`distances`); two bodies, as
         ``within`` or :data:`NEAR_SELF_MM`, whichever is less."""
-        placed = self.place(q)
-        obstacles = self._obstacle_distances(placed, within, self.margin)  # exact wherever it may decide a hit
+        near_self = min(within, SELF_MARGIN_MM + NEAR_SELF_MM)
+        placed = self._measure(q, within, near_self)
+        where = ~self._is_cabinet if contact else None
+        obstacles = self._obstacle_distances(placed, self.margin, where=where)  # exact wherever it may decide a hit
         if contact:
             obstacles[:, self.tool, self.cabinets] = np.inf
-        return obstacles.min(axis=(1, 2)), self._self_nearest(placed, min(within, SELF_MARGIN_MM + NEAR_SELF_MM))
+        return obstacles.min(axis=(1, 2)), self._self_nearest(placed, near_self)
 
     def touch(self, q: np.ndarray) -> np.ndarray:
         """(N,) the tool body's distance to the cabinet, mm (negative: inside it), exact within the margin (a lower
         bound beyond it); inf without a cabinet."""
         if not len(self.cabinets):
             return np.full(len(np.atleast_2d(q)), np.inf)
-        return self._obstacle_distances(self.place(q), np.inf, self.margin)[:, self.tool, self.cabinets].min(axis=1)
+        distances = self._obstacle_distances(self._measure(q, np.inf, None), self.margin, where=self._is_cabinet)
+        return distances[:, self.tool, self.cabinets].min(axis=1)
 
     def _self_nearest(self, placed: Placed, within: float) -> np.ndarray:
         if not len(self.self_pairs):
@@ -269,11 +265,25 @@ class Scene:
 
     def clear(self, q: np.ndarray, contact: bool = False) -> np.ndarray:
         """(N,) whether each joint vector keeps every body the distance it must from every obstacle
-        (:meth:`required`) and its bodies apart (``accept``)."""
-        placed = self.place(q)
+        (:meth:`required`) and its bodies apart (``accept``).
+
+        The pieces decide a transit, conservatively; in a contact stage the housing is measured exactly against
+        the cabinet only where its pieces' bound does not already keep what it must (the exact distance is never
+        under that bound), in poses nothing else has failed."""
+        placed = self._measure(q, self.margin, SELF_MARGIN_MM)
+        required = self._required[contact]
         apart = self._self_nearest(placed, SELF_MARGIN_MM) >= SELF_MARGIN_MM
-        distances = self._obstacle_distances(placed, self.margin, -np.inf, contact)  # the pieces decide, conservatively
-        return apart & (distances >= self.required(contact)[None]).all(axis=(1, 2))
+        distances = placed.obstacles
+        if not contact or self._exact is None:
+            return apart & (distances >= required[None]).all(axis=(1, 2))
+        tool = distances[:, self.tool]
+        rest = np.delete(distances, self.tool, axis=1)
+        others = apart & (rest >= np.delete(required, self.tool, axis=0)[None]).all(axis=(1, 2))
+        others &= (tool >= required[self.tool])[:, ~self._is_cabinet].all(axis=1)
+        undecided = others[:, None] & ~np.isnan(placed.pieces) & self._is_cabinet[None] & (tool < required[self.tool])
+        for i, k in zip(*np.nonzero(undecided)):
+            tool[i, k] = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+        return others & (tool >= required[self.tool])[:, self._is_cabinet].all(axis=1)
 
     def _pairs_that_can_meet(self) -> np.ndarray:
         """(P, 2) the pairs of bodies that must stay apart: every pair but those that overlap by construction,
@@ -307,7 +317,7 @@ class Scene:
 
     def _reach_per_joint(self) -> np.ndarray:
         """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm."""
-        origins = self.arm.frames(self.arm.home_rad)[:, :3, 3]
+        origins = self.arm.frames(self.arm.home_rad[None])[0, :, :3, 3]
         lengths = np.linalg.norm(np.diff(origins, axis=0), axis=-1)
         beyond = np.cumsum(lengths[::-1])[::-1]
         return beyond + self.sensor_length + self.radii.max()
@@ -350,7 +360,7 @@ class Scene:
         body, box = np.unravel_index(np.argmin(distances), distances.shape)
         value = float(distances[body, box])
         what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
-        placed = self.place(q)
+        placed = self._measure(q, None, NEAR_SELF_MM)
         if self._self_nearest(placed, NEAR_SELF_MM)[0] < NEAR_SELF_MM:  # coal only where two come near
             own = coal_self_distances(self, q[None])[0]
             pair = int(np.argmin(own))

@@ -40,16 +40,22 @@ def pair_distances(
     count = a.shape[0]
     out = np.empty(count)
     for p in range(count):
-        if exempt[p]:
-            out[p] = np.inf
-            continue
-        gap = 0.0
-        for k in range(3):
-            g = max(lower[p, k] - max(a[p, k], b[p, k]), min(a[p, k], b[p, k]) - upper[p, k], 0.0)
-            gap += g * g
-        bound = np.sqrt(gap) - radius[p]
-        out[p] = bound if bound >= within else _segment_box(a[p], b[p], lower[p], upper[p]) - radius[p]
+        out[p] = np.inf if exempt[p] else capsule_box(a[p], b[p], radius[p], lower[p], upper[p], within)
     return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def capsule_box(
+    a: np.ndarray, b: np.ndarray, radius: float, lower: np.ndarray, upper: np.ndarray, within: float
+) -> float:
+    """Signed distance of the capsule a → b (3,) with ``radius`` to box [lower, upper] (3,), or the broad phase's
+    lower bound where their bounding boxes are ``within`` mm or more apart."""
+    gap = 0.0
+    for k in range(3):
+        g = max(lower[k] - max(a[k], b[k]), min(a[k], b[k]) - upper[k], 0.0)
+        gap += g * g
+    bound = np.sqrt(gap) - radius
+    return bound if bound >= within else _segment_box(a, b, lower, upper) - radius
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -106,12 +112,18 @@ def capsule_distances(a: np.ndarray, b: np.ndarray, radii: np.ndarray, pairs: np
     for n in range(poses):
         for k in range(count):
             i, j = pairs[k, 0], pairs[k, 1]
-            bound = _sphere_gap(a[n, i], b[n, i], a[n, j], b[n, j]) - radii[i] - radii[j]
-            if bound >= within:
-                out[n, k] = bound
-            else:
-                out[n, k] = _segment_segment(a[n, i], b[n, i], a[n, j], b[n, j]) - radii[i] - radii[j]
+            out[n, k] = capsule_capsule(a[n, i], b[n, i], radii[i], a[n, j], b[n, j], radii[j], within)
     return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def capsule_capsule(
+    p1: np.ndarray, q1: np.ndarray, r1: float, p2: np.ndarray, q2: np.ndarray, r2: float, within: float
+) -> float:
+    """Distance between the surfaces of capsules p1 → q1 (radius r1) and p2 → q2 (r2), or the bounding spheres'
+    lower bound where that is ``within`` mm or more."""
+    bound = _sphere_gap(p1, q1, p2, q2) - r1 - r2
+    return bound if bound >= within else _segment_segment(p1, q1, p2, q2) - r1 - r2
 
 
 @njit(cache=True, nogil=True)
