@@ -8,7 +8,7 @@ import pytest
 from helpers import kyn28a_normal, kyn28a_normal_data
 
 from pdmission.errors import MissionError
-from pdmission.model.frames import Pose, derived_station
+from pdmission.model.frames import Pose, derived_station, targets_for
 from pdmission.model.loader import parse_mission
 from pdmission.plan.motion import plan_move
 from pdmission.plan.pipeline import check_mission
@@ -242,3 +242,40 @@ def test_the_housings_pieces_hold_the_whole_body_and_reach_little_beyond_its_fac
     nearest = np.linalg.norm(points[:, None] - (a + t[..., None] * (b - a)), axis=-1).min(axis=1)
     assert (nearest <= radius + 1e-9).all()  # every point of the body lies inside a piece
     assert radius - body.length / 2 <= AHEAD_MM + 1e-9  # and no piece reaches further in front of the face
+
+
+@pytest.mark.parametrize("method", ["tev", "uhf"])  # a box and a cylinder
+def test_the_face_bound_never_exceeds_coal_and_is_coals_figure_on_a_panel(method):
+    from pdmission.kinematics.bodies import face_bound
+
+    s = scene(REGISTRY.method(method))
+    q = np.random.default_rng(11).uniform(MISSION.arm.lower, MISSION.arm.upper, (300, 6))
+    placed = s.place(q)
+    cabinet = s.boxes[0]
+    exact = np.array([s._exact.to_box(frame, cabinet.lower, cabinet.upper) for frame in placed.housing])
+    bound = np.array([face_bound(f, s._extent, s._cylinder, cabinet.lower, cabinet.upper) for f in placed.housing])
+    assert (bound <= exact + 1e-6).all() and (exact < 0).any() and (exact > 0).any()
+    flat = placed.housing[0].copy()
+    flat[:3, :3] = np.diag([1.0, -1.0, -1.0])  # the axis along −z: the front face laid on the cabinet's top
+    flat[:3, 3] = [(cabinet.lower[0] + cabinet.upper[0]) / 2, (cabinet.lower[1] + cabinet.upper[1]) / 2, 0.0]
+    for gap in (3.0, 0.0, -0.4):
+        flat[2, 3] = cabinet.upper[2] + s.sensor_length / 2 + gap
+        assert face_bound(flat, s._extent, s._cylinder, cabinet.lower, cabinet.upper) == pytest.approx(gap, abs=1e-9)
+        assert s._exact.to_box(flat, cabinet.lower, cabinet.upper) == pytest.approx(gap, abs=1e-6)
+
+
+def test_the_closest_touch_is_the_least_touch_of_a_contact_move():
+    plan = check_mission(MISSION, REGISTRY)
+    target = targets_for(FRONT, plan.methods[1], POSE)[2]  # TEV, the middle window, its box flat on the panel
+    s = scene()
+    touching = partial(s.clear, contact=True)
+    arm = MISSION.arm
+    q = plan.pipeline.solve(target.goal[None], arm.home_rad[None], plan.energy, TEV.sensor_mass, np.ones(1), touching).q
+    tilted = q[0] + np.radians([0, 0, 0, 0, 3, 0])  # one edge goes into the panel
+    away = q[0] + np.radians([0, -4, 0, 0, 0, 0])
+    moves = s.along(away, q[0]), s.along(q[0], tilted), np.vstack([s.along(away, q[0])] + [q] * 40)
+    for samples in moves:
+        everyone = s.touch(samples)
+        gap, at = s.closest_touch(samples)
+        assert abs(gap - everyone.min()) <= 1e-6 and abs(everyone[at] - everyone.min()) <= 1e-6
+    assert s.closest_touch(moves[1])[0] < -0.1

@@ -16,15 +16,15 @@ import numpy as np
 from numba import njit
 
 from .chain import dh_pose
-from .distances import capsule_box, capsule_capsule
+from .distances import SCRATCH, capsule_box, capsule_capsule
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def scene_pass(
     q: np.ndarray, dh: tuple, rotation: np.ndarray, origin: np.ndarray, radii: np.ndarray, sensor_length: float,
-    with_sensor: bool, pieces: np.ndarray, piece_radius: float, lower: np.ndarray, upper: np.ndarray,
-    stands_on: np.ndarray, within: float, pairs: np.ndarray, self_within: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    with_sensor: bool, pieces: np.ndarray, piece_radius: float, extent: np.ndarray, cylinder: bool,
+    lower: np.ndarray, upper: np.ndarray, stands_on: np.ndarray, within: float, pairs: np.ndarray, self_within: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Bodies, housing frames, obstacle distances, the housing pieces' bounds and the self distances of joint
     vectors ``q`` (N, n), for a base placed at ``rotation`` (3, 3) and ``origin`` (3,) in the cabinet frame.
 
@@ -32,8 +32,9 @@ def scene_pass(
     capsule's. Returns (N, B, 2, 3) segments, cabinet frame; (N, 4, 4) the housing's centre frames (zeros without
     a sensor); (N, B, O) signed distances to boxes [lower, upper] (O, 3), +inf for the base column on a box it
     ``stands_on``, the broad phase's bound for pairs ``within`` mm or more apart, the sensor's raised to its
-    pieces' bound; (N, O) that pieces' bound where measured, NaN elsewhere; (N, P) distances of body ``pairs``
-    (P, 2), bounds from ``self_within`` on.
+    pieces' bound; (N, O) that pieces' bound where measured, NaN elsewhere; (N, O) there too the housing's
+    :func:`face_bound`; (N, P) distances of body ``pairs`` (P, 2), bounds from ``self_within`` on. The housing's
+    half ``extent`` is (x, y, along its axis), x its radius if it is a ``cylinder``.
     """
     a, d, cos_alpha, sin_alpha, offset = dh
     count, n = q.shape
@@ -44,11 +45,13 @@ def scene_pass(
     housing = np.zeros((count, 4, 4))
     obstacles = np.empty((count, bodies_count, boxes))
     bound = np.full((count, boxes), np.nan)
+    face = np.full((count, boxes), np.nan)
     own = np.empty((count, pair_count))
     frames = np.empty((n + 1, 4, 4))
     origins = np.empty((n + 1, 3))
     axis = np.empty(3)
     ends = np.empty((piece_count, 2, 3))
+    scratch = np.empty(SCRATCH)
     for k in range(count):
         dh_pose(q[k], a, d, cos_alpha, sin_alpha, offset, frames)
         for i in range(n + 1):
@@ -90,7 +93,7 @@ def scene_pass(
                     obstacles[k, j, o] = np.inf
                 else:
                     start, end = bodies[k, j, 0], bodies[k, j, 1]
-                    obstacles[k, j, o] = capsule_box(start, end, radii[j], lower[o], upper[o], within)
+                    obstacles[k, j, o] = capsule_box(start, end, radii[j], lower[o], upper[o], within, scratch)
         if with_sensor and piece_count:
             placed = False
             for o in range(boxes):
@@ -107,13 +110,34 @@ def scene_pass(
                     placed = True
                 nearest = np.inf
                 for p in range(piece_count):
-                    piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within)
+                    piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within, scratch)
                     nearest = min(nearest, piece)
                 bound[k, o] = nearest
                 obstacles[k, tool, o] = max(obstacles[k, tool, o], nearest)
+                face[k, o] = face_bound(housing[k], extent, cylinder, lower[o], upper[o])
         for p in range(pair_count):
             i, j = pairs[p, 0], pairs[p, 1]
             own[k, p] = capsule_capsule(
                 bodies[k, i, 0], bodies[k, i, 1], radii[i], bodies[k, j, 0], bodies[k, j, 1], radii[j], self_within
             )
-    return bodies, housing, obstacles, bound, own
+    return bodies, housing, obstacles, bound, face, own
+
+
+@njit(cache=True, nogil=True)
+def face_bound(frame: np.ndarray, extent: np.ndarray, cylinder: bool, lower: np.ndarray, upper: np.ndarray) -> float:
+    """A lower bound of the signed distance from the housing at ``frame`` (4, 4) to box [lower, upper], mm: the
+    largest gap between their shadows on the box's three face normals.
+
+    On any direction the gap between two convex bodies' shadows is at most their distance (and, where they
+    overlap, minus the overlap is at most minus the penetration depth), so the bound holds everywhere; it is the
+    distance itself where the housing faces a box face it lies in front of, as a sensor laid on a panel does."""
+    best = -np.inf
+    for k in range(3):
+        axial = abs(frame[k, 2])
+        if cylinder:
+            reach = extent[2] * axial + extent[0] * np.sqrt(max(0.0, 1.0 - axial * axial))
+        else:
+            reach = extent[0] * abs(frame[k, 0]) + extent[1] * abs(frame[k, 1]) + extent[2] * axial
+        centre = frame[k, 3]
+        best = max(best, lower[k] - (centre + reach), (centre - reach) - upper[k])
+    return best

@@ -18,6 +18,8 @@ from numba import njit
 
 PIECES = 7
 """Pieces of a segment between its ends and its six face-plane crossings."""
+SCRATCH = PIECES + 4
+"""Numbers of working space :func:`capsule_box` needs: a segment's crossings and its direction."""
 DEGENERATE = 1e-12
 """mm²: a segment this short (squared) is a point."""
 
@@ -39,36 +41,45 @@ def pair_distances(
     """
     count = a.shape[0]
     out = np.empty(count)
+    scratch = np.empty(SCRATCH)
     for p in range(count):
-        out[p] = np.inf if exempt[p] else capsule_box(a[p], b[p], radius[p], lower[p], upper[p], within)
+        out[p] = np.inf if exempt[p] else capsule_box(a[p], b[p], radius[p], lower[p], upper[p], within, scratch)
     return out
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def capsule_box(
-    a: np.ndarray, b: np.ndarray, radius: float, lower: np.ndarray, upper: np.ndarray, within: float
-) -> float:
+    a: np.ndarray, b: np.ndarray, radius: float, lower: np.ndarray, upper: np.ndarray, within: float,
+    scratch: np.ndarray,
+) -> float:  # fmt: skip
     """Signed distance of the capsule a → b (3,) with ``radius`` to box [lower, upper] (3,), or the broad phase's
-    lower bound where their bounding boxes are ``within`` mm or more apart."""
+    lower bound where their bounding boxes are ``within`` mm or more apart. ``scratch`` (:data:`SCRATCH`,) is
+    working space, so that a loop over pairs allocates nothing."""
     gap = 0.0
     for k in range(3):
         g = max(lower[k] - max(a[k], b[k]), min(a[k], b[k]) - upper[k], 0.0)
         gap += g * g
     bound = np.sqrt(gap) - radius
-    return bound if bound >= within else _segment_box(a, b, lower, upper) - radius
+    return bound if bound >= within else _segment_box(a, b, lower, upper, scratch) - radius
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _segment_box(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+def _segment_box(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray, scratch: np.ndarray) -> float:
     """The signed distance from segment a → b to box [lower, upper], mm."""
-    d = b - a
-    t = np.empty(PIECES + 1)
+    t, d = scratch[: PIECES + 1], scratch[PIECES + 1 :]
+    for k in range(3):
+        d[k] = b[k] - a[k]
     t[0], t[1] = 0.0, 1.0
     for k in range(3):  # where the segment crosses each face plane (none: a parallel segment, 0)
         low, high = (lower[k] - a[k]) / d[k], (upper[k] - a[k]) / d[k]
         t[2 + 2 * k] = min(max(low, 0.0), 1.0) if np.isfinite(low) else 0.0
         t[3 + 2 * k] = min(max(high, 0.0), 1.0) if np.isfinite(high) else 0.0
-    t.sort()
+    for i in range(1, PIECES + 1):  # sorted in place (insertion: eight numbers)
+        value, j = t[i], i - 1
+        while j >= 0 and t[j] > value:
+            t[j + 1] = t[j]
+            j -= 1
+        t[j + 1] = value
     nearest = np.inf
     for i in range(PIECES + 1):
         nearest = min(nearest, _point_box(a, d, t[i], lower, upper))

@@ -289,10 +289,9 @@ def check(plan: Plan, tour: Tour, routed: Route, timed: Timed) -> Checked:
         value, hit = scene.report(samples[int(np.argmin(nearest))], contact)
         gap = np.inf
         if contact:
-            touch = scene.touch(samples)
-            gap = float(touch.min())
+            gap, deepest = scene.closest_touch(samples)
             if gap < -CONTACT_TOLERANCE_MM:  # the sensor goes into the surface: say so first
-                hit = scene.report(samples[int(np.argmin(touch))], contact)[1]
+                hit = scene.report(samples[deepest], contact)[1]
         if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: that first of all
             hit = scene.report(samples[int(np.argmin(own))], contact)[1]
         clearance.append(value)

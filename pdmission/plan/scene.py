@@ -40,6 +40,9 @@ from .sensor_body import ExactBody, capsule_shape, pieces
 CONTACT_TOLERANCE_MM = 1e-3
 """How far the sensor's body may seem to go into the surface at a contact and still count as touching it:
 round-off of a face laid flat on the panel, not a penetration."""
+TOUCH_TOLERANCE_MM = 1e-6
+"""How far :meth:`Scene.closest_touch` may be above the least of its poses' exact figures: coal's own (its
+distances and the face bound, exact on a panel, differ by up to 7e-7 mm in the shipped missions)."""
 MOTION_STEP_MM = 5.0
 """The most any point of the arm moves between two checks of a move."""
 COARSE_STRIDE = 8
@@ -97,6 +100,8 @@ class Placed:
     """(N, B, O) each body's distance to each obstacle (a bound from ``within`` on; the sensor's its pieces')."""
     pieces: np.ndarray
     """(N, O) the sensor pieces' bound where the pass measured it, NaN elsewhere."""
+    face: np.ndarray
+    """(N, O) there, the housing's bound from the boxes' face normals (:func:`~pdmission.kinematics.bodies.face_bound`)."""
     own: np.ndarray
     """(N, P) the distance of each pair of :attr:`Scene.self_pairs` (a bound from ``self_within`` on)."""
 
@@ -109,6 +114,8 @@ class Scene:
         self.body = method.body if method else None
         self._exact = ExactBody(self.body) if self.body else None
         self._pieces, self._piece_radius = pieces(self.body) if self.body else (np.zeros((0, 2, 3)), 0.0)
+        extent = (*self.body.extent, self.body.length / 2) if self.body else (0.0, 0.0, 0.0)
+        self._extent, self._cylinder = np.array(extent, dtype=float), bool(self.body and self.body.shape == "cylinder")
         n = arm.n_joints
         self.names = [f"link {i + 1}" for i in range(n)] + (["sensor"] if self.has_sensor else [])
         self.radii = np.concatenate([arm.radii, [self.body.radius] if self.body else []])
@@ -141,21 +148,28 @@ class Scene:
         """The body segments and housing frames of the joint vectors ``q`` (N, n) or (n,)."""
         return self._measure(q, None, None)
 
-    def _measure(self, q: np.ndarray, within: float | None, self_within: float | None) -> Placed:
-        """One compiled pass over ``q``: the bodies, and their distances to the obstacles (unless ``within`` is None)
-        and between the pairs that can meet (unless ``self_within`` is None), bounds from ``within`` and
-        ``self_within`` on; the sensor's to the obstacles raised to its pieces' bound where it comes within."""
+    def _measure(
+        self, q: np.ndarray, within: float | None, self_within: float | None, boxes: np.ndarray | None = None
+    ) -> Placed:
+        """One compiled pass over ``q``: the bodies, and their distances to the obstacles (unless ``within`` is None;
+        only to ``boxes``, indices, if given) and between the pairs that can meet (unless ``self_within`` is None),
+        bounds from ``within`` and ``self_within`` on; the sensor's to the obstacles raised to its pieces' bound
+        where it comes within."""
         q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
         if q.shape[-1] != self.arm.n_joints:
             raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.arm.n_joints}")
-        lower, upper = (self._lower, self._upper) if within is not None else (self._no_boxes, self._no_boxes)
+        lower, upper, stands_on = self._lower, self._upper, self._stands_on
+        if within is None:
+            lower, upper = self._no_boxes, self._no_boxes
+        elif boxes is not None:
+            lower, upper, stands_on = lower[boxes], upper[boxes], stands_on[boxes]
         pairs = self.self_pairs if self_within is not None else self._no_pairs
-        bodies, housing, obstacles, bound, own = scene_pass(
+        bodies, housing, obstacles, bound, face, own = scene_pass(
             q, self._dh, self._rotation, self._origin, self.radii, float(self.sensor_length), self.has_sensor,
-            self._pieces, float(self._piece_radius), lower, upper, self._stands_on,
+            self._pieces, float(self._piece_radius), self._extent, self._cylinder, lower, upper, stands_on,
             np.inf if within is None else within, pairs, np.inf if self_within is None else self_within,
         )  # fmt: skip
-        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, own)
+        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, face, own)
 
     def segments(self, q: np.ndarray) -> np.ndarray:
         """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor's enclosing capsule if any.
@@ -253,6 +267,44 @@ class Scene:
             return np.full(len(np.atleast_2d(q)), np.inf)
         distances = self._obstacle_distances(self._measure(q, np.inf, None), self.margin, where=self._is_cabinet)
         return distances[:, self.tool, self.cabinets].min(axis=1)
+
+    def closest_touch(self, q: np.ndarray) -> tuple[float, int]:
+        """The smallest of :meth:`touch` over the joint vectors ``q`` (N, n) and a pose that has it.
+
+        The figure of ``touch(q).min()`` to within :data:`TOUCH_TOLERANCE_MM`, with the housing measured exactly
+        (coal) only in the poses whose lower bound (the pass's; on a panel, the face bound is the distance itself)
+        could still be under the best found less that tolerance: poses in the order of their bounds, until the
+        next bound is not. A contact's samples lie on the panel by the hundred; this measures a few of them."""
+        q = np.atleast_2d(q)
+        if not len(self.cabinets):
+            return np.inf, 0
+        placed = self._measure(q, np.inf, None, self.cabinets)  # against the cabinets alone
+        bounds = placed.obstacles[:, self.tool]
+        if self._exact is not None:
+            bounds = np.fmax(bounds, placed.face)
+        bounds = bounds.min(axis=1)
+        if self._exact is None:
+            at = int(np.argmin(bounds))
+            return float(bounds[at]), at
+        best, at = np.inf, 0
+        for i in np.argsort(bounds, kind="stable"):
+            if bounds[i] >= best - TOUCH_TOLERANCE_MM:
+                break
+            value = self._touch_of(placed, int(i))
+            if value < best:
+                best, at = value, int(i)
+        return float(best), at
+
+    def _touch_of(self, placed: Placed, i: int) -> float:
+        """The tool body's distance to the cabinet in pose ``i`` of ``placed`` (measured against :attr:`cabinets`
+        alone), as :meth:`touch` measures it."""
+        out = np.inf
+        for column, k in enumerate(self.cabinets):
+            value = placed.obstacles[i, self.tool, column]
+            if placed.pieces[i, column] < self.margin:
+                value = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+            out = min(out, value)
+        return float(out)
 
     def _self_nearest(self, placed: Placed, within: float) -> np.ndarray:
         if not len(self.self_pairs):

@@ -96,8 +96,12 @@ def capsule_shape(coal, a: np.ndarray, b: np.ndarray, radius: float):
     placed.setTranslation((a + b) / 2)
     if length > 0:
         z = (b - a) / length
-        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        x = np.cross(helper, z)
+        x = _cross(np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0]), z)
         x /= np.linalg.norm(x)
-        placed.setRotation(np.column_stack([x, np.cross(z, x), z]))
+        placed.setRotation(np.column_stack([x, _cross(z, x), z]))
     return coal.Capsule(radius, length), placed
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """u × v of two 3-vectors, as ``np.cross`` writes it, without its per-call cost (a report's every capsule)."""
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
