@@ -279,3 +279,13 @@ def test_the_closest_touch_is_the_least_touch_of_a_contact_move():
         gap, at = s.closest_touch(samples)
         assert abs(gap - everyone.min()) <= 1e-6 and abs(everyone[at] - everyone.min()) <= 1e-6
     assert s.closest_touch(moves[1])[0] < -0.1
+
+
+@pytest.mark.parametrize("contact", [False, True])
+def test_the_closest_pose_of_a_move_is_the_one_nearest_ranks_first(contact):
+    s = scene(REGISTRY.method("uhf"))
+    q = np.random.default_rng(12).uniform(MISSION.arm.lower, MISSION.arm.upper, (400, 6))
+    within = s.margin + 200.0
+    nearest, own = s.nearest(q, within=within, contact=contact)
+    at, mine = s.closest(q, within=within, contact=contact)
+    assert abs(nearest[at] - nearest.min()) <= 1e-6 and nearest.min() < 0 and np.array_equal(own, mine)

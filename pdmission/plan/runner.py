@@ -285,8 +285,8 @@ def check(plan: Plan, tour: Tour, routed: Route, timed: Timed) -> Checked:
     for a, b, stage in zip(knots[:-1], knots[1:], routed.stages):
         samples = scene.path_samples(trajectory.q[a : b + 1])
         contact = in_contact(stage)
-        nearest, own = scene.nearest(samples, within=scene.margin + NEAR_MM, contact=contact)
-        value, hit = scene.report(samples[int(np.argmin(nearest))], contact)
+        closest, own = scene.closest(samples, within=scene.margin + NEAR_MM, contact=contact)
+        value, hit = scene.report(samples[closest], contact)
         gap = np.inf
         if contact:
             gap, deepest = scene.closest_touch(samples)

@@ -260,6 +260,41 @@ class Scene:
             obstacles[:, self.tool, self.cabinets] = np.inf
         return obstacles.min(axis=(1, 2)), self._self_nearest(placed, near_self)
 
+    def closest(self, q: np.ndarray, within: float = np.inf, contact: bool = False) -> tuple[int, np.ndarray]:
+        """A pose of ``q`` (N, n) whose :meth:`nearest` obstacle distance is least (to within
+        :data:`TOUCH_TOLERANCE_MM`), and (N,) the distances between two bodies :meth:`nearest` gives, from one pass.
+
+        The housing is measured exactly (coal) only in the poses whose lower bound could still be under the best
+        found less that tolerance, in the order of their bounds (as :meth:`closest_touch`), not in every pose
+        near an obstacle: what a move's check needs to pick the pose a report then measures."""
+        near_self = min(within, SELF_MARGIN_MM + NEAR_SELF_MM)
+        placed = self._measure(q, within, near_self)
+        own = self._self_nearest(placed, near_self)
+        obstacles = placed.obstacles
+        if contact:
+            obstacles[:, self.tool, self.cabinets] = np.inf
+        if self._exact is None:
+            return int(np.argmin(obstacles.min(axis=(1, 2)))), own
+        sensor = obstacles[:, self.tool]
+        exact = ~np.isnan(placed.pieces) & (placed.pieces < self.margin)
+        if contact:
+            exact &= ~self._is_cabinet[None]
+        others = np.delete(obstacles, self.tool, axis=1).min(axis=(1, 2))
+        bounds = np.minimum(others, np.where(exact, placed.face, sensor).min(axis=1))  # see closest_touch
+        best, at = np.inf, 0
+        for i in np.argsort(bounds, kind="stable"):
+            if bounds[i] >= best - TOUCH_TOLERANCE_MM:
+                break
+            value = others[i]
+            for k in range(len(self.boxes)):
+                part = sensor[i, k]
+                if exact[i, k]:
+                    part = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+                value = min(value, part)
+            if value < best:
+                best, at = value, int(i)
+        return at, own
+
     def touch(self, q: np.ndarray) -> np.ndarray:
         """(N,) the tool body's distance to the cabinet, mm (negative: inside it), exact within the margin (a lower
         bound beyond it); inf without a cabinet."""
@@ -272,16 +307,17 @@ class Scene:
         """The smallest of :meth:`touch` over the joint vectors ``q`` (N, n) and a pose that has it.
 
         The figure of ``touch(q).min()`` to within :data:`TOUCH_TOLERANCE_MM`, with the housing measured exactly
-        (coal) only in the poses whose lower bound (the pass's; on a panel, the face bound is the distance itself)
-        could still be under the best found less that tolerance: poses in the order of their bounds, until the
+        (coal) only in the poses whose lower bound (the face bound where coal answers, never over coal's figure,
+        inside a box too, and on a panel the distance itself) could still be under the best found less that
+        tolerance: poses in the order of their bounds, until the
         next bound is not. A contact's samples lie on the panel by the hundred; this measures a few of them."""
         q = np.atleast_2d(q)
         if not len(self.cabinets):
             return np.inf, 0
         placed = self._measure(q, np.inf, None, self.cabinets)  # against the cabinets alone
         bounds = placed.obstacles[:, self.tool]
-        if self._exact is not None:
-            bounds = np.fmax(bounds, placed.face)
+        if self._exact is not None:  # where coal answers, the face bound: the pieces' is none inside a box
+            bounds = np.where(placed.pieces < self.margin, placed.face, bounds)
         bounds = bounds.min(axis=1)
         if self._exact is None:
             at = int(np.argmin(bounds))
