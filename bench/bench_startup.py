@@ -1,20 +1,26 @@
-"""Start-up and small-mission cost: `pdmission run MISSION` in a fresh interpreter, against the floor of
-importing numpy and pydantic alone, measured in the same run; and which heavy modules the run imported.
+"""Start-up and small-mission cost: `pdmission run MISSION` in a fresh interpreter, warm and the first time after an
+install, against the floor of importing numpy and pydantic alone, measured in the same run; and which heavy
+modules the run imported.
 
-Each command runs `--repeats` times in a new process; the figures are the median wall time and the median
-CPU time (user + system of the child: on a shared machine the steadier of the two). A second floor is
-numba's: importing it and making the first call of one compiled loop (`lm`'s search and the clearance
-checks run compiled; the machine code comes from numba's cache, but its first call in a process loads
-numba's typing registries), so that what the run spends beyond both floors is its own work.
-Command: `python bench/bench_startup.py [--mission missions/kyn28a-paper.yaml] [--repeats 5]`.
+Each warm command runs `--repeats` times in a new process; the figures are the median wall time and the median
+CPU time (user + system of the child: on a shared machine the steadier of the two). A second floor is numba's:
+importing it and making the first call of one compiled loop (`lm`'s search and the clearance checks run
+compiled; the machine code comes from numba's cache, but its first call in a process loads numba's typing
+registries), so that what the run spends beyond both floors is its own work. The first run after an install is
+the same command with an empty numba cache (``NUMBA_CACHE_DIR`` pointing at a new folder; pip compiles the
+installed packages' bytecode when it installs them): what a fresh machine pays once, compiling every kernel the
+run calls.
+Command: `python bench/bench_startup.py [--mission missions/kyn28a.yaml ...] [--repeats 5] [--no-first]`.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -29,15 +35,16 @@ RUN = (
     "try:\n    runpy.run_module('pdmission', run_name='__main__')\nexcept SystemExit:\n    pass\n"
     "print('HEAVY', ' '.join(m for m in {heavy!r} if m in sys.modules), file=sys.stderr)"
 )
+MISSIONS = ("missions/kyn28a.yaml", "missions/kyn28a-paper.yaml")
 
 
-def timed(code: str, repeats: int) -> tuple[float, float, str]:
+def timed(code: str, repeats: int, env: dict[str, str] | None = None) -> tuple[float, float, str]:
     """Median wall and CPU seconds of ``python -c code``, and the last run's stderr."""
     walls, cpus, err = [], [], ""
     for _ in range(repeats):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         started = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
         walls.append(time.perf_counter() - started)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
@@ -45,21 +52,39 @@ def timed(code: str, repeats: int) -> tuple[float, float, str]:
     return float(np.median(walls)), float(np.median(cpus)), err
 
 
+def first_run(code: str) -> tuple[float, float]:
+    """Wall and CPU seconds of ``python -c code`` with an empty numba cache (a fresh install's first run)."""
+    with tempfile.TemporaryDirectory() as empty:
+        env = {**os.environ, "NUMBA_CACHE_DIR": empty}
+        wall, cpu, _ = timed(code, 1, env)
+    return wall, cpu
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mission", default="missions/kyn28a-paper.yaml")
+    parser.add_argument("--mission", nargs="+", default=list(MISSIONS))
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--no-first", action="store_true", help="skip the first runs with empty caches")
     args = parser.parse_args()
+    print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPU cores, "
+          f"load average {os.getloadavg()[0]:.1f}; {args.repeats} runs each, medians")  # fmt: skip
     floor_wall, floor_cpu, _ = timed("import numpy, pydantic", args.repeats)
     numba_wall, numba_cpu, _ = timed(NUMBA, args.repeats)
-    run_wall, run_cpu, err = timed(RUN.format(mission=args.mission, heavy=HEAVY), args.repeats)
-    heavy = next((line[6:] for line in err.splitlines() if line.startswith("HEAVY")), "?")
-    print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {args.repeats} runs each, medians")
-    print(f"import numpy, pydantic (floor)        {floor_wall:6.2f} s wall  {floor_cpu:6.2f} s CPU")
-    print(f"+ numba, first compiled call (floor)  {numba_wall:6.2f} s wall  {numba_cpu:6.2f} s CPU")
-    print(f"pdmission run {args.mission:<22} {run_wall:6.2f} s wall  {run_cpu:6.2f} s CPU")
-    print(f"run / floor: {run_wall / floor_wall:.1f}x wall, {run_cpu / floor_cpu:.1f}x CPU; heavy modules imported: "
-          f"{heavy or 'none'}; beyond the numba floor: {run_wall - numba_wall:.2f} s wall, {run_cpu - numba_cpu:.2f} s CPU")  # fmt: skip
+    print(f"{'import numpy, pydantic (floor)':<44} {floor_wall:6.2f} s wall  {floor_cpu:6.2f} s CPU")
+    print(f"{'+ numba, first compiled call (floor)':<44} {numba_wall:6.2f} s wall  {numba_cpu:6.2f} s CPU")
+    for mission in args.mission:
+        code = RUN.format(mission=mission, heavy=HEAVY)
+        run_wall, run_cpu, err = timed(code, args.repeats)
+        heavy = next((line[6:] for line in err.splitlines() if line.startswith("HEAVY")), "?")
+        print(f"{'pdmission run ' + mission:<44} {run_wall:6.2f} s wall  {run_cpu:6.2f} s CPU")
+        print(f"  run / floor: {run_wall / floor_wall:.1f}x wall, {run_cpu / floor_cpu:.1f}x CPU; beyond the numba "
+              f"floor: {run_wall - numba_wall:.2f} s wall, {run_cpu - numba_cpu:.2f} s CPU; heavy modules imported: "
+              f"{heavy or 'none'}")  # fmt: skip
+        if not args.no_first:
+            first_wall, first_cpu = first_run(code)
+            print(f"  first run, empty caches: {first_wall:6.2f} s wall  {first_cpu:6.2f} s CPU "
+                  f"({first_cpu / run_cpu:.1f}x the warm run's CPU)")  # fmt: skip
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":
