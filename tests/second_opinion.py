@@ -38,6 +38,10 @@ TOLERANCE_MM = 1e-3
 """How far below the margin (or into an obstacle) a distance may be and still pass: rounding, not modelling."""
 PIECES = 4
 """A capsule's bounding boxes for the broad phase: one per quarter of its segment."""
+BUILT_IN_POSES = 2_000
+"""Random joint vectors inside the limits on which two of the arm's bodies must overlap, every one, to count as
+overlapping by construction (neighbours; links either side of a short elbow or wrist link): such pairs, as
+MoveIt's allowed-collision matrix does, are not checked against each other."""
 FLOOR_DEPTH_MM = 1_000.0
 FLOOR_HALF_MM = 100_000.0
 DEFAULT_MARGIN_MM = 20.0
@@ -463,6 +467,8 @@ class TourReport:
     acceleration_ratio: Finding | None = None
     position_excess: Finding | None = None
     """The farthest a joint goes past its position limit, rad (0: within)."""
+    self_clearance: Finding | None = None
+    """The smallest distance between two of the arm's bodies that can meet (negative: overlap), mm."""
     violations: list[Violation] = field(default_factory=list)
 
 
@@ -489,7 +495,8 @@ class Report:
         lines += [f"  not checked: {why}" for why in self.skipped.values()]
         for t in self.tours:
             lines.append(f"  {t.name} (station {t.station}): links {t.link_clearance} mm")
-            findings = (("sensor inside", t.sensor_penetration), ("sensor outside contact", t.sensor_clearance),
+            findings = (("arm against itself", t.self_clearance),
+                        ("sensor inside", t.sensor_penetration), ("sensor outside contact", t.sensor_clearance),
                         ("speed", t.speed_ratio), ("acceleration", t.acceleration_ratio))  # fmt: skip
             for label, finding in findings:
                 if finding is not None:
@@ -519,9 +526,11 @@ def check(export: dict[str, Any], mission_path: str | Path, sensors: dict[str, S
             skipped[label] = f"neither the export nor the mission states joint {label} limits"
     margin = float(plan["clearance_margin_mm"])
     radii = np.asarray(plan["bodies"]["link_radii_mm"], float)
+    sensor_of = {m: None if "sensor" in skipped else bodies.get(m) for m in {t["method"] for t in plan["tours"]}}
+    built_in = {m: _built_in_overlaps(mission.chain, radii, sensor, limits) for m, sensor in sensor_of.items()}
     tours = [
-        _check_tour(tour, mission, radii, None if "sensor" in skipped else bodies.get(tour["method"]), limits,
-                    margin, density, tolerance_mm, "contact" not in skipped, "last link" not in skipped)  # fmt: skip
+        _check_tour(tour, mission, radii, sensor_of[tour["method"]], limits, margin, density, tolerance_mm,
+                    "contact" not in skipped, "last link" not in skipped, built_in[tour["method"]])  # fmt: skip
         for tour in plan["tours"]
     ]
     if "sensor" not in skipped:
@@ -548,24 +557,17 @@ def _base(pose: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
 
 def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarray, sensor: SensorBody | None,
                 limits: dict[str, Any], margin: float, density: int, tolerance: float,
-                stages_known: bool, last_link: bool) -> TourReport:  # fmt: skip
+                stages_known: bool, last_link: bool, built_in: set[tuple[int, int]]) -> TourReport:  # fmt: skip
     times = np.asarray(tour["times"], float)
     q, qd = np.asarray(tour["positions"], float), np.asarray(tour["velocities"], float)
     at, dense = densify(times, q, qd, density)
     rotation, origin = _base(tour["base_pose"])
-    frames = mission.chain.frames(dense)
-    points = frames[:, :, :3, 3] @ rotation.T + origin
-    axes = rotation @ frames[:, :, :3, :3]
-    tool, tool_axis = points[:, -1], axes[:, -1, :, 2]
+    points, ends, axes = _arm_bodies(mission.chain.frames(dense), rotation, origin, radii, sensor)
+    tool = points[:, -1]
     report = TourReport(tour["name"], tour["station"], tour["base_pose"], Finding(math.inf, 0.0, "nothing near"))
 
     n = mission.chain.n
     contact = _contact(at, tour["stages"]) if stages_known else np.zeros(len(at), bool)
-    ends = points[:, 1:].copy()
-    last = ends[:, -1] - points[:, -2]
-    length = np.linalg.norm(last, axis=1, keepdims=True)
-    cut = np.minimum(length, (sensor.depth if sensor else 0.0) + radii[n - 1])
-    ends[:, -1] -= cut * last / np.maximum(length, 1e-12)  # the capsule ends where the sensor (or tool point) begins
     best = Finding(math.inf, 0.0, "nothing near")
     for i in range(n if last_link else n - 1):
         start, end = points[:, i], ends[:, i]
@@ -589,8 +591,110 @@ def _check_tour(tour: dict[str, Any], mission: MissionGeometry, radii: np.ndarra
         known = contact if stages_known else None
         _check_sensor(report, sensor, tool, axes[:, -1], at, known, mission, margin, tolerance)
 
+    _check_self(report, points, ends, axes[:, -1], at, radii, sensor, built_in, tolerance)
     _check_limits(report, times, q, limits)
     return report
+
+
+def _arm_bodies(frames: np.ndarray, rotation: np.ndarray, origin: np.ndarray, radii: np.ndarray,
+                sensor: SensorBody | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """The frame origins (S, n+1, 3) and axes (S, n+1, 3, 3) placed at the base, and each link capsule's far end
+    (S, n, 3): the next frame's origin, the last one cut back to where the sensor (or the bare tool point) begins."""
+    points = frames[:, :, :3, 3] @ rotation.T + origin
+    axes = rotation @ frames[:, :, :3, :3]
+    ends = points[:, 1:].copy()
+    last = ends[:, -1] - points[:, -2]
+    length = np.linalg.norm(last, axis=1, keepdims=True)
+    cut = np.minimum(length, (sensor.depth if sensor else 0.0) + radii[-1])
+    ends[:, -1] -= cut * last / np.maximum(length, 1e-12)
+    return points, ends, axes
+
+
+def _built_in_overlaps(chain: Chain, radii: np.ndarray, sensor: SensorBody | None,
+                       limits: dict[str, Any]) -> set[tuple[int, int]]:  # fmt: skip
+    """The pairs of bodies (link indices from 0; the sensor is ``n``) that overlap on every one of
+    :data:`BUILT_IN_POSES` random joint vectors inside the position limits: overlapping by construction."""
+    bounds = np.asarray(limits["position_rad"], float)
+    q = np.random.default_rng(0).uniform(bounds[:, 0], bounds[:, 1], (BUILT_IN_POSES, chain.n))
+    points, ends, axes = _arm_bodies(chain.frames(q), np.eye(3), np.zeros(3), radii, sensor)
+    pairs = _candidate_pairs(chain.n, sensor)
+    distances = _self_distances(points[:, :-1], ends, points[:, -1], axes[:, -1], radii, sensor, pairs)
+    return {pair for pair, d in distances.items() if np.all(d < 0.0)}
+
+
+def _candidate_pairs(n: int, sensor: SensorBody | None) -> list[tuple[int, int]]:
+    """Every pair of the arm's bodies but neighbours (which share a joint): links i < j − 1, and the sensor (body
+    ``n``) against every link but the last, which carries it."""
+    pairs = [(i, j) for i in range(n) for j in range(i + 2, n)]
+    return pairs + ([(i, n) for i in range(n - 1)] if sensor is not None else [])
+
+
+def _check_self(report: TourReport, points: np.ndarray, ends: np.ndarray, sensor_axes: np.ndarray, at: np.ndarray,
+                radii: np.ndarray, sensor: SensorBody | None, built_in: set[tuple[int, int]],
+                tolerance: float) -> None:  # fmt: skip
+    """No two of the arm's bodies that can meet overlap (they may touch), at any dense sample."""
+    n = len(radii)
+    pairs = [p for p in _candidate_pairs(n, sensor) if p not in built_in]
+    nearest = Finding(math.inf, 0.0, "no pair can meet")
+    for (i, j), d in _self_distances(points[:, :-1], ends, points[:, -1], sensor_axes, radii, sensor, pairs).items():
+        other = "sensor" if j == n else f"link {j + 1}"
+        k = int(np.argmin(d))
+        if d[k] < nearest.value:
+            nearest = Finding(float(d[k]), float(at[k]), f"link {i + 1} and {other}")
+        report.violations += _stretches(at, d < -tolerance, d, f"link {i + 1} and {other} overlap", f"link {i + 1}",
+                                        other)  # fmt: skip
+    report.self_clearance = nearest
+
+
+def _self_distances(starts: np.ndarray, ends: np.ndarray, tools: np.ndarray, sensor_axes: np.ndarray,
+                    radii: np.ndarray, sensor: SensorBody | None,
+                    pairs: list[tuple[int, int]]) -> dict[tuple[int, int], np.ndarray]:  # fmt: skip
+    """Signed distance (mm, negative: overlap) between the two bodies of each pair at every sample: two capsules
+    by their segments' distance; a capsule and the sensor by coal where their bounding spheres meet."""
+    n, out = len(radii), {}
+    for i, j in pairs:
+        if j < n:
+            out[i, j] = _segment_distances(starts[:, i], ends[:, i], starts[:, j], ends[:, j]) - radii[i] - radii[j]
+            continue
+        centres = tools - sensor.depth / 2 * sensor_axes[:, :, 2]
+        sphere = math.hypot(sensor.depth / 2, *(np.array(sensor.size) / (2 if sensor.shape == "box" else 1)))
+        gap = _segment_distances(starts[:, i], ends[:, i], centres, centres) - radii[i] - sphere
+        out[i, j] = _exact_capsule_to_sensor(gap, starts[:, i], ends[:, i], radii[i], sensor, centres, sensor_axes)
+    return out
+
+
+def _exact_capsule_to_sensor(bound: np.ndarray, start: np.ndarray, end: np.ndarray, radius: float,
+                             sensor: SensorBody, centres: np.ndarray, rotations: np.ndarray) -> np.ndarray:  # fmt: skip
+    """coal's distance of the capsule to the sensor body wherever the spheres' ``bound`` says they may overlap."""
+    out, shape, request = bound.copy(), sensor.geometry(), coal.DistanceRequest()
+    span = end - start
+    length = np.linalg.norm(span, axis=1)
+    turns, middles = _z_onto(span / np.maximum(length, 1e-12)[:, None]), (start + end) / 2
+    for k in np.flatnonzero(bound < 0.0):
+        capsule = coal.Sphere(radius) if length[k] < 1e-9 else coal.Capsule(radius, float(length[k]))
+        out[k] = _signed(capsule, coal.Transform3s(turns[k], middles[k]), shape,
+                         coal.Transform3s(rotations[k], centres[k]), request)  # fmt: skip
+    return out
+
+
+def _segment_distances(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """(S,) the distance between segments p0–p1 and q0–q1 (S, 3) at every sample: the closest points found by
+    clamping the two lines' parameters in turn (Ericson, *Real-Time Collision Detection*, 5.1.9)."""
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a, e = np.einsum("ij,ij->i", d1, d1), np.einsum("ij,ij->i", d2, d2)
+    b, c, f = np.einsum("ij,ij->i", d1, d2), np.einsum("ij,ij->i", d1, r), np.einsum("ij,ij->i", d2, r)
+    tiny = 1e-12
+    point_p, point_q = a <= tiny, e <= tiny
+    a_, e_ = np.where(point_p, 1.0, a), np.where(point_q, 1.0, e)
+    denom = a * e - b * b
+    skew = denom > tiny * np.maximum(a * e, tiny)  # not parallel: the lines' closest point on p, clamped
+    s = np.where(skew, np.clip((b * f - c * e) / np.where(skew, denom, 1.0), 0.0, 1.0), 0.0)
+    t = (b * s + f) / e_
+    s = np.where(t < 0.0, np.clip(-c / a_, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a_, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    s, t = np.where(point_q, np.clip(-c / a_, 0.0, 1.0), s), np.where(point_q, 0.0, t)  # q is a point
+    s, t = np.where(point_p, 0.0, s), np.where(point_p, np.where(point_q, 0.0, np.clip(f / e_, 0.0, 1.0)), t)
+    return np.linalg.norm(p0 + d1 * s[:, None] - q0 - d2 * t[:, None], axis=1)
 
 
 def _touchable(name: str) -> bool:

@@ -49,6 +49,24 @@ def _ik_damaged(answer: pdmission.IKResult, how: str) -> pdmission.IKResult:
     return replace(answer, q=q)
 
 
+TRAJECTORY_DAMAGE = {
+    "backwards": lambda t: replace(t, times=t.times[::-1].copy()),
+    "nan": lambda t: replace(t, q=np.full_like(t.q, np.nan)),
+    "knots": lambda t: replace(t, knots=t.knots[:-1]),
+}
+ENERGY_DAMAGE = {
+    "negative": lambda parts: np.full_like(parts, -1000.0),
+    "nan": lambda parts: np.full_like(parts, np.nan),
+    "inf": lambda parts: np.full_like(parts, np.inf),
+    "shape": lambda parts: parts[:, :1],
+}
+
+
+def _damaged(answer, role: str, damage: dict):
+    """``answer`` as the damage asked for ``role`` leaves it (unchanged when none is asked)."""
+    return damage.get(DAMAGE.get(role, ""), lambda same: same)(answer)
+
+
 def _plugin_module() -> types.ModuleType:
     """A third party's plugins, each a built-in one whose answer is damaged as :data:`DAMAGE` says."""
     from pdmission_energy.paper import PaperEnergy
@@ -71,29 +89,13 @@ def _plugin_module() -> types.ModuleType:
         name = "bad-spline"
 
         def plan(self, waypoints, durations):
-            trajectory = super().plan(waypoints, durations)
-            how = DAMAGE.get("trajectory", "")
-            if how == "backwards":
-                return replace(trajectory, times=trajectory.times[::-1].copy())
-            if how == "nan":
-                return replace(trajectory, q=np.full_like(trajectory.q, np.nan))
-            if how == "knots":
-                return replace(trajectory, knots=trajectory.knots[:-1])
-            return trajectory
+            return _damaged(super().plan(waypoints, durations), "trajectory", TRAJECTORY_DAMAGE)
 
     class BadEnergy(PaperEnergy):
         name = "bad-energy"
 
         def along(self, trajectory, sensor_mass):
-            parts = super().along(trajectory, sensor_mass)
-            how = DAMAGE.get("energy", "")
-            if how == "negative":
-                return np.full_like(parts, -1000.0)
-            if how in ("nan", "inf"):
-                return np.full_like(parts, float(how))
-            if how == "shape":
-                return parts[:, :1]
-            return parts
+            return _damaged(super().along(trajectory, sensor_mass), "energy", ENERGY_DAMAGE)
 
     class Plugin:
         @hookimpl

@@ -189,6 +189,55 @@ def test_a_cylinder_sensor_is_its_radius_wide(tmp_path):
     assert report.tours[0].sensor_penetration.value == pytest.approx(47.5 * math.sin(math.radians(10)), abs=1e-3)
 
 
+def _paper_arm_scene():
+    """The planner's own scene of the paper arm with the TEV housing, and the pose the second opinion uses."""
+    from helpers import kyn28a_normal
+
+    from pdmission.model.frames import Pose, derived_station
+    from pdmission.plan.scene import Scene, scene_boxes
+    from pdmission.plugins import load_registry
+
+    mission = kyn28a_normal()
+    pose = Pose.from_station(derived_station(mission, mission.surfaces[0]))
+    return mission, Scene(mission.arm, pose, scene_boxes(mission), mission.clearance_margin,
+                          load_registry().method("tev"))  # fmt: skip
+
+
+def test_the_arm_is_checked_against_itself_as_the_planner_checks_it(tmp_path):
+    """Two models of the arm's own bodies built apart agree: on random poses (and those that fold the arm onto
+    itself) the second opinion finds two bodies overlapping exactly where the planner's scene does, and the
+    pairs it finds overlapping by construction are the ones the planner leaves out (docs/safety.md)."""
+    from second_opinion import HOUSINGS, _arm_bodies, _built_in_overlaps, _candidate_pairs, _self_distances
+
+    mission, scene = _paper_arm_scene()
+    q = np.random.default_rng(8).uniform(mission.arm.lower, mission.arm.upper, (20_000, 6))
+    planner = scene.self_distances(q).min(axis=1)
+    q, planner = np.vstack([q[:300], q[planner < 0]]), np.concatenate([planner[:300], planner[planner < 0]])
+    chain, tev = Chain.from_rows(PAPER), HOUSINGS["tev"]
+    limits = {"position_rad": np.column_stack([mission.arm.lower, mission.arm.upper]).tolist()}
+    built_in = _built_in_overlaps(chain, np.array(scene.radii[:6]), tev, limits)
+    assert sorted((i + 1, j + 1) for i, j in built_in) == [(2, 4), (4, 6), (4, 7), (5, 7)]  # 7: the sensor
+    points, ends, axes = _arm_bodies(chain.frames(q), np.eye(3), np.zeros(3), np.array(scene.radii[:6]), tev)
+    pairs = [p for p in _candidate_pairs(6, tev) if p not in built_in]
+    mine = np.min(list(_self_distances(points[:, :-1], ends, points[:, -1], axes[:, -1], np.array(scene.radii[:6]),
+                                       tev, pairs).values()), axis=0)  # fmt: skip
+    decided = np.abs(planner) > 0.01
+    assert (planner < 0).sum() >= 20
+    assert np.array_equal(mine[decided] < 0, planner[decided] < 0)
+
+
+def test_an_arm_folded_onto_itself_is_flagged(tmp_path):
+    """A pose where the planner finds two of the arm's bodies overlapping, held for a tenth of a second far from
+    every obstacle: the second opinion names the overlap and nothing else."""
+    mission, scene = _paper_arm_scene()
+    q = np.random.default_rng(8).uniform(mission.arm.lower, mission.arm.upper, (4000, 6))
+    folded = q[int(np.argmin(scene.self_distances(q).min(axis=1)))]
+    far = {"x_mm": -5000.0, "y_mm": 0.0, "z_mm": 3000.0, "heading_deg": 180.0}  # clear of the floor too
+    report = check(_still(np.degrees(folded), far), _mission(tmp_path))
+    assert report.tours[0].self_clearance.value < -1.0
+    assert report.violations() and all(" overlap: " in v for v in report.violations()), report.text()
+
+
 @pytest.mark.parametrize("ratio", [1.2, 1.0])
 def test_joint_speed_is_checked_against_the_limit(tmp_path, ratio):
     """Joint 1 turning at ``ratio`` × its 257.8°/s limit: flagged at 1.2, passed at 1.0."""
@@ -331,15 +380,17 @@ def _report_hits(report: dict[str, Any], export: dict[str, Any], opinion: Report
 
 
 def _missed(hits: list[tuple], checked: Any, links: int, opinion: Report) -> list[str]:
-    """The report's hits the second opinion does not find: a hit of a body on an obstacle needs a violation of
-    the same body on the same obstacle in the same stretch of the tour; hits between two of the arm's bodies,
-    or of a body the second opinion could not check, are not its to find."""
+    """The report's hits the second opinion does not find: a hit of a body on an obstacle (or on another of the
+    arm's bodies) needs a violation of the same pair in the same stretch of the tour; hits of a body the second
+    opinion could not check are not its to find."""
     missed = []
     for hit, (start, end) in hits:
         match = HIT.match(hit)
-        if match is None or re.match(r"(link \d+|sensor)\b", match.group(2)):
-            continue  # the arm against itself
+        if match is None:
+            continue
         body, obstacle = match.groups()
+        if body == "sensor" and obstacle.startswith("link "):
+            body, obstacle = obstacle, body  # the second opinion names the link first
         unchecked = (body == "sensor" and "sensor" in opinion.skipped) or (
             body == f"link {links}" and "last link" in opinion.skipped
         )
