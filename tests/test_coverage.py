@@ -220,3 +220,55 @@ def test_bad_heights_are_one_line_and_exit_2():
 def test_write_partial_without_write_is_bad_input():
     result = CliRunner().invoke(app, ["stations", str(NORMAL), "--write-partial"])
     assert result.exit_code == EXIT_BAD_INPUT and "--write-partial" in result.stderr
+
+
+def front_trials(method_name: str, step: float = 200.0):
+    """The normal mission's front surface: every candidate of a ``step`` grid tried for one method's targets."""
+    from pdmission.model.frames import Pose, derived_station, targets_for
+    from pdmission.studies.coverage import _trials, candidates
+
+    mission = kyn28a_normal()
+    plan = check_mission(mission, load_registry())
+    surface = mission.surfaces[0]
+    method = next(m for m in plan.methods if m.name == method_name)
+    targets = targets_for(surface, method, Pose.from_station(derived_station(mission, surface)))
+    stations = candidates(mission, surface, default_grid(mission, step))
+    inward = -np.asarray(surface.normal, dtype=float)
+    trials = _trials(mission, stations, method, targets, np.arange(len(targets)), inward, plan.pipeline, plan.energy)
+    return mission, method, stations, targets, trials
+
+
+@pytest.mark.parametrize("contact", [False, True])
+def test_the_batched_checks_at_many_stations_say_what_each_stations_own_scene_says(contact):
+    from pdmission.model.frames import Pose
+    from pdmission.plan.chassis import chassis_boxes
+    from pdmission.plan.scene import Scene, scene_boxes
+    from pdmission.studies.station_checks import StationChecks
+
+    mission, method, stations, _, trials = front_trials("tev")
+    rng = np.random.default_rng(7)
+    solved = np.concatenate([t.q for t in trials] + [t.pre for t in trials])  # poses at the panel and just off it
+    owners = np.concatenate([np.full(len(t.q), t.candidate) for t in trials] * 2)
+    wild = rng.uniform(mission.arm.lower, mission.arm.upper, (200, mission.arm.n_joints))
+    q = np.vstack([solved, wild])
+    owner = np.concatenate([owners, rng.integers(0, len(stations), len(wild))])
+    boxes = [scene_boxes(mission) + chassis_boxes(mission, s) for s in stations]
+    checks = StationChecks(mission.arm, stations, boxes, mission.clearance_margin, method)
+    own = [Scene(mission.arm, Pose.from_station(s), b, mission.clearance_margin, method) for s, b in zip(stations, boxes)]
+    expected = np.array([own[c].clear(q[i : i + 1], contact=contact)[0] for i, c in enumerate(owner)])
+    assert 0 < expected.sum() < len(expected)  # both verdicts occur
+    assert np.array_equal(checks.clear(owner, q, contact=contact), expected)
+
+
+def test_a_pre_contact_pose_is_the_runners_the_contact_pose_slid_out_along_the_normal_where_that_is_clear():
+    from pdmission.plan.stages import slide
+
+    mission, method, stations, targets, trials = front_trials("ae")
+    slid = 0
+    for trial in trials:
+        for k in np.flatnonzero(trial.clear):
+            pre = slide(mission.arm, trial.q[k], -method.approach_distance * targets[k].axis_base)
+            if pre is not None and trial.checks.scene(trial.candidate).clear(pre[None])[0]:  # the runner holds it
+                assert np.allclose(trial.pre[k], pre, atol=1e-9)
+                slid += 1
+    assert slid > 0

@@ -91,3 +91,21 @@ def test_slide_moves_the_tool_in_a_straight_line_holding_its_orientation(planned
     assert np.allclose(moved[:3, 3], frame[:3, 3] - 30.0 * frame[:3, 2], atol=1e-8)
     assert np.allclose(moved[:3, :3], frame[:3, :3], atol=1e-10)
     assert slide(arm, touched, np.array([5000.0, 0.0, 0.0])) is None  # out of reach: no pose, not a wrong one
+
+
+def test_a_batch_of_slides_is_each_pose_slid_on_its_own():
+    from pdmission.model.arm import paper_arm
+    from pdmission.plan.stages import slide, slide_many
+
+    arm = paper_arm()
+    rng = np.random.default_rng(11)
+    q = rng.uniform(arm.lower, arm.upper, (60, arm.n_joints))
+    shift = rng.normal(size=(60, 3)) * 40.0
+    batch, ok = slide_many(arm, q, shift)
+    for row in range(len(q)):
+        alone = slide(arm, q[row], shift[row])
+        assert (alone is not None) == ok[row]
+        if alone is not None:
+            assert np.allclose(batch[row], alone, atol=1e-12)
+            assert np.allclose(arm.frames(batch[row])[-1][:3, 3], arm.frames(q[row])[-1][:3, 3] + shift[row], atol=1e-6)
+    assert 0 < ok.sum() < len(ok)

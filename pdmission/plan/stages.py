@@ -41,6 +41,9 @@ SLIDE_STEP_MM = 10.0
 """How far along the line each Newton solve goes from the last, so that it stays on the arm's nearest solution."""
 SLIDE_MM, SLIDE_RAD = 1e-9, 1e-12
 """When a pose on the approach's line counts as reached: position and orientation error."""
+LSTSQ_RCOND = 6 * np.finfo(float).eps
+"""Singular values below this fraction of the largest are dropped from a Newton step, as ``np.linalg.lstsq`` does
+for a 6 × 6 Jacobian by default."""
 
 
 @dataclass
@@ -175,31 +178,64 @@ def _straight_line(
 def slide(arm: Arm, start: np.ndarray, shift: np.ndarray) -> np.ndarray | None:
     """The joints that put the tool frame of ``start`` ``shift`` mm away (base frame), its orientation kept, by
     Newton steps on the tool's pose, :data:`SLIDE_STEP_MM` at a time from ``start``; None where they do not
-    converge within the joint limits.
+    converge within the joint limits (:func:`slide_many` for one pose).
 
     How MoveIt's Cartesian path moves a tool in a straight line: the whole pose is held, so the arm's free
     rotation about the tool axis cannot drift along the approach."""
-    goal = arm.frames(start)[-1]
-    rotation, origin = goal[:3, :3], goal[:3, 3]
-    q: np.ndarray | None = np.array(start, dtype=float)
-    steps = max(1, int(np.ceil(np.linalg.norm(shift) / SLIDE_STEP_MM)))
-    for k in range(1, steps + 1):
-        q = _newton(arm, q, rotation, origin + shift * k / steps)
-        if q is None or not arm.within_limits(q):
-            return None
-    return q
+    q, ok = slide_many(arm, np.asarray(start, dtype=float)[None], np.asarray(shift, dtype=float)[None])
+    return q[0] if ok[0] else None
 
 
-def _newton(arm: Arm, q: np.ndarray, rotation: np.ndarray, point: np.ndarray) -> np.ndarray | None:
+def slide_many(arm: Arm, starts: np.ndarray, shifts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`slide` for a batch: each pose ``starts[r]`` (R, n) slid ``shifts[r]`` (R, 3) mm, all rows' Newton
+    steps in one kinematics call each. (R, n) joints and (R,) whether each converged within the limits (where
+    not, its row holds the pose it stopped at)."""
+    q = np.array(starts, dtype=float).reshape(-1, arm.n_joints)
+    shifts = np.asarray(shifts, dtype=float).reshape(-1, 3)
+    goal = arm.frames(q)[:, -1] if len(q) else np.zeros((0, 4, 4))
+    rotation, origin = goal[:, :3, :3], goal[:, :3, 3]
+    steps = np.maximum(1, np.ceil(np.linalg.norm(shifts, axis=1) / SLIDE_STEP_MM).astype(int))
+    ok = np.ones(len(q), dtype=bool)
+    for k in range(1, int(steps.max(initial=0)) + 1):
+        rows = np.flatnonzero(ok & (k <= steps))
+        point = origin[rows] + shifts[rows] * (k / steps[rows])[:, None]
+        moved, converged = _newton(arm, q[rows], rotation[rows], point)
+        q[rows] = moved
+        ok[rows] = converged & arm.within_limits(moved)
+    return q, ok
+
+
+def _newton(arm: Arm, q: np.ndarray, rotation: np.ndarray, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Newton steps on each row's tool pose towards ``rotation`` (R, 3, 3) at ``point`` (R, 3): the joints, and
+    whether each row converged within :data:`SLIDE_ITERATIONS` steps (a row stops where it converges)."""
+    q, done = q.copy(), np.zeros(len(q), dtype=bool)
     for _ in range(SLIDE_ITERATIONS):
-        frame = arm.frames(q)[-1]
-        turn = rotation @ frame[:3, :3].T
-        error = np.concatenate([point - frame[:3, 3], 0.5 * np.array([turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0],
-                                                                       turn[1, 0] - turn[0, 1]])])  # fmt: skip
-        if np.abs(error[:3]).max() < SLIDE_MM and np.abs(error[3:]).max() < SLIDE_RAD:
-            return q
-        q = q + np.linalg.lstsq(arm.jacobian(q), error, rcond=None)[0]
-    return None
+        rows = np.flatnonzero(~done)
+        if not rows.size:
+            break
+        frames = arm.frames(q[rows])
+        frame = frames[:, -1]
+        turn = rotation[rows] @ np.swapaxes(frame[:, :3, :3], 1, 2)
+        error = np.concatenate([point[rows] - frame[:, :3, 3], 0.5 * np.stack(
+            [turn[:, 2, 1] - turn[:, 1, 2], turn[:, 0, 2] - turn[:, 2, 0], turn[:, 1, 0] - turn[:, 0, 1]], axis=1)],
+            axis=1)  # fmt: skip
+        converged = (np.abs(error[:, :3]).max(axis=1) < SLIDE_MM) & (np.abs(error[:, 3:]).max(axis=1) < SLIDE_RAD)
+        done[rows[converged]] = True
+        moving = rows[~converged]
+        if moving.size:
+            q[moving] += _least_squares(arm.jacobian(q[moving]), error[~converged])
+    return q, done
+
+
+def _least_squares(jacobian: np.ndarray, error: np.ndarray) -> np.ndarray:
+    """(R, n) each row's least-squares step J⁺ e: an LU solve where every Jacobian of the batch is square and
+    regular (the same step), else the pseudo-inverse, as ``np.linalg.lstsq`` takes it."""
+    if jacobian.shape[1] == jacobian.shape[2]:
+        try:
+            return np.linalg.solve(jacobian, error[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            pass
+    return np.einsum("rij,rj->ri", np.linalg.pinv(jacobian, rcond=LSTSQ_RCOND), error)
 
 
 def stray(arm: Arm, line: list[np.ndarray], tip: np.ndarray, axis: np.ndarray) -> float:

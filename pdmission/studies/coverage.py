@@ -59,13 +59,15 @@ from ..model.urdf import relocated
 from ..plan.branches import choose_branch, move_energy
 from ..plan.motion import plan_move
 from ..plan.pipeline import Pipeline, check_mission
-from ..plan.chassis import chassis_boxes, fits
+from ..plan.chassis import base_clearance, chassis_boxes
 from ..plan.scene import Scene, scene_boxes
+from ..plan.stages import slide_many
 from ..plan.solvers import IKSolver, SolverContext
 from ..plugins import Registry
 from ..records import Branches, IKResult
 from ..seeds import seed_for
 from ..storage.atomic import write_atomic
+from .station_checks import StationChecks
 
 PLANNED_TRIES = 6
 """For a target no straight move from home serves: how many candidates (cheapest first) OMPL may try."""
@@ -120,24 +122,30 @@ class Coverage:
 
 @dataclass
 class Trial:
-    """One candidate station tried for one method: its scene and what the IK found for the open targets."""
+    """One candidate station tried for one method: what the IK found for the open targets there, and the method's
+    checks at every candidate (:class:`~.station_checks.StationChecks`), which judge this candidate's poses."""
 
     candidate: int
     method: DetectionMethod
-    scene: Scene
+    checks: StationChecks
     columns: np.ndarray
     """(T,) the surface's target columns these rows are."""
     q: np.ndarray
     """(T, n) the contact (or standoff) pose chosen for each target, radians."""
     pre: np.ndarray
-    """(T, n) the pre-contact pose ``approach_distance`` out along the surface's normal, the IK's branch nearest
-    ``q`` (``q`` itself without an approach); its clearance is the transit's to check."""
+    """(T, n) the pre-contact pose ``approach_distance`` out along the surface's normal, by the runner's rule
+    (:func:`pre_contact`); ``q`` itself without an approach. Its clearance is the transit's to check."""
     reached: np.ndarray
     """(T,) whether the IK reached the target and its pre-contact point."""
     clear: np.ndarray
     """(T,) whether the contact pose is clear by the contact stage's rule (the scene's verdict, the IK's ``accept``)."""
     cost: np.ndarray
     """(T,) the energy proxy of serving each target from here (inf where the pose is not clear), joules."""
+
+    @property
+    def scene(self) -> Scene:
+        """The candidate's own scene (for OMPL)."""
+        return self.checks.scene(self.candidate)
 
 
 def default_grid(mission: Mission, step: float, heights: tuple[float, ...] = (0.0,)) -> Grid:
@@ -229,7 +237,13 @@ def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
         for o in offsets
         for p in [midline + d * normal + o * along]
     ]
-    return [station for station in grid_stations if fits(mission, station)]  # where the chassis keeps the margin
+    keep = np.zeros(len(grid_stations), dtype=bool)  # where the chassis keeps the margin, as fits() says, batched
+    for z in grid.heights:
+        rows = np.flatnonzero([s.z == float(z) for s in grid_stations])
+        xy = np.array([[grid_stations[r].x, grid_stations[r].y] for r in rows]).reshape(-1, 2)
+        values, _ = base_clearance(mission, xy, np.radians(np.full(len(rows), facing.heading)), float(z))
+        keep[rows] = values.min(axis=1, initial=np.inf) >= mission.clearance_margin
+    return [station for station, ok in zip(grid_stations, keep) if ok]
 
 
 def _cover(
@@ -263,15 +277,12 @@ def _cover(
     served = np.zeros((len(stations), len(labels)), dtype=bool)
     cost = np.full(served.shape, np.inf)
     stage = np.zeros(len(labels), dtype=int)  # how far each target got from its best candidate: 1 reached, 2 clear
-    by_candidate: dict[int, list[Trial]] = {}
-    for trial in trials:
-        by_candidate.setdefault(trial.candidate, []).append(trial)
+    asked = [(trial, np.flatnonzero(trial.clear)) for trial in trials]
+    for (trial, rows), ok in zip(asked, serves_many(asked, home, SCREEN_STRIDE)):  # every candidate screened at once
+        np.maximum.at(stage, trial.columns, trial.reached.astype(int) + trial.clear)
+        served[trial.candidate, trial.columns[rows]] = ok
+        cost[trial.candidate, trial.columns] = trial.cost
     for c in range(len(stations)):
-        for trial in by_candidate.get(c, []):
-            np.maximum.at(stage, trial.columns, trial.reached.astype(int) + trial.clear)
-            rows = np.flatnonzero(trial.clear)
-            served[c, trial.columns[rows]] = serves_from(trial, rows, home, SCREEN_STRIDE)
-            cost[c, trial.columns] = trial.cost
         if progress:
             progress(surface.name, c + 1, len(stations))
     served &= open_[None, :]
@@ -339,51 +350,83 @@ def _trials(
     count, n = len(targets), arm.n_joints
     goals = _goals(poses, targets, inward)  # (C, T, g)
     inward_base = np.einsum("j,cjk->ck", inward, np.stack([p.rotation for p in poses]))[:, None, :]
-    scenes: dict[int, Scene] = {}
-
-    def scene(c: int) -> Scene:
-        if c not in scenes:
-            seen = boxes + chassis_boxes(mission, stations[c])  # the arm keeps the margin from its own chassis too
-            scenes[c] = Scene(arm, poses[c], seen, mission.clearance_margin, method)
-        return scenes[c]
-
-    def accept(owner: np.ndarray, q: np.ndarray, contact: bool) -> np.ndarray:
-        """(N,) each row's verdict from its own candidate's scene: one clear call per candidate (rows by owner)."""
-        ok = np.zeros(len(q), dtype=bool)
-        for part in np.split(np.arange(len(q)), np.flatnonzero(np.diff(owner)) + 1):
-            if part.size:
-                ok[part] = scene(int(owner[part[0]])).clear(q[part], contact=contact)
-        return ok
-
+    seen = [boxes + chassis_boxes(mission, s) for s in stations]  # the arm keeps the margin from its own chassis too
+    checks = StationChecks(arm, stations, seen, mission.clearance_margin, method)
     home = arm.home_rad
     flat = goals.reshape(-1, goals.shape[-1])
+    owner = np.arange(len(flat)) // count
     q = np.broadcast_to(home, (len(flat), n)).copy()
     reached, clear = np.zeros(len(flat), dtype=bool), np.zeros(len(flat), dtype=bool)
     near = np.flatnonzero(within_reach(arm, flat))  # the others no IK can reach
     if near.size:
         q[near], reached[near], clear[near] = _solve(
-            pipeline, flat[near], near // count, q[near], energy, method, partial(accept, contact=True)
+            pipeline, flat[near], owner[near], q[near], energy, method, partial(checks.clear, contact=True)
         )
     pre = q.copy()
-    if method.approach_distance > 0:  # the pre-contact pose: the branch nearest the contact's (the stage slides it)
-        out = flat.copy()
-        out[:, :3] -= method.approach_distance * np.broadcast_to(inward_base, goals.shape[:2] + (3,)).reshape(-1, 3)
+    if method.approach_distance > 0:
         rows = near[reached[near]]
-        far = rows[within_reach(arm, out[rows])]
-        reached[np.setdiff1d(rows, far)] = False
-        if far.size:
-            pre[far], ok, _ = _solve(pipeline, out[far], far // count, q[far], energy, method, None)
-            reached[far] &= ok
+        axis = np.broadcast_to(inward_base, goals.shape[:2] + (3,)).reshape(-1, 3)
+        tolerance = np.tile([t.tolerance_mm for t in targets], len(stations))
+        q[rows], pre[rows], reached[rows], moved = pre_contact(
+            pipeline, checks, flat[rows], axis[rows], tolerance[rows], targets[0].axis_tolerance_deg, owner[rows],
+            q[rows], energy, method,
+        )
+        clear[rows[moved]] = True  # the runner's contact pose slid in from its pre-contact pose, checked clear
     clear &= reached
     cost = np.full(len(flat), np.inf)
     cost[clear] = _round_trip(energy, method, home, pre[clear]) + _round_trip(energy, method, pre[clear], q[clear])
     q, pre = q.reshape(-1, count, n), pre.reshape(-1, count, n)
     reached, clear, cost = (v.reshape(-1, count) for v in (reached, clear, cost))
     return [
-        Trial(c, method, scene(c), columns, q[c], pre[c], reached[c], clear[c], cost[c])
+        Trial(c, method, checks, columns, q[c], pre[c], reached[c], clear[c], cost[c])
         for c in range(len(stations))
         if reached[c].any()
     ]
+
+
+def pre_contact(
+    pipeline: Pipeline, checks: StationChecks, goals: np.ndarray, inward: np.ndarray, tolerance: np.ndarray,
+    axis_tolerance: float | None, owner: np.ndarray, q: np.ndarray, energy: EnergyModel, method: DetectionMethod,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """The runner's rule for each contact pose ``q`` (R, n) of ``goals`` (R, g; ``inward``: the surface's inward
+    normal, base frame) at candidate ``owner`` (:func:`~pdmission.plan.stages.stage_targets`), batched: the
+    contact pose slid out ``approach_distance`` along the normal (:func:`slide_many`) where that converges and
+    is clear for a transit; else the pipeline's pose out there, clear for a transit where it has one, and, where
+    that pose slid back in reaches the target clear for a contact, the contact pose becomes that one (one line
+    from the pre-contact pose to the contact). (contact poses, pre-contact poses, whether the pre-contact point
+    is reached, whether the contact pose was replaced.)"""
+    distance = method.approach_distance
+    q, reached, moved = q.copy(), np.ones(len(q), dtype=bool), np.zeros(len(q), dtype=bool)
+    pre, held = slide_many(pipeline.arm, q, -distance * inward)
+    held[held] = checks.clear(owner[held], pre[held])
+    rest = np.flatnonzero(~held)
+    out = goals[rest].copy()
+    out[:, :3] -= distance * inward[rest]
+    within = within_reach(pipeline.arm, out)
+    far = rest[within]
+    reached[rest[~within]] = False
+    if far.size:
+        transit = partial(checks.clear, contact=False)
+        pre[far], ok, _ = _solve(pipeline, out[within], owner[far], q[far], energy, method, transit)
+        reached[far] &= ok
+        inward_q, slid = slide_many(pipeline.arm, pre[far], distance * inward[far])
+        slid &= reached[far] & _reaches(pipeline.arm, inward_q, goals[far], tolerance[far], axis_tolerance)
+        slid[slid] = checks.clear(owner[far[slid]], inward_q[slid], contact=True)
+        q[far[slid]], moved[far[slid]] = inward_q[slid], True
+    return q, pre, reached, moved
+
+
+def _reaches(
+    arm: Arm, q: np.ndarray, goals: np.ndarray, tolerance: np.ndarray, axis_tolerance: float | None
+) -> np.ndarray:
+    """(R,) whether each pose puts the tool point on its goal's point within ``tolerance`` mm and, with an
+    ``axis_tolerance`` (degrees), the tool axis along the goal's within it: what the runner asks of a contact pose."""
+    point, axis, _ = arm.tool_kinematics(q, jacobian=False)
+    ok = np.linalg.norm(point - goals[:, :3], axis=1) <= tolerance
+    if goals.shape[1] == 6 and axis_tolerance is not None:
+        cosine = np.clip(np.einsum("ij,ij->i", axis, goals[:, 3:]), -1.0, 1.0)
+        ok &= np.degrees(np.arccos(cosine)) <= axis_tolerance
+    return ok
 
 
 def within_reach(arm: Arm, goals: np.ndarray) -> np.ndarray:
@@ -482,41 +525,62 @@ def serves_from(
     """The acceptance test: (len(targets),) whether the trial's candidate serves each of these of its targets.
 
     Served, in the target's stages (:mod:`pdmission.plan.stages`): the IK reached the contact pose and the
-    pre-contact pose ``approach_distance`` out; every check of the transit, the straight joint move home →
-    pre-contact pose (the way back is the same line), keeps every body the margin (``contact=False``); and
-    every check of the approach, pre-contact → contact (the retreat is its reverse), keeps the contact
-    stage's rule (``contact=True``), at the motion resolution: all the targets' checks in one batched
-    :meth:`Scene.clear` call per rule. With ``stride`` > 1, only every ``stride``-th check of the transit and
-    its end (the approach's ends are clear already: the contact pose by the IK's ``accept``): a necessary
-    condition, with which every candidate is screened before the cover (it must stay one: the cover is solved
-    on what passes it). With ``plan_seeds`` (one per target), a target whose transit is blocked is
-    served by a clear move OMPL plans from home to its pre-contact pose (:func:`plan_move`)."""
+    pre-contact pose ``approach_distance`` out, by the runner's rule (:func:`pre_contact`); every check of
+    the transit, the straight joint move home → pre-contact pose (the way back is the same line), keeps every
+    body the margin (``contact=False``); and every check of the approach, pre-contact → contact (the retreat is
+    its reverse), keeps the contact stage's rule (``contact=True``), at the motion resolution. With ``stride``
+    > 1, only every ``stride``-th check of the transit and its end (the approach's ends are clear already: the
+    contact pose by the IK's ``accept``): a necessary condition, with which every candidate is screened before
+    the cover (it must stay one: the cover is solved on what passes it). With ``plan_seeds`` (one per target),
+    a target whose transit is blocked is served by a clear move OMPL plans from home to its pre-contact pose
+    (:func:`plan_move`). :func:`serves_many` asks it of many trials at once."""
     targets = np.asarray(targets, dtype=int)
-    out = trial.reached[targets].copy()
-    moves = [(False, np.broadcast_to(home, trial.pre.shape), trial.pre)]  # the transit
-    if stride == 1:  # the approach: short, its ends already clear (the IK's accept, the transit's end)
-        moves.append((True, trial.pre, trial.q))
-    for contact, starts, ends in moves:
-        rows = np.flatnonzero(out)
-        if rows.size:
-            out[rows] = _line_clear(trial.scene, starts[targets[rows]], ends[targets[rows]], stride, contact)
+    (out,) = serves_many([(trial, targets)], home, stride)
     if plan_seeds is not None:
         for k in np.flatnonzero(~out & trial.clear[targets]):
             t = targets[k]
             moved = plan_move(trial.scene, home, trial.pre[t], seed=plan_seeds[k]).clear
-            out[k] = moved and bool(_line_clear(trial.scene, trial.pre[t : t + 1], trial.q[t : t + 1], 1, True)[0])
+            owner = np.array([trial.candidate])
+            out[k] = moved and bool(_line_clear(trial.checks, owner, trial.pre[t : t + 1], trial.q[t : t + 1], 1, True)[0])
     return out
 
 
-def _line_clear(scene: Scene, a: np.ndarray, b: np.ndarray, stride: int, contact: bool) -> np.ndarray:
-    """(P,) whether each straight joint move a[p] → b[p] passes every ``stride``-th of its checks (those
-    :meth:`Scene.along` makes, :meth:`Scene.steps` of them) and its end: all the moves' checks in one call."""
-    steps = scene.steps(a, b)
+def serves_many(asked: Sequence[tuple[Trial, np.ndarray]], home: np.ndarray, stride: int = 1) -> list[np.ndarray]:
+    """:func:`serves_from` (without OMPL) for each (trial, targets) asked: the moves of every trial of one
+    method checked in one batched call per rule (:class:`StationChecks`), whatever their candidates."""
+    out = [trial.reached[np.asarray(targets, dtype=int)].copy() for trial, targets in asked]
+    groups: dict[int, list[int]] = {}
+    for i, (trial, _) in enumerate(asked):
+        groups.setdefault(id(trial.checks), []).append(i)
+    for members in groups.values():
+        checks = asked[members[0]][0].checks
+        owner = np.concatenate([np.full(len(asked[i][1]), asked[i][0].candidate) for i in members]).astype(int)
+        pre = np.concatenate([asked[i][0].pre[np.asarray(asked[i][1], dtype=int)] for i in members])
+        q = np.concatenate([asked[i][0].q[np.asarray(asked[i][1], dtype=int)] for i in members])
+        ok = np.concatenate([out[i] for i in members])
+        moves = [(False, np.broadcast_to(home, pre.shape), pre)]  # the transit
+        if stride == 1:  # the approach: short, its ends already clear (the IK's accept, the transit's end)
+            moves.append((True, pre, q))
+        for contact, starts, ends in moves:
+            rows = np.flatnonzero(ok)
+            if rows.size:
+                ok[rows] = _line_clear(checks, owner[rows], starts[rows], ends[rows], stride, contact)
+        for i, part in zip(members, np.split(ok, np.cumsum([len(asked[i][1]) for i in members])[:-1])):
+            out[i] = part
+    return out
+
+
+def _line_clear(
+    checks: StationChecks, owner: np.ndarray, a: np.ndarray, b: np.ndarray, stride: int, contact: bool
+) -> np.ndarray:
+    """(P,) whether each straight joint move a[p] → b[p] at candidate ``owner[p]`` passes every ``stride``-th of its
+    checks (those :meth:`Scene.along` makes, :meth:`Scene.steps` of them) and its end: all in one call."""
+    steps = checks.steps(a, b)
     picked = steps // stride + 1 + (steps % stride > 0)  # checks 0, stride, 2·stride, … and the last
-    owner = np.repeat(np.arange(len(steps)), picked)
+    line = np.repeat(np.arange(len(steps)), picked)
     index = np.arange(picked.sum()) - np.repeat(np.cumsum(picked) - picked, picked)
-    fraction = np.minimum(index * stride, steps[owner]) / steps[owner]
-    ok = scene.clear(a[owner] + fraction[:, None] * (b[owner] - a[owner]), contact=contact)
+    fraction = np.minimum(index * stride, steps[line]) / steps[line]
+    ok = checks.clear(owner[line], a[line] + fraction[:, None] * (b[line] - a[line]), contact=contact)
     return np.logical_and.reduceat(ok, np.cumsum(picked) - picked)
 
 
@@ -553,8 +617,9 @@ def _lazy_cover(
             trial, k = by_pair[(int(c), int(col))]
             groups.setdefault(id(trial), (trial, [], []))[1].append(k)
             groups[id(trial)][2].append((int(c), int(col)))
-        for trial, ks, pairs in groups.values():  # one batched check per candidate and method
-            for (c, col), ok in zip(pairs, serves_from(trial, np.array(ks), home)):
+        asked = [(trial, np.array(ks)) for trial, ks, _ in groups.values()]
+        for (_, _, pairs), served in zip(groups.values(), serves_many(asked, home)):  # one batched check per method
+            for (c, col), ok in zip(pairs, served):
                 verified[c, col] = possible[c, col] = ok
 
 
