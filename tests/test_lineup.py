@@ -133,3 +133,45 @@ def test_commands_for_one_cabinet_reject_a_lineup(tmp_path, command):
     result = CliRunner().invoke(app, [command, str(path)])
     assert result.exit_code == EXIT_BAD_INPUT, result.output
     assert result.stderr.splitlines() == [f"error: {path}: lineup: this is a line-up; this command takes one cabinet's mission"]
+
+
+class CountingExecutor(Executor):
+    """In process, counting the units it runs."""
+
+    def __init__(self) -> None:
+        self.units: list[str] = []
+
+    def run(self, units, on_done=None):
+        self.units += [u.key for u in units]
+        return super().run(units, on_done)
+
+
+def test_cabinets_that_see_the_same_neighbours_are_planned_once_and_told_under_their_own_names():
+    from pdmission.studies.lineup import same_plans
+
+    lineup = parse_lineup(small_lineup([650.0 * k for k in range(11)]))  # neighbours up to 3 m: four each side
+    groups = same_plans([mission for _, mission in lineup.cabinets])
+    assert [4, 5, 6] in groups and len(groups) == 9  # the middle three see four neighbours each side; the rest differ
+    registry, executor, heard = load_registry(), CountingExecutor(), []
+    result = plan_lineup(lineup, registry, executor, on_done=lambda outcome: heard.append(outcome.unit.key))
+    assert len(executor.units) == 9
+    assert sorted(heard) == sorted(f"cabinet-{row.name}" for row, _ in lineup.cabinets)  # each cabinet told
+    for k in (0, 5, 6):  # an end, and two of the middle ones (the second told from the first's plan)
+        row, mission = lineup.cabinets[k]
+        assert to_dict(result.cabinets[k].result) == to_dict(run_mission(mission, registry))
+
+
+def test_a_plan_told_for_an_equal_cabinet_names_that_cabinets_neighbours():
+    from pdmission.records import MissionResult
+    from pdmission.studies.lineup import renamed
+
+    lineup = parse_lineup(small_lineup([650.0 * k for k in range(11)]))
+    (_, fifth), (_, sixth) = lineup.cabinets[4], lineup.cabinets[5]
+    said = MissionResult(mission=fifth.name, cabinet="KYN28A-12", arm="a", pipeline=[], energy_model="paper", seed=1,
+                         warnings=["link 3 and cabinet Q4 are 2.0 mm apart", "sensor and cabinet Q9 overlap",
+                                   "cabinet Q10 and the cabinet Q1"])  # fmt: skip
+    told = renamed(said, fifth, sixth)
+    assert told.mission == sixth.name
+    # Q10 stands beyond Q5's neighbours (3 m), so it is not Q1's name run on; Q1 is a neighbour, now Q2
+    assert told.warnings == ["link 3 and cabinet Q5 are 2.0 mm apart", "sensor and cabinet Q10 overlap",
+                             "cabinet Q10 and the cabinet Q2"]  # fmt: skip
