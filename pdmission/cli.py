@@ -221,6 +221,32 @@ def _uninspected(missions: list, registry) -> list[str]:
     return [w for m in missions for w in uninspected(m, resolve_methods(m, registry))]
 
 
+def _plan(progress, mission, registry, solvers: list[str] | None, context, energy: str | None = None):
+    """Check and plan one mission, telling the person watching (:class:`~.output.progress.Progress`): the check, the
+    kernels' first compile, and each tour as it is planned."""
+    from .plan.pipeline import check_mission
+    from .plan.runner import run_plan
+
+    told = _compiling(progress)
+    with progress.stage("checking the mission and its plugins"):
+        checked = check_mission(mission, registry, solvers, context, energy)
+    _compiling(progress, told)  # a plugin's kernels, loaded by the check
+    return run_plan(checked, lambda done, total: progress.tick("tours planned", done, total))
+
+
+def _compiling(progress, told: bool = False) -> bool:
+    """Say once, on a terminal, that numba compiles the loaded kernels now (the first run after an install): whether
+    it has been said."""
+    if told or not progress.live:
+        return told
+    from .kernel_cache import cold_kernels, compile_notice
+
+    line = compile_notice(cold_kernels())
+    if line:
+        progress.say(line)
+    return bool(line)
+
+
 @app.command()
 def run(
     mission: MissionArg,
@@ -250,7 +276,6 @@ def run(
     from .model.mission import Mission
     from .output.progress import Progress
     from .output.report import render, render_lineup
-    from .plan.runner import run_mission
     from .storage.atomic import make_folder, writable_target, write_atomic
     from .studies.executor import open_executor
     from .studies.lineup import plan_lineup, plan_mission
@@ -288,6 +313,7 @@ def run(
                 context.progress = progress.update
             if isinstance(plan, Lineup):
                 planned: list[str] = []
+                _compiling(progress)
 
                 def on_done(outcome) -> None:
                     planned.append(outcome.unit.key)
@@ -295,7 +321,7 @@ def run(
 
                 result = plan_lineup(plan, registry, executor, solver or None, context, on_done)
             elif executor.local:
-                result = run_mission(plan, registry, solver or None, context)
+                result = _plan(progress, plan, registry, solver or None, context)
             else:
                 outcome = plan_mission(plan, registry, executor, solver or None, context)
                 if not outcome.ok:
@@ -317,13 +343,14 @@ def run(
 
         from .output.figures import mission_figures
 
-        with _writing("--figures", "figures"):
-            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm)
+        with _writing("--figures", "figures"), Progress() as progress:
+            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm,
+                                      lambda done, total: progress.tick("figures drawn", done, total))  # fmt: skip
         typer.echo("wrote " + ", ".join(str(p) for p in written), err=True)
     if html:
         from .output.viewer import write_page
 
-        with _writing("--html", "the viewer"):
+        with _writing("--html", "the viewer"), Progress() as progress, progress.stage("writing the 3-D viewer"):
             write_page(result, plan, html)
         typer.echo(f"wrote {html}", err=True)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
@@ -358,7 +385,6 @@ def export(
     from .output.export import write_export
     from .output.progress import Progress
     from .output.report import within_limits_sentence
-    from .plan.runner import run_mission
 
     with _told(mission, "--topic"):
         if topic is not None:
@@ -374,9 +400,10 @@ def export(
         plan = plan.model_copy(update=changes)
         with Progress("training") as progress:
             context.progress = progress.update
-            result = run_mission(plan, _registry(), solver or None, context, energy)
-    with _writing("--output", "the trajectories"):
-        write_export(result, plan, output, rate, format.value, topic)
+            result = _plan(progress, plan, _registry(), solver or None, context, energy)
+    with _writing("--output", "the trajectories"), Progress() as progress:
+        with progress.stage(f"writing the trajectories at {rate:g} Hz ({format.value})"):
+            write_export(result, plan, output, rate, format.value, topic)
     _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
@@ -418,7 +445,6 @@ def replay(
     from .model.loader import load_mission
     from .output.progress import Progress
     from .output.replay_report import render_replay
-    from .plan.runner import run_mission
     from .storage.atomic import write_atomic
     from .studies.replay import replay_mission
 
@@ -429,7 +455,7 @@ def replay(
         registry = _registry()
         with Progress("training") as progress:
             context.progress = progress.update
-            result = run_mission(plan, registry, None, context)
+            result = _plan(progress, plan, registry, None, context)
         tours = sum(len(run.stations) for run in result.runs)
         with Progress() as bar:
             done = iter(range(1, tours + 1))
@@ -556,6 +582,7 @@ def compare(
             with open_executor(workers, scheduler) as executor, Progress() as progress:
                 if executor.local:
                     context.progress = progress.update
+                    _compiling(progress)
 
                 def on_unit(outcome) -> None:
                     finished.append(outcome.unit.key)
@@ -597,13 +624,15 @@ def validate(mission: MissionArg) -> None:
     from .model.frames import Pose, station_for, targets_for
     from .model.lineup import Lineup
     from .model.loader import load_plan
+    from .output.progress import Progress
     from .plan.pipeline import check_mission
 
     with _told(mission):
-        plan = load_plan(mission)
-        registry = _registry()
-        cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
-        checked = check_mission(cabinets[0], registry)
+        with Progress() as progress, progress.stage("checking the mission and its plugins"):
+            plan = load_plan(mission)
+            registry = _registry()
+            cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
+            checked = check_mission(cabinets[0], registry)
         _warn(_uninspected(cabinets, registry))
     counts = {
         m.name: sum(len(targets_for(s, m, Pose.from_station(station_for(c, s)))) for c in cabinets for s in c.surfaces)
@@ -672,6 +701,7 @@ def stations(
                 writable_target(write)
         registry = _registry()
         with Progress("stations") as bar:
+            _compiling(bar)
             coverages = cover_stations(
                 plan, registry, default_grid(cabinets[0], step, levels), context,
                 lambda surface, done, total: bar.update(surface, done, total, None), replace=replace,
@@ -699,7 +729,10 @@ def plugins() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    registry = _registry(warn=False).load_all()
+    from .output.progress import Progress
+
+    with Progress() as progress, progress.stage("loading every plugin"):
+        registry = _registry(warn=False).load_all()
     table = Table(title="pdmission plugins (entry-point group 'pdmission')")
     for column in ("plugin", "distribution", "version", "provides"):
         table.add_column(column)

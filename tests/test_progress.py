@@ -3,13 +3,22 @@ its bars on stderr only once there is something to show."""
 
 from __future__ import annotations
 
+import io
+import json
 from pathlib import Path
 
 import pytest
 import yaml
+from rich.console import Console
+from typer.testing import CliRunner
 
+from helpers import ALL_PLUGINS, uhf_front_windows
+from pdmission.cli import app
+from pdmission.kernel_cache import cold_kernels, compile_notice
 from pdmission.model.loader import parse_mission
+from pdmission.output.figures import mission_figures
 from pdmission.output.progress import Progress
+from pdmission.plan.runner import run_mission
 from pdmission.plan.solvers import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import NO_REFINEMENT, detection_errors
@@ -57,3 +66,81 @@ def test_bars_go_to_stderr_and_only_when_something_is_counted(capsys):
         progress.count("cabinets planned", 2, 2)
     err = capsys.readouterr().err
     assert "cabinets planned" in err and "2/2" in err and "training bp epochs" in err and "error 12.5 mm" in err
+
+
+def terminal() -> tuple[io.StringIO, Console]:
+    out = io.StringIO()
+    return out, Console(file=out, force_terminal=True, width=120)
+
+
+def test_stages_ticks_and_notes_are_drawn_on_a_terminal_and_left_out_of_a_pipe():
+    out, console = terminal()
+    with Progress(console=console) as progress:
+        progress.say("compiling once")
+        with progress.stage("checking the mission"):
+            pass
+        progress.tick("tours planned", 3, 3)
+    drawn = out.getvalue()
+    assert progress.live and "compiling once" in drawn and "checking the mission" in drawn and "3/3" in drawn
+    piped = io.StringIO()
+    with Progress(console=Console(file=piped)) as progress:
+        progress.say("compiling once")
+        with progress.stage("checking the mission"):
+            pass
+        progress.tick("tours planned", 3, 3)
+    assert not progress.live and piped.getvalue() == ""
+
+
+def test_a_plan_tells_each_tour_as_it_is_planned():
+    calls: list[tuple[int, int]] = []
+    result = run_mission(parse_mission(uhf_front_windows()), load_registry(), on_tour=lambda *call: calls.append(call))
+    tours = sum(len(run.stations) for run in result.runs)
+    assert calls == [(done, tours) for done in range(tours + 1)]
+
+
+def test_a_cold_kernel_is_told_until_numba_has_kept_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    (tmp_path / "pdmission_probe_kernel.py").write_text(
+        "from numba import njit\n\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import pdmission_probe_kernel as probe
+
+    assert cold_kernels([probe]) == ["pdmission_probe_kernel.twice"]
+    assert "compiling pdmission's kernels once (about" in compile_notice(cold_kernels([probe]))
+    assert probe.twice(2) == 4
+    assert cold_kernels([probe]) == [] and compile_notice([]) == ""
+
+
+@pytest.mark.parametrize(
+    ("command", "stages"),
+    [
+        (["validate", "{mission}"], ["checking the mission and its plugins"]),
+        (["plugins"], ["loading every plugin"]),
+        (["run", "{mission}", "-f", "json", "--html", "{out}/page.html"],
+         ["checking the mission and its plugins", "tours planned", "writing the 3-D viewer"]),
+        (["export", "{mission}", "-o", "{out}/tours.csv"],
+         ["checking the mission and its plugins", "tours planned", "writing the trajectories at 250 Hz (csv)"]),
+    ],
+)  # fmt: skip
+def test_every_slow_command_tells_its_stages_on_a_terminal_and_keeps_stdout_clean(tmp_path, command, stages):
+    mission = tmp_path / "uhf.yaml"
+    mission.write_text(yaml.safe_dump(uhf_front_windows()))
+    args = [a.format(mission=mission, out=tmp_path) for a in command]
+    shown = CliRunner().invoke(app, args, env={**ALL_PLUGINS, "TTY_COMPATIBLE": "1"})
+    assert shown.exit_code in (0, 1), shown.output
+    assert all(stage in shown.stderr for stage in stages), shown.stderr
+    if "json" in args:
+        assert json.loads(shown.stdout)["mission"]  # stdout holds the report alone (the paper's plan exits 1)
+    piped = CliRunner().invoke(app, args, env={**ALL_PLUGINS, "TTY_COMPATIBLE": "0"})
+    assert piped.exit_code == shown.exit_code and not any(stage in piped.stderr for stage in stages), piped.stderr
+    assert piped.stdout == shown.stdout or "json" not in args
+
+
+@pytest.mark.slow
+def test_figures_are_counted_as_they_are_drawn(tmp_path):
+    calls: list[tuple[int, int]] = []
+    mission = parse_mission(uhf_front_windows())
+    result = run_mission(mission, load_registry())
+    written = mission_figures(result, mission.cabinet, tmp_path, mission.arm, lambda *call: calls.append(call))
+    assert calls == [(k, len(written)) for k in range(len(written) + 1)] and all(p.exists() for p in written)

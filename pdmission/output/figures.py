@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -131,19 +132,31 @@ def figure12(comparison: Comparison, path: Path) -> Path:
     return _save(fig, path)
 
 
-def mission_figures(result: MissionResult, cabinet: Cabinet, folder: Path, arm: Arm | None = None) -> list[Path]:
+def mission_figures(
+    result: MissionResult,
+    cabinet: Cabinet,
+    folder: Path,
+    arm: Arm | None = None,
+    on_figure: Callable[[int, int], None] | None = None,
+) -> list[Path]:
     """Figures 14 (the arm in its initial pose, given the ``arm``), 15 (cabinet, stations and the initial
     pose's projections), 16 (detection paths and the base's path), 18 (heatmaps), 19 (error against
-    energy) and 20 (3-D tool paths) of a planned mission."""
-    first = [figure14(arm, folder / "figure14.png")] if arm is not None else []
-    return [
-        *first,
-        figure15(result, cabinet, folder / "figure15.png"),
-        figure16(result, cabinet, folder / "figure16.png"),
-        figure18(result, folder / "figure18.png"),
-        figure19(result, folder / "figure19.png"),
-        figure20(result, cabinet, folder / "figure20.png"),
+    energy) and 20 (3-D tool paths) of a planned mission; ``on_figure(done, total)`` is told as each is written."""
+    drawings = [lambda: figure14(arm, folder / "figure14.png")] if arm is not None else []
+    drawings += [
+        lambda: figure15(result, cabinet, folder / "figure15.png"),
+        lambda: figure16(result, cabinet, folder / "figure16.png"),
+        lambda: figure18(result, folder / "figure18.png"),
+        lambda: figure19(result, folder / "figure19.png"),
+        lambda: figure20(result, cabinet, folder / "figure20.png"),
     ]
+    told = on_figure or (lambda done, total: None)
+    written: list[Path] = []
+    told(0, len(drawings))
+    for draw in drawings:
+        written.append(draw())
+        told(len(written), len(drawings))
+    return written
 
 
 def _grid(result: MissionResult, value) -> tuple[list[str], list[str], np.ndarray]:

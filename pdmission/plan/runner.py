@@ -24,6 +24,7 @@ order, from home and back); the surface's run joins them, and the base's travel 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -129,20 +130,32 @@ def run_mission(
     solvers: list[str] | None = None,
     context: SolverContext | None = None,
     energy_model: str | None = None,
+    on_tour: Callable[[int, int], None] | None = None,
 ) -> MissionResult:
     """Check the mission into a plan (``solvers`` and ``energy_model`` as ``--solver`` and ``--energy``) and run it."""
-    return run_plan(check_mission(mission, registry, solvers, context, energy_model))
+    return run_plan(check_mission(mission, registry, solvers, context, energy_model), on_tour)
 
 
-def run_plan(plan: Plan) -> MissionResult:
-    """Plan every method on every surface of the mission and cost every move."""
+def run_plan(plan: Plan, on_tour: Callable[[int, int], None] | None = None) -> MissionResult:
+    """Plan every method on every surface of the mission and cost every move; ``on_tour(done, total)`` is told
+    before the first tour and as each tour is planned (the command line's progress: the plan layer never prints)."""
     mission = plan.mission
-    runs = [
-        join_tours(plan, tours)
-        for method in plan.methods
-        for surface in mission.surfaces
-        if (tours := make_tours(mission, method, surface))
+    surfaces = [
+        tours for method in plan.methods for surface in mission.surfaces if (tours := make_tours(mission, method, surface))
     ]
+    total, planned = sum(map(len, surfaces)), 0
+    if on_tour is not None:
+        on_tour(0, total)
+
+    def run(tour: Tour) -> Toured:
+        nonlocal planned
+        toured = run_tour(plan, tour)
+        planned += 1
+        if on_tour is not None:
+            on_tour(planned, total)
+        return toured
+
+    runs = [join_tours(plan, tours, run) for tours in surfaces]
     return MissionResult(
         mission=mission.name,
         cabinet=mission.cabinet.name,
@@ -186,10 +199,10 @@ def run_tour(plan: Plan, tour: Tour) -> Toured:
     return collect(plan, tour, staged, routed, timed, parts, checked)
 
 
-def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
-    """One surface's run: its tours station by station (the base's travel into them is
-    :func:`~.travel.with_travel`'s)."""
-    done = [run_tour(plan, tour) for tour in tours]
+def join_tours(plan: Plan, tours: list[Tour], run: Callable[[Tour], Toured] | None = None) -> SurfaceRun:
+    """One surface's run: its tours station by station, each planned by ``run`` (default :func:`run_tour`; the
+    base's travel into them is :func:`~.travel.with_travel`'s)."""
+    done = [run(tour) if run else run_tour(plan, tour) for tour in tours]
     checks = [d.trajectory for d in done]
     first = tours[0]
     return SurfaceRun(
