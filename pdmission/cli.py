@@ -234,6 +234,16 @@ def _plan(progress, mission, registry, solvers: list[str] | None, context, energ
     return run_plan(checked, lambda done, total: progress.tick("tours planned", done, total))
 
 
+def _terminal_width() -> int | None:
+    """The columns the table has on stdout: the terminal's (or ``COLUMNS``); None in a pipe (the whole table)."""
+    import os
+    import shutil
+
+    if "COLUMNS" in os.environ or sys.stdout.isatty():
+        return shutil.get_terminal_size().columns
+    return None
+
+
 def _compiling(progress, told: bool = False) -> bool:
     """Say once, on a terminal, that numba compiles the loaded kernels now (the first run after an install): whether
     it has been said."""
@@ -269,6 +279,10 @@ def run(
         Optional[str], typer.Option("--html", help="write the 3-D plan viewer here: one self-contained HTML page")
     ] = None,
     timing: TimingOption = None,
+    wide: Annotated[
+        bool, typer.Option("--wide", help="the full table however wide [default: one block per method where the "
+                           "terminal is narrower than the table]"),
+    ] = False,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
     from .model.lineup import Lineup
@@ -329,7 +343,8 @@ def run(
                     raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
                 result = outcome.value
     with _told(mission):
-        text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
+        width = None if output else _terminal_width()
+        text = (render_lineup if isinstance(plan, Lineup) else render)(result, format.value, width, wide)
     planned = [c.result for c in result.cabinets if c.result] if isinstance(plan, Lineup) else [result]
     _warn(w for r in planned for w in r.warnings)  # once the report is sure: bad input stays one line
     if output:

@@ -109,3 +109,28 @@ def test_figure_15_draws_each_stations_initial_tool_point_from_that_station(kyn2
         drawn = np.array([station.x, station.y]) + _turn(station.heading) @ reach
         pose = Pose.from_station(station)
         np.testing.assert_allclose(drawn, pose.to_cabinet(kyn28a.arm.fk(kyn28a.arm.home_rad))[:2], atol=1e-9)
+
+
+def test_a_table_narrower_than_it_needs_is_one_block_per_method_and_wide_keeps_it_whole(kyn28a_result):
+    full = render(kyn28a_result, "table")
+    needed = max(map(len, full.splitlines()))
+    compact = render(kyn28a_result, "table", width=needed - 1)
+    assert max(map(len, compact.splitlines())) < needed
+    headers = [line for line in compact.splitlines() if line.startswith("┃") and line.rstrip("┃ ").endswith(("AE", "TEV", "UHF"))]
+    assert [h.split()[-2] for h in headers] == ["AE", "TEV", "UHF"]  # a block per method, each its own surfaces
+    assert "42 targets (AE 12, TEV 21, UHF 9)" in compact and compact.count("Within tolerance ") == 3
+    assert render(kyn28a_result, "table", width=80, wide=True) == full == render(kyn28a_result, "table", width=needed)
+
+
+def test_an_error_below_the_solvers_tolerance_is_shown_as_below_it_and_kept_in_the_json(kyn28a_result):
+    result = copy.deepcopy(kyn28a_result)
+    runs = {(run.method, run.surface): run for run in result.runs}
+    for surface, error in (("front", 2.5e-13), ("lateral", 5e-6)):  # noise, and five nanometres
+        for t in runs["ae", surface].targets:
+            object.__setattr__(t, "error_mm", error)
+    header, rows = table12(result)
+    cells = dict((row[0], row[1:]) for row in rows)
+    assert cells["Average error per surface"][:2] == ["< 1 nm", "5.000 nm"]
+    assert "| < 1 nm |" in render(result, "markdown")
+    noise = [t["error_mm"] for t in json.loads(render(result, "json"))["targets"] if t["surface"] == "front"]
+    assert noise[: len(runs["ae", "front"].targets)] == [2.5e-13] * len(runs["ae", "front"].targets)

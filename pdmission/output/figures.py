@@ -177,20 +177,22 @@ def _grid(result: MissionResult, value) -> tuple[list[str], list[str], np.ndarra
 def figure18(result: MissionResult, path: Path) -> Path:
     """Heatmaps of error and energy per feature × method × surface (Figure 18), one above the other so that
     the row labels of the second never run into the first, with cells wide enough for every number."""
-    from .report import error_unit
+    from .report import RESOLUTION_MM, error_unit
 
     plt = _pyplot()
     unit, scale = error_unit(result)
+    floor = RESOLUTION_MM * scale  # below the solvers' tolerance: noise, drawn at it and written '< 1'
     features, columns, _ = _grid(result, lambda ts: 0.0)
     width = max(8.0, 1.15 * len(columns) + 3.0)
     fig, axes = plt.subplots(2, 1, figsize=(width, 2 * (0.55 * len(features) + 1.6)), constrained_layout=True)
     panels = (
-        (f"(a) positioning error / {unit}", lambda ts: scale * np.mean([t.error_mm for t in ts]), "viridis"),
+        (f"(a) positioning error / {unit}", lambda ts: max(scale * np.mean([t.error_mm for t in ts]), floor), "viridis"),
         ("(b) energy / J", lambda ts: sum(t.energy.total for t in ts), "magma"),
     )
     for ax, (label, value, cmap) in zip(axes, panels):
         features, columns, grid = _grid(result, value)
-        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
+        low = 0.0 if ax is axes[0] else None  # errors from zero: noise alone is not a range of colours
+        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto", vmin=low)
         ax.set_xticks(range(len(columns)), columns, fontsize=8)
         ax.set_yticks(range(len(features)), features, fontsize=8)
         finite = grid[np.isfinite(grid)]
@@ -198,6 +200,7 @@ def figure18(result: MissionResult, path: Path) -> Path:
         for (i, j), v in np.ndenumerate(grid):
             if np.isfinite(v):
                 text = f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}"
+                text = f"< {floor:g}" if ax is axes[0] and v <= floor else text
                 ax.text(j, i, text, ha="center", va="center", fontsize=7, color="w" if v < middle else "k")
         fig.colorbar(image, ax=ax)
         ax.set_title(label)
@@ -207,16 +210,24 @@ def figure18(result: MissionResult, path: Path) -> Path:
 
 def figure19(result: MissionResult, path: Path) -> Path:
     """Average error against total energy for each method and surface (Figure 19)."""
-    from .report import error_unit
+    from .report import RESOLUTION_MM, error_unit
 
     plt = _pyplot()
     unit, scale = error_unit(result)
+    floor = RESOLUTION_MM * scale
     fig, ax = plt.subplots(figsize=(8, 5))
+    highest = floor
     for method in result.methods:
         runs = result.runs_of(method)
-        ax.plot([r.energy.total for r in runs], [scale * r.avg_error_mm for r in runs], marker="o", label=method.upper())
-        for run in runs:
-            ax.annotate(run.surface, (run.energy.total, scale * run.avg_error_mm), fontsize=8)
+        errors = [max(scale * r.avg_error_mm, floor) for r in runs]  # noise below the tolerance drawn on it
+        highest = max(highest, *errors)
+        ax.plot([r.energy.total for r in runs], errors, marker="o", label=method.upper())
+        for run, error in zip(runs, errors):
+            ax.annotate(run.surface, (run.energy.total, error), fontsize=8)
+    if any(r.avg_error_mm < RESOLUTION_MM for r in result.runs):
+        ax.axhline(floor, color="0.5", linestyle="--", linewidth=1,
+                   label=f"the solvers' tolerance, {RESOLUTION_MM * 1e6:g} nm: an error below it is drawn on it")
+    ax.set_ylim(0.0, 1.25 * highest)
     ax.set_xlabel("total energy of the surface's moves / J")
     ax.set_ylabel(f"average positioning error / {unit}")
     ax.set_title("Figure 19: error against energy per surface")

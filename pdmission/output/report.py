@@ -25,6 +25,24 @@ from ..records import (
 )
 
 FORMATS = ("table", "markdown", "csv", "json")
+TABLE_WIDTH = 200
+"""The columns a table's title and summary wrap at where the table goes to no terminal (a pipe, a file): there
+the table is whole, as wide as it needs."""
+RESOLUTION_MM = 1e-6
+"""The exact IK solvers' tolerance (analytic, lm: 1 nm by default): an error below it is floating-point noise,
+shown as '< 1 nm' in the table, the summary and the figures; the JSON and the CSV keep the number."""
+AXIS_RESOLUTION_DEG = 1e-6
+"""An axis error below this is floating-point noise, shown as '< 1e-06°'."""
+
+
+def error_length(mm: float) -> str:
+    """A positioning error as the table shows it: :func:`length`, or '< 1 nm' below :data:`RESOLUTION_MM`."""
+    return f"< {RESOLUTION_MM * 1e6:g} nm" if abs(mm) < RESOLUTION_MM else length(mm)
+
+
+def axis_degrees(degrees: float, digits: str = ".4f") -> str:
+    """An axis error in degrees, or '< 1e-06°' below :data:`AXIS_RESOLUTION_DEG` (where '.4f' would not say)."""
+    return f"< {AXIS_RESOLUTION_DEG:g}°" if abs(degrees) < AXIS_RESOLUTION_DEG else f"{degrees:{digits}}°"
 
 
 def error_unit(result: MissionResult) -> tuple[str, float]:
@@ -43,10 +61,11 @@ def features_in_order(result: MissionResult) -> list[str]:
     return sorted(height, key=lambda name: -height[name])
 
 
-def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
-    """The grid of Table 12: a header (method · surface columns) and labelled rows of formatted cells; each error
-    cell carries its own unit (:func:`length`)."""
-    runs = result.runs
+def table12(result: MissionResult, method: str | None = None) -> tuple[list[str], list[list[str]]]:
+    """The grid of Table 12: a header (method · surface columns) and labelled rows of formatted cells, of every
+    method or of ``method`` alone (the compact table's block, without the rows it leaves empty); each error cell
+    carries its own unit (:func:`error_length`)."""
+    runs = result.runs if method is None else result.runs_of(method)
     header = ["", *(f"{run.method.upper()} {run.surface}" for run in runs)]
     features = features_in_order(result)
 
@@ -80,14 +99,14 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
         rows.append(
             [
                 f"{feature} error",
-                *cells(lambda r, f=feature: per_feature(r, f, lambda ts: length(_mean(t.error_mm for t in ts)))),
+                *cells(lambda r, f=feature: per_feature(r, f, lambda ts: error_length(_mean(t.error_mm for t in ts)))),
             ]
         )
         rows += paper_rows(feature, 0, " mm")
-    rows.append(["Average error per surface", *cells(lambda r: length(r.avg_error_mm))])
+    rows.append(["Average error per surface", *cells(lambda r: error_length(r.avg_error_mm))])
     rows += paper_total(0, " mm")
     rows.append(
-        ["Total average error", *cells(lambda r: first_of_method(r, length(result.method_avg_error_mm(r.method))))]
+        ["Total average error", *cells(lambda r: first_of_method(r, error_length(result.method_avg_error_mm(r.method))))]
     )
     if result.faces_surfaces:
         for feature in features:
@@ -122,6 +141,8 @@ def table12(result: MissionResult) -> tuple[list[str], list[list[str]]]:
         ]
     )
     rows.append(["Trajectory (limits, C2, return move)", *cells(_trajectory_cell)])
+    if method is not None:
+        rows = [row for row in rows if any(row[1:])]
     return header, rows
 
 
@@ -159,7 +180,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     by_method = ", ".join(f"{m.upper()} {len(r)}" for m in result.methods if (r := [t for t in targets if t.method == m]))
     lines = [
         f"{len(targets)} targets ({by_method}): {passed} within tolerance, {clear} clear (smallest clearance "
-        f"{nearest:.1f} mm); worst error {length(worst.error_mm)} "
+        f"{nearest:.1f} mm); worst error {error_length(worst.error_mm)} "
         f"({worst.method.upper()} {worst.surface}, {worst.feature}); energy {energy:.2f} J, returns {returning:.2f} J apart",
     ]
     hits = sum(len(run.collisions) for run in result.runs)
@@ -172,7 +193,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     if facing:
         tilted = max(facing, key=lambda t: t.axis_error_deg)
         lines.append(
-            f"{len(facing)} targets face their surface: worst axis error {tilted.axis_error_deg:.4g}° "
+            f"{len(facing)} targets face their surface: worst axis error {axis_degrees(tilted.axis_error_deg, '.4g')} "
             f"({tilted.method.upper()} {tilted.surface}, {tilted.feature})"
         )
     named = [t.branch for t in targets if t.branch]
@@ -258,12 +279,16 @@ def plugin_origins(plugins: dict[str, dict[str, str]]) -> str:
     return ", ".join(parts)
 
 
-def to_rich(result: MissionResult):
-    """A rich renderable: Table 12 with a caption of totals and failures."""
+def to_rich(result: MissionResult, method: str | None = None):
+    """A rich renderable: Table 12 with a caption of totals and failures; of ``method`` alone, the compact table's
+    block, titled by the method, without the caption."""
     from rich.table import Table
 
-    header, rows = table12(result)
-    table = Table(title=title(result), caption="\n".join(summary_lines(result)), caption_justify="left")
+    if method is None:
+        table = Table(title=title(result), caption="\n".join(summary_lines(result)), caption_justify="left")
+    else:
+        table = Table(title=method.upper(), title_justify="left")
+    header, rows = table12(result, method)
     table.add_column(header[0], no_wrap=True)
     for name in header[1:]:
         method, surface = name.split(" ", 1)
@@ -459,8 +484,10 @@ def to_json(data: Any) -> str:
     return json.dumps(finite(data), indent=2, allow_nan=False) + "\n"
 
 
-def render(result: MissionResult, fmt: str, width: int = 200) -> str:
-    """The report as text in one of :data:`FORMATS`; a :class:`MissionError` if a number of it is not finite."""
+def render(result: MissionResult, fmt: str, width: int | None = None, wide: bool = False) -> str:
+    """The report as text in one of :data:`FORMATS`; a :class:`MissionError` if a number of it is not finite. A
+    table given fewer columns (``width``, a terminal's) than it needs is laid out one block per method unless
+    ``wide``; without a ``width`` it is whole."""
     data = finite(to_dict(result))
     if fmt == "json":
         return to_json(data)
@@ -471,8 +498,20 @@ def render(result: MissionResult, fmt: str, width: int = 200) -> str:
     if fmt == "table":
         from rich.console import Console
 
-        console = Console(file=io.StringIO(), width=width, record=True, color_system=None)
-        console.print(to_rich(result))
+        full = to_rich(result)
+        needed = Console(file=io.StringIO(), width=10_000).measure(full).maximum
+        whole = wide or width is None or needed <= width
+        columns = max(width or TABLE_WIDTH, needed) if whole else width
+        console = Console(file=io.StringIO(), width=columns, record=True, color_system=None)
+        if whole:
+            console.print(full)
+        else:  # the compact table: the title, a block per method, the summary
+            from rich.text import Text
+
+            console.print(Text(title(result)))
+            for method in result.methods:
+                console.print(to_rich(result, method))
+            console.print(Text("\n".join(summary_lines(result))))
         return console.export_text()
     raise ValueError(f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
 
@@ -499,7 +538,7 @@ def _cabinet_heading(cabinet: CabinetPlan) -> str:
     return f"cabinet {cabinet.name} ({cabinet.type} at y = {cabinet.position_mm:g} mm)"
 
 
-def render_lineup(result: LineupResult, fmt: str, width: int = 200) -> str:
+def render_lineup(result: LineupResult, fmt: str, width: int | None = None, wide: bool = False) -> str:
     """A line-up's report in one of :data:`FORMATS`: each cabinet's Table 12 in path order, then the totals; a
     :class:`MissionError` if a number of it is not finite."""
     finite([result.energy_j, result.return_energy_j, result.travel_m, result.travel_energy_j, result.total_energy_j])
@@ -549,7 +588,7 @@ def render_lineup(result: LineupResult, fmt: str, width: int = 200) -> str:
         return "\n".join(parts) + "\n"
     if fmt == "table":
         parts = [
-            f"{_cabinet_heading(c)}\n" + (render(c.result, fmt, width) if c.result else f"FAIL: {c.error}\n")
+            f"{_cabinet_heading(c)}\n" + (render(c.result, fmt, width, wide) if c.result else f"FAIL: {c.error}\n")
             for c in result.cabinets
         ]
         return "\n".join(parts + lineup_totals(result)) + "\n"
