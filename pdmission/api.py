@@ -6,8 +6,8 @@ YAML file, or a :class:`~pdmission.model.mission.Mission` already loaded) and re
 and ``ok`` are reachable on the answer directly), with ``to_dict()`` (the JSON report's data),
 ``to_frame()`` (a pandas DataFrame of the targets: ``pip install pdmission[pandas]``), ``trajectories(rate)``
 (every tour's joint samples), ``report(fmt)``, ``html(path)`` (the 3-D viewer) and ``export(path, ...)`` (the
-controller trajectories). What the API hands out counts targets and stations from 1, as the reports do; only the
-records themselves (``TargetResult.point``, ``.station``, ``StageSpan.target``) count from 0.
+controller trajectories). Everything it hands out counts targets and stations from 1, as the reports do, the
+records themselves included (``TargetResult.point`` and ``.station``, ``StationRun.index``, ``StageSpan.target``).
 
 What it raises (docs/python-api.md): :class:`~pdmission.errors.MissionError` for bad input, arguments of the
 wrong type or range included, as the command line would report it; :class:`~pdmission.errors.PluginError` for

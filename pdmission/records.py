@@ -139,6 +139,7 @@ class TargetResult:
     feature: str
     kind: str
     point: int
+    """Which point of its feature it is, from 1 (the reports' ``#1``)."""
     target_mm: tuple[float, float, float]
     target_base_mm: tuple[float, float, float]
     joints_deg: tuple[float, ...]
@@ -161,8 +162,8 @@ class TargetResult:
     clearance_mm: float = float("inf")
     """The smallest distance from any link or sensor body to any obstacle over the pose and the move into it
     (the contact patch excepted), mm; negative: they overlap."""
-    station: int = 0
-    """Which of the surface's stations serves it (0: the first)."""
+    station: int = 1
+    """Which of the surface's stations serves it, in the mission file's order, from 1 (as the reports)."""
     slow_move: str = ""
     """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
     approach_error_mm: float | None = None
@@ -259,7 +260,7 @@ class StageSpan:
     stage: str
     """'transit', 'approach', 'dwell' or 'retreat'."""
     target: int | None
-    """The target (index in the tour, from 0) whose stage it is; None for the transits between them."""
+    """The target whose stage it is, by its place in the tour's visit order, from 1; None for the transits."""
     start: int
     end: int
     """Sample indices of its first and last sample."""
@@ -305,8 +306,8 @@ class StationRun:
     """'' unless no clear travel into this station was found: then why."""
     footprint_mm: tuple[tuple[float, float], ...] = ()
     """The chassis' corners at this station, x and y (mm, cabinet frame), for the figures."""
-    index: int = 0
-    """Which of the surface's stations it is, in the mission file's order (0: the first)."""
+    index: int = 1
+    """Which of the surface's stations it is, in the mission file's order, from 1 (as the reports)."""
 
 
 @dataclass(frozen=True)
@@ -380,18 +381,20 @@ class SurfaceRun:
     def failures(self) -> int:
         return sum(not t.within_tolerance for t in self.targets)
 
-    def _station(self, k: int) -> str:
-        return f" from station {k + 1}" if len(self.stations) > 1 else ""
+    def _station(self, number: int) -> str:
+        return f" from station {number}" if len(self.stations) > 1 else ""
 
     @property
     def collisions(self) -> list[str]:
         """Every move of this run that comes closer than the margin, the returns included: what and where."""
         named = [
-            f"{t.feature} #{t.point + 1}: {t.collision} (its pose or the move into it{self._station(t.station)})"
+            f"{t.feature} #{t.point}: {t.collision} (its pose or the move into it{self._station(t.station)})"
             for t in self.targets
             if t.collision
         ]
-        returns = [f"return move{self._station(k)}: {s.return_collision}" for k, s in enumerate(self.stations) if s.return_collision]
+        returns = [
+            f"return move{self._station(s.index)}: {s.return_collision}" for s in self.stations if s.return_collision
+        ]
         return named + returns + self.travel_failures
 
     @property
@@ -403,15 +406,17 @@ class SurfaceRun:
     @property
     def slow_moves(self) -> list[str]:
         """Every move of this run whose duration a joint sets that hardly moves the tool, the returns included."""
-        named = [f"{t.feature} #{t.point + 1}: {t.slow_move}" for t in self.targets if t.slow_move]
-        returns = [f"return move{self._station(k)}: {s.return_slow_move}" for k, s in enumerate(self.stations) if s.return_slow_move]
+        named = [f"{t.feature} #{t.point}: {t.slow_move}" for t in self.targets if t.slow_move]
+        returns = [
+            f"return move{self._station(s.index)}: {s.return_slow_move}" for s in self.stations if s.return_slow_move
+        ]
         return named + returns
 
     @property
     def stretched_moves(self) -> list[str]:
         """Every move of this run the timing made longer than the paper's to keep the arm's limits, returns included."""
-        named = [f"{t.feature} #{t.point + 1}: {t.stretched}" for t in self.targets if t.stretched]
-        returns = [f"return move{self._station(k)}: {s.return_stretched}" for k, s in enumerate(self.stations)]
+        named = [f"{t.feature} #{t.point}: {t.stretched}" for t in self.targets if t.stretched]
+        returns = [f"return move{self._station(s.index)}: {s.return_stretched}" for s in self.stations]
         return named + [line for line, s in zip(returns, self.stations) if s.return_stretched]
 
 

@@ -66,12 +66,22 @@ def test_to_frame_has_a_row_per_target_numbered_as_the_report(front_uhf):
     frame = front_uhf.to_frame()
     assert isinstance(frame, pd.DataFrame) and len(frame) == len(front_uhf.targets)
     report = to_dict(front_uhf.result)["targets"]
-    assert frame["point"].tolist() == [t["point"] for t in report] == [t.point + 1 for t in front_uhf.targets]
+    assert frame["point"].tolist() == [t["point"] for t in report] == [t.point for t in front_uhf.targets]
     assert frame["station"].tolist() == [t["station"] for t in report]
     assert min(frame["point"]) == 1 and min(frame["station"]) == 1  # from 1, as the reports
     assert frame["error_mm"].dtype == "float64" and frame["error_mm"].tolist() == [t["error_mm"] for t in report]
     columns = ["feature", "within_tolerance"]
     assert frame[columns].values.tolist() == [[t[c] for c in columns] for t in report]
+
+
+def test_every_number_the_api_hands_out_counts_from_1_as_the_reports(front_uhf):
+    report = to_dict(front_uhf.result)["targets"]
+    assert [(t.point, t.station) for t in front_uhf.targets] == [(t["point"], t["station"]) for t in report]
+    assert min(t.point for t in front_uhf.targets) == 1
+    for run in front_uhf.runs:
+        for station in run.stations:
+            contact = {span.target for span in station.motion.stages if span.target is not None}
+            assert station.index >= 1 and contact == set(range(1, station.targets + 1))
 
 
 def test_to_frame_without_pandas_names_the_extra(front_uhf, monkeypatch):

@@ -214,7 +214,7 @@ def test_a_surface_with_two_stations_makes_two_tours_and_prices_the_travel_betwe
     ]
     result = run_mission(parse_mission(data), REGISTRY)
     (run,) = result.runs
-    assert [t.station for t in run.targets] == [0, 0, 1] and [s.targets for s in run.stations] == [2, 1]
+    assert [t.station for t in run.targets] == [1, 1, 2] and [s.targets for s in run.stations] == [2, 1]
     assert run.travel_m == pytest.approx(0.323) and run.travel_energy_j == pytest.approx(0.323 * 50.0)
     assert run.stations[1].x == 900 and run.return_energy.total == pytest.approx(sum(s.return_energy.total for s in run.stations))
     assert all(t.collision == "" for t in run.targets), run.collisions  # the lower window is clear from 900 mm out

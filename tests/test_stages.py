@@ -39,7 +39,7 @@ def test_each_target_has_an_approach_a_dwell_and_a_retreat_in_that_order(planned
         assert all(a.end == b.start for a, b in zip(spans[:-1], spans[1:]))  # they cover the tour, in order
         contact = [s for s in spans if s.target is not None]
         assert [s.stage for s in contact] == ["approach", "dwell", "retreat"] * station.targets
-        assert [s.target for s in contact] == [k for k in range(station.targets) for _ in range(3)]
+        assert [s.target for s in contact] == [k for k in range(1, station.targets + 1) for _ in range(3)]  # from 1
         times = station.motion.times
         for dwell in (s for s in contact if s.stage == "dwell"):
             assert times[dwell.end] - times[dwell.start] == pytest.approx(tev.dwell_s)

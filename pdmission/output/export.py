@@ -80,15 +80,14 @@ def at_rate(tour: Tour, rate: float) -> Samples:
     positions = CubicHermiteSpline(times, q, qd, axis=0)(at)
     station = tour.station
     stages = tuple(
-        (span.stage, None if span.target is None else span.target + 1, float(motion.times[span.start]),
-         float(motion.times[span.end]))
+        (span.stage, span.target, float(motion.times[span.start]), float(motion.times[span.end]))
         for span in motion.stages
-    )  # fmt: skip
+    )
     return Samples(
         tour.name, tour.run.method, tour.run.surface, at, positions,
         np.stack([np.interp(at, times, qd[:, j]) for j in range(q.shape[1])], axis=1),
         np.stack([np.interp(at, times, qdd[:, j]) for j in range(q.shape[1])], axis=1),
-        station.index + 1, (station.x, station.y, station.z, station.heading), stages,
+        station.index, (station.x, station.y, station.z, station.heading), stages,
     )  # fmt: skip
 
 

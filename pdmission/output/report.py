@@ -210,7 +210,7 @@ def summary_lines(result: MissionResult) -> list[str]:
             if not t.within_axis_tolerance:
                 misses.append(f"axis error {t.axis_error_deg:.3f}° > {t.axis_tolerance_deg:g}°")
             lines.append(
-                f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point + 1}: {', '.join(misses)} ({t.solver_reason})"
+                f"FAIL {t.method.upper()} {t.surface} {t.feature} #{t.point}: {', '.join(misses)} ({t.solver_reason})"
             )
     for run in result.runs:
         if len(run.stations) > 1 or run.stations[0].z:
@@ -330,10 +330,10 @@ def csv_rows(result: MissionResult) -> tuple[list[str], list[list[Any]]]:
     parts = [f"energy_{name}_j" for name in result.energy_parts]
     header = CSV_COLUMNS + parts + [f"q{i + 1}_deg" for i in range(n)]
     rows = [
-        [t.method, t.surface, t.feature, t.kind, t.point + 1, *t.target_mm, *t.target_base_mm, *t.reached_base_mm,
+        [t.method, t.surface, t.feature, t.kind, t.point, *t.target_mm, *t.target_base_mm, *t.reached_base_mm,
          repr(t.error_mm), t.tolerance_mm, repr(t.axis_error_deg), _blank_none(t.axis_tolerance_deg),
          t.within_tolerance, t.within_paper_tolerance,
-         t.energy.total, t.path_mm, t.duration_s, t.approach, t.branch, t.slow_move, t.station + 1, t.clearance_mm,
+         t.energy.total, t.path_mm, t.duration_s, t.approach, t.branch, t.slow_move, t.station, t.clearance_mm,
          t.collision, *t.energy.values, *t.joints_deg]
         for t in result.targets
     ]  # fmt: skip
@@ -375,7 +375,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "surface": t.surface,
                 "feature": t.feature,
                 "kind": t.kind,
-                "point": t.point + 1,
+                "point": t.point,
                 "target_mm": list(t.target_mm),
                 "target_base_mm": list(t.target_base_mm),
                 "joints_deg": list(t.joints_deg),
@@ -396,7 +396,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                 "solver_reason": t.solver_reason,
                 "collision": t.collision,
                 "clearance_mm": t.clearance_mm,
-                "station": t.station + 1,
+                "station": t.station,
                 "slow_move": t.slow_move,
                 "stretched": t.stretched,
                 **({} if t.approach_error_mm is None else {

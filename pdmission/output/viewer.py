@@ -69,7 +69,7 @@ def tour_data(tour: Tour, mission: Mission) -> dict[str, Any]:
             {
                 "p": list(t.target_mm),
                 "outcome": outcome(t),
-                "text": f"{t.feature} #{t.point + 1}: error {t.error_mm:.3g} mm"
+                "text": f"{t.feature} #{t.point}: error {t.error_mm:.3g} mm"
                 + (f", {t.collision}" if t.collision else ""),
             }
             for t in tour.targets

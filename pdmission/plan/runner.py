@@ -343,7 +343,7 @@ def collect(
             surface=tour.surface.name,
             feature=target.feature.name,
             kind=target.feature.kind,
-            point=target.index,
+            point=target.index + 1,
             target_mm=_triple(target.cabinet_mm),
             target_base_mm=_triple(target.base_mm),
             joints_deg=tuple(float(v) for v in np.degrees(touched[k])),
@@ -360,7 +360,7 @@ def collect(
             branch=branches[k],
             collision=move_hits[k],
             clearance_mm=move_clearance[k],
-            station=tour.index,
+            station=tour.index + 1,
             slow_move=move_slow[k],
             stretched=move_stretched[k],
             approach_error_mm=staged.approach_errors[k],
@@ -384,7 +384,7 @@ def collect(
         return_stretched=move_stretched[-1],
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
                           plan.mission.timing, stage_spans(routed, trajectory.knots)),
-        index=tour.index,
+        index=tour.index + 1,
     )
     segments = tour.scene.segments(touched)
     radii = tour.scene.radii
@@ -398,7 +398,7 @@ def stage_spans(routed: Route, knots: np.ndarray) -> tuple[StageSpan, ...]:
     planned through via poses is one transit)."""
     spans: list[StageSpan] = []
     for k, (stage, owner) in enumerate(zip(routed.stages, routed.owners)):
-        target = owner if in_contact(stage) else None
+        target = owner + 1 if in_contact(stage) else None
         if spans and spans[-1].stage == stage and spans[-1].target == target:
             spans[-1] = StageSpan(stage, target, spans[-1].start, int(knots[k + 1]))
         else:

@@ -250,7 +250,7 @@ def replay_tour(
     stages = tuple(seen.figures(kind, int(np.count_nonzero(kinds == kind))) for kind in STAGE_KINDS)
     dwells = [span.target for span in spans if span.stage == "dwell"]
     return TourReplay(
-        method=run.method, surface=run.surface, station=station.index + 1, duration_s=float(times[-1]),
+        method=run.method, surface=run.surface, station=station.index, duration_s=float(times[-1]),
         steps=len(times), stages=stages, targets=station.targets,
         touched=sum(1 for target in dwells if seen.dwell_all_touching.get(target, False)),
         gap_mm=seen.gap, penetration_mm=max(0.0, -seen.sensor_nearest), flags=tuple(seen.flags),
@@ -338,7 +338,7 @@ class _Seen:
                 key = (self.label(p), kind)
                 if key not in self._flagged and len(self.flags) < MAX_FLAGS:
                     self._flagged.add(key)
-                    target = f" (target {span.target + 1})" if span.target is not None else ""
+                    target = f" (target {span.target})" if span.target is not None else ""
                     article = "an" if kind[0] in "aeiou" else "a"
                     self.flags.append(f"{self.label(p)} in contact in {article} {kind}{target} at t = {time:.3f} s")
         if kind == "dwell":
