@@ -116,7 +116,9 @@ def test_a_table_narrower_than_it_needs_is_one_block_per_method_and_wide_keeps_i
     needed = max(map(len, full.splitlines()))
     compact = render(kyn28a_result, "table", width=needed - 1)
     assert max(map(len, compact.splitlines())) < needed
-    headers = [line for line in compact.splitlines() if line.startswith("┃") and line.rstrip("┃ ").endswith(("AE", "TEV", "UHF"))]
+    headers = [
+        line for line in compact.splitlines() if line.startswith("┃") and line.rstrip("┃ ").endswith(("AE", "TEV", "UHF"))
+    ]
     assert [h.split()[-2] for h in headers] == ["AE", "TEV", "UHF"]  # a block per method, each its own surfaces
     assert "42 targets (AE 12, TEV 21, UHF 9)" in compact and compact.count("Within tolerance ") == 3
     assert render(kyn28a_result, "table", width=80, wide=True) == full == render(kyn28a_result, "table", width=needed)

@@ -15,7 +15,9 @@ from helpers import kyn28a_normal_data
 import pdmission
 from pdmission.model.loader import parse_mission
 from pdmission.output.tours import tours
-from pdmission.output.viewer import OUTCOMES, outcome, page
+from pdmission.model.approach import tool_axis
+from pdmission.output.tours import station_pose
+from pdmission.output.viewer import OUTCOMES, STAGES, figure, outcome, page
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -91,6 +93,48 @@ def test_targets_are_coloured_by_their_outcome(planned):
     assert outcome(failed) == "failed"
 
 
+def test_the_tool_path_is_drawn_stage_by_stage_and_the_stages_are_timed(planned):
+    data = embedded(page(planned.result, planned.mission))
+    for tour, planned_tour in zip(data["tours"], tours(planned.result)):
+        motion, pose = planned_tour.station.motion, station_pose(planned_tour.station)
+        assert [s[0] for s in tour["stages"]] == [span.stage for span in motion.stages]
+        assert set(tour["tool"]) == set(STAGES) and tour["tool"]["dwell"] and tour["tool"]["approach"]
+        for span, (stage, target, start, end) in zip(motion.stages, tour["stages"]):
+            assert (start, end) == pytest.approx((motion.times[span.start], motion.times[span.end]), abs=1e-4)
+            if span.target is not None:  # a contact stage names its target as the report does
+                t = planned_tour.targets[span.target - 1]
+                assert target == f"{t.feature} #{t.point}"
+        drawn = np.array([p for p in tour["tool"]["approach"] if p is not None])
+        first = next(span for span in motion.stages if span.stage == "approach")
+        expected = pose.to_cabinet(planned.mission.arm.fk(motion.q[[first.start, first.end]]))
+        for end in expected:  # the first approach's start and end are on its drawn path
+            assert np.min(np.linalg.norm(drawn - end, axis=1)) < 0.01
+
+
+def test_the_housing_is_placed_on_the_tool_frame_the_plan_has(planned):
+    data = embedded(page(planned.result, planned.mission))
+    assert data["bodies"] == planned.result.sensor_bodies and all(data["bodies"][m] for m in ("ae", "uhf"))
+    for tour, planned_tour in zip(data["tours"], tours(planned.result)):
+        motion, pose = planned_tour.station.motion, station_pose(planned_tour.station)
+        axes = np.array(tour["axes"])
+        expected = tool_axis(planned.mission.arm, motion.q[tour["samples"]]) @ pose.rotation.T
+        np.testing.assert_allclose(axes[:, :3], expected, atol=1e-4)  # z: the tool axis, cabinet frame
+        np.testing.assert_allclose(np.einsum("ij,ij->i", axes[:, :3], axes[:, 3:]), 0.0, atol=1e-3)  # x across it
+
+
+def test_the_floor_the_surfaces_and_the_tours_features_are_named(planned):
+    scene = figure(planned.result, planned.mission)
+    names = [trace.name for trace in scene.data]
+    drawn = {"floor", "surfaces", "sensor housing", "tool axis", "chassis at the stations", "base path (planned)"}
+    assert drawn <= set(names)
+    floor = scene.data[names.index("floor")]
+    assert set(floor.z) == {0.0}
+    assert list(scene.data[names.index("surfaces")].text) == ["<b>front</b>"]
+    data = embedded(page(planned.result, planned.mission))
+    for tour, planned_tour in zip(data["tours"], tours(planned.result)):
+        assert [label[3] for label in tour["features"]] == list(dict.fromkeys(t.feature for t in planned_tour.targets))
+
+
 def test_the_page_needs_no_network(planned):
     html = page(planned.result, planned.mission)
     assert not re.search(r'<script[^>]+src=', html), "every script is embedded"
@@ -123,3 +167,6 @@ def test_the_page_runs_in_headless_chromium_and_the_arm_moves(planned, tmp_path)
         assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50
         shots.append(pixels)
     assert np.abs(shots[0] - shots[1]).max(axis=-1).mean() > 1e-3, "the arm moved between the two moments"
+    late = _chromium(tmp_path, f"file://{path}#tour=1&t=1e4", "--dump-dom").stdout
+    said = re.search(r'<div id="stage"[^>]*>([^<]*)<', late).group(1)
+    assert "end of the tour" in said and "t = 10000 s is past the tour's end: shown at its end" in said, said

@@ -186,7 +186,8 @@ def figure18(result: MissionResult, path: Path) -> Path:
     width = max(8.0, 1.15 * len(columns) + 3.0)
     fig, axes = plt.subplots(2, 1, figsize=(width, 2 * (0.55 * len(features) + 1.6)), constrained_layout=True)
     panels = (
-        (f"(a) positioning error / {unit}", lambda ts: max(scale * np.mean([t.error_mm for t in ts]), floor), "viridis"),
+        (f"(a) positioning error / {unit}", lambda ts: max(scale * np.mean([t.error_mm for t in ts]), floor),
+         "viridis"),
         ("(b) energy / J", lambda ts: sum(t.energy.total for t in ts), "magma"),
     )
     for ax, (label, value, cmap) in zip(axes, panels):

@@ -141,7 +141,10 @@ def run_plan(plan: Plan, on_tour: Callable[[int, int], None] | None = None) -> M
     before the first tour and as each tour is planned (the command line's progress: the plan layer never prints)."""
     mission = plan.mission
     surfaces = [
-        tours for method in plan.methods for surface in mission.surfaces if (tours := make_tours(mission, method, surface))
+        tours
+        for method in plan.methods
+        for surface in mission.surfaces
+        if (tours := make_tours(mission, method, surface))
     ]
     total, planned = sum(map(len, surfaces)), 0
     if on_tour is not None:
