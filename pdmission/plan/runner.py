@@ -24,6 +24,7 @@ order, from home and back); the surface's run joins them, and the base's travel 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -129,20 +130,35 @@ def run_mission(
     solvers: list[str] | None = None,
     context: SolverContext | None = None,
     energy_model: str | None = None,
+    on_tour: Callable[[int, int], None] | None = None,
 ) -> MissionResult:
     """Check the mission into a plan (``solvers`` and ``energy_model`` as ``--solver`` and ``--energy``) and run it."""
-    return run_plan(check_mission(mission, registry, solvers, context, energy_model))
+    return run_plan(check_mission(mission, registry, solvers, context, energy_model), on_tour)
 
 
-def run_plan(plan: Plan) -> MissionResult:
-    """Plan every method on every surface of the mission and cost every move."""
+def run_plan(plan: Plan, on_tour: Callable[[int, int], None] | None = None) -> MissionResult:
+    """Plan every method on every surface of the mission and cost every move; ``on_tour(done, total)`` is told
+    before the first tour and as each tour is planned (the command line's progress: the plan layer never prints)."""
     mission = plan.mission
-    runs = [
-        join_tours(plan, tours)
+    surfaces = [
+        tours
         for method in plan.methods
         for surface in mission.surfaces
         if (tours := make_tours(mission, method, surface))
     ]
+    total, planned = sum(map(len, surfaces)), 0
+    if on_tour is not None:
+        on_tour(0, total)
+
+    def run(tour: Tour) -> Toured:
+        nonlocal planned
+        toured = run_tour(plan, tour)
+        planned += 1
+        if on_tour is not None:
+            on_tour(planned, total)
+        return toured
+
+    runs = [join_tours(plan, tours, run) for tours in surfaces]
     return MissionResult(
         mission=mission.name,
         cabinet=mission.cabinet.name,
@@ -186,10 +202,10 @@ def run_tour(plan: Plan, tour: Tour) -> Toured:
     return collect(plan, tour, staged, routed, timed, parts, checked)
 
 
-def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
-    """One surface's run: its tours station by station (the base's travel into them is
-    :func:`~.travel.with_travel`'s)."""
-    done = [run_tour(plan, tour) for tour in tours]
+def join_tours(plan: Plan, tours: list[Tour], run: Callable[[Tour], Toured] | None = None) -> SurfaceRun:
+    """One surface's run: its tours station by station, each planned by ``run`` (default :func:`run_tour`; the
+    base's travel into them is :func:`~.travel.with_travel`'s)."""
+    done = [run(tour) if run else run_tour(plan, tour) for tour in tours]
     checks = [d.trajectory for d in done]
     first = tours[0]
     return SurfaceRun(
@@ -329,7 +345,7 @@ def collect(
             surface=tour.surface.name,
             feature=target.feature.name,
             kind=target.feature.kind,
-            point=target.index,
+            point=target.index + 1,
             target_mm=_triple(target.cabinet_mm),
             target_base_mm=_triple(target.base_mm),
             joints_deg=tuple(float(v) for v in np.degrees(touched[k])),
@@ -346,7 +362,7 @@ def collect(
             branch=branches[k],
             collision=move_hits[k],
             clearance_mm=move_clearance[k],
-            station=tour.index,
+            station=tour.index + 1,
             slow_move=move_slow[k],
             stretched=move_stretched[k],
             approach_error_mm=staged.approach_errors[k],
@@ -370,7 +386,7 @@ def collect(
         return_stretched=move_stretched[-1],
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
                           plan.mission.timing, stage_spans(routed, trajectory.knots)),
-        index=tour.index,
+        index=tour.index + 1,
     )
     segments = tour.scene.segments(touched)
     radii = tour.scene.radii
@@ -384,7 +400,7 @@ def stage_spans(routed: Route, knots: np.ndarray) -> tuple[StageSpan, ...]:
     planned through via poses is one transit)."""
     spans: list[StageSpan] = []
     for k, (stage, owner) in enumerate(zip(routed.stages, routed.owners)):
-        target = owner if in_contact(stage) else None
+        target = owner + 1 if in_contact(stage) else None
         if spans and spans[-1].stage == stage and spans[-1].target == target:
             spans[-1] = StageSpan(stage, target, spans[-1].start, int(knots[k + 1]))
         else:
