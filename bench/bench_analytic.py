@@ -25,7 +25,7 @@ from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.approach import goals, pose_errors, tool_axis
 from pdmission.model.arm import paper_arm
-from pdmission.plan.solvers import IKSolver
+from pdmission.roles import IKSolver
 from pdmission.records import IKResult
 
 

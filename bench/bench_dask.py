@@ -26,7 +26,7 @@ import distributed
 
 from pdmission.model.loader import load_mission, load_plan
 from pdmission.output.report import render_lineup
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import compare
 from pdmission.studies.executor import DaskExecutor, Executor

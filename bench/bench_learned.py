@@ -18,7 +18,7 @@ from pdmission_solvers.learned_ik import BP, PSOBP, STPSOBP
 from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.arm import latin_hypercube, paper_arm
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 
 LATENCY_TARGETS = 200
 """Targets timed one call at a time."""

@@ -40,7 +40,7 @@ from pdmission_solvers.lm import LevenbergMarquardt
 from pdmission.energy.base import EnergyModel
 from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
-from pdmission.plan.solvers import Refiner
+from pdmission.roles import Refiner
 from pdmission.records import IKResult
 from pdmission.seeds import seed_for
 

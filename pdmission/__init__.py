@@ -5,7 +5,6 @@ from ``pdmission`` itself, and the built-in plugins import nothing else of the c
 The hooks a plugin implements, and the methods each role's class writes, are in :mod:`pdmission.hookspecs`.
 """
 
-import sys
 import types
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _version
@@ -33,7 +32,7 @@ from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
-from .plan.solvers import (
+from .roles import (
     STALL_GAIN,
     IKSettings,
     IKSolver,
@@ -79,7 +78,9 @@ class _PlanPackage(types.ModuleType):
         return plan(mission, **options)
 
 
-sys.modules[f"{__name__}.plan"].__class__ = _PlanPackage
+from . import plan as _plan  # noqa: E402  (the subpackage, light: its modules load on use)
+
+_plan.__class__ = _PlanPackage
 
 _API = ("PlannedMission", "solver", "energy_model")
 """The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""

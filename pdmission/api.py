@@ -31,10 +31,10 @@ from .output.report import csv_rows, render, to_dict
 from .model.mission import Stage
 from .plan.pipeline import build_energy, solver_from_stage
 from .plan.runner import run_mission
-from .plan.solvers import SolverContext
+from .roles import SolverContext
 from .plugins import Registry, load_registry
 from .energy.base import EnergyModel
-from .plan.solvers import Solver
+from .roles import Solver
 from .records import MissionResult
 from .seeds import seed_for
 from .storage.paths import mission_inputs, refuse_inputs

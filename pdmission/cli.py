@@ -101,7 +101,7 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     """The solvers' context from the command line; a CUDA device must exist."""
     from pathlib import Path
 
-    from .plan.solvers import SolverContext
+    from .roles import SolverContext
     from .storage.cache import default_cache_dir, default_cache_source
 
     if device != "cpu" and not device.startswith("cuda"):
@@ -464,7 +464,7 @@ def train(
     from .model.mission import Stage
     from .output.progress import Progress
     from .plan.pipeline import solver_from_stage
-    from .plan.solvers import Trainable
+    from .roles import Trainable
     from .seeds import seed_for
 
     with _told(mission, "solver"):

@@ -18,7 +18,7 @@ import pluggy
 
 from .energy.base import EnergyModel
 from .model.methods import DetectionMethod
-from .plan.solvers import Solver
+from .roles import Solver
 
 hookspec = pluggy.HookspecMarker("pdmission")
 hookimpl = pluggy.HookimplMarker("pdmission")

@@ -28,7 +28,7 @@ from . import hookspecs
 from .energy.base import EnergyModel
 from .errors import MissionError
 from .model.methods import DetectionMethod
-from .plan.solvers import Role, Solver
+from .roles import Role, Solver
 
 ENTRY_POINT_GROUP = "pdmission"
 LOAD_ENV = "PDMISSION_LOAD_PLUGINS"

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from pdmission.cli import app
-from pdmission.plan.solvers import IterativeIK
+from pdmission.roles import IterativeIK
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "kyn28a-paper.yaml"
 SMALL: dict[str, Any] = yaml.safe_load(MISSION.read_text(encoding="utf-8"))

@@ -10,7 +10,7 @@ from pdmission.cli import app
 from pdmission.errors import MissionError
 from pdmission.model.loader import load_mission
 from pdmission.output.compare_report import table5_rows, to_dict
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.studies.compare import compare, comparison_points, run_to_json
 
 MISSION = load_mission("missions/kyn28a-paper.yaml")

@@ -7,7 +7,7 @@ from pdmission.model.frames import mission_points_base
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
 from pdmission.output.compare_report import TABLE13_HEADER, table8_9_records, table8_9_rows, table13_rows, to_dict
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import Comparison, SolverRun, compare, detection_inputs
 from pdmission.studies.published import TABLE8_PATH_MM

@@ -6,7 +6,7 @@ import pytest
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
 from pdmission.output.compare_report import TABLE13_HEADER, dual_rows, table5_rows, table13_rows
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.studies.compare import compare, comparison_points, region_box
 from pdmission.studies.published import TABLE13
 

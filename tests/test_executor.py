@@ -22,7 +22,7 @@ from pdmission.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from pdmission.model.lineup import parse_lineup
 from pdmission.model.loader import load_mission
 from pdmission.output.report import render_lineup
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import compare, sweep_folder
 from pdmission.studies.executor import DaskExecutor, Executor, Unit, local_cluster

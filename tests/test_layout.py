@@ -20,7 +20,7 @@ LAYERS = [
     "kinematics",
     "model",
     "energy",
-    "plan.solvers",
+    "roles",
     "hookspecs",
     "plugins",
     "plan",

@@ -11,7 +11,7 @@ from pdmission.cli import app
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
 from pdmission.plan.runner import run_mission
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 
 TINY = {"pool": 300, "draw": 200, "n_particles": 6, "n_iterations": 4, "finetune_epochs": 5, "lstm_epochs": 2,

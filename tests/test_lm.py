@@ -5,7 +5,7 @@ import pytest
 from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.arm import paper_arm
-from pdmission.plan.solvers import IterativeIK
+from pdmission.roles import IterativeIK
 
 ARM = paper_arm()
 

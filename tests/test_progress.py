@@ -10,7 +10,7 @@ import yaml
 
 from pdmission.model.loader import parse_mission
 from pdmission.output.progress import Progress
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import NO_REFINEMENT, detection_errors
 from pdmission.studies.coverage import Grid, cover_stations

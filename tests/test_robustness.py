@@ -521,7 +521,7 @@ CORRUPT = {
 def test_a_corrupt_kept_unit_is_redone_and_reported(tmp_path, monkeypatch, damage):
     import pdmission.studies.compare as compare_module
     from pdmission.model.loader import load_mission
-    from pdmission.plan.solvers import SolverContext
+    from pdmission.roles import SolverContext
 
     monkeypatch.setattr(compare_module, "detection_errors", lambda *args, **kwargs: ({}, {}))
     mission = load_mission(MISSION)
@@ -618,7 +618,7 @@ def test_a_mission_whose_every_feature_is_inspected_warns_of_nothing(tmp_path):
 def test_a_joint_is_turned_to_its_value_nearest_the_reference_inside_the_limits():
     from pdmission.model.arm import JointLimit
     from pdmission.model.arm import paper_arm as paper
-    from pdmission.plan.solvers import nearest_turns
+    from pdmission.roles import nearest_turns
 
     arm = paper().model_copy(update={"limits": [JointLimit(min=-360, max=360)] * 5 + [JointLimit(min=-360, max=0)]})
     q = np.radians([350.0, -350.0, 190.0, -10.0, 720.0 - 365.0, -350.0])

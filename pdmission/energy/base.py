@@ -9,7 +9,7 @@ answers three questions:
 - :meth:`EnergyModel.timed_move`: the parts of straight joint-space moves of a given duration, vectorised;
   what refiners and branch rules score candidates with (an optimiser may hold T to a smooth function of q);
 - :meth:`EnergyModel.straight_move`: the same at the synchronised duration;
-- :meth:`EnergyModel.along`: the parts of every move of a planned, sampled :class:`~pdmission.plan.solvers.Trajectory`,
+- :meth:`EnergyModel.along`: the parts of every move of a planned, sampled :class:`~pdmission.roles.Trajectory`,
   which is what a mission's report shows.
 
 Models are plugins (``register_energy_models``); the built-in ``paper`` and ``dynamics`` live in

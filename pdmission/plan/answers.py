@@ -23,7 +23,7 @@ import numpy as np
 from ..energy.base import EnergyModel
 from ..errors import PluginError
 from ..records import IKResult, Trajectory
-from .solvers import IKSolver, Refiner, Solver, TrajectoryPlanner
+from ..roles import IKSolver, Refiner, Solver, TrajectoryPlanner
 
 LIMIT_SLACK_RAD = 1e-9
 """How far outside its limits a joint of an answer may be (rounding of a clip)."""

@@ -1,6 +1,6 @@
 """Branch rules: which of an IK solver's exact answers the pipeline takes for each target.
 
-A closed-form solver offers every branch that reaches the goal (:class:`~pdmission.plan.solvers.Branches`).
+A closed-form solver offers every branch that reaches the goal (:class:`~pdmission.roles.Branches`).
 The mission's ``branch_rule`` picks one per target, greedily, from the pose the move starts at:
 
 - ``motion`` (default): the least joint motion, ‖Δq‖ in radians;

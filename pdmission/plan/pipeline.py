@@ -30,7 +30,7 @@ from .branches import BranchRule, choose_branch
 from .timing import limits as timing_limits
 from .chassis import check_chassis
 from .scene import check_scene
-from .solvers import (
+from ..roles import (
     IKSolver,
     Refiner,
     Role,

@@ -50,7 +50,7 @@ from .motion import plan_move
 from .pipeline import Plan, check_mission
 from .scene import CONTACT_TOLERANCE_MM, SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
-from .solvers import SolverContext
+from ..roles import SolverContext
 from .stages import Staged, in_contact, stage_targets
 from .timing import Stretch, stretched_timing, time_optimal
 from .travel import with_travel

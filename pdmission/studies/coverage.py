@@ -61,7 +61,7 @@ from ..plan.motion import plan_move
 from ..plan.pipeline import Pipeline, check_mission
 from ..plan.chassis import chassis_boxes, fits
 from ..plan.scene import Scene, scene_boxes
-from ..plan.solvers import IKSolver, SolverContext
+from ..roles import IKSolver, SolverContext
 from ..plugins import Registry
 from ..records import Branches, IKResult
 from ..seeds import seed_for

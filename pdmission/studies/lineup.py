@@ -6,7 +6,7 @@ from ..model.lineup import Lineup
 from ..model.mission import Mission
 from ..plan.pipeline import check_mission
 from ..plan.runner import run_mission
-from ..plan.solvers import SolverContext
+from ..roles import SolverContext
 from ..plugins import Registry, load_registry
 from ..records import CabinetPlan, LineupResult, MissionResult
 from .executor import Executor, OnDone, Outcome, Unit

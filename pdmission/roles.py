@@ -19,11 +19,11 @@ from typing import Callable, ClassVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from ..energy.base import EnergyModel
-from ..model.approach import goal_residual, has_axis, pose_errors
-from ..model.arm import Arm
-from ..model.ranges import MAX_COUNT, MAX_TOLERANCE_MM, check_magnitude
-from ..records import Accept, IKResult, Trajectory
+from .energy.base import EnergyModel
+from .model.approach import goal_residual, has_axis, pose_errors
+from .model.arm import Arm
+from .model.ranges import MAX_COUNT, MAX_TOLERANCE_MM, check_magnitude
+from .records import Accept, IKResult, Trajectory
 
 
 def accepted(accept: Accept | None, q: np.ndarray) -> np.ndarray:
