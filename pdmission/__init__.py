@@ -84,6 +84,16 @@ _plan.__class__ = _PlanPackage
 
 _API = ("PlannedMission", "solver", "energy_model")
 """The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""
+_COMPILED = {
+    "kinematics.tool": (
+        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian",
+        "turning_joints",
+    ),
+    "energy.paper_formula": ("line_duration", "line_energy", "line_energies", "move_parts", "paper_parts"),
+}
+"""The compiled kinematics core and the paper's energy formula (numba kernels a plugin's kernels call),
+imported on first use: ``import pdmission`` does not load numba."""
+_COMPILED_AT = {name: module for module, names in _COMPILED.items() for name in names}
 
 
 def __getattr__(name: str):
@@ -91,6 +101,10 @@ def __getattr__(name: str):
         from . import api
 
         return getattr(api, name)
+    if name in _COMPILED_AT:
+        from importlib import import_module
+
+        return getattr(import_module(f"{__name__}.{_COMPILED_AT[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
@@ -140,6 +154,7 @@ __all__ = [
     "accepted",
     "axis_angle",
     "cache_key",
+    "dh_table",
     "energy_model",
     "goal_error",
     "goal_error_jacobian",
@@ -149,6 +164,18 @@ __all__ = [
     "has_axis",
     "measured_residual",
     "hookimpl",
+    "joint_turns",
+    "line_duration",
+    "line_energies",
+    "line_energy",
+    "line_points",
+    "link_point",
+    "move_parts",
+    "paper_parts",
+    "tool_point",
+    "tool_points",
+    "tool_pose_jacobian",
+    "turning_joints",
     "latin_hypercube",
     "load_mission",
     "mission_points_base",

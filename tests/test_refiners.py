@@ -9,7 +9,7 @@ from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
 from pydantic import ValidationError
 
-from pdmission import MissionError
+from pdmission import MissionError, dh_table
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
 from pdmission.plan.pipeline import build_pipeline
@@ -229,7 +229,7 @@ def test_cmsas_compiled_pricing_is_the_models_straight_move():
     q = ARM.clip(previous[:, None, :] + rng.uniform(-0.3, 0.3, (5, 7, ARM.n_joints)))
     q[:, 0] = previous  # a move to where the arm is
     targets = ARM.fk(q[:, 1])
-    scorer = cmsa()._dh_table()
+    scorer = dh_table(ARM)
     price = rng.uniform(size=q.shape[:-1]) < 0.7
     for sensor_mass, samples in [(0.0, 16), (0.4, 5)]:
         error, cost = kernel_score(scorer, ENERGY.line_form(sensor_mass), targets, previous, q, samples, price)

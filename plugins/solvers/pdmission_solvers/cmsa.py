@@ -70,9 +70,9 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted
+from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted, dh_table
 
-from .cmsa_kernel import QUARTER_TURN, TOLERANCE_MARGIN, anneal_level, propose_step, settle_step
+from .cmsa_kernel import TOLERANCE_MARGIN, anneal_level, propose_step, settle_step
 from .cmsa_kernel import score as kernel_score
 
 CHAOS_EPS = 1e-9
@@ -149,21 +149,19 @@ class CMSA(Refiner):
         theta = arm.clip(first.q)
         half = s.delta * np.abs(theta)[:, None, :]
         box = np.maximum(theta[:, None, :] - half, arm.lower), np.minimum(theta[:, None, :] + half, arm.upper)
-        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, self._dh_table(), after)
+        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, dh_table(arm), after)
 
         draws = [(g.uniform(0.01, 0.99, (s.iterations, n)), g.uniform(-1, 1, (s.iterations, n))) for g in streams]
         chaos, signs = (np.stack(d) for d in zip(*draws))
         initial = np.clip(theta[:, None, :] + half * np.abs(2 * chaos - 1) * signs, *box)
-        init_error = score.error(initial)
-        init_energy = score.energy(initial)
+        init_error, init_energy = score.error_energy(initial)
         scales = (
             np.maximum(init_error.mean(axis=1, keepdims=True), tol),
             np.maximum(init_energy.mean(axis=1, keepdims=True), 1e-12),
         )
         usable = score.usable(initial, init_error <= tol)
         x = self._starts(theta, initial, np.where(usable, init_error, np.inf), init_energy, tol, chains)
-        error = score.error(x)
-        cost = score.energy(x)
+        error, cost = score.error_energy(x)
         best_cost = np.where(score.usable(x, error <= tol), cost, np.inf)
         chaos_w = np.stack([g.uniform(0.01, 0.99, chains) for g in streams])
         chaos_x = np.stack([g.uniform(0.01, 0.99, (chains, n)) for g in streams])
@@ -240,13 +238,6 @@ class CMSA(Refiner):
                 score.dh, score.form, score.previous, live, k, candidates, weights, errors, points, usable, *chains,
                 tol, temperature, scales, metropolis, s.samples,
             )  # fmt: skip
-
-    def _dh_table(self) -> np.ndarray:
-        """(n, 5) a, d, cos α, sin α and offset (rad) of each joint, for the compiled level."""
-        alpha, offset = np.radians([[row.alpha, row.offset] for row in self.arm.dh]).T
-        a, d = ([getattr(row, k) for row in self.arm.dh] for k in "ad")
-        cos_alpha = np.where(np.abs(np.cos(alpha)) < QUARTER_TURN, 0.0, np.cos(alpha))
-        return np.column_stack([a, d, cos_alpha, np.sin(alpha), offset])
 
     def _anneal(
         self,
@@ -414,18 +405,20 @@ class _Scorer:
 
     def error(self, q: np.ndarray) -> np.ndarray:
         """(B, K) mm from each target."""
-        if self.form is not None:
-            return kernel_score(self.dh, self.form, self.targets, self.previous, q, self.samples, np.zeros(q.shape[:-1], bool))[0]
         return np.linalg.norm(self.arm.fk(q) - self.targets[:, None, :], axis=-1)
 
+    def error_energy(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B, K) mm from each target and J of the moves to ``q``: in one compiled pass where the model has
+        a closed form."""
+        if self.form is not None:
+            return kernel_score(self.dh, self.form, self.targets, self.previous, q, self.samples, np.ones(q.shape[:-1], bool))
+        return self.error(q), self.energy(q)
+
     def energy(self, q: np.ndarray, need: np.ndarray | None = None) -> np.ndarray:
-        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): by the compiled closed
-        form where the model has one, else one ``straight_move`` call per target, so that a target's prices do
-        not depend on how many others share the call."""
+        """(B, K) J of the moves to ``q``, priced only where ``need`` (inf elsewhere): one ``straight_move`` call
+        per target, so that a target's prices do not depend on how many others share the call."""
         if need is None:
             need = np.ones(q.shape[:-1], dtype=bool)
-        if self.form is not None:
-            return kernel_score(self.dh, self.form, self.targets, self.previous, q, self.samples, need)[1]
         cost = np.full(q.shape[:-1], np.inf)
         for b in np.flatnonzero(need.any(axis=1)):
             moves = self.model.straight_move(self.previous[b], q[b, need[b]], self.sensor_mass, self.samples)

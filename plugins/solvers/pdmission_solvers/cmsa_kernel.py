@@ -6,8 +6,12 @@ two halves (:func:`propose_step`, :func:`settle_step`) with the rule asked betwe
 algorithm is :mod:`.cmsa`'s, step for step, with the same random numbers (drawn by the caller from each
 target's stream). A candidate's move is priced as ``straight_move`` prices it: the tool point on
 ``samples`` points of its joint-space line, the interior ones by turning each joint's cosine and sine
-along the line (one rotation per sample instead of a cosine and a sine), the two ends exactly. The
-geometry is equal to ``Arm.fk``'s to about 1e-12 mm; the tolerance is kept ``TOLERANCE_MARGIN`` inside,
+along the line (one rotation per sample instead of a cosine and a sine), the two ends exactly, by the
+core's compiled chain (:func:`pdmission.tool_point`, :func:`pdmission.line_points`) and priced by the
+paper's formula (:func:`pdmission.line_energy`). A candidate the Metropolis rule takes only if it is cheap
+enough is first priced on its chord (the shortest path its ends allow): if even that price is refused,
+its line is not sampled; the choice is the same as the full price would give. The geometry is equal to
+``Arm.fk``'s to about 1e-12 mm; the tolerance is kept ``TOLERANCE_MARGIN`` inside,
 so an answer the kernel finds within it is within it by ``Arm.fk`` too.
 """
 
@@ -18,132 +22,41 @@ import math
 import numpy as np
 from numba import njit
 
-MM = 1e-3
+from pdmission import joint_turns, line_energy, line_points, tool_point, turning_joints
+
 TOLERANCE_MARGIN = 1e-9
 """mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
-QUARTER_TURN = 1e-12
-"""|cos α| below which a joint's twist is taken as a quarter turn (cos(90°) is 6e-17 in floating point)."""
-GEOMETRY_MATH = {"contract", "reassoc", "nsz", "arcp"}
-"""Floating-point freedoms for the kinematics only (no 'no infinities': a cost not priced is inf)."""
+CHORD_MARGIN = 1.0 - 1e-9
+"""A move's chord, shortened by this factor, is below its sampled path whatever the rounding: a bound on its price."""
 
 
-@njit(cache=True, fastmath=GEOMETRY_MATH)
-def _chain(dh: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, out: np.ndarray) -> None:
-    """Tool point of the DH chain at joint angles (offset included) given by their cosines and sines."""
-    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-    p0 = p1 = p2 = 0.0
-    for i in range(_turning(dh)):
-        ct, st = cos_t[i], sin_t[i]
-        x0, y0 = x0 * ct + y0 * st, y0 * ct - x0 * st
-        x1, y1 = x1 * ct + y1 * st, y1 * ct - x1 * st
-        x2, y2 = x2 * ct + y2 * st, y2 * ct - x2 * st
-        a, d = dh[i, 0], dh[i, 1]
-        if d != 0.0:
-            p0, p1, p2 = p0 + d * z0, p1 + d * z1, p2 + d * z2
-        if a != 0.0:
-            p0, p1, p2 = p0 + a * x0, p1 + a * x1, p2 + a * x2
-        ca, sa = dh[i, 2], dh[i, 3]
-        if ca == 0.0:  # a quarter turn (α = ±90°): y, z swap
-            y0, z0, y1, z1, y2, z2 = z0 * sa, -y0 * sa, z1 * sa, -y1 * sa, z2 * sa, -y2 * sa
-        elif sa != 0.0 or ca != 1.0:
-            y0, z0 = y0 * ca + z0 * sa, z0 * ca - y0 * sa
-            y1, z1 = y1 * ca + z1 * sa, z1 * ca - y1 * sa
-            y2, z2 = y2 * ca + z2 * sa, z2 * ca - y2 * sa
-    last = dh.shape[0] - 1
-    if _turning(dh) == last:  # the last joint turns about the axis the tool point lies on
-        d = dh[last, 1]
-        p0, p1, p2 = p0 + d * z0, p1 + d * z1, p2 + d * z2
-    out[0], out[1], out[2] = p0, p1, p2
-
-
-@njit(cache=True)
-def _turning(dh: np.ndarray) -> int:
-    """How many joints move the tool point by turning: all, or all but the last where its a = 0 (it turns
-    about the axis the tool point lies on, as joint 6 of the paper's arm)."""
-    n = dh.shape[0]
-    return n - 1 if dh[n - 1, 0] == 0.0 else n
-
-
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _tool(dh: np.ndarray, q: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, out: np.ndarray) -> None:
-    for i in range(_turning(dh)):
-        theta = q[i] + dh[i, 4]
-        cos_t[i], sin_t[i] = math.cos(theta), math.sin(theta)
-    _chain(dh, cos_t, sin_t, out)
+    """The tool point of q into ``out`` (3,), its joints' cosines and sines into ``cos_t``, ``sin_t``."""
+    joint_turns(dh, q, cos_t, sin_t)
+    out[0], out[1], out[2] = tool_point(dh, cos_t, sin_t)
 
 
-@njit(cache=True, fastmath=GEOMETRY_MATH)
-def _interior(dh, start_cos, start_sin, turn_c, turn_s, frame, cos_k, sin_k) -> None:
-    """Tool points (``frame[9:12]``) at the interior samples 1 … m of a line, m = ``frame.shape[1]``: each
-    joint's cosine and sine turned by its step per sample, then the chain for all samples at once."""
-    m = frame.shape[1]
-    for k in range(m):
-        for r in range(12):
-            frame[r, k] = 0.0
-        frame[0, k] = frame[4, k] = frame[8, k] = 1.0  # x, y, z axes; the point at the origin
-    turning = _turning(dh)
-    for i in range(turning):
-        c, s = start_cos[i], start_sin[i]
-        for k in range(m):
-            c, s = c * turn_c[i] - s * turn_s[i], s * turn_c[i] + c * turn_s[i]
-            cos_k[k], sin_k[k] = c, s
-        a, d, ca, sa = dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3]
-        for r in range(3):
-            for k in range(m):
-                xk = frame[r, k] * cos_k[k] + frame[3 + r, k] * sin_k[k]
-                frame[3 + r, k] = frame[3 + r, k] * cos_k[k] - frame[r, k] * sin_k[k]
-                frame[9 + r, k] = frame[9 + r, k] + d * frame[6 + r, k] + a * xk
-                frame[r, k] = xk
-            if ca == 0.0:  # a quarter turn (α = ±90°): y, z swap
-                for k in range(m):
-                    yk = frame[3 + r, k]
-                    frame[3 + r, k], frame[6 + r, k] = frame[6 + r, k] * sa, -yk * sa
-            elif sa != 0.0 or ca != 1.0:
-                for k in range(m):
-                    yk, zk = frame[3 + r, k], frame[6 + r, k]
-                    frame[3 + r, k], frame[6 + r, k] = yk * ca + zk * sa, zk * ca - yk * sa
-    if turning < dh.shape[0]:
-        d = dh[turning, 1]
-        for r in range(3):
-            for k in range(m):
-                frame[9 + r, k] = frame[9 + r, k] + d * frame[6 + r, k]
-
-
-@njit(cache=True, fastmath=GEOMETRY_MATH)
-def _price(dh, form, start, start_cos, start_sin, start_point, q, end_point, turn_c, turn_s, frame, cos_k, sin_k) -> float:
-    """J of the straight move start → q (the paper model's four parts), its path on ``frame.shape[1] + 2``
+@njit(cache=True, inline="always")
+def _price(dh, form, start, start_cos, start_sin, start_point, q, end_point, turn_c, turn_s, points, cos_k, sin_k) -> float:
+    """J of the straight move start → q (the paper model's four parts), its path on ``points.shape[1] + 2``
     points of its line."""
-    n = dh.shape[0]
-    inertia, speed = form[:n], form[n : 2 * n]
-    mass, g, friction = form[2 * n], form[2 * n + 1], form[2 * n + 2]
-    m = frame.shape[1]
-    duration = 0.0
-    turning = _turning(dh)
-    for i in range(n):
-        duration = max(duration, abs(q[i] - start[i]) / speed[i])
-        if i < turning:
-            step = (q[i] - start[i]) / (m + 1)
-            turn_c[i], turn_s[i] = math.cos(step), math.sin(step)
-    _interior(dh, start_cos, start_sin, turn_c, turn_s, frame, cos_k, sin_k)
+    m = points.shape[1]
+    for i in range(turning_joints(dh)):
+        step = (q[i] - start[i]) / (m + 1)
+        turn_c[i], turn_s[i] = math.cos(step), math.sin(step)
+    line_points(dh, start_cos, start_sin, turn_c, turn_s, points, cos_k, sin_k)
     path = 0.0
     last0, last1, last2 = start_point[0], start_point[1], start_point[2]
     for k in range(m + 1):
         if k < m:
-            p0, p1, p2 = frame[9, k], frame[10, k], frame[11, k]
+            p0, p1, p2 = points[0, k], points[1, k], points[2, k]
         else:
             p0, p1, p2 = end_point[0], end_point[1], end_point[2]
         d0, d1, d2 = p0 - last0, p1 - last1, p2 - last2
         path += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         last0, last1, last2 = p0, p1, p2
-    rise = end_point[2] - start_point[2]
-    energy = mass * g * abs(rise) * MM + friction * mass * g * path * MM
-    if duration > 0.0:
-        rot = 0.0
-        for i in range(n):
-            omega = abs(q[i] - start[i]) / duration
-            rot += inertia[i] * omega * omega
-        energy += 0.5 * rot + 0.5 * mass * (path * MM / duration) ** 2
-    return energy
+    return line_energy(form, start, q, end_point[2] - start_point[2], path)
 
 
 @njit(cache=True)
@@ -154,13 +67,13 @@ def _logistic(r: float) -> float:
 @njit(cache=True)
 def score(dh, form, targets, previous, q, samples, price):
     """(B, K) error (mm) and energy (J, inf where not ``price``) of candidates q (B, K, n), each a move
-    from its target's row of ``previous``."""
+    from its target's row of ``previous``: one kinematics pass for both."""
     batch, chains, n = q.shape
     error = np.empty((batch, chains))
     cost = np.full((batch, chains), np.inf)
     cos_t, sin_t, turn_c, turn_s, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     start_point, end_point = np.empty(3), np.empty(3)
-    frame, cos_k, sin_k = np.empty((12, samples - 2)), np.empty(samples - 2), np.empty(samples - 2)
+    line, cos_k, sin_k = np.empty((3, samples - 2)), np.empty((n, samples - 2)), np.empty((n, samples - 2))
     for b in range(batch):
         _tool(dh, previous[b], start_cos, start_sin, start_point)
         for c in range(chains):
@@ -170,12 +83,12 @@ def score(dh, form, targets, previous, q, samples, price):
             if price[b, c]:
                 cost[b, c] = _price(
                     dh, form, previous[b], start_cos, start_sin, start_point, q[b, c], end_point, turn_c, turn_s,
-                    frame, cos_k, sin_k,
+                    line, cos_k, sin_k,
                 )  # fmt: skip
     return error, cost
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _propose(b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidate) -> float:
     """Chain c of target b, step k: turn its Logistic maps, write its candidate (Eq. 31); return ω1 (Eq. 29)."""
     w = _logistic(chaos_w[b, c])
@@ -188,19 +101,28 @@ def _propose(b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ram
     return w * weight_min + ramp
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _settle(
     b, c, candidate, new_error, usable, w1, uniform, temperature, dh, form, previous, start_cos, start_sin,
-    start_point, end_point, x, error, cost, best_q, best_error, best_cost, tolerance, scales, buffers, frame,
+    start_point, end_point, x, error, cost, best_q, best_error, best_cost, tolerance, scales, buffers, line,
 ):  # fmt: skip
     """Take or leave chain c's candidate: priced where it may be taken, then Metropolis on Δα (Eq. 32)
     inside the tolerance and 'closer' outside it; the chain's best kept (see :mod:`.cmsa`)."""
     turn_c, turn_s, cos_k, sin_k = buffers
     inside, closer = error[b, c] <= tolerance[b], new_error < error[b, c]
+    if inside and usable:  # a bound first: the path is at least the chord, and a dearer move is likelier refused
+        error_scale, energy_scale = scales[b, 0], scales[b, 1]
+        d0, d1, d2 = end_point[0] - start_point[0], end_point[1] - start_point[1], end_point[2] - start_point[2]
+        chord = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * CHORD_MARGIN
+        floor = line_energy(form, previous[b], candidate, end_point[2] - start_point[2], chord)
+        now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
+        least = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * floor / energy_scale)
+        if not uniform < math.exp(-max(least - now, 0.0) / temperature):
+            return
     new_cost = np.inf
     if usable or (not inside and closer):
         new_cost = _price(
-            dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, frame,
+            dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, line,
             cos_k, sin_k,
         )  # fmt: skip
     if inside:
@@ -225,7 +147,7 @@ def _settle(
         best_cost[b, c] = new_cost
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _distance(point, targets, b) -> float:
     d0, d1, d2 = point[0] - targets[b, 0], point[1] - targets[b, 1], point[2] - targets[b, 2]
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
@@ -244,7 +166,7 @@ def anneal_level(
     steps, chains = perturb.shape[1], perturb.shape[2]
     candidate, cos_t, sin_t, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     start_point, end_point = np.empty(3), np.empty(3)
-    buffers, frame = (np.empty(n), np.empty(n), np.empty(samples - 2), np.empty(samples - 2)), np.empty((12, samples - 2))
+    buffers, line = (np.empty(n), np.empty(n), np.empty((n, samples - 2)), np.empty((n, samples - 2))), np.empty((3, samples - 2))
     for li in range(live.shape[0]):
         b = live[li]
         _tool(dh, previous[b], start_cos, start_sin, start_point)
@@ -256,7 +178,7 @@ def anneal_level(
                 _settle(
                     b, c, candidate, new_error, new_error <= tolerance[b], w1, metropolis[li, k, c], temperature[li],
                     dh, form, previous, start_cos, start_sin, start_point, end_point, x, error, cost, best_q,
-                    best_error, best_cost, tolerance, scales, buffers, frame,
+                    best_error, best_cost, tolerance, scales, buffers, line,
                 )  # fmt: skip
 
 
@@ -287,7 +209,7 @@ def settle_step(
     """The rest of step k after the ``accept`` rule said which candidates are ``usable`` (L, K)."""
     n, chains = dh.shape[0], candidates.shape[1]
     start_cos, start_sin, start_point = np.empty(n), np.empty(n), np.empty(3)
-    buffers, frame = (np.empty(n), np.empty(n), np.empty(samples - 2), np.empty(samples - 2)), np.empty((12, samples - 2))
+    buffers, line = (np.empty(n), np.empty(n), np.empty((n, samples - 2)), np.empty((n, samples - 2))), np.empty((3, samples - 2))
     for li in range(live.shape[0]):
         b = live[li]
         _tool(dh, previous[b], start_cos, start_sin, start_point)
@@ -295,5 +217,5 @@ def settle_step(
             _settle(
                 b, c, candidates[li, c], errors[li, c], usable[li, c], weights[li, c], metropolis[li, k, c],
                 temperature[li], dh, form, previous, start_cos, start_sin, start_point, points[li, c], x, error, cost,
-                best_q, best_error, best_cost, tolerance, scales, buffers, frame,
+                best_q, best_error, best_cost, tolerance, scales, buffers, line,
             )  # fmt: skip

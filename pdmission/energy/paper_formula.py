@@ -1,0 +1,79 @@
+"""The paper's energy formula (Luo et al. 2025, Eq. 18–25), written once and compiled (numba).
+
+A move turning joint i by Δθᵢ in T seconds, with m the arm's mass plus the sensor's and d the tool's path:
+E_rot = Σ ½ Iᵢ (Δθᵢ / T)², E_pot = m g |Δh|, E_trans = ½ m (d / T)², E_fric = k m g d. The ``paper`` energy
+model prices its moves with :func:`move_parts`; the refiners' compiled searches price a candidate with
+:func:`line_energy`, from the model's closed form (:meth:`~pdmission.EnergyModel.line_form`: the moments
+of inertia, the mean joint speeds, then m, g and k) and the candidate's tool rise and path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+MM = 1e-3
+"""Metres per millimetre."""
+
+
+@njit(cache=True, nogil=True)
+def paper_parts(
+    inertia: np.ndarray, mass: float, g: float, friction: float, q_a: np.ndarray, q_b: np.ndarray, duration: float,
+    rise_mm: float, path_mm: float,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """(rot, pot, trans, fric) J of one move q_a → q_b (n,) rad in ``duration`` s, its tool rise and path in
+    mm. A move of no duration has no kinetic parts."""
+    path = path_mm * MM
+    pot = mass * g * abs(rise_mm) * MM
+    fric = friction * mass * g * path
+    if not duration > 0.0:
+        return 0.0, pot, 0.0, fric
+    rot = 0.0
+    for i in range(q_a.shape[0]):
+        omega = abs(q_b[i] - q_a[i]) / duration
+        rot += inertia[i] * omega * omega
+    return 0.5 * rot, pot, 0.5 * mass * (path / duration) ** 2, fric
+
+
+@njit(cache=True, nogil=True)
+def line_duration(speed: np.ndarray, start: np.ndarray, q: np.ndarray) -> float:
+    """s a straight move start → q takes at the mean joint speeds: its slowest joint's travel over its speed."""
+    duration = 0.0
+    for i in range(start.shape[0]):
+        duration = max(duration, abs(q[i] - start[i]) / speed[i])
+    return duration
+
+
+@njit(cache=True, nogil=True)
+def line_energy(form: np.ndarray, start: np.ndarray, q: np.ndarray, rise_mm: float, path_mm: float) -> float:
+    """J of the straight move start → q (n,) with tool rise and path ``rise_mm``, ``path_mm``, priced by the
+    closed form ``form`` (:meth:`~pdmission.EnergyModel.line_form`) at the mean joint speeds."""
+    n = start.shape[0]
+    duration = line_duration(form[n : 2 * n], start, q)
+    rot, pot, trans, fric = paper_parts(
+        form[:n], form[2 * n], form[2 * n + 1], form[2 * n + 2], start, q, duration, rise_mm, path_mm
+    )
+    return pot + fric + (rot + trans)
+
+
+@njit(cache=True, nogil=True)
+def line_energies(form: np.ndarray, q_a: np.ndarray, q_b: np.ndarray, rise_mm: np.ndarray, path_mm: np.ndarray) -> np.ndarray:
+    """(M,) :func:`line_energy` of M straight moves q_a → q_b (M, n)."""
+    out = np.empty(q_a.shape[0])
+    for k in range(q_a.shape[0]):
+        out[k] = line_energy(form, q_a[k], q_b[k], rise_mm[k], path_mm[k])
+    return out
+
+
+@njit(cache=True, nogil=True)
+def move_parts(
+    inertia: np.ndarray, mass: float, g: float, friction: float, q_a: np.ndarray, q_b: np.ndarray,
+    duration: np.ndarray, rise_mm: np.ndarray, path_mm: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """(M, 4) :func:`paper_parts` of M moves q_a → q_b (M, n) with ``duration``, ``rise_mm``, ``path_mm`` (M,)."""
+    out = np.empty((q_a.shape[0], 4))
+    for k in range(q_a.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = paper_parts(
+            inertia, mass, g, friction, q_a[k], q_b[k], duration[k], rise_mm[k], path_mm[k]
+        )
+    return out

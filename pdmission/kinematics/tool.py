@@ -1,0 +1,147 @@
+"""The tool point, tool pose and tool Jacobian of a DH chain, compiled once for every solver (numba).
+
+One table (:func:`dh_table`) holds an arm's DH rows as the kernels read them; the kernels are the one
+written form of the chain that ``lm``, ``cm-sa``, ``analytic`` and ``energy-opt`` evaluate:
+
+- :func:`tool_point`: the tool point from each joint's cosine and sine, the chain applied to the point
+  from the tool inwards (a rotation and a shift per joint, a third of a frame product's arithmetic);
+- :func:`line_points`: the tool points at the interior samples of a straight joint-space line, each
+  joint's cosine and sine turned by a fixed rotation per sample (no cosine or sine per sample);
+- :func:`tool_pose_jacobian`: the tool point, the tool axis and the geometric Jacobian, by frames from
+  the base outwards (what a Newton step needs);
+- :func:`tool_points`: the tool points of a batch of joint vectors, for code outside a kernel.
+
+Frame i+1 from frame i is Rz(θᵢ + offsetᵢ) · Tz(dᵢ) · Tx(aᵢ) · Rx(αᵢ), as :mod:`.chain` and ``Arm.frames``
+write it; the kernels agree with ``Arm.fk`` to about 1e-12 mm.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+QUARTER_TURN = 1e-12
+"""|cos α| below which a joint's twist is taken as an exact quarter turn (cos(90°) is 6e-17 in floating point)."""
+GEOMETRY_MATH = {"contract", "reassoc", "nsz", "arcp"}
+"""Floating-point freedoms for the kinematics (no 'no infinities' or 'no NaNs': a caller may test for them)."""
+
+
+def dh_table(arm) -> np.ndarray:
+    """(n, 5) a (mm), d (mm), cos α, sin α and the offset (rad) of each joint of ``arm`` (an ``Arm``):
+    the one layout every kernel reads, a quarter turn's cos α exactly 0."""
+    alpha, offset = np.radians([[row.alpha, row.offset] for row in arm.dh]).T
+    a, d = (np.array([getattr(row, key) for row in arm.dh], dtype=float) for key in "ad")
+    cos_alpha = np.where(np.abs(np.cos(alpha)) < QUARTER_TURN, 0.0, np.cos(alpha))
+    return np.ascontiguousarray(np.column_stack([a, d, cos_alpha, np.sin(alpha), offset]))
+
+
+@njit(cache=True, nogil=True)
+def turning_joints(dh: np.ndarray) -> int:
+    """How many joints move the tool point by turning: all, or all but the last where its a = 0 (it turns
+    about the axis the tool point lies on, as joint 6 of the paper's arm)."""
+    n = dh.shape[0]
+    return n - 1 if dh[n - 1, 0] == 0.0 else n
+
+
+@njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
+def link_point(
+    p0: float, p1: float, p2: float, ct: float, st: float, a: float, d: float, ca: float, sa: float
+) -> tuple[float, float, float]:
+    """A point of frame i+1 in frame i: Rz(θ) · Tz(d) · Tx(a) · Rx(α) applied to it (ct, st of θ + offset)."""
+    y, z = p1 * ca - p2 * sa, p1 * sa + p2 * ca
+    x = p0 + a
+    z = z + d
+    return x * ct - y * st, x * st + y * ct, z
+
+
+@njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
+def tool_point(dh: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray) -> tuple[float, float, float]:
+    """The tool point (mm, base frame) at the joint angles (offsets included) whose cosines and sines are
+    given; a joint past :func:`turning_joints` is not read."""
+    n, turning = dh.shape[0], turning_joints(dh)
+    p0, p1, p2 = 0.0, 0.0, 0.0
+    if turning < n:  # the last joint turns about the axis the tool point lies on: the point is d along it
+        p2 = dh[n - 1, 1]
+    for i in range(turning - 1, -1, -1):
+        p0, p1, p2 = link_point(p0, p1, p2, cos_t[i], sin_t[i], dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3])
+    return p0, p1, p2
+
+
+@njit(cache=True, nogil=True)
+def joint_turns(dh: np.ndarray, q: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray) -> None:
+    """Fill ``cos_t``, ``sin_t`` (n,) with the cosine and sine of each turning joint's angle θ + offset."""
+    for i in range(turning_joints(dh)):
+        theta = q[i] + dh[i, 4]
+        cos_t[i], sin_t[i] = math.cos(theta), math.sin(theta)
+
+
+@njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
+def line_points(
+    dh: np.ndarray,
+    start_cos: np.ndarray,
+    start_sin: np.ndarray,
+    turn_c: np.ndarray,
+    turn_s: np.ndarray,
+    points: np.ndarray,
+    cos_k: np.ndarray,
+    sin_k: np.ndarray,
+) -> None:
+    """Fill ``points`` (3, m) with the tool points at samples 1 … m of a joint-space line from the joint
+    angles of cosines and sines ``start_*``, joint i turning by the angle of ``turn_c[i]``, ``turn_s[i]``
+    per sample; ``cos_k``, ``sin_k`` (n, m) are scratch. Samples run innermost, side by side."""
+    n, m = dh.shape[0], points.shape[1]
+    turning = turning_joints(dh)
+    for i in range(turning):
+        c, s = start_cos[i], start_sin[i]
+        for k in range(m):
+            c, s = c * turn_c[i] - s * turn_s[i], s * turn_c[i] + c * turn_s[i]
+            cos_k[i, k], sin_k[i, k] = c, s
+    last = dh[n - 1, 1] if turning < n else 0.0
+    for k in range(m):
+        points[0, k], points[1, k], points[2, k] = 0.0, 0.0, last
+    for i in range(turning - 1, -1, -1):
+        a, d, ca, sa = dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3]
+        for k in range(m):
+            points[0, k], points[1, k], points[2, k] = link_point(
+                points[0, k], points[1, k], points[2, k], cos_k[i, k], sin_k[i, k], a, d, ca, sa
+            )
+
+
+@njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
+def tool_pose_jacobian(
+    dh: np.ndarray, q: np.ndarray, axes: np.ndarray, origins: np.ndarray, jac: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """The tool point (mm) and tool axis (unit z of the last frame) at ``q`` (n,), base frame; fills ``jac``
+    (3 or more, n) rows 0-2 with the geometric Jacobian's linear rows (mm/rad) and ``axes``, ``origins``
+    (n, 3) with each joint's axis and origin (its angular rows are ``axes``ᵀ)."""
+    n = q.shape[0]
+    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    p0, p1, p2 = 0.0, 0.0, 0.0
+    for i in range(n):
+        axes[i, 0], axes[i, 1], axes[i, 2] = z0, z1, z2
+        origins[i, 0], origins[i, 1], origins[i, 2] = p0, p1, p2
+        a, d, ca, sa = dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3]
+        ct, st = math.cos(q[i] + dh[i, 4]), math.sin(q[i] + dh[i, 4])
+        x0, x1, x2, y0, y1, y2 = x0 * ct + y0 * st, x1 * ct + y1 * st, x2 * ct + y2 * st, y0 * ct - x0 * st, y1 * ct - x1 * st, y2 * ct - x2 * st
+        p0, p1, p2 = p0 + d * z0 + a * x0, p1 + d * z1 + a * x1, p2 + d * z2 + a * x2
+        y0, y1, y2, z0, z1, z2 = y0 * ca + z0 * sa, y1 * ca + z1 * sa, y2 * ca + z2 * sa, z0 * ca - y0 * sa, z1 * ca - y1 * sa, z2 * ca - y2 * sa
+    for i in range(n):
+        r0, r1, r2 = p0 - origins[i, 0], p1 - origins[i, 1], p2 - origins[i, 2]
+        jac[0, i] = axes[i, 1] * r2 - axes[i, 2] * r1
+        jac[1, i] = axes[i, 2] * r0 - axes[i, 0] * r2
+        jac[2, i] = axes[i, 0] * r1 - axes[i, 1] * r0
+    return p0, p1, p2, z0, z1, z2
+
+
+@njit(cache=True, nogil=True)
+def tool_points(dh: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(N, 3) the tool points (mm, base frame) of joint vectors ``q`` (N, n)."""
+    count, n = q.shape
+    out = np.empty((count, 3))
+    cos_t, sin_t = np.empty(n), np.empty(n)
+    for k in range(count):
+        joint_turns(dh, q[k], cos_t, sin_t)
+        out[k, 0], out[k, 1], out[k, 2] = tool_point(dh, cos_t, sin_t)
+    return out
