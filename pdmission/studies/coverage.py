@@ -62,7 +62,7 @@ from ..plan.pipeline import Pipeline, check_mission
 from ..plan.chassis import base_clearance, chassis_boxes
 from ..plan.scene import Scene, scene_boxes
 from ..plan.stages import slide_many
-from ..plan.solvers import IKSolver, SolverContext
+from ..roles import IKSolver, SolverContext
 from ..plugins import Registry
 from ..records import Branches, IKResult
 from ..seeds import seed_for
