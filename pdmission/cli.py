@@ -249,7 +249,7 @@ def _compiling(progress, told: bool = False) -> bool:
     it has been said."""
     if told or not progress.live:
         return told
-    from .kernel_cache import cold_kernels, compile_notice
+    from .storage.kernel_cache import cold_kernels, compile_notice
 
     line = compile_notice(cold_kernels())
     if line:

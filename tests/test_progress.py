@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from helpers import ALL_PLUGINS, uhf_front_windows
 from pdmission.cli import app
-from pdmission.kernel_cache import cold_kernels, compile_notice
+from pdmission.storage.kernel_cache import cold_kernels, compile_notice
 from pdmission.model.loader import parse_mission
 from pdmission.output.figures import mission_figures
 from pdmission.output.progress import Progress

@@ -15,7 +15,7 @@ from types import ModuleType
 SECONDS_PER_KERNEL = 1.5
 """About how long numba takes to compile one kernel (one signature), seconds: the first run of kyn28a.yaml
 compiles 19 in about 30 s of CPU time on a 2-core machine (docs/cli.md#progress)."""
-CORE_KERNELS = ("pdmission.kinematics.chain", "pdmission.plan.clearance_kernel")
+CORE_KERNELS = ("pdmission.kinematics.chain", "pdmission.kinematics.bodies", "pdmission.kinematics.distances")
 """The core's kernel modules, searched even before a plan imports them; a plugin's are searched once loaded."""
 
 
