@@ -5,7 +5,6 @@ from ``pdmission`` itself, and the built-in plugins import nothing else of the c
 The hooks a plugin implements, and the methods each role's class writes, are in :mod:`pdmission.hookspecs`.
 """
 
-import sys
 import types
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _version
@@ -33,7 +32,7 @@ from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
 from .model.mission import EnergyParameters, Mission
 from .model.ranges import MAX_COUNT, MAX_FRICTION, MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG
-from .plan.solvers import (
+from .roles import (
     STALL_GAIN,
     IKSettings,
     IKSolver,
@@ -79,10 +78,22 @@ class _PlanPackage(types.ModuleType):
         return plan(mission, **options)
 
 
-sys.modules[f"{__name__}.plan"].__class__ = _PlanPackage
+from . import plan as _plan  # noqa: E402  (the subpackage, light: its modules load on use)
+
+_plan.__class__ = _PlanPackage
 
 _API = ("PlannedMission", "solver", "energy_model")
 """The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""
+_COMPILED = {
+    "kinematics.tool": (
+        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian",
+        "turning_joints",
+    ),
+    "energy.paper_formula": ("line_duration", "line_energy", "line_energies", "move_parts", "paper_parts"),
+}
+"""The compiled kinematics core and the paper's energy formula (numba kernels a plugin's kernels call),
+imported on first use: ``import pdmission`` does not load numba."""
+_COMPILED_AT = {name: module for module, names in _COMPILED.items() for name in names}
 
 
 def __getattr__(name: str):
@@ -90,6 +101,10 @@ def __getattr__(name: str):
         from . import api
 
         return getattr(api, name)
+    if name in _COMPILED_AT:
+        from importlib import import_module
+
+        return getattr(import_module(f"{__name__}.{_COMPILED_AT[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
@@ -139,6 +154,7 @@ __all__ = [
     "accepted",
     "axis_angle",
     "cache_key",
+    "dh_table",
     "energy_model",
     "goal_error",
     "goal_error_jacobian",
@@ -148,6 +164,18 @@ __all__ = [
     "has_axis",
     "measured_residual",
     "hookimpl",
+    "joint_turns",
+    "line_duration",
+    "line_energies",
+    "line_energy",
+    "line_points",
+    "link_point",
+    "move_parts",
+    "paper_parts",
+    "tool_point",
+    "tool_points",
+    "tool_pose_jacobian",
+    "turning_joints",
     "latin_hypercube",
     "load_mission",
     "mission_points_base",
