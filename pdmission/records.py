@@ -279,6 +279,18 @@ class BasePath:
 
 
 @dataclass(frozen=True)
+class TourPass:
+    """What the tour pass (:mod:`pdmission.plan.tour_refine`) did to one station's tour under ``objective: tour``."""
+
+    unrefined_energy_j: float
+    """The tour's energy before the pass (its return included), priced as the report prices it, J."""
+    taken: int
+    """Targets whose refined pose the pass kept (the tour cost less with it)."""
+    refused: int
+    """Targets that kept their pose before the pass: the refined one was dearer in the tour, or missed."""
+
+
+@dataclass(frozen=True)
 class StationRun:
     """One station of a surface: where the base stands, and the move back home before it leaves."""
 
@@ -307,6 +319,8 @@ class StationRun:
     """The chassis' corners at this station, x and y (mm, cabinet frame), for the figures."""
     index: int = 0
     """Which of the surface's stations it is, in the mission file's order (0: the first)."""
+    tour_pass: TourPass | None = None
+    """The tour pass's record under a refiner's ``objective: tour``; None without one."""
 
 
 @dataclass(frozen=True)
@@ -441,6 +455,9 @@ class MissionResult:
     """What the plan left out that a user may not expect, one line each (a feature no method inspects)."""
     beside_paper: bool = False
     """Whether the report shows the paper's Table 12 figures beside ours."""
+    objective: str = ""
+    """What the pipeline's refiners priced: 'tour' (a refiner's ``objective: tour``: the tour pass ran), 'move'
+    (each move into a target alone, the paper's), '' with no refiner."""
     sensor_bodies: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per method, the sensor body its collision checks saw: {'shape': 'box', 'size_mm': [w, h, depth]} or
     {'shape': 'cylinder', 'radius_mm': r, 'length_mm': depth} (the allowance included), or {} for none."""

@@ -10,7 +10,7 @@ the command line's ``--solver``), its energy model (or ``--energy``). ``run``, `
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
@@ -62,6 +62,26 @@ class Pipeline:
     def names(self) -> list[str]:
         return [*(layer.name for layer in self.layers), self.trajectory.name]
 
+    @property
+    def objective(self) -> str:
+        """'tour' where a refiner's settings say ``objective: tour`` (that layer and those after it run in the tour
+        pass, :mod:`pdmission.plan.tour_refine`), 'move' where the refiners price each move alone, '' with none."""
+        refiners = [layer for layer in self.layers if isinstance(layer, Refiner)]
+        if any(objective_of(layer) == "tour" for layer in refiners):
+            return "tour"
+        return "move" if refiners else ""
+
+    @property
+    def before_tour(self) -> Pipeline:
+        """The pipeline of the layers before the first refiner with ``objective: tour`` (all of them without one):
+        what plans a tour before its tour pass."""
+        return replace(self, layers=self.layers[: self._tour_start])
+
+    @property
+    def _tour_start(self) -> int:
+        tour = [i for i, layer in enumerate(self.layers) if isinstance(layer, Refiner) and objective_of(layer) == "tour"]
+        return tour[0] if tour else len(self.layers)
+
     def branch_of(self, q: np.ndarray) -> list[str]:
         """Each joint vector's branch, as the first IK layer that names branches calls it ('' if none does)."""
         names = [""] * len(q)
@@ -93,18 +113,43 @@ class Pipeline:
             ),
         )  # fmt: skip
 
+    def refine_in_tour(
+        self,
+        goals: np.ndarray,
+        starts: np.ndarray,
+        first: IKResult,
+        energy: EnergyModel,
+        sensor_mass: float,
+        tolerance: np.ndarray,
+        accept: Accept | None,
+        following: np.ndarray,
+    ) -> IKResult:
+        """The layers from the first ``objective: tour`` refiner on, from ``first`` (the answer of those before it),
+        for B goal rows whose moves start from ``starts`` and go on to ``following`` (B, n): a tour refiner prices
+        both moves; a move refiner, the move in."""
+        layers = self.layers[self._tour_start :]
+        return self._through(layers, goals, starts, first, energy, sensor_mass, tolerance, accept, following)
+
     def _through(
-        self, layers, goals, starts, answer: IKResult | None, energy, sensor_mass, tolerance, accept
+        self, layers, goals, starts, answer: IKResult | None, energy, sensor_mass, tolerance, accept, following=None
     ) -> IKResult:
         for layer in layers:
             if isinstance(layer, Refiner):
                 assert answer is not None  # build_pipeline puts an IK solver first
-                answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept)
+                if following is not None and objective_of(layer) == "tour":
+                    answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept, following=following)
+                else:
+                    answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept)
             else:
                 answer = layer.solve(goals, starts if answer is None else answer.q, accept)
                 answer = choose_branch(answer, goals, starts, self.branch_rule, self.arm, energy, sensor_mass)
         assert answer is not None
         return answer
+
+
+def objective_of(layer: Solver) -> str:
+    """A refiner's objective: 'tour' where its settings say ``objective: tour``, else 'move' (the paper's)."""
+    return "tour" if getattr(layer.settings, "objective", "move") == "tour" else "move"
 
 
 def with_feedback(

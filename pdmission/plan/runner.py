@@ -5,7 +5,10 @@ targets are taken to the base frame. Then one tour is made in six steps, each a 
 
 1. :func:`solve`: each target in visit order, seeded from the pose before it, through the pipeline's
    layers: its contact pose and, with an approach, its pre-contact pose and the straight approach between
-   them, laid out as stages (transit → approach → dwell → retreat, :mod:`pdmission.plan.stages`);
+   them, laid out as stages (transit → approach → dwell → retreat, :mod:`pdmission.plan.stages`); under a
+   refiner's ``objective: tour``, the layers before it, then the tour pass
+   (:func:`~pdmission.plan.tour_refine.refine_tour`), which refines each target in its tour and keeps a refined
+   pose only where the tour, priced by steps 2–4 (:func:`priced`), costs less;
 2. :func:`route`: each transit straight where it keeps the clearance margin, else planned around the
    obstacles by :mod:`pdmission.plan.motion` (``detours``); the contact stages stay straight;
 3. :func:`time`: each move's synchronised duration (the dwell's its own, the approach at the method's
@@ -24,7 +27,7 @@ order, from home and back); the surface's run joins them, and the base's travel 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -53,6 +56,7 @@ from .slow_moves import slow_moves
 from .solvers import SolverContext
 from .stages import Staged, in_contact, stage_targets
 from .timing import Stretch, stretched_timing, time_optimal
+from .tour_refine import refine_tour
 from .travel import with_travel
 
 PATH_STRIDE = 4
@@ -158,6 +162,7 @@ def run_plan(plan: Plan) -> MissionResult:
         plugins=plan.plugins,
         warnings=plan.warnings,
         beside_paper=mission.beside_paper,
+        objective=plan.pipeline.objective,
         sensor_bodies={method.name: method.body.as_shape() if method.body else {} for method in plan.methods},
     )
 
@@ -177,13 +182,25 @@ def make_tours(mission: Mission, method: DetectionMethod, surface: Surface) -> l
 
 
 def run_tour(plan: Plan, tour: Tour) -> Toured:
-    """The six steps, in order, for one tour."""
-    staged = solve(plan, tour)
+    """The six steps, in order, for one tour (the tour pass after step 1, where a refiner prices the tour)."""
+    refined = refine_tour(
+        plan, tour.method, tour.targets, tour.scene, solve(plan, tour), stage_solver(plan, tour),
+        lambda staged: priced(plan, tour, staged),
+    )  # fmt: skip
+    staged = refined.staged
     routed = route(plan, tour, staged)
     timed = time(plan, tour, routed)
     parts = cost(plan, tour, timed)
     checked = check(plan, tour, routed, timed)
-    return collect(plan, tour, staged, routed, timed, parts, checked)
+    done = collect(plan, tour, staged, routed, timed, parts, checked)
+    done.station = replace(done.station, tour_pass=refined.record)
+    return done
+
+
+def priced(plan: Plan, tour: Tour, staged: Staged) -> float:
+    """A tour's energy as the run prices it, its return included (steps 2–4 on its stops), J: what the tour pass
+    compares."""
+    return float(cost(plan, tour, time(plan, tour, route(plan, tour, staged))).sum())
 
 
 def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
@@ -219,14 +236,21 @@ def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
 
 
 def solve(plan: Plan, tour: Tour) -> Staged:
-    """Step 1: each target's contact pose from the pose before it, through every layer, keeping to poses the
-    scene allows, and its stages (:func:`pdmission.plan.stages.stage_targets`)."""
-    pipeline, energy, mass = plan.pipeline, plan.energy, tour.method.sensor_mass
+    """Step 1: each target's contact pose from the pose before it, through every layer (those before a tour
+    refiner, which the tour pass runs), keeping to poses the scene allows, and its stages
+    (:func:`pdmission.plan.stages.stage_targets`)."""
+    return stage_targets(plan.mission.arm, tour.method, tour.targets, stage_solver(plan, tour), tour.scene)
+
+
+def stage_solver(plan: Plan, tour: Tour):
+    """``solve(goals, starts, tolerance, accept)`` as the stages call it: the pipeline's layers before any tour
+    refiner, for the tour's method."""
+    pipeline, energy, mass = plan.pipeline.before_tour, plan.energy, tour.method.sensor_mass
 
     def through(goals, starts, tolerance, accept):
         return pipeline.solve(goals, starts, energy, mass, tolerance, accept)
 
-    return stage_targets(plan.mission.arm, tour.method, tour.targets, through, tour.scene)
+    return through
 
 
 def route(plan: Plan, tour: Tour, staged: Staged) -> Route:

@@ -28,7 +28,7 @@ import numpy as np
 from ..model.arm import Arm
 from ..model.frames import Target
 from ..model.methods import DetectionMethod
-from ..records import CONTACT_STAGES
+from ..records import CONTACT_STAGES, IKResult
 
 STRAIGHT_MM = 1.0
 """How far the tool point may stray from the approach's straight line, mm."""
@@ -67,18 +67,21 @@ class Staged:
         self.owners.append(owner)
 
 
-def stage_targets(arm: Arm, method: DetectionMethod, targets: list[Target], solve, scene) -> Staged:
+def stage_targets(
+    arm: Arm, method: DetectionMethod, targets: list[Target], solve, scene, contacts: list[IKResult] | None = None
+) -> Staged:
     """Solve each target's contact pose (and its pre-contact pose) from the pose before it and lay out its stages.
 
     ``solve(goals, starts, tolerance, accept)`` is the pipeline's; ``scene`` the tour's, whose
-    ``clear(q, contact)`` each pose must keep."""
+    ``clear(q, contact)`` each pose must keep; ``contacts``, where given, are the targets' contact poses already
+    solved (the tour pass's, :mod:`.tour_refine`), one answer of one row each."""
     transit, contact = scene.clear, partial(scene.clear, contact=True)
     staged = Staged([arm.home_rad], [], [])
     previous = arm.home_rad
     for k, target in enumerate(targets):
         tolerance = np.array([target.tolerance_mm])
         goal = target.goal[None]
-        answer = solve(goal, previous[None], tolerance, contact)
+        answer = contacts[k] if contacts is not None else solve(goal, previous[None], tolerance, contact)
         touched = answer.q[0]
         staged.joints.append(touched)
         staged.reasons.append(answer.reason[0])
