@@ -175,6 +175,8 @@ def summary_lines(result: MissionResult) -> list[str]:
             f"{len(facing)} targets face their surface: worst axis error {tilted.axis_error_deg:.4g}° "
             f"({tilted.method.upper()} {tilted.surface}, {tilted.feature})"
         )
+    if result.objective:
+        lines.append(objective_line(result))
     named = [t.branch for t in targets if t.branch]
     if named:
         counts = ", ".join(f"{name} ×{named.count(name)}" for name in sorted(set(named), key=lambda n: -named.count(n)))
@@ -223,6 +225,20 @@ def summary_lines(result: MissionResult) -> list[str]:
     if result.plugins:
         lines.append(f"plugins: {plugin_origins(result.plugins)}")
     return lines
+
+
+def objective_line(result: MissionResult) -> str:
+    """Which objective the refiners ran: each move alone, or the tour with the tour pass's count and energies."""
+    if result.objective != "tour":
+        return "refinement objective: move (each refined pose priced by its move in alone, the paper's; the tour unguarded)"
+    passes = [st.tour_pass for run in result.runs for st in run.stations if st.tour_pass is not None]
+    after = sum(run.energy.total + run.return_energy.total for run in result.runs)
+    before = sum(p.unrefined_energy_j for p in passes)
+    return (
+        f"refinement objective: tour (each refined pose kept only where its tour, priced as here, costs less): "
+        f"{sum(p.taken for p in passes)} of {len(result.targets)} taken, {sum(p.refused for p in passes)} kept the pose "
+        f"before; {after:.2f} J with the returns, {before:.2f} J before the refinement"
+    )
 
 
 def limits_unchecked(checked: tuple[str, ...]) -> str:
@@ -338,6 +354,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "energy_model": result.energy_model,
         "energy_parts": list(result.energy_parts),
         "timing": result.timing,
+        "objective": result.objective or None,
         "seed": result.seed,
         "branch_rule": result.branch_rule,
         "ok": result.ok,
@@ -406,6 +423,10 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
                         "return_energy_j": st.return_energy.total, "return_path_mm": st.return_path_mm,
                         "return_collision": st.return_collision, "return_clearance_mm": st.return_clearance_mm,
                         "return_slow_move": st.return_slow_move, "return_stretched": st.return_stretched,
+                        **({} if st.tour_pass is None else {"tour_pass": {
+                            "unrefined_energy_j": st.tour_pass.unrefined_energy_j, "taken": st.tour_pass.taken,
+                            "refused": st.tour_pass.refused,
+                        }}),
                     }  # fmt: skip
                     for st in run.stations
                 ],

@@ -50,9 +50,10 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
   the target; ``objective: tour`` prices the move in and the move out, to the pose the caller passes as
   ``following`` (``compare``: home, a random point's tour being home → point → home), so that replacing θ
   never raises the tour's energy under the model the refinement optimises (each answer is checked
-  against θ on both moves). It runs in numpy (the compiled level prices one move). Where the caller passes
-  no ``following`` (a mission's runner, which plans a tour's targets one at a time), it prices the move in
-  and says so in the reason.
+  against θ on both moves). It runs in numpy (the compiled level prices one move). A mission's runner passes
+  ``following`` through its tour pass (:mod:`pdmission.plan.tour_refine`): the tour's next stop, with a model
+  that times each move as the run does, and the whole tour priced before an answer is kept. Where a caller
+  passes no ``following``, it prices the move in and says so in the reason.
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of

@@ -12,8 +12,9 @@ string says so).
 With ``objective: tour`` (ours; the default ``move`` is the above), the choice among the search's candidates,
 the first layer's answer among them, prices the move in and the move out to the pose the caller passes as
 ``following`` (``compare``: home), so the two never cost more than the first layer's; the search itself looks
-for cheap moves in. A caller that passes no ``following`` (a mission's runner) gets the move objective, and
-each reason says so.
+for cheap moves in. A mission's runner passes ``following`` through its tour pass
+(:mod:`pdmission.plan.tour_refine`), which keeps an answer only where the whole tour costs less; a caller that
+passes none gets the move objective, and each reason says so.
 
 Two ways to search. On an arm that ``analytic`` solves (a spherical wrist, the paper's arm), by default
 (``search: auto``) every target of a call goes through one batched search over the self-motion: tool
