@@ -81,13 +81,15 @@ def test_equal_terms_hold_every_refined_input_to_the_uniform_15_mm():
 
 @pytest.mark.slow
 def test_compare_says_a_refinement_priced_the_tour():
-    from pdmission.output.compare_report import dual_rows
+    from pdmission.output.compare_report import dual_rows, energy_records, energy_rows
 
     tour = Stage(solver="cm-sa", settings={"iterations": 8, "chains": 2, "stop_temperature": 20.0, "objective": "tour"})
     mission = MISSION.model_copy(update={"pipeline": [tour, *MISSION.pipeline], "methods": ["uhf"]})
     result = compare(mission, ["lm"], points=2, repeats=1, seed=2, context=SolverContext(), refinements=["cm-sa"])
     assert [r.priced for r in result.runs] == ["", "tour"]
     assert [row[1] for row in dual_rows(result)] == ["none", "cm-sa (tour)"]
+    assert [row[1] for row in energy_rows(result)] == ["none", "cm-sa (tour)"]
+    assert [r["priced"] for r in energy_records(result)] == [None, "tour"]
 
 
 def test_a_solver_spec_names_a_solver_and_changes_its_settings():

@@ -260,10 +260,12 @@ def energy_records(comparison: Comparison) -> list[dict[str, Any]]:
             for objective in [""] if refine == NO_REFINEMENT else models:
                 means = {m: float(comparison.energy(name, refine, objective, m).mean()) for m in models}
                 claim, claimed_for = _claim(name, refine) if objective else (None, None)
+                priced = {r.priced for r in comparison.of(name, refine, objective or None)} - {""}
                 records.append(
                     {
                         "first_layer": name,
                         "refinement": refine,
+                        "priced": ", ".join(sorted(priced)) or None,
                         "optimised_under": objective or None,
                         "mean_error_mm": float(comparison.errors(name, refine, objective or None).mean()),
                         "mean_energy_j": means,
@@ -288,7 +290,8 @@ def energy_rows(comparison: Comparison) -> list[list[str]]:
             claim = _paper(r["paper_change_pct"])
             if r["paper_change_of"] != f"{r['first_layer']} + {r['refinement']}":
                 claim += f" ({r['paper_change_of']})"
-        rows.append([r["first_layer"], r["refinement"], r["optimised_under"] or "—", f"{r['mean_error_mm']:.4g}", *cells, claim])
+        refinement = r["refinement"] + (" (tour)" if r["priced"] == "tour" else "")
+        rows.append([r["first_layer"], refinement, r["optimised_under"] or "—", f"{r['mean_error_mm']:.4g}", *cells, claim])
     return rows
 
 
