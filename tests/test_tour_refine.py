@@ -59,14 +59,25 @@ def assert_never_dearer(data: dict[str, Any], registry, energy: str) -> MissionR
 def test_the_refined_tour_never_costs_more_than_the_unrefined(registry, refiner, energy):
     refined = assert_never_dearer(with_refiner(uhf_front_windows(), refiner), registry, energy)
     assert sum(st.tour_pass.taken for run in refined.runs for st in run.stations) >= 1  # the pass refined something
-    assert sum(tour_energies(refined)) < sum(st.tour_pass.unrefined_energy_j for run in refined.runs for st in run.stations)
+    before = sum(st.tour_pass.unrefined_energy_j for run in refined.runs for st in run.stations)
+    assert sum(tour_energies(refined)) < before
 
 
-@pytest.mark.parametrize("energy", ["paper", "dynamics"])
-def test_the_stages_moves_are_priced_in_the_tour(registry, energy):
+def test_the_stages_moves_are_priced_in_the_tour(registry):
     """With approach, dwell and retreat, the tour the pass prices is the one the report prices, stages included."""
-    refined = assert_never_dearer(with_refiner({**uhf_front_windows(), "contact_stages": True}, "cm-sa"), registry, energy)
-    assert any(t.approach_error_mm is not None for t in refined.targets)
+    data = with_refiner({**uhf_front_windows(), "contact_stages": True}, "cm-sa")
+    refined = assert_never_dearer(data, registry, "dynamics")
+    assert all(t.approach_error_mm is not None for t in refined.targets)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("refiner", "energy"), [("cm-sa", "paper"), ("cm-sa", "dynamics"), ("energy-opt", "paper")])
+def test_every_tour_with_stages_is_priced_as_the_report_prices_it(registry, refiner, energy):
+    """Three tours with their stages: those a trial lays out (energy-opt's poses need lm's restarts there) leave the
+    later tours as lm alone plans them."""
+    data = with_refiner({**kyn28a_data(), "methods": ["uhf"], "contact_stages": True}, refiner)
+    refined = assert_never_dearer(data, registry, energy)
+    assert all(t.approach_error_mm is not None for t in refined.targets) and len(refined.runs) == 3
 
 
 @pytest.mark.slow
@@ -77,7 +88,7 @@ def test_the_papers_plan_refined_in_its_tours_never_costs_more(registry, refiner
 
 
 def test_same_seed_same_tour_pass(registry):
-    data = with_refiner({**uhf_front_windows(), "contact_stages": True}, "cm-sa")
+    data = with_refiner(uhf_front_windows(), "cm-sa")
     first, second = (to_dict(plan(data, registry, "dynamics")) for _ in range(2))
     assert first == second
     assert first["objective"] == "tour" and "tour_pass" in first["summary"][0]["stations"][0]
@@ -101,7 +112,8 @@ def test_a_dearer_refined_pose_is_refused_and_the_reason_says_so(registry):
     assert tour_energies(result) == pytest.approx(plain, rel=1e-12)
     assert all(st.tour_pass.taken == 0 and st.tour_pass.refused == len(run.targets) for run in result.runs
                for st in run.stations)  # fmt: skip
-    assert all("kept this pose, the refined one (swung) makes the tour dearer" in t.solver_reason for t in result.targets)
+    refused = "kept this pose, the refined one (swung) makes the tour dearer"
+    assert all(refused in t.solver_reason for t in result.targets)
 
 
 def test_the_report_says_which_objective_ran(registry):

@@ -230,14 +230,15 @@ def summary_lines(result: MissionResult) -> list[str]:
 def objective_line(result: MissionResult) -> str:
     """Which objective the refiners ran: each move alone, or the tour with the tour pass's count and energies."""
     if result.objective != "tour":
-        return "refinement objective: move (each refined pose priced by its move in alone, the paper's; the tour unguarded)"
+        return "refinement objective: move (each refined pose priced by its move in alone, the paper's; tour unguarded)"
     passes = [st.tour_pass for run in result.runs for st in run.stations if st.tour_pass is not None]
     after = sum(run.energy.total + run.return_energy.total for run in result.runs)
     before = sum(p.unrefined_energy_j for p in passes)
+    taken, refused = sum(p.taken for p in passes), sum(p.refused for p in passes)
     return (
         f"refinement objective: tour (each refined pose kept only where its tour, priced as here, costs less): "
-        f"{sum(p.taken for p in passes)} of {len(result.targets)} taken, {sum(p.refused for p in passes)} kept the pose "
-        f"before; {after:.2f} J with the returns, {before:.2f} J before the refinement"
+        f"{taken} of {len(result.targets)} taken, {refused} kept the pose before; {after:.2f} J with the returns, "
+        f"{before:.2f} J before the refinement"
     )
 
 

@@ -79,8 +79,9 @@ class Pipeline:
 
     @property
     def _tour_start(self) -> int:
-        tour = [i for i, layer in enumerate(self.layers) if isinstance(layer, Refiner) and objective_of(layer) == "tour"]
-        return tour[0] if tour else len(self.layers)
+        layers = self.layers
+        tour = [i for i, layer in enumerate(layers) if isinstance(layer, Refiner) and objective_of(layer) == "tour"]
+        return tour[0] if tour else len(layers)
 
     def branch_of(self, q: np.ndarray) -> list[str]:
         """Each joint vector's branch, as the first IK layer that names branches calls it ('' if none does)."""
@@ -136,10 +137,8 @@ class Pipeline:
         for layer in layers:
             if isinstance(layer, Refiner):
                 assert answer is not None  # build_pipeline puts an IK solver first
-                if following is not None and objective_of(layer) == "tour":
-                    answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept, following=following)
-                else:
-                    answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept)
+                tour = {"following": following} if following is not None and objective_of(layer) == "tour" else {}
+                answer = layer.refine(goals, starts, answer, energy, sensor_mass, tolerance, accept, **tour)
             else:
                 answer = layer.solve(goals, starts if answer is None else answer.q, accept)
                 answer = choose_branch(answer, goals, starts, self.branch_rule, self.arm, energy, sensor_mass)

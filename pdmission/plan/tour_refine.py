@@ -107,12 +107,13 @@ def streams_kept(solvers) -> Iterator[None]:
     """The solvers' random streams (``Solver.rng``) put back as they were: a trial's stages, whose poses the layers
     before the tour refiner may solve with random restarts, draw nothing that a later tour's step 1 would have
     drawn, so every tour before its pass is the plan without the tour refiner, and every trial starts alike."""
-    states = [solver.rng.bit_generator.state for solver in solvers]
+    streams = [rng for solver in solvers if isinstance(rng := getattr(solver, "rng", None), np.random.Generator)]
+    states = [rng.bit_generator.state for rng in streams]
     try:
         yield
     finally:
-        for solver, state in zip(solvers, states):
-            solver.rng.bit_generator.state = state
+        for rng, state in zip(streams, states):
+            rng.bit_generator.state = state
 
 
 def run_timed(model: EnergyModel, arm: Arm) -> EnergyModel:
@@ -145,8 +146,8 @@ def pieces_of(staged: Staged, home: np.ndarray) -> list[Staged]:
     pieces = []
     for k in range(len(staged.joints)):
         moves = [int(i) for i in np.flatnonzero(owners == k)]  # move i goes into stops[i + 1]
-        piece = Staged([home, *(staged.stops[i + 1] for i in moves), home], [staged.stages[i] for i in moves] + ["transit"],
-                       [0] * len(moves) + [-1])  # fmt: skip
+        stops = [home, *(staged.stops[i + 1] for i in moves), home]
+        piece = Staged(stops, [staged.stages[i] for i in moves] + ["transit"], [0] * len(moves) + [-1])
         piece.touches = [staged.touches[k] - moves[0]]
         piece.joints = [staged.joints[k]]
         piece.reasons = [staged.reasons[k]]
