@@ -27,6 +27,7 @@ order, from home and back); the surface's run joins them, and the base's travel 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -53,7 +54,7 @@ from .motion import plan_move
 from .pipeline import Plan, check_mission
 from .scene import CONTACT_TOLERANCE_MM, SELF_MARGIN_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
-from .solvers import SolverContext
+from ..roles import SolverContext
 from .stages import Staged, in_contact, stage_targets
 from .timing import Stretch, stretched_timing, time_optimal
 from .tour_refine import refine_tour
@@ -133,20 +134,35 @@ def run_mission(
     solvers: list[str] | None = None,
     context: SolverContext | None = None,
     energy_model: str | None = None,
+    on_tour: Callable[[int, int], None] | None = None,
 ) -> MissionResult:
     """Check the mission into a plan (``solvers`` and ``energy_model`` as ``--solver`` and ``--energy``) and run it."""
-    return run_plan(check_mission(mission, registry, solvers, context, energy_model))
+    return run_plan(check_mission(mission, registry, solvers, context, energy_model), on_tour)
 
 
-def run_plan(plan: Plan) -> MissionResult:
-    """Plan every method on every surface of the mission and cost every move."""
+def run_plan(plan: Plan, on_tour: Callable[[int, int], None] | None = None) -> MissionResult:
+    """Plan every method on every surface of the mission and cost every move; ``on_tour(done, total)`` is told
+    before the first tour and as each tour is planned (the command line's progress: the plan layer never prints)."""
     mission = plan.mission
-    runs = [
-        join_tours(plan, tours)
+    surfaces = [
+        tours
         for method in plan.methods
         for surface in mission.surfaces
         if (tours := make_tours(mission, method, surface))
     ]
+    total, planned = sum(map(len, surfaces)), 0
+    if on_tour is not None:
+        on_tour(0, total)
+
+    def run(tour: Tour) -> Toured:
+        nonlocal planned
+        toured = run_tour(plan, tour)
+        planned += 1
+        if on_tour is not None:
+            on_tour(planned, total)
+        return toured
+
+    runs = [join_tours(plan, tours, run) for tours in surfaces]
     return MissionResult(
         mission=mission.name,
         cabinet=mission.cabinet.name,
@@ -203,10 +219,10 @@ def priced(plan: Plan, tour: Tour, staged: Staged) -> float:
     return float(cost(plan, tour, time(plan, tour, route(plan, tour, staged))).sum())
 
 
-def join_tours(plan: Plan, tours: list[Tour]) -> SurfaceRun:
-    """One surface's run: its tours station by station (the base's travel into them is
-    :func:`~.travel.with_travel`'s)."""
-    done = [run_tour(plan, tour) for tour in tours]
+def join_tours(plan: Plan, tours: list[Tour], run: Callable[[Tour], Toured] | None = None) -> SurfaceRun:
+    """One surface's run: its tours station by station, each planned by ``run`` (default :func:`run_tour`; the
+    base's travel into them is :func:`~.travel.with_travel`'s)."""
+    done = [run(tour) if run else run_tour(plan, tour) for tour in tours]
     checks = [d.trajectory for d in done]
     first = tours[0]
     return SurfaceRun(
@@ -309,14 +325,13 @@ def check(plan: Plan, tour: Tour, routed: Route, timed: Timed) -> Checked:
     for a, b, stage in zip(knots[:-1], knots[1:], routed.stages):
         samples = scene.path_samples(trajectory.q[a : b + 1])
         contact = in_contact(stage)
-        nearest, own = scene.nearest(samples, within=scene.margin + NEAR_MM, contact=contact)
-        value, hit = scene.report(samples[int(np.argmin(nearest))], contact)
+        closest, own = scene.closest(samples, within=scene.margin + NEAR_MM, contact=contact)
+        value, hit = scene.report(samples[closest], contact)
         gap = np.inf
         if contact:
-            touch = scene.touch(samples)
-            gap = float(touch.min())
+            gap, deepest = scene.closest_touch(samples)
             if gap < -CONTACT_TOLERANCE_MM:  # the sensor goes into the surface: say so first
-                hit = scene.report(samples[int(np.argmin(touch))], contact)[1]
+                hit = scene.report(samples[deepest], contact)[1]
         if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: that first of all
             hit = scene.report(samples[int(np.argmin(own))], contact)[1]
         clearance.append(value)
@@ -354,7 +369,7 @@ def collect(
             surface=tour.surface.name,
             feature=target.feature.name,
             kind=target.feature.kind,
-            point=target.index,
+            point=target.index + 1,
             target_mm=_triple(target.cabinet_mm),
             target_base_mm=_triple(target.base_mm),
             joints_deg=tuple(float(v) for v in np.degrees(touched[k])),
@@ -371,7 +386,7 @@ def collect(
             branch=branches[k],
             collision=move_hits[k],
             clearance_mm=move_clearance[k],
-            station=tour.index,
+            station=tour.index + 1,
             slow_move=move_slow[k],
             stretched=move_stretched[k],
             approach_error_mm=staged.approach_errors[k],
@@ -395,7 +410,7 @@ def collect(
         return_stretched=move_stretched[-1],
         motion=TourMotion(trajectory.times, trajectory.q, trajectory.qd, trajectory.qdd, trajectory.knots, tuple(touches),
                           plan.mission.timing, stage_spans(routed, trajectory.knots)),
-        index=tour.index,
+        index=tour.index + 1,
     )
     segments = tour.scene.segments(touched)
     radii = tour.scene.radii
@@ -409,7 +424,7 @@ def stage_spans(routed: Route, knots: np.ndarray) -> tuple[StageSpan, ...]:
     planned through via poses is one transit)."""
     spans: list[StageSpan] = []
     for k, (stage, owner) in enumerate(zip(routed.stages, routed.owners)):
-        target = owner if in_contact(stage) else None
+        target = owner + 1 if in_contact(stage) else None
         if spans and spans[-1].stage == stage and spans[-1].target == target:
             spans[-1] = StageSpan(stage, target, spans[-1].start, int(knots[k + 1]))
         else:
