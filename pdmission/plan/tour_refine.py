@@ -36,6 +36,7 @@ from ..model.frames import Target
 from ..model.methods import DetectionMethod
 from ..records import IKResult, TourPass
 from .pipeline import Plan
+from .scene import Scene
 from .stages import Staged, stage_targets
 from .timing import respect_limits
 
@@ -52,9 +53,9 @@ def refine_tour(
     plan: Plan,
     method: DetectionMethod,
     targets: list[Target],
-    scene,
+    scene: Scene,
     staged: Staged,
-    solve,
+    solve: Callable[..., IKResult],
     price: Callable[[Staged], float],
 ) -> Refined:
     """The tour pass over one tour planned by step 1 (``staged``); ``solve`` is step 1's (the layers before the tour
@@ -103,7 +104,7 @@ def refine_tour(
 
 
 @contextmanager
-def streams_kept(solvers) -> Iterator[None]:
+def streams_kept(solvers: list) -> Iterator[None]:
     """The solvers' random streams (``Solver.rng``) put back as they were: a trial's stages, whose poses the layers
     before the tour refiner may solve with random restarts, draw nothing that a later tour's step 1 would have
     drawn, so every tour before its pass is the plan without the tour refiner, and every trial starts alike."""
