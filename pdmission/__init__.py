@@ -28,6 +28,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from .model.arm_energy import joint_inertia
 from .model.frames import mission_points_base
 from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
@@ -157,5 +158,6 @@ __all__ = [
     "rest_profile",
     "solver",
     "straight_line",
+    "joint_inertia",
     "tool_axis",
 ]

@@ -413,8 +413,6 @@ def replay(
 ) -> None:
     """Plan a mission and replay every tour in MuJoCo at 1 kHz: its contacts per stage, its clearance and, with
     servos, its tracking error and joint torques (exit 1 on a contact outside the contact stages or a penetration)."""
-    from pathlib import Path
-
     from .model.loader import load_mission
     from .output.progress import Progress
     from .output.replay_report import render_replay
@@ -433,7 +431,7 @@ def replay(
         tours = sum(len(run.stations) for run in result.runs)
         with Progress() as bar:
             done = iter(range(1, tours + 1))
-            refereed = replay_mission(plan, result, registry, Path(mission).parent, dynamic,
+            refereed = replay_mission(plan, result, registry, dynamic,
                                       lambda: bar.count("replay", next(done), tours))  # fmt: skip
     _warn(result.warnings)
     if not result.ok:  # the planner's own verdict beside the referee's: every reason on stderr

@@ -441,6 +441,9 @@ class MissionResult:
     """What the plan left out that a user may not expect, one line each (a feature no method inspects)."""
     beside_paper: bool = False
     """Whether the report shows the paper's Table 12 figures beside ours."""
+    energy_sources: dict[str, str] = field(default_factory=dict)
+    """Where each energy constant came from (mean_speed, arm_mass, the model's own): 'mission', the URDF's data, or
+    the paper's defaults (:func:`pdmission.model.arm_energy.energy_sources`)."""
     sensor_bodies: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per method, the sensor body its collision checks saw: {'shape': 'box', 'size_mm': [w, h, depth]} or
     {'shape': 'cylinder', 'radius_mm': r, 'length_mm': depth} (the allowance included), or {} for none."""

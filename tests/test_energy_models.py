@@ -4,6 +4,7 @@ visible, third-party models, and bad model settings."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -246,8 +247,13 @@ def test_dynamics_on_an_arm_of_its_own_runs_once_given_its_values(tmp_path, dyna
     assert result.exit_code == 0, result.output
 
 
-def test_dynamics_on_the_urdf_arm_names_the_file_and_the_first_setting_it_lacks():
-    demo = str(KYN28A.parent / "ur5e-demo.yaml")
+def test_dynamics_on_a_urdf_arm_without_inertials_names_the_file_and_the_first_setting_it_lacks(tmp_path):
+    (tmp_path / "arms").mkdir()
+    urdf = (KYN28A.parent.parent / "arms" / "ur5e.urdf").read_text()
+    (tmp_path / "arms" / "ur5e.urdf").write_text(re.sub(r"<inertial>.*?</inertial>", "", urdf))
+    (tmp_path / "missions").mkdir()
+    demo = str(tmp_path / "missions" / "ur5e-demo.yaml")
+    Path(demo).write_text((KYN28A.parent / "ur5e-demo.yaml").read_text())
     result = CliRunner().invoke(app, ["run", demo, "--energy", "dynamics"], env=ALL_PLUGINS)
     reason = "arm 'ur5e' is not the paper's arm: give its links"
     assert_one_line_error(result, demo, "energy.models.dynamics.links", (reason,))

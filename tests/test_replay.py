@@ -3,22 +3,25 @@ are the dynamics model's, and on a planned tour the housing touches the cabinet 
 
 import json
 import math
+import re
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from pdmission.cli import app
 from pdmission.model.frames import Pose, stations_for
-from pdmission.model.loader import load_mission
+from pdmission.model.loader import load_mission, parse_mission
 from pdmission.output.replay_report import render_replay
 from pdmission.plan.pipeline import build_energy
 from pdmission.plan.runner import run_mission
 from pdmission.plan.scene import CONTACT_TOLERANCE_MM, Scene, coal_distances, scene_boxes
 from pdmission.plugins import load_registry
 from pdmission.studies.mjcf import M, tour_scene
-from pdmission.studies.replay import mission_inertials, pose_contacts, replay_mission, track
+from pdmission.studies.replay import effort_limits, mission_inertials, pose_contacts, replay_mission, track
 
 REGISTRY = load_registry()
 
@@ -133,8 +136,20 @@ def test_servos_holding_a_pose_give_the_gravity_torques_and_no_error():
     assert tracking.effort_nm == (None,) * 6 and tracking.over == []
 
 
-def test_a_mission_without_link_inertials_is_replayed_without_dynamics():
+def test_a_urdf_arm_is_replayed_with_its_inertials_and_effort_limits():
     mission = load_mission("missions/ur5e-demo.yaml")
+    inertials, said = mission_inertials(mission, REGISTRY, REGISTRY.method("tev"))
+    assert inertials is not None and "from URDF inertials" in said
+    assert inertials.mass.tolist() == [3.761, 8.058, 2.846, 1.37, 1.3, 0.365]  # arms/ur5e.urdf's
+    assert effort_limits(mission) == (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)
+
+
+def test_a_mission_without_link_inertials_is_replayed_without_dynamics(tmp_path):
+    bare = tmp_path / "ur5e.urdf"
+    bare.write_text(re.sub(r"<inertial>.*?</inertial>", "", Path("arms/ur5e.urdf").read_text()))
+    data = yaml.safe_load(Path("missions/ur5e-demo.yaml").read_text())
+    data["arm"]["urdf"] = str(bare)
+    mission = parse_mission(data)
     inertials, said = mission_inertials(mission, REGISTRY, REGISTRY.method("tev"))
     assert inertials is None and said.startswith("no dynamic replay:") and "links" in said
 

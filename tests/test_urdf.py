@@ -4,6 +4,7 @@ from the file, analytic takes only a spherical wrist of its shape, and a non-pap
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -69,7 +70,7 @@ def test_the_ur5e_forward_kinematics_is_pinocchios_to_a_picometre():
 
 def test_limits_speeds_and_names_come_from_the_urdf_and_the_missions_own_fields_win():
     read = pdmission.Arm(**arm_fields(UR5E, "base_link", "tool0", {"urdf": str(UR5E), "base_link": "base_link", "tip_link": "tool0"}))
-    assert read.name == "ur5e" and read.home == [0.0] * 6
+    assert read.name == "ur5e" and read.max_effort == [150.0] * 3 + [28.0] * 3
     assert [(lim.min, lim.max) for lim in read.limits] == [(-360, 360)] * 2 + [(-180, 180)] + [(-360, 360)] * 3
     assert read.max_speed == pytest.approx([180.0] * 6)
     assert read.link_radii == pytest.approx([75, 65, 55, 45, 45, 40])  # the links' collision cylinders
@@ -109,8 +110,10 @@ def test_analytic_declines_the_ur5e_in_one_line(tmp_path):
     assert "solver 'analytic' declines arm 'ur5e': no spherical wrist" in done.stderr
 
 
-def test_a_non_paper_arm_must_bring_its_own_energy_values():
-    data = _mission_data()
+def test_a_non_paper_arm_without_inertials_must_bring_its_own_energy_values(tmp_path):
+    bare = tmp_path / "bare.urdf"  # the UR5e without its inertials
+    bare.write_text(re.sub(r"<inertial>.*?</inertial>", "", UR5E.read_text()))
+    data = _mission_data(urdf=str(bare))
     del data["energy"]["arm_mass"]
     with pytest.raises(pdmission.MissionError, match="not the paper's arm") as error:
         parse_mission(data)
@@ -121,7 +124,7 @@ def test_a_non_paper_arm_must_bring_its_own_energy_values():
         pdmission.plan(parse_mission(data))
     assert error.value.field == "energy.models.paper"
     with pytest.raises(pdmission.MissionError, match="give its links") as error:
-        pdmission.plan(parse_mission(_mission_data()), energy="dynamics")
+        pdmission.plan(parse_mission(_mission_data(urdf=str(bare))), energy="dynamics")
     assert error.value.field == "energy.models.dynamics.links"
 
 

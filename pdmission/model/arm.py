@@ -14,7 +14,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
 from .chassis import Chassis
-from .ranges import MAX_LENGTH_MM, Angle, JointAcceleration, JointSpeed, Length
+from .ranges import MAX_INERTIA_KGM2, MAX_LENGTH_MM, MAX_MASS_KG, Angle, JointAcceleration, JointSpeed, Length
 
 
 SMALL_BATCH = 64
@@ -52,6 +52,29 @@ class JointLimit(BaseModel):
         return self
 
 
+class LinkInertial(BaseModel):
+    """The inertial data of the body joint i turns, in DH frame i: what a URDF's ``<inertial>`` elements say."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    mass: float = Field(gt=0, le=MAX_MASS_KG, description="kg")
+    com: list[Length] = Field(min_length=3, max_length=3, description="mm, the centre of mass in DH frame i")
+    inertia: list[list[Annotated[float, Field(ge=-MAX_INERTIA_KGM2, le=MAX_INERTIA_KGM2)]]] = Field(
+        description="kg·m², 3×3 about the centre of mass, frame i's axes (symmetric, positive semi-definite)"
+    )
+
+    @model_validator(mode="after")
+    def _physical(self) -> LinkInertial:
+        matrix = np.asarray(self.inertia, dtype=float)
+        if matrix.shape != (3, 3):
+            raise ValueError(f"inertia must be a 3×3 matrix, got shape {matrix.shape}")
+        if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-12):
+            raise ValueError("inertia must be symmetric")
+        if np.linalg.eigvalsh(matrix).min() < -1e-12:
+            raise ValueError("inertia must be positive semi-definite")
+        return self
+
+
 DEFAULT_LINK_RADIUS_MM = 50.0
 """The radius of every link of an arm that gives no ``link_radii``."""
 PAPER_LINK_RADII_MM = (80.0, 60.0, 55.0, 45.0, 45.0, 35.0)
@@ -81,6 +104,13 @@ class Arm(BaseModel):
         None, description="deg/s² per joint: the joints' acceleration limits (every timing keeps them; topp too)"
     )
     joint_names: list[str] | None = Field(None, description="the controller's joint names; default joint_1 … joint_n")
+    max_effort: list[Annotated[float, Field(gt=0, le=1e6)]] | None = Field(
+        None, description="N·m per joint: the joints' torque limits (a URDF's limit effort; the replay checks them)"
+    )
+    inertials: list[LinkInertial] | None = Field(
+        None, description="per link, its mass, centre of mass and inertia in DH frame i (a URDF's <inertial>s): "
+        "the energy models' defaults for this arm (docs/urdf-arms.md)"
+    )
     urdf: str | None = Field(
         None, description="a URDF file (relative to the mission) to read the arm from instead of dh: see docs/urdf-arms.md"
     )
@@ -111,7 +141,7 @@ class Arm(BaseModel):
             raise ValueError(f"limits has {len(self.limits)} entries but dh has {n} joints")
         if len(self.home) != n:
             raise ValueError(f"home has {len(self.home)} entries but dh has {n} joints")
-        for name in ("max_speed", "max_acceleration", "joint_names", "stow"):
+        for name in ("max_speed", "max_acceleration", "max_effort", "inertials", "joint_names", "stow"):
             values = getattr(self, name)
             if values is not None and len(values) != n:
                 raise ValueError(f"{name} has {len(values)} entries but dh has {n} joints")

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator
 
 from ..errors import MissionError
 from .approach import Approach
 from .arm import Arm, paper_arm
+from .arm_energy import derived_energy
 from .chassis import Chassis
 from .methods import MAX_DWELL_S, check_axis_tolerance, check_standoff
 from .ranges import (
@@ -145,6 +146,13 @@ class EnergyParameters(_Strict):
     mean_speed: list[Speed] = Field([2.0, 1.5, 1.0, 2.5, 3.0, 2.0], description="rad/s, per joint")
     arm_mass: float = Field(35.0, gt=0, le=MAX_MASS_KG, description="kg, without the sensor")
     g: float = Field(9.81, gt=0, le=MAX_GRAVITY_M_S2, description="m/s²")
+
+    _derived: dict[str, str] = PrivateAttr(default_factory=dict)
+
+    @property
+    def derived(self) -> dict[str, str]:
+        """The values filled in from the arm's own data (:mod:`.arm_energy`): name → where each came from."""
+        return dict(self._derived)
 
 
 _AxisTolerance = Annotated[float, Field(json_schema_extra={"exclusiveMinimum": 0, "exclusiveMaximum": 90})]
@@ -303,11 +311,17 @@ def check_geometry(mission: Mission) -> None:
                         )
     n = mission.arm.n_joints
     if not mission.arm.has_paper_geometry:
+        derived = derived_energy(mission.arm)
         for name in PER_ARM_ENERGY:
-            if name not in mission.energy.model_fields_set:
+            if name not in mission.energy.model_fields_set and name in derived:
+                value, source = derived[name]
+                setattr(mission.energy, name, value)
+                mission.energy._derived[name] = source
+            elif name not in mission.energy.model_fields_set:
                 raise MissionError(
                     f"arm '{mission.arm.name}' is not the paper's arm: give its {PER_ARM_ENERGY[name]} here (the "
-                    "default is the paper's Table 7 value for its own arm, see docs/urdf-arms.md)",
+                    "default is the paper's Table 7 value for its own arm, and the arm gives no data to derive it "
+                    "from, see docs/urdf-arms.md)",
                     field=f"energy.{name}",
                 )
     speeds = mission.energy.mean_speed
@@ -319,7 +333,8 @@ PER_ARM_ENERGY = {
     "mean_speed": "mean joint speeds (rad/s, per joint)",
     "arm_mass": "mass (kg, without the sensor)",
 }
-"""The energy section's fields whose defaults belong to the paper's arm: an other arm must give them (each
+"""The energy section's fields whose defaults belong to the paper's arm: an other arm must give them, or its own
+speed limits and inertials must (:mod:`.arm_energy`; each
 energy model checks its own settings' per-arm defaults, as ``paper`` does its moments of inertia)."""
 
 

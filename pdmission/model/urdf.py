@@ -31,7 +31,7 @@ from pydantic import ValidationError
 
 from ..errors import MissionError
 from .field_errors import from_validation
-from .urdf_xml import read_urdf
+from .urdf_xml import Joint, Link, Robot, Shape, read_urdf
 
 EPS = 1e-12
 """Unit-vector tolerance: axes whose cross product is shorter than this are parallel."""
@@ -76,36 +76,44 @@ def arm_fields(path: str | Path, base_link: str, tip_link: str, given: dict[str,
     for name in ("base_link", "tip_link"):
         if not isinstance(given.get(name), str) or not given[name]:
             raise MissionError("with urdf, name the chain's base_link and tip_link", field=f"arm.{name}")
-    from .arm import Arm
-
     chain = _chain(path, base_link, tip_link)
     try:
         with np.errstate(over="raise", invalid="raise", divide="raise"):
             dh, origins = dh_rows(chain["axes"], chain["points"], chain["tip"])
-            _check(chain, dh)
+            arm = _check(chain, dh)
     except FloatingPointError as exc:  # numbers each within range, but not together
         reason = f"the URDF's chain cannot be written as DH rows: its numbers overflow ({exc})"
         raise MissionError(reason, field="arm.urdf") from None
     lower, upper = np.degrees(chain["lower"]), np.degrees(chain["upper"])
-    home = np.where((lower <= 0) & (upper >= 0), 0.0, (lower + upper) / 2)
     fields: dict[str, Any] = {
         "name": chain["name"],
         "dh": dh,
         "limits": [{"min": float(lo), "max": float(hi)} for lo, hi in zip(lower, upper)],
-        "home": [float(v) for v in home],
         "joint_names": chain["names"],
     }
     if np.all(chain["velocity"] > 0):
         fields["max_speed"] = [float(v) for v in np.degrees(chain["velocity"])]
-    if chain["radii"] and all(r is not None for r in chain["radii"]) and "link_radii" in Arm.model_fields:
-        fields["link_radii"] = chain["radii"]
+    if np.all(chain["effort"] > 0):
+        fields["max_effort"] = [float(v) for v in chain["effort"]]
+    frames = arm.frames(np.zeros(len(dh)))  # DH frames 0..n at the zero pose, base_link's frame, mm
+    bodies = [body_inertial(chain, i, frames[i + 1]) for i in range(len(dh))]
+    if all(body is not None for body in bodies):
+        fields["inertials"] = bodies
+    radii = [body_radius(chain, i, frames[i, :3, 3], frames[i + 1, :3, 3], Path(path)) for i in range(len(dh))]
+    if all(r is not None for r in radii):
+        fields["link_radii"] = radii
     fields.update({k: v for k, v in given.items() if k not in ("urdf", "base_link", "tip_link") and v is not None})
+    if fields.get("home") is None:
+        from .home import regular_home
+
+        fields["home"] = regular_home(fields, lower, upper)
     fields.update(urdf=str(given["urdf"]), base_link=base_link, tip_link=tip_link)
     return fields
 
 
 def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
-    """The joints from ``base_link`` to ``tip_link`` at the zero pose, in base_link's frame (mm)."""
+    """The joints from ``base_link`` to ``tip_link`` at the zero pose, in base_link's frame (mm), and the links
+    each joint turns (``bodies``: per joint, each link with its zero pose, metres)."""
     robot = read_urdf(path)
     for name, where in ((base_link, "arm.base_link"), (tip_link, "arm.tip_link")):
         if name not in robot.links:
@@ -120,7 +128,7 @@ def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
         link = into[link].parent
     joints.reverse()
     pose = np.eye(4)
-    axes, points, names, lower, upper, velocity, radii = [], [], [], [], [], [], []
+    axes, points, names, lower, upper, velocity, effort = [], [], [], [], [], [], []
     for joint in joints:
         pose = pose @ (joint.origin if joint.origin is not None else np.eye(4))
         if joint.type == "fixed":
@@ -137,8 +145,7 @@ def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
         lower.append(-np.pi if continuous else float(limit.lower))
         upper.append(np.pi if continuous else float(limit.upper))
         velocity.append(float(limit.velocity) if limit is not None and limit.velocity else 0.0)
-        radius = robot.links[joint.child].radius
-        radii.append(None if radius is None else radius * 1000.0)
+        effort.append(float(limit.effort) if limit is not None and limit.effort else 0.0)
     if not axes:
         raise MissionError(f"no revolute joint between '{base_link}' and '{tip_link}'", field="arm.tip_link")
     tip = pose.copy()
@@ -146,8 +153,143 @@ def _chain(path: str | Path, base_link: str, tip_link: str) -> dict[str, Any]:
     return {
         "name": robot.name or Path(path).stem, "joints": joints, "axes": np.array(axes),
         "points": np.array(points), "tip": tip, "names": names, "lower": np.array(lower), "upper": np.array(upper),
-        "velocity": np.array(velocity), "radii": radii,
+        "velocity": np.array(velocity), "effort": np.array(effort), "bodies": _bodies(robot, base_link, joints),
     }  # fmt: skip
+
+
+def _bodies(robot: Robot, base_link: str, chain: list[Joint]) -> list[list[tuple[Link, np.ndarray]]]:
+    """Per revolute joint of the chain, the links it turns (each with its pose at the zero pose in base_link's
+    frame, metres): every link below base_link whose nearest revolute chain joint above it is that joint, so
+    links fixed to a chain link, and branches off it at their zero pose, ride with it."""
+    movable = [joint.name for joint in chain if joint.type != "fixed"]
+    below: dict[str, list[Joint]] = {}
+    for joint in robot.joints.values():
+        below.setdefault(joint.parent, []).append(joint)
+    out: list[list[tuple[Link, np.ndarray]]] = [[] for _ in movable]
+    stack = [(base_link, np.eye(4), -1)]
+    while stack:  # the joints are a tree, so every link is reached once
+        link, pose, body = stack.pop()
+        if body >= 0:
+            out[body].append((robot.links[link], pose))
+        for joint in below.get(link, []):
+            turned = movable.index(joint.name) if joint.name in movable else body
+            stack.append((joint.child, pose @ (joint.origin if joint.origin is not None else np.eye(4)), turned))
+    return out
+
+
+def body_inertial(chain: dict[str, Any], i: int, frame: np.ndarray) -> dict[str, Any] | None:
+    """The inertial of the links joint i turns, in DH frame i (``frame``: its pose at the zero pose, mm): mass
+    (kg), centre of mass (mm) and inertia about it (kg·m², frame i's axes); None if they give no mass."""
+    inverse = np.linalg.inv(_metres(frame))
+    parts = [(link.inertial, inverse @ pose @ link.inertial.origin) for link, pose in chain["bodies"][i] if link.inertial]
+    mass = sum(inertial.mass for inertial, _ in parts)
+    if not mass > 0:
+        return None
+    com = sum(inertial.mass * place[:3, 3] for inertial, place in parts) / mass
+    inertia = np.zeros((3, 3))
+    for inertial, place in parts:
+        turn, offset = place[:3, :3], place[:3, 3] - com
+        inertia += turn @ inertial.inertia @ turn.T + inertial.mass * (offset @ offset * np.eye(3) - np.outer(offset, offset))
+    inertia = (inertia + inertia.T) / 2
+    return {"mass": float(mass), "com": [float(v) for v in com * 1000.0], "inertia": inertia.tolist()}
+
+
+RIM_POINTS = 720
+"""A cylinder's rim is bounded by the polygon of this many sides around it (its radius 1e-5 larger)."""
+
+
+def body_radius(chain: dict[str, Any], i: int, start: np.ndarray, end: np.ndarray, urdf: Path) -> float | None:
+    """The radius (mm) of the capsule around the segment ``start`` → ``end`` (frame origins i-1 and i at the zero
+    pose, mm) that holds every collision shape of the links joint i turns; None if they have none. The distance
+    to a segment is convex, so the shapes' extreme points bound it: a box's corners, a cylinder's rims (by a
+    polygon around them), a sphere's or capsule's centres plus its radius, a mesh's vertices."""
+    shapes = [(link, pose @ shape.origin, shape) for link, pose in chain["bodies"][i] for shape in link.shapes]
+    if not shapes:
+        return None
+    reach = 0.0
+    for link, pose, shape in shapes:
+        coaxial = _coaxial_cylinder(shape, pose, start, end)
+        if coaxial is not None:
+            reach = max(reach, coaxial)
+            continue
+        points, grow = _extreme_points(shape, link.name, urdf)
+        placed = (pose[:3, :3] @ points.T).T + pose[:3, 3]
+        reach = max(reach, float(_to_segment(placed * 1000.0, start, end).max()) + grow * 1000.0)
+    return reach
+
+
+def _coaxial_cylinder(shape: Shape, pose: np.ndarray, start: np.ndarray, end: np.ndarray) -> float | None:
+    """The exact radius (mm) that holds a cylinder whose axis lies on the segment's line (the common case: a link's
+    housing along its DH segment): its radius, or the distance to the rim past the segment's end; else None."""
+    span = end - start
+    length = float(np.linalg.norm(span))
+    if shape.kind != "cylinder" or length == 0:
+        return None
+    direction, centre = span / length, pose[:3, 3] * 1000.0 - start
+    axis = pose[:3, 2]
+    if np.linalg.norm(np.cross(axis, direction)) > 1e-12 or np.linalg.norm(np.cross(centre, direction)) > 1e-9:
+        return None
+    middle, half, radius = centre @ direction, shape.length * 500.0, shape.radius * 1000.0
+    over = max(0.0, half - middle, middle + half - length)  # how far the cylinder's end passes the segment's
+    return float(np.hypot(radius, over))
+
+
+def _extreme_points(shape: Shape, link: str, urdf: Path) -> tuple[np.ndarray, float]:
+    """Points (k, 3, metres, the shape's frame) whose hull holds the shape once grown by the returned radius."""
+    if shape.kind == "box":
+        return np.array(np.meshgrid(*[(-s / 2, s / 2) for s in shape.size])).reshape(3, -1).T, 0.0
+    if shape.kind == "cylinder":
+        angle = np.linspace(0.0, 2 * np.pi, RIM_POINTS, endpoint=False)
+        rim = shape.radius / np.cos(np.pi / RIM_POINTS) * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+        ends = [np.column_stack([rim, np.full(RIM_POINTS, z)]) for z in (-shape.length / 2, shape.length / 2)]
+        return np.concatenate(ends), 0.0
+    if shape.kind == "mesh":
+        return mesh_vertices(shape, link, urdf), 0.0
+    return np.array([[0.0, 0.0, -shape.length / 2], [0.0, 0.0, shape.length / 2]]), shape.radius  # sphere, capsule
+
+
+def mesh_vertices(shape: Shape, link: str, urdf: Path) -> np.ndarray:
+    """A collision mesh's vertices (metres, scaled), read with trimesh from its file relative to the URDF."""
+    import trimesh
+
+    path = mesh_path(shape.mesh, urdf)
+    if not path.is_file():
+        raise MissionError(f"link '{link}': its collision mesh {shape.mesh} is not a file ({path})", field="arm.urdf")
+    try:
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as exc:  # trimesh raises many kinds on a file it cannot read
+        raise MissionError(f"link '{link}': cannot read its collision mesh {path}: {exc}", field="arm.urdf") from None
+    vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
+    if not len(vertices) or not np.isfinite(vertices).all():
+        raise MissionError(f"link '{link}': its collision mesh {path} has no finite vertices", field="arm.urdf")
+    return vertices * np.asarray(shape.scale)
+
+
+def mesh_path(name: str, urdf: Path) -> Path:
+    """A mesh's file: ``file://`` paths as they are, ``package://PKG/rest`` under the nearest folder above the URDF
+    named PKG (else beside the URDF), any other path relative to the URDF's folder."""
+    if name.startswith("file://"):
+        return Path(name[len("file://"):])
+    folder = urdf.resolve().parent
+    if name.startswith("package://"):
+        package, _, rest = name[len("package://"):].partition("/")
+        root = next((above for above in (folder, *folder.parents) if above.name == package), folder)
+        return root / rest
+    return folder / name
+
+
+def _to_segment(points: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """(k,) distances from points (k, 3) to the segment start → end."""
+    span = end - start
+    length = span @ span
+    t = np.clip((points - start) @ span / length, 0.0, 1.0) if length > 0 else np.zeros(len(points))
+    return np.linalg.norm(points - (start + t[:, None] * span), axis=-1)
+
+
+def _metres(frame: np.ndarray) -> np.ndarray:
+    out = frame.copy()
+    out[:3, 3] /= 1000.0
+    return out
 
 
 def dh_rows(axes: np.ndarray, points: np.ndarray, tip: np.ndarray) -> tuple[list[dict[str, float]], np.ndarray]:
@@ -214,8 +356,9 @@ def _tool_frame(z_prev, x_prev, o_prev, tip):
     return z, x, o, span @ z_prev, span @ x
 
 
-def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> None:
-    """The DH rows' tool point against the URDF chain's own product of transforms on random joint vectors."""
+def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> Any:
+    """The DH rows' tool point against the URDF chain's own product of transforms on random joint vectors; the
+    arm of those rows (wide limits)."""
     from .arm import Arm, JointLimit
 
     n = len(dh)
@@ -229,6 +372,7 @@ def _check(chain: dict[str, Any], dh: list[dict[str, float]]) -> None:
     gap = np.abs(arm.fk(q) - chain_fk(chain, q)).max()
     if gap > CHECK_MM:
         raise MissionError(f"the chain cannot be written as DH rows (they miss the URDF's tip by {gap:.3g} mm)", field="arm.urdf")
+    return arm
 
 
 def chain_fk(chain: dict[str, Any], q: np.ndarray) -> np.ndarray:

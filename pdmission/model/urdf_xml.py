@@ -2,7 +2,7 @@
 entities, no DOCTYPE, a size and a nesting limit, every number finite and bounded, and the joints a tree.
 
 What pdmission takes from a URDF is small (each joint's type, parent, child, origin, axis and limits; each
-link's first round collision shape), so it reads that itself instead of through a lenient parser that
+link's inertial and collision shapes), so it reads that itself instead of through a lenient parser that
 falls back to guessing on malformed XML and logs as it does. Every refusal is one
 :class:`~pdmission.errors.MissionError` at ``arm.urdf`` naming the file, the element and the reason
 (see ``docs/robustness.md``).
@@ -36,6 +36,8 @@ class Limit:
     lower: float | None
     upper: float | None
     velocity: float | None
+    effort: float | None = None
+    """N·m, the joint's torque limit."""
 
 
 @dataclass(frozen=True)
@@ -52,11 +54,37 @@ class Joint:
 
 
 @dataclass(frozen=True)
+class Inertial:
+    """A link's ``<inertial>``: mass (kg), its centre-of-mass frame (4×4 in the link's frame, metres) and the
+    inertia about the centre of mass in that frame's axes (3×3, kg·m²)."""
+
+    mass: float
+    origin: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class Shape:
+    """One ``<collision>`` shape: its kind (box, cylinder, sphere, capsule or mesh), its pose in the link's frame
+    (4×4, metres) and its size: ``size`` (box, metres), ``radius`` and ``length`` (metres), or ``mesh`` (the
+    file as the URDF names it) and ``scale``."""
+
+    kind: str
+    origin: np.ndarray
+    size: tuple[float, ...] = ()
+    radius: float = 0.0
+    length: float = 0.0
+    mesh: str = ""
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+
+@dataclass(frozen=True)
 class Link:
-    """A link, with the radius (metres) of its first cylinder, capsule or sphere collision shape, if any."""
+    """A link: its inertial (None if it gives none) and its collision shapes."""
 
     name: str
-    radius: float | None
+    inertial: Inertial | None = None
+    shapes: tuple[Shape, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -149,7 +177,8 @@ def robot_of(robot: _Element, file: str) -> Robot:
         name = _name(element, "link", file)
         if name in links:
             raise MissionError(f"the URDF {file} has two links named '{name}'", field=FIELD)
-        links[name] = Link(name, _radius(element, name, file))
+        where = f"link '{name}' of the URDF {file}"
+        links[name] = Link(name, _inertial(element, where), _shapes(element, where))
     joints: dict[str, Joint] = {}
     for element in robot.all("joint"):
         joint = _joint(element, file)
@@ -189,10 +218,12 @@ def _joint(element: _Element, file: str) -> Joint:
     limit_element = element.first("limit")
     limit = None
     if limit_element is not None:
-        lower, upper, velocity = (_number(limit_element, key, where) for key in ("lower", "upper", "velocity"))
-        if velocity is not None and velocity < 0:
-            raise MissionError(f"{where}: limit velocity {velocity:g} is negative", field=FIELD)
-        limit = Limit(lower, upper, velocity)
+        keys = ("lower", "upper", "velocity", "effort")
+        lower, upper, velocity, effort = (_number(limit_element, key, where) for key in keys)
+        for key, value in (("velocity", velocity), ("effort", effort)):
+            if value is not None and value < 0:
+                raise MissionError(f"{where}: limit {key} {value:g} is negative", field=FIELD)
+        limit = Limit(lower, upper, velocity, effort)
     kind = element.attrib.get("type", "")
     return Joint(name, kind, ends["parent"], ends["child"], pose, axis / np.linalg.norm(axis), limit)
 
@@ -235,16 +266,52 @@ def _number(element: _Element, key: str, where: str) -> float | None:
     return float(_numbers(element, key, 1, where, "")[0])
 
 
-def _radius(link: _Element, name: str, file: str) -> float | None:
-    """The radius (metres) of the link's first round collision shape, if it has one."""
+def _inertial(link: _Element, where: str) -> Inertial | None:
+    """The link's ``<inertial>``: a mass >= 0 and an inertia that is symmetric positive semi-definite."""
+    element = link.first("inertial")
+    if element is None:
+        return None
+    mass_element, matrix = element.first("mass"), element.first("inertia")
+    mass = 0.0 if mass_element is None else _number(mass_element, "value", where) or 0.0
+    if mass < 0:
+        raise MissionError(f"{where}: inertial mass {mass:g} is negative", field=FIELD)
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    xx, xy, xz, yy, yz, zz = (0.0 if matrix is None else _number(matrix, key, where) or 0.0 for key in keys)
+    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    if np.linalg.eigvalsh(inertia).min() < -1e-9 * max(1.0, np.abs(inertia).max()):
+        raise MissionError(f"{where}: its inertia is not positive semi-definite", field=FIELD)
+    origin = element.first("origin")
+    return Inertial(mass, np.eye(4) if origin is None else _pose(origin, where), inertia)
+
+
+ROUND = ("cylinder", "capsule", "sphere")
+
+
+def _shapes(link: _Element, where: str) -> tuple[Shape, ...]:
+    """Every collision shape of the link, sizes checked positive (a mesh keeps its file name)."""
+    out = []
     for collision in link.all("collision"):
         geometry = collision.first("geometry")
-        for shape in (geometry.all("cylinder") + geometry.all("capsule") + geometry.all("sphere")) if geometry else []:
-            if "radius" in shape.attrib:
-                radius = _number(shape, "radius", f"link '{name}' of the URDF {file}")
-                if radius:
-                    return radius
-    return None
+        origin = collision.first("origin")
+        pose = np.eye(4) if origin is None else _pose(origin, where)
+        for shape in geometry.children if geometry is not None else []:
+            if shape.tag == "box":
+                size = tuple(float(v) for v in _numbers(shape, "size", 3, where, ""))
+                out.append(Shape("box", pose, size=size))
+            elif shape.tag in ROUND:
+                radius = _number(shape, "radius", where) or 0.0
+                length = 0.0 if shape.tag == "sphere" else _number(shape, "length", where) or 0.0
+                out.append(Shape(shape.tag, pose, radius=radius, length=length))
+            elif shape.tag == "mesh":
+                if not shape.attrib.get("filename"):
+                    raise MissionError(f"{where}: a collision mesh names no filename", field=FIELD)
+                scale = tuple(float(v) for v in _numbers(shape, "scale", 3, where, "1 1 1"))
+                out.append(Shape("mesh", pose, mesh=shape.attrib["filename"], scale=scale))
+            else:
+                continue
+            if min(out[-1].size or (out[-1].radius,)) < 0 or out[-1].length < 0:
+                raise MissionError(f"{where}: its collision {shape.tag} has a negative size", field=FIELD)
+    return tuple(out)
 
 
 def _check_tree(joints: dict[str, Joint], file: str) -> None:

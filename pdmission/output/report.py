@@ -220,6 +220,8 @@ def summary_lines(result: MissionResult) -> list[str]:
         covered = " and ".join(checked)
         lines.append(f"limits: the samples checked for joint {covered} only (the arm declares no {unchecked})")
     lines += [f"warning: {warning}" for warning in result.warnings]
+    if any(source != "mission" and not source.startswith("paper") for source in result.energy_sources.values()):
+        lines.append("energy constants: " + ", ".join(f"{k} from {v}" for k, v in result.energy_sources.items()))
     if result.plugins:
         lines.append(f"plugins: {plugin_origins(result.plugins)}")
     return lines
@@ -344,6 +346,7 @@ def to_dict(result: MissionResult) -> dict[str, Any]:
         "collisions": result.collisions,
         "plugins": result.plugins,
         "warnings": result.warnings,
+        "energy_sources": result.energy_sources,
         "targets": [
             {
                 "method": t.method,

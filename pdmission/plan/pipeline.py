@@ -20,6 +20,7 @@ from ..errors import MissionError
 from ..model.arm import Arm
 from ..model.field_errors import field_path
 from ..model.frames import mission_points_base, uninspected
+from ..model.home import home_warning
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Stage
 from ..plugins import Registry
@@ -285,7 +286,7 @@ def check_mission(
     energy = build_energy(mission, registry, energy_model)
     used = {"methods": [m.name for m in methods], "solvers": pipeline.names, "energy_models": [energy.name]}
     plugins = {table: {name: registry.origin(table, name) for name in names} for table, names in used.items()}
-    return Plan(mission, methods, pipeline, energy, plugins, uninspected(mission, methods))
+    return Plan(mission, methods, pipeline, energy, plugins, uninspected(mission, methods) + home_warning(mission.arm))
 
 
 def resolve_methods(mission: Mission, registry: Registry) -> list[DetectionMethod]:

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.approach import axis_angle, tool_axis
+from ..model.arm_energy import energy_sources
 from ..model.frames import Pose, Target, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Station, Surface
@@ -158,6 +159,7 @@ def run_plan(plan: Plan) -> MissionResult:
         plugins=plan.plugins,
         warnings=plan.warnings,
         beside_paper=mission.beside_paper,
+        energy_sources=energy_sources(mission, plan.energy),
         sensor_bodies={method.name: method.body.as_shape() if method.body else {} for method in plan.methods},
     )
 

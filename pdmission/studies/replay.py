@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -151,7 +150,7 @@ def stage_of_steps(times: np.ndarray, motion_times: np.ndarray, stages) -> tuple
 
 def mission_inertials(mission: Mission, registry: Registry, method: DetectionMethod) -> tuple[Inertials | None, str]:
     """The links' inertial data from the ``dynamics`` energy model (the mission's ``energy.models.dynamics``, else
-    its defaults for the paper's arm), or None and why."""
+    the arm's own inertials, else its defaults for the paper's arm), or None and why."""
     try:
         model = build_energy(mission, registry, "dynamics")
     except MissionError as error:
@@ -163,42 +162,30 @@ def mission_inertials(mission: Mission, registry: Registry, method: DetectionMet
         np.asarray(bodies.mass, float), np.asarray(bodies.com, float), np.asarray(bodies.inertia, float),
         np.asarray(bodies.rotor_inertia, float), float(method.sensor_mass),
     )  # fmt: skip
-    source = "energy.models.dynamics" if "dynamics" in mission.energy.models else "the dynamics model's defaults"
-    return inertials, f"link masses and inertias from {source}, rotors reflected through their gears"
+    source = {"mission": "energy.models.dynamics", "paper estimates": "the dynamics model's defaults"}
+    links = getattr(model, "sources", {}).get("dynamics.links", "paper estimates")
+    return inertials, f"link masses and inertias from {source.get(links, links)}, rotors reflected through their gears"
 
 
-def effort_limits(mission: Mission, folder: Path | None) -> tuple[float | None, ...]:
-    """Per joint, the URDF's ``limit effort`` in N·m (None where the arm has no URDF or the joint gives none)."""
-    n = mission.arm.n_joints
-    if not mission.arm.urdf:
-        return (None,) * n
-    import yourdfpy
-
-    path = Path(mission.arm.urdf)
-    path = path if path.is_absolute() or folder is None else folder / path
-    robot = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
-    out = []
-    for name in mission.arm.names:
-        joint = robot.joint_map.get(name)
-        effort = joint.limit.effort if joint is not None and joint.limit is not None else None
-        out.append(float(effort) if effort else None)
-    return tuple(out)
+def effort_limits(mission: Mission) -> tuple[float | None, ...]:
+    """Per joint, the arm's torque limit in N·m (``Arm.max_effort``, a URDF's ``limit effort``, read by pdmission's
+    strict reader); None for each joint of an arm that gives none."""
+    effort = mission.arm.max_effort
+    return tuple(float(v) for v in effort) if effort is not None else (None,) * mission.arm.n_joints
 
 
 def replay_mission(
     mission: Mission,
     result: MissionResult,
     registry: Registry,
-    folder: Path | None = None,
     dynamic: bool = True,
     on_tour: Callable[[], None] | None = None,
 ) -> MissionReplay:
     """Replay every tour of ``result`` (planned from ``mission``) in MuJoCo, kinematically and, with ``dynamic``
-    and link inertials, dynamically. ``folder`` is the mission file's (the URDF's path is relative to it);
-    ``on_tour`` is called after each tour."""
+    and link inertials, dynamically; ``on_tour`` is called after each tour."""
     methods = {m.name: m for m in resolve_methods(mission, registry)}
     distmax = max(2.0 * mission.clearance_margin, 50.0)
-    efforts = effort_limits(mission, folder) if dynamic else ()
+    efforts = effort_limits(mission) if dynamic else ()
     tours, note = [], "" if dynamic else "not asked (--no-dynamic)"
     for run in result.runs:
         method = methods[run.method]

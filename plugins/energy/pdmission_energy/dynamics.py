@@ -14,7 +14,11 @@ Holding the arm against gravity costs copper loss every second, and the drives d
 a slower move is not free here as it is under ``paper``. Gear losses and friction are left out (an
 efficiency of 1): the model is a lower bound on a real arm's draw, not a datasheet fit.
 
-Default estimates (every one may be set in the mission's ``energy.models.dynamics``): link masses
+For an arm that is not the paper's, the links' inertial data come from the arm's own (a URDF's ``<inertial>``s,
+``Arm.inertials``) and the drives, without a datasheet, are estimated from its torque and speed limits
+(:func:`estimated_drives`); the mission's ``energy.models.dynamics`` wins over both.
+
+Default estimates for the paper's arm (every one may be set in the mission's ``energy.models.dynamics``): link masses
 8, 11, 6, 5, 3 and 2 kg (the paper's 35 kg unloaded arm), each link a solid rod of radius 60 mm between
 its two DH frame origins; the method's sensor as a point mass at the tool; and drives after Table 3's
 motor families (48 V windings, values of the order of the families' catalogue data): RE 50 on joints 1
@@ -108,6 +112,30 @@ class DynamicsSettings(EnergySettings):
     link_radius: float = Field(60.0, gt=0, le=1_000, description="mm: the rod radius of the default link inertias")
 
 
+MOTOR_TOP_SPEED = 5000 * 2 * np.pi / 60
+"""rad/s: an estimated drive's motor turns this fast (5000 rpm) at its joint's speed limit, which sets its gear."""
+WINDING_V = 48.0
+"""V: an estimated drive's winding reaches this back-EMF at its top speed (Table 3's 48 V families)."""
+COPPER_SHARE = 0.25
+"""An estimated drive loses this share of its joint's rated power (effort limit × speed limit) as copper heat at
+its effort limit."""
+
+
+def estimated_drives(arm: Arm) -> list[Drive] | None:
+    """Drives sized from the arm's own torque and speed limits (a URDF's ``limit effort`` and ``velocity``), or None
+    without both: gear ratio = :data:`MOTOR_TOP_SPEED` / the speed limit, torque constant = :data:`WINDING_V` /
+    :data:`MOTOR_TOP_SPEED`, resistance such that the copper loss at the effort limit is :data:`COPPER_SHARE` of
+    the rated power; no rotor inertia. Estimates in place of a datasheet, stated in the report."""
+    if arm.max_effort is None or arm.max_speed is None:
+        return None
+    drives = []
+    for effort, speed in zip(arm.max_effort, np.radians(arm.max_speed)):
+        ratio, constant = MOTOR_TOP_SPEED / speed, WINDING_V / MOTOR_TOP_SPEED
+        resistance = COPPER_SHARE * speed * ratio**2 * constant**2 / effort
+        drives.append(Drive(motor="estimated", gear_ratio=ratio, resistance=resistance, torque_constant=constant))
+    return drives
+
+
 PER_ARM_SETTINGS = {
     "links": "links (each link's mass)",
     "drives": "drives (each joint's gear ratio, resistance and torque constant)",
@@ -117,14 +145,16 @@ PER_ARM_SETTINGS = {
 
 
 def _given_for_another_arm(arm: Arm, s: DynamicsSettings) -> None:
-    """On an arm that is not the paper's, every setting whose default estimates the paper's arm is given: the link
-    masses, the drives, and the rod radius unless every link gives its own inertia; else bad input naming the
-    first one missing (the defaults would silently price another arm as the paper's)."""
-    rods = s.links is None or any(link.inertia is None for link in s.links)
+    """On an arm that is not the paper's, every setting whose default estimates the paper's arm is given, or the
+    arm's own data give it: the link masses (or the arm's inertials), the drives (or the arm's torque and speed
+    limits), and the rod radius unless every link gives its own inertia; else bad input naming the first one
+    missing (the defaults would silently price another arm as the paper's)."""
+    links = s.links is None and arm.inertials is None
+    rods = s.links is not None and any(link.inertia is None for link in s.links)
     unset = {
-        "links": s.links is None,
-        "drives": s.drives is None,
-        "link_radius": rods and "link_radius" not in s.model_fields_set,
+        "links": links,
+        "drives": s.drives is None and estimated_drives(arm) is None,
+        "link_radius": (links or rods) and "link_radius" not in s.model_fields_set,
     }
     missing = [name for name, absent in unset.items() if absent]
     if missing:
@@ -147,10 +177,25 @@ class DynamicsEnergy(EnergyModel):
         super().__init__(arm, parameters, settings)
         s: DynamicsSettings = self.settings  # type: ignore[assignment]
         n = arm.n_joints
-        if arm.dh != paper_arm().dh:
+        paper = arm.dh == paper_arm().dh
+        if not paper:
             _given_for_another_arm(arm, s)
-        links = s.links if s.links is not None else [Link(mass=m) for m in DEFAULT_LINK_MASSES[:n]]
-        drives = s.drives if s.drives is not None else list(DEFAULT_DRIVES[:n])
+        own = "URDF" if arm.urdf else "arm"
+        if s.links is not None:
+            links, link_source = s.links, "mission"
+        elif arm.inertials is not None:  # the same fields: mass, com (mm), inertia
+            links, link_source = list(arm.inertials), f"{own} inertials"
+        else:
+            links, link_source = [Link(mass=m) for m in DEFAULT_LINK_MASSES[:n]], "paper estimates"
+        if s.drives is not None:
+            drives, drive_source = s.drives, "mission"
+        elif not paper:
+            drives = estimated_drives(arm)
+            drive_source = f"estimated from the {own}'s effort and velocity limits"
+        else:
+            drives, drive_source = list(DEFAULT_DRIVES[:n]), "paper Table 3 families"
+        self.sources = {"dynamics.links": link_source, "dynamics.drives": drive_source}
+        """Where this model's constants came from, for the report."""
         for name, values in (("links", links), ("drives", drives)):
             if len(values) != n:
                 raise ValueError(f"{name} has {len(values)} entries but the arm has {n} joints")

@@ -29,6 +29,7 @@ from pdmission import (
     EnergyParameters,
     EnergySettings,
     Trajectory,
+    joint_inertia,
     paper_arm,
     straight_line,
 )
@@ -57,14 +58,21 @@ class PaperEnergy(EnergyModel):
     def __init__(self, arm: Arm, parameters: EnergyParameters, settings: PaperSettings | None = None) -> None:
         super().__init__(arm, parameters, settings)
         s: PaperSettings = self.settings  # type: ignore[assignment]
+        inertia, source = s.inertia, "mission" if "inertia" in s.model_fields_set else "paper Table 7"
         if "inertia" not in s.model_fields_set and arm.dh != paper_arm().dh:
-            raise ValueError(
-                f"arm '{arm.name}' is not the paper's arm: give its moments of inertia (kg·m², per joint) as "
-                "energy.models.paper.inertia (the default is Table 7's, for the paper's arm only)"
-            )
-        if len(s.inertia) != arm.n_joints:
-            raise ValueError(f"inertia has {len(s.inertia)} entries but the arm has {arm.n_joints} joints")
-        self.inertia = np.asarray(s.inertia, dtype=float)
+            if arm.inertials is None:
+                raise ValueError(
+                    f"arm '{arm.name}' is not the paper's arm: give its moments of inertia (kg·m², per joint) as "
+                    "energy.models.paper.inertia, or its links' inertials (the default is Table 7's, for the paper's "
+                    "arm only)"
+                )
+            inertia = joint_inertia(arm)
+            source = f"{'URDF' if arm.urdf else 'arm'} inertials at home"
+        if len(inertia) != arm.n_joints:
+            raise ValueError(f"inertia has {len(inertia)} entries but the arm has {arm.n_joints} joints")
+        self.inertia = np.asarray(inertia, dtype=float)
+        self.sources = {"paper.inertia": source}
+        """Where this model's constants came from, for the report."""
         self.friction = s.friction
 
     def timed_move(
