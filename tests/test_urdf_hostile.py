@@ -73,7 +73,7 @@ HOSTILE = st.one_of(
     st.builds(_joint_attribute, st.sampled_from(JOINTS), st.just("axis"), st.just("xyz"), st.just("0 0 0")),
     st.builds(
         _joint_attribute, st.sampled_from(JOINTS), st.just("limit"),
-        st.sampled_from(["lower", "upper", "velocity"]), st.sampled_from(HOSTILE_NUMBERS),
+        st.sampled_from(["lower", "upper", "velocity", "effort"]), st.sampled_from(HOSTILE_NUMBERS),
     ),  # fmt: skip
     st.just(_doctype('<!ENTITY x SYSTEM "file:///etc/passwd">', "&x;")),
     st.just(_doctype(LAUGHS, "&j;")),
@@ -120,8 +120,14 @@ def test_a_hostile_urdf_is_bad_input_in_one_line(text):
         (_doctype('<!ENTITY x SYSTEM "file:///etc/passwd">', "&x;"), "DOCTYPE"),
         (_nested(300), "nest more than"),
         (UR5E.replace('name="ur5e"', 'name="ur5e&nope;"', 1), "undefined entity"),
+        (UR5E.replace('<mass value="8.058"/>', '<mass value="-8"/>'), "inertial mass -8 is negative"),
+        (UR5E.replace('ixx="0.129801" ixy="0"', 'ixx="0.129801" ixy="5"'), "not positive semi-definite"),
+        (_joint_attribute("elbow_joint", "limit", "effort", "-150"), "limit effort -150 is negative"),
+        (UR5E.replace('<cylinder radius="0.065"', '<cylinder radius="-0.065"'), "negative size"),
+        (UR5E.replace('<cylinder radius="0.065" length="0.425"/>', "<mesh/>"), "names no filename"),
     ],
-    ids=["loop-off-base", "loop-through-base", "two-parents", "zero-axis", "inf-rpy", "entity", "depth", "undefined"],
+    ids=["loop-off-base", "loop-through-base", "two-parents", "zero-axis", "inf-rpy", "entity", "depth", "undefined",
+         "negative-mass", "indefinite-inertia", "negative-effort", "negative-radius", "mesh-without-file"],
 )
 def test_each_kind_of_hostile_urdf_says_why(tmp_path, text, reason):
     urdf = tmp_path / "arm.urdf"
