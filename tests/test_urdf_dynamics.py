@@ -50,7 +50,8 @@ def test_the_urdf_inertials_give_pinocchios_torques_on_the_iiwa():
     data = robot.createData()
     theirs = np.array([pin.rnea(robot, data, *state) for state in zip(q, qd, qdd)])
     assert np.abs(ours - theirs).max() < 1e-9  # N·m
-    assert model.sources == {"dynamics.links": "URDF inertials", "dynamics.drives": "estimated from the URDF's effort and velocity limits"}
+    drives = "estimated from the URDF's effort and velocity limits"
+    assert model.sources == {"dynamics.links": "URDF inertials", "dynamics.drives": drives}
 
 
 def test_the_paper_models_moments_of_inertia_are_the_mass_matrix_diagonal_at_home():

@@ -49,7 +49,8 @@ def two_links(folder: Path, shape: str) -> Path:
 
 
 def _radii(path: Path, **given) -> list[float]:
-    return arm_fields(path, "base", "tip", {"urdf": str(path), "base_link": "base", "tip_link": "tip", **given})["link_radii"]
+    chain = {"urdf": str(path), "base_link": "base", "tip_link": "tip"}
+    return arm_fields(path, "base", "tip", {**chain, **given})["link_radii"]
 
 
 def _collision(geometry: str, xyz: str = "0 0 0.2", rpy: str = "0 0 0") -> str:
@@ -61,7 +62,7 @@ def _collision(geometry: str, xyz: str = "0 0 0.2", rpy: str = "0 0 0") -> str:
     [
         (_collision('<box size="0.1 0.1 0.2"/>'), math.hypot(50, 50)),  # its corners
         (_collision('<sphere radius="0.03"/>', xyz="0.1 0 0.2"), 130.0),  # its centre's distance plus its radius
-        (_collision('<cylinder radius="0.04" length="0.5"/>'), math.hypot(40, 50)),  # on the segment, 50 mm past its end
+        (_collision('<cylinder radius="0.04" length="0.5"/>'), math.hypot(40, 50)),  # on the segment, 50 mm past it
         (_collision('<cylinder radius="0.04" length="0.2"/>'), 40.0),  # on the segment, within it
         (_collision('<cylinder radius="0.02" length="0.2"/>', rpy=f"0 {HALF_PI} 0"), math.hypot(100, 20)),  # across it
         (_collision('<box size="0.1 0.1 0.2"/>') + _collision('<sphere radius="0.01"/>', xyz="0 0.2 0.4"), 210.0),
@@ -98,7 +99,8 @@ def test_a_missing_mesh_is_one_line_naming_the_file_and_the_link(tmp_path):
     mission["arm"] = {"urdf": str(path), "base_link": "base", "tip_link": "tip"}
     file = tmp_path / "m.yaml"
     file.write_text(yaml.safe_dump(mission))
-    done = subprocess.run([sys.executable, "-m", "pdmission", "validate", str(file)], capture_output=True, text=True, cwd=ROOT)
+    command = [sys.executable, "-m", "pdmission", "validate", str(file)]
+    done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 2 and done.stdout == "" and len(done.stderr.splitlines()) == 1, done.stderr
     assert "arm.urdf: link 'one': its collision mesh meshes/gone.stl is not a file" in done.stderr
     assert str(tmp_path / "meshes" / "gone.stl") in done.stderr and "Traceback" not in done.stderr

@@ -4,9 +4,10 @@ standard DH rows every solver of pdmission works with.
 ``arm: {urdf: PATH, base_link: NAME, tip_link: NAME}`` in a mission (PATH relative to the mission file)
 is read strictly by :mod:`pdmission.model.urdf_xml`: the chain's joints (fixed joints folded into their
 neighbours), their limits
-(``limit lower/upper``; a continuous joint gets ±180°), speed limits (``limit velocity``), names, and,
-where a link's collision geometry is a cylinder, capsule or sphere, its radius. Every other arm field
-given beside ``urdf`` (``home``, ``max_acceleration``, a ``name`` …) wins over the URDF's.
+(``limit lower/upper``; a continuous joint gets ±180°), speed and torque limits (``limit velocity``,
+``effort``), names, each body's inertial (its links' ``<inertial>``s in DH frame i) and the radius of the
+capsule around its DH segment that holds its collision geometry (:func:`body_radius`). Every other arm field
+given beside ``urdf`` (``home``, ``max_acceleration``, ``link_radii``, a ``name`` …) wins over the URDF's.
 
 The chain is then written as standard DH rows by the common-normal construction (frame i's z is joint
 i+1's axis, its x the common normal of joints i and i+1; parallel axes take the normal through the frame
@@ -16,8 +17,7 @@ the last joint's axis and the tip's z axis; a chain that does not fit is refused
 checked against the URDF's own chain on random joint vectors (:data:`CHECK_MM`), and pinocchio's
 forward kinematics of the same file agrees to 1e-9 mm (a test).
 
-Home: the URDF has none; the mission's ``home`` is used, else the zero pose where the limits allow it,
-else the middle of each joint's range.
+Home: the URDF has none; the mission's ``home`` is used, else a regular one (:mod:`pdmission.model.home`).
 """
 
 from __future__ import annotations
@@ -181,7 +181,8 @@ def body_inertial(chain: dict[str, Any], i: int, frame: np.ndarray) -> dict[str,
     """The inertial of the links joint i turns, in DH frame i (``frame``: its pose at the zero pose, mm): mass
     (kg), centre of mass (mm) and inertia about it (kg·m², frame i's axes); None if they give no mass."""
     inverse = np.linalg.inv(_metres(frame))
-    parts = [(link.inertial, inverse @ pose @ link.inertial.origin) for link, pose in chain["bodies"][i] if link.inertial]
+    bodies = chain["bodies"][i]
+    parts = [(link.inertial, inverse @ pose @ link.inertial.origin) for link, pose in bodies if link.inertial]
     mass = sum(inertial.mass for inertial, _ in parts)
     if not mass > 0:
         return None
@@ -189,7 +190,8 @@ def body_inertial(chain: dict[str, Any], i: int, frame: np.ndarray) -> dict[str,
     inertia = np.zeros((3, 3))
     for inertial, place in parts:
         turn, offset = place[:3, :3], place[:3, 3] - com
-        inertia += turn @ inertial.inertia @ turn.T + inertial.mass * (offset @ offset * np.eye(3) - np.outer(offset, offset))
+        shift = offset @ offset * np.eye(3) - np.outer(offset, offset)  # the parallel-axis term
+        inertia += turn @ inertial.inertia @ turn.T + inertial.mass * shift
     inertia = (inertia + inertia.T) / 2
     return {"mass": float(mass), "com": [float(v) for v in com * 1000.0], "inertia": inertia.tolist()}
 
