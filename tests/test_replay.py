@@ -34,7 +34,7 @@ def model_of(mission, method, pose, inertials=None):
     return model, mujoco.MjData(model)
 
 
-@pytest.mark.parametrize("path", ["missions/kyn28a-normal.yaml", "missions/ur5e-demo.yaml"])
+@pytest.mark.parametrize("path", ["missions/kyn28a-normal.yaml", "missions/ur5e-demo.yaml", "missions/iiwa14-demo.yaml"])
 def test_the_mjcf_bodies_stand_on_the_dh_frames(path):
     mission = load_mission(path)
     pose = Pose.from_station(stations_for(mission, mission.surfaces[0])[0])
