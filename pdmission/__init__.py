@@ -149,6 +149,7 @@ __all__ = [
     "has_axis",
     "measured_residual",
     "hookimpl",
+    "joint_inertia",
     "latin_hypercube",
     "load_mission",
     "mission_points_base",
@@ -158,6 +159,5 @@ __all__ = [
     "rest_profile",
     "solver",
     "straight_line",
-    "joint_inertia",
     "tool_axis",
 ]

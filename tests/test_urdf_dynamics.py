@@ -50,7 +50,7 @@ def test_the_urdf_inertials_give_pinocchios_torques_on_the_iiwa():
     data = robot.createData()
     theirs = np.array([pin.rnea(robot, data, *state) for state in zip(q, qd, qdd)])
     assert np.abs(ours - theirs).max() < 1e-9  # N·m
-    drives = "estimated from the URDF's effort and velocity limits"
+    drives = "URDF effort and velocity limits (estimated drives)"
     assert model.sources == {"dynamics.links": "URDF inertials", "dynamics.drives": drives}
 
 
@@ -119,5 +119,5 @@ def test_the_shipped_iiwa_mission_runs_under_dynamics_with_no_energy_block_and_s
         "mean_speed": "URDF velocity limits ÷ 2.25",
         "arm_mass": "URDF inertials",
         "dynamics.links": "URDF inertials",
-        "dynamics.drives": "estimated from the URDF's effort and velocity limits",
+        "dynamics.drives": "URDF effort and velocity limits (estimated drives)",
     }

@@ -191,7 +191,7 @@ class DynamicsEnergy(EnergyModel):
             drives, drive_source = s.drives, "mission"
         elif not paper:
             drives = estimated_drives(arm)
-            drive_source = f"estimated from the {own}'s effort and velocity limits"
+            drive_source = f"{own} effort and velocity limits (estimated drives)"
         else:
             drives, drive_source = list(DEFAULT_DRIVES[:n]), "paper Table 3 families"
         self.sources = {"dynamics.links": link_source, "dynamics.drives": drive_source}
