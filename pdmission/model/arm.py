@@ -75,6 +75,8 @@ class LinkInertial(BaseModel):
         return self
 
 
+PAPER_ARM_NAME = "luo2025-pd"
+"""The paper's arm's name, every mission's default arm."""
 DEFAULT_LINK_RADIUS_MM = 50.0
 """The radius of every link of an arm that gives no ``link_radii``."""
 PAPER_LINK_RADII_MM = (80.0, 60.0, 55.0, 45.0, 45.0, 35.0)
@@ -93,7 +95,7 @@ class Arm(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    name: str = "luo2025-pd"
+    name: str = PAPER_ARM_NAME
     dh: list[DHRow] = Field(min_length=1)
     limits: list[JointLimit]
     home: list[Angle] = Field(description="home pose, degrees")
@@ -326,7 +328,7 @@ class Arm(BaseModel):
 def paper_arm() -> Arm:
     """The manipulator of Luo et al. (2025), Tables 1 and 2, in mm and degrees (docs/paper-reading.md#the-arm)."""
     return Arm(
-        name="luo2025-pd",
+        name=PAPER_ARM_NAME,
         dh=[
             DHRow(a=0, alpha=-90, d=895),
             DHRow(a=658, alpha=0, d=0),

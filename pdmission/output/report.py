@@ -13,6 +13,7 @@ import math
 from typing import Any
 
 from ..errors import MissionError
+from ..model.arm import PAPER_ARM_NAME
 from ..plan.slow_moves import SLOW_MOVE_MM
 from ..studies.table12 import paper_cell, paper_surface
 from ..records import (
@@ -220,7 +221,8 @@ def summary_lines(result: MissionResult) -> list[str]:
         covered = " and ".join(checked)
         lines.append(f"limits: the samples checked for joint {covered} only (the arm declares no {unchecked})")
     lines += [f"warning: {warning}" for warning in result.warnings]
-    if any(source != "mission" and not source.startswith("paper") for source in result.energy_sources.values()):
+    derived = any(source != "mission" and not source.startswith("paper") for source in result.energy_sources.values())
+    if result.energy_sources and (derived or result.arm != PAPER_ARM_NAME):  # an arm of its own: say whose values
         lines.append("energy constants: " + ", ".join(f"{k} from {v}" for k, v in result.energy_sources.items()))
     if result.plugins:
         lines.append(f"plugins: {plugin_origins(result.plugins)}")
