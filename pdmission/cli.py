@@ -101,7 +101,7 @@ def _context(cache_dir: str | None, device: str, retrain: bool = False):
     """The solvers' context from the command line; a CUDA device must exist."""
     from pathlib import Path
 
-    from .plan.solvers import SolverContext
+    from .roles import SolverContext
     from .storage.cache import default_cache_dir, default_cache_source
 
     if device != "cpu" and not device.startswith("cuda"):
@@ -221,6 +221,42 @@ def _uninspected(missions: list, registry) -> list[str]:
     return [w for m in missions for w in uninspected(m, resolve_methods(m, registry))]
 
 
+def _plan(progress, mission, registry, solvers: list[str] | None, context, energy: str | None = None):
+    """Check and plan one mission, telling the person watching (:class:`~.output.progress.Progress`): the check, the
+    kernels' first compile, and each tour as it is planned."""
+    from .plan.pipeline import check_mission
+    from .plan.runner import run_plan
+
+    told = _compiling(progress)
+    with progress.stage("checking the mission and its plugins"):
+        checked = check_mission(mission, registry, solvers, context, energy)
+    _compiling(progress, told)  # a plugin's kernels, loaded by the check
+    return run_plan(checked, lambda done, total: progress.tick("tours planned", done, total))
+
+
+def _terminal_width() -> int | None:
+    """The columns the table has on stdout: the terminal's (or ``COLUMNS``); None in a pipe (the whole table)."""
+    import os
+    import shutil
+
+    if "COLUMNS" in os.environ or sys.stdout.isatty():
+        return shutil.get_terminal_size().columns
+    return None
+
+
+def _compiling(progress, told: bool = False) -> bool:
+    """Say once, on a terminal, that numba compiles the loaded kernels now (the first run after an install): whether
+    it has been said."""
+    if told or not progress.live:
+        return told
+    from .kernel_cache import cold_kernels, compile_notice
+
+    line = compile_notice(cold_kernels())
+    if line:
+        progress.say(line)
+    return bool(line)
+
+
 @app.command()
 def run(
     mission: MissionArg,
@@ -243,6 +279,10 @@ def run(
         Optional[str], typer.Option("--html", help="write the 3-D plan viewer here: one self-contained HTML page")
     ] = None,
     timing: TimingOption = None,
+    wide: Annotated[
+        bool, typer.Option("--wide", help="the full table however wide [default: one block per method where the "
+                           "terminal is narrower than the table]"),
+    ] = False,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
     from .model.lineup import Lineup
@@ -250,7 +290,6 @@ def run(
     from .model.mission import Mission
     from .output.progress import Progress
     from .output.report import render, render_lineup
-    from .plan.runner import run_mission
     from .storage.atomic import make_folder, writable_target, write_atomic
     from .studies.executor import open_executor
     from .studies.lineup import plan_lineup, plan_mission
@@ -288,6 +327,7 @@ def run(
                 context.progress = progress.update
             if isinstance(plan, Lineup):
                 planned: list[str] = []
+                _compiling(progress)
 
                 def on_done(outcome) -> None:
                     planned.append(outcome.unit.key)
@@ -295,7 +335,7 @@ def run(
 
                 result = plan_lineup(plan, registry, executor, solver or None, context, on_done)
             elif executor.local:
-                result = run_mission(plan, registry, solver or None, context)
+                result = _plan(progress, plan, registry, solver or None, context)
             else:
                 outcome = plan_mission(plan, registry, executor, solver or None, context)
                 if not outcome.ok:
@@ -303,7 +343,8 @@ def run(
                     raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
                 result = outcome.value
     with _told(mission):
-        text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
+        width = None if output else _terminal_width()
+        text = (render_lineup if isinstance(plan, Lineup) else render)(result, format.value, width, wide)
     planned = [c.result for c in result.cabinets if c.result] if isinstance(plan, Lineup) else [result]
     _warn(w for r in planned for w in r.warnings)  # once the report is sure: bad input stays one line
     if output:
@@ -317,13 +358,14 @@ def run(
 
         from .output.figures import mission_figures
 
-        with _writing("--figures", "figures"):
-            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm)
+        with _writing("--figures", "figures"), Progress() as progress:
+            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm,
+                                      lambda done, total: progress.tick("figures drawn", done, total))  # fmt: skip
         typer.echo("wrote " + ", ".join(str(p) for p in written), err=True)
     if html:
         from .output.viewer import write_page
 
-        with _writing("--html", "the viewer"):
+        with _writing("--html", "the viewer"), Progress() as progress, progress.stage("writing the 3-D viewer"):
             write_page(result, plan, html)
         typer.echo(f"wrote {html}", err=True)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
@@ -358,7 +400,6 @@ def export(
     from .output.export import write_export
     from .output.progress import Progress
     from .output.report import within_limits_sentence
-    from .plan.runner import run_mission
 
     with _told(mission, "--topic"):
         if topic is not None:
@@ -374,9 +415,10 @@ def export(
         plan = plan.model_copy(update=changes)
         with Progress("training") as progress:
             context.progress = progress.update
-            result = run_mission(plan, _registry(), solver or None, context, energy)
-    with _writing("--output", "the trajectories"):
-        write_export(result, plan, output, rate, format.value, topic)
+            result = _plan(progress, plan, _registry(), solver or None, context, energy)
+    with _writing("--output", "the trajectories"), Progress() as progress:
+        with progress.stage(f"writing the trajectories at {rate:g} Hz ({format.value})"):
+            write_export(result, plan, output, rate, format.value, topic)
     _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
@@ -416,7 +458,6 @@ def replay(
     from .model.loader import load_mission
     from .output.progress import Progress
     from .output.replay_report import render_replay
-    from .plan.runner import run_mission
     from .storage.atomic import write_atomic
     from .studies.replay import replay_mission
 
@@ -427,7 +468,7 @@ def replay(
         registry = _registry()
         with Progress("training") as progress:
             context.progress = progress.update
-            result = run_mission(plan, registry, None, context)
+            result = _plan(progress, plan, registry, None, context)
         tours = sum(len(run.stations) for run in result.runs)
         with Progress() as bar:
             done = iter(range(1, tours + 1))
@@ -462,7 +503,7 @@ def train(
     from .model.mission import Stage
     from .output.progress import Progress
     from .plan.pipeline import solver_from_stage
-    from .plan.solvers import Trainable
+    from .roles import Trainable
     from .seeds import seed_for
 
     with _told(mission, "solver"):
@@ -554,6 +595,7 @@ def compare(
             with open_executor(workers, scheduler) as executor, Progress() as progress:
                 if executor.local:
                     context.progress = progress.update
+                    _compiling(progress)
 
                 def on_unit(outcome) -> None:
                     finished.append(outcome.unit.key)
@@ -595,13 +637,15 @@ def validate(mission: MissionArg) -> None:
     from .model.frames import Pose, station_for, targets_for
     from .model.lineup import Lineup
     from .model.loader import load_plan
+    from .output.progress import Progress
     from .plan.pipeline import check_mission
 
     with _told(mission):
-        plan = load_plan(mission)
-        registry = _registry()
-        cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
-        checked = check_mission(cabinets[0], registry)
+        with Progress() as progress, progress.stage("checking the mission and its plugins"):
+            plan = load_plan(mission)
+            registry = _registry()
+            cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
+            checked = check_mission(cabinets[0], registry)
         _warn(_uninspected(cabinets, registry))
     counts = {
         m.name: sum(len(targets_for(s, m, Pose.from_station(station_for(c, s)))) for c in cabinets for s in c.surfaces)
@@ -670,6 +714,7 @@ def stations(
                 writable_target(write)
         registry = _registry()
         with Progress("stations") as bar:
+            _compiling(bar)
             coverages = cover_stations(
                 plan, registry, default_grid(cabinets[0], step, levels), context,
                 lambda surface, done, total: bar.update(surface, done, total, None), replace=replace,
@@ -697,7 +742,10 @@ def plugins() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    registry = _registry(warn=False).load_all()
+    from .output.progress import Progress
+
+    with Progress() as progress, progress.stage("loading every plugin"):
+        registry = _registry(warn=False).load_all()
     table = Table(title="pdmission plugins (entry-point group 'pdmission')")
     for column in ("plugin", "distribution", "version", "provides"):
         table.add_column(column)
