@@ -27,6 +27,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from .model.arm_energy import joint_inertia
 from .model.frames import mission_points_base
 from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
@@ -164,6 +165,7 @@ __all__ = [
     "has_axis",
     "measured_residual",
     "hookimpl",
+    "joint_inertia",
     "joint_turns",
     "line_duration",
     "line_energies",

@@ -463,6 +463,9 @@ class MissionResult:
     objective: str = ""
     """What the pipeline's refiners priced: 'tour' (a refiner's ``objective: tour``: the tour pass ran), 'move'
     (each move into a target alone, the paper's), '' with no refiner."""
+    energy_sources: dict[str, str] = field(default_factory=dict)
+    """Where each energy constant came from (mean_speed, arm_mass, the model's own): 'mission', the URDF's data, or
+    the paper's defaults (:func:`pdmission.model.arm_energy.energy_sources`)."""
     sensor_bodies: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per method, the sensor body its collision checks saw: {'shape': 'box', 'size_mm': [w, h, depth]} or
     {'shape': 'cylinder', 'radius_mm': r, 'length_mm': depth} (the allowance included), or {} for none."""
