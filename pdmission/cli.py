@@ -473,6 +473,7 @@ def replay(
             result = _plan(progress, plan, registry, None, context)
         tours = sum(len(run.stations) for run in result.runs)
         with Progress() as bar:
+            bar.count("replay", 0, tours)  # the bar is there while MuJoCo loads and the first tour plays
             done = iter(range(1, tours + 1))
             refereed = replay_mission(plan, result, registry, Path(mission).parent, dynamic,
                                       lambda: bar.count("replay", next(done), tours))  # fmt: skip
