@@ -19,7 +19,7 @@ from pdmission.model.loader import parse_mission
 from pdmission.output.figures import mission_figures
 from pdmission.output.progress import Progress
 from pdmission.plan.runner import run_mission
-from pdmission.plan.solvers import SolverContext
+from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import NO_REFINEMENT, detection_errors
 from pdmission.studies.coverage import Grid, cover_stations
