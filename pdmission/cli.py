@@ -227,11 +227,10 @@ def _plan(progress, mission, registry, solvers: list[str] | None, context, energ
     from .plan.pipeline import check_mission
     from .plan.runner import run_plan
 
-    told = _compiling(progress)
-    with progress.stage("checking the mission and its plugins"):
-        checked = check_mission(mission, registry, solvers, context, energy)
-    _compiling(progress, told)  # a plugin's kernels, loaded by the check
-    return run_plan(checked, lambda done, total: progress.tick("tours planned", done, total))
+    with _compiling(progress):
+        with progress.stage("checking the mission and its plugins"):
+            checked = check_mission(mission, registry, solvers, context, energy)
+        return run_plan(checked, lambda done, total: progress.tick("tours planned", done, total))
 
 
 def _terminal_width() -> int | None:
@@ -244,17 +243,14 @@ def _terminal_width() -> int | None:
     return None
 
 
-def _compiling(progress, told: bool = False) -> bool:
-    """Say once, on a terminal, that numba compiles the loaded kernels now (the first run after an install): whether
-    it has been said."""
-    if told or not progress.live:
-        return told
-    from .kernel_cache import cold_kernels, compile_notice
+def _compiling(progress):
+    """A block in which numba's first compile of a kernel is said in one line, on a terminal
+    (:func:`~.kernel_cache.telling_compiles`)."""
+    if not progress.live:
+        return contextlib.nullcontext()
+    from .kernel_cache import telling_compiles
 
-    line = compile_notice(cold_kernels())
-    if line:
-        progress.say(line)
-    return bool(line)
+    return telling_compiles(progress.say)
 
 
 @app.command()
@@ -327,13 +323,13 @@ def run(
                 context.progress = progress.update
             if isinstance(plan, Lineup):
                 planned: list[str] = []
-                _compiling(progress)
 
                 def on_done(outcome) -> None:
                     planned.append(outcome.unit.key)
                     progress.count("cabinets planned", len(planned), len(plan.cabinets))
 
-                result = plan_lineup(plan, registry, executor, solver or None, context, on_done)
+                with _compiling(progress):
+                    result = plan_lineup(plan, registry, executor, solver or None, context, on_done)
             elif executor.local:
                 result = _plan(progress, plan, registry, solver or None, context)
             else:
@@ -598,17 +594,17 @@ def compare(
             with open_executor(workers, scheduler) as executor, Progress() as progress:
                 if executor.local:
                     context.progress = progress.update
-                    _compiling(progress)
 
                 def on_unit(outcome) -> None:
                     finished.append(outcome.unit.key)
                     progress.count("units done", len(finished), len(names) * repeats * len(areas))
 
-                comparison = run_comparison(
-                    plan, names, points, repeats, seed, context, executor, on_unit, refinements,
-                    energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
-                    on_resume=on_resume, regions=areas, feedback=rounds,
-                )  # fmt: skip
+                with _compiling(progress):
+                    comparison = run_comparison(
+                        plan, names, points, repeats, seed, context, executor, on_unit, refinements,
+                        energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
+                        on_resume=on_resume, regions=areas, feedback=rounds,
+                    )  # fmt: skip
     except SweepIncomplete as incomplete:
         for failure in incomplete.failures:
             typer.echo(f"FAIL {failure.unit.label}: {failure.error}", err=True)
@@ -716,8 +712,7 @@ def stations(
             with _writing("--write", "the mission with its stations"):
                 writable_target(write)
         registry = _registry()
-        with Progress("stations") as bar:
-            _compiling(bar)
+        with Progress("stations") as bar, _compiling(bar):
             coverages = cover_stations(
                 plan, registry, default_grid(cabinets[0], step, levels), context,
                 lambda surface, done, total: bar.update(surface, done, total, None), replace=replace,

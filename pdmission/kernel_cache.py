@@ -1,22 +1,51 @@
-"""Which of the loaded machine-code kernels (numba, ``cache=True``) have no compiled copy in numba's cache yet.
+"""Whether numba compiles pdmission's machine-code kernels (``cache=True``) now, and which have no compiled copy
+in numba's cache yet.
 
-The first run after an install (or an edit of a kernel's source) compiles them, which takes tens of seconds
-before the first tour is planned; the command line says so in one line instead of sitting silent
-(docs/cli.md#progress). A kernel counts as compiled when numba's index file for it exists and matches its
-source; nothing is compiled or written here.
+The first run after an install (or an edit of a kernel's source) compiles the kernels it calls, which takes
+seconds to tens of seconds before the first tour is planned; the command line says so in one line instead of
+sitting silent (docs/cli.md#progress). Numba announces a compile (a cache miss, never a load from the cache) as a
+``numba:compile`` event: :func:`telling_compiles` listens for the first of ours. A kernel counts as kept when
+numba's index file for it exists and matches its source; nothing is compiled or written here.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
+from collections.abc import Callable, Iterator
 from types import ModuleType
 
-SECONDS_PER_KERNEL = 1.5
-"""About how long numba takes to compile one kernel (one signature), seconds: the first run of kyn28a.yaml
-compiles 19 in about 30 s of CPU time on a 2-core machine (docs/cli.md#progress)."""
-CORE_KERNELS = ("pdmission.kinematics.chain", "pdmission.plan.clearance_kernel")
+SECONDS_PER_KERNEL = 0.5
+"""About how long a first run spends compiling, per kernel not yet kept, seconds: a run compiles only the kernels
+it calls (about half of those loaded). The first run of kyn28a.yaml compiles 11 of its 24 in 10 s of CPU time."""
+CORE_KERNELS = (
+    "pdmission.kinematics.bodies", "pdmission.kinematics.chain", "pdmission.kinematics.distances",
+    "pdmission.kinematics.tool", "pdmission.energy.paper_formula",
+)  # fmt: skip
 """The core's kernel modules, searched even before a plan imports them; a plugin's are searched once loaded."""
+
+
+@contextlib.contextmanager
+def telling_compiles(tell: Callable[[str], None]) -> Iterator[None]:
+    """While the block runs, ``tell`` :func:`compile_notice` once, as numba starts compiling the first of
+    pdmission's (or a ``pdmission_*`` plugin's) kernels; nothing when every kernel comes from the cache."""
+    from numba.core import event
+
+    told: list[bool] = []
+
+    class FirstCompile(event.Listener):
+        def on_start(self, started: event.Event) -> None:
+            dispatcher = (started.data or {}).get("dispatcher")
+            if not told and _ours(getattr(dispatcher, "__module__", "") or ""):
+                told.append(True)
+                tell(compile_notice(cold_kernels()))
+
+        def on_end(self, ended: event.Event) -> None:
+            pass
+
+    with event.install_listener("numba:compile", FirstCompile()):
+        yield
 
 
 def cold_kernels(modules: list[ModuleType] | None = None) -> list[str]:
@@ -28,9 +57,8 @@ def cold_kernels(modules: list[ModuleType] | None = None) -> list[str]:
         for name in CORE_KERNELS:
             importlib.import_module(name)
         modules = [m for name, m in list(sys.modules.items()) if _ours(name) and m is not None]
-    chosen = modules
     cold = []
-    for module in chosen:
+    for module in modules:
         for name, value in list(vars(module).items()):
             if isinstance(value, CPUDispatcher) and value.__module__ == module.__name__ and not _kept(value):
                 cold.append(f"{module.__name__}.{name}")
@@ -38,9 +66,7 @@ def cold_kernels(modules: list[ModuleType] | None = None) -> list[str]:
 
 
 def compile_notice(cold: list[str]) -> str:
-    """The one line that says the kernels compile now, and about how long it takes; '' when none is cold."""
-    if not cold:
-        return ""
+    """The one line that says the kernels compile now, and about how long it takes (from the ``cold`` ones)."""
     seconds = max(5, round(SECONDS_PER_KERNEL * len(cold) / 5) * 5)
     return f"compiling pdmission's kernels once (about {seconds} s)…"
 

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import io
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,7 +17,7 @@ from typer.testing import CliRunner
 
 from helpers import ALL_PLUGINS, uhf_front_windows
 from pdmission.cli import app
-from pdmission.kernel_cache import cold_kernels, compile_notice
+from pdmission.kernel_cache import cold_kernels, telling_compiles
 from pdmission.model.loader import parse_mission
 from pdmission.output.figures import mission_figures
 from pdmission.output.progress import Progress
@@ -98,18 +101,26 @@ def test_a_plan_tells_each_tour_as_it_is_planned():
     assert calls == [(done, tours) for done in range(tours + 1)]
 
 
-def test_a_cold_kernel_is_told_until_numba_has_kept_it(tmp_path, monkeypatch):
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+def test_a_kernel_numba_compiles_is_told_once_and_one_it_keeps_is_not(tmp_path, monkeypatch):
     (tmp_path / "pdmission_probe_kernel.py").write_text(
-        "from numba import njit\n\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n"
+        "from numba import njit\n\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n\n\n"
+        "@njit(cache=True)\ndef thrice(x):\n    return 3 * x\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     import pdmission_probe_kernel as probe
 
-    assert cold_kernels([probe]) == ["pdmission_probe_kernel.twice"]
-    assert "compiling pdmission's kernels once (about" in compile_notice(cold_kernels([probe]))
-    assert probe.twice(2) == 4
-    assert cold_kernels([probe]) == [] and compile_notice([]) == ""
+    assert cold_kernels([probe]) == ["pdmission_probe_kernel.thrice", "pdmission_probe_kernel.twice"]
+    told: list[str] = []
+    with telling_compiles(told.append):
+        assert probe.twice(2) == 4 and probe.thrice(2) == 6 and probe.twice(3) == 6
+    assert len(told) == 1 and told[0].startswith("compiling pdmission's kernels once (about ")
+    assert cold_kernels([probe]) == []  # kept in numba's cache (beside the file): the next process loads them
+    again = subprocess.run(
+        [sys.executable, "-c", "import pdmission_probe_kernel as p; from pdmission.kernel_cache import telling_compiles\n"
+         "told = []\nwith telling_compiles(told.append):\n    p.twice(2)\nprint(len(told))"],
+        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": f"{tmp_path}:{os.environ.get('PYTHONPATH', '')}"},
+    )  # fmt: skip
+    assert again.stdout.strip() == "0", again.stderr
 
 
 @pytest.mark.parametrize(

@@ -20,7 +20,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose
 from ..model.methods import DetectionMethod
 from ..model.mission import Station
-from ..plan.clearance_kernel import pair_distances
+from ..kinematics.distances import pair_distances
 from ..plan.scene import BASE_BOXES, SELF_MARGIN_MM, Box, Scene
 from ..plan.sensor_body import ExactBody, pieces
 
