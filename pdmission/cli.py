@@ -245,10 +245,10 @@ def _terminal_width() -> int | None:
 
 def _compiling(progress):
     """A block in which numba's first compile of a kernel is said in one line, on a terminal
-    (:func:`~.kernel_cache.telling_compiles`)."""
+    (:func:`~.output.kernels.telling_compiles`)."""
     if not progress.live:
         return contextlib.nullcontext()
-    from .kernel_cache import telling_compiles
+    from .output.kernels import telling_compiles
 
     return telling_compiles(progress.say)
 

@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from helpers import ALL_PLUGINS, uhf_front_windows
 from pdmission.cli import app
-from pdmission.kernel_cache import cold_kernels, telling_compiles
+from pdmission.output.kernels import cold_kernels, telling_compiles
 from pdmission.model.loader import parse_mission
 from pdmission.output.figures import mission_figures
 from pdmission.output.progress import Progress
@@ -116,7 +116,7 @@ def test_a_kernel_numba_compiles_is_told_once_and_one_it_keeps_is_not(tmp_path, 
     assert len(told) == 1 and told[0].startswith("compiling pdmission's kernels once (about ")
     assert cold_kernels([probe]) == []  # kept in numba's cache (beside the file): the next process loads them
     again = subprocess.run(
-        [sys.executable, "-c", "import pdmission_probe_kernel as p; from pdmission.kernel_cache import telling_compiles\n"
+        [sys.executable, "-c", "import pdmission_probe_kernel as p; from pdmission.output.kernels import telling_compiles\n"
          "told = []\nwith telling_compiles(told.append):\n    p.twice(2)\nprint(len(told))"],
         capture_output=True, text=True, env={**os.environ, "PYTHONPATH": f"{tmp_path}:{os.environ.get('PYTHONPATH', '')}"},
     )  # fmt: skip
