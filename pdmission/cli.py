@@ -754,7 +754,7 @@ def plugins() -> None:
     for failure in (f for f in registry.failures if f not in loaded):
         label = "REFUSED" if failure.conflict else "FAILED"
         table.add_row(failure.plugin, failure.distribution, "", f"{label}: {failure.reason}")
-    Console(width=160).print(table)
+    Console(width=_terminal_width() or 160).print(table)
     raise typer.Exit(EXIT_OUT_OF_TOLERANCE if registry.failures else EXIT_OK)
 
 
