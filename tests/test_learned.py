@@ -457,20 +457,51 @@ def test_stpso_trains_and_uses_its_lstm(fitted):
     assert model.alpha(0) == 0.5 and model.alpha(model.settings.n_iterations) == pytest.approx(0.1)
 
 
-def test_the_written_out_network_jacobian_matches_finite_differences():
-    from pdmission_solvers.learned.levenberg import residuals_and_jacobian
+def test_the_normal_equations_are_those_of_the_dense_jacobian():
+    from pdmission_solvers.learned.levenberg import normal_equations
 
     net = Network.for_data(ARM, DATA.x_train)
     params = net.init(2, torch.Generator().manual_seed(5), dtype=torch.float64)
+    params = params + 0.1 * torch.randn(params.shape, generator=torch.Generator().manual_seed(6), dtype=torch.float64)
     x = torch.tensor(DATA.x_train[:30], dtype=torch.float64)
     arm = TorchArm(ARM, dtype=torch.float64)
-    r, jac = residuals_and_jacobian(net, arm, params, x)
-    assert r.shape == (2, 90) and jac.shape == (2, 90, 76)
-    for k in (0, 22, 30, 75):  # one of W1, b1, W2, b2
-        step = torch.zeros_like(params)
-        step[:, k] = 1e-6
-        r2, _ = residuals_and_jacobian(net, arm, params + step, x)
-        torch.testing.assert_close((r2 - r) / 1e-6, jac[:, :, k], atol=1e-3, rtol=1e-4)
+    cost, normal, gradient = normal_equations(net, arm, params, x)
+    assert normal.shape == (2, 76, 76) and gradient.shape == (2, 76)
+    for k in range(2):  # autograd's Jacobian of the residuals by the 76 weights and biases, one start at a time
+        residuals = lambda v: (arm.fk(net.forward(v.unsqueeze(0), x)) - x).reshape(-1)  # noqa: E731
+        jac = torch.autograd.functional.jacobian(residuals, params[k])
+        r = residuals(params[k])
+        torch.testing.assert_close(cost[k], r.pow(2).sum())
+        torch.testing.assert_close(normal[k], jac.T @ jac, rtol=1e-10, atol=1e-8)
+        torch.testing.assert_close(gradient[k], jac.T @ r, rtol=1e-10, atol=1e-8)
+
+
+def test_the_written_out_tool_jacobian_is_autograds():
+    q = torch.as_tensor(latin_hypercube(ARM, 40, np.random.default_rng(2)), dtype=torch.float64).reshape(4, 10, 6)
+    arm = TorchArm(ARM, dtype=torch.float64)
+    tool, jac = arm.fk_jacobian(q)
+    torch.testing.assert_close(tool, arm.fk(q))
+    expected = torch.autograd.functional.jacobian(lambda v: arm.fk(v).sum(dim=(0, 1)), q)  # (3, 4, 10, 6)
+    torch.testing.assert_close(jac, expected.permute(1, 2, 0, 3))
+
+
+def test_racing_starts_keeps_the_best_start_and_runs_fewer_of_them():
+    from pdmission_solvers.learned import levenberg, losses
+
+    net = Network.for_data(ARM, DATA.x_train)
+    arm = TorchArm(ARM)
+    x, x_val = (torch.tensor(a, dtype=torch.float32) for a in (DATA.x_train, DATA.x_val))
+    starts = net.init(4, torch.Generator().manual_seed(1))
+    val = lambda p: losses.mean_positioning_error(net, arm, p, x_val)  # noqa: E731
+    run = dict(max_iterations=12, patience=50, phase="finetune")
+    alone = levenberg.train(starts, net, arm, x, val, halving=0, **run)
+    raced = levenberg.train(starts, net, arm, x, val, halving=3, **run)
+    # after 3 iterations the two starts that were behind stop, after 6 one more: the last runs on alone
+    assert raced.history[:4] == alone.history[:4]
+    leader = int(torch.argmin(raced.errors))
+    torch.testing.assert_close(raced.params[leader], alone.params[leader])
+    assert float(raced.errors.min()) == pytest.approx(float(alone.errors[leader]))
+    assert float(raced.errors.min()) < float(val(starts).min())
 
 
 @pytest.mark.parametrize("finetune", ["lm", "adam"])

@@ -14,7 +14,7 @@ from .data import Dataset, check_split, make_dataset
 from .settings import BPSettings, PSOBPSettings, STPSOBPSettings, TrainingSettings
 
 _WITH_TORCH = {
-    "LearnedIKEstimator": "._base",
+    "LearnedIKEstimator": ".estimators",  # through the estimators, so that its registry holds them all
     "Progress": "._base",
     "resolve_device": "._base",
     "ESTIMATORS": ".estimators",

@@ -97,6 +97,13 @@ class LearnedIKEstimator:
 
     Settings: ClassVar[type[TrainingSettings]] = TrainingSettings
     phases: ClassVar[tuple[str, ...]] = ()
+    registry: ClassVar[dict[str, type[LearnedIKEstimator]]] = {}
+    """Every estimator class by name, filled as the classes are defined (:mod:`.estimators`): a saved state
+    names its class, and :meth:`from_state` finds it here without this module importing the estimators."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        LearnedIKEstimator.registry[cls.__name__] = cls
 
     def __init__(
         self, settings: TrainingSettings | None = None, *, random_state: int = 0, device: str = "cpu", **overrides: Any
@@ -195,7 +202,8 @@ class LearnedIKEstimator:
             )  # fmt: skip
         result = levenberg.train(
             starts, run.network, run.arm, run.x_train, run.val_error,
-            max_iterations=s.finetune_epochs, patience=s.finetune_patience, phase="finetune", progress=run.progress,
+            max_iterations=s.finetune_epochs, patience=s.finetune_patience, phase="finetune",
+            halving=s.finetune_halving, progress=run.progress,
         )  # fmt: skip
         run.record_phase("finetune", result.history, result.losses)
         return result.params
@@ -257,14 +265,12 @@ class LearnedIKEstimator:
         """A fitted estimator from :meth:`state_dict`'s output. Called on the base class, it picks the
         estimator class the state names; on a subclass, the state must name that class.
         Raises ValueError for a state that is not one of ours, or of another version or shape."""
-        from . import estimators  # the registry of concrete classes
-
         if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
             raise ValueError("not a pdmission learned-IK state")
         if state.get("version") != STATE_VERSION:
             raise ValueError(f"learned-IK state version {state.get('version')!r}, expected {STATE_VERSION}")
         name = state.get("estimator")
-        target = estimators.ESTIMATORS.get(name)
+        target = LearnedIKEstimator.registry.get(name)
         if target is None or (cls is not LearnedIKEstimator and target is not cls):
             raise ValueError(f"the state holds a {name!r}, not a {cls.__name__}")
         try:

@@ -193,4 +193,4 @@ ESTIMATORS: dict[str, type[LearnedIKEstimator]] = {
     cls.__name__: cls for cls in (BPRegressor, PSOBPRegressor, STPSOBPRegressor)
 }
 
-__all__ = ["BPRegressor", "PSOBPRegressor", "STPSOBPRegressor", "ESTIMATORS"]
+__all__ = ["BPRegressor", "ESTIMATORS", "LearnedIKEstimator", "PSOBPRegressor", "STPSOBPRegressor"]

@@ -112,24 +112,3 @@ class Network:
     def from_state(cls, state: dict) -> Network:
         return cls(hidden=int(state["hidden"]), x_low=tuple(state["x_low"]), x_high=tuple(state["x_high"]),
                    q_low=tuple(state["q_low"]), q_high=tuple(state["q_high"]))
-
-    def joint_jacobian(
-        self, params: torch.Tensor, x: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Joint vectors q (P, N, n) and what their derivatives by the parameters are made of, written out (the
-        Levenberg–Marquardt fine-tuning needs the whole Jacobian, and forming it by automatic
-        differentiation costs one pass per parameter): dq/d(W1, b1) (P, N, n, 4H) in the layout of
-        :meth:`unpack`, and dq/dz (P, N, n) and the hidden layer (P, N, H), of which dq_j/dW2[j, h] =
-        dq_j/dz_j · hidden_h and dq_j/db2[j] = dq_j/dz_j (each joint depends on its own row of W2 and b2 only)."""
-        w1, b1, w2, b2 = self.unpack(params)
-        p, n, h = params.shape[0], self.n_joints, self.hidden
-        xn = self.normalise(x)  # (N, 3)
-        hidden = torch.sigmoid(torch.einsum("phi,ni->pnh", w1, xn) + b1.unsqueeze(1))  # (P, N, H)
-        z = torch.einsum("pjh,pnh->pnj", w2, hidden) + b2.unsqueeze(1)  # (P, N, n)
-        low, high = z.new_tensor(self.q_low), z.new_tensor(self.q_high)
-        tanh = torch.tanh(z)
-        q = (high + low) / 2 + (high - low) / 2 * tanh
-        dq_dz = (high - low) / 2 * (1 - tanh**2)  # (P, N, n)
-        dq_db1 = dq_dz.unsqueeze(3) * w2.unsqueeze(1) * (hidden * (1 - hidden)).unsqueeze(2)  # (P, N, n, H)
-        dq_dw1 = (dq_db1.unsqueeze(4) * xn[None, :, None, None, :]).reshape(p, -1, n, h * N_INPUTS)
-        return q, torch.cat([dq_dw1, dq_db1], dim=3), dq_dz, hidden

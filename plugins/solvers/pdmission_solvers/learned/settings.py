@@ -25,6 +25,9 @@ class TrainingSettings(SolverSettings):
     )
     finetune_epochs: int = Field(600, ge=0, description="steps of the last phase (LM iterations or Adam epochs); 0: none")
     finetune_patience: int = Field(30, ge=1, description="steps of the last phase without a better validation error before it stops")
+    finetune_halving: int = Field(
+        0, ge=0, description="LM iterations between halvings of the starts still fine-tuning (0: all run to the end)"
+    )
     starts: int = Field(8, ge=1, description="networks trained side by side; the best on the validation split is kept")
     n_threads: int | None = Field(1, ge=1, description="torch intra-op threads while fitting (None: leave torch's)")
 
