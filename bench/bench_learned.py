@@ -85,7 +85,8 @@ def bench_normal_equations(arm, seed: int, repeats: int = 20) -> None:
     print(f"LM normal equations, 8 starts x {len(x)} points, {repeats} calls (load {os.getloadavg()[0]:.2f}):")
     for name, (cpu, wall) in timings.items():
         print(f"  {name:18s} {cpu:7.1f} ms CPU {wall:7.1f} ms wall")
-    print(f"  ratio {dense_cpu / ours_cpu:.2f}x CPU, {dense_wall / ours_wall:.2f}x wall; largest relative difference {gap:.1e}")
+    print(f"  ratio {dense_cpu / ours_cpu:.2f}x CPU, {dense_wall / ours_wall:.2f}x wall; "
+          f"largest relative difference {gap:.1e}")
 
 
 def measure(solver, targets: np.ndarray, home: np.ndarray) -> tuple[float, float, float, float]:
