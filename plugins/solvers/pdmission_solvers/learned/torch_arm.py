@@ -78,5 +78,6 @@ class TorchArm:
             rx, ry = c * ex + s * ey, c * ey - s * ex
             ex, ey, ez = rx, self._ca[i] * ry + self._sa[i] * ez, self._ca[i] * ez - self._sa[i] * ry
             origin = origin + self._a[i] * ex + self._d[i] * axes[-1]
-        z, o = torch.stack(axes, dim=-1), torch.stack(origins, dim=-1)  # (..., 3, n)
-        return origin, torch.linalg.cross(z, origin.unsqueeze(-1) - o, dim=-2)
+        z, lever = torch.stack(axes, dim=-1), origin.unsqueeze(-1) - torch.stack(origins, dim=-1)  # (..., 3, n)
+        (z0, z1, z2), (r0, r1, r2) = z.unbind(-2), lever.unbind(-2)  # the cross product by components
+        return origin, torch.stack([z1 * r2 - z2 * r1, z2 * r0 - z0 * r2, z0 * r1 - z1 * r0], dim=-2)
