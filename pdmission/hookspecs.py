@@ -67,7 +67,9 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
         from, ``energy`` the mission's :class:`~pdmission.EnergyModel` (score candidates with its
         ``timed_move``/``straight_move``), ``sensor_mass`` kg, ``tolerance`` (B,) mm how far each answer
         may stay from its target, and ``accept`` which joint vectors the mission can use. A refiner never
-        trades an accepted answer for one that is not (:func:`~pdmission.accepted`).
+        trades an accepted answer for one that is not (:func:`~pdmission.accepted`). A refiner whose
+        settings say ``objective: tour`` is also given ``following=`` (B, n), the pose each move goes on
+        to, and runs inside the tour pass, which keeps its answer only where the whole tour costs less.
     ``trajectory`` — subclass :class:`~pdmission.TrajectoryPlanner` and write
         ``plan(waypoints, durations) -> Trajectory``: samples through the (K, n) waypoints, move k taking
         ``durations[k]`` s; a :class:`~pdmission.Trajectory` with ``times``, ``q``, ``knots`` (the sample

@@ -332,6 +332,7 @@ class Refiner(Solver):
         ``sensor_mass`` is the method's sensor, and ``tolerance`` (B,) mm is how far each target's answer
         may stay from it. ``accept`` (optional) says which joint vectors the mission can use (those that
         keep the arm out of the cabinet): a refiner must not trade an accepted answer for one that is not.
+        Under ``objective: tour`` the pipeline also passes ``following=`` (B, n), the pose each move goes on to.
         """
         raise NotImplementedError
 
