@@ -112,8 +112,8 @@ def queries(count: int, seed: int) -> None:
             for _ in range(repeats):
                 run(q[:size])
             per[label] = (time.process_time() - start) / repeats
-        print(f"clear() of {size:>3} poses: one pass {per['one pass'] * 1e6:8.1f} us CPU, two-step {per['two-step'] * 1e6:8.1f} "
-              f"us CPU ({per['two-step'] / per['one pass']:.1f}x)")  # fmt: skip
+        one, two = per["one pass"] * 1e6, per["two-step"] * 1e6
+        print(f"clear() of {size:>3} poses: one pass {one:8.1f} us CPU, two-step {two:8.1f} us CPU ({two / one:.1f}x)")
     assert np.array_equal(scene.clear(q), two_step_clear(scene, q))
     coal, own = timings["coal, one call per pair"], timings["coal, one call per self pair"]
     print(f"speed ratio clear()/coal (both kinds of pair): {(coal + own) / timings['batched clear()']:.1f}x, "
