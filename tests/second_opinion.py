@@ -113,6 +113,9 @@ class Box:
     name: str
     lower: np.ndarray
     upper: np.ndarray
+    touchable: bool = False
+    """The cabinet, or an obstacle the mission file marks ``cabinet: true`` (a line-up's neighbour, flush with it):
+    docs/safety.md lets the sensor touch it in its contact stages."""
 
     def geometry(self) -> tuple[coal.Box, coal.Transform3s]:
         size = self.upper - self.lower
@@ -290,10 +293,11 @@ class MissionGeometry:
         cabinet = data["cabinet"]
         obstacles = [
             Box("cabinet", np.array([-cabinet["depth"], -cabinet["width"] / 2, 0.0]),
-                np.array([0.0, cabinet["width"] / 2, cabinet["height"]])),
+                np.array([0.0, cabinet["width"] / 2, cabinet["height"]]), touchable=True),
             Box("floor", np.array([-FLOOR_HALF_MM, -FLOOR_HALF_MM, -FLOOR_DEPTH_MM]),
                 np.array([FLOOR_HALF_MM, FLOOR_HALF_MM, 0.0])),
-            *[Box(o["name"], np.array(o["min"], float), np.array(o["max"], float)) for o in data.get("obstacles", [])],
+            *[Box(o["name"], np.array(o["min"], float), np.array(o["max"], float), bool(o.get("cabinet", False)))
+              for o in data.get("obstacles", [])],
         ]  # fmt: skip
         return cls(
             chain, home, limits, speed, acceleration, _link_radii(arm, chain, path),
@@ -697,12 +701,6 @@ def _segment_distances(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.nd
     return np.linalg.norm(p0 + d1 * s[:, None] - q0 - d2 * t[:, None], axis=1)
 
 
-def _touchable(name: str) -> bool:
-    """What docs/safety.md lets a sensor touch in its contact stages: the cabinet, and in a line-up the cabinets
-    beside it (their panels flush with its own), which a line-up's export names ``cabinet Q02``."""
-    return name == "cabinet" or name.startswith("cabinet ")
-
-
 def _check_sensor(
     report: TourReport, sensor: SensorBody, tool: np.ndarray, rotations: np.ndarray, at: np.ndarray,
     contact: np.ndarray | None, mission: MissionGeometry, margin: float, tolerance: float,
@@ -717,7 +715,7 @@ def _check_sensor(
         if -d[k] > deepest.value:
             deepest = Finding(float(-d[k]), float(at[k]), f"sensor in {box.name}")
         report.violations += _stretches(at, d < -tolerance, d, f"sensor inside {box.name}", "sensor", box.name)
-        if not _touchable(box.name):
+        if not box.touchable:
             where, label = np.arange(len(at)), f"sensor within {margin:g} mm of {box.name}"
         elif contact is not None:
             where, label = np.flatnonzero(~contact), f"sensor within {margin:g} mm of {box.name} outside contact stages"

@@ -289,3 +289,16 @@ def test_the_closest_pose_of_a_move_is_the_one_nearest_ranks_first(contact):
     nearest, own = s.nearest(q, within=within, contact=contact)
     at, mine = s.closest(q, within=within, contact=contact)
     assert abs(nearest[at] - nearest.min()) <= 1e-6 and nearest.min() < 0 and np.array_equal(own, mine)
+
+
+def test_only_the_cabinet_and_obstacles_marked_cabinet_may_be_touched():
+    """A neighbour flush with the cabinet is marked ``cabinet: true`` (a line-up marks its own); a name alone,
+    however like a cabinet's, leaves an obstacle one the sensor keeps the margin from."""
+    data = kyn28a_normal_data()
+    far = {"min": [-1500, 5000, 0], "max": [0, 5650, 2300]}
+    data["obstacles"] = [{"name": "cabinet look-alike", **far},
+                         {"name": "neighbour", "min": [-1500, 6000, 0], "max": [0, 6650, 2300], "cabinet": True}]
+    mission = parse_mission(data)
+    boxes = scene_boxes(mission)
+    s = Scene(mission.arm, POSE, boxes, mission.clearance_margin, TEV)
+    assert [boxes[k].name for k in s.cabinets] == ["cabinet", "neighbour"]

@@ -328,7 +328,7 @@ def _cabinet_mission(lineup: Path, name: str, folder: Path) -> Path:
             continue
         box = kinds[other["type"]]["cabinet"]
         obstacles.append({"name": f"cabinet {other['name']}", "min": [-box["depth"], shift - box["width"] / 2, 0],
-                          "max": [0, shift + box["width"] / 2, box["height"]]})  # fmt: skip
+                          "max": [0, shift + box["width"] / 2, box["height"]], "cabinet": True})  # fmt: skip
     arm = data.get("arm") or {}
     if arm.get("urdf"):
         arm["urdf"] = str((lineup.parent / arm["urdf"]).resolve())

@@ -193,7 +193,8 @@ def _neighbours(spec: LineupSpec, types: dict[str, Mission], row: RowCabinet) ->
         box = types[other.type].cabinet
         (x0, y0, z0), (x1, y1, z1) = box.bounds()
         shift = other.position - row.position
-        out.append(Obstacle(name=f"cabinet {other.name}", min=(x0, y0 + shift, z0), max=(x1, y1 + shift, z1)))
+        corners = {"min": (x0, y0 + shift, z0), "max": (x1, y1 + shift, z1)}
+        out.append(Obstacle(name=f"cabinet {other.name}", **corners, cabinet=True))
     return out
 
 

@@ -93,6 +93,11 @@ class Obstacle(_Strict):
     name: str = Field(min_length=1)
     min: Point = Field(description="the lower corner, mm")
     max: Point = Field(description="the upper corner, mm")
+    cabinet: bool = Field(
+        False,
+        description="a neighbouring cabinet whose panels lie flush with this one's (a line-up's): the sensor may "
+        "touch it in its contact stages, as it touches the cabinet; every other obstacle keeps the margin always",
+    )
 
     @field_validator("max")
     @classmethod

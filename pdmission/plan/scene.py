@@ -65,6 +65,9 @@ class Box:
     name: str
     lower: np.ndarray
     upper: np.ndarray
+    touchable: bool = False
+    """The cabinet, or a neighbour flush with it (an obstacle marked ``cabinet``): the sensor may touch it in its
+    contact stages."""
 
 
 def scene_boxes(mission: Mission) -> list[Box]:
@@ -72,10 +75,11 @@ def scene_boxes(mission: Mission) -> list[Box]:
     lower, upper = mission.cabinet.bounds()
     half, thick = FLOOR_MM
     boxes = [
-        Box("cabinet", np.array(lower, dtype=float), np.array(upper, dtype=float)),
+        Box("cabinet", np.array(lower, dtype=float), np.array(upper, dtype=float), touchable=True),
         Box("floor", np.array([-half, -half, -thick]), np.array([half, half, 0.0])),
     ]
-    return boxes + [Box(o.name, np.array(o.min, dtype=float), np.array(o.max, dtype=float)) for o in mission.obstacles]
+    return boxes + [Box(o.name, np.array(o.min, dtype=float), np.array(o.max, dtype=float), touchable=o.cabinet)
+                    for o in mission.obstacles]  # fmt: skip
 
 
 def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -121,7 +125,7 @@ class Scene:
         self.radii = np.concatenate([arm.radii, [self.body.radius] if self.body else []])
         self.tool = len(self.names) - 1
         """The body that meets the surface: the sensor, or the last link of a method that declares no body."""
-        self.cabinets = np.array([k for k, box in enumerate(boxes) if _is_cabinet(box.name)], dtype=np.int64)
+        self.cabinets = np.array([k for k, box in enumerate(boxes) if box.touchable], dtype=np.int64)
         """The boxes a sensor may touch in a contact stage: the cabinet and, in a line-up, its neighbours, whose
         panels lie flush with its own (a gap's end is where two cabinets meet)."""
         self._lower = np.stack([box.lower for box in boxes])
@@ -462,11 +466,6 @@ class Scene:
         if value < 0:
             return value, f"{what} overlap by {-value:.1f} mm"
         return value, f"{what} are {value:.1f} mm apart (margin {self.margin:g} mm)"
-
-
-def _is_cabinet(name: str) -> bool:
-    """The cabinet's box, or a line-up neighbour's (``cabinet Q02``)."""
-    return name == "cabinet" or name.startswith("cabinet ")
 
 
 def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
