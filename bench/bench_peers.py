@@ -7,20 +7,25 @@ from the home pose. `lm` runs at its default settings, all targets in one `solve
 after one call that loads its compiled search (timed and printed apart, as rtb's C++ is built ahead).
 Success for both is judged here, by forward kinematics written out in this script (not either
 solver's): error under 1e-4 mm and every joint inside its limits. Then `lm`'s throughput for growing
-batches, and the time of one call per target as the runner makes it.
+batches; then one call per target on the first M targets, through `pdmission.solver("lm").solve` as a
+user calls it (its answers checked), beside one `ik_LM` call per target, both from home; then the fixed
+cost of a call: each of those targets solved again from its own answer, so that neither searches. The
+machine's load is printed: CPU time is the steadier figure on a shared machine.
 
-Command: `python bench/bench_peers.py [--targets N] [--seed S]` (defaults 10000 and 0); needs
+Command: `python bench/bench_peers.py [--targets N] [--calls M] [--seed S]` (defaults 10000, 1000 and 0); needs
 `pip install -r requirements-bench.txt`.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
 from pdmission_solvers.lm import LevenbergMarquardt
 
+import pdmission
 from pdmission import paper_arm
 
 SUCCESS_MM = 1e-4
@@ -45,7 +50,8 @@ def judged(arm, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndar
     return (error < SUCCESS_MM) & arm.within_limits(q, atol=0), error
 
 
-def reference(arm, targets: np.ndarray) -> tuple[float, np.ndarray]:
+def reference_chain(arm):
+    """robotics-toolbox-python's ETS of the arm (m, rad) and the position-only mask of its ``ik_LM``."""
     import roboticstoolbox as rtb
 
     links = [
@@ -53,14 +59,33 @@ def reference(arm, targets: np.ndarray) -> tuple[float, np.ndarray]:
                        qlim=[np.radians(lim.min), np.radians(lim.max)])  # fmt: skip
         for dh, lim in zip(arm.dh, arm.limits)
     ]
-    ets = rtb.DHRobot(links, name=arm.name).ets()
+    return rtb.DHRobot(links, name=arm.name).ets(), np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+
+
+def poses_of(targets: np.ndarray) -> np.ndarray:
     poses = np.tile(np.eye(4), (len(targets), 1, 1))
     poses[:, :3, 3] = targets / 1000
-    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    home = arm.home_rad
+    return poses
+
+
+def reference(arm, targets: np.ndarray, seeds: np.ndarray | None = None) -> tuple[Clock, np.ndarray]:
+    """rtb's ``ik_LM``, one call per target, from home or from each row of ``seeds``."""
+    ets, mask = reference_chain(arm)
+    poses = poses_of(targets)
+    starts = np.tile(arm.home_rad, (len(targets), 1)) if seeds is None else seeds
     with Clock() as clock:
-        q = [ets.ik_LM(pose, q0=home, tol=1e-15, slimit=100, joint_limits=True, mask=mask).q for pose in poses]
+        q = [ets.ik_LM(pose, q0=start, tol=1e-15, slimit=100, joint_limits=True, mask=mask).q
+             for pose, start in zip(poses, starts)]  # fmt: skip
     return clock, np.array(q)
+
+
+def per_call(solver, targets: np.ndarray, seeds: np.ndarray) -> tuple[Clock, np.ndarray]:
+    """One ``solve`` call per target, each from its row of ``seeds``."""
+    q = np.empty((len(targets), len(seeds[0])))
+    with Clock() as clock:
+        for row, (target, start) in enumerate(zip(targets, seeds)):
+            q[row] = solver.solve(target[None], start[None]).q[0]
+    return clock, q
 
 
 class Clock:
@@ -84,6 +109,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--calls", type=int, default=1000, help="targets solved one call each (per-call rate)")
     args = parser.parse_args()
     import roboticstoolbox
 
@@ -91,7 +117,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     targets = arm.fk(rng.uniform(arm.lower, arm.upper, size=(args.targets, arm.n_joints)))
     print(f"numpy {np.__version__}, robotics-toolbox-python {roboticstoolbox.__version__}, N = {args.targets}, "
-          f"seed = {args.seed}, success: error < {SUCCESS_MM:g} mm by an independent FK and joints in limits")  # fmt: skip
+          f"seed = {args.seed}, load average {os.getloadavg()[0]:.2f}, success: error < {SUCCESS_MM:g} mm by an "
+          "independent FK and joints in limits")  # fmt: skip
     with Clock() as first:  # numba loads the compiled search on the first call (compiles it on the very first)
         LevenbergMarquardt(arm, seed=args.seed).solve(targets[:1])
     print(f"lm first call (loads the compiled search): {first.wall:.3f} s wall, {first.cpu:.3f} s CPU; not counted below")
@@ -110,16 +137,23 @@ def main() -> None:
         with Clock() as clock:
             LevenbergMarquardt(arm, seed=args.seed).solve(targets[:size])
         print(f"lm batch {size:>6}: {size / clock.wall:8.0f} solves/s, {size / clock.cpu:8.0f} per CPU s")
-    lm = LevenbergMarquardt(arm, seed=args.seed)
-    wall, cpu = [], []
-    for target in targets[:300]:
-        with Clock() as clock:
-            lm.solve(target[None])
-        wall.append(clock.wall)
-        cpu.append(clock.cpu)
-    print(f"lm one call per target (300 targets): median {1e3 * np.median(wall):.2f} ms wall, "
-          f"{1e3 * np.median(cpu):.2f} ms CPU; mean {1e3 * np.mean(wall):.2f} ms wall")  # fmt: skip
-
+    calls = min(args.calls, len(targets))
+    some, home = targets[:calls], np.tile(arm.home_rad, (calls, 1))
+    api = pdmission.solver("lm")  # as a user builds it: the plugin, its answers checked where they come back
+    api.solve(some[:1], home[:1])
+    print(f"one call per target through pdmission.solver('lm').solve, the first {calls} targets, from home:")
+    rtb_clock, rtb_q = reference(arm, some)
+    lm_clock, lm_q = per_call(api, some, home)
+    line("rtb ik_LM, one call/target", calls, rtb_clock, *judged(arm, some, rtb_q))
+    line("lm, one call/target", calls, lm_clock, *judged(arm, some, lm_q))
+    print(f"per-call ratio lm/rtb (solves per CPU s): {rtb_clock.cpu / lm_clock.cpu:.2f}x CPU, "
+          f"{rtb_clock.wall / lm_clock.wall:.2f}x wall")  # fmt: skip
+    # the fixed cost of a call: each target solved again from its own answer (nothing to search)
+    rtb_fixed, _ = reference(arm, some, rtb_q)
+    lm_fixed, _ = per_call(api, some, lm_q)
+    print(f"fixed cost of a call (a target solved at its seed): rtb {1e6 * rtb_fixed.cpu / calls:.1f} µs CPU "
+          f"({1e6 * rtb_fixed.wall / calls:.1f} µs wall), lm {1e6 * lm_fixed.cpu / calls:.1f} µs CPU "
+          f"({1e6 * lm_fixed.wall / calls:.1f} µs wall)")  # fmt: skip
 
 if __name__ == "__main__":
     main()

@@ -205,11 +205,11 @@ class IterativeIK(IKSolver):
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         batch = len(targets)
         seeds = self.seeds(batch, q0)
-        best_q, iterations = self.search(targets, seeds)
-        best_q = nearest_turns(self.arm, best_q, seeds)
-        best = self.residual(targets, best_q)
-        tier, key = self.rank(best, best_q, seeds, accept)
+        best_q, best, iterations = self.first_search(targets, seeds)
         searches = np.ones(batch, dtype=int)
+        if accept is None and not (best > settings.tolerance).any():  # nothing to rank: every seed was enough
+            return IKResult(best_q, np.ones(batch, dtype=bool), best, iterations, searches, ["converged"] * batch)
+        tier, key = self.rank(best, best_q, seeds, accept)
         spent_restarts = 0
         while spent_restarts < settings.restarts:
             failed = np.flatnonzero(tier > 0)
@@ -235,11 +235,25 @@ class IterativeIK(IKSolver):
             iterations[failed] += spent.reshape(failed.size, tries).sum(axis=1)
             searches[failed] += tries
         success = (best <= settings.tolerance) & self.arm.within_limits(best_q)
-        reason = ["converged"] * batch
+        return IKResult(best_q, success, best, iterations, searches, self.reasons(targets, best_q, success, searches))
+
+    def reasons(self, targets: np.ndarray, q: np.ndarray, success: np.ndarray, searches: np.ndarray) -> list[str]:
+        """Per target 'converged', or how far its answer ``q`` stays and after how many searches."""
+        reason = ["converged"] * len(targets)
         failed = np.flatnonzero(~success)
-        for row, miss in zip(failed, self._misses(targets[failed], best_q[failed])):
+        if not failed.size:
+            return reason
+        for row, miss in zip(failed, self._misses(targets[failed], q[failed])):
             reason[row] = f"unreachable: {miss} after {searches[row]} searches"
-        return IKResult(best_q, success, best, iterations, searches, reason)
+        return reason
+
+    def first_search(self, targets: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each goal searched from its seed (B, n, inside the limits): the answers, inside the limits and taken
+        to the whole turns nearest their seeds (:func:`nearest_turns`), their residuals and the iterations
+        spent. A solver that does all three in one compiled call overrides it."""
+        q, iterations = self.search(targets, seeds)
+        q = nearest_turns(self.arm, q, seeds)
+        return q, self.residual(targets, q), iterations
 
     def rank(
         self, residual: np.ndarray, q: np.ndarray, seeds: np.ndarray, accept: Accept | None

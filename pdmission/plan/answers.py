@@ -27,32 +27,51 @@ from ..roles import IKSolver, Refiner, Solver, TrajectoryPlanner
 
 LIMIT_SLACK_RAD = 1e-9
 """How far outside its limits a joint of an answer may be (rounding of a clip)."""
+SMALL_ANSWER = 48
+"""Up to this many numbers, an answer's values are checked in plain Python (a few goals: one call's answer)."""
 S = TypeVar("S", bound=Solver)
 
 
-def check_ik(answer: object, goals: int, lower: np.ndarray, upper: np.ndarray) -> str:
-    """What is wrong with an IK answer for ``goals`` rows on joints within [lower, upper] (radians); '' if nothing."""
+def check_ik(answer: object, goals: int, lower: np.ndarray, upper: np.ndarray, slack: float = LIMIT_SLACK_RAD) -> str:
+    """What is wrong with an IK answer for ``goals`` rows on joints within [lower, upper] (radians), each joint
+    ``slack`` outside them allowed; '' if nothing. The checks of a good answer are few array operations: one
+    call of a solver on one goal is microseconds."""
     if not isinstance(answer, IKResult):
         return f"answered {type(answer).__name__}, not an IKResult"
     n = len(lower)
     q = np.asarray(answer.q)
     if q.shape != (goals, n):
         return f"answered joint vectors of shape {q.shape} for {goals} goals on {n} joints, expected {(goals, n)}"
-    if not np.issubdtype(q.dtype, np.number) or not np.isfinite(q).all():
+    if q.dtype.kind not in "fiu":
         return "answered joint vectors that are not finite numbers"
-    outside = (q < lower - LIMIT_SLACK_RAD) | (q > upper + LIMIT_SLACK_RAD)
-    if outside.any():
-        row, joint = map(int, np.argwhere(outside)[0])
+    if slack:
+        lower, upper = lower - slack, upper + slack
+    if not _within(q, lower, upper):  # NaN fails it too: say which
+        if not np.isfinite(q).all():
+            return "answered joint vectors that are not finite numbers"
+        row, joint = map(int, np.argwhere((q < lower) | (q > upper))[0])
         return f"answered joint {joint + 1} = {np.degrees(q[row, joint]):.6g}° for goal {row + 1}, outside its limits"
     for what in ("success", "residual", "iterations", "searches"):
-        if np.shape(getattr(answer, what)) != (goals,):
-            return f"answered {what} of shape {np.shape(getattr(answer, what))}, expected {(goals,)}"
-    residual = np.asarray(answer.residual, dtype=float)
-    if np.isnan(residual).any() or (residual < 0).any():
-        return "answered a residual that is NaN or negative"
+        value = getattr(answer, what)
+        shape = value.shape if isinstance(value, np.ndarray) else np.shape(value)
+        if shape != (goals,):
+            return f"answered {what} of shape {shape}, expected {(goals,)}"
+    residual = answer.residual
+    small = isinstance(residual, np.ndarray) and residual.size <= SMALL_ANSWER
+    if not (all(r >= 0 for r in residual.tolist()) if small else (np.asarray(residual, dtype=float) >= 0).all()):
+        return "answered a residual that is NaN or negative"  # (a NaN is not >= 0)
     if answer.reason and len(answer.reason) != goals:
         return f"answered {len(answer.reason)} reasons for {goals} goals"
     return ""
+
+
+def _within(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Whether every joint of ``q`` (B, n) is within [lower, upper] (False for NaN): in plain Python for a
+    small answer, where numpy's per-call cost would be most of a fast solver's call."""
+    if q.size > SMALL_ANSWER:
+        return bool(((q >= lower) & (q <= upper)).all())
+    low, high = lower.tolist(), upper.tolist()
+    return all(lo <= v <= hi for row in q.tolist() for lo, v, hi in zip(low, row, high))
 
 
 def check_trajectory(trajectory: object, waypoints: int, joints: int) -> str:
@@ -99,7 +118,7 @@ def check_parts(parts: object, shape: tuple[int, ...]) -> str:
 def guard_solver(solver: S, origin: str) -> S:
     """``solver`` with its answers checked as they come back (``solve``, ``refine`` or ``plan``, by its role)."""
     kind = f"solver '{solver.name}'"
-    lower, upper = solver.arm.lower, solver.arm.upper
+    lower, upper = solver.arm.lower - LIMIT_SLACK_RAD, solver.arm.upper + LIMIT_SLACK_RAD
     joints = solver.arm.n_joints
 
     def checked(method: Callable[..., Any], problem: Callable[..., str]) -> Callable[..., Any]:
@@ -114,7 +133,7 @@ def guard_solver(solver: S, origin: str) -> S:
         return call
 
     def ik(answer: object, goals: np.ndarray, *_: object) -> str:
-        return check_ik(answer, len(goals), lower, upper)
+        return check_ik(answer, len(goals), lower, upper, slack=0.0)
 
     def trajectory(answer: object, stops: np.ndarray, *_: object) -> str:
         return check_trajectory(answer, len(stops), joints)

@@ -16,9 +16,12 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from pdmission import AXIS_SCALE_MM, STALL_GAIN, Arm, IKSettings, IterativeIK, SolverContext, SolverSettings, goal_error_jacobian
+from pdmission import (
+    AXIS_SCALE_MM, STALL_GAIN, Accept, Arm, IKResult, IKSettings, IterativeIK, SolverContext, SolverSettings, dh_table,
+    goal_error_jacobian,
+)  # fmt: skip
 
-from .lm_kernel import search_rows
+from .lm_kernel import restart_round, search_rows
 
 
 class LMSettings(IKSettings):
@@ -37,21 +40,67 @@ class LevenbergMarquardt(IterativeIK):
         self, arm: Arm, settings: SolverSettings | None = None, seed: int = 0, context: SolverContext | None = None
     ) -> None:
         super().__init__(arm, settings, seed, context)
-        alpha, offset = np.radians([[row.alpha, row.offset] for row in arm.dh]).T
-        self._dh = np.column_stack([[row.a for row in arm.dh], [row.d for row in arm.dh], np.cos(alpha), np.sin(alpha), offset])
+        self._dh = dh_table(arm)
         self._lower, self._upper = arm.lower, arm.upper
+        self._home = np.ascontiguousarray(arm.home_rad)
+        s: LMSettings = self.settings  # type: ignore[assignment]
+        self._search = (s.tolerance, s.max_iterations, s.patience, s.damping, STALL_GAIN, AXIS_SCALE_MM)
+
+    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, accept: Accept | None = None) -> IKResult:
+        """As :meth:`IterativeIK.solve`; without an ``accept`` rule, the first searches are one compiled call and
+        each round of restarts with its ranking another (:func:`.lm_kernel.restart_round`: the same random
+        poses, drawn as the base draws them, and the same answers), so that one goal costs microseconds."""
+        if accept is not None:
+            return super().solve(targets, q0, accept)
+        s: LMSettings = self.settings  # type: ignore[assignment]
+        targets = np.ascontiguousarray(np.atleast_2d(targets), dtype=float)
+        batch, n = len(targets), len(self._lower)
+        given = isinstance(q0, np.ndarray) and q0.shape == (batch, n) and q0.dtype == float and q0.flags.c_contiguous
+        seeds = q0 if given else self.seeds(batch, q0)  # the kernel clips them as seeds() does
+        q, iterations, residual, missed = search_rows(
+            self._dh, self._lower, self._upper, targets, seeds, *self._search, True
+        )
+        searches = np.ones(batch, dtype=np.int64)
+        if not missed:
+            return IKResult(q, residual <= s.tolerance, residual, iterations, searches, ["converged"] * batch)
+        seeds = self.seeds(batch, q0)
+        used = 0
+        while used < s.restarts and (failed := np.flatnonzero(residual > s.tolerance)).size:
+            tries = min(s.restart_batch, s.restarts - used)
+            used += tries
+            draws = self.rng.uniform(self._lower, self._upper, size=(failed.size * tries, n))
+            restart_round(
+                self._dh, self._lower, self._upper, targets, seeds, failed, draws, *self._search, q, residual,
+                iterations, searches,
+            )  # fmt: skip
+        success = residual <= s.tolerance
+        return IKResult(q, success, residual, iterations, searches, self.reasons(targets, q, success, searches))
 
     def residual(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The norm of the step's own error vector: the base's residual, from the fused kinematics."""
         error = goal_error_jacobian(self.arm, targets, q, jacobian=False)[0]
         return np.sqrt(np.einsum("bm,bm->b", error, error))
 
+    def seeds(self, batch: int, q0: np.ndarray | None) -> np.ndarray:
+        """(B, n) seed poses inside the limits: the rows of ``q0``, or home for every goal."""
+        if q0 is None:
+            return np.tile(self._home, (batch, 1))
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (batch, len(self._home)):
+            q0 = np.broadcast_to(q0, (batch, len(self._home)))
+        return np.minimum(np.maximum(q0, self._lower), self._upper)  # np.clip's, without its wrapper's cost
+
+    def first_search(self, targets: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The search, the nearest turns and the residuals in one compiled call."""
+        answers, spent, residual, _ = search_rows(
+            self._dh, self._lower, self._upper, targets, seeds, *self._search, True
+        )
+        return answers, residual, spent
+
     def search(self, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each row's whole search in the compiled loop: (answers, iterations spent) per row."""
-        settings: LMSettings = self.settings  # type: ignore[assignment]
-        answers, spent, _ = search_rows(
+        answers, spent, _, _ = search_rows(
             self._dh, self._lower, self._upper, np.ascontiguousarray(targets, dtype=float),
-            np.ascontiguousarray(q, dtype=float), settings.tolerance, settings.max_iterations, settings.patience,
-            settings.damping, STALL_GAIN, AXIS_SCALE_MM,
+            np.ascontiguousarray(q, dtype=float), *self._search, False,
         )  # fmt: skip
         return answers, spent

@@ -16,7 +16,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pdmission import tool_pose_jacobian
+
 MIN_DAMPING, MAX_DAMPING = 1e-15, 1e6
+TURN = 2 * np.pi
 LIMIT_EPS = 1e-12
 NORMAL_EPS = 1e-12
 
@@ -34,56 +37,143 @@ def search_rows(
     damping: float,
     stall_gain: float,
     axis_scale: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Answers (B, n), iterations spent (B,) and residuals (B,) of one search per goal row from its seed.
+    turns: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Answers (B, n), iterations spent (B,), residuals (B,) and how many miss ``tolerance``, of one search per
+    goal row from its seed (clipped to the limits); with ``turns``, each answer taken to the whole turns
+    nearest its seed and its residual measured there.
 
-    ``dh`` (n, 5) holds a, d, cos α, sin α and the offset (rad) of each joint; ``goals`` (B, 3 or 6).
+    ``dh`` (n, 5) is the core's table (:func:`pdmission.dh_table`); ``goals`` (B, 3 or 6).
     """
     batch, n = seeds.shape
-    m = goals.shape[1]
     q_out = np.empty((batch, n))
     spent = np.zeros(batch, dtype=np.int64)
     residual = np.empty(batch)
-    q = np.empty(n)
-    candidate = np.empty(n)
-    step = np.empty(n)
-    free = np.empty(n)
-    error, trial_error = np.empty(m), np.empty(m)
-    jac, trial_jac = np.empty((m, n)), np.empty((m, n))
-    work = np.empty((m, m + 1))
-    frames = np.empty((2, n, 3))  # each joint's axis and origin
+    scratch = _scratch(n, goals.shape[1])
+    search = (tolerance, max_iterations, patience, damping, stall_gain, axis_scale)
+    missed = 0
     for b in range(batch):
-        goal = goals[b]
+        spent[b], residual[b] = _search(dh, lower, upper, goals[b], seeds[b], seeds[b], turns, search, q_out[b], scratch)
+        missed += not residual[b] <= tolerance
+    return q_out, spent, residual, missed
+
+
+@njit(cache=True, nogil=True)
+def restart_round(
+    dh: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    goals: np.ndarray,
+    seeds: np.ndarray,
+    failed: np.ndarray,
+    starts: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    patience: int,
+    damping: float,
+    stall_gain: float,
+    axis_scale: float,
+    q: np.ndarray,
+    residual: np.ndarray,
+    spent: np.ndarray,
+    searches: np.ndarray,
+) -> None:
+    """One round of :meth:`pdmission.IterativeIK.solve`'s restarts without an ``accept`` rule, in place: each
+    goal of ``failed`` (F,) searched from its rows of ``starts`` (F × tries, n), the answers taken to the turns
+    nearest its seed; a converged answer ranks by its motion from the seed, before any that is not, which rank
+    by residual; of equals the earlier (the goal's answer so far first) stays. ``q``, ``residual`` (B, …) are
+    the goals' answers so far, ``spent`` and ``searches`` (B,) their counts."""
+    n = q.shape[1]
+    tries = starts.shape[0] // failed.shape[0]
+    scratch = _scratch(n, goals.shape[1])
+    search = (tolerance, max_iterations, patience, damping, stall_gain, axis_scale)
+    trial = np.empty(n)
+    for f in range(failed.shape[0]):
+        b = failed[f]
+        was = residual[b] <= tolerance
+        key = _motion(q[b], seeds[b]) if was else residual[b]
+        for t in range(tries):
+            iterations, reached = _search(
+                dh, lower, upper, goals[b], starts[f * tries + t], seeds[b], True, search, trial, scratch
+            )
+            spent[b] += iterations
+            converged = reached <= tolerance
+            trial_key = _motion(trial, seeds[b]) if converged else reached
+            if (converged and not was) or (converged == was and trial_key < key):
+                q[b, :] = trial
+                residual[b], key, was = reached, trial_key, converged
+        searches[b] += tries
+
+
+@njit(cache=True, nogil=True)
+def _motion(q: np.ndarray, seed: np.ndarray) -> float:
+    total = 0.0
+    for j in range(q.shape[0]):
+        total += (q[j] - seed[j]) * (q[j] - seed[j])
+    return np.sqrt(total)
+
+
+@njit(cache=True, nogil=True)
+def _scratch(n: int, m: int):
+    """The working arrays of one row's search: joints, candidate, step, free joints, errors, Jacobians,
+    the step's system and each joint's axis and origin."""
+    return (
+        np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(m), np.empty(m), np.empty((m, n)),
+        np.empty((m, n)), np.empty((m, m + 1)), np.empty((2, n, 3)),
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def _search(dh, lower, upper, goal, start, reference, turns, search, out, scratch) -> tuple[int, float]:
+    """One row's search from ``start`` (clipped to the limits) into ``out`` (n,); with ``turns``, the answer
+    taken to the turns nearest ``reference`` (clipped) and measured there. Returns (iterations, residual)."""
+    tolerance, max_iterations, patience, damping, stall_gain, axis_scale = search
+    q, candidate, step, free, error, trial_error, jac, trial_jac, work, frames = scratch
+    n = q.shape[0]
+    for j in range(n):
+        q[j] = min(max(start[j], lower[j]), upper[j])
+    now = _error_jacobian(dh, goal, q, axis_scale, error, jac, frames)
+    lam, best, stalled, iterations = damping, now, 0, 0
+    while now > tolerance and stalled < patience and iterations < max_iterations:
+        free[:] = 1.0
+        _damped_step(jac, error, lam, free, work, step)
+        blocked = False
         for j in range(n):
-            q[j] = min(max(seeds[b, j], lower[j]), upper[j])
-        now = _error_jacobian(dh, goal, q, axis_scale, error, jac, frames)
-        lam, best, stalled, iterations = damping, now, 0, 0
-        while now > tolerance and stalled < patience and iterations < max_iterations:
-            free[:] = 1.0
+            if (q[j] <= lower[j] + LIMIT_EPS and step[j] < 0) or (q[j] >= upper[j] - LIMIT_EPS and step[j] > 0):
+                free[j] = 0.0
+                blocked = True
+        if blocked:
             _damped_step(jac, error, lam, free, work, step)
-            blocked = False
-            for j in range(n):
-                if (q[j] <= lower[j] + LIMIT_EPS and step[j] < 0) or (q[j] >= upper[j] - LIMIT_EPS and step[j] > 0):
-                    free[j] = 0.0
-                    blocked = True
-            if blocked:
-                _damped_step(jac, error, lam, free, work, step)
-            for j in range(n):
-                candidate[j] = min(max(q[j] + step[j], lower[j]), upper[j])
-            reached = _error_jacobian(dh, goal, candidate, axis_scale, trial_error, trial_jac, frames)
-            if reached < now:  # False for a NaN: the row keeps its joints
-                q[:], error[:], jac[:, :] = candidate, trial_error, trial_jac
-                now = reached
-                lam = max(lam / 3.0, MIN_DAMPING)
-            else:
-                lam = min(lam * 4.0, MAX_DAMPING)
-            iterations += 1
-            stalled = 0 if now < best * (1.0 - stall_gain) else stalled + 1
-            best = min(best, now)
-        q_out[b] = q
-        spent[b] = iterations
-        residual[b] = now
-    return q_out, spent, residual
+        for j in range(n):
+            candidate[j] = min(max(q[j] + step[j], lower[j]), upper[j])
+        reached = _error_jacobian(dh, goal, candidate, axis_scale, trial_error, trial_jac, frames)
+        if reached < now:  # False for a NaN: the row keeps its joints
+            q[:], error[:], jac[:, :] = candidate, trial_error, trial_jac
+            now = reached
+            lam = max(lam / 3.0, MIN_DAMPING)
+        else:
+            lam = min(lam * 4.0, MAX_DAMPING)
+        iterations += 1
+        stalled = 0 if now < best * (1.0 - stall_gain) else stalled + 1
+        best = min(best, now)
+    if turns:
+        _nearest_turns(q, reference, lower, upper)
+        now = _error_jacobian(dh, goal, q, axis_scale, error, jac, frames)
+    out[:] = q
+    return iterations, now
+
+
+@njit(cache=True, nogil=True)
+def _nearest_turns(q: np.ndarray, seed: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+    """``q`` with each joint moved by whole turns to the value nearest the (clipped) seed's inside the limits:
+    :func:`pdmission.roles.nearest_turns` for one row, in place."""
+    for j in range(q.shape[0]):
+        reference = min(max(seed[j], lower[j]), upper[j])
+        turns = np.rint((reference - q[j]) / TURN)
+        low, high = np.ceil((lower[j] - q[j]) / TURN), np.floor((upper[j] - q[j]) / TURN)
+        turns = min(max(turns, low), high) if low <= high else 0.0
+        if turns != 0.0:
+            q[j] = min(max(q[j] + turns * TURN, lower[j]), upper[j])
 
 
 @njit(cache=True, nogil=True)
@@ -96,26 +186,13 @@ def _error_jacobian(
     jac: np.ndarray,
     frames: np.ndarray,
 ) -> float:
-    """Fill the goal error (m,) and its Jacobian (m, n) at q; return the error's norm. ``frames`` is scratch."""
+    """Fill the goal error (m,) and its Jacobian (m, n) at q; return the error's norm. ``frames`` is scratch.
+
+    The tool pose and the linear rows come from the core's chain (:func:`pdmission.tool_pose_jacobian`)."""
     n = q.shape[0]
-    # frame axes x, y, z and origin p, in the base frame; each joint turns about its frame's z
-    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-    p0, p1, p2 = 0.0, 0.0, 0.0
-    axes, origins = frames[0], frames[1]
-    for i in range(n):
-        axes[i, 0], axes[i, 1], axes[i, 2] = z0, z1, z2
-        origins[i, 0], origins[i, 1], origins[i, 2] = p0, p1, p2
-        a, d, ca, sa, offset = dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3], dh[i, 4]
-        ct, st = np.cos(q[i] + offset), np.sin(q[i] + offset)
-        x0, x1, x2, y0, y1, y2 = x0 * ct + y0 * st, x1 * ct + y1 * st, x2 * ct + y2 * st, y0 * ct - x0 * st, y1 * ct - x1 * st, y2 * ct - x2 * st
-        p0, p1, p2 = p0 + d * z0 + a * x0, p1 + d * z1 + a * x1, p2 + d * z2 + a * x2
-        y0, y1, y2, z0, z1, z2 = y0 * ca + z0 * sa, y1 * ca + z1 * sa, y2 * ca + z2 * sa, z0 * ca - y0 * sa, z1 * ca - y1 * sa, z2 * ca - y2 * sa
+    axes = frames[0]
+    p0, p1, p2, z0, z1, z2 = tool_pose_jacobian(dh, q, axes, frames[1], jac)
     error[0], error[1], error[2] = goal[0] - p0, goal[1] - p1, goal[2] - p2
-    for i in range(n):
-        r0, r1, r2 = p0 - origins[i, 0], p1 - origins[i, 1], p2 - origins[i, 2]
-        jac[0, i] = axes[i, 1] * r2 - axes[i, 2] * r1
-        jac[1, i] = axes[i, 2] * r0 - axes[i, 0] * r2
-        jac[2, i] = axes[i, 0] * r1 - axes[i, 1] * r0
     if goal.shape[0] > 3:
         w0, w1, w2 = goal[3], goal[4], goal[5]
         c0, c1, c2 = z1 * w2 - z2 * w1, z2 * w0 - z0 * w2, z0 * w1 - z1 * w0
