@@ -86,7 +86,7 @@ _API = ("PlannedMission", "solver", "energy_model")
 """The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""
 _COMPILED = {
     "kinematics.tool": (
-        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian",
+        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian", "tool_poses",
         "turning_joints",
     ),
     "energy.paper_formula": ("line_duration", "line_energy", "line_energies", "move_parts", "paper_parts"),
@@ -175,6 +175,7 @@ __all__ = [
     "tool_point",
     "tool_points",
     "tool_pose_jacobian",
+    "tool_poses",
     "turning_joints",
     "latin_hypercube",
     "load_mission",

@@ -229,7 +229,7 @@ def test_cmsas_compiled_pricing_is_the_models_straight_move():
     q = ARM.clip(previous[:, None, :] + rng.uniform(-0.3, 0.3, (5, 7, ARM.n_joints)))
     q[:, 0] = previous  # a move to where the arm is
     targets = ARM.fk(q[:, 1])
-    scorer = dh_table(ARM)
+    scorer = dh_table(ARM, exact_quarter_turns=True)
     price = rng.uniform(size=q.shape[:-1]) < 0.7
     for sensor_mass, samples in [(0.0, 16), (0.4, 5)]:
         error, cost = kernel_score(scorer, ENERGY.line_form(sensor_mass), targets, previous, q, samples, price)

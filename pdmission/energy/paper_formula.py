@@ -22,17 +22,17 @@ def paper_parts(
     rise_mm: float, path_mm: float,
 ) -> tuple[float, float, float, float]:  # fmt: skip
     """(rot, pot, trans, fric) J of one move q_a → q_b (n,) rad in ``duration`` s, its tool rise and path in
-    mm. A move of no duration has no kinetic parts."""
+    mm. A move of no duration has no translational part, and its joints' travel counts as made in 1 s."""
     path = path_mm * MM
     pot = mass * g * abs(rise_mm) * MM
     fric = friction * mass * g * path
-    if not duration > 0.0:
-        return 0.0, pot, 0.0, fric
+    moving = duration > 0.0
+    safe = duration if moving else 1.0
     rot = 0.0
     for i in range(q_a.shape[0]):
-        omega = abs(q_b[i] - q_a[i]) / duration
+        omega = abs(q_b[i] - q_a[i]) / safe
         rot += inertia[i] * omega * omega
-    return 0.5 * rot, pot, 0.5 * mass * (path / duration) ** 2, fric
+    return 0.5 * rot, pot, 0.5 * mass * (path / safe) ** 2 if moving else 0.0, fric
 
 
 @njit(cache=True, nogil=True)

@@ -9,7 +9,8 @@ written form of the chain that ``lm``, ``cm-sa``, ``analytic`` and ``energy-opt`
   joint's cosine and sine turned by a fixed rotation per sample (no cosine or sine per sample);
 - :func:`tool_pose_jacobian`: the tool point, the tool axis and the geometric Jacobian, by frames from
   the base outwards (what a Newton step needs);
-- :func:`tool_points`: the tool points of a batch of joint vectors, for code outside a kernel.
+- :func:`tool_points`, :func:`tool_poses`: the tool points (and axes) of a batch of joint vectors, for
+  code outside a kernel.
 
 Frame i+1 from frame i is Rz(θᵢ + offsetᵢ) · Tz(dᵢ) · Tx(aᵢ) · Rx(αᵢ), as :mod:`.chain` and ``Arm.frames``
 write it; the kernels agree with ``Arm.fk`` to about 1e-12 mm.
@@ -28,12 +29,16 @@ GEOMETRY_MATH = {"contract", "reassoc", "nsz", "arcp"}
 """Floating-point freedoms for the kinematics (no 'no infinities' or 'no NaNs': a caller may test for them)."""
 
 
-def dh_table(arm) -> np.ndarray:
-    """(n, 5) a (mm), d (mm), cos α, sin α and the offset (rad) of each joint of ``arm`` (an ``Arm``):
-    the one layout every kernel reads, a quarter turn's cos α exactly 0."""
+def dh_table(arm, exact_quarter_turns: bool = False) -> np.ndarray:
+    """(n, 5) a (mm), d (mm), cos α, sin α and the offset (rad) of each joint of ``arm`` (an ``Arm``): the one
+    layout every kernel reads. With ``exact_quarter_turns``, a quarter turn's cos α is exactly 0 rather than
+    cos(90°)'s 6e-17 (its products vanish exactly: a search over many poses that wants the same bits whatever
+    the joint order of its arithmetic); without, the table is ``Arm.frames``' to the bit."""
     alpha, offset = np.radians([[row.alpha, row.offset] for row in arm.dh]).T
     a, d = (np.array([getattr(row, key) for row in arm.dh], dtype=float) for key in "ad")
-    cos_alpha = np.where(np.abs(np.cos(alpha)) < QUARTER_TURN, 0.0, np.cos(alpha))
+    cos_alpha = np.cos(alpha)
+    if exact_quarter_turns:
+        cos_alpha = np.where(np.abs(cos_alpha) < QUARTER_TURN, 0.0, cos_alpha)
     return np.ascontiguousarray(np.column_stack([a, d, cos_alpha, np.sin(alpha), offset]))
 
 
@@ -109,13 +114,13 @@ def line_points(
             )
 
 
-@njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
+@njit(cache=True, nogil=True)
 def tool_pose_jacobian(
-    dh: np.ndarray, q: np.ndarray, axes: np.ndarray, origins: np.ndarray, jac: np.ndarray
+    dh: np.ndarray, q: np.ndarray, axes: np.ndarray, origins: np.ndarray, jac: np.ndarray, jacobian: bool = True
 ) -> tuple[float, float, float, float, float, float]:
-    """The tool point (mm) and tool axis (unit z of the last frame) at ``q`` (n,), base frame; fills ``jac``
-    (3 or more, n) rows 0-2 with the geometric Jacobian's linear rows (mm/rad) and ``axes``, ``origins``
-    (n, 3) with each joint's axis and origin (its angular rows are ``axes``ᵀ)."""
+    """The tool point (mm) and tool axis (unit z of the last frame) at ``q`` (n,), base frame; fills ``axes``,
+    ``origins`` (n, 3) with each joint's axis and origin and, with ``jacobian``, ``jac`` (3 or more, n) rows
+    0-2 with the geometric Jacobian's linear rows (mm/rad; its angular rows are ``axes``ᵀ)."""
     n = q.shape[0]
     x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     p0, p1, p2 = 0.0, 0.0, 0.0
@@ -127,12 +132,25 @@ def tool_pose_jacobian(
         x0, x1, x2, y0, y1, y2 = x0 * ct + y0 * st, x1 * ct + y1 * st, x2 * ct + y2 * st, y0 * ct - x0 * st, y1 * ct - x1 * st, y2 * ct - x2 * st
         p0, p1, p2 = p0 + d * z0 + a * x0, p1 + d * z1 + a * x1, p2 + d * z2 + a * x2
         y0, y1, y2, z0, z1, z2 = y0 * ca + z0 * sa, y1 * ca + z1 * sa, y2 * ca + z2 * sa, z0 * ca - y0 * sa, z1 * ca - y1 * sa, z2 * ca - y2 * sa
-    for i in range(n):
+    for i in range(n if jacobian else 0):
         r0, r1, r2 = p0 - origins[i, 0], p1 - origins[i, 1], p2 - origins[i, 2]
         jac[0, i] = axes[i, 1] * r2 - axes[i, 2] * r1
         jac[1, i] = axes[i, 2] * r0 - axes[i, 0] * r2
         jac[2, i] = axes[i, 0] * r1 - axes[i, 1] * r0
     return p0, p1, p2, z0, z1, z2
+
+
+@njit(cache=True, nogil=True)
+def tool_poses(dh: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) the tool points (mm) and (N, 3) the tool axes of joint vectors ``q`` (N, n), base frame."""
+    count, n = q.shape
+    points, axes = np.empty((count, 3)), np.empty((count, 3))
+    joint_axes, origins, jac = np.empty((n, 3)), np.empty((n, 3)), np.empty((3, n))
+    for k in range(count):
+        p0, p1, p2, z0, z1, z2 = tool_pose_jacobian(dh, q[k], joint_axes, origins, jac, False)
+        points[k, 0], points[k, 1], points[k, 2] = p0, p1, p2
+        axes[k, 0], axes[k, 1], axes[k, 2] = z0, z1, z2
+    return points, axes
 
 
 @njit(cache=True, nogil=True)

@@ -29,6 +29,7 @@ from pdmission import (
     EnergyParameters,
     EnergySettings,
     Trajectory,
+    move_parts,
     paper_arm,
     straight_line,
 )
@@ -89,17 +90,16 @@ class PaperEnergy(EnergyModel):
     def formula(
         self, q_a: np.ndarray, q_b: np.ndarray, duration: np.ndarray, rise_mm: np.ndarray, path_mm: np.ndarray, sensor_mass: float
     ) -> np.ndarray:
-        """(..., 4) = (rot, pot, trans, fric) J from the joints' travel, the duration and the tool's path."""
+        """(..., 4) = (rot, pot, trans, fric) J from the joints' travel, the duration and the tool's path: the
+        paper's formula as the refiners' compiled searches price it (:func:`pdmission.move_parts`)."""
         p = self.parameters
-        mass = p.arm_mass + sensor_mass
-        delta = np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float))
-        duration = np.asarray(duration, dtype=float)
-        moving = duration > 0
-        safe = np.where(moving, duration, 1.0)
-        omega = delta / safe[..., None]
-        path = np.asarray(path_mm, dtype=float) * MM
-        rot = 0.5 * np.sum(self.inertia * omega**2, axis=-1)
-        pot = mass * p.g * np.abs(np.asarray(rise_mm, dtype=float)) * MM
-        trans = np.where(moving, 0.5 * mass * (path / safe) ** 2, 0.0)
-        fric = self.friction * mass * p.g * path
-        return np.stack(np.broadcast_arrays(rot, pot, trans, fric), axis=-1)
+        q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
+        shape = np.broadcast_shapes(q_a.shape[:-1], np.shape(duration), np.shape(rise_mm), np.shape(path_mm))
+        n = q_a.shape[-1]
+        q_a, q_b = (np.ascontiguousarray(np.broadcast_to(q, shape + (n,)).reshape(-1, n)) for q in (q_a, q_b))
+        duration, rise, path = (
+            np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), shape).ravel())
+            for v in (duration, rise_mm, path_mm)
+        )
+        parts = move_parts(self.inertia, p.arm_mass + sensor_mass, p.g, self.friction, q_a, q_b, duration, rise, path)
+        return parts.reshape(shape + (4,))

@@ -39,10 +39,12 @@ from pdmission import (
     MissionError,
     SolverContext,
     SolverSettings,
+    dh_table,
     goals,
     has_axis,
     measured_residual,
     pose_errors,
+    tool_poses,
 )
 
 EXACT = 1e-9
@@ -143,6 +145,7 @@ class Analytic(IKSolver):
         super().__init__(arm, settings, seed, context)
         self.geometry = spherical_wrist_geometry(arm)
         self._lower, self._upper = arm.lower, arm.upper  # once: the limits are rebuilt on every look-up
+        self._dh = dh_table(arm)
         home = self.arm.home_rad + self.geometry.offsets
         self._home_flip = 1.0 if math.sin(home[4]) >= 0 else -1.0
 
@@ -330,23 +333,11 @@ class Analytic(IKSolver):
 
     def _tool(self, joints: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Forward kinematics of branches given joint by joint on broadcastable shapes: tool point and axis
-        (..., 3). The chain of ``Arm.tool_kinematics``, where the arm joints run once for all wrist branches."""
-        zero = np.zeros(())
-        x, y, z = [np.array(1.0), zero, zero], [zero, np.array(1.0), zero], [zero, zero, np.array(1.0)]
-        p = [zero, zero, zero]
-        for joint, row, offset in zip(joints, self.arm.dh, self.geometry.offsets):
-            ct, st = np.cos(joint + offset), np.sin(joint + offset)
-            x, y = [xi * ct + yi * st for xi, yi in zip(x, y)], [yi * ct - xi * st for xi, yi in zip(x, y)]
-            if row.d:
-                p = [pi + row.d * zi for pi, zi in zip(p, z)]
-            if row.a:
-                p = [pi + row.a * xi for pi, xi in zip(p, x)]
-            ca, sa = math.cos(math.radians(row.alpha)), math.sin(math.radians(row.alpha))
-            y, z = [yi * ca + zi * sa for yi, zi in zip(y, z)], [zi * ca - yi * sa for yi, zi in zip(y, z)]
-        shape = np.broadcast_shapes(*(v.shape for v in p + z))
-        return np.stack(np.broadcast_arrays(*p), axis=-1).reshape(shape + (3,)), np.stack(
-            np.broadcast_arrays(*z), axis=-1
-        ).reshape(shape + (3,))
+        (..., 3), by the core's compiled chain (:func:`pdmission.tool_poses`)."""
+        shape = np.broadcast_shapes(*(joint.shape for joint in joints))
+        q = np.stack([np.broadcast_to(joint, shape) for joint in joints], axis=-1).reshape(-1, len(joints))
+        point, axis = tool_poses(self._dh, q)
+        return point.reshape(shape + (3,)), axis.reshape(shape + (3,))
 
     def _in_frame_3(
         self, axes: np.ndarray, theta1: np.ndarray, theta2: np.ndarray, theta3: np.ndarray

@@ -149,7 +149,7 @@ class CMSA(Refiner):
         theta = arm.clip(first.q)
         half = s.delta * np.abs(theta)[:, None, :]
         box = np.maximum(theta[:, None, :] - half, arm.lower), np.minimum(theta[:, None, :] + half, arm.upper)
-        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, dh_table(arm), after)
+        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, dh_table(arm, exact_quarter_turns=True), after)
 
         draws = [(g.uniform(0.01, 0.99, (s.iterations, n)), g.uniform(-1, 1, (s.iterations, n))) for g in streams]
         chaos, signs = (np.stack(d) for d in zip(*draws))

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pdmission import MM, Accept, Arm, EnergyModel, accepted, straight_line
+from pdmission import Accept, Arm, EnergyModel, accepted, line_energies, straight_line
 
 from .analytic import BRANCHES, Analytic
 
@@ -318,18 +318,10 @@ class SelfMotionSearch:
             rise[part], path[part] = straight_line(self.arm, self.previous[target[part]], q[part], self.samples)
 
     def _line_energy(self, q_a: np.ndarray, q_b: np.ndarray, rise: np.ndarray, path: np.ndarray) -> np.ndarray:
-        """The paper's closed form (``EnergyModel.line_form``) of straight moves from their geometry, J."""
+        """The paper's closed form (``EnergyModel.line_form``) of straight moves from their geometry, J: the
+        formula the model and ``cm-sa`` price with (:func:`pdmission.line_energies`)."""
         assert self.form is not None
-        n = self.arm.n_joints
-        inertia, speed, (mass, g, friction) = self.form[:n], self.form[n : 2 * n], self.form[2 * n :]
-        delta = np.abs(q_b - q_a)
-        duration = np.max(delta / speed, axis=-1)
-        safe = np.where(duration > 0, duration, 1.0)
-        omega = delta / safe[:, None]
-        metres = path * MM
-        kinetic = 0.5 * np.sum(inertia * omega**2, axis=-1) + np.where(duration > 0, 0.5 * mass * (metres / safe) ** 2, 0.0)
-        return kinetic + mass * g * np.abs(rise) * MM + friction * mass * g * metres
-
+        return line_energies(self.form, *(np.ascontiguousarray(v, dtype=float) for v in (q_a, q_b, rise, path)))
 
 
 def select(
