@@ -130,3 +130,23 @@ def test_rows_leave_the_batch_when_they_converge():
     together = solver(restarts=0).solve(targets)
     np.testing.assert_array_equal(together.iterations, [r.iterations[0] for r in alone])
     np.testing.assert_allclose(together.q, np.vstack([r.q for r in alone]), atol=1e-12)
+
+
+def test_lm_without_a_rule_answers_as_the_base_class_with_a_rule_that_accepts_everything():
+    # without an accept rule lm runs its restarts and ranking compiled: the same random poses, the same answers
+    from pdmission import goals, paper_arm, tool_axis
+    from pdmission_solvers.lm import LevenbergMarquardt
+
+    arm = paper_arm()
+    rng = np.random.default_rng(8)
+    q = rng.uniform(arm.lower, arm.upper, (60, arm.n_joints))
+    seeds = rng.uniform(arm.lower, arm.upper, (60, arm.n_joints))
+    for targets in (arm.fk(q), goals(arm.fk(q), tool_axis(arm, q))):
+        plain = LevenbergMarquardt(arm, seed=3).solve(targets, seeds)
+        ruled = LevenbergMarquardt(arm, seed=3).solve(targets, seeds, accept=lambda poses: np.ones(len(poses), bool))
+        np.testing.assert_array_equal(plain.q, ruled.q)
+        np.testing.assert_array_equal(plain.searches, ruled.searches)
+        np.testing.assert_array_equal(plain.iterations, ruled.iterations)
+        np.testing.assert_allclose(plain.residual, ruled.residual, rtol=0, atol=1e-9)
+        assert plain.reason == ruled.reason and plain.success.all()
+        assert (plain.searches > 1).any()  # some targets needed the compiled restarts

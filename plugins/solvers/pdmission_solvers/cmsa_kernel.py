@@ -8,9 +8,7 @@ target's stream). A candidate's move is priced as ``straight_move`` prices it: t
 ``samples`` points of its joint-space line, the interior ones by turning each joint's cosine and sine
 along the line (one rotation per sample instead of a cosine and a sine), the two ends exactly, by the
 core's compiled chain (:func:`pdmission.tool_point`, :func:`pdmission.line_points`) and priced by the
-paper's formula (:func:`pdmission.line_energy`). A candidate the Metropolis rule takes only if it is cheap
-enough is first priced on its chord (the shortest path its ends allow): if even that price is refused,
-its line is not sampled; the choice is the same as the full price would give. The geometry is equal to
+paper's formula (:func:`pdmission.line_energy`). The geometry is equal to
 ``Arm.fk``'s to about 1e-12 mm; the tolerance is kept ``TOLERANCE_MARGIN`` inside,
 so an answer the kernel finds within it is within it by ``Arm.fk`` too.
 """
@@ -26,8 +24,6 @@ from pdmission import joint_turns, line_energy, line_points, tool_point, turning
 
 TOLERANCE_MARGIN = 1e-9
 """mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
-CHORD_MARGIN = 1.0 - 1e-9
-"""A move's chord, shortened by this factor, is below its sampled path whatever the rounding: a bound on its price."""
 
 
 @njit(cache=True, inline="always")
@@ -110,15 +106,6 @@ def _settle(
     inside the tolerance and 'closer' outside it; the chain's best kept (see :mod:`.cmsa`)."""
     turn_c, turn_s, cos_k, sin_k = buffers
     inside, closer = error[b, c] <= tolerance[b], new_error < error[b, c]
-    if inside and usable:  # a bound first: the path is at least the chord, and a dearer move is likelier refused
-        error_scale, energy_scale = scales[b, 0], scales[b, 1]
-        d0, d1, d2 = end_point[0] - start_point[0], end_point[1] - start_point[1], end_point[2] - start_point[2]
-        chord = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * CHORD_MARGIN
-        floor = line_energy(form, previous[b], candidate, end_point[2] - start_point[2], chord)
-        now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
-        least = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * floor / energy_scale)
-        if not uniform < math.exp(-max(least - now, 0.0) / temperature):
-            return
     new_cost = np.inf
     if usable or (not inside and closer):
         new_cost = _price(
