@@ -221,6 +221,38 @@ def _uninspected(missions: list, registry) -> list[str]:
     return [w for m in missions for w in uninspected(m, resolve_methods(m, registry))]
 
 
+def _plan(progress, mission, registry, solvers: list[str] | None, context, energy: str | None = None):
+    """Check and plan one mission, telling the person watching (:class:`~.output.progress.Progress`): the check, the
+    kernels' first compile, and each tour as it is planned."""
+    from .plan.pipeline import check_mission
+    from .plan.runner import run_plan
+
+    with _compiling(progress):
+        with progress.stage("checking the mission and its plugins"):
+            checked = check_mission(mission, registry, solvers, context, energy)
+        return run_plan(checked, lambda done, total: progress.tick("tours planned", done, total))
+
+
+def _terminal_width() -> int | None:
+    """The columns the table has on stdout: the terminal's (or ``COLUMNS``); None in a pipe (the whole table)."""
+    import os
+    import shutil
+
+    if "COLUMNS" in os.environ or sys.stdout.isatty():
+        return shutil.get_terminal_size().columns
+    return None
+
+
+def _compiling(progress):
+    """A block in which numba's first compile of a kernel is said in one line, on a terminal
+    (:func:`~.storage.kernel_cache.telling_compiles`)."""
+    if not progress.live:
+        return contextlib.nullcontext()
+    from .storage.kernel_cache import telling_compiles
+
+    return telling_compiles(progress.say)
+
+
 @app.command()
 def run(
     mission: MissionArg,
@@ -243,6 +275,10 @@ def run(
         Optional[str], typer.Option("--html", help="write the 3-D plan viewer here: one self-contained HTML page")
     ] = None,
     timing: TimingOption = None,
+    wide: Annotated[
+        bool, typer.Option("--wide", help="the full table however wide [default: one block per method where the "
+                           "terminal is narrower than the table]"),
+    ] = False,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
     from .model.lineup import Lineup
@@ -250,7 +286,6 @@ def run(
     from .model.mission import Mission
     from .output.progress import Progress
     from .output.report import render, render_lineup
-    from .plan.runner import run_mission
     from .storage.atomic import make_folder, writable_target, write_atomic
     from .studies.executor import open_executor
     from .studies.lineup import plan_lineup, plan_mission
@@ -293,9 +328,10 @@ def run(
                     planned.append(outcome.unit.key)
                     progress.count("cabinets planned", len(planned), len(plan.cabinets))
 
-                result = plan_lineup(plan, registry, executor, solver or None, context, on_done)
+                with _compiling(progress):
+                    result = plan_lineup(plan, registry, executor, solver or None, context, on_done)
             elif executor.local:
-                result = run_mission(plan, registry, solver or None, context)
+                result = _plan(progress, plan, registry, solver or None, context)
             else:
                 outcome = plan_mission(plan, registry, executor, solver or None, context)
                 if not outcome.ok:
@@ -303,7 +339,8 @@ def run(
                     raise typer.Exit(EXIT_OUT_OF_TOLERANCE)
                 result = outcome.value
     with _told(mission):
-        text = render_lineup(result, format.value) if isinstance(plan, Lineup) else render(result, format.value)
+        width = None if output else _terminal_width()
+        text = (render_lineup if isinstance(plan, Lineup) else render)(result, format.value, width, wide)
     planned = [c.result for c in result.cabinets if c.result] if isinstance(plan, Lineup) else [result]
     _warn(w for r in planned for w in r.warnings)  # once the report is sure: bad input stays one line
     if output:
@@ -317,13 +354,14 @@ def run(
 
         from .output.figures import mission_figures
 
-        with _writing("--figures", "figures"):
-            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm)
+        with _writing("--figures", "figures"), Progress() as progress:
+            written = mission_figures(result, plan.cabinet, Path(figures), plan.arm,
+                                      lambda done, total: progress.tick("figures drawn", done, total))  # fmt: skip
         typer.echo("wrote " + ", ".join(str(p) for p in written), err=True)
     if html:
         from .output.viewer import write_page
 
-        with _writing("--html", "the viewer"):
+        with _writing("--html", "the viewer"), Progress() as progress, progress.stage("writing the 3-D viewer"):
             write_page(result, plan, html)
         typer.echo(f"wrote {html}", err=True)
     raise typer.Exit(EXIT_OK if result.ok else EXIT_OUT_OF_TOLERANCE)
@@ -358,7 +396,6 @@ def export(
     from .output.export import write_export
     from .output.progress import Progress
     from .output.report import within_limits_sentence
-    from .plan.runner import run_mission
 
     with _told(mission, "--topic"):
         if topic is not None:
@@ -374,9 +411,10 @@ def export(
         plan = plan.model_copy(update=changes)
         with Progress("training") as progress:
             context.progress = progress.update
-            result = run_mission(plan, _registry(), solver or None, context, energy)
-    with _writing("--output", "the trajectories"):
-        write_export(result, plan, output, rate, format.value, topic)
+            result = _plan(progress, plan, _registry(), solver or None, context, energy)
+    with _writing("--output", "the trajectories"), Progress() as progress:
+        with progress.stage(f"writing the trajectories at {rate:g} Hz ({format.value})"):
+            write_export(result, plan, output, rate, format.value, topic)
     _warn(result.warnings)
     samples = sum(len(s.motion.times) for run in result.runs for s in run.stations if s.motion is not None)
     worst = max(result.runs, key=lambda r: r.trajectory.max_speed_deg_s).trajectory
@@ -413,12 +451,9 @@ def replay(
 ) -> None:
     """Plan a mission and replay every tour in MuJoCo at 1 kHz: its contacts per stage, its clearance and, with
     servos, its tracking error and joint torques (exit 1 on a contact outside the contact stages or a penetration)."""
-    from pathlib import Path
-
     from .model.loader import load_mission
     from .output.progress import Progress
     from .output.replay_report import render_replay
-    from .plan.runner import run_mission
     from .storage.atomic import write_atomic
     from .studies.replay import replay_mission
 
@@ -429,11 +464,12 @@ def replay(
         registry = _registry()
         with Progress("training") as progress:
             context.progress = progress.update
-            result = run_mission(plan, registry, None, context)
+            result = _plan(progress, plan, registry, None, context)
         tours = sum(len(run.stations) for run in result.runs)
         with Progress() as bar:
+            bar.count("replay", 0, tours)  # the bar is there while MuJoCo loads and the first tour plays
             done = iter(range(1, tours + 1))
-            refereed = replay_mission(plan, result, registry, Path(mission).parent, dynamic,
+            refereed = replay_mission(plan, result, registry, dynamic,
                                       lambda: bar.count("replay", next(done), tours))  # fmt: skip
     _warn(result.warnings)
     if not result.ok:  # the planner's own verdict beside the referee's: every reason on stderr
@@ -561,11 +597,12 @@ def compare(
                     finished.append(outcome.unit.key)
                     progress.count("units done", len(finished), len(names) * repeats * len(areas))
 
-                comparison = run_comparison(
-                    plan, names, points, repeats, seed, context, executor, on_unit, refinements,
-                    energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
-                    on_resume=on_resume, regions=areas, feedback=rounds,
-                )  # fmt: skip
+                with _compiling(progress):
+                    comparison = run_comparison(
+                        plan, names, points, repeats, seed, context, executor, on_unit, refinements,
+                        energy_models=models or None, keep=kept, registry=registry, progress=progress.count,
+                        on_resume=on_resume, regions=areas, feedback=rounds,
+                    )  # fmt: skip
     except SweepIncomplete as incomplete:
         for failure in incomplete.failures:
             typer.echo(f"FAIL {failure.unit.label}: {failure.error}", err=True)
@@ -597,13 +634,15 @@ def validate(mission: MissionArg) -> None:
     from .model.frames import Pose, station_for, targets_for
     from .model.lineup import Lineup
     from .model.loader import load_plan
+    from .output.progress import Progress
     from .plan.pipeline import check_mission
 
     with _told(mission):
-        plan = load_plan(mission)
-        registry = _registry()
-        cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
-        checked = check_mission(cabinets[0], registry)
+        with Progress() as progress, progress.stage("checking the mission and its plugins"):
+            plan = load_plan(mission)
+            registry = _registry()
+            cabinets = [m for _, m in plan.cabinets] if isinstance(plan, Lineup) else [plan]
+            checked = check_mission(cabinets[0], registry)
         _warn(_uninspected(cabinets, registry))
     counts = {
         m.name: sum(len(targets_for(s, m, Pose.from_station(station_for(c, s)))) for c in cabinets for s in c.surfaces)
@@ -671,7 +710,7 @@ def stations(
             with _writing("--write", "the mission with its stations"):
                 writable_target(write)
         registry = _registry()
-        with Progress("stations") as bar:
+        with Progress("stations") as bar, _compiling(bar):
             coverages = cover_stations(
                 plan, registry, default_grid(cabinets[0], step, levels), context,
                 lambda surface, done, total: bar.update(surface, done, total, None), replace=replace,
@@ -699,7 +738,10 @@ def plugins() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    registry = _registry(warn=False).load_all()
+    from .output.progress import Progress
+
+    with Progress() as progress, progress.stage("loading every plugin"):
+        registry = _registry(warn=False).load_all()
     table = Table(title="pdmission plugins (entry-point group 'pdmission')")
     for column in ("plugin", "distribution", "version", "provides"):
         table.add_column(column)
@@ -710,7 +752,7 @@ def plugins() -> None:
     for failure in (f for f in registry.failures if f not in loaded):
         label = "REFUSED" if failure.conflict else "FAILED"
         table.add_row(failure.plugin, failure.distribution, "", f"{label}: {failure.reason}")
-    Console(width=160).print(table)
+    Console(width=_terminal_width() or 160).print(table)
     raise typer.Exit(EXIT_OUT_OF_TOLERANCE if registry.failures else EXIT_OK)
 
 
