@@ -53,9 +53,10 @@ class LevenbergMarquardt(IterativeIK):
         if accept is not None:
             return super().solve(targets, q0, accept)
         s: LMSettings = self.settings  # type: ignore[assignment]
-        targets = np.ascontiguousarray(np.atleast_2d(targets), dtype=float)
+        if not _ready(targets, 2):
+            targets = np.ascontiguousarray(np.atleast_2d(targets), dtype=float)
         batch, n = len(targets), len(self._lower)
-        given = isinstance(q0, np.ndarray) and q0.shape == (batch, n) and q0.dtype == float and q0.flags.c_contiguous
+        given = _ready(q0, 2) and q0.shape == (batch, n)
         seeds = q0 if given else self.seeds(batch, q0)  # the kernel clips them as seeds() does
         q, iterations, residual, missed = search_rows(
             self._dh, self._lower, self._upper, targets, seeds, *self._search, True
@@ -104,3 +105,8 @@ class LevenbergMarquardt(IterativeIK):
             np.ascontiguousarray(q, dtype=float), *self._search, False,
         )  # fmt: skip
         return answers, spent
+
+
+def _ready(array: object, ndim: int) -> bool:
+    """Whether ``array`` can go to the compiled search as it is: a C-contiguous float array of ``ndim`` axes."""
+    return isinstance(array, np.ndarray) and array.ndim == ndim and array.dtype == float and array.flags.c_contiguous
