@@ -101,13 +101,14 @@ class PaperEnergy(EnergyModel):
         """(..., 4) = (rot, pot, trans, fric) J from the joints' travel, the duration and the tool's path: the
         paper's formula as the refiners' compiled searches price it (:func:`pdmission.move_parts`)."""
         p = self.parameters
-        q_a, q_b = np.broadcast_arrays(np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
-        shape = np.broadcast_shapes(q_a.shape[:-1], np.shape(duration), np.shape(rise_mm), np.shape(path_mm))
-        n = q_a.shape[-1]
-        q_a, q_b = (np.ascontiguousarray(np.broadcast_to(q, shape + (n,)).reshape(-1, n)) for q in (q_a, q_b))
+        q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
+        n = np.broadcast_shapes(q_a.shape, q_b.shape)[-1]
+        shape = np.broadcast_shapes(
+            q_a.shape[:-1], q_b.shape[:-1], *(np.shape(v) for v in (duration, rise_mm, path_mm))
+        )
+        q_a, q_b = (np.array(np.broadcast_to(q, shape + (n,)).reshape(-1, n)) for q in (q_a, q_b))
         duration, rise, path = (
-            np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), shape).ravel())
-            for v in (duration, rise_mm, path_mm)
+            np.array(np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()) for v in (duration, rise_mm, path_mm)
         )
         parts = move_parts(self.inertia, p.arm_mass + sensor_mass, p.g, self.friction, q_a, q_b, duration, rise, path)
         return parts.reshape(shape + (4,))
