@@ -74,13 +74,13 @@ from pydantic import Field, model_validator
 
 from pdmission import Accept, Arm, EnergyModel, IKResult, Refiner, SolverSettings, accepted, dh_table
 
-from .cmsa_kernel import TOLERANCE_MARGIN, anneal_level, propose_step, settle_step
+from .cmsa_kernel import TOLERANCE_MARGIN, TREND_LEVELS, anneal, propose_step, settle_step
 from .cmsa_kernel import score as kernel_score
 
 CHAOS_EPS = 1e-9
 """The logistic sequences are kept this far from 0 and 1, where r = 4 would stick."""
-TREND_LEVELS = 3
-"""Levels over which ᾱ must keep falling for the slow decay."""
+DRAWN_LEVELS = 16
+"""Temperature levels of random numbers the compiled anneal draws at a time (any count gives the same answers)."""
 
 
 class CMSASettings(SolverSettings):
@@ -175,6 +175,9 @@ class CMSA(Refiner):
         trend = [_alpha(0.5, error, cost, scales).mean(axis=1)]
         spent = np.zeros(batch, dtype=int)
         level = 0
+        if form is not None and accept is None:
+            spent = self._compiled_anneal(score, state, streams, half[:, 0], box, tol[:, 0], np.hstack(scales), trend[0])
+            temperature[:] = 0.0
         while (live := np.flatnonzero(temperature >= s.stop_temperature)).size:
             ramp = (s.weight_max - s.weight_min) * min(level / levels, 1.0)
             sigma = half[live] * (temperature[live] / s.temperature)[:, None, None]
@@ -185,7 +188,7 @@ class CMSA(Refiner):
                 lower, upper = np.ascontiguousarray(box[0][:, 0]), np.ascontiguousarray(box[1][:, 0])
                 level_draws = np.ascontiguousarray(sigma[:, 0]), np.stack(perturb), np.stack(metropolis)
                 self._compiled_level(score, state, live, lower, upper, np.ascontiguousarray(tol[:, 0]), temperature[live], ramp,
-                                     np.hstack(scales), level_draws, accept)  # fmt: skip
+                                     np.hstack(scales), level_draws)  # fmt: skip
             else:
                 chain = state.rows(live)
                 self._anneal(
@@ -205,6 +208,43 @@ class CMSA(Refiner):
             answer.reason[:] = [r + note for r in answer.reason]
         return answer
 
+    def _compiled_anneal(
+        self,
+        score: _Scorer,
+        state: _State,
+        streams: list[np.random.Generator],
+        half: np.ndarray,
+        box: tuple[np.ndarray, np.ndarray],
+        tol: np.ndarray,
+        scales: np.ndarray,
+        first_alpha: np.ndarray,
+    ) -> np.ndarray:
+        """Every temperature level of every target in compiled code, without an ``accept`` rule: one call per
+        target and ``DRAWN_LEVELS`` levels of its stream's draws (drawn as the step-by-step loop draws them, a
+        level's perturbations then its Metropolis draws, so the same numbers in the same order). Returns the
+        candidates each target spent."""
+        s: CMSASettings = self.settings  # type: ignore[assignment]
+        steps, n = math.ceil(s.iterations / s.chains), self.arm.n_joints
+        nominal = math.ceil(math.log(s.stop_temperature / s.temperature) / math.log(s.decay))
+        slowest = max(s.decay, s.slow_decay, s.fast_decay)
+        most = math.ceil(math.log(s.stop_temperature / s.temperature) / math.log(slowest)) + 2
+        cooling = np.array([s.temperature, s.stop_temperature, s.decay, s.slow_decay, s.fast_decay, s.falling_below,
+                            s.swing, s.weight_min, s.weight_max, nominal], dtype=float)  # fmt: skip
+        lower, upper = np.ascontiguousarray(box[0][:, 0]), np.ascontiguousarray(box[1][:, 0])
+        per_level = steps * s.chains * (n + 1)
+        spent = np.zeros(len(streams), dtype=int)
+        for b, stream in enumerate(streams):
+            trend, clock = np.empty(most + 1), np.array([s.temperature, 0.0, 1.0])
+            trend[0] = first_alpha[b]
+            while clock[0] >= s.stop_temperature:
+                anneal(
+                    score.dh, score.form, score.targets, score.previous, b, state.x, state.error, state.cost,
+                    state.best_q, state.best_error, state.best_cost, state.chaos_w, state.chaos_x, half, lower, upper,
+                    tol, scales, steps, cooling, stream.random(DRAWN_LEVELS * per_level), trend, clock, s.samples,
+                )  # fmt: skip
+            spent[b] = int(clock[1]) * steps * s.chains
+        return spent
+
     def _compiled_level(
         self,
         score: _Scorer,
@@ -217,19 +257,12 @@ class CMSA(Refiner):
         ramp: float,
         scales: np.ndarray,
         draws: tuple[np.ndarray, np.ndarray, np.ndarray],
-        accept: Accept | None,
     ) -> None:
-        """One temperature level in compiled code: in one call without an ``accept`` rule, else step by step
-        with the rule asked, between the two halves of each step, about the candidates inside the tolerance."""
+        """One temperature level in compiled code with an ``accept`` rule: step by step, the rule asked, between
+        the two halves of each step, about the candidates inside the tolerance."""
         s: CMSASettings = self.settings  # type: ignore[assignment]
         sigma, perturb, metropolis = draws
         chains = (state.x, state.error, state.cost, state.best_q, state.best_error, state.best_cost)
-        if accept is None:
-            anneal_level(
-                score.dh, score.form, score.targets, score.previous, live, *chains, state.chaos_w, state.chaos_x,
-                sigma, lower, upper, tol, temperature, ramp, s.weight_min, scales, perturb, metropolis, s.samples,
-            )  # fmt: skip
-            return
         for k in range(perturb.shape[1]):
             candidates, weights, errors, points = propose_step(
                 score.dh, score.targets, live, k, state.x, state.chaos_w, state.chaos_x, sigma, lower, upper,

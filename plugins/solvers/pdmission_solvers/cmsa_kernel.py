@@ -11,6 +11,10 @@ core's compiled chain (:func:`pdmission.tool_point`, :func:`pdmission.line_point
 paper's formula (:func:`pdmission.line_energy`). The geometry is equal to
 ``Arm.fk``'s to about 1e-12 mm; the tolerance is kept ``TOLERANCE_MARGIN`` inside,
 so an answer the kernel finds within it is within it by ``Arm.fk`` too.
+
+A candidate inside the tolerance is first priced from its end points alone, its path taken as the chord
+(:func:`_chord_price`, a floor under its price, the energy rising with the path); where the Metropolis draw
+rejects it at that floor it is rejected without its interior points, as it would be at its exact price.
 """
 
 from __future__ import annotations
@@ -24,6 +28,10 @@ from pdmission import joint_turns, line_energy, line_points, tool_point, turning
 
 TOLERANCE_MARGIN = 1e-9
 """mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
+TREND_LEVELS = 3
+"""Levels over which ᾱ must keep falling for the slow decay."""
+CHORD_MARGIN = 1e-9
+"""The share by which a chord is shortened before it is priced as a floor, against the sums' rounding."""
 
 
 @njit(cache=True, inline="always")
@@ -53,6 +61,15 @@ def _price(dh, form, start, start_cos, start_sin, start_point, q, end_point, tur
         path += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         last0, last1, last2 = p0, p1, p2
     return line_energy(form, start, q, end_point[2] - start_point[2], path)
+
+
+@njit(cache=True, inline="always")
+def _chord_price(dh, form, start, start_point, q, end_point) -> float:
+    """A floor under :func:`_price`'s J of the move start → q: its path taken as the chord between its end
+    points (no path on the line is shorter), kept ``CHORD_MARGIN`` short against the rounding of either sum."""
+    d0, d1, d2 = end_point[0] - start_point[0], end_point[1] - start_point[1], end_point[2] - start_point[2]
+    chord = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * (1.0 - CHORD_MARGIN)
+    return line_energy(form, start, q, end_point[2] - start_point[2], chord)
 
 
 @njit(cache=True)
@@ -106,19 +123,25 @@ def _settle(
     inside the tolerance and 'closer' outside it; the chain's best kept (see :mod:`.cmsa`)."""
     turn_c, turn_s, cos_k, sin_k = buffers
     inside, closer = error[b, c] <= tolerance[b], new_error < error[b, c]
-    new_cost = np.inf
-    if usable or (not inside and closer):
-        new_cost = _price(
-            dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, line,
-            cos_k, sin_k,
-        )  # fmt: skip
+    if inside and not usable or not inside and not closer:
+        return
+    error_scale, energy_scale = scales[b, 0], scales[b, 1]
     if inside:
-        error_scale, energy_scale = scales[b, 0], scales[b, 1]
         now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
+        if w1 <= 1.0:  # α rises with the energy: a candidate its chord's price rejects, its path's rejects too
+            floor = _chord_price(dh, form, previous[b], start_point, candidate, end_point)
+            low = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * floor / energy_scale)
+            if not uniform < math.exp(-max(low - now, 0.0) / temperature):
+                return
+    new_cost = _price(
+        dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, line,
+        cos_k, sin_k,
+    )  # fmt: skip
+    if inside:
         new = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * new_cost / energy_scale)
-        moved = usable and uniform < math.exp(-max(new - now, 0.0) / temperature)
+        moved = uniform < math.exp(-max(new - now, 0.0) / temperature)
     else:
-        moved = closer
+        moved = True
     if not moved:
         return
     for j in range(x.shape[2]):
@@ -206,3 +229,119 @@ def settle_step(
                 temperature[li], dh, form, previous, start_cos, start_sin, start_point, points[li, c], x, error, cost,
                 best_q, best_error, best_cost, tolerance, scales, buffers, line,
             )  # fmt: skip
+
+
+@njit(cache=True)
+def _block_sum(a: np.ndarray, start: int, count: int) -> float:
+    """numpy's sum of ``a[start : start + count]`` for count ≤ 128: eight running sums, then the rest in turn."""
+    if count < 8:
+        total = 0.0
+        for i in range(count):
+            total += a[start + i]
+        return total
+    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
+    i = 8
+    while i < count - count % 8:
+        r0, r1, r2, r3 = r0 + a[start + i], r1 + a[start + i + 1], r2 + a[start + i + 2], r3 + a[start + i + 3]
+        r4, r5, r6, r7 = r4 + a[start + i + 4], r5 + a[start + i + 5], r6 + a[start + i + 6], r7 + a[start + i + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < count:
+        total += a[start + i]
+        i += 1
+    return total
+
+
+@njit(cache=True)
+def _pairwise_sum(a: np.ndarray) -> float:
+    """numpy's sum of ``a``, term for term in its order (halves of blocks of 128, each :func:`_block_sum`),
+    so that a mean taken here has numpy's bits; a loop over a stack (numba cannot cache a recursive function)."""
+    starts, counts, opened = np.empty(128, np.int64), np.empty(128, np.int64), np.zeros(128, np.bool_)
+    sums = np.empty(128)
+    starts[0], counts[0], top, done = 0, a.shape[0], 1, 0
+    while top:
+        top -= 1
+        start, count = starts[top], counts[top]
+        if count <= 128:
+            sums[done] = _block_sum(a, start, count)
+            done += 1
+        elif opened[top]:
+            done -= 1
+            sums[done - 1] = sums[done - 1] + sums[done]
+        else:
+            half = count // 2
+            half -= half % 8
+            opened[top] = True
+            starts[top + 1], counts[top + 1], opened[top + 1] = start + half, count - half, False
+            starts[top + 2], counts[top + 2], opened[top + 2] = start, half, False
+            top += 3
+    return sums[0]
+
+
+@njit(cache=True)
+def _mean_alpha(error: np.ndarray, cost: np.ndarray, scales: np.ndarray, b: int, alpha: np.ndarray) -> float:
+    """ᾱ of target b's chains with ω1 = ω2 = ½ (``cmsa._alpha(0.5, …).mean(axis=1)``'s bits)."""
+    for c in range(error.shape[1]):
+        alpha[c] = 100.0 * (0.5 * error[b, c] / scales[b, 0] + 0.5 * cost[b, c] / scales[b, 1])
+    return _pairwise_sum(alpha) / alpha.shape[0]
+
+
+@njit(cache=True)
+def _sign(v: float) -> float:
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def _decay(trend: np.ndarray, count: int, cooling: np.ndarray) -> float:
+    """The temperature factor from ᾱ's history ``trend[:count]`` (``CMSA._decay``'s rule, one target)."""
+    decay, slow, fast, falling_below, swing = cooling[2], cooling[3], cooling[4], cooling[5], cooling[6]
+    factor = decay
+    if count > TREND_LEVELS:
+        falling = trend[count - 1] < falling_below * trend[0]
+        for i in range(count - TREND_LEVELS, count):
+            falling = falling and trend[i] - trend[i - 1] < 0.0
+        if falling:
+            factor = slow
+    if count > 2:
+        last, before = trend[count - 1] - trend[count - 2], trend[count - 2] - trend[count - 3]
+        scale = swing * abs(trend[count - 2])
+        if _sign(last) * _sign(before) < 0.0 and abs(last) > scale and abs(before) > scale:
+            factor = fast
+    return factor
+
+
+@njit(cache=True)
+def anneal(
+    dh, form, targets, previous, b, x, error, cost, best_q, best_error, best_cost, chaos_w, chaos_x, half, lower,
+    upper, tolerance, scales, steps, cooling, draws, trend, clock, samples,
+):  # fmt: skip
+    """Target b's temperature levels, without an ``accept`` rule, until it is cold or ``draws`` run out: each
+    level :func:`anneal_level` on its share of ``draws`` (the target's stream's uniforms in the order
+    ``cmsa`` draws them a level at a time: the perturbations' (steps, K, n), then the Metropolis draws'
+    (steps, K)), then ᾱ into ``trend`` and the cooling rule. ``clock`` (temperature, levels done, entries in
+    ``trend``) is updated in place; ``cooling`` is (T0, stop, decay, slow, fast, falling_below, swing, ω_min,
+    ω_max, nominal levels)."""
+    n, chains = dh.shape[0], x.shape[1]
+    moves, uniforms = steps * chains * n, steps * chains
+    live, alpha, sigma = np.array([b]), np.empty(chains), np.empty((1, n))
+    temperature = np.empty(1)
+    used = 0
+    while clock[0] >= cooling[1] and used + moves + uniforms <= draws.shape[0]:
+        level = clock[1]
+        ramp = (cooling[8] - cooling[7]) * min(level / cooling[9], 1.0)
+        for j in range(n):
+            sigma[0, j] = half[b, j] * (clock[0] / cooling[0])
+        perturb = (-1.0 + 2.0 * draws[used : used + moves]).reshape((1, steps, chains, n))
+        metropolis = draws[used + moves : used + moves + uniforms].copy().reshape((1, steps, chains))
+        used += moves + uniforms
+        temperature[0] = clock[0]
+        anneal_level(
+            dh, form, targets, previous, live, x, error, cost, best_q, best_error, best_cost, chaos_w, chaos_x,
+            sigma, lower, upper, tolerance, temperature, ramp, cooling[7], scales, perturb, metropolis, samples,
+        )  # fmt: skip
+        count = int(clock[2])
+        trend[count] = _mean_alpha(error, cost, scales, b, alpha)
+        clock[2] = count + 1
+        clock[0] *= _decay(trend, count + 1, cooling)
+        clock[1] = level + 1.0
