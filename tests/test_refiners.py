@@ -4,12 +4,14 @@ import numpy as np
 import pytest
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.cmsa import CMSA
+from pdmission_solvers import cmsa as cmsa_module
+from pdmission_solvers.cmsa_kernel import _chord_price, _pairwise_sum
 from pdmission_solvers.cmsa_kernel import score as kernel_score
 from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
 from pydantic import ValidationError
 
-from pdmission import MissionError, dh_table
+from pdmission import MissionError, dh_table, tool_points
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
 from pdmission.plan.pipeline import build_pipeline
@@ -238,6 +240,38 @@ def test_cmsas_compiled_pricing_is_the_models_straight_move():
         np.testing.assert_allclose(cost[price], priced[price], rtol=1e-12, atol=1e-12)
         assert np.all(np.isinf(cost[~price]))
     assert ThroughStraightMove(ARM, MISSION.energy).line_form(0.0) is None
+
+
+def test_cmsas_chord_floor_is_never_above_its_price():
+    rng = np.random.default_rng(29)
+    previous = rng.uniform(ARM.lower, ARM.upper, (6, ARM.n_joints))
+    q = ARM.clip(previous[:, None, :] + rng.uniform(-1.0, 1.0, (6, 40, ARM.n_joints)))
+    dh, form = dh_table(ARM, exact_quarter_turns=True), ENERGY.line_form(0.2)
+    _, cost = kernel_score(dh, form, ARM.fk(q[:, 0]), previous, q, 16, np.ones(q.shape[:-1], bool))
+    start = tool_points(dh, previous)
+    floor = np.array([
+        [_chord_price(dh, form, previous[b], start[b], q[b, c], tool_points(dh, q[b, c][None])[0]) for c in range(40)]
+        for b in range(6)
+    ])  # fmt: skip
+    assert np.all(floor <= cost)
+    assert np.all(floor >= 0.0) and np.any(floor < cost)  # a floor, not the price: a bent line is longer
+
+
+@pytest.mark.parametrize("count", [1, 7, 8, 25, 128, 129, 1000])
+def test_cmsas_compiled_mean_has_numpys_bits(count):
+    values = np.random.default_rng(count).lognormal(0.0, 3.0, (50, count))
+    ours = np.array([_pairwise_sum(row) / count for row in values])
+    np.testing.assert_array_equal(ours, values.mean(axis=1))
+
+
+def test_cmsas_compiled_anneal_gives_the_same_answers_whatever_draws_it_takes_at_a_time(monkeypatch):
+    targets = points(2, seed=31)
+    first, starts = first_layer(targets), np.tile(HOME, (2, 1))
+    usual = cmsa(seed=5, **FAST_CMSA).refine(targets, starts, first, ENERGY, 0.1, np.full(2, 15.0))
+    monkeypatch.setattr(cmsa_module, "DRAWN_LEVELS", 1)
+    level_by_level = cmsa(seed=5, **FAST_CMSA).refine(targets, starts, first, ENERGY, 0.1, np.full(2, 15.0))
+    np.testing.assert_array_equal(usual.q, level_by_level.q)
+    np.testing.assert_array_equal(usual.iterations, level_by_level.iterations)
 
 
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "straight_move"])
