@@ -164,7 +164,7 @@ def main() -> None:
     CMSA(arm, CMSA.Settings(iterations=4, chains=2, stop_temperature=50.0)).refine(
         targets[:1], home[None], firsts[0], energy, SENSOR_KG, np.array([TOLERANCE_MM])
     )
-    print(f"cm-sa first call (loads its compiled level): {time.process_time() - start:.3f} s CPU, not counted below")
+    print(f"cm-sa first call (loads its compiled anneal): {time.process_time() - start:.3f} s CPU, not counted below")
 
     def opt(budget: float | None = None, **settings) -> EnergyOpt:
         if budget is not None:

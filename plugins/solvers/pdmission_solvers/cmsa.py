@@ -6,11 +6,12 @@ annealing, and one ``straight_move`` call per target prices the candidates that 
 tolerance, and for a chain still outside it those that come closer; any other is rejected whatever it
 costs, so it is not priced, and ``accept`` is asked only about candidates inside the tolerance).
 
-- **Compiled level**: where the energy model prices a move in the paper's closed form from its line's
-  geometry (:meth:`EnergyModel.line_form`: the ``paper`` model), each temperature level runs in compiled
-  code (:mod:`.cmsa_kernel`): the same steps on the same random numbers, its geometry equal to
-  ``Arm.fk``'s to about 1e-12 mm, the tolerance kept 1e-9 mm inside; in one call without an ``accept``
-  rule, else in two calls a step with the rule asked between them. Under any other model each step is
+- **Compiled anneal**: where the energy model prices a move in the paper's closed form from its line's
+  geometry (:meth:`EnergyModel.line_form`: the ``paper`` model), the anneal runs in compiled code
+  (:mod:`.cmsa_kernel`): the same steps on the same random numbers, its geometry equal to ``Arm.fk``'s to
+  about 1e-12 mm, the tolerance kept 1e-9 mm inside. Without an ``accept`` rule a target's levels, their
+  cooling rule included, are one call per ``DRAWN_LEVELS`` levels of its stream's draws; with one, two
+  calls a step with the rule asked between them. Under any other model each step is
   numpy, and moves are priced through ``straight_move``.
 - **Streams**: each target draws from its own random stream, spawned from the solver's seed once per
   target refined, in order, so B targets refined in one call get the answers they get one call each
@@ -57,9 +58,9 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
-its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and 0.13–0.16 s in the
-compiled level (1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms
-would leave 22 ns for each (docs/performance.md). The default
+its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and about 0.10 s compiled
+(1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms would leave 22 ns
+for each (docs/performance.md). The default
 ``iterations`` is 50 per level (25 chains × 2 steps); ``iterations: 1000`` gives the paper's count.
 """
 

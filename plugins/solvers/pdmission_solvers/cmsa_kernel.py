@@ -1,8 +1,10 @@
-"""The compiled temperature level of ``cm-sa``: every step of every chain of every target, in one loop.
+"""The compiled anneal of ``cm-sa``: a target's temperature levels, each every step of every chain, and the
+cooling rule between them, in one loop (:func:`anneal`, one level: :func:`anneal_level`).
 
 Used where the energy model is priced in closed form from a straight line's geometry
 (:meth:`pdmission.EnergyModel.line_form`, the ``paper`` model); with an ``accept`` rule, each step runs in
-two halves (:func:`propose_step`, :func:`settle_step`) with the rule asked between them. The
+two halves (:func:`propose_step`, :func:`settle_step`) with the rule asked between them, and the levels in
+Python. The
 algorithm is :mod:`.cmsa`'s, step for step, with the same random numbers (drawn by the caller from each
 target's stream). A candidate's move is priced as ``straight_move`` prices it: the tool point on
 ``samples`` points of its joint-space line, the interior ones by turning each joint's cosine and sine
@@ -72,6 +74,13 @@ def _chord_price(dh, form, start, start_point, q, end_point) -> float:
     return line_energy(form, start, q, end_point[2] - start_point[2], chord)
 
 
+@njit(cache=True, inline="always")
+def _metropolis(uniform: float, rise: float, temperature: float) -> bool:
+    """Whether a draw ``uniform`` in [0, 1) takes a rise of α at ``temperature``: below exp(−max(rise, 0) / T),
+    which is 1 for a fall (no exponential then)."""
+    return rise <= 0.0 or uniform < math.exp(-max(rise, 0.0) / temperature)
+
+
 @njit(cache=True)
 def _logistic(r: float) -> float:
     return min(max(4.0 * r * (1.0 - r), 1e-9), 1.0 - 1e-9)
@@ -131,7 +140,7 @@ def _settle(
         if w1 <= 1.0:  # α rises with the energy: a candidate its chord's price rejects, its path's rejects too
             floor = _chord_price(dh, form, previous[b], start_point, candidate, end_point)
             low = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * floor / energy_scale)
-            if not uniform < math.exp(-max(low - now, 0.0) / temperature):
+            if not _metropolis(uniform, low - now, temperature):
                 return
     new_cost = _price(
         dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, line,
@@ -139,7 +148,7 @@ def _settle(
     )  # fmt: skip
     if inside:
         new = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * new_cost / energy_scale)
-        moved = uniform < math.exp(-max(new - now, 0.0) / temperature)
+        moved = _metropolis(uniform, new - now, temperature)
     else:
         moved = True
     if not moved:
