@@ -61,9 +61,12 @@ class LevenbergMarquardt(IterativeIK):
         q, iterations, residual, missed = search_rows(
             self._dh, self._lower, self._upper, targets, seeds, *self._search, True
         )
-        searches = np.ones(batch, dtype=np.int64)
-        if not missed:
-            return IKResult(q, residual <= s.tolerance, residual, iterations, searches, ["converged"] * batch)
+        searches = np.empty(batch, dtype=np.int64)
+        searches.fill(1)  # np.ones' Python wrapper costs as much as the rest of a one-goal call's arrays
+        if not missed:  # every residual within the tolerance
+            success = np.empty(batch, dtype=bool)
+            success.fill(True)
+            return IKResult(q, success, residual, iterations, searches, ["converged"] * batch)
         seeds = self.seeds(batch, q0)
         used = 0
         while used < s.restarts and (failed := np.flatnonzero(residual > s.tolerance)).size:
