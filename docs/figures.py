@@ -344,6 +344,39 @@ def replay() -> str:
     )
 
 
+
+ABLATION_LEARNERS = ("bp", "pso-bp", "stpso-bp")
+ABLATION = ("compare", "missions/kyn28a-paper.yaml", "--solvers",
+            ",".join(f"{n},{n}:finetune_epochs=0" for n in ABLATION_LEARNERS),
+            "--points", "50", "--repeats", "3", "--regions", "mission,workspace")  # fmt: skip
+
+
+def learned_ablation() -> str:
+    """Each learner with and without its fine-tune, three training seeds, both regions: Table 5's numbers.
+
+    Its 36 trainings take long on a shared machine, so its units are kept in a fixed folder: an interrupted
+    run resumes there (compare's own resuming), and the numbers do not depend on it."""
+    folder = Path(tempfile.gettempdir()) / "pdmission-figures-learned-ablation"
+    pdmission(*ABLATION, "--output", str(folder), expect=(0,))
+    rows = {(r["region"], r["solver"]): r for r in json.loads((folder / "comparison.json").read_text())["table5"]}
+
+    def cell(r: dict) -> str:
+        return (f"{r['mean_error_mm']:.1f} ± {r['sd_over_repeats_mm']:.1f} | {r['median_error_mm']:.1f} | "
+                f"{100 * r['within_paper_tolerance']:.0f} %")  # fmt: skip
+
+    lines = [
+        "```sh\npdmission " + " ".join(ABLATION) + "\n```\n",
+        "| region | learner | its own phase alone: ΔL mean ± sd over the seeds / mm | median | ≤ 15 mm "
+        "| with the fine-tune: ΔL mean ± sd / mm | median | ≤ 15 mm | the paper's ΔL (Table 5) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for region in ("mission", "workspace"):
+        for name in ABLATION_LEARNERS:
+            alone, tuned = rows[region, f"{name}:finetune_epochs=0"], rows[region, name]
+            lines.append(f"| {region} | `{name}` | {cell(alone)} | {cell(tuned)} | {tuned['paper_error_mm'][0]} |")
+    return "\n".join(lines) + "\n"
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "contact-stages": contact_stages,
     "replay": replay,
@@ -358,6 +391,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "layout": layout,
     "paper-disagrees": paper_disagrees,
     "potential-sign": potential_sign,
+    "learned-ablation": learned_ablation,
 }
 
 
