@@ -2,12 +2,14 @@
 
 MATLAB's default network trainer (``trainlm``, the paper's toolbox) is Levenberg–Marquardt; for a
 network of 76 weights on a few thousand points it is the method that reaches what the weights can hold:
-the whole Jacobian (3N × 76 per start) is cheap, and a damped Gauss–Newton step goes where first-order
-steps crawl. Each iteration, per start: J from the written-out network derivatives and the arm's
-tool-point Jacobian, the step δ = −(JᵀJ + λ·mean(diag JᵀJ)·I)⁻¹ Jᵀr, taken if it lowers the training
-sum of squares (then λ ← λ/3), refused otherwise (λ ← 10λ). Each start keeps the parameters of its
-lowest validation error and the phase stops after ``patience`` iterations in which no start found a
-lower one. Runs in float64 whatever the training precision.
+the normal equations of 76 unknowns are cheap, and a damped Gauss–Newton step goes where first-order
+steps crawl. Each iteration, per start: JᵀJ and Jᵀr summed in Kronecker blocks from the written-out
+network derivatives and the arm's written-out tool-point Jacobian (:func:`normal_equations`; J itself,
+3N × 76, is never formed), the step δ = −(JᵀJ + λ·mean(diag JᵀJ)·I)⁻¹ Jᵀr, taken if it lowers the
+training sum of squares (then λ ← λ/3), refused otherwise (λ ← 10λ; the start stays where it was, and so
+do its normal equations, which are not recomputed). Each start keeps the parameters of its lowest
+validation error and the phase stops after ``patience`` iterations in which no start found a lower one.
+Runs in float64 whatever the training precision.
 """
 
 from __future__ import annotations
