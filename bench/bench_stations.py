@@ -1,13 +1,16 @@
 """Benchmark ``pdmission stations``: the batched search on the safe mission, against the per-candidate path it
 replaced, measured in the same run.
 
-Why: the coverage tries every candidate station of a grid against every target of every method (611
-candidates and 42 targets on ``missions/kyn28a-normal.yaml``); it was one IK call and three clearance calls
-per candidate and method, and every check of every clear pose's move from home was made.
+Why: the coverage tries every candidate station of a grid against every target of every method (525
+candidates where the chassis fits and 42 targets on ``missions/kyn28a-normal.yaml``); it was one IK call and
+three clearance calls per candidate and method, and every check of every clear pose's move from home was made.
+Now every candidate's poses and moves are checked in one batched call per method and rule
+(:class:`~pdmission.studies.station_checks.StationChecks`), the pre-contact poses slid out in one batch.
 
 1. End to end: ``python -m pdmission stations missions/kyn28a-normal.yaml --replace`` (every surface searched
    afresh on the 100 mm grid, Python's start included): CPU seconds of the child (user + sys) and wall.
-2. In process, the same search: CPU and wall, and how many ``Scene.clear`` calls and rows it made.
+2. In process, the same search: CPU and wall, and how many clearance calls (``Scene.clear`` and
+   ``StationChecks.clear``) and rows it made.
 3. Baseline in the same run: the per-candidate path (``bench/coverage_reference.py``: the coverage as it
    worked before the batching, one IK call per candidate and method and every move checked in full, with
    the same acceptance test) and the batched one on a subset (the front surface, a ``--subset-step`` grid):
@@ -40,6 +43,7 @@ from pdmission.plan import scene as scene_module  # noqa: E402
 from pdmission.plan.pipeline import check_mission  # noqa: E402
 from pdmission.plugins import load_registry  # noqa: E402
 from pdmission.studies.coverage import Grid, cover_stations, default_grid  # noqa: E402
+from pdmission.studies.station_checks import StationChecks  # noqa: E402
 
 MISSION = "missions/kyn28a-normal.yaml"
 
@@ -59,22 +63,31 @@ def command(*args: str) -> tuple[float, float, int]:
 
 
 class Counting:
-    """Counts Scene.clear calls and rows while in use."""
+    """Counts clearance calls and rows while in use: one station's (``Scene.clear``) and many stations' at once
+    (``StationChecks.clear``, which the batched search makes)."""
 
     def __enter__(self) -> Counting:
-        self.calls, self.rows, self.original = 0, 0, scene_module.Scene.clear
+        self.calls, self.rows, self.originals = 0, 0, []
         counting = self
+        for owner in (scene_module.Scene, StationChecks):
+            original = owner.clear
+            self.originals.append((owner, original))
 
-        def clear(scene, q, *args, **options):
-            counting.calls += 1
-            counting.rows += len(np.atleast_2d(q))
-            return counting.original(scene, q, *args, **options)
+            def clear(checks, *args, original=original, **options):
+                counting.calls += 1
+                counting.rows += len(np.atleast_2d(args[1] if owner_of(checks) is StationChecks else args[0]))
+                return original(checks, *args, **options)
 
-        scene_module.Scene.clear = clear
+            owner.clear = clear
         return self
 
     def __exit__(self, *exc: object) -> None:
-        scene_module.Scene.clear = self.original
+        for owner, original in self.originals:
+            owner.clear = original
+
+
+def owner_of(checks: object) -> type:
+    return StationChecks if isinstance(checks, StationChecks) else scene_module.Scene
 
 
 def timed(run):
@@ -101,7 +114,7 @@ def main() -> None:
         coverages, cpu, wall = timed(lambda: cover_stations(mission, registry, grid, replace=True))
     total = sum(len(c.stations) for c in coverages)
     print(f"batched, in process, 3 surfaces     {cpu:7.2f} s CPU  {wall:7.2f} s wall  {total} stations, "
-          f"{sum(c.energy_j or 0 for c in coverages):.2f} J; Scene.clear: {count.calls} calls, {count.rows} rows")
+          f"{sum(c.energy_j or 0 for c in coverages):.2f} J; clear: {count.calls} calls, {count.rows} rows")
 
     front = first
     grid = default_grid(front, options.subset_step)
@@ -113,9 +126,9 @@ def main() -> None:
         (new,), new_cpu, new_wall = timed(lambda: cover_stations(front, registry, grid, replace=True))
     subset = f"front, {options.subset_step:g} mm grid"
     print(f"baseline: per candidate, {subset}  {old_cpu:7.2f} s CPU  {old_wall:7.2f} s wall  {len(old)} stations, "
-          f"{old_j:.2f} J; Scene.clear: {old_count.calls} calls, {old_count.rows} rows")  # fmt: skip
+          f"{old_j:.2f} J; clear: {old_count.calls} calls, {old_count.rows} rows")  # fmt: skip
     print(f"batched,          {subset}  {new_cpu:7.2f} s CPU  {new_wall:7.2f} s wall  {len(new.stations)} stations, "
-          f"{new.energy_j or 0:.2f} J; Scene.clear: {new_count.calls} calls, {new_count.rows} rows")  # fmt: skip
+          f"{new.energy_j or 0:.2f} J; clear: {new_count.calls} calls, {new_count.rows} rows")  # fmt: skip
     same = [(s.x, s.y, s.z, tuple(s.serves)) for s in old] == [(s.x, s.y, s.z, tuple(s.serves)) for s in new.stations]
     print(f"speed ratio batched/per candidate (CPU, same subset): {old_cpu / new_cpu:.1f}x; same stations: "
           f"{'yes' if same else 'no'}, energy {old_j:.2f} J against {new.energy_j or 0:.2f} J")

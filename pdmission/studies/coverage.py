@@ -56,7 +56,7 @@ from ..model.loader import read_mission_data
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Obstacle, Station, Surface
 from ..model.urdf import relocated
-from ..plan.branches import choose_branch, move_energy
+from ..plan.branches import branch_costs, choose_branch, move_energy
 from ..plan.motion import plan_move
 from ..plan.pipeline import Pipeline, check_mission
 from ..plan.chassis import base_clearance, chassis_boxes
@@ -136,7 +136,7 @@ class Trial:
     """(T, n) the pre-contact pose ``approach_distance`` out along the surface's normal, by the runner's rule
     (:func:`pre_contact`); ``q`` itself without an approach. Its clearance is the transit's to check."""
     reached: np.ndarray
-    """(T,) whether the IK reached the target and its pre-contact point."""
+    """(T,) whether the IK reached the target and, where the contact pose is clear, its pre-contact point."""
     clear: np.ndarray
     """(T,) whether the contact pose is clear by the contact stage's rule (the scene's verdict, the IK's ``accept``)."""
     cost: np.ndarray
@@ -364,14 +364,13 @@ def _trials(
         )
     pre = q.copy()
     if method.approach_distance > 0:
-        rows = near[reached[near]]
+        rows = near[clear[near]]  # a pose not clear at the contact serves nothing: its pre-contact pose is not sought
         axis = np.broadcast_to(inward_base, goals.shape[:2] + (3,)).reshape(-1, 3)
         tolerance = np.tile([t.tolerance_mm for t in targets], len(stations))
-        q[rows], pre[rows], reached[rows], moved = pre_contact(
+        q[rows], pre[rows], reached[rows] = pre_contact(
             pipeline, checks, flat[rows], axis[rows], tolerance[rows], targets[0].axis_tolerance_deg, owner[rows],
             q[rows], energy, method,
         )
-        clear[rows[moved]] = True  # the runner's contact pose slid in from its pre-contact pose, checked clear
     clear &= reached
     cost = np.full(len(flat), np.inf)
     cost[clear] = _round_trip(energy, method, home, pre[clear]) + _round_trip(energy, method, pre[clear], q[clear])
@@ -387,16 +386,16 @@ def _trials(
 def pre_contact(
     pipeline: Pipeline, checks: StationChecks, goals: np.ndarray, inward: np.ndarray, tolerance: np.ndarray,
     axis_tolerance: float | None, owner: np.ndarray, q: np.ndarray, energy: EnergyModel, method: DetectionMethod,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """The runner's rule for each contact pose ``q`` (R, n) of ``goals`` (R, g; ``inward``: the surface's inward
     normal, base frame) at candidate ``owner`` (:func:`~pdmission.plan.stages.stage_targets`), batched: the
     contact pose slid out ``approach_distance`` along the normal (:func:`slide_many`) where that converges and
     is clear for a transit; else the pipeline's pose out there, clear for a transit where it has one, and, where
     that pose slid back in reaches the target clear for a contact, the contact pose becomes that one (one line
     from the pre-contact pose to the contact). (contact poses, pre-contact poses, whether the pre-contact point
-    is reached, whether the contact pose was replaced.)"""
+    is reached.)"""
     distance = method.approach_distance
-    q, reached, moved = q.copy(), np.ones(len(q), dtype=bool), np.zeros(len(q), dtype=bool)
+    q, reached = q.copy(), np.ones(len(q), dtype=bool)
     pre, held = slide_many(pipeline.arm, q, -distance * inward)
     held[held] = checks.clear(owner[held], pre[held])
     rest = np.flatnonzero(~held)
@@ -412,8 +411,8 @@ def pre_contact(
         inward_q, slid = slide_many(pipeline.arm, pre[far], distance * inward[far])
         slid &= reached[far] & _reaches(pipeline.arm, inward_q, goals[far], tolerance[far], axis_tolerance)
         slid[slid] = checks.clear(owner[far[slid]], inward_q[slid], contact=True)
-        q[far[slid]], moved[far[slid]] = inward_q[slid], True
-    return q, pre, reached, moved
+        q[far[slid]] = inward_q[slid]
+    return q, pre, reached
 
 
 def _reaches(
@@ -481,9 +480,7 @@ def _solve(
         answer = layer.solve(goals, seeds, None) if batched else _per_candidate(layer, goals, seeds, owner, accept)
         if batched and accept is not None:
             feasible = answer.branches.feasible
-            rows, cols = np.nonzero(feasible)
-            ok = np.zeros_like(feasible)
-            ok[rows, cols] = accept(owner[rows], answer.branches.q[rows, cols])
+            ok = _first_accepted(answer.branches, starts, owner, accept, pipeline, energy, method)
             some = ok.any(axis=1)
             answer = with_fields(answer, branches=Branches(answer.branches.q, np.where(some[:, None], ok, feasible)))
             clear = some
@@ -494,6 +491,28 @@ def _solve(
     if clear is None and accept is not None:
         clear = accept(owner, answer.q)
     return answer.q, answer.success, None if clear is None else clear & answer.success
+
+
+def _first_accepted(
+    branches: Branches, starts: np.ndarray, owner: np.ndarray, accept: Callable, pipeline: Pipeline,
+    energy: EnergyModel, method: DetectionMethod,
+) -> np.ndarray:  # fmt: skip
+    """(B, K) for each goal the branch the rule prefers (:func:`branch_costs`) among those ``accept`` takes, alone;
+    none where it takes none. The branches are checked in the rule's order, all goals' k-th choices in one call,
+    until each goal has its first accepted one: what narrowing to every accepted branch and choosing would give."""
+    cost = branch_costs(branches.q, branches.feasible, starts, pipeline.branch_rule, energy, method.sensor_mass)
+    order = np.argsort(cost, axis=1, kind="stable")  # ties as np.argmin breaks them: the first branch
+    out = np.zeros_like(branches.feasible)
+    open_ = np.ones(len(cost), dtype=bool)
+    for rank in range(cost.shape[1]):
+        rows = np.flatnonzero(open_ & np.isfinite(cost[np.arange(len(cost)), order[:, rank]]))
+        if not rows.size:
+            break
+        cols = order[rows, rank]
+        taken = accept(owner[rows], branches.q[rows, cols])
+        out[rows[taken], cols[taken]] = True
+        open_[rows[taken]] = False
+    return out
 
 
 def _per_candidate(
