@@ -106,11 +106,14 @@ def on_cluster(workers: int, registry) -> tuple[str, float, float, float, list[s
     """substation-20 on a fresh local cluster: report, wall (start, run, stop), this process's CPU, the workers'
     CPU, and per worker the units it ran and its busy seconds."""
     start_cpu, start = cpu(), time.perf_counter()
+    from distributed import get_task_stream
+
     with DaskExecutor(workers=workers) as executor:
-        report = render_lineup(plan_lineup(load_plan(LINEUP), registry, executor), "json")
+        with get_task_stream(executor.client) as stream:
+            report = render_lineup(plan_lineup(load_plan(LINEUP), registry, executor), "json")
         spent = sum(executor.client.run(_worker_cpu).values())
         streams: dict[str, list[tuple[float, float]]] = {}
-        for task in executor.client.get_task_stream():
+        for task in stream.data:
             spans = [s for s in task["startstops"] if s["action"] == "compute"]
             streams.setdefault(task["worker"], []).extend((s["start"], s["stop"]) for s in spans)
     wall = time.perf_counter() - start
