@@ -92,7 +92,7 @@ def per_cabinet(path: Path, registry) -> tuple[str, float, float]:
 
 
 def _context():
-    from pdmission.plan.solvers import SolverContext
+    from pdmission.roles import SolverContext
 
     return SolverContext()
 

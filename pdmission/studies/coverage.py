@@ -62,7 +62,7 @@ from ..plan.pipeline import Pipeline, check_mission
 from ..plan.chassis import base_clearance, chassis_boxes
 from ..plan.scene import Scene, scene_boxes
 from ..plan.stages import slide_many
-from ..plan.solvers import IKSolver, SolverContext
+from ..roles import IKSolver, SolverContext
 from ..plugins import Registry
 from ..records import Branches, IKResult
 from ..seeds import seed_for
@@ -644,7 +644,7 @@ def _lazy_cover(
 
 def _round_trip(energy: EnergyModel, method: DetectionMethod, home: np.ndarray, q: np.ndarray) -> np.ndarray:
     """(B,) energy of the straight moves home → q → home, joules."""
-    start = np.broadcast_to(home, q.shape)
+    start = np.ascontiguousarray(np.broadcast_to(home, q.shape))  # not a stride-0 view: numba would keep its A-layout code
     return move_energy(energy, method.sensor_mass, start, q) + move_energy(energy, method.sensor_mass, q, start)
 
 
