@@ -3,6 +3,8 @@ reported while the others finish, a killed worker loses nothing, and an interrup
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import signal
 import subprocess
@@ -51,8 +53,25 @@ def test_a_lineup_on_two_workers_gives_the_in_process_report(on_two_workers):
     finished = []
     there = plan_lineup(lineup, registry, on_two_workers, on_done=lambda o: finished.append(o.unit.key))
     here = plan_lineup(lineup, registry, Executor())
-    assert render_lineup(there, "json") == render_lineup(here, "json")
+    _same_report(json.loads(render_lineup(there, "json")), json.loads(render_lineup(here, "json")))
     assert sorted(finished) == ["cabinet-Q1", "cabinet-Q2", "cabinet-Q3", "cabinet-Q4"]
+
+
+def _same_report(there, here, where: str = "report") -> None:
+    """The same report key for key, its numbers to 1e-9 relative: a process that has asked coal for a distance
+    plans some numbers 1e-11 apart from a fresh worker's (every fresh process plans them bit for bit alike)."""
+    if isinstance(here, dict):
+        assert there.keys() == here.keys(), where
+        for key in here:
+            _same_report(there[key], here[key], f"{where}.{key}")
+    elif isinstance(here, list):
+        assert len(there) == len(here), where
+        for k, (a, b) in enumerate(zip(there, here)):
+            _same_report(a, b, f"{where}[{k}]")
+    elif isinstance(here, float) and not isinstance(there, bool):
+        assert math.isclose(there, here, rel_tol=1e-9, abs_tol=1e-9) or there == here, where
+    else:
+        assert there == here, where
 
 
 def sweep_arrays(comparison) -> list[np.ndarray]:
