@@ -27,6 +27,7 @@ from .model.approach import (
     tool_axis,
 )
 from .model.arm import Arm, DHRow, JointLimit, latin_hypercube, paper_arm
+from .model.arm_energy import joint_inertia
 from .model.frames import mission_points_base
 from .model.loader import load_mission, parse_mission
 from .model.methods import DetectionMethod, SensorBody
@@ -86,7 +87,7 @@ _API = ("PlannedMission", "solver", "energy_model")
 """The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""
 _COMPILED = {
     "kinematics.tool": (
-        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian",
+        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian", "tool_poses",
         "turning_joints",
     ),
     "energy.paper_formula": ("line_duration", "line_energy", "line_energies", "move_parts", "paper_parts"),
@@ -164,6 +165,7 @@ __all__ = [
     "has_axis",
     "measured_residual",
     "hookimpl",
+    "joint_inertia",
     "joint_turns",
     "line_duration",
     "line_energies",
@@ -175,6 +177,7 @@ __all__ = [
     "tool_point",
     "tool_points",
     "tool_pose_jacobian",
+    "tool_poses",
     "turning_joints",
     "latin_hypercube",
     "load_mission",

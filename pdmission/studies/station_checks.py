@@ -126,8 +126,9 @@ class StationChecks:
         frames = housing[rows]
         ends = self._pieces @ np.swapaxes(frames[:, None, :3, :3], -1, -2) + frames[:, None, None, :3, 3]
         parts = ends.shape[1]
+        starts, stops = (np.ascontiguousarray(ends[:, :, end]).reshape(-1, 3) for end in (0, 1))  # C arrays: one kernel
         flat = pair_distances(
-            ends[:, :, 0].reshape(-1, 3), ends[:, :, 1].reshape(-1, 3), np.full(len(rows) * parts, self._piece_radius),
+            starts, stops, np.full(len(rows) * parts, self._piece_radius),
             np.zeros(len(rows) * parts, dtype=bool), np.repeat(lower[rows, cols], parts, axis=0),
             np.repeat(upper[rows, cols], parts, axis=0), self.margin,
         )  # fmt: skip

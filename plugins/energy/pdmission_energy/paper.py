@@ -29,6 +29,8 @@ from pdmission import (
     EnergyParameters,
     EnergySettings,
     Trajectory,
+    joint_inertia,
+    move_parts,
     paper_arm,
     straight_line,
 )
@@ -57,14 +59,21 @@ class PaperEnergy(EnergyModel):
     def __init__(self, arm: Arm, parameters: EnergyParameters, settings: PaperSettings | None = None) -> None:
         super().__init__(arm, parameters, settings)
         s: PaperSettings = self.settings  # type: ignore[assignment]
+        inertia, source = s.inertia, "mission" if "inertia" in s.model_fields_set else "paper Table 7"
         if "inertia" not in s.model_fields_set and arm.dh != paper_arm().dh:
-            raise ValueError(
-                f"arm '{arm.name}' is not the paper's arm: give its moments of inertia (kg·m², per joint) as "
-                "energy.models.paper.inertia (the default is Table 7's, for the paper's arm only)"
-            )
-        if len(s.inertia) != arm.n_joints:
-            raise ValueError(f"inertia has {len(s.inertia)} entries but the arm has {arm.n_joints} joints")
-        self.inertia = np.asarray(s.inertia, dtype=float)
+            if arm.inertials is None:
+                raise ValueError(
+                    f"arm '{arm.name}' is not the paper's arm: give its moments of inertia (kg·m², per joint) as "
+                    "energy.models.paper.inertia, or its links' inertials (the default is Table 7's, for the paper's "
+                    "arm only)"
+                )
+            inertia = joint_inertia(arm)
+            source = f"{'URDF' if arm.urdf else 'arm'} inertials at home"
+        if len(inertia) != arm.n_joints:
+            raise ValueError(f"inertia has {len(inertia)} entries but the arm has {arm.n_joints} joints")
+        self.inertia = np.asarray(inertia, dtype=float)
+        self.sources = {"paper.inertia": source}
+        """Where this model's constants came from, for the report."""
         self.friction = s.friction
 
     def timed_move(
@@ -89,17 +98,17 @@ class PaperEnergy(EnergyModel):
     def formula(
         self, q_a: np.ndarray, q_b: np.ndarray, duration: np.ndarray, rise_mm: np.ndarray, path_mm: np.ndarray, sensor_mass: float
     ) -> np.ndarray:
-        """(..., 4) = (rot, pot, trans, fric) J from the joints' travel, the duration and the tool's path."""
+        """(..., 4) = (rot, pot, trans, fric) J from the joints' travel, the duration and the tool's path: the
+        paper's formula as the refiners' compiled searches price it (:func:`pdmission.move_parts`)."""
         p = self.parameters
-        mass = p.arm_mass + sensor_mass
-        delta = np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float))
-        duration = np.asarray(duration, dtype=float)
-        moving = duration > 0
-        safe = np.where(moving, duration, 1.0)
-        omega = delta / safe[..., None]
-        path = np.asarray(path_mm, dtype=float) * MM
-        rot = 0.5 * np.sum(self.inertia * omega**2, axis=-1)
-        pot = mass * p.g * np.abs(np.asarray(rise_mm, dtype=float)) * MM
-        trans = np.where(moving, 0.5 * mass * (path / safe) ** 2, 0.0)
-        fric = self.friction * mass * p.g * path
-        return np.stack(np.broadcast_arrays(rot, pot, trans, fric), axis=-1)
+        q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
+        n = np.broadcast_shapes(q_a.shape, q_b.shape)[-1]
+        shape = np.broadcast_shapes(
+            q_a.shape[:-1], q_b.shape[:-1], *(np.shape(v) for v in (duration, rise_mm, path_mm))
+        )
+        q_a, q_b = (np.array(np.broadcast_to(q, shape + (n,)).reshape(-1, n)) for q in (q_a, q_b))
+        duration, rise, path = (
+            np.array(np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()) for v in (duration, rise_mm, path_mm)
+        )
+        parts = move_parts(self.inertia, p.arm_mass + sensor_mass, p.g, self.friction, q_a, q_b, duration, rise, path)
+        return parts.reshape(shape + (4,))

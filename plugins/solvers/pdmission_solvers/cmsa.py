@@ -50,14 +50,16 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
   the target; ``objective: tour`` prices the move in and the move out, to the pose the caller passes as
   ``following`` (``compare``: home, a random point's tour being home → point → home), so that replacing θ
   never raises the tour's energy under the model the refinement optimises (each answer is checked
-  against θ on both moves). It runs in numpy (the compiled level prices one move). Where the caller passes
-  no ``following`` (a mission's runner, which plans a tour's targets one at a time), it prices the move in
-  and says so in the reason.
+  against θ on both moves). It runs in numpy (the compiled level prices one move). A mission's runner passes
+  ``following`` through its tour pass (:mod:`pdmission.plan.tour_refine`): the tour's next stop, with a model
+  that times each move as the run does, and the whole tour priced before an answer is kept. Where a caller
+  passes no ``following``, it prices the move in and says so in the reason.
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
-its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and 0.12–0.17 s in the
-compiled level (1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms would leave 22 ns for each (docs/performance.md). The default
+its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and 0.13–0.16 s in the
+compiled level (1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms
+would leave 22 ns for each (docs/performance.md). The default
 ``iterations`` is 50 per level (25 chains × 2 steps); ``iterations: 1000`` gives the paper's count.
 """
 
@@ -149,7 +151,7 @@ class CMSA(Refiner):
         theta = arm.clip(first.q)
         half = s.delta * np.abs(theta)[:, None, :]
         box = np.maximum(theta[:, None, :] - half, arm.lower), np.minimum(theta[:, None, :] + half, arm.upper)
-        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, dh_table(arm), after)
+        score = _Scorer(arm, energy, targets, previous, sensor_mass, s.samples, accept, form, dh_table(arm, exact_quarter_turns=True), after)
 
         draws = [(g.uniform(0.01, 0.99, (s.iterations, n)), g.uniform(-1, 1, (s.iterations, n))) for g in streams]
         chaos, signs = (np.stack(d) for d in zip(*draws))
