@@ -7,6 +7,7 @@ the block's Markdown. Nothing in a block is typed by hand, so a figure cannot dr
     python docs/figures.py                 # rewrite every block (atomically, file by file)
     python docs/figures.py --check         # exit 1, naming each stale block; change nothing
     python docs/figures.py --only dynamics # only these blocks
+    python docs/figures.py --only learned-ablation  # a long block (LONG_BLOCKS), which the others leave out
 
 A block is stale when it differs from the rerun in anything but rounding noise (:data:`NOISE`: an exact
 solver's sub-nanometre residuals, which change with the floating-point library, the table padding that
@@ -394,6 +395,10 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "learned-ablation": learned_ablation,
 }
 
+LONG_BLOCKS = {"learned-ablation"}
+"""Blocks whose commands take tens of minutes of CPU (36 trainings): a plain run and ``--check`` leave them out
+(and say so); ``--only NAME`` reruns one."""
+
 
 NOISE = [
     re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?(?= nm\b)"),  # an error in nanometres
@@ -418,7 +423,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="exit 1 naming each stale block; write nothing")
     parser.add_argument("--only", nargs="+", choices=sorted(BLOCKS), help="only these blocks")
     args = parser.parse_args(argv)
-    wanted = set(args.only or BLOCKS)
+    wanted = set(args.only or set(BLOCKS) - LONG_BLOCKS)
+    if not args.only:
+        print(f"left out (rerun with --only): {', '.join(sorted(LONG_BLOCKS))}", file=sys.stderr)
 
     found = {page: list(BLOCK.finditer(page.read_text())) for page in PAGES}
     unknown = sorted({m.group(2) for ms in found.values() for m in ms} - set(BLOCKS))
