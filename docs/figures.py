@@ -7,6 +7,7 @@ the block's Markdown. Nothing in a block is typed by hand, so a figure cannot dr
     python docs/figures.py                 # rewrite every block (atomically, file by file)
     python docs/figures.py --check         # exit 1, naming each stale block; change nothing
     python docs/figures.py --only dynamics # only these blocks
+    python docs/figures.py --only learned-ablation  # a long block (LONG_BLOCKS), which the others leave out
 
 A block is stale when it differs from the rerun in anything but rounding noise (:data:`NOISE`: an exact
 solver's sub-nanometre residuals, which change with the floating-point library, the table padding that
@@ -344,6 +345,39 @@ def replay() -> str:
     )
 
 
+
+ABLATION_LEARNERS = ("bp", "pso-bp", "stpso-bp")
+ABLATION = ("compare", "missions/kyn28a-paper.yaml", "--solvers",
+            ",".join(f"{n},{n}:finetune_epochs=0" for n in ABLATION_LEARNERS),
+            "--points", "50", "--repeats", "3", "--regions", "mission,workspace")  # fmt: skip
+
+
+def learned_ablation() -> str:
+    """Each learner with and without its fine-tune, three training seeds, both regions: Table 5's numbers.
+
+    Its 36 trainings take long on a shared machine, so its units are kept in a fixed folder: an interrupted
+    run resumes there (compare's own resuming), and the numbers do not depend on it."""
+    folder = Path(tempfile.gettempdir()) / "pdmission-figures-learned-ablation"
+    pdmission(*ABLATION, "--output", str(folder), expect=(0,))
+    rows = {(r["region"], r["solver"]): r for r in json.loads((folder / "comparison.json").read_text())["table5"]}
+
+    def cell(r: dict) -> str:
+        return (f"{r['mean_error_mm']:.1f} ± {r['sd_over_repeats_mm']:.1f} | {r['median_error_mm']:.1f} | "
+                f"{100 * r['within_paper_tolerance']:.0f} %")  # fmt: skip
+
+    lines = [
+        "```sh\npdmission " + " ".join(ABLATION) + "\n```\n",
+        "| region | learner | its own phase alone: ΔL mean ± sd over the seeds / mm | median | ≤ 15 mm "
+        "| with the fine-tune: ΔL mean ± sd / mm | median | ≤ 15 mm | the paper's ΔL (Table 5) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for region in ("mission", "workspace"):
+        for name in ABLATION_LEARNERS:
+            alone, tuned = rows[region, f"{name}:finetune_epochs=0"], rows[region, name]
+            lines.append(f"| {region} | `{name}` | {cell(alone)} | {cell(tuned)} | {tuned['paper_error_mm'][0]} |")
+    return "\n".join(lines) + "\n"
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "contact-stages": contact_stages,
     "replay": replay,
@@ -358,7 +392,12 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "layout": layout,
     "paper-disagrees": paper_disagrees,
     "potential-sign": potential_sign,
+    "learned-ablation": learned_ablation,
 }
+
+LONG_BLOCKS = {"learned-ablation"}
+"""Blocks whose commands take tens of minutes of CPU (36 trainings): a plain run and ``--check`` leave them out
+(and say so); ``--only NAME`` reruns one."""
 
 
 NOISE = [
@@ -384,7 +423,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="exit 1 naming each stale block; write nothing")
     parser.add_argument("--only", nargs="+", choices=sorted(BLOCKS), help="only these blocks")
     args = parser.parse_args(argv)
-    wanted = set(args.only or BLOCKS)
+    wanted = set(args.only or set(BLOCKS) - LONG_BLOCKS)
+    if not args.only:
+        print(f"left out (rerun with --only): {', '.join(sorted(LONG_BLOCKS))}", file=sys.stderr)
 
     found = {page: list(BLOCK.finditer(page.read_text())) for page in PAGES}
     unknown = sorted({m.group(2) for ms in found.values() for m in ms} - set(BLOCKS))
