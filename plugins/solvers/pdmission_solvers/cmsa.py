@@ -82,6 +82,8 @@ CHAOS_EPS = 1e-9
 """The logistic sequences are kept this far from 0 and 1, where r = 4 would stick."""
 DRAWN_LEVELS = 16
 """Temperature levels of random numbers the compiled anneal draws at a time (any count gives the same answers)."""
+DRAWN_NUMBERS = 1 << 20
+"""At most this many random numbers drawn at a time (a level's at least), so that memory stays flat."""
 
 
 class CMSASettings(SolverSettings):
@@ -177,7 +179,9 @@ class CMSA(Refiner):
         spent = np.zeros(batch, dtype=int)
         level = 0
         if form is not None and accept is None:
-            spent = self._compiled_anneal(score, state, streams, half[:, 0], box, tol[:, 0], np.hstack(scales), trend[0])
+            spent = self._compiled_anneal(
+                score, state, streams, half[:, 0], box, tol[:, 0], np.hstack(scales), trend[0]
+            )
             temperature[:] = 0.0
         while (live := np.flatnonzero(temperature >= s.stop_temperature)).size:
             ramp = (s.weight_max - s.weight_min) * min(level / levels, 1.0)
@@ -221,9 +225,9 @@ class CMSA(Refiner):
         first_alpha: np.ndarray,
     ) -> np.ndarray:
         """Every temperature level of every target in compiled code, without an ``accept`` rule: one call per
-        target and ``DRAWN_LEVELS`` levels of its stream's draws (drawn as the step-by-step loop draws them, a
-        level's perturbations then its Metropolis draws, so the same numbers in the same order). Returns the
-        candidates each target spent."""
+        target and ``DRAWN_LEVELS`` levels of its stream's draws (fewer where a level is large), drawn as the
+        step-by-step loop draws them (a level's perturbations, then its Metropolis draws: the same numbers in
+        the same order). Returns the candidates each target spent."""
         s: CMSASettings = self.settings  # type: ignore[assignment]
         steps, n = math.ceil(s.iterations / s.chains), self.arm.n_joints
         nominal = math.ceil(math.log(s.stop_temperature / s.temperature) / math.log(s.decay))
@@ -233,6 +237,7 @@ class CMSA(Refiner):
                             s.swing, s.weight_min, s.weight_max, nominal], dtype=float)  # fmt: skip
         lower, upper = np.ascontiguousarray(box[0][:, 0]), np.ascontiguousarray(box[1][:, 0])
         per_level = steps * s.chains * (n + 1)
+        drawn = per_level * max(1, min(DRAWN_LEVELS, DRAWN_NUMBERS // per_level))
         spent = np.zeros(len(streams), dtype=int)
         for b, stream in enumerate(streams):
             trend, clock = np.empty(most + 1), np.array([s.temperature, 0.0, 1.0])
@@ -241,7 +246,7 @@ class CMSA(Refiner):
                 anneal(
                     score.dh, score.form, score.targets, score.previous, b, state.x, state.error, state.cost,
                     state.best_q, state.best_error, state.best_cost, state.chaos_w, state.chaos_x, half, lower, upper,
-                    tol, scales, steps, cooling, stream.random(DRAWN_LEVELS * per_level), trend, clock, s.samples,
+                    tol, scales, steps, cooling, stream.random(drawn), trend, clock, s.samples,
                 )  # fmt: skip
             spent[b] = int(clock[1]) * steps * s.chains
         return spent
