@@ -26,8 +26,8 @@ from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
-from pdmission.plan.pipeline import build_energy
-from pdmission.plan.slow_moves import slow_moves
+from pdmission.planner.pipeline import build_energy
+from pdmission.planner.slow_moves import slow_moves
 from pdmission.plugins import load_registry
 from pdmission.seeds import seed_for
 

@@ -34,7 +34,7 @@ import numpy as np
 from pdmission.kinematics.distances import capsule_distances, pair_distances
 from pdmission.model.frames import Pose, station_for
 from pdmission.model.loader import load_mission
-from pdmission.plan.scene import Scene, coal_distances, coal_self_distances, scene_boxes
+from pdmission.planner.scene import Scene, coal_distances, coal_self_distances, scene_boxes
 from pdmission.plugins import load_registry
 
 MISSION = "missions/kyn28a-normal.yaml"

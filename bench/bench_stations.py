@@ -40,7 +40,7 @@ from coverage_reference import cover_surface  # noqa: E402
 
 from pdmission.model.loader import load_mission  # noqa: E402
 from pdmission.plan import scene as scene_module  # noqa: E402
-from pdmission.plan.pipeline import check_mission  # noqa: E402
+from pdmission.planner.pipeline import check_mission  # noqa: E402
 from pdmission.plugins import load_registry  # noqa: E402
 from pdmission.studies.coverage import Grid, cover_stations, default_grid  # noqa: E402
 from pdmission.studies.station_checks import StationChecks  # noqa: E402

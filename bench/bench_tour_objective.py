@@ -21,8 +21,8 @@ from pathlib import Path
 import yaml
 
 from pdmission.model.loader import parse_mission
-from pdmission.plan.pipeline import check_mission
-from pdmission.plan.runner import run_plan
+from pdmission.planner.pipeline import check_mission
+from pdmission.planner.runner import run_plan
 from pdmission.plugins import load_registry
 
 MISSION = Path(__file__).resolve().parent.parent / "missions" / "kyn28a-paper.yaml"

@@ -2,7 +2,7 @@
 
 For each pair of consecutive stations of the run order (method × surface × station) of
 ``missions/kyn28a-normal.yaml`` (with the chassis the tests give it, whose stations it fits), it plans the travel
-with :func:`pdmission.plan.travel.plan_travel` and, as the baseline, with OMPL's RRT* in a Reeds–Shepp space
+with :func:`pdmission.planner.travel.plan_travel` and, as the baseline, with OMPL's RRT* in a Reeds–Shepp space
 (turning radius ``--radius`` mm, the nearest OMPL state space to a tracked base that turns in place) for
 ``--budget`` seconds, its path simplified, every state checked by the same exact clearance (chassis and stowed arm
 against every obstacle, at least the margin). It prints per leg each one's length and time, and the totals.
@@ -27,8 +27,8 @@ from helpers import kyn28a_normal_data  # noqa: E402
 
 from pdmission.model.frames import stations_for  # noqa: E402
 from pdmission.model.loader import parse_mission  # noqa: E402
-from pdmission.plan.pipeline import resolve_methods  # noqa: E402
-from pdmission.plan.travel import _clearance, plan_travel, stowed  # noqa: E402
+from pdmission.planner.pipeline import resolve_methods  # noqa: E402
+from pdmission.planner.travel import _clearance, plan_travel, stowed  # noqa: E402
 from pdmission.plugins import load_registry  # noqa: E402
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from pdmission.model.frames import Pose, target_label, targets_for
 from pdmission.model.mission import Mission, Station, Surface
-from pdmission.plan.pipeline import Plan
+from pdmission.planner.pipeline import Plan
 from pdmission.seeds import seed_for
 from pdmission.studies.coverage import PLANNED_TRIES, Grid, _set_cover, _trials, candidates, serves_from
 

@@ -243,7 +243,7 @@ def _job(path: Path) -> str:
 
 def layout() -> str:
     """One row per module of the core, bottom layer first, each with its docstring's first sentence."""
-    order = ["records", "errors", "storage", "model", "energy", "plan", "hookspecs", "plugins", "studies",
+    order = ["records", "errors", "storage", "kinematics", "model", "energy", "roles", "planner", "hookspecs", "plugins", "studies",
              "output", "cli", "__init__", "__main__"]
     core = ROOT / "pdmission"
 

@@ -5,7 +5,6 @@ from ``pdmission`` itself, and the built-in plugins import nothing else of the c
 The hooks a plugin implements, and the methods each role's class writes, are in :mod:`pdmission.hookspecs`.
 """
 
-import types
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _version
 
@@ -69,22 +68,8 @@ except PackageNotFoundError:  # a source tree never installed: a version that so
     __version__ = "0+unknown"
 
 
-class _PlanPackage(types.ModuleType):
-    """``pdmission.plan`` is the planner's subpackage and, called, the Python API's :func:`pdmission.api.plan`:
-    ``pdmission.plan("missions/kyn28a-paper.yaml")`` plans a mission (the subpackage keeps its name for imports)."""
-
-    def __call__(self, mission, **options):
-        from .api import plan
-
-        return plan(mission, **options)
-
-
-from . import plan as _plan  # noqa: E402  (the subpackage, light: its modules load on use)
-
-_plan.__class__ = _PlanPackage
-
-_API = ("PlannedMission", "solver", "energy_model")
-"""The Python API's other names, imported on first use (so that a plugin's ``import pdmission`` stays light)."""
+_API = ("plan", "PlannedMission", "solver", "energy_model")
+"""The Python API (:func:`pdmission.plan` and the names beside it), imported on first use (so that a plugin's ``import pdmission`` stays light)."""
 _COMPILED = {
     "kinematics.tool": (
         "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian", "tool_poses",
@@ -183,6 +168,7 @@ __all__ = [
     "load_mission",
     "mission_points_base",
     "paper_arm",
+    "plan",
     "parse_mission",
     "pose_errors",
     "rest_profile",

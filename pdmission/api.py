@@ -29,8 +29,8 @@ from .model.mission import Mission
 from .model.ranges import MAX_SEED
 from .output.report import csv_rows, render, to_dict
 from .model.mission import Stage
-from .plan.pipeline import build_energy, solver_from_stage
-from .plan.runner import run_mission
+from .planner.pipeline import build_energy, solver_from_stage
+from .planner.runner import run_mission
 from .roles import SolverContext
 from .plugins import Registry, load_registry
 from .energy.base import EnergyModel

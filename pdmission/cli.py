@@ -216,7 +216,7 @@ def _warn(lines) -> None:
 def _uninspected(missions: list, registry) -> list[str]:
     """The warnings of checked missions that no plan was made of: each feature no method of its mission inspects."""
     from .model.frames import uninspected
-    from .plan.pipeline import resolve_methods
+    from .planner.pipeline import resolve_methods
 
     return [w for m in missions for w in uninspected(m, resolve_methods(m, registry))]
 
@@ -224,8 +224,8 @@ def _uninspected(missions: list, registry) -> list[str]:
 def _plan(progress, mission, registry, solvers: list[str] | None, context, energy: str | None = None):
     """Check and plan one mission, telling the person watching (:class:`~.output.progress.Progress`): the check, the
     kernels' first compile, and each tour as it is planned."""
-    from .plan.pipeline import check_mission
-    from .plan.runner import run_plan
+    from .planner.pipeline import check_mission
+    from .planner.runner import run_plan
 
     with _compiling(progress):
         with progress.stage("checking the mission and its plugins"):
@@ -499,7 +499,7 @@ def train(
     from .model.loader import load_mission
     from .model.mission import Stage
     from .output.progress import Progress
-    from .plan.pipeline import solver_from_stage
+    from .planner.pipeline import solver_from_stage
     from .roles import Trainable
     from .seeds import seed_for
 
@@ -635,7 +635,7 @@ def validate(mission: MissionArg) -> None:
     from .model.lineup import Lineup
     from .model.loader import load_plan
     from .output.progress import Progress
-    from .plan.pipeline import check_mission
+    from .planner.pipeline import check_mission
 
     with _told(mission):
         with Progress() as progress, progress.stage("checking the mission and its plugins"):

@@ -75,7 +75,7 @@ def register_solvers(register: Callable[[type[Solver]], None]) -> None:
         ``durations[k]`` s; a :class:`~pdmission.Trajectory` with ``times``, ``q``, ``knots`` (the sample
         index of each waypoint), ``path_length`` (K-1,) mm and, where known, ``qd``, ``qdd`` and the
         planner's own C2 measure. The core checks the samples whoever wrote the planner (joint limits, C1
-        and C2 at the waypoints, clearance of every move: :mod:`pdmission.plan.checks`), so a planner
+        and C2 at the waypoints, clearance of every move: :mod:`pdmission.planner.checks`), so a planner
         reports nothing about itself that the samples do not show.
 
     A solver that learns before it solves also subclasses :class:`~pdmission.Trainable` and writes

@@ -165,7 +165,7 @@ class TargetResult:
     station: int = 1
     """Which of the surface's stations serves it, in the mission file's order, from 1 (as the reports)."""
     slow_move: str = ""
-    """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.plan.slow_moves`)."""
+    """'' unless the move's duration is set by a joint that hardly moves the tool (:mod:`pdmission.planner.slow_moves`)."""
     approach_error_mm: float | None = None
     """How far the pre-contact pose misses its point ``approach_distance`` out, mm; None without an approach."""
     approach_straightness_mm: float | None = None
@@ -175,7 +175,7 @@ class TargetResult:
     (0: touching; negative: inside it); None where it has none."""
     stretched: str = ""
     """'' unless the timing made the move into it longer than the paper's to keep the arm's speed and
-    acceleration limits: which joint needs how long, and which limit (:func:`pdmission.plan.timing.respect_limits`)."""
+    acceleration limits: which joint needs how long, and which limit (:func:`pdmission.planner.timing.respect_limits`)."""
 
     @property
     def within_position_tolerance(self) -> bool:
@@ -268,7 +268,7 @@ class StageSpan:
 
 @dataclass(frozen=True)
 class BasePath:
-    """The base's planned travel into a station (:mod:`pdmission.plan.travel`), cabinet frame."""
+    """The base's planned travel into a station (:mod:`pdmission.planner.travel`), cabinet frame."""
 
     poses: tuple[tuple[float, float, float], ...]
     """Where it stops: x, y (mm) and heading (degrees), from the station before to this one; between two of
@@ -281,7 +281,7 @@ class BasePath:
 
 @dataclass(frozen=True)
 class TourPass:
-    """What the tour pass (:mod:`pdmission.plan.tour_refine`) did to one station's tour under ``objective: tour``."""
+    """What the tour pass (:mod:`pdmission.planner.tour_refine`) did to one station's tour under ``objective: tour``."""
 
     unrefined_energy_j: float
     """The tour's energy before the pass (its return included), priced as the report prices it, J."""
@@ -446,7 +446,7 @@ class MissionResult:
     seed: int
     runs: list[SurfaceRun] = field(default_factory=list)
     branch_rule: str = "motion"
-    """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.plan.branches`)."""
+    """How the pipeline picked among an IK solver's exact branches (see :mod:`pdmission.planner.branches`)."""
     collisions: str = "report"
     """How the report labels a move that comes too close: 'fail' (FAIL lines) or 'report' (HITS lines); either way
     the plan is not ok."""

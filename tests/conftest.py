@@ -12,7 +12,7 @@ from helpers import KYN28A
 
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Mission
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import Registry, load_registry
 from pdmission.records import MissionResult
 

@@ -18,9 +18,9 @@ from pdmission.model.approach import axis_angle, tool_axis
 from pdmission.model.frames import Pose, station_for, targets_for
 from pdmission.model.loader import parse_mission
 from pdmission.output.report import render, table12, to_dict
-from pdmission.plan.branches import choose_branch, move_energy
-from pdmission.plan.pipeline import resolve_methods
-from pdmission.plan.runner import run_mission
+from pdmission.planner.branches import choose_branch, move_energy
+from pdmission.planner.pipeline import resolve_methods
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 
 NORMAL = "missions/kyn28a-normal.yaml"

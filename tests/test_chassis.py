@@ -14,8 +14,8 @@ from pdmission.model.frames import Pose, stations_for
 from pdmission.model.lineup import parse_lineup
 from pdmission.model.loader import parse_mission
 from pdmission.model.mission import Station
-from pdmission.plan.chassis import check_chassis, chassis_boxes, chassis_of, fits, prism_box_distance
-from pdmission.plan.scene import Scene, scene_boxes
+from pdmission.planner.chassis import check_chassis, chassis_boxes, chassis_of, fits, prism_box_distance
+from pdmission.planner.scene import Scene, scene_boxes
 from pdmission.studies.coverage import candidates, default_grid
 
 

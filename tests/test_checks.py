@@ -4,8 +4,8 @@ import numpy as np
 
 from pdmission import Trajectory, TrajectoryPlanner, hookimpl
 from pdmission.model.loader import load_mission
-from pdmission.plan.checks import check_trajectory
-from pdmission.plan.runner import run_mission
+from pdmission.planner.checks import check_trajectory
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 
 KYN28A = "missions/kyn28a-paper.yaml"

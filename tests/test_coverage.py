@@ -14,7 +14,7 @@ from pdmission.cli import app
 from pdmission.errors import EXIT_BAD_INPUT, EXIT_OUT_OF_TOLERANCE, MissionError
 from pdmission.model.lineup import Lineup, parse_lineup
 from pdmission.model.loader import load_mission, load_plan, parse_mission
-from pdmission.plan.pipeline import check_mission
+from pdmission.planner.pipeline import check_mission
 from pdmission.plugins import load_registry
 from pdmission.studies.coverage import Grid, _set_cover, cover_stations, default_grid, type_missions
 
@@ -241,8 +241,8 @@ def front_trials(method_name: str, step: float = 200.0):
 @pytest.mark.parametrize("contact", [False, True])
 def test_the_batched_checks_at_many_stations_say_what_each_stations_own_scene_says(contact):
     from pdmission.model.frames import Pose
-    from pdmission.plan.chassis import chassis_boxes
-    from pdmission.plan.scene import Scene, scene_boxes
+    from pdmission.planner.chassis import chassis_boxes
+    from pdmission.planner.scene import Scene, scene_boxes
     from pdmission.studies.station_checks import StationChecks
 
     mission, method, stations, _, trials = front_trials("tev")
@@ -261,7 +261,7 @@ def test_the_batched_checks_at_many_stations_say_what_each_stations_own_scene_sa
 
 
 def test_a_pre_contact_pose_is_the_runners_the_contact_pose_slid_out_along_the_normal_where_that_is_clear():
-    from pdmission.plan.stages import slide
+    from pdmission.planner.stages import slide
 
     mission, method, stations, targets, trials = front_trials("ae")
     slid = 0

@@ -20,9 +20,9 @@ from pdmission.energy.base import EnergyModel
 from pdmission.energy.motion_profile import rest_profile
 from pdmission.model.loader import load_mission
 from pdmission.output.report import render
-from pdmission.plan.pipeline import build_energy
-from pdmission.plan.runner import run_mission
-from pdmission.plan.slow_moves import slow_moves, timing_joint
+from pdmission.planner.pipeline import build_energy
+from pdmission.planner.runner import run_mission
+from pdmission.planner.slow_moves import slow_moves, timing_joint
 from pdmission.plugins import load_registry
 
 KYN28A = Path(__file__).resolve().parents[1] / "missions" / "kyn28a-paper.yaml"

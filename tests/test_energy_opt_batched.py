@@ -9,7 +9,7 @@ from pdmission_solvers.lm import LevenbergMarquardt
 
 from pdmission.model.arm import latin_hypercube
 from pdmission.model.loader import load_mission
-from pdmission.plan.pipeline import build_energy
+from pdmission.planner.pipeline import build_energy
 from pdmission.plugins import load_registry
 from pdmission.records import IKResult
 

@@ -3,7 +3,7 @@
 import numpy as np
 
 from pdmission import IKResult, IKSolver, Refiner, TrajectoryPlanner, paper_arm
-from pdmission.plan.pipeline import Pipeline
+from pdmission.planner.pipeline import Pipeline
 
 ARM = paper_arm()
 

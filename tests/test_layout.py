@@ -23,7 +23,7 @@ LAYERS = [
     "roles",
     "hookspecs",
     "plugins",
-    "plan",
+    "planner",
     "studies",
     "output",
     "api",

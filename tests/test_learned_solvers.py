@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from pdmission.cli import app
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 
@@ -126,7 +126,7 @@ def test_train_command_trains_then_loads(tmp_path):
 def test_learned_solvers_are_trainable_and_default_to_the_mission_region():
     from pdmission import Trainable
     from pdmission.model.frames import mission_points_base
-    from pdmission.plan.pipeline import solver_from_stage
+    from pdmission.planner.pipeline import solver_from_stage
 
     solver = solver_from_stage(MISSION, load_registry(), Stage(solver="stpso-bp"), "--solver", 1, SolverContext())
     assert isinstance(solver, Trainable) and solver.settings.region == "mission"

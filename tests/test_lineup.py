@@ -15,7 +15,7 @@ from pdmission.errors import EXIT_BAD_INPUT
 from pdmission.model.lineup import Lineup, parse_lineup
 from pdmission.model.loader import load_plan
 from pdmission.output.report import render_lineup, to_dict
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 from pdmission.studies.executor import Executor
 from pdmission.studies.lineup import plan_lineup

@@ -22,7 +22,7 @@ import pdmission
 from pdmission import hookimpl
 from pdmission.cli import app
 from pdmission.errors import EXIT_OUT_OF_TOLERANCE, PluginError
-from pdmission.plan.answers import check_ik, check_parts, check_trajectory
+from pdmission.planner.answers import check_ik, check_parts, check_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "kyn28a-paper.yaml"

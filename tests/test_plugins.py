@@ -9,8 +9,8 @@ from pdmission_energy.paper import PaperEnergy
 from pdmission import DetectionMethod, MissionError, Refiner, hookimpl
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
-from pdmission.plan.pipeline import build_pipeline
-from pdmission.plan.runner import run_mission
+from pdmission.planner.pipeline import build_pipeline
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import LOAD_ENV, load_registry
 
 KYN28A = "missions/kyn28a-paper.yaml"

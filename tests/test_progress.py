@@ -21,7 +21,7 @@ from pdmission.storage.kernel_cache import cold_kernels, telling_compiles
 from pdmission.model.loader import parse_mission
 from pdmission.output.figures import mission_figures
 from pdmission.output.progress import Progress
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.roles import SolverContext
 from pdmission.plugins import load_registry
 from pdmission.studies.compare import NO_REFINEMENT, detection_errors

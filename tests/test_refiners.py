@@ -12,8 +12,8 @@ from pydantic import ValidationError
 from pdmission import MissionError, dh_table
 from pdmission.model.loader import load_mission
 from pdmission.model.mission import Stage
-from pdmission.plan.pipeline import build_pipeline
-from pdmission.plan.runner import run_mission
+from pdmission.planner.pipeline import build_pipeline
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 from pdmission.records import IKResult
 
@@ -432,7 +432,7 @@ def tour_energy(previous: np.ndarray, q: np.ndarray, following: np.ndarray, ener
 @pytest.mark.parametrize("make", [lambda: energy_opt(objective="tour", error_budget_mm=15.0),
                                   lambda: cmsa(objective="tour", **FAST_CMSA)], ids=["energy-opt", "cm-sa"])  # fmt: skip
 def test_a_tour_objective_never_raises_the_moves_in_and_out(make, model):
-    from pdmission.plan.pipeline import build_energy
+    from pdmission.planner.pipeline import build_energy
 
     energy = build_energy(MISSION, load_registry(), model)
     targets = points(4, seed=21)

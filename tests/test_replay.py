@@ -16,9 +16,9 @@ from pdmission.cli import app
 from pdmission.model.frames import Pose, stations_for
 from pdmission.model.loader import load_mission, parse_mission
 from pdmission.output.replay_report import render_replay
-from pdmission.plan.pipeline import build_energy
-from pdmission.plan.runner import run_mission
-from pdmission.plan.scene import CONTACT_TOLERANCE_MM, Scene, coal_distances, scene_boxes
+from pdmission.planner.pipeline import build_energy
+from pdmission.planner.runner import run_mission
+from pdmission.planner.scene import CONTACT_TOLERANCE_MM, Scene, coal_distances, scene_boxes
 from pdmission.plugins import load_registry
 from pdmission.studies.mjcf import M, tour_scene
 from pdmission.studies.replay import effort_limits, mission_inertials, pose_contacts, replay_mission, track

@@ -256,7 +256,7 @@ def test_a_missing_folder_is_bad_input_not_created(tmp_path):
 
 
 def test_run_refuses_an_output_in_a_missing_folder_before_planning(tmp_path, monkeypatch):
-    import pdmission.plan.runner as runner
+    import pdmission.planner.runner as runner
 
     def never(*args, **kwargs):
         raise AssertionError("planned before the output was checked")

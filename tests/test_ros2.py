@@ -19,7 +19,7 @@ from pdmission.model.loader import load_mission
 from pdmission.output import ros2
 from pdmission.output import ros2_messages as msgs
 from pdmission.output.export import render_export, write_export
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,7 @@ import pytest
 from pdmission.model.frames import Pose, derived_station, targets_for
 from pdmission.model.mission import Station
 from pdmission.output.report import to_dict
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 
 

@@ -6,7 +6,7 @@ from helpers import kyn28a_normal, kyn28a_normal_file
 
 from pdmission.cli import app
 from pdmission.model.loader import load_mission
-from pdmission.plan.runner import run_mission
+from pdmission.planner.runner import run_mission
 from pdmission.plugins import load_registry
 
 NORMAL = "missions/kyn28a-normal.yaml"

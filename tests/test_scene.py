@@ -10,10 +10,10 @@ from helpers import kyn28a_normal, kyn28a_normal_data
 from pdmission.errors import MissionError
 from pdmission.model.frames import Pose, derived_station, targets_for
 from pdmission.model.loader import parse_mission
-from pdmission.plan.motion import plan_move
-from pdmission.plan.pipeline import check_mission
-from pdmission.plan.runner import run_mission
-from pdmission.plan.scene import (
+from pdmission.planner.motion import plan_move
+from pdmission.planner.pipeline import check_mission
+from pdmission.planner.runner import run_mission
+from pdmission.planner.scene import (
     MOTION_STEP_MM,
     Scene,
     coal_distances,
@@ -228,7 +228,7 @@ def test_a_surface_with_two_stations_makes_two_tours_and_prices_the_travel_betwe
 
 @pytest.mark.parametrize("method", ["ae", "tev", "uhf"])
 def test_the_housings_pieces_hold_the_whole_body_and_reach_little_beyond_its_face(method):
-    from pdmission.plan.sensor_body import AHEAD_MM, pieces
+    from pdmission.planner.sensor_body import AHEAD_MM, pieces
 
     body = REGISTRY.method(method).body
     segments, radius = pieces(body)

@@ -194,7 +194,7 @@ def _paper_arm_scene():
     from helpers import kyn28a_normal
 
     from pdmission.model.frames import Pose, derived_station
-    from pdmission.plan.scene import Scene, scene_boxes
+    from pdmission.planner.scene import Scene, scene_boxes
     from pdmission.plugins import load_registry
 
     mission = kyn28a_normal()

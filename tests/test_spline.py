@@ -5,8 +5,8 @@ import pytest
 from pdmission_solvers.spline import CubicSplinePlanner, continuity_jump, rest_to_rest
 
 from pdmission.model.arm import paper_arm
-from pdmission.plan.checks import check_trajectory, sampled_acceleration_jump
-from pdmission.plan.timing import respect_limits
+from pdmission.planner.checks import check_trajectory, sampled_acceleration_jump
+from pdmission.planner.timing import respect_limits
 
 ARM = paper_arm()
 

@@ -7,8 +7,8 @@ import pytest
 from helpers import kyn28a_normal
 
 from pdmission.output.export import render_export
-from pdmission.plan.runner import run_mission
-from pdmission.plan.stages import STRAIGHT_MM, slide
+from pdmission.planner.runner import run_mission
+from pdmission.planner.stages import STRAIGHT_MM, slide
 from pdmission.plugins import load_registry
 
 REGISTRY = load_registry()
@@ -95,7 +95,7 @@ def test_slide_moves_the_tool_in_a_straight_line_holding_its_orientation(planned
 
 def test_a_batch_of_slides_is_each_pose_slid_on_its_own():
     from pdmission.model.arm import paper_arm
-    from pdmission.plan.stages import slide, slide_many
+    from pdmission.planner.stages import slide, slide_many
 
     arm = paper_arm()
     rng = np.random.default_rng(11)

@@ -10,8 +10,8 @@ from pdmission import Trajectory
 from pdmission.energy.motion_profile import profile_peaks, rest_profile
 from pdmission.model.arm import paper_arm
 from pdmission.output.report import within_limits_sentence
-from pdmission.plan.checks import check_trajectory
-from pdmission.plan.timing import MARGIN, respect_limits, stretched_timing
+from pdmission.planner.checks import check_trajectory
+from pdmission.planner.timing import MARGIN, respect_limits, stretched_timing
 
 ARM = paper_arm()
 MEAN_SPEED = np.array([2.0, 1.5, 1.0, 2.5, 3.0, 2.0])  # rad/s, Table 7: the paper's synchronised timing

@@ -11,10 +11,10 @@ import pytest
 from helpers import kyn28a_data, uhf_front_windows
 from pdmission.model.loader import parse_mission
 from pdmission.output.report import summary_lines, to_dict
-from pdmission.plan.pipeline import check_mission
-from pdmission.plan.runner import make_tours, run_plan, solve
-from pdmission.plan.timing import respect_limits
-from pdmission.plan.tour_refine import joined, pieces_of, run_timed
+from pdmission.planner.pipeline import check_mission
+from pdmission.planner.runner import make_tours, run_plan, solve
+from pdmission.planner.timing import respect_limits
+from pdmission.planner.tour_refine import joined, pieces_of, run_timed
 from pdmission.records import IKResult, MissionResult
 
 LM = {"solver": "lm", "settings": {"tolerance": 1.0e-6, "max_iterations": 100, "restarts": 64}}

@@ -13,9 +13,9 @@ from pdmission.model.frames import stations_for
 from pdmission.model.loader import parse_mission
 from pdmission.model.mission import Station
 from pdmission.output.export import render_export
-from pdmission.plan.chassis import chassis_of
-from pdmission.plan.runner import run_mission
-from pdmission.plan.travel import plan_travel, stowed
+from pdmission.planner.chassis import chassis_of
+from pdmission.planner.runner import run_mission
+from pdmission.planner.travel import plan_travel, stowed
 
 CABINET = (np.array([-1500.0, -325.0, 0.0]), np.array([0.0, 325.0, 2300.0]))
 

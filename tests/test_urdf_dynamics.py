@@ -21,7 +21,7 @@ from pdmission.model.arm_energy import PROFILE_PEAK_SPEED
 from pdmission.model.home import SINGULAR, conditioning, home_warning
 from pdmission.model.loader import load_mission, parse_mission
 from pdmission.model.urdf import arm_fields
-from pdmission.plan.pipeline import build_energy, check_mission
+from pdmission.planner.pipeline import build_energy, check_mission
 from pdmission.plugins import load_registry
 
 ROOT = Path(__file__).resolve().parents[1]

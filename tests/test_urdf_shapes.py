@@ -19,7 +19,7 @@ import pdmission
 from pdmission.model.frames import Pose
 from pdmission.model.mission import Station
 from pdmission.model.urdf import arm_fields
-from pdmission.plan.scene import Box, Scene
+from pdmission.planner.scene import Box, Scene
 from pdmission.plugins import load_registry
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -35,7 +35,7 @@ def profile_peaks(pieces: np.ndarray = REST_PIECES) -> tuple[float, float]:
     """The largest |ds/dτ| and |d²s/dτ²| of a profile given as cubic pieces on equal parts of [0, 1] (as
     :data:`REST_PIECES`): 2.25 and 9 for the rest-to-rest profile. A joint moving Δq in T seconds on it peaks
     at 2.25 |Δq| / T in speed and 9 |Δq| / T² in acceleration, which is what lets a timing stretch a move
-    to its limits in closed form (:func:`pdmission.plan.timing.respect_limits`)."""
+    to its limits in closed form (:func:`pdmission.planner.timing.respect_limits`)."""
     width = 1.0 / len(pieces)
     speed, acceleration = 0.0, 0.0
     for c3, c2, c1, _ in pieces:

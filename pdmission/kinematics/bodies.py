@@ -2,9 +2,9 @@
 
 For each joint vector of a batch the kernel chains the DH frames (:func:`.chain.dh_pose`), places each
 link's capsule segment and the sensor's enclosing capsule in the cabinet frame (as
-:meth:`pdmission.plan.scene.Scene.segments` defines them), the sensor housing's centre frame, and measures
+:meth:`pdmission.planner.scene.Scene.segments` defines them), the sensor housing's centre frame, and measures
 in the same loop each body's signed distance to each obstacle box (:func:`.distances.capsule_box`), the
-housing's pieces where its enclosing capsule comes within ``within`` of a box (:mod:`pdmission.plan.sensor_body`),
+housing's pieces where its enclosing capsule comes within ``within`` of a box (:mod:`pdmission.planner.sensor_body`),
 and the pairs of bodies that must stay apart (:func:`.distances.capsule_capsule`). One call per batch replaces
 a stacked numpy 4 × 4 product per joint, the array shuffling that placed the bodies and the per-pair kernel's
 inputs, which cost more than the distances themselves for the few dozen poses of a typical check.

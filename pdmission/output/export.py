@@ -31,7 +31,7 @@ import numpy as np
 
 from ..model.arm import Arm
 from ..model.mission import Mission
-from ..plan.checks import declared_limits
+from ..planner.checks import declared_limits
 from ..records import MissionResult
 from ..storage.atomic import write_atomic
 from .tours import Tour, tours
@@ -92,7 +92,7 @@ def at_rate(tour: Tour, rate: float) -> Samples:
 
 
 def limits(arm: Arm) -> dict[str, list | None]:
-    """The joint limits every sample was checked against (:mod:`pdmission.plan.checks`), in the export's units:
+    """The joint limits every sample was checked against (:mod:`pdmission.planner.checks`), in the export's units:
     position [lower, upper] per joint, rad; speed, rad/s, and acceleration, rad/s², per joint, or None where the
     arm declares none (then unchecked)."""
     speed, acceleration = declared_limits(arm)

@@ -14,7 +14,7 @@ from typing import Any
 
 from ..errors import MissionError
 from ..model.arm import PAPER_ARM_NAME
-from ..plan.slow_moves import SLOW_MOVE_MM
+from ..planner.slow_moves import SLOW_MOVE_MM
 from ..studies.table12 import paper_cell, paper_surface
 from ..records import (
     PAPER_TOLERANCE_MM,

@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import MissionError
 from ..model.arm import Arm
 from ..model.mission import Mission
-from ..plan.scene import scene_boxes
+from ..planner.scene import scene_boxes
 from ..storage.atomic import write_atomic
 from . import ros2_messages as msgs
 

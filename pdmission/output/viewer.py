@@ -196,7 +196,7 @@ def _base_traces(result: MissionResult, mission: Mission) -> list:
     the floor."""
     import plotly.graph_objects as go
 
-    from ..plan.chassis import chassis_of
+    from ..planner.chassis import chassis_of
 
     chassis, prisms, x, y = chassis_of(mission), [], [], []
     for tour in tours(result):

@@ -32,8 +32,8 @@ from ..errors import MissionError
 from ..model.arm import latin_hypercube
 from ..model.mission import Mission, Stage
 from ..model.frames import mission_points_base
-from ..plan.pipeline import build_energy, check_mission, check_stage, resolve_methods, solver_from_stage, with_feedback
-from ..plan.runner import make_tours, run_mission
+from ..planner.pipeline import build_energy, check_mission, check_stage, resolve_methods, solver_from_stage, with_feedback
+from ..planner.runner import make_tours, run_mission
 from ..roles import IKSolver, Refiner, Role, Solver, SolverContext, Trainable
 from ..plugins import Registry, load_registry
 from ..records import MISSION_REGION_MARGIN_MM, PAPER_TOLERANCE_MM

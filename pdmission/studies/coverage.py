@@ -3,10 +3,10 @@
 Candidates stand on a grid in front of the surface, facing it (the base's x axis along the inward
 normal): distances from the surface along its outward normal, offsets along it from its midline, and
 the base heights asked for (``--heights``). Whether a candidate serves a method's target is decided by
-one function, :func:`serves_from`, in the target's stages (:mod:`pdmission.plan.stages`): the mission's IK
+one function, :func:`serves_from`, in the target's stages (:mod:`pdmission.planner.stages`): the mission's IK
 layers reach its contact pose, clear by the contact stage's rule, and its pre-contact pose; the transit,
 the straight joint move home → pre-contact pose, keeps every body the clearance margin
-(:mod:`pdmission.plan.scene`), and the approach, pre-contact → contact, keeps the contact stage's rule, at
+(:mod:`pdmission.planner.scene`), and the approach, pre-contact → contact, keeps the contact stage's rule, at
 the motion resolution (or, failing a straight transit, one OMPL plans). A station's tour then joins its
 targets through home at worst, so the runner's motion planner always has a clear path to find. The energy of serving a
 target from a candidate is that of the straight moves home → pre-contact pose → target and back (the
@@ -26,7 +26,7 @@ on what passes, and only the moves it assigns are checked at every step; a move 
 and the cover solved again, until every assigned move is clear. That is the cover of the full check,
 with a fraction of its move checks.
 
-Where no straight transit from home serves a target, OMPL (:mod:`pdmission.plan.motion`) is asked for a
+Where no straight transit from home serves a target, OMPL (:mod:`pdmission.planner.motion`) is asked for a
 clear one from the cheapest candidates whose contact pose is clear, up to :data:`PLANNED_TRIES`, until one
 has one.
 
@@ -56,12 +56,12 @@ from ..model.loader import read_mission_data
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission, Obstacle, Station, Surface
 from ..model.urdf import relocated
-from ..plan.branches import branch_costs, choose_branch, move_energy
-from ..plan.motion import plan_move
-from ..plan.pipeline import Pipeline, check_mission
-from ..plan.chassis import base_clearance, chassis_boxes
-from ..plan.scene import Scene, scene_boxes
-from ..plan.stages import slide_many
+from ..planner.branches import branch_costs, choose_branch, move_energy
+from ..planner.motion import plan_move
+from ..planner.pipeline import Pipeline, check_mission
+from ..planner.chassis import base_clearance, chassis_boxes
+from ..planner.scene import Scene, scene_boxes
+from ..planner.stages import slide_many
 from ..roles import IKSolver, SolverContext
 from ..plugins import Registry
 from ..records import Branches, IKResult
@@ -219,7 +219,7 @@ def _kept(surface: Surface) -> list[Station]:
 
 def candidates(mission: Mission, surface: Surface, grid: Grid) -> list[Station]:
     """The grid's stations in front of ``surface``, facing it, where the chassis fits
-    (:func:`~pdmission.plan.chassis.fits`): a candidate left out here is never tried."""
+    (:func:`~pdmission.planner.chassis.fits`): a candidate left out here is never tried."""
     facing = derived_station(mission, surface)
     normal = np.asarray(surface.normal, dtype=float)
     along = np.array([-normal[1], normal[0], 0.0])
@@ -388,7 +388,7 @@ def pre_contact(
     axis_tolerance: float | None, owner: np.ndarray, q: np.ndarray, energy: EnergyModel, method: DetectionMethod,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """The runner's rule for each contact pose ``q`` (R, n) of ``goals`` (R, g; ``inward``: the surface's inward
-    normal, base frame) at candidate ``owner`` (:func:`~pdmission.plan.stages.stage_targets`), batched: the
+    normal, base frame) at candidate ``owner`` (:func:`~pdmission.planner.stages.stage_targets`), batched: the
     contact pose slid out ``approach_distance`` along the normal (:func:`slide_many`) where that converges and
     is clear for a transit; else the pipeline's pose out there, clear for a transit where it has one, and, where
     that pose slid back in reaches the target clear for a contact, the contact pose becomes that one (one line
@@ -543,7 +543,7 @@ def serves_from(
 ) -> np.ndarray:
     """The acceptance test: (len(targets),) whether the trial's candidate serves each of these of its targets.
 
-    Served, in the target's stages (:mod:`pdmission.plan.stages`): the IK reached the contact pose and the
+    Served, in the target's stages (:mod:`pdmission.planner.stages`): the IK reached the contact pose and the
     pre-contact pose ``approach_distance`` out, by the runner's rule (:func:`pre_contact`); every check of
     the transit, the straight joint move home → pre-contact pose (the way back is the same line), keeps every
     body the margin (``contact=False``); and every check of the approach, pre-contact → contact (the retreat is

@@ -18,8 +18,8 @@ from typing import Any
 
 from ..model.lineup import Lineup
 from ..model.mission import Mission
-from ..plan.pipeline import check_mission
-from ..plan.runner import run_mission
+from ..planner.pipeline import check_mission
+from ..planner.runner import run_mission
 from ..roles import SolverContext
 from ..plugins import Registry, load_registry
 from ..records import CabinetPlan, LineupResult, MissionResult

@@ -4,14 +4,14 @@ The arm is a chain of nested bodies, one per DH row: body i stands at DH frame i
 joint offset, its hinge turns it about its own z, and the constant rest of the row (Tz(d) · Tx(a) · Rx(α))
 places the next body, so that the bodies' frames reproduce :meth:`~pdmission.model.arm.Arm.frames`. Link i
 is a capsule of ``link_radii[i]`` from its body's origin to the next frame's origin (a sphere where the row
-has no length), the last one ending where the sensor begins, as :meth:`pdmission.plan.scene.Scene.segments`
+has no length), the last one ending where the sensor begins, as :meth:`pdmission.planner.scene.Scene.segments`
 places them. The sensor's housing (:class:`~pdmission.model.methods.SensorBody`) is its box or cylinder
 on the tool frame, front face at the tool point; the cabinet and the mission's obstacles are boxes, the
 floor a plane. The base stands at the tour's station (:meth:`~pdmission.model.frames.Pose.from_station`).
 
 Which pairs are asked is said once, as explicit ``<pair>`` elements (every geom's own contact bits are
 off): each body of the arm against each obstacle, but the base column against the floor (and chassis) it stands on, and
-the pairs of the arm's bodies that can meet (:attr:`pdmission.plan.scene.Scene.self_pairs`: those that do
+the pairs of the arm's bodies that can meet (:attr:`pdmission.planner.scene.Scene.self_pairs`: those that do
 not overlap by construction). Each pair's ``margin`` is the distance up to which MuJoCo reports it, so
 that a contact's ``dist`` is the pair's distance wherever it is below that. Lengths are metres.
 """
@@ -25,12 +25,12 @@ import numpy as np
 from ..model.arm import Arm
 from ..model.frames import Pose
 from ..model.methods import SensorBody
-from ..plan.scene import BASE_BOXES, Box
+from ..planner.scene import BASE_BOXES, Box
 
 M = 1e-3
 """Metres per millimetre: MuJoCo's model is in metres, pdmission's in millimetres."""
 FLOOR = 1
-"""The floor's index among a scene's boxes (:func:`pdmission.plan.scene.scene_boxes`): the cabinet, the floor, …"""
+"""The floor's index among a scene's boxes (:func:`pdmission.planner.scene.scene_boxes`): the cabinet, the floor, …"""
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ Hermite curve through the planned positions and velocities.
   :data:`TOUCH_MM`), and ``mj_geomDistance`` measures, up to ``distmax``, the distance of every pair whose
   bounding volumes come that near. A contact is allowed only in a target's approach, dwell and retreat, and
   only between the sensor's housing (the last link, for a method without one) and the cabinet; the housing
-  may not go into anything by more than :data:`~pdmission.plan.scene.CONTACT_TOLERANCE_MM`.
+  may not go into anything by more than :data:`~pdmission.planner.scene.CONTACT_TOLERANCE_MM`.
 - **Dynamic replay**: the same motion tracked by a position servo per joint (``kp`` and ``kv`` from the
   joint's own inertia, :data:`SERVO_HZ` and critical damping; the reference velocity fed forward and gravity
   compensated through the actuators), the links' masses and inertias from the ``dynamics`` energy model,
@@ -29,9 +29,9 @@ from ..errors import MissionError
 from ..model.frames import Pose
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
-from ..plan.chassis import chassis_boxes
-from ..plan.pipeline import build_energy, resolve_methods
-from ..plan.scene import CONTACT_TOLERANCE_MM, Box, Scene, scene_boxes
+from ..planner.chassis import chassis_boxes
+from ..planner.pipeline import build_energy, resolve_methods
+from ..planner.scene import CONTACT_TOLERANCE_MM, Box, Scene, scene_boxes
 from ..plugins import Registry
 from ..records import CONTACT_STAGES, MissionResult, StationRun, SurfaceRun
 from .mjcf import FLOOR, M, Inertials, tour_scene
@@ -247,7 +247,7 @@ def replay_tour(
 
 def tour_boxes(mission: Mission, station: StationRun) -> list[Box]:
     """The obstacles of one tour, as the planner's scene has them: the cabinet, the floor, the mission's obstacles
-    and the chassis (with its pedestal) at the station (:func:`pdmission.plan.chassis.chassis_boxes`)."""
+    and the chassis (with its pedestal) at the station (:func:`pdmission.planner.chassis.chassis_boxes`)."""
     return scene_boxes(mission) + chassis_boxes(mission, _station(station))
 
 

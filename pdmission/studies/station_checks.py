@@ -1,7 +1,7 @@
 """One method's clearance checks at many candidate stations at once: what the coverage asks of every candidate.
 
 The coverage (:mod:`.coverage`) asks, for thousands of poses spread over hundreds of candidate stations,
-whether each is clear in its own station's scene. A :class:`~pdmission.plan.scene.Scene` answers for one
+whether each is clear in its own station's scene. A :class:`~pdmission.planner.scene.Scene` answers for one
 station, so one call per candidate paid the kinematics' and the checks' fixed cost hundreds of times.
 Everything a pose's check measures moves rigidly with the base, so :class:`StationChecks` places every
 row's bodies once in the base frame (one :meth:`Scene.place` of a reference scene at the base frame's
@@ -21,8 +21,8 @@ from ..model.frames import Pose
 from ..model.methods import DetectionMethod
 from ..model.mission import Station
 from ..kinematics.distances import pair_distances
-from ..plan.scene import BASE_BOXES, SELF_MARGIN_MM, Box, Scene
-from ..plan.sensor_body import ExactBody, pieces
+from ..planner.scene import BASE_BOXES, SELF_MARGIN_MM, Box, Scene
+from ..planner.sensor_body import ExactBody, pieces
 
 AT_ORIGIN = Pose(np.zeros(3), np.eye(3))
 """The base frame itself: where the reference scene places every row's bodies before each is moved to its station."""

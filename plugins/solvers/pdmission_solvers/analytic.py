@@ -16,7 +16,7 @@ That is up to 2 × 2 × 2 = 8 branches per goal. Each angle is taken to its repr
 inside the joint's limits that lies closest to the previous pose (joint 3 spans [−200°, 80°], more than
 a half-turn on one side). Every branch is checked by forward kinematics; ``Branches`` carries them all,
 and the answer is the feasible branch with the least joint motion from the previous pose (a pipeline
-may pick another by its rule, :mod:`pdmission.plan.branches`).
+may pick another by its rule, :mod:`pdmission.planner.branches`).
 
 A goal without an axis (a free approach) is solved over a family of axes: the previous pose's tool
 axis and ``axis_samples`` axes spread evenly over the sphere (a Fibonacci lattice), 8 branches each.

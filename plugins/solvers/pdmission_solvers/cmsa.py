@@ -51,7 +51,7 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
   ``following`` (``compare``: home, a random point's tour being home → point → home), so that replacing θ
   never raises the tour's energy under the model the refinement optimises (each answer is checked
   against θ on both moves). It runs in numpy (the compiled level prices one move). A mission's runner passes
-  ``following`` through its tour pass (:mod:`pdmission.plan.tour_refine`): the tour's next stop, with a model
+  ``following`` through its tour pass (:mod:`pdmission.planner.tour_refine`): the tour's next stop, with a model
   that times each move as the run does, and the whole tour priced before an answer is kept. Where a caller
   passes no ``following``, it prices the move in and says so in the reason.
 

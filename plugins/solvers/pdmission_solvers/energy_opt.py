@@ -13,7 +13,7 @@ With ``objective: tour`` (ours; the default ``move`` is the above), the choice a
 the first layer's answer among them, prices the move in and the move out to the pose the caller passes as
 ``following`` (``compare``: home), so the two never cost more than the first layer's; the search itself looks
 for cheap moves in. A mission's runner passes ``following`` through its tour pass
-(:mod:`pdmission.plan.tour_refine`), which keeps an answer only where the whole tour costs less; a caller that
+(:mod:`pdmission.planner.tour_refine`), which keeps an answer only where the whole tour costs less; a caller that
 passes none gets the move objective, and each reason says so.
 
 Two ways to search. On an arm that ``analytic`` solves (a spherical wrist, the paper's arm), by default
@@ -63,7 +63,7 @@ How the general path works:
 The ``paper`` model charges nothing for time, so slowing a move with a joint that hardly moves the tool
 (joint 6 does not move it at all on the paper's arm, joint 4 only through the 68 mm wrist offset) lowers
 E_trans and E_rot: the seeds look for that loophole on purpose and the optimiser uses it under that
-model (reports flag such moves, :mod:`pdmission.plan.slow_moves`); under ``dynamics`` the same seeds lose.
+model (reports flag such moves, :mod:`pdmission.planner.slow_moves`); under ``dynamics`` the same seeds lose.
 With ``error_budget_mm`` at ``cm-sa``'s tolerance the search contains ``cm-sa``'s (the box seeds, the
 first layer's answer, the same budget, the whole joint range instead of the box), which is how
 ``energy-opt`` reaches at most ``cm-sa``'s energy on the comparison points; this is measured (tests,

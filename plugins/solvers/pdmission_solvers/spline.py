@@ -13,7 +13,7 @@ durations). Two shapes, both piecewise cubic and C2:
 The trajectory carries q̇ and q̈ at its samples, which the ``dynamics`` energy model integrates, and
 its own measure of C2: the largest relative jump of position, velocity or acceleration across the
 breakpoints between its polynomial pieces. The core then checks the samples as it checks every
-planner's (:mod:`pdmission.plan.checks`): joint limits, and C2 measured on the samples themselves.
+planner's (:mod:`pdmission.planner.checks`): joint limits, and C2 measured on the samples themselves.
 """
 
 from __future__ import annotations

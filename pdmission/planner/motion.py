@@ -1,7 +1,7 @@
 """Motion planning: a clear move between two clear poses, straight where it can be, else OMPL's.
 
 A move from a to b is the straight joint-space line (the path the ``spline`` planner's rest shape
-follows) when every pose on it, checked at :data:`~pdmission.plan.scene.MOTION_STEP_MM` of arm motion,
+follows) when every pose on it, checked at :data:`~pdmission.planner.scene.MOTION_STEP_MM` of arm motion,
 keeps the margin. Otherwise OMPL's RRT-Connect searches the joint box for a clear path, with the scene
 as its state validity checker and motion validator (the same batched checks), and OMPL's path
 simplifier shortens it (vertex reduction, partial shortcutting, vertex reduction again). The path's inner vertices are the via

@@ -13,7 +13,7 @@ stations of the run order the travel is a polyline with a turn in place at each 
 
 Every pose of the chosen path is checked at a resolution that moves no point of the robot more than
 :data:`STEP_MM` (and turns it at most :data:`TURN_DEG` at a time): the chassis and pedestal exactly
-(:func:`~pdmission.plan.chassis.prism_box_distance`), the stowed arm's capsules (the arriving tour's sensor
+(:func:`~pdmission.planner.chassis.prism_box_distance`), the stowed arm's capsules (the arriving tour's sensor
 on) against every obstacle, each at least the margin. Where the base's height changes (a lifting column),
 the path is checked at both heights. A path that no route clears is a failure the report lists. Nothing
 is random: the same mission gives the same path (docs/safety.md#the-bases-travel).

@@ -9,7 +9,7 @@
   (:mod:`.motion`), every body, the sensor's housing included, keeping the margin.
 
 Only the approach, dwell and retreat of its own target are checked with ``contact=True``
-(:meth:`~pdmission.plan.scene.Scene.clear`), where the sensor's body may come within the margin of the
+(:meth:`~pdmission.planner.scene.Scene.clear`), where the sensor's body may come within the margin of the
 cabinet and touch it, never go in. A method with ``approach_distance: 0`` has no approach stage: the
 transit ends at the contact (the paper's plan), which the transit's check then reports.
 

@@ -53,7 +53,7 @@ class Pipeline:
     trajectory: TrajectoryPlanner
     arm: Arm
     branch_rule: BranchRule = "motion"
-    """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.plan.branches`)."""
+    """How an IK layer that offers several exact branches has one chosen (see :mod:`pdmission.planner.branches`)."""
     feedback: int = 0
     """Rounds of mutual feedback (Section 2): the targets the last layer did not meet go through every
     layer after the first again, starting from the answer they have (a refiner's box re-centres on it, an
@@ -66,7 +66,7 @@ class Pipeline:
     @property
     def objective(self) -> str:
         """'tour' where a refiner's settings say ``objective: tour`` (that layer and those after it run in the tour
-        pass, :mod:`pdmission.plan.tour_refine`), 'move' where the refiners price each move alone, '' with none."""
+        pass, :mod:`pdmission.planner.tour_refine`), 'move' where the refiners price each move alone, '' with none."""
         refiners = [layer for layer in self.layers if isinstance(layer, Refiner)]
         if any(objective_of(layer) == "tour" for layer in refiners):
             return "tour"
@@ -251,7 +251,7 @@ def solver_from_stage(
 ) -> Solver:
     """Build one stage's solver with its settings checked; errors name ``where`` (a field path or an option).
     A :class:`Trainable` solver is told where the mission's targets are; its answers are checked as they come back
-    (:mod:`pdmission.plan.answers`)."""
+    (:mod:`pdmission.planner.answers`)."""
     cls, settings = check_stage(registry, stage, where)
     solver = cls(mission.arm, settings, seed, context)
     if isinstance(solver, Trainable):

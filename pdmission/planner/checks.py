@@ -14,7 +14,7 @@ its polynomial breakpoints); :func:`check_trajectory` measures on the samples th
   the sampled jerk allows (:func:`sampled_acceleration_jump`), and the planner's own breakpoint measure,
   if it gives one, passes its own tolerance.
 
-Clearance is checked per move by :mod:`pdmission.plan.scene`.
+Clearance is checked per move by :mod:`pdmission.planner.scene`.
 """
 
 from __future__ import annotations

@@ -4,14 +4,14 @@ and a refined pose is kept only where the whole tour, priced as the run prices i
 The paper's CM-SA prices the move into one target. A mission's tour is home → each target's transit, approach,
 dwell and retreat → … → home, so a pose that is cheaper to reach can make the move out of it, or its stages, dearer,
 and a refiner that scores moves at the paper's unstretched T scores moves the run does not make. Step 1
-(:func:`pdmission.plan.runner.solve`) plans the tour with the layers before the first tour refiner
-(:attr:`~pdmission.plan.pipeline.Pipeline.before_tour`); then :func:`refine_tour`, target by target in visit order:
+(:func:`pdmission.planner.runner.solve`) plans the tour with the layers before the first tour refiner
+(:attr:`~pdmission.planner.pipeline.Pipeline.before_tour`); then :func:`refine_tour`, target by target in visit order:
 
 1. refines the target's contact pose with the layers from that refiner on
-   (:meth:`~pdmission.plan.pipeline.Pipeline.refine_in_tour`), the move in from the tour's stop before the target's
+   (:meth:`~pdmission.planner.pipeline.Pipeline.refine_in_tour`), the move in from the tour's stop before the target's
    transit and the move out to the stop after its retreat, each candidate's moves priced by the mission's own
    model at the durations the run keeps for them (:func:`run_timed`);
-2. lays the target's stages out again from the refined pose (:func:`~pdmission.plan.stages.stage_targets`);
+2. lays the target's stages out again from the refined pose (:func:`~pdmission.planner.stages.stage_targets`);
 3. prices the whole tour as the run does (``price``: route, time stretched where the run stretches, and the model's
    ``along`` over every move, the stages and the return home included), and keeps the refined pose only where
    that total is lower; else the target keeps the pose it had, and its reason says so.
@@ -119,7 +119,7 @@ def streams_kept(solvers: list) -> Iterator[None]:
 
 def run_timed(model: EnergyModel, arm: Arm) -> EnergyModel:
     """A copy of ``model`` whose straight moves last what the run keeps: the paper's synchronised T, stretched where
-    it breaks the arm's speed or acceleration limits (:func:`~pdmission.plan.timing.respect_limits`, the closed form
+    it breaks the arm's speed or acceleration limits (:func:`~pdmission.planner.timing.respect_limits`, the closed form
     ``timing: paper`` applies to the rest-to-rest moves). It declares no closed form (``line_form``), whose compiled
     pricing times a move by T alone, so a refiner prices its candidates through this timing."""
     timed = copy.copy(model)

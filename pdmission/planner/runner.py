@@ -1,23 +1,23 @@
-"""A checked :class:`~pdmission.plan.pipeline.Plan` → :class:`~pdmission.records.MissionResult`, in named steps.
+"""A checked :class:`~pdmission.planner.pipeline.Plan` → :class:`~pdmission.records.MissionResult`, in named steps.
 
 For each detection method and surface the base stands at the surface's station and the method's
 targets are taken to the base frame. Then one tour is made in six steps, each a function of plain data:
 
 1. :func:`solve`: each target in visit order, seeded from the pose before it, through the pipeline's
    layers: its contact pose and, with an approach, its pre-contact pose and the straight approach between
-   them, laid out as stages (transit → approach → dwell → retreat, :mod:`pdmission.plan.stages`); under a
+   them, laid out as stages (transit → approach → dwell → retreat, :mod:`pdmission.planner.stages`); under a
    refiner's ``objective: tour``, the layers before it, then the tour pass
-   (:func:`~pdmission.plan.tour_refine.refine_tour`), which refines each target in its tour and keeps a refined
+   (:func:`~pdmission.planner.tour_refine.refine_tour`), which refines each target in its tour and keeps a refined
    pose only where the tour, priced by steps 2–4 (:func:`priced`), costs less;
 2. :func:`route`: each transit straight where it keeps the clearance margin, else planned around the
-   obstacles by :mod:`pdmission.plan.motion` (``detours``); the contact stages stay straight;
+   obstacles by :mod:`pdmission.planner.motion` (``detours``); the contact stages stay straight;
 3. :func:`time`: each move's synchronised duration (the dwell's its own, the approach at the method's
    speed; stretched where it breaks the arm's speed or acceleration limits), and the trajectory planner's
    samples through the stops;
 4. :func:`cost`: the energy model's parts of every planned move;
 5. :func:`check`: the core's own checks of the samples, whoever wrote the planner (position, speed and
    acceleration limits and C2 by
-   :mod:`pdmission.plan.checks`; clearance, by :mod:`pdmission.plan.scene`, each move by the rules of its
+   :mod:`pdmission.planner.checks`; clearance, by :mod:`pdmission.planner.scene`, each move by the rules of its
    stage, and slow moves per move);
 6. :func:`collect`: the per-target and per-tour results a report reads.
 
@@ -256,7 +256,7 @@ def join_tours(plan: Plan, tours: list[Tour], run: Callable[[Tour], Toured] | No
 def solve(plan: Plan, tour: Tour) -> Staged:
     """Step 1: each target's contact pose from the pose before it, through every layer (those before a tour
     refiner, which the tour pass runs), keeping to poses the scene allows, and its stages
-    (:func:`pdmission.plan.stages.stage_targets`)."""
+    (:func:`pdmission.planner.stages.stage_targets`)."""
     return stage_targets(plan.mission.arm, tour.method, tour.targets, stage_solver(plan, tour), tour.scene)
 
 
@@ -294,7 +294,7 @@ def time(plan: Plan, tour: Tour, routed: Route) -> Timed:
     """Step 3: each move's synchronised duration (a dwell's the method's ``dwell_s``; an approach or a retreat
     at least its tool travel at the method's ``approach_speed``), stretched where it breaks the arm's speed or
     acceleration limits, and the trajectory planner's samples through the stops; with ``timing: topp``, those
-    samples' path re-timed time-optimally instead (:mod:`pdmission.plan.timing`)."""
+    samples' path re-timed time-optimally instead (:mod:`pdmission.planner.timing`)."""
     method, arm = tour.method, plan.mission.arm
     waypoints = np.vstack(routed.stops)
     durations = plan.energy.duration(waypoints[:-1], waypoints[1:])

@@ -6,7 +6,7 @@ measured exactly, whatever the heading (:func:`prism_box_distance`: the separati
 rectangles, and the vertical gap). For the arm's checks they are boxes of the scene (:func:`chassis_boxes`):
 exact at the headings missions use (multiples of 90°), the turned rectangle's bounding box otherwise, which
 keeps the arm further away than it need be (conservative). The base column stands on them and is exempt,
-as on the floor (:data:`pdmission.plan.scene.BASE_BOXES`).
+as on the floor (:data:`pdmission.planner.scene.BASE_BOXES`).
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ stops at every target. A time-optimal move is bang-bang: its acceleration jumps 
 is C1, not C2; its check says so (``c2`` false; ``timing`` 'topp').
 
 Either way the limits are met with a small margin (:data:`MARGIN`) so that the sampled result stays inside
-the limits themselves, which :func:`~pdmission.plan.checks.check_trajectory` then measures on the samples,
+the limits themselves, which :func:`~pdmission.planner.checks.check_trajectory` then measures on the samples,
 whoever made the timing.
 """
 
