@@ -446,12 +446,13 @@ def replay(
     output: Annotated[Optional[str], typer.Option("--output", "-o", help="write the report here (atomically)")] = None,
     seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=MAX_SEED, help="override the mission's seed")] = None,
     dynamic: Annotated[bool, typer.Option("--dynamic/--no-dynamic", help="also track the plan with servos")] = True,
+    cabinet: Annotated[Optional[str], typer.Option("--cabinet", help="a line-up's cabinet to replay, by name")] = None,
     cache_dir: CacheOption = None,
     device: DeviceOption = "cpu",
 ) -> None:
-    """Plan a mission and replay every tour in MuJoCo at 1 kHz: its contacts per stage, its clearance and, with
-    servos, its tracking error and joint torques (exit 1 on a contact outside the contact stages or a penetration)."""
-    from .model.loader import load_mission
+    """Plan a mission (or one cabinet of a line-up) and replay every tour in MuJoCo at 1 kHz: its contacts per
+    stage, its clearance and, with servos, its tracking error and joint torques (exit 1 on a contact outside the
+    contact stages or a penetration)."""
     from .output.progress import Progress
     from .output.replay_report import render_replay
     from .storage.atomic import write_atomic
@@ -459,7 +460,7 @@ def replay(
 
     with _told(mission):
         context = _context(cache_dir, device)
-        plan = load_mission(mission)
+        plan = _one_cabinet(mission, cabinet)
         plan = plan if seed is None else plan.model_copy(update={"seed": seed})
         registry = _registry()
         with Progress("training") as progress:
@@ -484,6 +485,24 @@ def replay(
     else:
         sys.stdout.write(text)
     raise typer.Exit(EXIT_OK if refereed.ok else EXIT_OUT_OF_TOLERANCE)
+
+
+def _one_cabinet(path: str, cabinet: str | None) -> Mission:
+    """The mission file's mission, or the named cabinet's of a line-up (with its neighbours as obstacles)."""
+    from .model.loader import load_plan
+    from .model.mission import Mission
+
+    plan = load_plan(path)
+    if isinstance(plan, Mission):
+        if cabinet is not None:
+            raise MissionError("--cabinet is for a line-up; this file is one cabinet's mission", field="--cabinet")
+        return plan
+    names = [row.name for row, _ in plan.cabinets]
+    chosen = [m for row, m in plan.cabinets if row.name == cabinet]
+    if not chosen:
+        said = "this is a line-up: name" if cabinet is None else f"no cabinet {cabinet!r}: name"
+        raise MissionError(f"{said} one of its cabinets with --cabinet ({', '.join(names)})", field="--cabinet")
+    return chosen[0]
 
 
 @app.command()

@@ -160,6 +160,19 @@ def test_a_missing_mission_is_one_line_and_exit_2(tmp_path):
     assert len(result.output.strip().splitlines()) == 1 and "none.yaml" in result.output
 
 
+@pytest.mark.parametrize(
+    "path, cabinet, said",
+    [("missions/row-3.yaml", None, "name one of its cabinets with --cabinet (Q01, Q02, Q03)"),
+     ("missions/row-3.yaml", "Q09", "no cabinet 'Q09'"),
+     ("missions/kyn28a.yaml", "Q01", "--cabinet is for a line-up")],
+)  # fmt: skip
+def test_a_line_up_is_replayed_one_named_cabinet_at_a_time(path, cabinet, said):
+    """A line-up's cabinet is named with --cabinet (the error lists them); a single mission takes none."""
+    result = CliRunner().invoke(app, ["replay", path, *(["--cabinet", cabinet] if cabinet else [])])
+    assert result.exit_code == 2
+    assert len(result.output.strip().splitlines()) == 1 and said in result.output and "--cabinet" in result.output
+
+
 def front_tev(**override):
     """kyn28a-normal's front surface, TEV only (as tests/test_stages.py)."""
     mission = load_mission("missions/kyn28a-normal.yaml")
