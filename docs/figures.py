@@ -378,6 +378,30 @@ def learned_ablation() -> str:
     return "\n".join(lines) + "\n"
 
 
+TABLE5 = ("compare", "missions/kyn28a-paper.yaml", "--regions", "workspace", "--points", "50", "--repeats", "10",
+          "--workers", "2")  # fmt: skip
+
+
+def table5_workspace() -> str:
+    """Table 5 as Section 4.6 describes it: the three learners over the whole workspace, the paper's 10 repeats
+    (30 trainings, kept in a fixed folder so that an interrupted run resumes, as the ablation's)."""
+    folder = Path(tempfile.gettempdir()) / "pdmission-figures-table5"
+    pdmission(*TABLE5, "--output", str(folder), expect=(0,))
+    rows = json.loads((folder / "comparison.json").read_text())["table5"]
+    lines = [
+        "```sh\npdmission " + " ".join(TABLE5) + "\n```\n",
+        "| learner | ΔL mean ± sd over the 10 repeats / mm | x / y / z mean / mm | median / mm | ≤ 15 mm "
+        "| the paper's ΔL (x / y / z) / mm |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        axes, paper = " / ".join(f"{v:.1f}" for v in r["mean_axis_error_mm"]), r["paper_error_mm"]
+        lines.append(f"| `{r['solver']}` | {r['mean_error_mm']:.1f} ± {r['sd_over_repeats_mm']:.1f} | {axes} | "
+                     f"{r['median_error_mm']:.1f} | {100 * r['within_paper_tolerance']:.1f} % | {paper[0]} "
+                     f"({' / '.join(str(v) for v in paper[1:])}) |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "contact-stages": contact_stages,
     "replay": replay,
@@ -393,10 +417,11 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "paper-disagrees": paper_disagrees,
     "potential-sign": potential_sign,
     "learned-ablation": learned_ablation,
+    "table5-workspace": table5_workspace,
 }
 
-LONG_BLOCKS = {"learned-ablation"}
-"""Blocks whose commands take tens of minutes of CPU (36 trainings): a plain run and ``--check`` leave them out
+LONG_BLOCKS = {"learned-ablation", "table5-workspace"}
+"""Blocks whose commands take tens of minutes of CPU (36 and 30 trainings): a plain run and ``--check`` leave them out
 (and say so); ``--only NAME`` reruns one."""
 
 
