@@ -326,7 +326,8 @@ def figure14(arm: Arm, path: Path) -> Path:
         ax.text(*frame[:3, 3], f"  J{i + 1}", fontsize=8)
     ax.scatter(*origins[-1], color="red", s=40)
     tool = origins[-1]
-    ax.text(*tool, f"  tool ({tool[0]:.0f}, {tool[1]:.0f}, {tool[2]:.0f}) mm", fontsize=8, color="red")
+    where = ", ".join(str(int(round(float(v)))) for v in tool)  # whole mm, never "-0"
+    ax.text(*tool, f"  tool ({where}) mm", fontsize=8, color="red")
     span = max(np.ptp(origins, axis=0).max(), 500.0)
     centre = (origins.max(axis=0) + origins.min(axis=0)) / 2
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
