@@ -173,3 +173,17 @@ def test_the_mission_region_holds_every_target_in_the_frame_of_every_station_tha
             for feature in surface.features:
                 here = Pose.from_station(station).to_base(np.asarray(feature.points, dtype=float))
                 assert all(np.isclose(points, p).all(axis=1).any() for p in here), (surface.name, station, feature.name)
+
+
+def test_a_setting_added_at_its_neutral_value_retrains_nothing_the_cache_holds(tmp_path, monkeypatch):
+    """A model kept before ``finetune_halving`` existed (its estimator's parameters without it) is found again by
+    a solver at ``finetune_halving: 0``, which trains the same; a race (``finetune_halving: 4``) is trained anew."""
+    from pdmission_solvers.learned._base import LearnedIKEstimator as LearnedIK
+
+    real = LearnedIK.get_params
+    monkeypatch.setattr(LearnedIK, "get_params", lambda self: {k: v for k, v in real(self).items()
+                                                               if k != "finetune_halving"})  # fmt: skip
+    assert not tiny(BP, tmp_path).fit().from_cache_  # kept as a release before the setting kept it
+    monkeypatch.setattr(LearnedIK, "get_params", real)
+    assert tiny(BP, tmp_path).fit().from_cache_
+    assert not tiny(BP, tmp_path, finetune_halving=4).fit().from_cache_

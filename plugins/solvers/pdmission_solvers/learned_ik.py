@@ -26,12 +26,19 @@ from pydantic import Field, model_validator
 
 from pdmission import MISSION_REGION_MARGIN_MM, Accept, IKResult, IKSolver, ModelCache, SolverSettings, Trainable, cache_key
 
-from .learned.settings import BPSettings, PSOBPSettings, STPSOBPSettings, TrainingSettings
+from .learned.settings import NEUTRAL_SETTINGS, BPSettings, PSOBPSettings, STPSOBPSettings, TrainingSettings
 
 FORMAT = 3
 """Bump when what a cached model means changes, so older entries are not reused (the estimator's own
 ``STATE_VERSION``, the layout of a saved model, is part of the key too)."""
 Region = Literal["workspace", "mission"]
+
+
+def keyed_params(params: dict[str, Any]) -> dict[str, Any]:
+    """The estimator's parameters as its cache key holds them: a setting at its neutral value
+    (:data:`~pdmission_solvers.learned.settings.NEUTRAL_SETTINGS`) left out, as models cached before it hold it."""
+    missing = object()
+    return {name: value for name, value in params.items() if NEUTRAL_SETTINGS.get(name, missing) != value}
 
 
 class DataSettings(SolverSettings):
@@ -105,7 +112,7 @@ class LearnedIK(IKSolver, Trainable):
         # the key holds what the model depends on: the arm's geometry (not its name or home), every
         # estimator parameter (seed and device among them), the training data and its region's box
         key = cache_key(arm=self.arm.model_dump(include={"dh", "limits"}), solver=self.name,
-                        estimator=model.get_params(), data=self.settings.model_dump(include=DATA_FIELDS),
+                        estimator=keyed_params(model.get_params()), data=self.settings.model_dump(include=DATA_FIELDS),
                         box=None if box is None else [np.round(c, 6).tolist() for c in box],
                         format=FORMAT, state=STATE_VERSION)  # fmt: skip
         if cache is not None and not self.context.retrain:

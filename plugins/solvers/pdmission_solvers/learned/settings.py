@@ -14,6 +14,11 @@ from pydantic import Field, model_validator
 from pdmission import SolverSettings
 
 
+NEUTRAL_SETTINGS: dict[str, object] = {"finetune_halving": 0}
+"""Settings added after models were first kept in the cache, each with the value that trains exactly as before it
+existed: a model's cache key leaves such a setting out at that value, so adding one retrains nothing."""
+
+
 class TrainingSettings(SolverSettings):
     """What every learned estimator has: the network, the gradient phases and the number of starts."""
 
