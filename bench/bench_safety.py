@@ -24,12 +24,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
-import subprocess
-import sys
 import time
 
 import numpy as np
+from timing import command
 
 from pdmission.kinematics.distances import capsule_distances, pair_distances
 from pdmission.model.frames import Pose, station_for
@@ -121,18 +119,8 @@ def queries(count: int, seed: int) -> None:
           f"self_distances()/coal: {own / timings['batched self_distances()']:.1f}x")  # fmt: skip
 
 
-def command(*args: str) -> tuple[float, float, int]:
-    """Wall and CPU seconds of ``python -m pdmission ARGS`` (output discarded), and its exit code."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "pdmission", *args], capture_output=True, env=os.environ)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), done.returncode
-
-
 def timed(label: str, *args: str) -> float:
-    wall, cpu, code = command(*args)
+    cpu, wall, code = command(*args)
     print(f"{label:<44} wall {wall:7.2f} s  cpu {cpu:7.2f} s  exit {code}")
     return wall
 

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -37,29 +35,16 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 from coverage_reference import cover_surface  # noqa: E402
+from timing import command, load  # noqa: E402
 
 from pdmission.model.loader import load_mission  # noqa: E402
-from pdmission.plan import scene as scene_module  # noqa: E402
+from pdmission.planner import scene as scene_module  # noqa: E402
 from pdmission.planner.pipeline import check_mission  # noqa: E402
 from pdmission.plugins import load_registry  # noqa: E402
 from pdmission.studies.coverage import Grid, cover_stations, default_grid  # noqa: E402
 from pdmission.studies.station_checks import StationChecks  # noqa: E402
 
 MISSION = "missions/kyn28a-normal.yaml"
-
-
-def load() -> str:
-    return "load average " + ", ".join(f"{v:.1f}" for v in os.getloadavg())
-
-
-def command(*args: str) -> tuple[float, float, int]:
-    """CPU seconds (user + sys) and wall seconds of ``python -m pdmission ARGS``, and its exit code."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "pdmission", *args], capture_output=True, env=os.environ)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), wall, done.returncode
 
 
 class Counting:
