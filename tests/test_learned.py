@@ -457,51 +457,95 @@ def test_stpso_trains_and_uses_its_lstm(fitted):
     assert model.alpha(0) == 0.5 and model.alpha(model.settings.n_iterations) == pytest.approx(0.1)
 
 
-def test_the_normal_equations_are_those_of_the_dense_jacobian():
-    from pdmission_solvers.learned.levenberg import normal_equations
+def _kernel_points(net, x):
+    from pdmission_solvers.learned.levenberg import _Points
 
+    return _Points(net, ARM, torch.as_tensor(x, dtype=torch.float64))
+
+
+def _random_weights(net, count, seed):
+    params = net.init(count, torch.Generator().manual_seed(seed), dtype=torch.float64)
+    noise = torch.randn(params.shape, generator=torch.Generator().manual_seed(seed + 1), dtype=torch.float64)
+    return params + 0.1 * noise
+
+
+def test_the_compiled_normal_equations_are_those_of_autograds_jacobian():
     net = Network.for_data(ARM, DATA.x_train)
-    params = net.init(2, torch.Generator().manual_seed(5), dtype=torch.float64)
-    params = params + 0.1 * torch.randn(params.shape, generator=torch.Generator().manual_seed(6), dtype=torch.float64)
-    x = torch.tensor(DATA.x_train[:30], dtype=torch.float64)
+    params = _random_weights(net, 3, 5)
+    x = torch.tensor(DATA.x_train[:40], dtype=torch.float64)
     arm = TorchArm(ARM, dtype=torch.float64)
-    cost, normal, gradient = normal_equations(net, arm, params, x)
-    assert normal.shape == (2, 76, 76) and gradient.shape == (2, 76)
-    for k in range(2):  # autograd's Jacobian of the residuals by the 76 weights and biases, one start at a time
+    cost, normal, gradient = _kernel_points(net, x).normal_equations(params.numpy())
+    assert normal.shape == (3, 76, 76) and gradient.shape == (3, 76)
+    for k in range(3):  # autograd's Jacobian of the residuals by the 76 weights and biases, one start at a time
         residuals = lambda v: (arm.fk(net.forward(v.unsqueeze(0), x)) - x).reshape(-1)  # noqa: E731
-        jac = torch.autograd.functional.jacobian(residuals, params[k])
-        r = residuals(params[k])
-        torch.testing.assert_close(cost[k], r.pow(2).sum())
-        torch.testing.assert_close(normal[k], jac.T @ jac, rtol=1e-10, atol=1e-8)
-        torch.testing.assert_close(gradient[k], jac.T @ r, rtol=1e-10, atol=1e-8)
+        jac = torch.autograd.functional.jacobian(residuals, params[k]).numpy()
+        r = residuals(params[k]).numpy()
+        scale = np.abs(jac.T @ jac).max()
+        assert cost[k] == pytest.approx(float(r @ r), rel=1e-12)
+        np.testing.assert_allclose(normal[k], jac.T @ jac, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(gradient[k], jac.T @ r, rtol=0, atol=1e-9 * np.abs(jac.T @ r).max())
 
 
-def test_the_written_out_tool_jacobian_is_autograds():
-    q = torch.as_tensor(latin_hypercube(ARM, 40, np.random.default_rng(2)), dtype=torch.float64).reshape(4, 10, 6)
-    arm = TorchArm(ARM, dtype=torch.float64)
-    tool, jac = arm.fk_jacobian(q)
-    torch.testing.assert_close(tool, arm.fk(q))
-    expected = torch.autograd.functional.jacobian(lambda v: arm.fk(v).sum(dim=(0, 1)), q)  # (3, 4, 10, 6)
-    torch.testing.assert_close(jac, expected.permute(1, 2, 0, 3))
+def test_the_compiled_gradient_is_the_finite_difference_of_the_sum_of_squares():
+    net = Network.for_data(ARM, DATA.x_train)
+    params = _random_weights(net, 1, 8).numpy()
+    points = _kernel_points(net, DATA.x_train[:40])
+    _, _, gradient = points.normal_equations(params)
+    step = 1e-6
+    for i in range(params.shape[1]):  # ∂(½ Σ r²)/∂w_i = (Jᵀr)_i, by central differences
+        up, down = params.copy(), params.copy()
+        up[0, i] += step
+        down[0, i] -= step
+        difference = (points.squared_errors(up).sum() - points.squared_errors(down).sum()) / (4 * step)
+        assert difference == pytest.approx(gradient[0, i], rel=1e-5, abs=1e-6 * np.abs(gradient).max())
+
+
+def test_the_compiled_tool_points_are_the_networks_through_torchs_fk():
+    net = Network.for_data(ARM, DATA.x_train)
+    params = _random_weights(net, 2, 11)
+    x = torch.tensor(DATA.x_val, dtype=torch.float64)
+    expected = (TorchArm(ARM, dtype=torch.float64).fk(net.forward(params, x)) - x).pow(2).sum(dim=-1)
+    np.testing.assert_allclose(_kernel_points(net, x).squared_errors(params.numpy()), expected.numpy(), rtol=1e-9)
+
+
+def _finetune(starts, net, **settings):
+    from pdmission_solvers.learned import levenberg
+
+    x, x_val = (torch.tensor(a, dtype=torch.float32) for a in (DATA.x_train, DATA.x_val))
+    return levenberg.train(starts, net, ARM, x, x_val, phase="finetune", **settings)
 
 
 def test_racing_starts_keeps_the_best_start_and_runs_fewer_of_them():
-    from pdmission_solvers.learned import levenberg, losses
-
     net = Network.for_data(ARM, DATA.x_train)
-    arm = TorchArm(ARM)
-    x, x_val = (torch.tensor(a, dtype=torch.float32) for a in (DATA.x_train, DATA.x_val))
     starts = net.init(4, torch.Generator().manual_seed(1))
-    val = lambda p: losses.mean_positioning_error(net, arm, p, x_val)  # noqa: E731
-    run = dict(max_iterations=12, patience=50, phase="finetune")
-    alone = levenberg.train(starts, net, arm, x, val, halving=0, **run)
-    raced = levenberg.train(starts, net, arm, x, val, halving=3, **run)
+    run = dict(max_iterations=12, patience=50)
+    alone = _finetune(starts, net, halving=0, **run)
+    raced = _finetune(starts, net, halving=3, **run)
     # after 3 iterations the two starts that were behind stop, after 6 one more: the last runs on alone
     assert raced.history[:4] == alone.history[:4]
     leader = int(torch.argmin(raced.errors))
     torch.testing.assert_close(raced.params[leader], alone.params[leader])
     assert float(raced.errors.min()) == pytest.approx(float(alone.errors[leader]))
-    assert float(raced.errors.min()) < float(val(starts).min())
+    assert raced.history[0] > float(raced.errors.min())
+
+
+def test_a_margin_stops_the_starts_far_behind_and_keeps_the_answer():
+    from pdmission_solvers.learned.levenberg import MARGIN_FROM
+
+    net = Network.for_data(ARM, DATA.x_train)
+    starts = net.init(4, torch.Generator().manual_seed(2))
+    run = dict(max_iterations=MARGIN_FROM + 10, patience=500)
+    alone = _finetune(starts, net, **run)
+    raced = _finetune(starts, net, margin=0.0, **run)  # at the first check every start but the leader stops
+    leader = int(torch.argmin(alone.errors))
+    assert int(torch.argmin(raced.errors)) == leader
+    assert torch.equal(raced.params[leader], alone.params[leader]) and raced.history == alone.history
+    assert all(float(raced.errors[k]) >= float(alone.errors[k]) for k in range(4))
+    # the training loss is the mean over the starts still running: the same until the check, the leader's after it
+    assert raced.losses[:MARGIN_FROM] == alone.losses[:MARGIN_FROM]
+    assert all(a != b for a, b in zip(raced.losses[MARGIN_FROM:], alone.losses[MARGIN_FROM:]))
+    again = _finetune(starts, net, margin=0.0, **run)  # the same starts, the same weights
+    assert torch.equal(again.params, raced.params)
 
 
 @pytest.mark.parametrize("finetune", ["lm", "adam"])

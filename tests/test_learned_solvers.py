@@ -187,3 +187,17 @@ def test_a_setting_added_at_its_neutral_value_retrains_nothing_the_cache_holds(t
     monkeypatch.setattr(LearnedIK, "get_params", real)
     assert tiny(BP, tmp_path).fit().from_cache_
     assert not tiny(BP, tmp_path, finetune_halving=4).fit().from_cache_
+
+
+def test_a_model_kept_before_the_fine_tunes_margin_is_not_reused_at_its_default(tmp_path, monkeypatch):
+    """The margin (``finetune_margin``, default 0.25) stops starts that all ran before: a model kept before the
+    setting existed is trained anew at the default, and found again by a solver with the margin off (None)."""
+    from pdmission_solvers.learned._base import LearnedIKEstimator as LearnedIK
+
+    real = LearnedIK.get_params
+    monkeypatch.setattr(LearnedIK, "get_params", lambda self: {k: v for k, v in real(self).items()
+                                                               if k != "finetune_margin"})  # fmt: skip
+    assert not tiny(BP, tmp_path).fit().from_cache_
+    monkeypatch.setattr(LearnedIK, "get_params", real)
+    assert not tiny(BP, tmp_path).fit().from_cache_
+    assert tiny(BP, tmp_path, finetune_margin=None).fit().from_cache_

@@ -201,9 +201,9 @@ class LearnedIKEstimator:
                 learning_rate=s.learning_rate, epochs=s.finetune_epochs, patience=s.finetune_patience,
             )  # fmt: skip
         result = levenberg.train(
-            starts, run.network, run.arm, run.x_train, run.val_error,
+            starts, run.network, run.arm.arm, run.x_train, run.x_val,
             max_iterations=s.finetune_epochs, patience=s.finetune_patience, phase="finetune",
-            halving=s.finetune_halving, progress=run.progress,
+            halving=s.finetune_halving, margin=s.finetune_margin, progress=run.progress,
         )  # fmt: skip
         run.record_phase("finetune", result.history, result.losses)
         return result.params

@@ -3,133 +3,118 @@
 MATLAB's default network trainer (``trainlm``, the paper's toolbox) is Levenberg–Marquardt; for a
 network of 76 weights on a few thousand points it is the method that reaches what the weights can hold:
 the normal equations of 76 unknowns are cheap, and a damped Gauss–Newton step goes where first-order
-steps crawl. Each iteration, per start: JᵀJ and Jᵀr summed in Kronecker blocks from the written-out
-network derivatives and the arm's written-out tool-point Jacobian (:func:`normal_equations`; J itself,
-3N × 76, is never formed), the step δ = −(JᵀJ + λ·mean(diag JᵀJ)·I)⁻¹ Jᵀr, taken if it lowers the
-training sum of squares (then λ ← λ/3), refused otherwise (λ ← 10λ; the start stays where it was, and so
-do its normal equations, which are not recomputed). Each start keeps the parameters of its lowest
-validation error and the phase stops after ``patience`` iterations in which no start found a lower one.
-Runs in float64 whatever the training precision.
+steps crawl. Each iteration, per start: JᵀJ and Jᵀr of the written-out network and tool Jacobians, summed
+in Kronecker blocks by a compiled kernel (:func:`.lm_kernel.normal_equations`; J itself, 3N × 76, is never
+formed), the step δ = −(JᵀJ + λ·mean(diag JᵀJ)·I)⁻¹ Jᵀr, taken if it lowers the training sum of squares
+(then λ ← λ/3), refused otherwise (λ ← 10λ; the start stays where it was, and so do its normal equations,
+which are not recomputed). Each start keeps the parameters of its lowest validation error and the phase
+stops after ``patience`` iterations in which no start found a lower one. The starts are independent, so a
+start that falls far behind can stop without changing the others (``margin``). Runs in float64 (numpy and
+the kernel) whatever the training precision; the validation error is that of the weights as kept.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
+import numpy as np
 import torch
 
+from pdmission import Arm, dh_table
+
+from . import lm_kernel
 from .gradient import BestSoFar, GradientResult, Progress
 from .network import Network
-from .torch_arm import TorchArm
 
 DAMPING = (1e-3, 1e-12, 1e8)
 """λ's start, floor and ceiling."""
-
-
-def normal_equations(
-    network: Network, arm: TorchArm, params: torch.Tensor, x: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """The training sum of squares (P,) mm², JᵀJ (P, D, D) and Jᵀr (P, D) of r = FK(network(x)) − x, for P
-    parameter vectors (P, D) at the points ``x`` (N, 3) mm, without forming J (3N × D per start).
-
-    Each point's Jacobian row c is a pair of Kronecker products: with G = dtool/dq · diag(dq/dz) (3 × n),
-    u_c = (G W2)_c ∘ σ'(hidden) (H) and the extended inputs x̃ = (x_norm, 1), s̃ = (hidden, 1),
-    J_c = [u_c ⊗ x̃ (the rows (W1[h], b1[h])), G_c ⊗ s̃ (the rows (W2[j], b2[j]))]. So JᵀJ is a sum over the
-    points of small Kronecker blocks (UᵀU ⊗ x̃x̃ᵀ and so on), which costs a fraction of the dense product;
-    the blocks are laid out as :meth:`Network.unpack` lays out the parameters."""
-    w1, b1, w2, b2 = network.unpack(params)
-    p, n, h = params.shape[0], network.n_joints, network.hidden
-    xn = network.normalise(x)  # (N, 3)
-    hidden = torch.sigmoid(torch.einsum("phi,ni->pnh", w1, xn) + b1.unsqueeze(1))  # (P, N, H)
-    z = torch.einsum("pjh,pnh->pnj", w2, hidden) + b2.unsqueeze(1)  # (P, N, n)
-    low, high = z.new_tensor(network.q_low), z.new_tensor(network.q_high)
-    tanh = torch.tanh(z)
-    tool, tool_q = arm.fk_jacobian((high + low) / 2 + (high - low) / 2 * tanh)  # (P, N, 3), (P, N, 3, n)
-    r = tool - x
-    g = tool_q * ((high - low) / 2 * (1 - tanh**2)).unsqueeze(2)  # (P, N, 3, n)
-    u = (g.reshape(p, -1, n) @ w2).reshape(p, -1, 3, h) * (hidden * (1 - hidden)).unsqueeze(2)  # (P, N, 3, H)
-    x_ext = torch.cat([xn, xn.new_ones(len(xn), 1)], dim=1)  # (N, 4)
-    s_ext = torch.cat([hidden, hidden.new_ones(p, len(xn), 1)], dim=2)  # (P, N, H + 1)
-    # per point: the small Gram matrices (c summed), then the sums over the points as batched products
-    uu = (u.unsqueeze(4) * u.unsqueeze(3)).sum(dim=2).reshape(p, -1, h * h)
-    ug = (u.unsqueeze(4) * g.unsqueeze(3)).sum(dim=2).reshape(p, -1, h * n)
-    gg = (g.unsqueeze(4) * g.unsqueeze(3)).sum(dim=2).reshape(p, -1, n * n)
-    xx = (x_ext.unsqueeze(2) * x_ext.unsqueeze(1)).reshape(-1, 16)
-    xs = (x_ext[None, :, :, None] * s_ext.unsqueeze(2)).reshape(p, -1, 4 * (h + 1))
-    ss = (s_ext.unsqueeze(3) * s_ext.unsqueeze(2)).reshape(p, -1, (h + 1) ** 2)
-    a, b = 4 * h, n * (h + 1)  # rows of the first layer's block, (h, input or bias), and of the second's
-    first = (uu.transpose(1, 2) @ xx).reshape(p, h, h, 4, 4).permute(0, 1, 3, 2, 4).reshape(p, a, a)
-    cross = (ug.transpose(1, 2) @ xs).reshape(p, h, n, 4, h + 1).permute(0, 1, 3, 2, 4).reshape(p, a, b)
-    second = (gg.transpose(1, 2) @ ss).reshape(p, n, n, h + 1, h + 1).permute(0, 1, 3, 2, 4).reshape(p, b, b)
-    normal = torch.cat([torch.cat([first, cross], dim=2), torch.cat([cross.transpose(1, 2), second], dim=2)], dim=1)
-    ru, rg = (r.unsqueeze(3) * u).sum(dim=2), (r.unsqueeze(3) * g).sum(dim=2)  # (P, N, H), (P, N, n)
-    gradient = torch.cat([
-        (ru.transpose(1, 2) @ x_ext).reshape(p, -1), (rg.transpose(1, 2) @ s_ext).reshape(p, -1)
-    ], dim=1)  # fmt: skip
-    order = _kronecker_order(h, n, params.device)
-    return r.pow(2).sum(dim=(1, 2)), normal[:, order][:, :, order], gradient[:, order]
-
-
-def _kronecker_order(h: int, n: int, device: torch.device) -> torch.Tensor:
-    """For each parameter in :meth:`Network.unpack`'s layout (W1, b1, W2, b2), its row in the Kronecker
-    layout of :func:`normal_equations` ((W1[h], b1[h]) for each h, then (W2[j], b2[j]) for each j)."""
-    w1 = [4 * k + i for k in range(h) for i in range(3)]
-    b1 = [4 * k + 3 for k in range(h)]
-    w2 = [4 * h + (h + 1) * j + k for j in range(n) for k in range(h)]
-    b2 = [4 * h + (h + 1) * j + h for j in range(n)]
-    return torch.tensor(w1 + b1 + w2 + b2, device=device)
+MARGIN_FROM, MARGIN_EVERY = 75, 25
+"""The iteration of the first check of the starts' margin behind the leader, and the iterations between checks."""
 
 
 def train(
     params: torch.Tensor,
     network: Network,
-    arm: TorchArm,
+    arm: Arm,
     x: torch.Tensor,
-    val_error: Callable[[torch.Tensor], torch.Tensor],
+    x_val: torch.Tensor,
     *,
     max_iterations: int,
     patience: int,
     phase: str,
     halving: int = 0,
+    margin: float | None = None,
     progress: Progress | None = None,
 ) -> GradientResult:
-    """Fit the S rows of ``params`` to the points ``x`` (N, 3) mm; ``val_error`` maps (S, D) to (S,) mm.
+    """Fit the S rows of ``params`` to the points ``x`` (N, 3) mm, early-stopped on the mean positioning error
+    at ``x_val`` (M, 3) mm of each start's weights as the model keeps them (``params``' precision).
 
     With ``halving`` > 0 the starts race: every ``halving`` iterations the worse half of those still running
     (by their lowest validation error so far) stop, down to one, which runs on alone. A stopped start keeps
-    its best parameters among the answers, so the race only saves the iterations of starts that were behind."""
-    dtype = torch.float64
-    arm64 = TorchArm(arm.arm, device=x.device, dtype=dtype)
-    x64 = x.to(dtype)
-    current = params.detach().to(dtype).clone()
-    damping = torch.full((len(current),), DAMPING[0], dtype=dtype, device=x.device)
-    with torch.no_grad():
-        best = BestSoFar(current.clone(), val_error(current.to(params.dtype)).clone(), patience=patience,
-                         phase=phase, total=max_iterations, progress=progress)  # fmt: skip
+    its best parameters among the answers, so the race only saves the iterations of starts that were behind.
+    With a ``margin``, from iteration :data:`MARGIN_FROM` and every :data:`MARGIN_EVERY`, the starts whose lowest
+    validation error is more than ``margin`` (a fraction) above the leader's stop: the starts are independent, so
+    as long as the start that ends best is never that far behind, the answer is the one all starts give."""
+    fit, val = _Points(network, arm, x), _Points(network, arm, x_val)
+    current = params.detach().cpu().numpy().astype(np.float64)
+    kept = current.dtype if params.dtype == torch.float64 else np.float32
+
+    def val_error(rows: np.ndarray) -> np.ndarray:
+        """Each start's mean validation error, mm, of its weights rounded as the model keeps them."""
+        return np.sqrt(val.squared_errors(rows.astype(kept).astype(np.float64))).mean(axis=1)
+
+    damping = np.full(len(current), DAMPING[0])
+    best = BestSoFar(torch.from_numpy(current.copy()), torch.from_numpy(val_error(current)), patience=patience,
+                     phase=phase, total=max_iterations, progress=progress)  # fmt: skip
     losses = []
-    eye = torch.eye(current.shape[1], dtype=dtype, device=x.device)
-    running = torch.arange(len(current), device=x.device)
-    cost, normal, gradient = normal_equations(network, arm64, current, x64)
+    eye = np.eye(current.shape[1])
+    running = np.arange(len(current))
+    cost, normal, gradient = fit.normal_equations(current)
     for iteration in range(1, max_iterations + 1):
         here = current[running]
-        losses.append(float(cost[running].mean()) / len(x))
-        scale = torch.diagonal(normal[running], dim1=1, dim2=2).mean(dim=1)
+        losses.append(float(cost[running].mean()) / len(fit.x))
+        scale = np.diagonal(normal[running], axis1=1, axis2=2).mean(axis=1)
         system = normal[running] + (damping[running] * scale)[:, None, None] * eye
-        trial = here + torch.linalg.solve(system, -gradient[running].unsqueeze(2)).squeeze(2)
-        with torch.no_grad():
-            trial_cost = (arm64.fk(network.forward(trial, x64)) - x64).pow(2).sum(dim=(1, 2))
-        taken = torch.nan_to_num(trial_cost, nan=float("inf")) < cost[running]
-        current[running] = torch.where(taken.unsqueeze(1), trial, here)
+        trial = here + np.linalg.solve(system, -gradient[running][:, :, None])[:, :, 0]
+        trial_cost = fit.squared_errors(trial).sum(axis=1)
+        taken = np.nan_to_num(trial_cost, nan=np.inf) < cost[running]
+        current[running] = np.where(taken[:, None], trial, here)
         moved = running[taken]  # a refused step leaves a start where it was, and its normal equations as they were
         if len(moved):
-            cost[moved], normal[moved], gradient[moved] = normal_equations(network, arm64, current[moved], x64)
-        damping[running] = torch.where(taken, damping[running] / 3, damping[running] * 10).clamp(DAMPING[1], DAMPING[2])
-        errors = torch.full_like(best.errors, float("inf"))  # a stopped start finds nothing new
-        with torch.no_grad():
-            errors[running] = val_error(current[running].to(params.dtype))
-        if best.see(iteration, current, errors):
+            cost[moved], normal[moved], gradient[moved] = fit.normal_equations(current[moved])
+        damping[running] = np.clip(np.where(taken, damping[running] / 3, damping[running] * 10), DAMPING[1], DAMPING[2])
+        errors = np.full(len(current), np.inf)  # a stopped start finds nothing new
+        errors[running] = val_error(current[running])
+        if best.see(iteration, torch.from_numpy(current.copy()), torch.from_numpy(errors)):
             break
         if halving and iteration % halving == 0 and len(running) > 1:
-            order = torch.argsort(best.errors[running], stable=True)
-            running = running[order[: (len(running) + 1) // 2]].sort().values
+            order = np.argsort(best.errors[running].numpy(), kind="stable")
+            running = np.sort(running[order[: (len(running) + 1) // 2]])
+        if margin is not None and iteration >= MARGIN_FROM and (iteration - MARGIN_FROM) % MARGIN_EVERY == 0:
+            lowest = best.errors[running].numpy()
+            running = running[lowest <= (1 + margin) * lowest.min()]
     return GradientResult(best.params.to(params.dtype), best.errors, best.history, losses)
+
+
+class _Points:
+    """Points (mm) as the compiled kernels read them, for one network's scaling and one arm."""
+
+    def __init__(self, network: Network, arm: Arm, x: torch.Tensor) -> None:
+        self.hidden = network.hidden
+        self.x = np.ascontiguousarray(x.detach().cpu().numpy(), dtype=np.float64)
+        low, high = np.array(network.x_low), np.array(network.x_high)
+        self.xn = np.ascontiguousarray(2.0 * (self.x - low) / (high - low) - 1.0)
+        q_low, q_high = np.array(network.q_low), np.array(network.q_high)
+        self.mid, self.half = (q_high + q_low) / 2, (q_high - q_low) / 2
+        self.dh = dh_table(arm)
+
+    def squared_errors(self, params: np.ndarray) -> np.ndarray:
+        """(P, N) squared distances, mm², of P networks' tool points to the points."""
+        return lm_kernel.squared_errors(np.ascontiguousarray(params), self.xn, self.x, self.dh, self.mid, self.half,
+                                        self.hidden)  # fmt: skip
+
+    def normal_equations(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(P,) sums of squares, (P, D, D) JᵀJ and (P, D) Jᵀr of P networks at the points."""
+        count, size = params.shape
+        normal, gradient = np.empty((count, size, size)), np.empty((count, size))
+        cost = lm_kernel.normal_equations_many(np.ascontiguousarray(params), self.xn, self.x, self.dh, self.mid,
+                                               self.half, self.hidden, normal, gradient)  # fmt: skip
+        return cost, normal, gradient

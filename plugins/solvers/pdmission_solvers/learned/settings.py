@@ -14,7 +14,7 @@ from pydantic import Field, model_validator
 from pdmission import SolverSettings
 
 
-NEUTRAL_SETTINGS: dict[str, object] = {"finetune_halving": 0}
+NEUTRAL_SETTINGS: dict[str, object] = {"finetune_halving": 0, "finetune_margin": None}
 """Settings added after models were first kept in the cache, each with the value that trains exactly as before it
 existed: a model's cache key leaves such a setting out at that value, so adding one retrains nothing."""
 
@@ -32,6 +32,10 @@ class TrainingSettings(SolverSettings):
     finetune_patience: int = Field(30, ge=1, description="steps of the last phase without a better validation error before it stops")
     finetune_halving: int = Field(
         0, ge=0, description="LM iterations between halvings of the starts still fine-tuning (0: all run to the end)"
+    )
+    finetune_margin: float | None = Field(
+        0.25, ge=0, description="from LM iteration 75, every 25: a start more than this fraction behind the leader's "
+        "lowest validation error stops (None: all run to the end)",
     )
     starts: int = Field(8, ge=1, description="networks trained side by side; the best on the validation split is kept")
     n_threads: int | None = Field(1, ge=1, description="torch intra-op threads while fitting (None: leave torch's)")

@@ -53,31 +53,3 @@ class TorchArm:
                 w = self._sa[i] * y + self._ca[i] * z + self._d[i]
             x, y, z = c * u - s * v, s * u + c * v, w
         return torch.stack([x, y, z], dim=-1)
-
-    def fk_jacobian(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Tool points (..., 3) mm and their Jacobian by the joints (..., 3, n) mm/rad, written out.
-
-        Carried from the base outwards: frame i's axes and origin follow frame i−1's by link i's transform,
-        and revolute joint i moves the tool by z_{i−1} × (tool − o_{i−1}). No autograd graph, a few
-        element-wise products per joint (the Levenberg–Marquardt fine-tuning needs it every iteration)."""
-        if q.shape[-1] != self.n_joints:
-            raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.n_joints}")
-        theta = q.movedim(-1, 0)
-        if any(self._offset):
-            theta = theta + q.new_tensor(self._offset).reshape((-1,) + (1,) * (q.ndim - 1))
-        ct, st = torch.cos(theta).unsqueeze(-1), torch.sin(theta).unsqueeze(-1)
-        shape = (*q.shape[:-1], 3)
-        ex, ey, ez = (q.new_zeros(shape) for _ in range(3))  # frame 0's axes and origin, batched
-        ex[..., 0], ey[..., 1], ez[..., 2] = 1.0, 1.0, 1.0
-        origin = q.new_zeros(shape)
-        axes, origins = [], []
-        for i in range(self.n_joints):
-            axes.append(ez)
-            origins.append(origin)
-            c, s = ct[i], st[i]
-            rx, ry = c * ex + s * ey, c * ey - s * ex
-            ex, ey, ez = rx, self._ca[i] * ry + self._sa[i] * ez, self._ca[i] * ez - self._sa[i] * ry
-            origin = origin + self._a[i] * ex + self._d[i] * axes[-1]
-        z, lever = torch.stack(axes, dim=-1), origin.unsqueeze(-1) - torch.stack(origins, dim=-1)  # (..., 3, n)
-        (z0, z1, z2), (r0, r1, r2) = z.unbind(-2), lever.unbind(-2)  # the cross product by components
-        return origin, torch.stack([z1 * r2 - z2 * r1, z2 * r0 - z0 * r2, z0 * r1 - z1 * r0], dim=-2)
