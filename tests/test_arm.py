@@ -66,6 +66,17 @@ def test_latin_hypercube_stratifies_each_joint(arm):
         assert sorted(bins) == list(range(100))
 
 
+def test_latin_hypercube_draws_scipys_samples_from_the_same_generator(arm):
+    """The samples, call after call, and the generator's stream after them are scipy's LatinHypercube's, bit for bit."""
+    from scipy.stats import qmc
+
+    ours, theirs = np.random.default_rng(7), np.random.default_rng(7)
+    for count in (500, 30):
+        expected = arm.lower + qmc.LatinHypercube(d=6, rng=theirs).random(count) * (arm.upper - arm.lower)
+        assert np.array_equal(latin_hypercube(arm, count, ours), expected)
+    assert ours.random() == theirs.random()
+
+
 def test_limits_and_clip(arm):
     q = arm.home_rad.copy()
     q[1] = np.radians(20)  # θ2 ≤ 15°

@@ -358,8 +358,16 @@ def _paper_dh() -> list[DHRow]:
 
 
 def latin_hypercube(arm: Arm, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` joint vectors (radians) by Latin-hypercube sampling of the joint limits (Section 3.3)."""
-    from scipy.stats import qmc
+    """``n`` joint vectors (radians) by Latin-hypercube sampling of the joint limits (Section 3.3).
 
-    unit = qmc.LatinHypercube(d=arm.n_joints, rng=rng).random(n)
+    The samples of ``scipy.stats.qmc.LatinHypercube(d, rng=rng).random(n)`` (scrambled, no optimisation), drawn
+    the same way without importing ``scipy.stats`` (a second of CPU, more than a training's data): from a child
+    generator that ``rng`` spawns (``rng``'s own stream is not advanced), each sample's offset in its cell, then
+    each joint's cells shuffled."""
+    d, child = arm.n_joints, rng.spawn(1)[0]
+    offsets = child.uniform(size=(n, d))
+    cells = np.tile(np.arange(1, n + 1), (d, 1))
+    for joint in range(d):
+        child.shuffle(cells[joint, :])
+    unit = (cells.T - offsets) / n
     return arm.lower + unit * (arm.upper - arm.lower)
