@@ -72,13 +72,16 @@ _API = ("plan", "PlannedMission", "solver", "energy_model")
 """The Python API (:func:`pdmission.plan` and the names beside it), imported on first use (so that a plugin's ``import pdmission`` stays light)."""
 _COMPILED = {
     "kinematics.tool": (
-        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian", "tool_poses",
+        "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian", "tool_poses",
         "turning_joints",
     ),
+    "kinematics.dh": ("dh_table",),
     "energy.paper_formula": ("line_duration", "line_energy", "line_energies", "move_parts", "paper_parts"),
 }
-"""The compiled kinematics core and the paper's energy formula (numba kernels a plugin's kernels call),
-imported on first use: ``import pdmission`` does not load numba."""
+"""The compiled kinematics core and the paper's energy formula, imported on first use: ``import pdmission`` does
+not load numba. The batch kernels a plugin calls from Python (``tool_poses``, ``tool_points``, ``line_energies``,
+``move_parts``) come compiled ahead of time where the install built them (:mod:`.kinematics.native`); the rest
+are numba dispatchers, for a plugin's own kernels to call."""
 _COMPILED_AT = {name: module for module, names in _COMPILED.items() for name in names}
 
 
@@ -90,6 +93,10 @@ def __getattr__(name: str):
     if name in _COMPILED_AT:
         from importlib import import_module
 
+        from .kinematics.native import EXPORTS, native
+
+        if name in EXPORTS:  # a batch kernel called from Python: the install's compiled copy where there is one
+            return native(name)
         return getattr(import_module(f"{__name__}.{_COMPILED_AT[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

@@ -155,3 +155,20 @@ def test_figures_are_counted_as_they_are_drawn(tmp_path):
     result = run_mission(mission, load_registry())
     written = mission_figures(result, mission.cabinet, tmp_path, mission.arm, lambda *call: calls.append(call))
     assert calls == [(k, len(written)) for k in range(len(written) + 1)] and all(p.exists() for p in written)
+
+
+def test_listening_for_compiles_does_not_import_numba_but_hears_a_kernel_imported_later(tmp_path):
+    (tmp_path / "pdmission_late_kernel.py").write_text(
+        "from numba import njit\n\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n"
+    )
+    code = (
+        "import sys\nfrom pdmission.storage.kernel_cache import telling_compiles\ntold = []\n"
+        "with telling_compiles(told.append):\n    loaded = 'numba' in sys.modules\n"
+        "    import pdmission_late_kernel as late\n    late.twice(2)\n"
+        "late.twice(2.5)\nprint(loaded, len(told))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True,
+        env={**os.environ, "PYTHONPATH": f"{tmp_path}:{os.environ.get('PYTHONPATH', '')}"},
+    )  # fmt: skip
+    assert done.stdout.split() == ["False", "1"], done.stderr

@@ -217,10 +217,10 @@ class Arm(BaseModel):
         if q.shape[-1] != self.n_joints:
             raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.n_joints}")
         if q.ndim == 2:  # a batch: the compiled chain
-            from ..kinematics.chain import dh_frames
+            from ..kinematics.native import native
 
             a, d, cos_alpha, sin_alpha, offset = self._dh
-            return dh_frames(np.ascontiguousarray(q), a, d, cos_alpha, sin_alpha, offset)
+            return native("dh_frames")(np.ascontiguousarray(q), a, d, cos_alpha, sin_alpha, offset)
         theta = q + self._offset
         ct, st = np.cos(theta), np.sin(theta)
         links = np.zeros(q.shape + (4, 4))

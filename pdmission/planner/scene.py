@@ -33,8 +33,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
-from ..kinematics.bodies import scene_pass
-from ..kinematics.distances import pair_distances
+from ..kinematics.native import native
 from .sensor_body import ExactBody, capsule_shape, pieces
 
 CONTACT_TOLERANCE_MM = 1e-3
@@ -88,7 +87,7 @@ def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper:
     shape = a.shape[:-1]
     flat = [v.reshape(-1, 3) for v in (a, b, lower, upper)]
     none = np.zeros(len(flat[0]))
-    return pair_distances(flat[0], flat[1], none, none.astype(bool), flat[2], flat[3], np.inf).reshape(shape)
+    return native("pair_distances")(flat[0], flat[1], none, none.astype(bool), flat[2], flat[3], np.inf).reshape(shape)
 
 
 @dataclass(frozen=True)
@@ -168,7 +167,7 @@ class Scene:
         elif boxes is not None:
             lower, upper, stands_on = lower[boxes], upper[boxes], stands_on[boxes]
         pairs = self.self_pairs if self_within is not None else self._no_pairs
-        bodies, housing, obstacles, bound, face, own = scene_pass(
+        bodies, housing, obstacles, bound, face, own = native("scene_pass")(
             q, self._dh, self._rotation, self._origin, self.radii, float(self.sensor_length), self.has_sensor,
             self._pieces, float(self._piece_radius), self._extent, self._cylinder, lower, upper, stands_on,
             np.inf if within is None else within, pairs, np.inf if self_within is None else self_within,

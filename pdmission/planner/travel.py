@@ -152,15 +152,16 @@ def _stow_clear(robot: Robot, station: Station) -> str:
 
 
 def _grow(box: Box, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The box's footprint grown by ``radius``: a convex polygon (vertices CCW, outward normals, offsets)."""
-    from scipy.spatial import ConvexHull
+    """The box's footprint grown by ``radius``: a convex polygon (vertices CCW, outward normals, offsets).
 
+    It is the rectangle swept by the circumscribed 16-gon: the 16-gon's vertex k, whose directions lie strictly
+    inside one quadrant ((k + ½) · 22.5°), shifted to the rectangle's corner in that quadrant (the convex hull
+    of the 16-gon at all four corners, without computing one)."""
     angles = (np.arange(SIDES) + 0.5) * 2 * np.pi / SIDES
     ring = radius / math.cos(math.pi / SIDES) * np.stack([np.cos(angles), np.sin(angles)], axis=1)
     lo, hi = box.lower[:2], box.upper[:2]
-    corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
-    points = (corners[:, None] + ring[None]).reshape(-1, 2)
-    vertices = points[ConvexHull(points).vertices]
+    corners = np.where(ring > 0, hi, lo)  # the corner furthest along each vertex's direction
+    vertices = corners + ring
     edges = np.roll(vertices, -1, axis=0) - vertices
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
     return vertices, normals, (normals * vertices).sum(-1)
@@ -201,8 +202,6 @@ def _retreat(point: np.ndarray, heading: float, polygons: list) -> np.ndarray | 
 
 def _graph_route(a: np.ndarray, ha: float, b: np.ndarray, hb: float, polygons: list) -> list[np.ndarray] | None:
     """The shortest route a → out of ``a``'s station → the visibility graph → into ``b``'s → b, or None."""
-    from scipy.sparse.csgraph import dijkstra
-
     out, into = _retreat(a, ha, polygons), _retreat(b, hb, polygons)
     if out is None or into is None:
         return None
@@ -216,14 +215,33 @@ def _graph_route(a: np.ndarray, ha: float, b: np.ndarray, hb: float, polygons: l
     lengths = np.linalg.norm(nodes[i] - nodes[j], axis=1) + 1e-9
     weights[i[open_], j[open_]] = lengths[open_]
     weights = weights + weights.T
-    distance, previous = dijkstra(weights, directed=False, indices=0, return_predecessors=True)
-    if not np.isfinite(distance[1]):
+    previous = _shortest_paths(weights, 0, 1)
+    if previous is None:
         return None
     chain, k = [], 1
     while k >= 0:
         chain.append(nodes[k])
         k = previous[k]
     return [a, *chain[::-1], b]
+
+
+def _shortest_paths(weights: np.ndarray, source: int, goal: int) -> np.ndarray | None:
+    """Each node's predecessor on its shortest path from ``source`` (Dijkstra on the dense symmetric ``weights``,
+    0 where two nodes are not joined; -1 for the source and the nodes not reached), or None if ``goal`` is not
+    reached. The graph has a few dozen nodes: a dense scan per step beats a heap."""
+    count = len(weights)
+    distance, previous = np.full(count, np.inf), np.full(count, -1)
+    distance[source] = 0.0
+    done = np.zeros(count, dtype=bool)
+    for _ in range(count):
+        node = int(np.argmin(np.where(done, np.inf, distance)))
+        if not np.isfinite(distance[node]) or node == goal:
+            break
+        done[node] = True
+        through = distance[node] + weights[node]
+        better = (weights[node] > 0) & ~done & (through < distance)
+        distance[better], previous[better] = through[better], node
+    return previous if np.isfinite(distance[goal]) else None
 
 
 def _grow_polygon(polygon: tuple, pad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

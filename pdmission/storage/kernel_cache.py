@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import importlib.abc
+import importlib.util
 import sys
 from collections.abc import Callable, Iterator
 from types import ModuleType
@@ -29,23 +31,72 @@ CORE_KERNELS = (
 @contextlib.contextmanager
 def telling_compiles(tell: Callable[[str], None]) -> Iterator[None]:
     """While the block runs, ``tell`` :func:`compile_notice` once, as numba starts compiling the first of
-    pdmission's (or a ``pdmission_*`` plugin's) kernels; nothing when every kernel comes from the cache."""
-    from numba.core import event
+    pdmission's (or a ``pdmission_*`` plugin's) kernels; nothing when every kernel comes from the cache.
 
+    Numba is not imported for this: a run on the install's compiled kernels may never load it. Where it is not
+    loaded yet, the listener is put in place as soon as something imports it."""
+    listening: list = []
+
+    def listen() -> None:
+        from numba.core import event
+
+        listener = _first_compile(event.Listener, tell)
+        event.register("numba:compile", listener)
+        listening.append((event, listener))
+
+    hook = None
+    if "numba" in sys.modules:
+        listen()
+    else:
+        hook = _AfterImport("numba", listen)
+        sys.meta_path.insert(0, hook)
+    try:
+        yield
+    finally:
+        if hook in sys.meta_path:
+            sys.meta_path.remove(hook)
+        for event, listener in listening:
+            event.unregister("numba:compile", listener)
+
+
+def _first_compile(base: type, tell: Callable[[str], None]):
+    """A numba event listener (``base``: numba's ``Listener``) that tells the notice at our first compile."""
     told: list[bool] = []
 
-    class FirstCompile(event.Listener):
-        def on_start(self, started: event.Event) -> None:
+    class FirstCompile(base):
+        def on_start(self, started) -> None:
             dispatcher = (started.data or {}).get("dispatcher")
             if not told and _ours(getattr(dispatcher, "__module__", "") or ""):
                 told.append(True)
                 tell(compile_notice(cold_kernels()))
 
-        def on_end(self, ended: event.Event) -> None:
+        def on_end(self, ended) -> None:
             pass
 
-    with event.install_listener("numba:compile", FirstCompile()):
-        yield
+    return FirstCompile()
+
+
+class _AfterImport(importlib.abc.MetaPathFinder):
+    """An import hook that calls ``then`` once module ``name`` has been imported (and removes itself)."""
+
+    def __init__(self, name: str, then: Callable[[], None]) -> None:
+        self.name, self.then = name, then
+
+    def find_spec(self, fullname: str, path=None, target=None):
+        if fullname != self.name:
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(fullname)
+        if spec is None or spec.loader is None:
+            return spec
+        run, then = spec.loader.exec_module, self.then
+
+        def exec_module(module: ModuleType) -> None:
+            run(module)
+            then()
+
+        spec.loader.exec_module = exec_module
+        return spec
 
 
 def cold_kernels(modules: list[ModuleType] | None = None) -> list[str]:

@@ -20,7 +20,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose
 from ..model.methods import DetectionMethod
 from ..model.mission import Station
-from ..kinematics.distances import pair_distances
+from ..kinematics.native import native
 from ..planner.scene import BASE_BOXES, SELF_MARGIN_MM, Box, Scene
 from ..planner.sensor_body import ExactBody, pieces
 
@@ -103,7 +103,7 @@ class StationChecks:
         a, b = (np.broadcast_to(bodies[:, :, None, end], shape + (3,)).reshape(-1, 3) for end in (0, 1))
         lows, highs = (np.broadcast_to(box[:, None], shape + (3,)).reshape(-1, 3) for box in (lower, upper))
         radius = np.broadcast_to(reference.radii[None, :, None], shape).reshape(-1)
-        distances = pair_distances(a, b, radius, exempt.reshape(-1), lows, highs, self.margin).reshape(shape)
+        distances = native("pair_distances")(a, b, radius, exempt.reshape(-1), lows, highs, self.margin).reshape(shape)
         if self._exact is not None:
             housing = np.zeros_like(placed.housing)
             housing[:, :3, :3] = rotation @ placed.housing[:, :3, :3]
@@ -127,7 +127,7 @@ class StationChecks:
         ends = self._pieces @ np.swapaxes(frames[:, None, :3, :3], -1, -2) + frames[:, None, None, :3, 3]
         parts = ends.shape[1]
         starts, stops = (np.ascontiguousarray(ends[:, :, end]).reshape(-1, 3) for end in (0, 1))  # C arrays: one kernel
-        flat = pair_distances(
+        flat = native("pair_distances")(
             starts, stops, np.full(len(rows) * parts, self._piece_radius),
             np.zeros(len(rows) * parts, dtype=bool), np.repeat(lower[rows, cols], parts, axis=0),
             np.repeat(upper[rows, cols], parts, axis=0), self.margin,
