@@ -1,15 +1,12 @@
 """Start-up and small-mission cost: `pdmission run MISSION` in a fresh interpreter, warm and the first time after an
-install, against the floor of importing numpy and pydantic alone, measured in the same run; and which heavy
-modules the run imported.
+install, on the install's compiled kernels and, as the baseline in the same run, through numba's JIT
+(``PDMISSION_KERNELS=jit``); against the floors of importing numpy and pydantic alone and of numba's first
+compiled call; and which heavy modules the run imported.
 
 Each warm command runs `--repeats` times in a new process; the figures are the median wall time and the median
-CPU time (user + system of the child: on a shared machine the steadier of the two). A second floor is numba's:
-importing it and making the first call of one compiled loop (`lm`'s search and the clearance checks run
-compiled; the machine code comes from numba's cache, but its first call in a process loads numba's typing
-registries), so that what the run spends beyond both floors is its own work. The first run after an install is
-the same command with an empty numba cache (``NUMBA_CACHE_DIR`` pointing at a new folder; pip compiles the
-installed packages' bytecode when it installs them): what a fresh machine pays once, compiling every kernel the
-run calls.
+CPU time (user + system of the child: on a shared machine the steadier of the two). The first run after an
+install is the same command with an empty numba cache (``NUMBA_CACHE_DIR`` pointing at a new folder): on the
+extension it compiles nothing the run calls, through the JIT every kernel the run calls.
 Command: `python bench/bench_startup.py [--mission missions/kyn28a.yaml ...] [--repeats 5] [--no-first]`.
 """
 
@@ -25,7 +22,9 @@ import time
 
 import numpy as np
 
-HEAVY = ("scipy.optimize", "scipy.interpolate", "torch", "matplotlib", "distributed", "plotly")
+from pdmission.kinematics.native import CORE, JIT_ONLY
+
+HEAVY = ("numba", "scipy", "torch", "matplotlib", "distributed", "plotly")
 NUMBA = (
     "import numpy as np, pydantic\nfrom pdmission.kinematics.distances import pair_distances\n"
     "pair_distances(np.zeros((1, 3)), np.ones((1, 3)), np.zeros(1), np.zeros(1, bool), np.ones((1, 3)), np.ones((1, 3)) * 2, 1.0)"
@@ -52,11 +51,10 @@ def timed(code: str, repeats: int, env: dict[str, str] | None = None) -> tuple[f
     return float(np.median(walls)), float(np.median(cpus)), err
 
 
-def first_run(code: str) -> tuple[float, float]:
+def first_run(code: str, env: dict[str, str] | None = None) -> tuple[float, float]:
     """Wall and CPU seconds of ``python -c code`` with an empty numba cache (a fresh install's first run)."""
     with tempfile.TemporaryDirectory() as empty:
-        env = {**os.environ, "NUMBA_CACHE_DIR": empty}
-        wall, cpu, _ = timed(code, 1, env)
+        wall, cpu, _ = timed(code, 1, {**(env or os.environ), "NUMBA_CACHE_DIR": empty})
     return wall, cpu
 
 
@@ -72,18 +70,23 @@ def main() -> None:
     numba_wall, numba_cpu, _ = timed(NUMBA, args.repeats)
     print(f"{'import numpy, pydantic (floor)':<44} {floor_wall:6.2f} s wall  {floor_cpu:6.2f} s CPU")
     print(f"{'+ numba, first compiled call (floor)':<44} {numba_wall:6.2f} s wall  {numba_cpu:6.2f} s CPU")
+    jit = {**os.environ, JIT_ONLY: "jit"}
+    print(f"compiled kernels: {'the install' + chr(39) + 's extension' if CORE.current() else 'numba' + chr(39) + 's JIT only'}")
     for mission in args.mission:
         code = RUN.format(mission=mission, heavy=HEAVY)
         run_wall, run_cpu, err = timed(code, args.repeats)
+        jit_wall, jit_cpu, _ = timed(code, args.repeats, jit)
         heavy = next((line[6:] for line in err.splitlines() if line.startswith("HEAVY")), "?")
         print(f"{'pdmission run ' + mission:<44} {run_wall:6.2f} s wall  {run_cpu:6.2f} s CPU")
-        print(f"  run / floor: {run_wall / floor_wall:.1f}x wall, {run_cpu / floor_cpu:.1f}x CPU; beyond the numba "
-              f"floor: {run_wall - numba_wall:.2f} s wall, {run_cpu - numba_cpu:.2f} s CPU; heavy modules imported: "
-              f"{heavy or 'none'}")  # fmt: skip
+        print(f"  through numba's JIT (baseline)             {jit_wall:6.2f} s wall  {jit_cpu:6.2f} s CPU "
+              f"({jit_cpu / run_cpu:.2f}x the run's CPU)")  # fmt: skip
+        print(f"  run / floor: {run_wall / floor_wall:.1f}x wall, {run_cpu / floor_cpu:.1f}x CPU; heavy modules "
+              f"imported: {heavy or 'none'}")  # fmt: skip
         if not args.no_first:
             first_wall, first_cpu = first_run(code)
-            print(f"  first run, empty caches: {first_wall:6.2f} s wall  {first_cpu:6.2f} s CPU "
-                  f"({first_cpu / run_cpu:.1f}x the warm run's CPU)")  # fmt: skip
+            jit_first_wall, jit_first_cpu = first_run(code, jit)
+            print(f"  first run, empty numba cache: {first_wall:6.2f} s wall  {first_cpu:6.2f} s CPU; through the "
+                  f"JIT {jit_first_wall:6.2f} s wall  {jit_first_cpu:6.2f} s CPU")  # fmt: skip
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 

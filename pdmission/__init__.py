@@ -12,6 +12,8 @@ from .energy.base import MM, EnergyModel, EnergySettings, straight_line
 from .energy.motion_profile import REST_PIECES, rest_profile
 from .errors import MissionError, PluginError
 from .hookspecs import hookimpl
+from .kinematics.native import CORE as core_kernels
+from .kinematics.native import CompiledKernels
 from .model.approach import (
     AXIS_SCALE_MM,
     axis_angle,
@@ -93,14 +95,16 @@ def __getattr__(name: str):
     if name in _COMPILED_AT:
         from importlib import import_module
 
-        from .kinematics.native import EXPORTS, native
+        from .kinematics.native import CORE
 
-        if name in EXPORTS:  # a batch kernel called from Python: the install's compiled copy where there is one
-            return native(name)
+        if name in CORE.exports:  # a batch kernel called from Python: the install's compiled copy where there is one
+            return CORE.get(name)
         return getattr(import_module(f"{__name__}.{_COMPILED_AT[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
+    "CompiledKernels",
+    "core_kernels",
     "__version__",
     "AXIS_SCALE_MM",
     "MISSION_REGION_MARGIN_MM",

@@ -8,16 +8,17 @@ import numpy as np
 import pytest
 from helpers import kyn28a_normal
 
+import pdmission
 import pdmission.kinematics.native as native_module
 from pdmission.energy import paper_formula
 from pdmission.kinematics import bodies, chain, distances, tool
 from pdmission.kinematics.dh import dh_table
-from pdmission.kinematics.native import EXPORTS, is_native, native
+from pdmission.kinematics.native import CORE, native
 from pdmission.model.frames import Pose, derived_station
 from pdmission.planner.scene import SELF_MARGIN_MM, Scene, scene_boxes
 from pdmission.plugins import load_registry
 
-built = pytest.mark.skipif(not is_native(), reason="the extension is not built here (CI checks that it is)")
+built = pytest.mark.skipif(not CORE.current(), reason="the extension is not built here (CI checks that it is)")
 MISSION = kyn28a_normal()
 JIT = {
     "dh_frames": chain.dh_frames, "scene_pass": bodies.scene_pass, "pair_distances": distances.pair_distances,
@@ -38,11 +39,11 @@ def _inputs(name: str, rng: np.random.Generator) -> tuple:
         scene = Scene(arm, Pose.from_station(derived_station(MISSION, MISSION.surfaces[0])), scene_boxes(MISSION),
                       MISSION.clearance_margin, load_registry().method("tev"))  # fmt: skip
         real = native("scene_pass")
-        native_module._kernels["scene_pass"] = lambda *args: calls.append(args) or real(*args)
+        CORE._kernels["scene_pass"] = lambda *args: calls.append(args) or real(*args)
         try:
             scene._measure(q, scene.margin, SELF_MARGIN_MM)  # the arguments a clearance check passes
         finally:
-            native_module._kernels["scene_pass"] = real
+            CORE._kernels["scene_pass"] = real
         return calls[0]
     if name == "pair_distances":
         a, b, lower = rng.uniform(-500, 500, (3, 40, 3))
@@ -63,7 +64,7 @@ def _same(a, b) -> bool:
 
 
 @built
-@pytest.mark.parametrize("name", sorted(EXPORTS))
+@pytest.mark.parametrize("name", sorted(CORE.exports))
 def test_each_compiled_kernel_gives_the_jits_bits(name):
     args = _inputs(name, np.random.default_rng(7))
     compiled = native(name)
@@ -84,20 +85,31 @@ def test_a_call_of_other_types_goes_to_the_jit_and_still_answers():
 
 
 def test_an_edited_kernel_source_makes_the_extension_stale(monkeypatch):
-    monkeypatch.setattr(native_module, "_state", [])
-    monkeypatch.setattr(native_module, "_kernels", {})
-    monkeypatch.setattr(native_module, "source_digest", lambda: -1)  # no build has this digest
-    assert not is_native()
+    monkeypatch.setattr(CORE, "_module", [])
+    monkeypatch.setattr(CORE, "_kernels", {})
+    monkeypatch.setattr(CORE, "digest", lambda: -1)  # no build has this digest
+    assert not CORE.current()
     dh, q = _inputs("tool_points", np.random.default_rng(3))
     np.testing.assert_array_equal(native("tool_points")(dh, q), tool.tool_points(dh, q))
     assert type(native("tool_points")).__name__ == "_Jit"
 
 
-def test_the_digest_follows_every_source_file():
-    root = native_module._ROOT
-    assert all((root / relative).is_file() for relative in native_module.SOURCES)
-    kernel_modules = {module for module, _, _ in EXPORTS.values()}
-    assert {f"pdmission.{relative[:-3].replace('/', '.')}" for relative in native_module.SOURCES} >= kernel_modules
+def test_ruling_the_extension_out_runs_the_jit(monkeypatch):
+    monkeypatch.setattr(CORE, "_module", [])
+    monkeypatch.setattr(CORE, "_kernels", {})
+    monkeypatch.setenv(native_module.JIT_ONLY, "jit")
+    assert not CORE.current() and type(native("dh_frames")).__name__ == "_Jit"
+
+
+def test_the_digest_follows_every_source_file_and_what_a_plugin_calls(tmp_path):
+    assert all((CORE.root / relative).is_file() for relative in CORE.sources)
+    kernel_modules = {module for module, _, _ in CORE.exports.values()}
+    assert {f"pdmission.{relative[:-3].replace('/', '.')}" for relative in CORE.sources} >= kernel_modules
+    (tmp_path / "kernel.py").write_text("x = 1\n")
+    plugin = native_module.CompiledKernels("probe._native", {}, tmp_path, ["kernel.py"], depends=[CORE])
+    before = plugin.digest()
+    (tmp_path / "kernel.py").write_text("x = 2\n")
+    assert plugin.digest() != before and 0 <= before < 2**60
 
 
 @built
@@ -109,3 +121,23 @@ def test_a_run_on_the_compiled_kernels_never_imports_numba_or_scipy(tmp_path):
     )
     done = subprocess.run([sys.executable, "-c", code, str(tmp_path / "report.txt")], capture_output=True, text=True)
     assert done.stdout.split() == ["0", "False", "False"], done.stderr
+
+
+def test_lms_compiled_search_gives_the_jits_answers_restarts_included(monkeypatch):
+    from pdmission_solvers.native import KERNELS
+
+    if not KERNELS.current():
+        pytest.skip("the solvers' extension is not built here (CI checks that it is)")
+    arm = MISSION.arm
+    rng = np.random.default_rng(5)
+    targets = np.vstack([arm.fk(rng.uniform(arm.lower, arm.upper, (30, arm.n_joints))), [[5000.0, 0, 0]]])
+
+    def solved():
+        result = pdmission.solver("lm", MISSION).solve(targets)  # the far target takes every round of restarts
+        return result.q, result.residual, result.iterations, result.searches
+
+    compiled = solved()
+    assert compiled[3][-1] > 1 and type(KERNELS.get("restart_round")).__name__ != "_Jit"
+    monkeypatch.setattr(KERNELS, "_module", [None])
+    monkeypatch.setattr(KERNELS, "_kernels", {})
+    assert all(np.array_equal(a, b) for a, b in zip(compiled, solved()))

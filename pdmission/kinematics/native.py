@@ -1,107 +1,171 @@
-"""The core's batch kernels as machine code compiled when pdmission was installed, else numba's JIT.
+"""Batch kernels as machine code compiled when a package was installed, else numba's JIT.
 
 A plan calls a handful of compiled loops from Python (the clearance pass, the DH chain, the tool poses, the
-paper formula). Through numba's JIT, every run pays for importing numba and loading each kernel's cached
-machine code (about 1.3 s of CPU, a third of the flagship's warm run) and the first run after an install for
-compiling them. The install compiles these kernels once more, ahead of time, into the extension module
-``pdmission.kinematics._native`` (numba's ``pycc``, built by ``setup.py``), which imports in a millisecond
-and needs no numba at run time. :func:`native` hands out that compiled function where the extension exists
-and was built from the kernels' current source, and the JIT dispatcher otherwise: after an edit of a kernel
-until the next ``pip install``, or where the install could not build it.
+paper formula, ``lm``'s search). Through numba's JIT, every run pays for importing numba and loading each
+kernel's cached machine code (about 1.3 s of CPU, a third of the flagship's warm run), and the first run after
+an install for compiling them. The install compiles these kernels once more, ahead of time, into an extension
+module (numba's ``pycc``, built by the package's ``setup.py`` through :meth:`CompiledKernels.setup_arguments`),
+which imports in a millisecond and needs no numba at run time. :meth:`CompiledKernels.get` hands out that
+compiled function where the extension exists and was built from the kernels' current source, and the JIT
+dispatcher otherwise: after an edit of a kernel until the next ``pip install``, where the install could not
+build it, or with ``PDMISSION_KERNELS=jit``.
 
 The extension's functions do not check what they are given (a wrong array type would be read as the right
 one), so each comes wrapped in a check of the types its signature names; a call that does not match goes to
 the JIT dispatcher instead, which compiles a version for those types, as a JIT call always did.
 
 Only Python calls go through here: a kernel that calls another (a plugin's numba code calling
-``pdmission.tool_point``, say) keeps calling the JIT dispatchers of :mod:`.chain`, :mod:`.bodies`,
-:mod:`.distances`, :mod:`.tool` and :mod:`pdmission.energy.paper_formula`, which stay as they are.
+``pdmission.tool_point``, say) keeps calling the JIT dispatchers, which stay as they are. :data:`CORE` is the
+core's set; a plugin declares its own (``pdmission_solvers.native``).
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib
-from collections.abc import Callable
+import os
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-EXTENSION = "pdmission.kinematics._native"
-"""The module the install builds (``setup.py``), beside this file."""
-EXPORTS: dict[str, tuple[str, str, str]] = {
-    "dh_frames": (
-        "pdmission.kinematics.chain", "f8[:,:,:,::1]", "f8[:,::1] f8[::1] f8[::1] f8[::1] f8[::1] f8[::1]",
-    ),
-    "scene_pass": (
-        "pdmission.kinematics.bodies",
-        "Tuple((f8[:,:,:,::1], f8[:,:,::1], f8[:,:,::1], f8[:,::1], f8[:,::1], f8[:,::1]))",
-        "f8[:,::1] UniTuple(f8[::1],5) f8[:,::1] f8[::1] f8[::1] f8 b1 f8[:,:,::1] f8 f8[::1] b1 f8[:,::1] f8[:,::1] "
-        "b1[::1] f8 i8[:,::1] f8",
-    ),
-    "pair_distances": (
-        "pdmission.kinematics.distances", "f8[::1]", "f8[:,::1] f8[:,::1] f8[::1] b1[::1] f8[:,::1] f8[:,::1] f8",
-    ),
-    "tool_poses": ("pdmission.kinematics.tool", "UniTuple(f8[:,::1],2)", "f8[:,::1] f8[:,::1]"),
-    "tool_points": ("pdmission.kinematics.tool", "f8[:,::1]", "f8[:,::1] f8[:,::1]"),
-    "line_energies": ("pdmission.energy.paper_formula", "f8[::1]", "f8[::1] f8[:,::1] f8[:,::1] f8[::1] f8[::1]"),
-    "move_parts": (
-        "pdmission.energy.paper_formula", "f8[:,::1]", "f8[::1] f8 f8 f8 f8[:,::1] f8[:,::1] f8[::1] f8[::1] f8[::1]",
-    ),
-}  # fmt: skip
-"""Each exported kernel: its module, its return type and its argument types (numba's notation, space-separated;
-every array C-contiguous). A call whose arguments are of other types takes the JIT path."""
-SOURCES = ("kinematics/chain.py", "kinematics/bodies.py", "kinematics/distances.py", "kinematics/tool.py",
-           "energy/paper_formula.py")  # fmt: skip
-"""The files, under the package, whose text the extension was built from: an edit of any makes it stale."""
-_ROOT = Path(__file__).resolve().parent.parent
-_kernels: dict[str, Callable] = {}
+JIT_ONLY = "PDMISSION_KERNELS"
+"""The environment variable that, set to ``jit``, leaves the extensions aside and runs every kernel through numba's
+JIT (to compare the two, or to rule the extensions out)."""
+
+
+class CompiledKernels:
+    """A package's batch kernels, exported by name from the extension module its install builds.
+
+    ``exports`` maps each kernel's name to its module, its return type and its argument types (numba's
+    notation, space-separated; every array C-contiguous); ``sources`` are the files, under ``root``, whose text
+    the extension is built from, and ``depends`` the sets whose kernels these call: an edit of any makes the
+    extension stale."""
+
+    def __init__(
+        self, extension: str, exports: dict[str, tuple[str, str, str]], root: Path, sources: Sequence[str],
+        depends: Sequence[CompiledKernels] = (),
+    ) -> None:  # fmt: skip
+        self.extension, self.exports, self.root = extension, exports, root
+        self.sources, self.depends = tuple(sources), tuple(depends)
+        self._kernels: dict[str, Callable] = {}
+        self._module: list = []
+
+    def get(self, name: str) -> Callable:
+        """The kernel ``name``: compiled ahead of time where the extension is built and current, numba's JIT
+        dispatcher otherwise."""
+        if name not in self._kernels:
+            compiled, jit = self._extension(), _Jit(self.exports[name][0], name)
+            self._kernels[name] = _checked(getattr(compiled, name), self.exports[name][2].split(), jit) if compiled else jit
+        return self._kernels[name]
+
+    def current(self) -> bool:
+        """Whether the install's compiled kernels are there, built from the current source, and not ruled out."""
+        return self._extension() is not None
+
+    def digest(self) -> int:
+        """A 60-bit digest of the kernels' source and of those they call, which the extension keeps."""
+        digest = hashlib.sha256()
+        for relative in self.sources:
+            digest.update((self.root / relative).read_bytes())
+        for other in self.depends:
+            digest.update(other.digest().to_bytes(8, "little"))
+        return int(digest.hexdigest()[:15], 16)
+
+    def setup_arguments(self) -> dict:
+        """``ext_modules`` and ``cmdclass`` for the package's ``setup()``: build_ext compiles the kernels with
+        pycc, for this machine's CPU as the JIT would, and leaves them to the JIT where it cannot."""
+        from setuptools import Extension
+        from setuptools.command.build_ext import build_ext
+
+        kernels = self
+
+        class BuildKernels(build_ext):
+            def build_extension(self, ext: Extension) -> None:
+                target = self.get_ext_fullpath(ext.name)
+                try:
+                    kernels.build(target)
+                except Exception as error:  # noqa: BLE001 - any failure leaves the JIT path, which always works
+                    print(f"{kernels.extension}: not compiled ahead of time ({error}); numba's JIT will compile "
+                          "its kernels", file=sys.stderr)  # fmt: skip
+
+        return {"ext_modules": [Extension(self.extension, sources=[])], "cmdclass": {"build_ext": BuildKernels}}
+
+    def build(self, target: str) -> None:
+        """Write the extension module to ``target`` (its file path): every exported kernel behind a wrapper of
+        fixed arity (so that each keeps its own numba options), and the digest of the source it came from."""
+        from numba.pycc import CC
+
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        cc = CC(self.extension.rsplit(".", 1)[1], source_module=sys.modules[__name__])
+        cc.output_dir, cc.target_cpu = os.path.dirname(target), "host"
+        for name, (module, returns, kinds) in self.exports.items():
+            params = ", ".join(f"a{i}" for i in range(len(kinds.split())))
+            scope = {"kernel": getattr(importlib.import_module(module), name)}
+            exec(f"def {name}({params}):\n    return kernel({params})", scope)
+            cc.export(name, f"{returns}({', '.join(kinds.split())})")(scope[name])
+        scope = {}
+        exec(f"def source_digest():\n    return {self.digest()}", scope)
+        cc.export("source_digest", "i8()")(scope["source_digest"])
+        cc.compile()
+
+    def _extension(self):
+        """The built extension module if it is there, current and not ruled out by :data:`JIT_ONLY`, else None
+        (looked up once a process)."""
+        if not self._module:
+            module = None
+            if os.environ.get(JIT_ONLY) != "jit":
+                try:
+                    module = importlib.import_module(self.extension)
+                except ImportError:
+                    pass
+            self._module.append(module if module is not None and module.source_digest() == self.digest() else None)
+        return self._module[0]
+
+
+CORE = CompiledKernels(
+    "pdmission.kinematics._native",
+    {
+        "dh_frames": (
+            "pdmission.kinematics.chain", "f8[:,:,:,::1]", "f8[:,::1] f8[::1] f8[::1] f8[::1] f8[::1] f8[::1]",
+        ),
+        "scene_pass": (
+            "pdmission.kinematics.bodies",
+            "Tuple((f8[:,:,:,::1], f8[:,:,::1], f8[:,:,::1], f8[:,::1], f8[:,::1], f8[:,::1]))",
+            "f8[:,::1] UniTuple(f8[::1],5) f8[:,::1] f8[::1] f8[::1] f8 b1 f8[:,:,::1] f8 f8[::1] b1 f8[:,::1] "
+            "f8[:,::1] b1[::1] f8 i8[:,::1] f8",
+        ),
+        "pair_distances": (
+            "pdmission.kinematics.distances", "f8[::1]", "f8[:,::1] f8[:,::1] f8[::1] b1[::1] f8[:,::1] f8[:,::1] f8",
+        ),
+        "tool_poses": ("pdmission.kinematics.tool", "UniTuple(f8[:,::1],2)", "f8[:,::1] f8[:,::1]"),
+        "tool_points": ("pdmission.kinematics.tool", "f8[:,::1]", "f8[:,::1] f8[:,::1]"),
+        "line_energies": ("pdmission.energy.paper_formula", "f8[::1]", "f8[::1] f8[:,::1] f8[:,::1] f8[::1] f8[::1]"),
+        "move_parts": (
+            "pdmission.energy.paper_formula", "f8[:,::1]",
+            "f8[::1] f8 f8 f8 f8[:,::1] f8[:,::1] f8[::1] f8[::1] f8[::1]",
+        ),
+    },
+    Path(__file__).resolve().parent.parent,
+    ("kinematics/chain.py", "kinematics/bodies.py", "kinematics/distances.py", "kinematics/tool.py",
+     "energy/paper_formula.py"),
+)  # fmt: skip
+"""The core's batch kernels, built by the root ``setup.py`` into ``pdmission.kinematics._native``."""
 
 
 def native(name: str) -> Callable:
-    """The exported kernel ``name`` (a key of :data:`EXPORTS`): compiled ahead of time where the extension is
-    built and current, numba's JIT dispatcher otherwise."""
-    if name not in _kernels:
-        compiled = _extension()
-        jit = _Jit(name)
-        _kernels[name] = _checked(getattr(compiled, name), EXPORTS[name][2].split(), jit) if compiled else jit
-    return _kernels[name]
-
-
-def is_native() -> bool:
-    """Whether the install's compiled kernels are there and were built from the current source."""
-    return _extension() is not None
-
-
-def source_digest() -> int:
-    """A 60-bit digest of the kernels' source (:data:`SOURCES`), which the extension keeps to be matched."""
-    digest = hashlib.sha256()
-    for relative in SOURCES:
-        digest.update((_ROOT / relative).read_bytes())
-    return int(digest.hexdigest()[:15], 16)
-
-
-_state: list = []
-
-
-def _extension():
-    """The built extension module if it is there and current, else None (looked up once a process)."""
-    if not _state:
-        try:
-            module = importlib.import_module(EXTENSION)
-            _state.append(module if module.source_digest() == source_digest() else None)
-        except ImportError:
-            _state.append(None)
-    return _state[0]
+    """The core's kernel ``name`` (:data:`CORE`)."""
+    return CORE.get(name)
 
 
 class _Jit:
     """The JIT dispatcher of one kernel, imported (with numba) on the first call that needs it."""
 
-    def __init__(self, name: str) -> None:
-        self.name, self._dispatcher = name, None
+    def __init__(self, module: str, name: str) -> None:
+        self.module, self.name, self._dispatcher = module, name, None
 
     def __call__(self, *args):
         if self._dispatcher is None:
-            self._dispatcher = getattr(importlib.import_module(EXPORTS[self.name][0]), self.name)
+            self._dispatcher = getattr(importlib.import_module(self.module), self.name)
         return self._dispatcher(*args)
 
 
@@ -122,7 +186,7 @@ def _checked(compiled: Callable, kinds: list[str], jit: _Jit) -> Callable:
 
 def _check(kind: str) -> Callable[[object], bool]:
     """Whether a value is of the type ``kind``: numba's notation for a C-contiguous array of f8, b1 or i8, a
-    scalar f8 or b1, or a UniTuple of one of these."""
+    scalar of one of these, or a UniTuple of one of these."""
     import numpy as np
 
     if kind.startswith("UniTuple("):
@@ -130,9 +194,12 @@ def _check(kind: str) -> Callable[[object], bool]:
         item, size = _check(inner), int(count)
         return lambda value: type(value) is tuple and len(value) == size and all(item(v) for v in value)
     dtype = np.dtype({"f8": np.float64, "b1": np.bool_, "i8": np.int64}[kind.split("[")[0]])
-    if "[" not in kind:  # a scalar: numpy's float64 is a float; an int goes to the JIT
-        scalar = {"f8": float, "b1": (bool, np.bool_)}[kind]
-        return lambda value: isinstance(value, scalar)
+    if kind == "f8":  # numpy's float64 is a float; an int goes to the JIT
+        return lambda value: isinstance(value, float)
+    if kind == "b1":
+        return lambda value: isinstance(value, (bool, np.bool_))
+    if kind == "i8":
+        return lambda value: isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
     ndim = kind.count(",") + 1
     return lambda value: (
         type(value) is np.ndarray and value.dtype == dtype and value.ndim == ndim and value.flags.c_contiguous

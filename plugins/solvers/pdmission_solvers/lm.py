@@ -21,7 +21,7 @@ from pdmission import (
     goal_error_jacobian,
 )  # fmt: skip
 
-from .lm_kernel import restart_round, search_rows
+from .native import KERNELS
 
 
 class LMSettings(IKSettings):
@@ -58,7 +58,7 @@ class LevenbergMarquardt(IterativeIK):
         batch, n = len(targets), len(self._lower)
         given = _ready(q0, 2) and q0.shape == (batch, n)
         seeds = q0 if given else self.seeds(batch, q0)  # the kernel clips them as seeds() does
-        q, iterations, residual, missed = search_rows(
+        q, iterations, residual, missed = KERNELS.get("search_rows")(
             self._dh, self._lower, self._upper, targets, seeds, *self._search, True
         )
         searches = np.empty(batch, dtype=np.int64)
@@ -73,7 +73,7 @@ class LevenbergMarquardt(IterativeIK):
             tries = min(s.restart_batch, s.restarts - used)
             used += tries
             draws = self.rng.uniform(self._lower, self._upper, size=(failed.size * tries, n))
-            restart_round(
+            KERNELS.get("restart_round")(
                 self._dh, self._lower, self._upper, targets, seeds, failed, draws, *self._search, q, residual,
                 iterations, searches,
             )  # fmt: skip
@@ -96,14 +96,14 @@ class LevenbergMarquardt(IterativeIK):
 
     def first_search(self, targets: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The search, the nearest turns and the residuals in one compiled call."""
-        answers, spent, residual, _ = search_rows(
+        answers, spent, residual, _ = KERNELS.get("search_rows")(
             self._dh, self._lower, self._upper, targets, seeds, *self._search, True
         )
         return answers, residual, spent
 
     def search(self, targets: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each row's whole search in the compiled loop: (answers, iterations spent) per row."""
-        answers, spent, _, _ = search_rows(
+        answers, spent, _, _ = KERNELS.get("search_rows")(
             self._dh, self._lower, self._upper, np.ascontiguousarray(targets, dtype=float),
             np.ascontiguousarray(q, dtype=float), *self._search, False,
         )  # fmt: skip
