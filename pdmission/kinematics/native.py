@@ -170,37 +170,36 @@ class _Jit:
 
 
 def _checked(compiled: Callable, kinds: list[str], jit: _Jit) -> Callable:
-    """``compiled`` behind a check that each argument is of the type ``kinds`` names; others go to ``jit``."""
-    checks = [_check(kind) for kind in kinds]
-    count = len(checks)
+    """``compiled`` behind a check that each argument is of the type ``kinds`` names; others go to ``jit``.
 
-    def call(*args):
-        if len(args) == count and all(check(value) for check, value in zip(checks, args)):
-            return compiled(*args)
-        return jit(*args)
+    The check is written out as one expression per kernel (as dataclasses writes its methods), since a call of
+    ``lm`` for one goal costs a few microseconds and a loop over the arguments would add as much again."""
+    import numpy as np
 
-    call.__name__ = call.__qualname__ = compiled.__name__
-    call.__doc__ = f"The install's compiled ``{compiled.__name__}`` (:mod:`pdmission.kinematics.native`)."
+    names = [f"a{i}" for i in range(len(kinds))]
+    params = ", ".join(names)
+    test = " and ".join(_test(kind, name) for kind, name in zip(kinds, names)) or "True"
+    scope = {"__name__": __name__, "compiled": compiled, "jit": jit, "ndarray": np.ndarray, "integer": np.integer,
+             "bool_": np.bool_, "f8": np.dtype(np.float64), "b1": np.dtype(np.bool_), "i8": np.dtype(np.int64)}  # fmt: skip
+    name = compiled.__name__
+    exec(f"def {name}({params}):\n    if {test}:\n        return compiled({params})\n    return jit({params})\n", scope)
+    call = scope[name]
+    call.__doc__ = f"The install's compiled ``{name}`` (:mod:`pdmission.kinematics.native`)."
     return call
 
 
-def _check(kind: str) -> Callable[[object], bool]:
-    """Whether a value is of the type ``kind``: numba's notation for a C-contiguous array of f8, b1 or i8, a
-    scalar of one of these, or a UniTuple of one of these."""
-    import numpy as np
-
+def _test(kind: str, value: str) -> str:
+    """A Python expression true where ``value`` is of the type ``kind``: numba's notation for a C-contiguous
+    array of f8, b1 or i8, a scalar of one of these, or a UniTuple of one of these."""
     if kind.startswith("UniTuple("):
         inner, count = kind[len("UniTuple(") : -1].rsplit(",", 1)
-        item, size = _check(inner), int(count)
-        return lambda value: type(value) is tuple and len(value) == size and all(item(v) for v in value)
-    dtype = np.dtype({"f8": np.float64, "b1": np.bool_, "i8": np.int64}[kind.split("[")[0]])
+        items = " and ".join(_test(inner, f"{value}[{k}]") for k in range(int(count)))
+        return f"(type({value}) is tuple and len({value}) == {int(count)} and {items})"
     if kind == "f8":  # numpy's float64 is a float; an int goes to the JIT
-        return lambda value: isinstance(value, float)
+        return f"isinstance({value}, float)"
+    if kind == "i8":  # not a bool: its type is bool, not int
+        return f"(type({value}) is int or isinstance({value}, integer))"
     if kind == "b1":
-        return lambda value: isinstance(value, (bool, np.bool_))
-    if kind == "i8":
-        return lambda value: isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-    ndim = kind.count(",") + 1
-    return lambda value: (
-        type(value) is np.ndarray and value.dtype == dtype and value.ndim == ndim and value.flags.c_contiguous
-    )
+        return f"(type({value}) is bool or type({value}) is bool_)"
+    dtype, ndim = kind.split("[")[0], kind.count(",") + 1
+    return f"(type({value}) is ndarray and {value}.dtype is {dtype} and {value}.ndim == {ndim} and {value}.flags.c_contiguous)"
