@@ -146,14 +146,14 @@ def bench_iteration(arm, seed: int, repeats: int = 10) -> None:
     """The normal equations of 8 starts at the defaults' 2,100 points, torch (before) and compiled (now)."""
     import torch
     from pdmission_solvers.learned import Network, TorchArm, make_dataset
-    from pdmission_solvers.learned.levenberg import _Points
+    from pdmission_solvers.learned.levenberg import TrainingPoints
 
     torch.set_num_threads(1)
     data = make_dataset(arm, seed=seed)
     network = Network.for_data(arm, data.x_train)
     params = network.init(8, torch.Generator().manual_seed(seed), dtype=torch.float64)
     x = torch.as_tensor(data.x_train, dtype=torch.float64)
-    points, torch_arm = _Points(network, arm, x), TorchArm(arm, dtype=torch.float64)
+    points, torch_arm = TrainingPoints(network, arm, x), TorchArm(arm, dtype=torch.float64)
     methods = {
         "torch (before)": lambda: [v.numpy() for v in torch_normal_equations(network, torch_arm, params, x)],
         "compiled (now)": lambda: list(points.normal_equations(params.numpy())),

@@ -458,9 +458,9 @@ def test_stpso_trains_and_uses_its_lstm(fitted):
 
 
 def _kernel_points(net, x):
-    from pdmission_solvers.learned.levenberg import _Points
+    from pdmission_solvers.learned.levenberg import TrainingPoints
 
-    return _Points(net, ARM, torch.as_tensor(x, dtype=torch.float64))
+    return TrainingPoints(net, ARM, torch.as_tensor(x, dtype=torch.float64))
 
 
 def _random_weights(net, count, seed):

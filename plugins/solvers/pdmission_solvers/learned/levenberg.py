@@ -53,7 +53,7 @@ def train(
     With a ``margin``, from iteration :data:`MARGIN_FROM` and every :data:`MARGIN_EVERY`, the starts whose lowest
     validation error is more than ``margin`` (a fraction) above the leader's stop: the starts are independent, so
     as long as the start that ends best is never that far behind, the answer is the one all starts give."""
-    fit, val = _Points(network, arm, x), _Points(network, arm, x_val)
+    fit, val = TrainingPoints(network, arm, x), TrainingPoints(network, arm, x_val)
     current = params.detach().cpu().numpy().astype(np.float64)
     kept = current.dtype if params.dtype == torch.float64 else np.float32
 
@@ -94,7 +94,7 @@ def train(
     return GradientResult(best.params.to(params.dtype), best.errors, best.history, losses)
 
 
-class _Points:
+class TrainingPoints:
     """Points (mm) as the compiled kernels read them, for one network's scaling and one arm."""
 
     def __init__(self, network: Network, arm: Arm, x: torch.Tensor) -> None:

@@ -64,13 +64,6 @@ def forward(
             dq[p, j] = half[j] * (1.0 - t * t)
 
 
-def table_widths(hidden: int, joints: int) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
-    """The widths of the left tables (Σ u uᵀ's upper triangle, Σ u Gᵀ, Σ G Gᵀ's upper triangle) and of the
-    right ones (x̃x̃ᵀ, x̃s̃ᵀ, s̃s̃ᵀ) that :func:`normal_equations` fills per point."""
-    e = hidden + 1
-    return (hidden * (hidden + 1) // 2, hidden * joints, joints * (joints + 1) // 2), (16, 4 * e, e * e)
-
-
 @njit(cache=True, nogil=True, fastmath=ACCUMULATE)
 def _point_tables(
     u: np.ndarray, g: np.ndarray, xt: np.ndarray, st: np.ndarray, row: int, l1: np.ndarray, l2: np.ndarray,
