@@ -43,12 +43,19 @@ def timed(code: str, repeats: int, env: dict[str, str] | None = None) -> tuple[f
     for _ in range(repeats):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         started = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                              env=_as_a_user(env or os.environ))  # fmt: skip
         walls.append(time.perf_counter() - started)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
         err = done.stderr
     return float(np.median(walls)), float(np.median(cpus)), err
+
+
+def _as_a_user(env) -> dict[str, str]:
+    """``env`` without PYTHONDONTWRITEBYTECODE (some sandboxes set it): a user's Python keeps the bytecode it
+    compiles, so a warm run reads it instead of compiling pdmission's modules again."""
+    return {key: value for key, value in env.items() if key != "PYTHONDONTWRITEBYTECODE"}
 
 
 def first_run(code: str, env: dict[str, str] | None = None) -> tuple[float, float]:
