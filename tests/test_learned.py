@@ -486,6 +486,27 @@ def test_the_compiled_normal_equations_are_those_of_autograds_jacobian():
         np.testing.assert_allclose(gradient[k], jac.T @ r, rtol=0, atol=1e-9 * np.abs(jac.T @ r).max())
 
 
+def test_the_installs_compiled_fine_tune_gives_the_jits_bits(monkeypatch):
+    from pdmission_solvers.native import KERNELS
+
+    if not KERNELS.current():
+        pytest.skip("the solvers' extension is not built here (CI checks that it is)")
+    net = Network.for_data(ARM, DATA.x_train)
+    params = _random_weights(net, 3, 11).numpy()
+    points = _kernel_points(net, DATA.x_train[:200])
+
+    def answers():
+        return (*points.normal_equations(params), points.squared_errors(params))
+
+    compiled = answers()
+    assert type(KERNELS.get("normal_equations_many")).__name__ != "_Jit"
+    assert type(KERNELS.get("squared_errors")).__name__ != "_Jit"
+    monkeypatch.setattr(KERNELS, "_module", [None])
+    monkeypatch.setattr(KERNELS, "_kernels", {})
+    assert type(KERNELS.get("squared_errors")).__name__ == "_Jit"
+    assert all(np.array_equal(a, b) for a, b in zip(compiled, answers()))
+
+
 def test_the_compiled_gradient_is_the_finite_difference_of_the_sum_of_squares():
     net = Network.for_data(ARM, DATA.x_train)
     params = _random_weights(net, 1, 8).numpy()

@@ -1,5 +1,6 @@
 """The solvers' batch kernels compiled when the plugin was installed (``setup.py``), else numba's JIT: ``lm``'s
-search, so that a run with ``lm`` loads no JIT (:class:`pdmission.CompiledKernels`)."""
+search, so that a run with ``lm`` loads no JIT, and the learned solvers' Levenberg–Marquardt fine-tune, so that the
+first training after an install compiles nothing (:class:`pdmission.CompiledKernels`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 
 from pdmission import CompiledKernels, core_kernels
 
-_LM = "pdmission_solvers.lm_kernel"
+_LM, _FINETUNE = "pdmission_solvers.lm_kernel", "pdmission_solvers.learned.lm_kernel"
 KERNELS = CompiledKernels(
     "pdmission_solvers._native",
     {
@@ -19,9 +20,14 @@ KERNELS = CompiledKernels(
             "f8[:,::1] f8[::1] f8[::1] f8[:,::1] f8[:,::1] i8[::1] f8[:,::1] f8 i8 i8 f8 f8 f8 f8[:,::1] f8[::1] i8[::1] "
             "i8[::1]",
         ),
+        "normal_equations_many": (
+            _FINETUNE, "f8[::1]", "f8[:,::1] f8[:,::1] f8[:,::1] f8[:,::1] f8[::1] f8[::1] i8 f8[:,:,::1] f8[:,::1]",
+        ),
+        "squared_errors": (_FINETUNE, "f8[:,::1]", "f8[:,::1] f8[:,::1] f8[:,::1] f8[:,::1] f8[::1] f8[::1] i8"),
     },
     Path(__file__).resolve().parent,
-    ("lm_kernel.py",),
+    ("lm_kernel.py", "learned/lm_kernel.py"),
     depends=(core_kernels,),
 )  # fmt: skip
-"""``lm``'s compiled search (:mod:`.lm_kernel`), which calls the core's tool Jacobian."""
+"""``lm``'s compiled search (:mod:`.lm_kernel`) and the learned fine-tune's normal equations
+(:mod:`.learned.lm_kernel`), which call the core's tool Jacobian."""

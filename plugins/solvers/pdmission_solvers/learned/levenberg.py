@@ -4,9 +4,9 @@ MATLAB's default network trainer (``trainlm``, the paper's toolbox) is Levenberg
 network of 76 weights on a few thousand points it is the method that reaches what the weights can hold:
 the normal equations of 76 unknowns are cheap, and a damped Gauss–Newton step goes where first-order
 steps crawl. Each iteration, per start: JᵀJ and Jᵀr of the written-out network and tool Jacobians, summed
-in Kronecker blocks by a compiled kernel (:func:`.lm_kernel.normal_equations`; J itself, 3N × 76, is never
-formed), the step δ = −(JᵀJ + λ·mean(diag JᵀJ)·I)⁻¹ Jᵀr, taken if it lowers the training sum of squares
-(then λ ← λ/3), refused otherwise (λ ← 10λ; the start stays where it was, and so do its normal equations,
+in Kronecker blocks by a compiled kernel (:func:`.lm_kernel.normal_equations`, built at install, else the JIT:
+:mod:`pdmission_solvers.native`; J itself, 3N × 76, is never formed), the step
+δ = −(JᵀJ + λ·mean(diag JᵀJ)·I)⁻¹ Jᵀr, taken if it lowers the training sum of squares (then λ ← λ/3), refused otherwise (λ ← 10λ; the start stays where it was, and so do its normal equations,
 which are not recomputed). Each start keeps the parameters of its lowest validation error and the phase
 stops after ``patience`` iterations in which no start found a lower one. The starts are independent, so a
 start that falls far behind can stop without changing the others (``margin``). Runs in float64 (numpy and
@@ -20,7 +20,7 @@ import torch
 
 from pdmission import Arm, dh_table
 
-from . import lm_kernel
+from ..native import KERNELS
 from .gradient import BestSoFar, GradientResult, Progress
 from .network import Network
 
@@ -108,13 +108,13 @@ class TrainingPoints:
 
     def squared_errors(self, params: np.ndarray) -> np.ndarray:
         """(P, N) squared distances, mm², of P networks' tool points to the points."""
-        return lm_kernel.squared_errors(np.ascontiguousarray(params), self.xn, self.x, self.dh, self.mid, self.half,
-                                        self.hidden)  # fmt: skip
+        return KERNELS.get("squared_errors")(np.ascontiguousarray(params), self.xn, self.x, self.dh, self.mid,
+                                             self.half, self.hidden)  # fmt: skip
 
     def normal_equations(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(P,) sums of squares, (P, D, D) JᵀJ and (P, D) Jᵀr of P networks at the points."""
         count, size = params.shape
         normal, gradient = np.empty((count, size, size)), np.empty((count, size))
-        cost = lm_kernel.normal_equations_many(np.ascontiguousarray(params), self.xn, self.x, self.dh, self.mid,
-                                               self.half, self.hidden, normal, gradient)  # fmt: skip
+        cost = KERNELS.get("normal_equations_many")(np.ascontiguousarray(params), self.xn, self.x, self.dh,
+                                                    self.mid, self.half, self.hidden, normal, gradient)  # fmt: skip
         return cost, normal, gradient
