@@ -75,7 +75,7 @@ class STPSOBPSettings(PSOBPSettings):
     lstm_features: int = Field(5, ge=1, description="the LSTM's 5 input and 5 output neurons")
     lstm_hidden: int = Field(50, ge=1)
     lstm_window: int = Field(5, ge=1, description="steps of personal-best velocity the LSTM reads")
-    lstm_epochs: int = Field(100, ge=0)
+    lstm_epochs: int = Field(50, ge=0, description="full-batch Adam epochs of each LSTM fit")
     lstm_learning_rate: float = Field(0.01, gt=0)
     lstm_warmup: int = Field(20, ge=1, description="iterations before the LSTM term is first used")
     lstm_retrain: int = Field(40, ge=1, description="iterations between LSTM retrainings")
