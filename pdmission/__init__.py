@@ -72,10 +72,12 @@ _API = ("plan", "PlannedMission", "solver", "energy_model")
 """The Python API (:func:`pdmission.plan` and the names beside it), imported on first use (so that a plugin's ``import pdmission`` stays light)."""
 _COMPILED = {
     "kinematics.tool": (
-        "dh_table", "joint_turns", "line_points", "link_point", "tool_point", "tool_points", "tool_pose_jacobian", "tool_poses",
-        "turning_joints",
+        "column_points", "dh_table", "joint_turns", "line_points", "link_point", "sin_cos", "tool_point", "tool_points",
+        "tool_pose_jacobian", "tool_poses", "turning_joints",
     ),
-    "energy.paper_formula": ("line_duration", "line_energy", "line_energies", "move_parts", "paper_parts"),
+    "energy.paper_formula": (
+        "line_duration", "line_energy", "line_energy_columns", "line_energies", "move_parts", "paper_parts",
+    ),
 }
 """The compiled kinematics core and the paper's energy formula (numba kernels a plugin's kernels call),
 imported on first use: ``import pdmission`` does not load numba."""
@@ -140,6 +142,7 @@ __all__ = [
     "accepted",
     "axis_angle",
     "cache_key",
+    "column_points",
     "dh_table",
     "energy_model",
     "goal_error",
@@ -155,10 +158,12 @@ __all__ = [
     "line_duration",
     "line_energies",
     "line_energy",
+    "line_energy_columns",
     "line_points",
     "link_point",
     "move_parts",
     "paper_parts",
+    "sin_cos",
     "tool_point",
     "tool_points",
     "tool_pose_jacobian",

@@ -4,7 +4,8 @@ A move turning joint i by Δθᵢ in T seconds, with m the arm's mass plus the s
 E_rot = Σ ½ Iᵢ (Δθᵢ / T)², E_pot = m g |Δh|, E_trans = ½ m (d / T)², E_fric = k m g d. The ``paper`` energy
 model prices its moves with :func:`move_parts`; the refiners' compiled searches price a candidate with
 :func:`line_energy`, from the model's closed form (:meth:`~pdmission.EnergyModel.line_form`: the moments
-of inertia, the mean joint speeds, then m, g and k) and the candidate's tool rise and path.
+of inertia, the mean joint speeds, then m, g and k) and the candidate's tool rise and path, or several
+candidates side by side with :func:`line_energy_columns`.
 """
 
 from __future__ import annotations
@@ -23,16 +24,31 @@ def paper_parts(
 ) -> tuple[float, float, float, float]:  # fmt: skip
     """(rot, pot, trans, fric) J of one move q_a → q_b (n,) rad in ``duration`` s, its tool rise and path in
     mm. A move of no duration has no translational part, and its joints' travel counts as made in 1 s."""
+    rot = 0.0
+    for i in range(q_a.shape[0]):
+        rot += _joint_part(inertia[i], q_a[i], q_b[i], duration)
+    pot, trans, fric = _tool_parts(mass, g, friction, duration, rise_mm, path_mm)
+    return 0.5 * rot, pot, trans, fric
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _joint_part(inertia: float, a: float, b: float, duration: float) -> float:
+    """2 E_rot of one joint turning a → b in ``duration`` s (in 1 s where the move has no duration)."""
+    omega = abs(b - a) / (duration if duration > 0.0 else 1.0)
+    return inertia * omega * omega
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tool_parts(
+    mass: float, g: float, friction: float, duration: float, rise_mm: float, path_mm: float
+) -> tuple[float, float, float]:
+    """(pot, trans, fric) J of a move of ``duration`` s whose tool rises ``rise_mm`` along a path of ``path_mm``."""
     path = path_mm * MM
     pot = mass * g * abs(rise_mm) * MM
     fric = friction * mass * g * path
     moving = duration > 0.0
     safe = duration if moving else 1.0
-    rot = 0.0
-    for i in range(q_a.shape[0]):
-        omega = abs(q_b[i] - q_a[i]) / safe
-        rot += inertia[i] * omega * omega
-    return 0.5 * rot, pot, 0.5 * mass * (path / safe) ** 2 if moving else 0.0, fric
+    return pot, 0.5 * mass * (path / safe) ** 2 if moving else 0.0, fric
 
 
 @njit(cache=True, nogil=True)
@@ -54,6 +70,31 @@ def line_energy(form: np.ndarray, start: np.ndarray, q: np.ndarray, rise_mm: flo
         form[:n], form[2 * n], form[2 * n + 1], form[2 * n + 2], start, q, duration, rise_mm, path_mm
     )
     return pot + fric + (rot + trans)
+
+
+@njit(cache=True, nogil=True)
+def line_energy_columns(
+    form: np.ndarray, start: np.ndarray, q: np.ndarray, rise_mm: np.ndarray, path_mm: np.ndarray, count: int,
+    out: np.ndarray, duration: np.ndarray,
+) -> None:  # fmt: skip
+    """``out[c]`` = :func:`line_energy` of the straight move start → ``q[:, c]`` (n, ≥ count) with tool rise and path
+    ``rise_mm[c]``, ``path_mm[c]``, bit for bit, for c < count: the moves side by side (SIMD), ``duration``
+    (≥ count) scratch."""
+    n = start.shape[0]
+    for c in range(count):
+        duration[c], out[c] = 0.0, 0.0
+    for i in range(n):
+        speed = form[n + i]
+        for c in range(count):
+            duration[c] = max(duration[c], abs(q[i, c] - start[i]) / speed)
+    for i in range(n):
+        inertia = form[i]
+        for c in range(count):
+            out[c] += _joint_part(inertia, start[i], q[i, c], duration[c])
+    mass, g, friction = form[2 * n], form[2 * n + 1], form[2 * n + 2]
+    for c in range(count):
+        pot, trans, fric = _tool_parts(mass, g, friction, duration[c], rise_mm[c], path_mm[c])
+        out[c] = pot + fric + (0.5 * out[c] + trans)
 
 
 @njit(cache=True, nogil=True)

@@ -5,6 +5,8 @@ written form of the chain that ``lm``, ``cm-sa``, ``analytic`` and ``energy-opt`
 
 - :func:`tool_point`: the tool point from each joint's cosine and sine, the chain applied to the point
   from the tool inwards (a rotation and a shift per joint, a third of a frame product's arithmetic);
+- :func:`column_points`: the tool points of several joint vectors side by side (SIMD), from their cosines and
+  sines, which :func:`sin_cos` computes several at a time;
 - :func:`line_points`: the tool points at the interior samples of a straight joint-space line, each
   joint's cosine and sine turned by a fixed rotation per sample (no cosine or sine per sample);
 - :func:`tool_pose_jacobian`: the tool point, the tool axis and the geometric Jacobian, by frames from
@@ -82,6 +84,48 @@ def joint_turns(dh: np.ndarray, q: np.ndarray, cos_t: np.ndarray, sin_t: np.ndar
         cos_t[i], sin_t[i] = math.cos(theta), math.sin(theta)
 
 
+HALF_PI_PARTS = (1.57079632673412561417e00, 6.07710050630396597660e-11, 2.02226624871116645580e-21)
+"""π/2 in three parts (fdlibm's), the first two with trailing zero bits: k · part is exact for the k of any
+joint angle, so an angle less k · π/2 keeps its bits (Cody–Waite reduction)."""
+SIN_TERMS = (
+    -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+    2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10,
+)  # fmt: skip
+"""fdlibm's minimax polynomial for sin on [−π/4, π/4], past its first term (x³ onwards)."""
+COS_TERMS = (
+    4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+    -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11,
+)  # fmt: skip
+"""fdlibm's minimax polynomial for cos on [−π/4, π/4], past its first two terms (x⁴ onwards)."""
+
+
+@njit(cache=True, nogil=True)
+def sin_cos(x: float) -> tuple[float, float]:
+    """(cos x, sin x) within an ulp of libm's for |x| below about 10⁶, without a call or a branch: a loop over
+    angles calling it runs several at once (SIMD), where ``math.cos`` and ``math.sin`` are one call each. The
+    angle less the nearest multiple k of π/2 (Cody–Waite, no 'fast' arithmetic here: the parts' order is the
+    reduction) goes through fdlibm's polynomials, then k's quadrant swaps and signs them."""
+    p1, p2, p3 = HALF_PI_PARTS
+    s1, s2, s3, s4, s5, s6 = SIN_TERMS
+    c1, c2, c3, c4, c5, c6 = COS_TERMS
+    k = math.floor(x * (2.0 / math.pi) + 0.5)
+    r = ((x - k * p1) - k * p2) - k * p3
+    z = r * r
+    w = z * z
+    sin_r = r + r * z * (s1 + z * (s2 + z * s3) + z * w * (s4 + z * (s5 + z * s6)))
+    tail = z * (c1 + z * (c2 + z * c3)) + w * w * (c4 + z * (c5 + z * c6))
+    half = 0.5 * z
+    head = 1.0 - half
+    cos_r = head + (((1.0 - head) - half) + z * tail)
+    quadrant = int(k) & 3
+    odd = quadrant & 1
+    sin_x = cos_r if odd else sin_r
+    cos_x = sin_r if odd else cos_r
+    sin_x = -sin_x if quadrant & 2 else sin_x
+    cos_x = -cos_x if (quadrant + 1) & 2 else cos_x
+    return cos_x, sin_x
+
+
 @njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
 def line_points(
     dh: np.ndarray,
@@ -96,21 +140,30 @@ def line_points(
     """Fill ``points`` (3, m) with the tool points at samples 1 … m of a joint-space line from the joint
     angles of cosines and sines ``start_*``, joint i turning by the angle of ``turn_c[i]``, ``turn_s[i]``
     per sample; ``cos_k``, ``sin_k`` (n, m) are scratch. Samples run innermost, side by side."""
-    n, m = dh.shape[0], points.shape[1]
+    m = points.shape[1]
     turning = turning_joints(dh)
     for i in range(turning):
         c, s = start_cos[i], start_sin[i]
         for k in range(m):
             c, s = c * turn_c[i] - s * turn_s[i], s * turn_c[i] + c * turn_s[i]
             cos_k[i, k], sin_k[i, k] = c, s
+    column_points(dh, cos_k, sin_k, m, points)
+
+
+@njit(cache=True, nogil=True, fastmath=GEOMETRY_MATH)
+def column_points(dh: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, count: int, points: np.ndarray) -> None:
+    """Fill ``points[:, :count]`` (3, ≥ count) with the tool points of ``count`` joint vectors side by side, joint
+    i's cosines and sines (offsets included) in ``cos_t[i, :count]``, ``sin_t[i, :count]``: the vectors run
+    innermost, so that several are evaluated at once (SIMD)."""
+    n, turning = dh.shape[0], turning_joints(dh)
     last = dh[n - 1, 1] if turning < n else 0.0
-    for k in range(m):
+    for k in range(count):
         points[0, k], points[1, k], points[2, k] = 0.0, 0.0, last
     for i in range(turning - 1, -1, -1):
         a, d, ca, sa = dh[i, 0], dh[i, 1], dh[i, 2], dh[i, 3]
-        for k in range(m):
+        for k in range(count):
             points[0, k], points[1, k], points[2, k] = link_point(
-                points[0, k], points[1, k], points[2, k], cos_k[i, k], sin_k[i, k], a, d, ca, sa
+                points[0, k], points[1, k], points[2, k], cos_t[i, k], sin_t[i, k], a, d, ca, sa
             )
 
 

@@ -4,15 +4,21 @@ cooling rule between them, in one loop (:func:`anneal`, one level: :func:`anneal
 Used where the energy model is priced in closed form from a straight line's geometry
 (:meth:`pdmission.EnergyModel.line_form`, the ``paper`` model); with an ``accept`` rule, each step runs in
 two halves (:func:`propose_step`, :func:`settle_step`) with the rule asked between them, and the levels in
-Python. The
-algorithm is :mod:`.cmsa`'s, step for step, with the same random numbers (drawn by the caller from each
-target's stream). A candidate's move is priced as ``straight_move`` prices it: the tool point on
-``samples`` points of its joint-space line, the interior ones by turning each joint's cosine and sine
-along the line (one rotation per sample instead of a cosine and a sine), the two ends exactly, by the
-core's compiled chain (:func:`pdmission.tool_point`, :func:`pdmission.line_points`) and priced by the
-paper's formula (:func:`pdmission.line_energy`). The geometry is equal to
-``Arm.fk``'s to about 1e-12 mm; the tolerance is kept ``TOLERANCE_MARGIN`` inside,
-so an answer the kernel finds within it is within it by ``Arm.fk`` too.
+Python. The algorithm is :mod:`.cmsa`'s, step for step, with the same random numbers (drawn by the caller
+from each target's stream).
+
+A step's candidates, one per chain, are evaluated side by side: the chains are independent, so step k of
+every chain of a target runs at once, each array laid out chain innermost (``(n, K)``: joint by chain), so
+that the compiled loops work on several chains at a time (SIMD): the Logistic maps and the candidates
+(:func:`_propose_columns`), their joints' cosines and sines (:func:`pdmission.sin_cos`, a polynomial, where a
+call to ``math.cos`` and ``math.sin`` is one angle at a time) and their tool points
+(:func:`pdmission.column_points`); then the Metropolis choices (:func:`_settle_columns`). A candidate's move
+is priced as ``straight_move`` prices it: the tool point on ``samples`` points of its joint-space line, the
+interior ones by turning each joint's cosine and sine along the line (one rotation per sample instead of a
+cosine and a sine), the moves that need a price side by side (:func:`_price_columns`), and priced by the
+paper's formula (:func:`pdmission.line_energy`). The geometry is equal to ``Arm.fk``'s to about 1e-12 mm;
+the tolerance is kept ``TOLERANCE_MARGIN`` inside, so an answer the kernel finds within it is within it by
+``Arm.fk`` too.
 
 A candidate inside the tolerance is first priced from its end points alone, its path taken as the chord
 (:func:`_chord_price`, a floor under its price, the energy rising with the path); where the Metropolis draw
@@ -26,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from pdmission import joint_turns, line_energy, line_points, tool_point, turning_joints
+from pdmission import column_points, line_energy, line_energy_columns, sin_cos, turning_joints
 
 TOLERANCE_MARGIN = 1e-9
 """mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
@@ -37,38 +43,9 @@ CHORD_MARGIN = 1e-9
 
 
 @njit(cache=True, inline="always")
-def _tool(dh: np.ndarray, q: np.ndarray, cos_t: np.ndarray, sin_t: np.ndarray, out: np.ndarray) -> None:
-    """The tool point of q into ``out`` (3,), its joints' cosines and sines into ``cos_t``, ``sin_t``."""
-    joint_turns(dh, q, cos_t, sin_t)
-    out[0], out[1], out[2] = tool_point(dh, cos_t, sin_t)
-
-
-@njit(cache=True, inline="always")
-def _price(dh, form, start, start_cos, start_sin, start_point, q, end_point, turn_c, turn_s, points, cos_k, sin_k) -> float:
-    """J of the straight move start → q (the paper model's four parts), its path on ``points.shape[1] + 2``
-    points of its line."""
-    m = points.shape[1]
-    for i in range(turning_joints(dh)):
-        step = (q[i] - start[i]) / (m + 1)
-        turn_c[i], turn_s[i] = math.cos(step), math.sin(step)
-    line_points(dh, start_cos, start_sin, turn_c, turn_s, points, cos_k, sin_k)
-    path = 0.0
-    last0, last1, last2 = start_point[0], start_point[1], start_point[2]
-    for k in range(m + 1):
-        if k < m:
-            p0, p1, p2 = points[0, k], points[1, k], points[2, k]
-        else:
-            p0, p1, p2 = end_point[0], end_point[1], end_point[2]
-        d0, d1, d2 = p0 - last0, p1 - last1, p2 - last2
-        path += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        last0, last1, last2 = p0, p1, p2
-    return line_energy(form, start, q, end_point[2] - start_point[2], path)
-
-
-@njit(cache=True, inline="always")
 def _chord_price(dh, form, start, start_point, q, end_point) -> float:
-    """A floor under :func:`_price`'s J of the move start → q: its path taken as the chord between its end
-    points (no path on the line is shorter), kept ``CHORD_MARGIN`` short against the rounding of either sum."""
+    """A floor under the J of the move start → q (:func:`_price_columns`): its path taken as the chord between its
+    end points (no path on the line is shorter), kept ``CHORD_MARGIN`` short against the rounding of either sum."""
     d0, d1, d2 = end_point[0] - start_point[0], end_point[1] - start_point[1], end_point[2] - start_point[2]
     chord = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * (1.0 - CHORD_MARGIN)
     return line_energy(form, start, q, end_point[2] - start_point[2], chord)
@@ -81,143 +58,274 @@ def _metropolis(uniform: float, rise: float, temperature: float) -> bool:
     return rise <= 0.0 or uniform < math.exp(-max(rise, 0.0) / temperature)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _logistic(r: float) -> float:
     return min(max(4.0 * r * (1.0 - r), 1e-9), 1.0 - 1e-9)
 
 
 @njit(cache=True)
+def _columns(n: int, chains: int):
+    """Scratch for one target's K chains side by side: the candidates' columns (:func:`_propose_columns`) and
+    the pricing's (:func:`_price_columns`)."""
+    candidates = (
+        np.empty((n, chains)), np.empty((n, chains)), np.empty((n, chains)), np.empty((3, chains)),
+        np.empty(chains), np.empty(chains),
+    )  # fmt: skip
+    pricing = (
+        np.empty((n, chains)), np.empty((n, chains)), np.empty((n, chains)), np.empty((n, chains)),
+        np.empty((3, chains)), np.empty((3, chains)), np.empty((3, chains)), np.empty(chains), np.empty(chains),
+        np.empty(chains), np.empty(chains), np.empty(chains), np.empty(chains, np.int64), np.empty(chains),
+    )  # fmt: skip
+    return candidates, pricing
+
+
+@njit(cache=True)
+def _turns(dh, q, count, cos_t, sin_t, points) -> None:
+    """The cosines and sines (:func:`pdmission.sin_cos`) of the turning joints of the columns ``q[:, :count]``
+    (n, ≥ count) into ``cos_t``, ``sin_t``, their tool points into ``points`` (3, ≥ count)."""
+    for i in range(turning_joints(dh)):
+        offset = dh[i, 4]
+        for c in range(count):
+            cos_t[i, c], sin_t[i, c] = sin_cos(q[i, c] + offset)
+    column_points(dh, cos_t, sin_t, count, points)
+
+
+@njit(cache=True)
+def _start(dh, q):
+    """The start of a target's moves: (q (n,), its turning joints' cosines and sines (n, 1), its tool point (3,))."""
+    n = q.shape[0]
+    column, cos_t, sin_t, point = np.empty((n, 1)), np.empty((n, 1)), np.empty((n, 1)), np.empty((3, 1))
+    column[:, 0] = q
+    _turns(dh, column, 1, cos_t, sin_t, point)
+    return q.copy(), cos_t, sin_t, point[:, 0].copy()
+
+
+@njit(cache=True)
+def _chord_prices(form, start, candidates, pricing) -> None:
+    """Every candidate's :func:`_chord_price` into ``pricing``'s floors, side by side."""
+    q, _, _, end, _, _ = candidates
+    rise, length, floor, duration = pricing[7], pricing[8], pricing[9], pricing[11]
+    chains, p0 = q.shape[1], start[3]
+    for c in range(chains):
+        d0, d1, d2 = end[0, c] - p0[0], end[1, c] - p0[1], end[2, c] - p0[2]
+        length[c] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * (1.0 - CHORD_MARGIN)
+        rise[c] = end[2, c] - p0[2]
+    line_energy_columns(form, start[0], q, rise, length, chains, floor, duration)
+
+
+@njit(cache=True)
+def _price_columns(dh, form, start, candidates, need, count, samples, pricing) -> None:
+    """J of the straight moves from ``start`` (:func:`_start`) to the candidates ``need[:count]`` (columns of
+    ``candidates``, :func:`_columns`) into ``pricing``'s prices at their columns (the chord prices' rises are
+    theirs): their paths on ``samples`` points of their lines, the interior ones each joint's cosine and sine
+    turned by the line's step per sample, the moves side by side."""
+    q, _, _, end, _, _ = candidates
+    turn_c, turn_s, cos_k, sin_k, points, last, tail, rise, length, _, price, duration, _, _ = pricing
+    q0, c0, s0, p0 = start
+    chains, m = q.shape[1], samples - 2
+    for i in range(turning_joints(dh)):  # every column's step (no gather: side by side), then the needed ones'
+        for c in range(chains):
+            cos_k[i, c], sin_k[i, c] = sin_cos((q[i, c] - q0[i]) / (m + 1))
+        for p in range(count):
+            turn_c[i, p], turn_s[i, p] = cos_k[i, need[p]], sin_k[i, need[p]]
+        for p in range(count):
+            cos_k[i, p], sin_k[i, p] = c0[i, 0], s0[i, 0]
+    for p in range(count):
+        last[0, p], last[1, p], last[2, p], length[p] = p0[0], p0[1], p0[2], 0.0
+        tail[0, p], tail[1, p], tail[2, p] = end[0, need[p]], end[1, need[p]], end[2, need[p]]
+    for _ in range(m):
+        for i in range(turning_joints(dh)):
+            for p in range(count):
+                c, s = cos_k[i, p], sin_k[i, p]
+                cos_k[i, p] = c * turn_c[i, p] - s * turn_s[i, p]
+                sin_k[i, p] = s * turn_c[i, p] + c * turn_s[i, p]
+        column_points(dh, cos_k, sin_k, count, points)
+        for p in range(count):
+            d0, d1, d2 = points[0, p] - last[0, p], points[1, p] - last[1, p], points[2, p] - last[2, p]
+            length[p] += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            last[0, p], last[1, p], last[2, p] = points[0, p], points[1, p], points[2, p]
+    for p in range(count):
+        d0, d1, d2 = tail[0, p] - last[0, p], tail[1, p] - last[1, p], tail[2, p] - last[2, p]
+        length[p] += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    for p in range(count - 1, -1, -1):  # need is increasing: a column's path lands at or after its slot
+        length[need[p]] = length[p]
+    line_energy_columns(form, q0, q, rise, length, chains, price, duration)
+
+
+@njit(cache=True)
 def score(dh, form, targets, previous, q, samples, price):
     """(B, K) error (mm) and energy (J, inf where not ``price``) of candidates q (B, K, n), each a move
-    from its target's row of ``previous``: one kinematics pass for both."""
+    from its target's row of ``previous``: one kinematics pass for both, the candidates side by side."""
     batch, chains, n = q.shape
     error = np.empty((batch, chains))
     cost = np.full((batch, chains), np.inf)
-    cos_t, sin_t, turn_c, turn_s, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    start_point, end_point = np.empty(3), np.empty(3)
-    line, cos_k, sin_k = np.empty((3, samples - 2)), np.empty((n, samples - 2)), np.empty((n, samples - 2))
+    candidates, pricing = _columns(n, chains)
+    columns, cos_t, sin_t, end, _, _ = candidates
+    need = pricing[12]
     for b in range(batch):
-        _tool(dh, previous[b], start_cos, start_sin, start_point)
+        start = _start(dh, previous[b])
+        count = 0
         for c in range(chains):
-            _tool(dh, q[b, c], cos_t, sin_t, end_point)
-            d0, d1, d2 = end_point[0] - targets[b, 0], end_point[1] - targets[b, 1], end_point[2] - targets[b, 2]
-            error[b, c] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            columns[:, c] = q[b, c]
             if price[b, c]:
-                cost[b, c] = _price(
-                    dh, form, previous[b], start_cos, start_sin, start_point, q[b, c], end_point, turn_c, turn_s,
-                    line, cos_k, sin_k,
-                )  # fmt: skip
+                need[count] = c
+                count += 1
+        _turns(dh, columns, chains, cos_t, sin_t, end)
+        for c in range(chains):
+            d0, d1, d2 = end[0, c] - targets[b, 0], end[1, c] - targets[b, 1], end[2, c] - targets[b, 2]
+            error[b, c] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        _chord_prices(form, start, candidates, pricing)
+        _price_columns(dh, form, start, candidates, need, count, samples, pricing)
+        for p in range(count):
+            cost[b, need[p]] = pricing[10][need[p]]
     return error, cost
 
 
-@njit(cache=True, inline="always")
-def _propose(b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidate) -> float:
-    """Chain c of target b, step k: turn its Logistic maps, write its candidate (Eq. 31); return ω1 (Eq. 29)."""
-    w = _logistic(chaos_w[b, c])
-    chaos_w[b, c] = w
-    for j in range(x.shape[2]):
-        r = _logistic(chaos_x[b, c, j])
-        chaos_x[b, c, j] = r
-        value = x[b, c, j] + sigma[li, j] * perturb[li, k, c, j] * r
-        candidate[j] = min(max(value, lower[b, j]), upper[b, j])
-    return w * weight_min + ramp
-
-
-@njit(cache=True, inline="always")
-def _settle(
-    b, c, candidate, new_error, usable, w1, uniform, temperature, dh, form, previous, start_cos, start_sin,
-    start_point, end_point, x, error, cost, best_q, best_error, best_cost, tolerance, scales, buffers, line,
+@njit(cache=True)
+def _propose_columns(
+    dh, target, k, x, chaos_w, chaos_x, sigma, lower, upper, draws, spread, ramp, weight_min, candidates
 ):  # fmt: skip
-    """Take or leave chain c's candidate: priced where it may be taken, then Metropolis on Δα (Eq. 32)
-    inside the tolerance and 'closer' outside it; the chain's best kept (see :mod:`.cmsa`)."""
-    turn_c, turn_s, cos_k, sin_k = buffers
-    inside, closer = error[b, c] <= tolerance[b], new_error < error[b, c]
-    if inside and not usable or not inside and not closer:
-        return
-    error_scale, energy_scale = scales[b, 0], scales[b, 1]
-    if inside:
-        now = 100.0 * (w1 * error[b, c] / error_scale + (1.0 - w1) * cost[b, c] / energy_scale)
-        if w1 <= 1.0:  # α rises with the energy: a candidate its chord's price rejects, its path's rejects too
-            floor = _chord_price(dh, form, previous[b], start_point, candidate, end_point)
-            low = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * floor / energy_scale)
-            if not _metropolis(uniform, low - now, temperature):
-                return
-    new_cost = _price(
-        dh, form, previous[b], start_cos, start_sin, start_point, candidate, end_point, turn_c, turn_s, line,
-        cos_k, sin_k,
-    )  # fmt: skip
-    if inside:
-        new = 100.0 * (w1 * new_error / error_scale + (1.0 - w1) * new_cost / energy_scale)
-        moved = _metropolis(uniform, new - now, temperature)
-    else:
-        moved = True
-    if not moved:
-        return
-    for j in range(x.shape[2]):
-        x[b, c, j] = candidate[j]
-    error[b, c], cost[b, c] = new_error, new_cost
-    better = usable and new_cost < best_cost[b, c]
-    nearer = not usable and new_error < best_error[b, c] and not np.isfinite(best_cost[b, c])
-    if better or nearer:
-        for j in range(x.shape[2]):
-            best_q[b, c, j] = candidate[j]
-        best_error[b, c] = new_error
-    if better:
-        best_cost[b, c] = new_cost
+    """Step k of a target's chains side by side: turn their Logistic maps (``chaos_w`` (K,), ``chaos_x`` (n, K)),
+    write their candidates (Eq. 31) from their points ``x`` (n, K), ω1 (Eq. 29), tool points and errors from
+    ``target`` into ``candidates`` (:func:`_columns`). ``sigma``, ``lower``, ``upper`` (n,) are the target's,
+    its perturbations ``spread[0] + spread[1] · draws`` (``draws`` (steps, K, n): uniforms in [0, 1) taken to
+    [−1, 1) as numpy's ``uniform(-1, 1)`` takes them, or perturbations already, with spread (0, 1))."""
+    q, cos_t, sin_t, end, weight, error = candidates
+    n, chains = x.shape
+    low, wide = spread
+    for c in range(chains):
+        w = _logistic(chaos_w[c])
+        chaos_w[c] = w
+        weight[c] = w * weight_min + ramp
+    for j in range(n):
+        for c in range(chains):
+            r = _logistic(chaos_x[j, c])
+            chaos_x[j, c] = r
+            value = x[j, c] + sigma[j] * (low + wide * draws[k, c, j]) * r
+            q[j, c] = min(max(value, lower[j]), upper[j])
+    _turns(dh, q, chains, cos_t, sin_t, end)
+    for c in range(chains):
+        d0, d1, d2 = end[0, c] - target[0], end[1, c] - target[1], end[2, c] - target[2]
+        error[c] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-@njit(cache=True, inline="always")
-def _distance(point, targets, b) -> float:
-    d0, d1, d2 = point[0] - targets[b, 0], point[1] - targets[b, 1], point[2] - targets[b, 2]
-    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+@njit(cache=True)
+def _settle_columns(
+    dh, form, start, candidates, usable, uniform, temperature, tolerance, scales, x, error, cost, best_q,
+    best_error, best_cost, samples, pricing,
+):  # fmt: skip
+    """Take or leave each chain's candidate (:func:`_propose_columns`): priced where it may be taken (those
+    that pass the chord's floor side by side), then Metropolis on Δα (Eq. 32) inside the tolerance and
+    'closer' outside it; the chain's best kept (see :mod:`.cmsa`). One target's chains: ``x``, ``best_q``
+    (n, K), the others (K,)."""
+    q, _, _, _, weight, new_error = candidates
+    floor, price, need, now = pricing[9], pricing[10], pricing[12], pricing[13]
+    error_scale, energy_scale = scales[0], scales[1]
+    _chord_prices(form, start, candidates, pricing)
+    count = 0
+    for c in range(x.shape[1]):
+        inside, closer = error[c] <= tolerance, new_error[c] < error[c]
+        if inside and not usable[c] or not inside and not closer:
+            continue
+        if inside:
+            w1 = weight[c]
+            now[c] = 100.0 * (w1 * error[c] / error_scale + (1.0 - w1) * cost[c] / energy_scale)
+            if w1 <= 1.0:  # α rises with the energy: a candidate its chord's price rejects, its path's rejects too
+                low = 100.0 * (w1 * new_error[c] / error_scale + (1.0 - w1) * floor[c] / energy_scale)
+                if not _metropolis(uniform[c], low - now[c], temperature):
+                    continue
+        need[count] = c
+        count += 1
+    _price_columns(dh, form, start, candidates, need, count, samples, pricing)
+    for p in range(count):
+        c = need[p]
+        new_cost = price[c]
+        if error[c] <= tolerance:
+            w1 = weight[c]
+            new = 100.0 * (w1 * new_error[c] / error_scale + (1.0 - w1) * new_cost / energy_scale)
+            if not _metropolis(uniform[c], new - now[c], temperature):
+                continue
+        x[:, c] = q[:, c]
+        error[c], cost[c] = new_error[c], new_cost
+        better = usable[c] and new_cost < best_cost[c]
+        nearer = not usable[c] and new_error[c] < best_error[c] and not np.isfinite(best_cost[c])
+        if better or nearer:
+            best_q[:, c] = q[:, c]
+            best_error[c] = new_error[c]
+        if better:
+            best_cost[c] = new_cost
+
+
+@njit(cache=True)
+def _load(rows, b, columns) -> None:
+    """Target b's chains of ``rows`` (B, K, n) into ``columns`` (n, K)."""
+    for c in range(rows.shape[1]):
+        columns[:, c] = rows[b, c]
+
+
+@njit(cache=True)
+def _store(columns, b, rows) -> None:
+    """``columns`` (n, K) back into target b's chains of ``rows`` (B, K, n)."""
+    for c in range(rows.shape[1]):
+        rows[b, c] = columns[:, c]
 
 
 @njit(cache=True)
 def anneal_level(
     dh, form, targets, previous, live, x, error, cost, best_q, best_error, best_cost, chaos_w, chaos_x,
-    sigma, lower, upper, tolerance, temperature, ramp, weight_min, scales, perturb, metropolis, samples,
+    sigma, lower, upper, tolerance, temperature, ramp, weight_min, scales, perturb, spread, metropolis, samples,
 ):  # fmt: skip
     """One temperature level for the targets ``live`` (L,), without an ``accept`` rule: ``perturb.shape[1]``
-    steps of every chain; the chain arrays (B, K, …) are updated in place. ``sigma`` (L, n),
-    ``temperature`` (L,), ``perturb`` (L, steps, K, n) and ``metropolis`` (L, steps, K) are the live
-    targets'; the others are every target's."""
+    steps of every chain, step k of a target's chains side by side (the chains are independent); the chain
+    arrays (B, K, …) are updated in place. ``sigma`` (L, n), ``temperature`` (L,), ``perturb`` (L, steps, K, n:
+    ``spread[0] + spread[1] ·`` each is a perturbation, :func:`_propose_columns`) and ``metropolis``
+    (L, steps, K) are the live targets'; the others are every target's."""
     n = dh.shape[0]
     steps, chains = perturb.shape[1], perturb.shape[2]
-    candidate, cos_t, sin_t, start_cos, start_sin = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    start_point, end_point = np.empty(3), np.empty(3)
-    buffers, line = (np.empty(n), np.empty(n), np.empty((n, samples - 2)), np.empty((n, samples - 2))), np.empty((3, samples - 2))
+    candidates, pricing = _columns(n, chains)
+    point, point_best, chaos = np.empty((n, chains)), np.empty((n, chains)), np.empty((n, chains))
     for li in range(live.shape[0]):
         b = live[li]
-        _tool(dh, previous[b], start_cos, start_sin, start_point)
-        for c in range(chains):  # the chains of a target are independent: each runs its steps in turn
-            for k in range(steps):
-                w1 = _propose(b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidate)
-                _tool(dh, candidate, cos_t, sin_t, end_point)
-                new_error = _distance(end_point, targets, b)
-                _settle(
-                    b, c, candidate, new_error, new_error <= tolerance[b], w1, metropolis[li, k, c], temperature[li],
-                    dh, form, previous, start_cos, start_sin, start_point, end_point, x, error, cost, best_q,
-                    best_error, best_cost, tolerance, scales, buffers, line,
-                )  # fmt: skip
+        start = _start(dh, previous[b])
+        _load(x, b, point)
+        _load(best_q, b, point_best)
+        _load(chaos_x, b, chaos)
+        for k in range(steps):
+            _propose_columns(
+                dh, targets[b], k, point, chaos_w[b], chaos, sigma[li], lower[b], upper[b], perturb[li], spread, ramp,
+                weight_min, candidates,
+            )  # fmt: skip
+            _settle_columns(
+                dh, form, start, candidates, candidates[5] <= tolerance[b], metropolis[li, k], temperature[li],
+                tolerance[b], scales[b], point, error[b], cost[b], point_best, best_error[b], best_cost[b], samples,
+                pricing,
+            )  # fmt: skip
+        _store(point, b, x)
+        _store(point_best, b, best_q)
+        _store(chaos, b, chaos_x)
 
 
 @njit(cache=True)
 def propose_step(dh, targets, live, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min):
     """Step k of every chain of the targets ``live``, up to the ``accept`` rule: candidates (L, K, n), their
     ω1 (L, K), errors (L, K) and tool points (L, K, 3), for :func:`settle_step`."""
-    n, chains = dh.shape[0], perturb.shape[2]
-    candidates = np.empty((live.shape[0], chains, n))
-    weights, errors, points = np.empty((live.shape[0], chains)), np.empty((live.shape[0], chains)), np.empty((live.shape[0], chains, 3))
-    cos_t, sin_t = np.empty(n), np.empty(n)
-    for li in range(live.shape[0]):
+    n, chains, count = dh.shape[0], perturb.shape[2], live.shape[0]
+    proposed = np.empty((count, chains, n))
+    weights, errors, points = np.empty((count, chains)), np.empty((count, chains)), np.empty((count, chains, 3))
+    candidates, _ = _columns(n, chains)
+    point, chaos = np.empty((n, chains)), np.empty((n, chains))
+    for li in range(count):
         b = live[li]
-        for c in range(chains):
-            weights[li, c] = _propose(
-                b, c, li, k, x, chaos_w, chaos_x, sigma, lower, upper, perturb, ramp, weight_min, candidates[li, c]
-            )
-            _tool(dh, candidates[li, c], cos_t, sin_t, points[li, c])
-            errors[li, c] = _distance(points[li, c], targets, b)
-    return candidates, weights, errors, points
+        _load(x, b, point)
+        _load(chaos_x, b, chaos)
+        _propose_columns(
+            dh, targets[b], k, point, chaos_w[b], chaos, sigma[li], lower[b], upper[b], perturb[li], (0.0, 1.0), ramp,
+            weight_min, candidates,
+        )  # fmt: skip
+        _store(chaos, b, chaos_x)
+        proposed[li] = candidates[0].T
+        weights[li], errors[li], points[li] = candidates[4], candidates[5], candidates[3].T
+    return proposed, weights, errors, points
 
 
 @njit(cache=True)
@@ -227,17 +335,22 @@ def settle_step(
 ):  # fmt: skip
     """The rest of step k after the ``accept`` rule said which candidates are ``usable`` (L, K)."""
     n, chains = dh.shape[0], candidates.shape[1]
-    start_cos, start_sin, start_point = np.empty(n), np.empty(n), np.empty(3)
-    buffers, line = (np.empty(n), np.empty(n), np.empty((n, samples - 2)), np.empty((n, samples - 2))), np.empty((3, samples - 2))
+    columns, pricing = _columns(n, chains)
+    point, point_best = np.empty((n, chains)), np.empty((n, chains))
     for li in range(live.shape[0]):
         b = live[li]
-        _tool(dh, previous[b], start_cos, start_sin, start_point)
-        for c in range(chains):
-            _settle(
-                b, c, candidates[li, c], errors[li, c], usable[li, c], weights[li, c], metropolis[li, k, c],
-                temperature[li], dh, form, previous, start_cos, start_sin, start_point, points[li, c], x, error, cost,
-                best_q, best_error, best_cost, tolerance, scales, buffers, line,
-            )  # fmt: skip
+        start = _start(dh, previous[b])
+        columns[0][:] = candidates[li].T
+        columns[3][:] = points[li].T
+        columns[4][:], columns[5][:] = weights[li], errors[li]
+        _load(x, b, point)
+        _load(best_q, b, point_best)
+        _settle_columns(
+            dh, form, start, columns, usable[li], metropolis[li, k], temperature[li], tolerance[b], scales[b], point,
+            error[b], cost[b], point_best, best_error[b], best_cost[b], samples, pricing,
+        )  # fmt: skip
+        _store(point, b, x)
+        _store(point_best, b, best_q)
 
 
 @njit(cache=True)
@@ -341,13 +454,14 @@ def anneal(
         ramp = (cooling[8] - cooling[7]) * min(level / cooling[9], 1.0)
         for j in range(n):
             sigma[0, j] = half[b, j] * (clock[0] / cooling[0])
-        perturb = (-1.0 + 2.0 * draws[used : used + moves]).reshape((1, steps, chains, n))
-        metropolis = draws[used + moves : used + moves + uniforms].copy().reshape((1, steps, chains))
+        perturb = draws[used : used + moves].reshape((1, steps, chains, n))
+        metropolis = draws[used + moves : used + moves + uniforms].reshape((1, steps, chains))
         used += moves + uniforms
         temperature[0] = clock[0]
         anneal_level(
             dh, form, targets, previous, live, x, error, cost, best_q, best_error, best_cost, chaos_w, chaos_x,
-            sigma, lower, upper, tolerance, temperature, ramp, cooling[7], scales, perturb, metropolis, samples,
+            sigma, lower, upper, tolerance, temperature, ramp, cooling[7], scales, perturb, (-1.0, 2.0), metropolis,
+            samples,
         )  # fmt: skip
         count = int(clock[2])
         trend[count] = _mean_alpha(error, cost, scales, b, alpha)
