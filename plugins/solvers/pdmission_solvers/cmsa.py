@@ -239,6 +239,7 @@ class CMSA(Refiner):
         per_level = steps * s.chains * (n + 1)
         drawn = per_level * max(1, min(DRAWN_LEVELS, DRAWN_NUMBERS // per_level))
         spent = np.zeros(len(streams), dtype=int)
+        draws = np.empty(drawn)  # refilled in place: the same numbers as stream.random(drawn), without a new array
         for b, stream in enumerate(streams):
             trend, clock = np.empty(most + 1), np.array([s.temperature, 0.0, 1.0])
             trend[0] = first_alpha[b]
@@ -246,7 +247,7 @@ class CMSA(Refiner):
                 anneal(
                     score.dh, score.form, score.targets, score.previous, b, state.x, state.error, state.cost,
                     state.best_q, state.best_error, state.best_cost, state.chaos_w, state.chaos_x, half, lower, upper,
-                    tol, scales, steps, cooling, stream.random(drawn), trend, clock, s.samples,
+                    tol, scales, steps, cooling, stream.random(out=draws), trend, clock, s.samples,
                 )  # fmt: skip
             spent[b] = int(clock[1]) * steps * s.chains
         return spent

@@ -166,7 +166,8 @@ def score(dh, form, targets, previous, q, samples, price):
         start = _start(dh, previous[b])
         count = 0
         for c in range(chains):
-            columns[:, c] = q[b, c]
+            for j in range(n):
+                columns[j, c] = q[b, c, j]
             if price[b, c]:
                 need[count] = c
                 count += 1
@@ -211,7 +212,7 @@ def _propose_columns(
 
 @njit(cache=True)
 def _settle_columns(
-    dh, form, start, candidates, usable, uniform, temperature, tolerance, scales, x, error, cost, best_q,
+    dh, form, start, candidates, usable, uniforms, k, temperature, tolerance, scales, x, error, cost, best_q,
     best_error, best_cost, samples, pricing,
 ):  # fmt: skip
     """Take or leave each chain's candidate (:func:`_propose_columns`): priced where it may be taken (those
@@ -232,7 +233,7 @@ def _settle_columns(
             now[c] = 100.0 * (w1 * error[c] / error_scale + (1.0 - w1) * cost[c] / energy_scale)
             if w1 <= 1.0:  # α rises with the energy: a candidate its chord's price rejects, its path's rejects too
                 low = 100.0 * (w1 * new_error[c] / error_scale + (1.0 - w1) * floor[c] / energy_scale)
-                if not _metropolis(uniform[c], low - now[c], temperature):
+                if not _metropolis(uniforms[k, c], low - now[c], temperature):
                     continue
         need[count] = c
         count += 1
@@ -243,14 +244,16 @@ def _settle_columns(
         if error[c] <= tolerance:
             w1 = weight[c]
             new = 100.0 * (w1 * new_error[c] / error_scale + (1.0 - w1) * new_cost / energy_scale)
-            if not _metropolis(uniform[c], new - now[c], temperature):
+            if not _metropolis(uniforms[k, c], new - now[c], temperature):
                 continue
-        x[:, c] = q[:, c]
+        for j in range(x.shape[0]):  # element by element: a slice here would be a view (reference counts) a move
+            x[j, c] = q[j, c]
         error[c], cost[c] = new_error[c], new_cost
         better = usable[c] and new_cost < best_cost[c]
         nearer = not usable[c] and new_error[c] < best_error[c] and not np.isfinite(best_cost[c])
         if better or nearer:
-            best_q[:, c] = q[:, c]
+            for j in range(x.shape[0]):
+                best_q[j, c] = q[j, c]
             best_error[c] = new_error[c]
         if better:
             best_cost[c] = new_cost
@@ -260,14 +263,16 @@ def _settle_columns(
 def _load(rows, b, columns) -> None:
     """Target b's chains of ``rows`` (B, K, n) into ``columns`` (n, K)."""
     for c in range(rows.shape[1]):
-        columns[:, c] = rows[b, c]
+        for j in range(rows.shape[2]):
+            columns[j, c] = rows[b, c, j]
 
 
 @njit(cache=True)
 def _store(columns, b, rows) -> None:
     """``columns`` (n, K) back into target b's chains of ``rows`` (B, K, n)."""
     for c in range(rows.shape[1]):
-        rows[b, c] = columns[:, c]
+        for j in range(rows.shape[2]):
+            rows[b, c, j] = columns[j, c]
 
 
 @njit(cache=True)
@@ -284,21 +289,24 @@ def anneal_level(
     steps, chains = perturb.shape[1], perturb.shape[2]
     candidates, pricing = _columns(n, chains)
     point, point_best, chaos = np.empty((n, chains)), np.empty((n, chains)), np.empty((n, chains))
+    usable = np.empty(chains, np.bool_)
     for li in range(live.shape[0]):
         b = live[li]
         start = _start(dh, previous[b])
         _load(x, b, point)
         _load(best_q, b, point_best)
         _load(chaos_x, b, chaos)
+        # the target's rows, taken once a level (each view is reference counted)
+        target, weights, box = targets[b], chaos_w[b], (sigma[li], lower[b], upper[b])
+        draws, uniforms, scale = perturb[li], metropolis[li], scales[b]
+        chain = (error[b], cost[b], best_error[b], best_cost[b])
         for k in range(steps):
-            _propose_columns(
-                dh, targets[b], k, point, chaos_w[b], chaos, sigma[li], lower[b], upper[b], perturb[li], spread, ramp,
-                weight_min, candidates,
-            )  # fmt: skip
+            _propose_columns(dh, target, k, point, weights, chaos, *box, draws, spread, ramp, weight_min, candidates)
+            for c in range(chains):
+                usable[c] = candidates[5][c] <= tolerance[b]
             _settle_columns(
-                dh, form, start, candidates, candidates[5] <= tolerance[b], metropolis[li, k], temperature[li],
-                tolerance[b], scales[b], point, error[b], cost[b], point_best, best_error[b], best_cost[b], samples,
-                pricing,
+                dh, form, start, candidates, usable, uniforms, k, temperature[li], tolerance[b], scale, point,
+                chain[0], chain[1], point_best, chain[2], chain[3], samples, pricing,
             )  # fmt: skip
         _store(point, b, x)
         _store(point_best, b, best_q)
@@ -346,7 +354,7 @@ def settle_step(
         _load(x, b, point)
         _load(best_q, b, point_best)
         _settle_columns(
-            dh, form, start, columns, usable[li], metropolis[li, k], temperature[li], tolerance[b], scales[b], point,
+            dh, form, start, columns, usable[li], metropolis[li], k, temperature[li], tolerance[b], scales[b], point,
             error[b], cost[b], point_best, best_error[b], best_cost[b], samples, pricing,
         )  # fmt: skip
         _store(point, b, x)
