@@ -5,7 +5,7 @@ import pytest
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.cmsa import CMSA
 from pdmission_solvers import cmsa as cmsa_module
-from pdmission_solvers.cmsa_kernel import _chord_price, _pairwise_sum
+from pdmission_solvers.cmsa_kernel import _chord_prices, _columns, _pairwise_sum, _start, _turns
 from pdmission_solvers.cmsa_kernel import score as kernel_score
 from pdmission_solvers.energy_opt import EnergyOpt
 from pdmission_solvers.lm import LevenbergMarquardt
@@ -248,11 +248,13 @@ def test_cmsas_chord_floor_is_never_above_its_price():
     q = ARM.clip(previous[:, None, :] + rng.uniform(-1.0, 1.0, (6, 40, ARM.n_joints)))
     dh, form = dh_table(ARM, exact_quarter_turns=True), ENERGY.line_form(0.2)
     _, cost = kernel_score(dh, form, ARM.fk(q[:, 0]), previous, q, 16, np.ones(q.shape[:-1], bool))
-    start = tool_points(dh, previous)
-    floor = np.array([
-        [_chord_price(dh, form, previous[b], start[b], q[b, c], tool_points(dh, q[b, c][None])[0]) for c in range(40)]
-        for b in range(6)
-    ])  # fmt: skip
+    floor = np.empty((6, 40))
+    for b in range(6):
+        candidates, pricing = _columns(ARM.n_joints, 40)
+        candidates[0][:] = q[b].T
+        _turns(dh, candidates[0], 40, candidates[1], candidates[2], candidates[3])
+        _chord_prices(form, _start(dh, previous[b]), candidates, pricing)
+        floor[b] = pricing[9]
     assert np.all(floor <= cost)
     assert np.all(floor >= 0.0) and np.any(floor < cost)  # a floor, not the price: a bent line is longer
 

@@ -2,15 +2,20 @@
 
 import numpy as np
 import pytest
+from numba import njit
 from pdmission_energy.paper import PaperEnergy
 
 from pdmission import (
+    column_points,
     dh_table,
     joint_turns,
     line_energies,
+    line_energy,
+    line_energy_columns,
     line_points,
     move_parts,
     paper_arm,
+    sin_cos,
     tool_axis,
     tool_points,
     tool_pose_jacobian,
@@ -67,6 +72,54 @@ def test_line_points_are_the_tool_points_along_the_joint_line(arm):
     line_points(dh, cos_t, sin_t, np.cos(step), np.sin(step), points, np.empty((n, m)), np.empty((n, m)))
     wanted = arm.fk(start + np.arange(1, m + 1)[:, None] * step)
     np.testing.assert_allclose(points.T, wanted, rtol=0, atol=1e-9)
+
+
+@njit
+def _sin_cos_all(x):
+    cos, sin = np.empty_like(x), np.empty_like(x)
+    for k in range(x.shape[0]):
+        cos[k], sin[k] = sin_cos(x[k])
+    return cos, sin
+
+
+def test_the_polynomial_sin_cos_is_numpys_to_an_ulp():
+    rng = np.random.default_rng(4)
+    quarter = np.pi / 4 * np.arange(-40, 41)  # the reduction's edges (±π/4 from a multiple of π/2)
+    x = np.concatenate([
+        rng.uniform(-10.0, 10.0, 200_000), rng.uniform(-1e-3, 1e-3, 1000), rng.uniform(-1e4, 1e4, 1000),
+        quarter, np.nextafter(quarter, np.inf), np.nextafter(quarter, -np.inf), [0.0, -0.0, 5e-324, 1e-300],
+    ])  # fmt: skip
+    cos, sin = _sin_cos_all(x)
+    np.testing.assert_allclose(cos, np.cos(x), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sin, np.sin(x), rtol=0, atol=1e-15)
+    small = np.abs(x) < 1e-3  # near zero the sine is relative: within an ulp or two of numpy's
+    np.testing.assert_allclose(sin[small], np.sin(x[small]), rtol=4e-16, atol=0)
+    assert np.mean((cos == np.cos(x)) & (sin == np.sin(x))) > 0.5  # most are numpy's to the bit
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=["paper", "odd"])
+def test_column_points_are_the_tool_points_of_each_column(arm):
+    dh, n = dh_table(arm), arm.n_joints
+    q = np.random.default_rng(5).uniform(arm.lower, arm.upper, (23, n))
+    cos_t, sin_t = np.ascontiguousarray(np.cos(q + dh[:, 4]).T), np.ascontiguousarray(np.sin(q + dh[:, 4]).T)
+    points = np.full((3, 30), np.nan)
+    column_points(dh, cos_t, sin_t, 23, points)
+    np.testing.assert_allclose(points[:, :23].T, arm.fk(q), rtol=0, atol=1e-9)
+    assert np.isnan(points[:, 23:]).all()  # only the columns asked for
+
+
+def test_the_formula_side_by_side_is_the_formula_bit_for_bit():
+    mission = load_mission("missions/kyn28a-paper.yaml")
+    form = PaperEnergy(mission.arm, mission.energy).line_form(0.3)
+    rng = np.random.default_rng(6)
+    start, q = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, (31, 6))
+    q[0] = start  # a move of no duration
+    rise, path = rng.uniform(-400, 400, 31), rng.uniform(0, 900, 31)
+    out = np.full(33, np.nan)
+    line_energy_columns(form, start, np.ascontiguousarray(q.T), rise, path, 31, out, np.empty(31))
+    one_by_one = [line_energy(form, start, q[c], rise[c], path[c]) for c in range(31)]
+    np.testing.assert_array_equal(out[:31], one_by_one)
+    assert out[0] == line_energy(form, start, start, rise[0], path[0]) and np.isnan(out[31:]).all()
 
 
 def test_the_compiled_formula_prices_as_the_paper_model_does():

@@ -21,7 +21,7 @@ the tolerance is kept ``TOLERANCE_MARGIN`` inside, so an answer the kernel finds
 ``Arm.fk`` too.
 
 A candidate inside the tolerance is first priced from its end points alone, its path taken as the chord
-(:func:`_chord_price`, a floor under its price, the energy rising with the path); where the Metropolis draw
+(:func:`_chord_prices`, a floor under its price, the energy rising with the path); where the Metropolis draw
 rejects it at that floor it is rejected without its interior points, as it would be at its exact price.
 """
 
@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from pdmission import column_points, line_energy, line_energy_columns, sin_cos, turning_joints
+from pdmission import column_points, line_energy_columns, sin_cos, turning_joints
 
 TOLERANCE_MARGIN = 1e-9
 """mm the kernel keeps inside each tolerance, against its rounding's difference from ``Arm.fk``."""
@@ -40,15 +40,6 @@ TREND_LEVELS = 3
 """Levels over which ᾱ must keep falling for the slow decay."""
 CHORD_MARGIN = 1e-9
 """The share by which a chord is shortened before it is priced as a floor, against the sums' rounding."""
-
-
-@njit(cache=True, inline="always")
-def _chord_price(dh, form, start, start_point, q, end_point) -> float:
-    """A floor under the J of the move start → q (:func:`_price_columns`): its path taken as the chord between its
-    end points (no path on the line is shorter), kept ``CHORD_MARGIN`` short against the rounding of either sum."""
-    d0, d1, d2 = end_point[0] - start_point[0], end_point[1] - start_point[1], end_point[2] - start_point[2]
-    chord = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * (1.0 - CHORD_MARGIN)
-    return line_energy(form, start, q, end_point[2] - start_point[2], chord)
 
 
 @njit(cache=True, inline="always")
@@ -102,7 +93,9 @@ def _start(dh, q):
 
 @njit(cache=True)
 def _chord_prices(form, start, candidates, pricing) -> None:
-    """Every candidate's :func:`_chord_price` into ``pricing``'s floors, side by side."""
+    """A floor under each candidate's J (:func:`_price_columns`) into ``pricing``'s floors, side by side: its path
+    taken as the chord between its end points (no path on the line is shorter), kept ``CHORD_MARGIN`` short
+    against the rounding of either sum."""
     q, _, _, end, _, _ = candidates
     rise, length, floor, duration = pricing[7], pricing[8], pricing[9], pricing[11]
     chains, p0 = q.shape[1], start[3]
@@ -123,29 +116,30 @@ def _price_columns(dh, form, start, candidates, need, count, samples, pricing) -
     turn_c, turn_s, cos_k, sin_k, points, last, tail, rise, length, _, price, duration, _, _ = pricing
     q0, c0, s0, p0 = start
     chains, m = q.shape[1], samples - 2
-    for i in range(turning_joints(dh)):  # every column's step (no gather: side by side), then the needed ones'
-        for c in range(chains):
-            cos_k[i, c], sin_k[i, c] = sin_cos((q[i, c] - q0[i]) / (m + 1))
+    for i in range(turning_joints(dh)):  # the needed lines' steps, gathered, then side by side
         for p in range(count):
-            turn_c[i, p], turn_s[i, p] = cos_k[i, need[p]], sin_k[i, need[p]]
+            cos_k[i, p] = (q[i, need[p]] - q0[i]) / (m + 1)
+        c, s = c0[i, 0], s0[i, 0]
         for p in range(count):
-            cos_k[i, p], sin_k[i, p] = c0[i, 0], s0[i, 0]
+            turn_c[i, p], turn_s[i, p] = sin_cos(cos_k[i, p])
+            cos_k[i, p], sin_k[i, p] = c, s
     for p in range(count):
         last[0, p], last[1, p], last[2, p], length[p] = p0[0], p0[1], p0[2], 0.0
         tail[0, p], tail[1, p], tail[2, p] = end[0, need[p]], end[1, need[p]], end[2, need[p]]
-    for _ in range(m):
+    for k in range(m):  # the points of a sample into one buffer, the last sample's in the other
+        this, before = (points, last) if k % 2 == 0 else (last, points)
         for i in range(turning_joints(dh)):
             for p in range(count):
                 c, s = cos_k[i, p], sin_k[i, p]
                 cos_k[i, p] = c * turn_c[i, p] - s * turn_s[i, p]
                 sin_k[i, p] = s * turn_c[i, p] + c * turn_s[i, p]
-        column_points(dh, cos_k, sin_k, count, points)
+        column_points(dh, cos_k, sin_k, count, this)
         for p in range(count):
-            d0, d1, d2 = points[0, p] - last[0, p], points[1, p] - last[1, p], points[2, p] - last[2, p]
+            d0, d1, d2 = this[0, p] - before[0, p], this[1, p] - before[1, p], this[2, p] - before[2, p]
             length[p] += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            last[0, p], last[1, p], last[2, p] = points[0, p], points[1, p], points[2, p]
+    final = points if m % 2 == 1 else last
     for p in range(count):
-        d0, d1, d2 = tail[0, p] - last[0, p], tail[1, p] - last[1, p], tail[2, p] - last[2, p]
+        d0, d1, d2 = tail[0, p] - final[0, p], tail[1, p] - final[1, p], tail[2, p] - final[2, p]
         length[p] += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     for p in range(count - 1, -1, -1):  # need is increasing: a column's path lands at or after its slot
         length[need[p]] = length[p]
