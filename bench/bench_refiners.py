@@ -17,8 +17,9 @@ paper's model does not charge for.
 
 Then ``cm-sa`` against its previous implementation (``cmsa_reference.py``) in the same run: at the default
 candidates per temperature on the N targets, and at the paper's 1,000 on the first M, one call per target
-and all M in one call, with the ratio of CPU times and the energy each reaches. Times are CPU time
-(``time.process_time``): the machine is shared.
+and all M in one call, with the ratio of CPU times and the energy each reaches (per target at 1,000). Times are
+CPU time (``time.process_time``), with the wall time beside the refiners' and the load average at the start and
+the end: the machine is shared.
 
 Run: ``python bench/bench_refiners.py [--targets N] [--paper-targets M] [--seed S]``.
 """
@@ -32,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy
 from cmsa_reference import CMSAReference
+from timing import load
 from pdmission_energy.paper import PaperEnergy
 from pdmission_solvers.cmsa import CMSA
 from pdmission_solvers.energy_opt import EnergyOpt
@@ -62,9 +64,12 @@ class Run:
     label: str
     q: np.ndarray
     ms: np.ndarray
+    """(N,) CPU ms per target."""
     error: np.ndarray
     parts: np.ndarray
     """(N, 4) rot, pot, trans, fric, J."""
+    wall: np.ndarray | None = None
+    """(N,) wall ms per target, where timed."""
 
     @property
     def energy(self) -> np.ndarray:
@@ -72,8 +77,10 @@ class Run:
 
     def report(self, baseline: Run) -> str:
         change = 100 * (self.energy.mean() / baseline.energy.mean() - 1)
+        wall = "" if self.wall is None else f", wall {self.wall.mean():7.1f}"
         return (
-            f"{self.label:<24} {self.ms.mean():8.1f} ms/target (max {self.ms.max():7.1f}, paper {PAPER_MS} ms)  "
+            f"{self.label:<24} {self.ms.mean():8.1f} ms CPU/target (max {self.ms.max():7.1f}{wall}, "
+            f"paper {PAPER_MS} ms)  "
             f"energy {self.energy.mean():7.2f} J ({change:+6.2f} % vs lm)  "
             f"error mean {self.error.mean():7.3g} mm, max {self.error.max():7.3g} mm"
         )
@@ -90,34 +97,39 @@ def timed_lm(solver: LevenbergMarquardt, targets: np.ndarray, home: np.ndarray) 
 
 def timed_refiner(
     refiner: Refiner, targets: np.ndarray, home: np.ndarray, firsts: list[IKResult], energy: EnergyModel
-) -> tuple[np.ndarray, np.ndarray]:
-    q, ms = [], []
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each target alone: the answers, CPU ms and wall ms per target."""
+    q, ms, wall = [], [], []
     tolerance = np.array([TOLERANCE_MM])
     for target, first in zip(targets, firsts):
-        start = time.process_time()
+        start, clock = time.process_time(), time.perf_counter()
         q.append(refiner.refine(target[None], home[None], first, energy, SENSOR_KG, tolerance).q[0])
         ms.append(1e3 * (time.process_time() - start))
-    return np.array(q), np.array(ms)
+        wall.append(1e3 * (time.perf_counter() - clock))
+    return np.array(q), np.array(ms), np.array(wall)
 
 
 def batched_refiner(
     refiner: Refiner, targets: np.ndarray, home: np.ndarray, firsts: list[IKResult], energy: EnergyModel
 ) -> tuple[np.ndarray, np.ndarray]:
-    """All targets in one ``refine`` call; the time per target is the call's over the count."""
+    """All targets in one ``refine`` call; the times per target (CPU, wall) are the call's over the count."""
     first = IKResult(
         np.vstack([f.q for f in firsts]), np.concatenate([f.success for f in firsts]),
         np.concatenate([f.residual for f in firsts]), np.concatenate([f.iterations for f in firsts]),
         np.concatenate([f.searches for f in firsts]), [r for f in firsts for r in f.reason],
     )  # fmt: skip
     starts = np.tile(home, (len(targets), 1))
-    start = time.process_time()
+    start, clock = time.process_time(), time.perf_counter()
     q = refiner.refine(targets, starts, first, energy, SENSOR_KG, np.full(len(targets), TOLERANCE_MM)).q
-    return q, np.full(len(targets), 1e3 * (time.process_time() - start) / len(targets))
+    cpu, wall = time.process_time() - start, time.perf_counter() - clock
+    return q, np.full(len(targets), 1e3 * cpu / len(targets)), np.full(len(targets), 1e3 * wall / len(targets))
 
 
-def make_run(label: str, q: np.ndarray, ms: np.ndarray, targets: np.ndarray, home, arm, energy) -> Run:
+def make_run(
+    label: str, q: np.ndarray, ms: np.ndarray, wall: np.ndarray | None, targets: np.ndarray, home, arm, energy
+) -> Run:
     error = np.linalg.norm(arm.fk(q) - targets, axis=-1)
-    return Run(label, q, ms, error, energy.straight_move(home, q, SENSOR_KG))
+    return Run(label, q, ms, error, energy.straight_move(home, q, SENSOR_KG), wall)
 
 
 def limiting(q: np.ndarray, home: np.ndarray, energy: EnergyModel) -> np.ndarray:
@@ -152,14 +164,14 @@ def main() -> None:
     mission = load_mission(MISSION)
     arm, energy, home = mission.arm, PaperEnergy(mission.arm, mission.energy), mission.arm.home_rad
     targets = arm.fk(latin_hypercube(arm, args.targets, np.random.default_rng(args.seed)))
-    print(f"numpy {np.__version__}, scipy {scipy.__version__}, N = {args.targets}, seed = {args.seed}")
+    print(f"numpy {np.__version__}, scipy {scipy.__version__}, N = {args.targets}, seed = {args.seed}; {load()}")
     print(
         f"each target alone, a move from home, first layer lm, sensor {SENSOR_KG} kg, tolerance {TOLERANCE_MM} mm; "
         "refiners at default settings; CPU times, excluding lm's"
     )
     lm = LevenbergMarquardt(arm, seed=seed_for(args.seed, "lm", 0))
     firsts, lm_ms = timed_lm(lm, targets, home)
-    baseline = make_run("lm alone", np.vstack([f.q for f in firsts]), lm_ms, targets, home, arm, energy)
+    baseline = make_run("lm alone", np.vstack([f.q for f in firsts]), lm_ms, None, targets, home, arm, energy)
     start = time.process_time()
     CMSA(arm, CMSA.Settings(iterations=4, chains=2, stop_temperature=50.0)).refine(
         targets[:1], home[None], firsts[0], energy, SENSOR_KG, np.array([TOLERANCE_MM])
@@ -223,6 +235,8 @@ def main() -> None:
         print(run.report(first_few))
     for run in paper_runs[1:]:
         print(versus(run, paper_runs[0]))
+    for run in paper_runs:
+        print(f"{run.label:<24} energy per target, J: " + ", ".join(f"{e:.6f}" for e in run.energy))
     default = Run(annealed.label, annealed.q[:count], annealed.ms[:count], annealed.error[:count], annealed.parts[:count])
     gain = default.energy - paper_runs[1].energy
     print(
@@ -230,6 +244,7 @@ def main() -> None:
         f"{int(np.sum(gain >= 0))}/{count} targets, mean {gain.mean():+.3f} J lower; "
         f"one call and one call per target give the same answers: {np.array_equal(paper_runs[1].q, paper_runs[2].q)}"
     )
+    print(load())
 
 
 def against(run: Run, baseline: Run) -> str:

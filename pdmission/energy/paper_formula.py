@@ -77,8 +77,8 @@ def line_energy_columns(
     form: np.ndarray, start: np.ndarray, q: np.ndarray, rise_mm: np.ndarray, path_mm: np.ndarray, count: int,
     out: np.ndarray, duration: np.ndarray,
 ) -> None:  # fmt: skip
-    """``out[c]`` = :func:`line_energy` of the straight move start → ``q[:, c]`` (n, ≥ count) with tool rise and path
-    ``rise_mm[c]``, ``path_mm[c]``, bit for bit, for c < count: the moves side by side (SIMD), ``duration``
+    """``out[c]`` = :func:`line_energy` of the straight move start → ``q[:, c]`` (n, ≥ count) with tool rise and
+    path ``rise_mm[c]``, ``path_mm[c]``, bit for bit, for c < count: the moves side by side (SIMD), ``duration``
     (≥ count) scratch."""
     n = start.shape[0]
     for c in range(count):

@@ -58,9 +58,9 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
-its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and about 0.10 s compiled
-(1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms would leave 22 ns
-for each (docs/performance.md). The default
+its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and about 0.05 s compiled, a
+step's candidates side by side (1.6 s with a mission's clearance rule, asked at every step), against the
+paper's 51.6 ms (docs/performance.md). The default
 ``iterations`` is 50 per level (25 chains × 2 steps); ``iterations: 1000`` gives the paper's count.
 """
 
