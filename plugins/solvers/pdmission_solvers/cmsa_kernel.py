@@ -56,8 +56,11 @@ def _logistic(r: float) -> float:
 
 @njit(cache=True)
 def _columns(n: int, chains: int):
-    """Scratch for one target's K chains side by side: the candidates' columns (:func:`_propose_columns`) and
-    the pricing's (:func:`_price_columns`)."""
+    """Scratch for one target's K chains side by side. The candidates' (:func:`_propose_columns`): their joint
+    vectors, their turning joints' cosines and sines (n, K each), their tool points (3, K), their ω1 and errors
+    (K,). The pricing's (:func:`_chord_prices`, :func:`_price_columns`, :func:`_settle_columns`): the lines'
+    steps' cosines and sines, a sample's (n, K each), two samples' tool points and the lines' ends (3, K each),
+    the rises, path lengths, floors, prices and durations (K,), the columns priced (K, int) and α now (K,)."""
     candidates = (
         np.empty((n, chains)), np.empty((n, chains)), np.empty((n, chains)), np.empty((3, chains)),
         np.empty(chains), np.empty(chains),
@@ -116,7 +119,7 @@ def _price_columns(dh, form, start, candidates, need, count, samples, pricing) -
     turn_c, turn_s, cos_k, sin_k, points, last, tail, rise, length, _, price, duration, _, _ = pricing
     q0, c0, s0, p0 = start
     chains, m = q.shape[1], samples - 2
-    for i in range(turning_joints(dh)):  # the needed lines' steps, gathered, then side by side
+    for i in range(turning_joints(dh)):  # the needed lines' steps gathered (into cos_k for now), then their sines
         for p in range(count):
             cos_k[i, p] = (q[i, need[p]] - q0[i]) / (m + 1)
         c, s = c0[i, 0], s0[i, 0]
