@@ -5,8 +5,9 @@ of 1 and 2 workers.
 Why: a row's cabinets of one type that see the same neighbours in their own frame plan alike, so the line-up plans
 each such group once (:func:`pdmission.studies.lineup.same_plans`): a long row is about nine units, whatever its
 length. What is left per cabinet is reading it, telling its plan under its names and reporting it. The units
-are independent, so N workers should approach N times faster, less each worker's start-up (imports, numba's
-cached kernels, the plugins), which it pays once: the first unit on each worker carries it.
+are independent, so N workers should approach N times faster, less the start-up (imports, numba's cached
+kernels, the plugins), paid once by the fork server the workers are forked from, while the command reads and
+checks its mission, and less the last unit's wait when the units do not split evenly.
 
 1. ``--cabinets`` (200) KYN28A-12 cabinets side by side, as ``missions/substation-20.yaml`` (the paper's plan ×
    N): read, planned in process and reported as JSON; CPU seconds (user + sys) per cabinet, wall, the
@@ -14,31 +15,42 @@ cached kernels, the plugins), which it pays once: the first unit on each worker 
    200-cabinet row's peak not ten times the 20's).
 2. Baseline in the same run: the 20-cabinet row with every cabinet its own unit (as before the grouping), CPU
    per cabinet; both reports must be the same, number for number.
-3. ``missions/substation-20.yaml`` in process, then on a fresh local cluster of 1 and of 2 workers (started,
-   run, stopped, as ``--workers N`` does): wall time, the CPU of this process and of the workers, the speed-up
-   against in process, and each worker's task stream (which units it ran, its busy time), which says whether
-   the workers ran side by side. The load average is printed before and after: the machine may be shared,
-   so wall-time ratios are only meaningful on a quiet one.
+3. ``pdmission run missions/substation-20.yaml`` as a user runs it, each a fresh command: in process, then
+   ``--workers 1`` and ``--workers 2`` (``--repeats`` times each, in turn; the medians): wall time, the command's
+   own CPU (a worker's is not counted there: the workers are the fork server's children), and the speed-up
+   against in process, the issue's figure. The load average is printed before and after: on a shared machine
+   the wall-time ratios move with it.
+4. The same two-worker command with a clock on every step (``bench/dask_timeline.py``, a fresh process): when
+   the fork server, the mission's check and the cluster were ready, each unit's worker, start, end and CPU (a
+   Gantt chart in text), and what a worker paid itself before its first unit. From the CPU times, the wall a
+   quiet machine would give, each process on its own core (the later of the command's start and the fork
+   server's, plus the busiest worker's units, plus the command's tail), and so the speed-up from CPU times,
+   which the load moves far less than the wall's.
 
-Run: ``python bench/bench_dask.py [--cabinets N] [--skip-baseline] [--skip-dask]``.
+Run: ``python bench/bench_dask.py [--cabinets N] [--repeats R] [--skip-baseline] [--skip-dask]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import yaml
+from timing import command_output
 
 from pdmission.model.loader import load_plan
 from pdmission.output.report import render_lineup
 from pdmission.plugins import load_registry
 from pdmission.records import CabinetPlan, LineupResult
-from pdmission.studies.executor import DaskExecutor, Executor
+from pdmission.studies.executor import Executor
 from pdmission.studies.lineup import mission_units, plan_lineup, same_plans
 
 LINEUP = Path("missions/substation-20.yaml")
@@ -97,38 +109,50 @@ def _context():
     return SolverContext()
 
 
-def _worker_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
+def commands(repeats: int) -> tuple[dict[str, tuple[float, float]], set[str]]:
+    """``pdmission run LINEUP -f json`` in process and on 1 and 2 workers, ``repeats`` times each in turn: the median
+    CPU (the command's own process) and wall seconds of each, and the reports they printed (one if all alike)."""
+    runs: dict[str, list[tuple[float, float]]] = {"in process": [], "1 worker": [], "2 workers": []}
+    options = {"in process": [], "1 worker": ["--workers", "1"], "2 workers": ["--workers", "2"]}
+    reports = set()
+    for _ in range(repeats):
+        for name, extra in options.items():
+            spent, wall, code, report = command_output("run", str(LINEUP), "-f", "json", *extra)
+            assert code in (0, 1), f"{name}: exit {code}"  # 1: a cabinet's return move collides, as reported
+            runs[name].append((spent, wall))
+            reports.add(report)
+    medians = {name: tuple(statistics.median(column) for column in zip(*r)) for name, r in runs.items()}
+    return medians, reports  # type: ignore[return-value]
 
 
-def on_cluster(workers: int, registry) -> tuple[str, float, float, float, list[str]]:
-    """substation-20 on a fresh local cluster: report, wall (start, run, stop), this process's CPU, the workers'
-    CPU, and per worker the units it ran and its busy seconds."""
-    start_cpu, start = cpu(), time.perf_counter()
-    from distributed import get_task_stream
+def timeline(workers: int) -> dict:
+    """``bench/dask_timeline.py``'s clocked run of LINEUP on ``workers`` workers, in a fresh process."""
+    script = Path(__file__).with_name("dask_timeline.py")
+    done = subprocess.run([sys.executable, str(script), str(LINEUP), str(workers)], capture_output=True, text=True,
+                          env=os.environ, check=True)  # fmt: skip
+    return json.loads(done.stdout.splitlines()[-1])
 
-    with DaskExecutor(workers=workers) as executor:
-        with get_task_stream(executor.client) as stream:
-            report = render_lineup(plan_lineup(load_plan(LINEUP), registry, executor), "json")
-        spent = sum(executor.client.run(_worker_cpu).values())
-        streams: dict[str, list[tuple[float, float]]] = {}
-        for task in stream.data:
-            spans = [s for s in task["startstops"] if s["action"] == "compute"]
-            streams.setdefault(task["worker"], []).extend((s["start"], s["stop"]) for s in spans)
-    wall = time.perf_counter() - start
-    origin = min((a for spans in streams.values() for a, _ in spans), default=0.0)
-    told = [
-        f"    worker {k + 1}: {len(spans)} units, busy {sum(b - a for a, b in spans):6.2f} s, from "
-        f"{min(a for a, _ in spans) - origin:5.2f} s to {max(b for _, b in spans) - origin:5.2f} s"
-        for k, spans in enumerate(streams.values())
-    ]
-    return report, wall, cpu() - start_cpu, spent, told
+
+def gantt(clocked: dict) -> list[str]:
+    """The clocked run as lines: the command's steps, then each unit on its worker (a bar, a mark per 0.25 s of wall
+    from the cluster's start)."""
+    lines = [f"    {wall:6.2f} s wall {spent:5.2f} s CPU  {name}" for name, (wall, spent) in clocked["marks"].items()]
+    lines.append(f"    fork server: {clocked['fork_server_cpu']:.2f} s CPU (imports and kernels, once for all workers)")
+    origin = clocked["marks"]["cluster up"][0]
+    for unit in clocked["units"]:
+        bar = " " * round((unit["start"] - origin) * 4) + "#" * max(1, round((unit["end"] - unit["start"]) * 4))
+        lines.append(f"    worker {unit['worker']} {unit['key']:<12} {unit['start']:6.2f}–{unit['end']:6.2f} s  "
+                     f"{unit['cpu']:5.2f} s CPU  {bar}")  # fmt: skip
+    first = [u for u in clocked["units"] if u["cpu_before"] < min(v["cpu_before"] for v in clocked["units"]) + 0.5]
+    lines.append("    each worker's own CPU before its first unit: "
+                 + ", ".join(f"{u['cpu_before']:.2f} s" for u in first))  # fmt: skip
+    return lines
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cabinets", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each command (the median is printed)")
     parser.add_argument("--skip-baseline", action="store_true")
     parser.add_argument("--skip-dask", action="store_true")
     args = parser.parse_args()
@@ -152,13 +176,21 @@ def main() -> None:
                   f"same report: {'yes' if old == report20 else 'NO'}")  # fmt: skip
     if not args.skip_dask:
         print(load())
-        here, here_cpu, here_wall, _ = planned(LINEUP, registry, Executor())
-        print(f"{LINEUP} in process        {here_wall:7.2f} s wall  {here_cpu:7.2f} s CPU")
-        for workers in (1, 2):
-            report, wall, own, spent, told = on_cluster(workers, registry)
-            print(f"{LINEUP} on {workers} worker(s)    {wall:7.2f} s wall  {own:7.2f} s CPU here + {spent:7.2f} s in the "
-                  f"workers; speed-up {here_wall / wall:4.2f}x; same report: {'yes' if report == here else 'NO'}")  # fmt: skip
-            print("\n".join(told))
+        figures, reports = commands(args.repeats)
+        here_cpu, here_wall = figures["in process"]
+        for name, (spent, wall) in figures.items():
+            print(f"pdmission run {LINEUP} {name:<10}  {wall:6.2f} s wall  {spent:6.2f} s CPU (the command's process)  "
+                  f"speed-up {here_wall / wall:4.2f}x")  # fmt: skip
+        print(f"the same report every run: {'yes' if len(reports) == 1 else 'NO'}; {load()}")
+        clocked = timeline(2)
+        print(f"{LINEUP} on 2 workers, clocked:")
+        print("\n".join(gantt(clocked)))
+        busy = [sum(u["cpu"] for u in clocked["units"] if u["worker"] == w) for w in (1, 2)]
+        print(f"    units' CPU: {sum(busy):.2f} s in all, {busy[0]:.2f} s and {busy[1]:.2f} s a worker")
+        print(f"on a quiet machine (from CPU times): {clocked['start_cpu']:.2f} s to start + "
+              f"{clocked['busiest_cpu']:.2f} s the busiest worker + {clocked['tail_cpu']:.2f} s tail = "
+              f"{clocked['quiet_wall']:.2f} s; in process {here_cpu:.2f} s CPU: speed-up "
+              f"{here_cpu / clocked['quiet_wall']:4.2f}x")  # fmt: skip
     print(load())
 
 

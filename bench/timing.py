@@ -20,9 +20,15 @@ def load() -> str:
 def command(*args: str) -> tuple[float, float, int]:
     """CPU seconds (user + sys) and wall seconds of ``python -m pdmission ARGS`` (output discarded), and its exit
     code."""
+    spent, wall, code, _ = command_output(*args)
+    return spent, wall, code
+
+
+def command_output(*args: str) -> tuple[float, float, int, str]:
+    """:func:`command`'s figures and the command's standard output (a report to compare)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "pdmission", *args], capture_output=True, env=os.environ)
+    done = subprocess.run([sys.executable, "-m", "pdmission", *args], capture_output=True, env=os.environ, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), wall, done.returncode
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), wall, done.returncode, done.stdout

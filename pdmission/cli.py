@@ -281,6 +281,10 @@ def run(
     ] = False,
 ) -> None:
     """Plan a mission or a line-up and print its Table 12 report (learned solvers train on first use)."""
+    if workers and scheduler is None:
+        from .studies.executor import start_fork_server
+
+        start_fork_server()  # the local workers' fork server readies itself while this process reads the mission
     from .model.lineup import Lineup
     from .model.loader import load_plan
     from .model.mission import Mission

@@ -86,3 +86,38 @@ def _kept(dispatcher) -> bool:
         return bool(index())
     except Exception:  # an unreadable index: numba compiles again, but that is no reason to stop the run
         return True
+
+
+def load_kept(modules: list[ModuleType] | None = None) -> int:
+    """Load, now, every compiled copy numba's cache keeps of the kernels in ``modules`` (default: every loaded module
+    of pdmission or a ``pdmission_*`` plugin), as each kernel's first call would; how many were loaded. Only copies
+    that match the kernel's current source and this machine are loaded: nothing is compiled here. A process forked
+    after this starts with the kernels ready (the fork server of local Dask workers, :mod:`pdmission.studies.warm`)."""
+    from numba.core.registry import CPUDispatcher
+
+    if modules is None:
+        modules = [m for name, m in list(sys.modules.items()) if _ours(name) and m is not None]
+    loaded = 0
+    for module in modules:
+        for value in list(vars(module).values()):
+            if isinstance(value, CPUDispatcher) and value.__module__ == module.__name__:
+                loaded += _load_copies(value)
+    return loaded
+
+
+def _load_copies(dispatcher) -> int:
+    """How many of ``dispatcher``'s kept copies were loaded (none where numba's layout is not the one this reads)."""
+    cache = getattr(dispatcher, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_load_index", None)
+    if index is None or not hasattr(cache, "_index_key"):
+        return 0
+    codegen, loaded = dispatcher.targetctx.codegen(), 0
+    try:
+        for key in list(index()):
+            signature = key[0]
+            if key == cache._index_key(signature, codegen) and signature not in dispatcher.overloads:
+                dispatcher.compile(signature)  # found in the cache under this very key: a load, not a compile
+                loaded += 1
+    except Exception:  # an unreadable index: the first call loads or compiles as usual
+        return loaded
+    return loaded

@@ -43,6 +43,9 @@ class Unit:
     label: str
     fn: Callable[..., Any]
     args: tuple[Any, ...]
+    cost: float = 0.0
+    """About how much work the unit is, against the others of its run (any scale): a cluster starts the costliest
+    first. It decides only when a unit runs, never its result or where it stands among the outcomes."""
 
 
 @dataclass(frozen=True)
@@ -113,23 +116,38 @@ def local_cluster(workers: int):
     )
 
 
-def _quiet_workers() -> None:
-    """Have local workers ignore Ctrl-C: they are forked by a fork server started (once, from the main thread) with
-    SIGINT ignored, which its children keep. A Ctrl-C sent to the terminal's process group then reaches only the
-    command, which shuts the cluster down, and no nanny or worker prints a traceback; the command itself never
-    stops listening for it (the fork server starts in a moment)."""
+WORKER_PRELOAD = ["pdmission.studies.warm"]
+"""What the fork server of local workers imports before it forks any (:mod:`pdmission.studies.warm`)."""
+
+
+def start_fork_server() -> None:
+    """Start the fork server local workers are forked from, now, importing :data:`WORKER_PRELOAD`: it readies
+    itself on the other core while this process starts the cluster, and every worker forked from it starts ready,
+    paying nothing of its own before its first unit.
+
+    It is started (once, from the main thread) with SIGINT ignored, which its children keep: a Ctrl-C sent to the
+    terminal's process group then reaches only the command, which shuts the cluster down, and no nanny or worker
+    prints a traceback; the command itself never stops listening for it (the server starts in a moment)."""
     import multiprocessing.forkserver
 
     import dask
 
     dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"})
-    if threading.current_thread() is not threading.main_thread():
-        return  # signals are set from the main thread only; the workers then hear Ctrl-C as usual
+    multiprocessing.forkserver.set_forkserver_preload(WORKER_PRELOAD)
+    if threading.current_thread() is not threading.main_thread():  # signals are set from the main thread only:
+        multiprocessing.forkserver.ensure_running()  # the workers then hear Ctrl-C as usual
+        return
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         multiprocessing.forkserver.ensure_running()
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def by_cost(units: Sequence[Unit]) -> list[int]:
+    """The units' indices, costliest first (:attr:`Unit.cost`; equal costs in unit order): the order a cluster
+    starts them in, so that the long units do not come last, to one worker, while the others wait."""
+    return sorted(range(len(units)), key=lambda i: -units[i].cost)
 
 
 class DaskExecutor(Executor):
@@ -138,36 +156,52 @@ class DaskExecutor(Executor):
     local = False
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None) -> None:
+        self._cluster = None
+        self._workers = workers or 1
+        self.client = None
+        """The Dask client; on a local cluster, None until the first :meth:`run` starts it."""
+        if scheduler is None:
+            start_fork_server()  # it readies itself on the other core while this process goes on
+            return
         from distributed import Client
 
-        self._cluster = None
-        if scheduler is None:
-            _quiet_workers()
+        try:
+            self.client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, ValueError, TypeError) as error:
+            raise MissionError(
+                f"cannot reach the Dask scheduler at '{scheduler}': {_reason(error)}", field="--scheduler"
+            ) from None
+
+    def connected(self):
+        """The client, the local cluster started first if it is not yet: started at the first run, not when the
+        executor is made, so that the command checks its mission while the fork server readies itself."""
+        if self.client is None:
+            from distributed import Client
+
             try:
-                self._cluster = local_cluster(workers or 1)
+                self._cluster = local_cluster(self._workers)
                 self.client = Client(self._cluster)
             except BaseException:  # Ctrl-C while it starts: nothing is left running
                 self._close_quietly()
                 raise
-        else:
-            try:
-                self.client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
-            except (OSError, ValueError, TypeError) as error:
-                raise MissionError(
-                    f"cannot reach the Dask scheduler at '{scheduler}': {_reason(error)}", field="--scheduler"
-                ) from None
+        return self.client
 
     def run(self, units: Sequence[Unit], on_done: OnDone | None = None) -> list[Outcome]:
         from distributed import as_completed
 
+        client = self.connected()
         run = uuid.uuid4().hex[:8]  # task keys of this run only: never a result kept from an earlier one
-        futures = [self.client.submit(unit.fn, *unit.args, key=f"{unit.key}-{run}", pure=False) for unit in units]
-        index = {future.key: i for i, future in enumerate(futures)}
+        order = by_cost(units)
+        futures = [
+            client.submit(units[i].fn, *units[i].args, key=f"{units[i].key}-{run}", pure=False, priority=-rank)
+            for rank, i in enumerate(order)
+        ]  # the costliest first (Dask runs higher priorities first)
+        index = {future.key: i for future, i in zip(futures, order)}
         outcomes: list[Outcome | None] = [None] * len(units)
         try:
             # this client's loop: as_completed would otherwise take the process's default client's, which
             # need not be this one (another client in the same process), and wait across two event loops
-            for future in as_completed(futures, loop=self.client.loop):
+            for future in as_completed(futures, loop=client.loop):
                 i = index[future.key]
                 if future.status == "error":
                     outcome = Outcome(units[i], error=_reason(future.exception()))
@@ -177,13 +211,14 @@ class DaskExecutor(Executor):
                 if on_done:
                     on_done(outcome)
         finally:
-            self.client.cancel([f for f in futures if not f.done()])
+            client.cancel([f for f in futures if not f.done()])
         return outcomes  # type: ignore[return-value]  # every slot is filled once as_completed ends
 
     def close(self) -> None:
         workers = self._worker_pids()
         try:
-            self.client.close()
+            if self.client is not None:
+                self.client.close()
             if self._cluster is not None:
                 self._cluster.close()
         finally:

@@ -31,11 +31,12 @@ def plan_cabinet(
 ) -> MissionResult:
     """One cabinet's plan: the unit of work a worker runs (given no registry, it loads the plugins once per
     process: a worker pays for that on its first unit only)."""
-    return run_mission(mission, registry or _worker_registry(), solvers, context)
+    return run_mission(mission, registry or worker_registry(), solvers, context)
 
 
 @lru_cache(maxsize=1)
-def _worker_registry() -> Registry:
+def worker_registry() -> Registry:
+    """The plugins as a worker loads them, once per process (:mod:`pdmission.studies.warm` loads them early)."""
     return load_registry()
 
 
@@ -43,9 +44,20 @@ def mission_units(
     missions: list[tuple[str, str, Mission]], registry: Registry, solvers: list[str] | None, context: SolverContext,
     executor: Executor,
 ) -> list[Unit]:  # fmt: skip
-    """One unit per (key, label, mission), in order, carrying what ``executor`` can send to where it runs."""
+    """One unit per (key, label, mission), in order, carrying what ``executor`` can send to where it runs, and
+    its :func:`cost`."""
     plugins, carried = executor.carry(registry, context)
-    return [Unit(key, label, plan_cabinet, (mission, plugins, solvers, carried)) for key, label, mission in missions]
+    return [
+        Unit(key, label, plan_cabinet, (mission, plugins, solvers, carried), cost(mission))
+        for key, label, mission in missions
+    ]
+
+
+def cost(mission: Mission) -> float:
+    """About how much work planning ``mission`` is: its features, times the bodies its clearance checks measure
+    (the cabinet and each obstacle). Substation-20's nine units take 0.56–0.97 s in process, in the order of
+    their obstacles (4 to 8, docs/lineups.md); a cluster starts the costliest first."""
+    return sum(len(surface.features) for surface in mission.surfaces) * (1 + len(mission.obstacles))
 
 
 def plan_mission(
