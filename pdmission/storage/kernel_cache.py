@@ -142,8 +142,11 @@ def _kept(dispatcher) -> bool:
 def load_kept(modules: list[ModuleType] | None = None) -> int:
     """Load, now, every compiled copy numba's cache keeps of the kernels in ``modules`` (default: every loaded module
     of pdmission or a ``pdmission_*`` plugin), as each kernel's first call would; how many were loaded. Only copies
-    that match the kernel's current source and this machine are loaded: nothing is compiled here. A process forked
-    after this starts with the kernels ready (the fork server of local Dask workers, :mod:`pdmission.studies.warm`)."""
+    that match the kernel's current source and this machine are loaded: nothing is compiled here, and numba is not
+    imported where nothing has loaded it. A process forked after this starts with the kernels ready (the fork
+    server of local Dask workers, :mod:`pdmission.studies.warm`)."""
+    if "numba" not in sys.modules:
+        return 0  # no kernel of numba's loaded: nothing to load (and numba not imported for it)
     from numba.core.registry import CPUDispatcher
 
     if modules is None:
