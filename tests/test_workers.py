@@ -58,14 +58,14 @@ def test_kept_kernels_are_loaded_without_a_call_and_without_compiling(tmp_path):
     assert again.stdout.split() == ["1", "1", "0", "0", "42"], again.stderr
 
 
-def _started() -> tuple[float, bool, int, float]:
-    """Where a unit runs: when it started, whether the process was readied, how many kernels it found loaded,
-    and the CPU seconds the process had spent before the unit."""
+def _started() -> tuple[float, bool, bool, float]:
+    """Where a unit runs: when it started, whether the process was readied, whether the default pipeline's first
+    solver was loaded before the unit, and the CPU seconds the process had spent before the unit."""
     import resource
 
-    warm = sys.modules.get("pdmission.studies.warm")
     usage = resource.getrusage(resource.RUSAGE_SELF)
-    return time.time(), warm is not None, getattr(warm, "KERNELS_LOADED", 0), usage.ru_utime + usage.ru_stime
+    loaded = "pdmission.studies.warm" in sys.modules, "pdmission_solvers.lm" in sys.modules
+    return time.time(), *loaded, usage.ru_utime + usage.ru_stime
 
 
 @pytest.mark.slow
@@ -77,7 +77,7 @@ def test_a_local_worker_starts_ready_and_runs_the_costliest_units_first():
     starts = [o.value[0] for o in outcomes]
     assert sorted(range(5), key=starts.__getitem__) == [1, 3, 2, 4, 0]  # started costliest first
     assert all(o.value[1] for o in outcomes)  # forked from the readied fork server
-    assert outcomes[1].value[2] > 0  # numba's kept kernels came loaded
+    assert all(o.value[2] for o in outcomes)  # and with the default solvers loaded
     assert outcomes[1].value[3] < 0.5  # the worker itself paid next to nothing before its first unit
 
 
