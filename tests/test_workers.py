@@ -98,3 +98,20 @@ def test_run_on_two_local_workers_prints_the_in_process_report_every_time(tmp_pa
     assert '"planned": 5' in here
     assert report("--workers", "2") == here
     assert report("--workers", "2") == here
+
+
+def test_arrays_that_came_through_pickle_take_the_installs_compiled_kernels():
+    """A worker's arguments are unpickled, and an unpickled array's dtype is equal to numpy's float64 but not the
+    same object: the compiled kernels' argument check must still let it through, not send it to numba's JIT."""
+    code = (
+        "import pickle, sys\nimport numpy as np\nfrom pdmission.kinematics.native import CORE\n"
+        "if not CORE.current():\n    print('no compiled kernels'); sys.exit()\n"
+        "from pdmission import paper_arm\n"
+        "a, d, ca, sa, offset = (pickle.loads(pickle.dumps(v)) for v in paper_arm()._dh)\n"
+        "q = pickle.loads(pickle.dumps(np.zeros((2, 6))))\nassert q.dtype is not np.dtype(np.float64)\n"
+        "frames = CORE.get('dh_frames')(q, a, d, ca, sa, offset)\nprint(frames.shape, 'numba' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    if done.stdout.strip() == "no compiled kernels":
+        pytest.skip("the install did not build the compiled kernels")
+    assert done.stdout.split("\n")[0] == "(2, 7, 4, 4) False", done.stderr

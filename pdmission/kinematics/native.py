@@ -202,4 +202,7 @@ def _test(kind: str, value: str) -> str:
     if kind == "b1":
         return f"(type({value}) is bool or type({value}) is bool_)"
     dtype, ndim = kind.split("[")[0], kind.count(",") + 1
-    return f"(type({value}) is ndarray and {value}.dtype is {dtype} and {value}.ndim == {ndim} and {value}.flags.c_contiguous)"
+    # the dtype by identity first (the usual case, fastest), else by equality: an array unpickled (a Dask worker's
+    # arguments) carries an equal dtype that is not numpy's own object, and would otherwise go to the JIT
+    same = f"({value}.dtype is {dtype} or {value}.dtype == {dtype})"
+    return f"(type({value}) is ndarray and {same} and {value}.ndim == {ndim} and {value}.flags.c_contiguous)"
