@@ -103,17 +103,21 @@ class Executor:
 
 def local_cluster(workers: int):
     """A Dask cluster on this machine: ``workers`` processes of one thread each (the units are numpy-bound and
-    hold the GIL), no dashboard, and its HTTP endpoint on a free port so that two runs never clash."""
+    hold the GIL), no dashboard, and its HTTP endpoint on a free port so that two runs never clash. Its scheduler
+    hands a worker its next unit only once the worker is free (a worker saturation of 1: Dask's default, 1.1, has
+    a one-thread worker hold a second unit, which then waits behind the first while another worker may be idle)."""
+    import dask
     from distributed import LocalCluster
 
-    return LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        scheduler_kwargs={"dashboard_address": ":0"},
-        silence_logs=logging.ERROR,
-    )
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+        return LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            scheduler_kwargs={"dashboard_address": ":0"},
+            silence_logs=logging.ERROR,
+        )
 
 
 WORKER_PRELOAD = ["pdmission.studies.warm"]
