@@ -24,8 +24,9 @@ checks its mission, and less the last unit's wait when the units do not split ev
    the fork server, the mission's check and the cluster were ready, each unit's worker, start, end and CPU (a
    Gantt chart in text), and what a worker paid itself before its first unit. From the CPU times, the wall a
    quiet machine would give, each process on its own core (the later of the command's start and the fork
-   server's, plus the busiest worker's units, plus the command's tail), and so the speed-up from CPU times,
-   which the load moves far less than the wall's.
+   server's, plus the units' CPU times scheduled as the cluster does, in the order they started, each to the
+   first free worker, plus the command's tail), and so the speed-up from CPU times, which the load moves far
+   less than the wall's.
 
 Run: ``python bench/bench_dask.py [--cabinets N] [--repeats R] [--skip-baseline] [--skip-dask]``.
 """
@@ -188,7 +189,8 @@ def main() -> None:
         busy = [sum(u["cpu"] for u in clocked["units"] if u["worker"] == w) for w in (1, 2)]
         print(f"    units' CPU: {sum(busy):.2f} s in all, {busy[0]:.2f} s and {busy[1]:.2f} s a worker")
         print(f"on a quiet machine (from CPU times): {clocked['start_cpu']:.2f} s to start + "
-              f"{clocked['busiest_cpu']:.2f} s the busiest worker + {clocked['tail_cpu']:.2f} s tail = "
+              f"{clocked['busiest_cpu']:.2f} s the units (each to the first free worker) + "
+              f"{clocked['tail_cpu']:.2f} s tail = "
               f"{clocked['quiet_wall']:.2f} s; in process {here_cpu:.2f} s CPU: speed-up "
               f"{here_cpu / clocked['quiet_wall']:4.2f}x")  # fmt: skip
     print(load())

@@ -6,7 +6,8 @@ server was started, the mission read and checked, the cluster up and the last un
 (its imports and kernels, paid once for every worker); and per unit, in the worker that ran it, its start and end
 (wall, same clock) and its CPU, and the worker's CPU before its first unit (what the worker paid itself to start).
 From those, the wall a quiet machine would give (each process on its own core): the later of this process's start
-and the fork server's, plus the busiest worker's units, plus this process's tail (receiving, telling, reporting).
+and the fork server's, plus the units' CPU times scheduled as the cluster does (in the order they started, each to
+the first free worker), plus this process's tail (receiving, telling, reporting).
 """
 
 from __future__ import annotations
@@ -37,6 +38,15 @@ def timed(fn, *args):
     before, start, thread = usage.ru_utime + usage.ru_stime, time.time(), time.thread_time()
     value = fn(*args)
     return value, (os.getpid(), start, time.time(), time.thread_time() - thread, before)
+
+
+def makespan(costs: list[float], workers: int) -> float:
+    """When the last of the units (seconds each, in the order they were started) would end if each went to the
+    first free of ``workers``: the cluster's schedule on a quiet machine, where a unit's wall is its CPU."""
+    free = [0.0] * workers
+    for cost in costs:
+        free[free.index(min(free))] += cost
+    return max(free)
 
 
 def process_cpu(pid: int) -> float:
@@ -103,7 +113,7 @@ def main() -> None:
         {"key": k, "worker": pids.index(p) + 1, "start": a - START, "end": b - START, "cpu": c, "cpu_before": before}
         for k, p, a, b, c, before in sorted(spans, key=lambda s: s[2])
     ]
-    busy = max(sum(u["cpu"] for u in units if u["worker"] == w) for w in range(1, len(pids) + 1))
+    busy = makespan([u["cpu"] for u in units], workers)
     started = max(marks["cluster up"][1], marks["fork server started"][1] + server_cpu[0])
     tail = marks["reported"][1] - marks["units back"][1]
     print(json.dumps({
