@@ -58,9 +58,9 @@ costs, so it is not priced, and ``accept`` is asked only about candidates inside
 
 The paper's 1,000 iterations per temperature with T0 = 100 and decay 0.95 take about 140 levels ×
 1,000 candidates per target to reach T = 0.1, each candidate's move priced on ``samples`` = 16 points of
-its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and about 0.10 s compiled
-(1.6 s with a mission's clearance rule, asked at every step), where the paper's 51.6 ms would leave 22 ns
-for each (docs/performance.md). The default
+its line: 2.3 million forward kinematics per target, 2.5–3 s in numpy here and about 0.05 s compiled, a
+step's candidates side by side (1.6 s with a mission's clearance rule, asked at every step), against the
+paper's 51.6 ms (docs/performance.md). The default
 ``iterations`` is 50 per level (25 chains × 2 steps); ``iterations: 1000`` gives the paper's count.
 """
 
@@ -239,6 +239,7 @@ class CMSA(Refiner):
         per_level = steps * s.chains * (n + 1)
         drawn = per_level * max(1, min(DRAWN_LEVELS, DRAWN_NUMBERS // per_level))
         spent = np.zeros(len(streams), dtype=int)
+        draws = np.empty(drawn)  # refilled in place: the same numbers as stream.random(drawn), without a new array
         for b, stream in enumerate(streams):
             trend, clock = np.empty(most + 1), np.array([s.temperature, 0.0, 1.0])
             trend[0] = first_alpha[b]
@@ -246,7 +247,7 @@ class CMSA(Refiner):
                 anneal(
                     score.dh, score.form, score.targets, score.previous, b, state.x, state.error, state.cost,
                     state.best_q, state.best_error, state.best_cost, state.chaos_w, state.chaos_x, half, lower, upper,
-                    tol, scales, steps, cooling, stream.random(drawn), trend, clock, s.samples,
+                    tol, scales, steps, cooling, stream.random(out=draws), trend, clock, s.samples,
                 )  # fmt: skip
             spent[b] = int(clock[1]) * steps * s.chains
         return spent
