@@ -8,6 +8,9 @@ housing's pieces where its enclosing capsule comes within ``within`` of a box (:
 and the pairs of bodies that must stay apart (:func:`.distances.capsule_capsule`). One call per batch replaces
 a stacked numpy 4 × 4 product per joint, the array shuffling that placed the bodies and the per-pair kernel's
 inputs, which cost more than the distances themselves for the few dozen poses of a typical check.
+
+:func:`move_pass` checks a straight joint move at the motion resolution in one call, measuring each pose as
+:func:`scene_pass` does and leaving out the poses a measured one certifies (see its docstring).
 """
 
 from __future__ import annotations
@@ -17,6 +20,14 @@ from numba import njit
 
 from .chain import dh_pose
 from .distances import SCRATCH, capsule_box, capsule_capsule
+
+CERTIFY_SLACK_MM = 1e-6
+"""How much of a measured pose's clearance :func:`move_pass` keeps back when it certifies the poses around it: far
+more than the round-off of a distance or of a sample's joints (about 1e-12 mm), so that a pose it leaves out is
+clear by the measure :func:`scene_pass` would give it."""
+CLEAR, BLOCKED, UNDECIDED = 1, 0, 2
+""":func:`move_pass`'s answers: every pose of the move clear; a pose not clear; a pose whose sensor's enclosing
+capsule overlaps a link, which only the housing's exact shape (coal) decides."""
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -36,11 +47,9 @@ def scene_pass(
     :func:`face_bound`; (N, P) distances of body ``pairs`` (P, 2), bounds from ``self_within`` on. The housing's
     half ``extent`` is (x, y, along its axis), x its radius if it is a ``cylinder``.
     """
-    a, d, cos_alpha, sin_alpha, offset = dh
     count, n = q.shape
     bodies_count = n + 1 if with_sensor else n
     boxes, pair_count, piece_count = lower.shape[0], pairs.shape[0], pieces.shape[0]
-    tool = bodies_count - 1
     bodies = np.empty((count, bodies_count, 2, 3))
     housing = np.zeros((count, 4, 4))
     obstacles = np.empty((count, bodies_count, boxes))
@@ -53,74 +62,193 @@ def scene_pass(
     ends = np.empty((piece_count, 2, 3))
     scratch = np.empty(SCRATCH)
     for k in range(count):
-        dh_pose(q[k], a, d, cos_alpha, sin_alpha, offset, frames)
-        for i in range(n + 1):
-            for r in range(3):
-                origins[i, r] = (
-                    frames[i, 0, 3] * rotation[r, 0] + frames[i, 1, 3] * rotation[r, 1]
-                    + frames[i, 2, 3] * rotation[r, 2]
-                ) + origin[r]  # fmt: skip
-        for r in range(3):
-            axis[r] = (
-                frames[n, 0, 2] * rotation[r, 0] + frames[n, 1, 2] * rotation[r, 1] + frames[n, 2, 2] * rotation[r, 2]
-            )
+        _place(q[k], dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies[k], housing[k])
+        _to_boxes(
+            bodies[k], housing[k], radii, with_sensor, pieces, piece_radius, extent, cylinder, lower, upper, stands_on,
+            within, obstacles[k], bound[k], face[k], ends, scratch,
+        )  # fmt: skip
+        _apart(bodies[k], radii, pairs, self_within, own[k])
+    return bodies, housing, obstacles, bound, face, own
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def move_pass(
+    start: np.ndarray, end: np.ndarray, steps: int, reach: np.ndarray, dh: tuple, rotation: np.ndarray,
+    origin: np.ndarray, radii: np.ndarray, sensor_length: float, with_sensor: bool, pieces: np.ndarray,
+    piece_radius: float, lower: np.ndarray, upper: np.ndarray, stands_on: np.ndarray, margin: float,
+    pairs: np.ndarray, self_margin: float, sensor_pairs: np.ndarray,
+) -> tuple[int, int, int]:  # fmt: skip
+    """Whether every pose of the straight move ``start`` → ``end`` at fractions k / ``steps`` (k = 0 … steps, as
+    ``np.linspace`` places them) keeps ``margin`` from every box and its body ``pairs`` ``self_margin`` apart, outside a contact
+    stage, by the measure of :func:`scene_pass` (the sensor by its pieces): (:data:`CLEAR`, -1, measured),
+    (:data:`BLOCKED`, a pose that is not, measured) or (:data:`UNDECIDED`, the pose, measured) where a pair of
+    ``sensor_pairs`` (P,) overlaps by its enclosing capsule and no other pair fails there.
+
+    A measured pose certifies its neighbours: no point of any body (the housing's pieces included) moves more
+    than ``reach`` · |Δq| between two poses (``reach`` (n,): the farthest any point beyond joint i lies from its
+    axis), so a pose within (slack − :data:`CERTIFY_SLACK_MM`) / (``reach`` · |end − start|) of a measured one, its
+    slack the least of its distances less the margin and half its pairs' (both bodies move), is clear by the same
+    measure and is not measured. The ends first, then the middles of what is left, coarse to fine, so that a
+    blocked move is told after few poses."""
+    n = start.shape[0]
+    bodies_count = n + 1 if with_sensor else n
+    boxes, pair_count, piece_count = lower.shape[0], pairs.shape[0], pieces.shape[0]
+    bodies = np.empty((bodies_count, 2, 3))
+    housing = np.zeros((4, 4))
+    obstacles = np.empty((bodies_count, boxes))
+    bound = np.empty(boxes)
+    face = np.empty(boxes)
+    own = np.empty(pair_count)
+    frames = np.empty((n + 1, 4, 4))
+    origins = np.empty((n + 1, 3))
+    axis = np.empty(3)
+    ends = np.empty((piece_count, 2, 3))
+    scratch = np.empty(SCRATCH)
+    no_extent = np.zeros(3)
+    q = np.empty(n)
+    motion = 0.0  # mm any point moves per unit of the move's fraction
+    for i in range(n):
+        motion += reach[i] * abs(end[i] - start[i])
+    spacing = motion / steps  # mm between two neighbouring poses
+    fraction = 1.0 / steps
+    queue = np.empty((2 * steps + 4, 2), dtype=np.int64)  # intervals of poses neither measured nor certified
+    queue[0, 0], queue[0, 1] = 0, steps
+    head, tail, measured = 0, 1, 0
+    while head < tail:
+        low, high = queue[head, 0], queue[head, 1]
+        head += 1
+        k = high if measured == 0 else low if measured == 1 else (low + high) // 2  # the end, the start, middles
+        s = 1.0 if k == steps else k * fraction
         for i in range(n):
-            bodies[k, i, 0] = origins[i]
-            bodies[k, i, 1] = origins[i + 1]
-        length = 0.0
-        for r in range(3):
-            length += (origins[n, r] - origins[n - 1, r]) ** 2
-        length = np.sqrt(length)
-        if length > 0:  # the last link ends where the sensor (or the tool point) begins
-            cut = min(length, sensor_length + radii[n - 1])
-            for r in range(3):
-                bodies[k, n - 1, 1, r] -= cut * ((origins[n, r] - origins[n - 1, r]) / length)
-        if with_sensor:
-            for r in range(3):
-                bodies[k, n, 0, r] = origins[n, r]
-                bodies[k, n, 1, r] = origins[n, r] - sensor_length * axis[r]
-                for c in range(3):
-                    housing[k, r, c] = (
-                        rotation[r, 0] * frames[n, 0, c] + rotation[r, 1] * frames[n, 1, c]
-                        + rotation[r, 2] * frames[n, 2, c]
-                    )  # fmt: skip
-            for r in range(3):
-                housing[k, r, 3] = origins[n, r] - 0.5 * sensor_length * housing[k, r, 2]
-            housing[k, 3, 3] = 1.0
+            q[i] = start[i] + s * (end[i] - start[i])
+        _place(q, dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies, housing)
+        _to_boxes(
+            bodies, housing, radii, with_sensor, pieces, piece_radius, no_extent, False, lower, upper, stands_on,
+            margin, obstacles, bound, face, ends, scratch,
+        )  # fmt: skip
+        _apart(bodies, radii, pairs, self_margin, own)  # as Scene.clear measures them: a bound from the margin on
+        measured += 1
+        slack = np.inf
         for j in range(bodies_count):
             for o in range(boxes):
-                if j == 0 and stands_on[o]:  # the base column stands on the floor and the chassis
-                    obstacles[k, j, o] = np.inf
-                else:
-                    start, end = bodies[k, j, 0], bodies[k, j, 1]
-                    obstacles[k, j, o] = capsule_box(start, end, radii[j], lower[o], upper[o], within, scratch)
-        if with_sensor and piece_count:
-            placed = False
-            for o in range(boxes):
-                if not obstacles[k, tool, o] < within:
-                    continue
-                if not placed:  # the housing's pieces in the cabinet frame, once a pose
-                    for p in range(piece_count):
-                        for s in range(2):
-                            for r in range(3):
-                                ends[p, s, r] = (
-                                    housing[k, r, 0] * pieces[p, s, 0] + housing[k, r, 1] * pieces[p, s, 1]
-                                    + housing[k, r, 2] * pieces[p, s, 2]
-                                ) + housing[k, r, 3]  # fmt: skip
-                    placed = True
-                nearest = np.inf
-                for p in range(piece_count):
-                    piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within, scratch)
-                    nearest = min(nearest, piece)
-                bound[k, o] = nearest
-                obstacles[k, tool, o] = max(obstacles[k, tool, o], nearest)
-                face[k, o] = face_bound(housing[k], extent, cylinder, lower[o], upper[o])
+                slack = min(slack, obstacles[j, o] - margin)
+        undecided = False
         for p in range(pair_count):
+            if own[p] < self_margin:
+                if sensor_pairs[p]:
+                    undecided = True
+                else:
+                    slack = -1.0
+                continue
             i, j = pairs[p, 0], pairs[p, 1]
-            own[k, p] = capsule_capsule(
-                bodies[k, i, 0], bodies[k, i, 1], radii[i], bodies[k, j, 0], bodies[k, j, 1], radii[j], self_within
-            )
-    return bodies, housing, obstacles, bound, face, own
+            exact = capsule_capsule(bodies[i, 0], bodies[i, 1], radii[i], bodies[j, 0], bodies[j, 1], radii[j], np.inf)
+            slack = min(slack, 0.5 * (max(own[p], exact) - self_margin))  # both bodies move
+        if not slack >= 0.0:
+            return BLOCKED, k, measured
+        if undecided:
+            return UNDECIDED, k, measured
+        skip = int(min((slack - CERTIFY_SLACK_MM) / spacing, float(steps))) if spacing > 0.0 else steps
+        left, right = max(low, k - max(skip, 0)), min(high, k + max(skip, 0))
+        if low < left:
+            queue[tail, 0], queue[tail, 1] = low, left - 1
+            tail += 1
+        if right < high:
+            queue[tail, 0], queue[tail, 1] = right + 1, high
+            tail += 1
+    return CLEAR, -1, measured
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _place(
+    q: np.ndarray, dh: tuple, rotation: np.ndarray, origin: np.ndarray, radii: np.ndarray, sensor_length: float,
+    with_sensor: bool, frames: np.ndarray, origins: np.ndarray, axis: np.ndarray, bodies: np.ndarray,
+    housing: np.ndarray,
+) -> None:  # fmt: skip
+    """Write one joint vector's body segments (B, 2, 3) and housing frame (4, 4) into ``bodies`` and ``housing``
+    (``frames``, ``origins`` and ``axis`` are working space)."""
+    a, d, cos_alpha, sin_alpha, offset = dh
+    n = q.shape[0]
+    dh_pose(q, a, d, cos_alpha, sin_alpha, offset, frames)
+    for i in range(n + 1):
+        for r in range(3):
+            origins[i, r] = (
+                frames[i, 0, 3] * rotation[r, 0] + frames[i, 1, 3] * rotation[r, 1] + frames[i, 2, 3] * rotation[r, 2]
+            ) + origin[r]
+    for r in range(3):
+        axis[r] = frames[n, 0, 2] * rotation[r, 0] + frames[n, 1, 2] * rotation[r, 1] + frames[n, 2, 2] * rotation[r, 2]
+    for i in range(n):
+        bodies[i, 0] = origins[i]
+        bodies[i, 1] = origins[i + 1]
+    length = 0.0
+    for r in range(3):
+        length += (origins[n, r] - origins[n - 1, r]) ** 2
+    length = np.sqrt(length)
+    if length > 0:  # the last link ends where the sensor (or the tool point) begins
+        cut = min(length, sensor_length + radii[n - 1])
+        for r in range(3):
+            bodies[n - 1, 1, r] -= cut * ((origins[n, r] - origins[n - 1, r]) / length)
+    if with_sensor:
+        for r in range(3):
+            bodies[n, 0, r] = origins[n, r]
+            bodies[n, 1, r] = origins[n, r] - sensor_length * axis[r]
+            for c in range(3):
+                housing[r, c] = (
+                    rotation[r, 0] * frames[n, 0, c] + rotation[r, 1] * frames[n, 1, c] + rotation[r, 2] * frames[n, 2, c]
+                )
+        for r in range(3):
+            housing[r, 3] = origins[n, r] - 0.5 * sensor_length * housing[r, 2]
+        housing[3, 3] = 1.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _to_boxes(
+    bodies: np.ndarray, housing: np.ndarray, radii: np.ndarray, with_sensor: bool, pieces: np.ndarray,
+    piece_radius: float, extent: np.ndarray, cylinder: bool, lower: np.ndarray, upper: np.ndarray,
+    stands_on: np.ndarray, within: float, obstacles: np.ndarray, bound: np.ndarray, face: np.ndarray,
+    ends: np.ndarray, scratch: np.ndarray,
+) -> None:  # fmt: skip
+    """One pose's rows of :func:`scene_pass`: each body's distance to each box into ``obstacles`` (B, O), and where
+    the sensor's enclosing capsule comes within ``within`` of a box, its pieces' bound into ``bound`` (O,) (NaN
+    elsewhere, the sensor's distance raised to it) and the :func:`face_bound` into ``face`` (O,)."""
+    bodies_count, boxes, piece_count = bodies.shape[0], lower.shape[0], pieces.shape[0]
+    tool = bodies_count - 1
+    for j in range(bodies_count):
+        for o in range(boxes):
+            if j == 0 and stands_on[o]:  # the base column stands on the floor and the chassis
+                obstacles[j, o] = np.inf
+            else:
+                obstacles[j, o] = capsule_box(bodies[j, 0], bodies[j, 1], radii[j], lower[o], upper[o], within, scratch)
+    bound[:] = np.nan
+    face[:] = np.nan
+    if with_sensor and piece_count:
+        placed = False
+        for o in range(boxes):
+            if not obstacles[tool, o] < within:
+                continue
+            if not placed:  # the housing's pieces in the cabinet frame, once a pose
+                for p in range(piece_count):
+                    for s in range(2):
+                        for r in range(3):
+                            ends[p, s, r] = (
+                                housing[r, 0] * pieces[p, s, 0] + housing[r, 1] * pieces[p, s, 1]
+                                + housing[r, 2] * pieces[p, s, 2]
+                            ) + housing[r, 3]  # fmt: skip
+                placed = True
+            nearest = np.inf
+            for p in range(piece_count):
+                piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within, scratch)
+                nearest = min(nearest, piece)
+            bound[o] = nearest
+            obstacles[tool, o] = max(obstacles[tool, o], nearest)
+            face[o] = face_bound(housing, extent, cylinder, lower[o], upper[o])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _apart(bodies: np.ndarray, radii: np.ndarray, pairs: np.ndarray, within: float, own: np.ndarray) -> None:
+    """One pose's distances between the body ``pairs`` (P, 2) into ``own`` (P,), bounds from ``within`` on."""
+    for p in range(pairs.shape[0]):
+        i, j = pairs[p, 0], pairs[p, 1]
+        own[p] = capsule_capsule(bodies[i, 0], bodies[i, 1], radii[i], bodies[j, 0], bodies[j, 1], radii[j], within)
 
 
 @njit(cache=True, nogil=True)

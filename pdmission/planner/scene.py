@@ -24,6 +24,7 @@ and obstacle or of two bodies, for the figures a report prints.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
-from ..kinematics.bodies import scene_pass
+from ..kinematics.bodies import CLEAR, UNDECIDED, move_pass, scene_pass
 from ..kinematics.distances import pair_distances
 from .sensor_body import ExactBody, capsule_shape, pieces
 
@@ -137,6 +138,9 @@ class Scene:
         self._no_boxes, self._no_pairs = np.zeros((0, 3)), np.zeros((0, 2), dtype=np.int64)
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
+        self._certified_reach = self._reach_per_joint(pieces_too=True)
+        self._sensor_pairs = (self.self_pairs[:, 1] == self.tool) & (self._exact is not None)
+        self._moves: dict[bytes, bool] = {}
         self._required = {contact: self._required_for(contact) for contact in (False, True)}
 
     @property
@@ -407,12 +411,18 @@ class Scene:
             dtype=np.int64,
         ).reshape(-1, 2)
 
-    def _reach_per_joint(self) -> np.ndarray:
-        """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm."""
+    def _reach_per_joint(self, pieces_too: bool = False) -> np.ndarray:
+        """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm (a DH
+        link's length does not change with the joints); ``pieces_too``, of the housing's pieces as well, which may
+        reach a little beyond its enclosing capsule (:func:`~.sensor_body.pieces`)."""
         origins = self.arm.frames(self.arm.home_rad[None])[0, :, :3, 3]
         lengths = np.linalg.norm(np.diff(origins, axis=0), axis=-1)
         beyond = np.cumsum(lengths[::-1])[::-1]
-        return beyond + self.sensor_length + self.radii.max()
+        reach = self.sensor_length + self.radii.max()
+        if pieces_too and len(self._pieces):  # from the tool point, (0, 0, length / 2) in the housing's centre frame
+            tip = np.array([0.0, 0.0, self.sensor_length / 2])
+            reach = max(reach, float(np.linalg.norm(self._pieces - tip, axis=-1).max()) + self._piece_radius)
+        return beyond + reach
 
     def steps(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(P,) checks each straight joint move a → b (P, n) needs so that no point moves > MOTION_STEP_MM between them."""
@@ -425,7 +435,33 @@ class Scene:
         return a + s * (b - a)
 
     def move_clear(self, a: np.ndarray, b: np.ndarray, contact: bool = False) -> bool:
-        """Whether the straight joint move a → b keeps the clearance at the motion resolution (coarse samples first)."""
+        """Whether the straight joint move a → b keeps the clearance at the motion resolution: every pose of
+        :meth:`along` :meth:`clear`.
+
+        Outside a contact stage one compiled pass (:func:`~pdmission.kinematics.bodies.move_pass`) answers it, ends
+        first and coarse to fine, measuring only the poses that the clearance of those measured does not already
+        certify; a move asked again (OMPL's simplifier asks a path's lines more than once) is answered from the
+        scene's memory of it. Where the sensor's enclosing capsule overlaps a link, which only its exact shape
+        decides, and in a contact stage, the poses are measured one batch after another (:meth:`_sampled_clear`)."""
+        if contact:
+            return self._sampled_clear(a, b, contact)
+        a, b = (np.ascontiguousarray(v, dtype=float) for v in (a, b))
+        key = a.tobytes() + b.tobytes()
+        known = self._moves.get(key)
+        if known is not None:
+            return known
+        steps = max(math.ceil(float((np.abs(b - a) * self._reach).sum()) / MOTION_STEP_MM), 1)  # as :meth:`steps`
+        status, _, _ = move_pass(
+            a, b, steps, self._certified_reach, self._dh, self._rotation, self._origin, self.radii,
+            float(self.sensor_length), self.has_sensor, self._pieces, float(self._piece_radius), self._lower,
+            self._upper, self._stands_on, float(self.margin), self.self_pairs, SELF_MARGIN_MM, self._sensor_pairs,
+        )  # fmt: skip
+        verdict = self._sampled_clear(a, b, contact) if status == UNDECIDED else status == CLEAR
+        self._moves[key] = verdict
+        return verdict
+
+    def _sampled_clear(self, a: np.ndarray, b: np.ndarray, contact: bool) -> bool:
+        """:meth:`move_clear` measuring every pose of :meth:`along`, every :data:`COARSE_STRIDE`-th first."""
         q = self.along(a, b)
         coarse = np.zeros(len(q), dtype=bool)
         coarse[::COARSE_STRIDE] = True
