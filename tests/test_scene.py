@@ -302,3 +302,19 @@ def test_only_the_cabinet_and_obstacles_marked_cabinet_may_be_touched():
     boxes = scene_boxes(mission)
     s = Scene(mission.arm, POSE, boxes, mission.clearance_margin, TEV)
     assert [boxes[k].name for k in s.cabinets] == ["cabinet", "neighbour"]
+
+
+@pytest.mark.parametrize("contact", [False, True])
+def test_a_reports_figure_is_coals_least_of_every_pair(contact):
+    """The report asks coal about the pairs in the order of the compiled bounds and stops where they cannot beat
+    what it has: the figure, and the pair it names, are those of asking coal about every pair."""
+    s = scene(REGISTRY.method("uhf"))
+    q = np.random.default_rng(21).uniform(MISSION.arm.lower, MISSION.arm.upper, (150, 6))
+    for pose in q:
+        every = coal_distances(s, pose[None])[0]
+        if contact:
+            every[s.tool, s.cabinets] = np.inf
+        body, box = np.unravel_index(np.argmin(every), every.shape)
+        value, hit = s.report(pose, contact)
+        assert value == every[body, box]
+        assert hit == "" or "overlap" in hit or "into the cabinet" in hit or s.names[body] in hit

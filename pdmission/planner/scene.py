@@ -53,6 +53,9 @@ SELF_MARGIN_MM = 0.0
 the arm's own envelopes, placed by its kinematics; the clearance margin allows for where the cabinet really is."""
 NEAR_SELF_MM = 50.0
 """Two bodies further apart than this (bounding spheres) are not measured exactly when only the nearest matters."""
+REPORT_SLACK_MM = 1.0
+"""How far coal's distance of a capsule to a box may be under the compiled pass's for :meth:`Scene.report` to
+find coal's least: far more than they differ (about 1e-6 mm, a test)."""
 FLOOR_MM = (20000.0, 1000.0)
 """The floor as a box: half its extent in x and y, and its thickness below z = 0."""
 BASE_BOXES = ("floor", "chassis", "pedestal")
@@ -479,16 +482,16 @@ class Scene:
     def report(self, q: np.ndarray, contact: bool = False) -> tuple[float, str]:
         """The clearance of one pose, from coal (in a contact stage, the tool body against the cabinet left out),
         and '' or what overlaps (two of its bodies first), goes into the surface, or comes closer than the margin
-        to what."""
-        distances = coal_distances(self, q[None])[0]
+        to what.
+
+        coal is asked about the pairs in the order of the compiled pass's bounds, until the next bound is over the
+        least coal has given (:meth:`_coal_nearest`): the figure and the pair of :func:`coal_distances`' least."""
+        placed = self._measure(q, np.inf, NEAR_SELF_MM)
+        coal_pair = CoalPairs(self, placed)
         touching = contact and len(self.cabinets) > 0
-        gap = float(distances[self.tool, self.cabinets].min()) if touching else np.inf
-        if touching:
-            distances[self.tool, self.cabinets] = np.inf
-        body, box = np.unravel_index(np.argmin(distances), distances.shape)
-        value = float(distances[body, box])
+        gap = min(coal_pair(0, self.tool, k) for k in self.cabinets) if touching else np.inf
+        value, body, box = self._coal_nearest(placed, coal_pair, touching)
         what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
-        placed = self._measure(q, None, NEAR_SELF_MM)
         if self._self_nearest(placed, NEAR_SELF_MM)[0] < NEAR_SELF_MM:  # coal only where two come near
             own = coal_self_distances(self, q[None])[0]
             pair = int(np.argmin(own))
@@ -503,29 +506,70 @@ class Scene:
             return value, f"{what} overlap by {-value:.1f} mm"
         return value, f"{what} are {value:.1f} mm apart (margin {self.margin:g} mm)"
 
+    def _coal_nearest(self, placed: Placed, coal_pair: CoalPairs, touching: bool) -> tuple[float, int, int]:
+        """The least of coal's distances between a body and an obstacle in the one pose of ``placed`` (measured
+        exactly by the pass, ``within`` inf), and its body and obstacle, as ``np.argmin`` picks them from
+        :func:`coal_distances` (``touching``: the tool body against the cabinets left out).
+
+        The pass's figure is the capsules' exact distance (coal's to about 1e-6 mm) and, for the housing, a lower
+        bound of it; less :data:`REPORT_SLACK_MM`, it bounds coal's from below where the pair is apart (where it
+        overlaps, coal's depth may be deeper, so such a pair is always asked)."""
+        bounds = placed.obstacles[0].copy()
+        if touching:
+            bounds[self.tool, self.cabinets] = np.inf
+        lower = np.where(bounds > 0, bounds - REPORT_SLACK_MM, -np.inf)
+        lower[np.isinf(bounds) & (bounds > 0)] = np.inf  # exempt, or left out
+        best, at = np.inf, 0
+        for flat in np.argsort(lower, axis=None, kind="stable"):
+            if not lower.flat[flat] <= best or lower.flat[flat] == np.inf:
+                break
+            body, box = divmod(int(flat), bounds.shape[1])
+            value = coal_pair(0, body, box)
+            if value < best or (value == best and flat < at):
+                best, at = value, int(flat)
+        body, box = divmod(at, bounds.shape[1])
+        return float(best), body, box
+
 
 def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
     """(N, B, O) the same distances as :meth:`Scene.distances`, each pair one coal query (the reference): the
     links as capsules, the sensor as its exact body."""
-    import coal
-
     placed = scene.place(np.atleast_2d(q))
-    a, b, exempt = scene._pairs(placed.bodies)
-    boxes = []
-    for box in scene.boxes:
-        where = coal.Transform3s()
-        where.setTranslation((box.lower + box.upper) / 2)
-        boxes.append((coal.Box(*(box.upper - box.lower)), where))
+    coal_pair = CoalPairs(scene, placed)
+    exempt = scene._pairs(placed.bodies)[2]
     out = np.full(exempt.shape, np.inf)
-    request = coal.DistanceRequest()
     for i, j, k in zip(*np.nonzero(~exempt)):
-        if scene._exact is not None and j == scene.tool:
-            out[i, j, k] = scene._exact.to_box(placed.housing[i], scene.boxes[k].lower, scene.boxes[k].upper)
-            continue
-        capsule, where = capsule_shape(coal, a[i, j, k], b[i, j, k], float(scene.radii[j]))
-        shape, box_where = boxes[k]
-        out[i, j, k] = coal.distance(capsule, where, shape, box_where, request, coal.DistanceResult())
+        out[i, j, k] = coal_pair(i, j, k)
     return out
+
+
+class CoalPairs:
+    """coal's distance between a body and an obstacle box in a pose of ``placed``, one query a call: a link as its
+    capsule, the sensor as its exact body (the boxes made once)."""
+
+    def __init__(self, scene: Scene, placed: Placed) -> None:
+        import coal
+
+        self._coal, self._scene, self._placed = coal, scene, placed
+        self._boxes = []
+        for box in scene.boxes:
+            where = coal.Transform3s()
+            where.setTranslation((box.lower + box.upper) / 2)
+            self._boxes.append((coal.Box(*(box.upper - box.lower)), where))
+        self._request = coal.DistanceRequest()
+
+    def __call__(self, pose: int, body: int, box: int) -> float:
+        """Pose ``pose``'s body ``body`` against box ``box``, mm (negative: overlap); +inf for the base column on
+        what it stands on."""
+        scene, coal = self._scene, self._coal
+        if body == 0 and scene._stands_on[box]:
+            return np.inf
+        if scene._exact is not None and body == scene.tool:
+            return scene._exact.to_box(self._placed.housing[pose], scene.boxes[box].lower, scene.boxes[box].upper)
+        a, b = self._placed.bodies[pose, body]
+        capsule, where = capsule_shape(coal, a, b, float(scene.radii[body]))
+        shape, box_where = self._boxes[box]
+        return float(coal.distance(capsule, where, shape, box_where, self._request, coal.DistanceResult()))
 
 
 def coal_self_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
