@@ -287,8 +287,32 @@ def test_the_closest_pose_of_a_move_is_the_one_nearest_ranks_first(contact):
     q = np.random.default_rng(12).uniform(MISSION.arm.lower, MISSION.arm.upper, (400, 6))
     within = s.margin + 200.0
     nearest, own = s.nearest(q, within=within, contact=contact)
-    at, mine = s.closest(q, within=within, contact=contact)
-    assert abs(nearest[at] - nearest.min()) <= 1e-6 and nearest.min() < 0 and np.array_equal(own, mine)
+    at, folded = s.closest(q, within=within, contact=contact)
+    assert abs(nearest[at] - nearest.min()) <= 1e-6 and nearest.min() < 0
+    assert folded == (int(np.argmin(own)) if own.min() < 0 else None)  # where two bodies overlap most
+
+
+@pytest.mark.parametrize("method", ["uhf", None])
+def test_the_closest_pose_of_a_path_is_found_measuring_few_of_its_samples(method):
+    """The pass measures a path's samples that could matter only; the pose found is as near as the nearest of all,
+    and the pose where two bodies overlap most is the one of all samples."""
+    s = scene(REGISTRY.method(method) if method else None)
+    rng = np.random.default_rng(30)
+    within, found = s.margin + 200.0, 0
+    starts = rng.uniform(MISSION.arm.lower, MISSION.arm.upper, (2000, 6))
+    folding = starts[s.self_distances(starts).min(axis=1) < 0][:6]  # some paths start folded onto itself
+    for a in np.vstack([folding, starts[:24]]):
+        samples = s.path_samples(np.stack([a, np.clip(a + rng.normal(0, 0.5, 6), MISSION.arm.lower, MISSION.arm.upper)]))
+        for contact in (False, True):
+            nearest, own = s.nearest(samples, within=within, contact=contact)
+            at, folded = s.closest(samples, within=within, contact=contact)
+            assert abs(nearest[at] - nearest.min()) <= 1e-6
+            assert folded == (int(np.argmin(own)) if own.min() < 0 else None)
+            found += folded is not None
+        touch = s.touch(samples)
+        gap, at = s.closest_touch(samples)
+        assert abs(gap - touch.min()) <= 1e-6 and abs(touch[at] - touch.min()) <= 1e-6
+    assert found
 
 
 def test_only_the_cabinet_and_obstacles_marked_cabinet_may_be_touched():

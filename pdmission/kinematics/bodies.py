@@ -35,7 +35,8 @@ def scene_pass(
     q: np.ndarray, dh: tuple, rotation: np.ndarray, origin: np.ndarray, radii: np.ndarray, sensor_length: float,
     with_sensor: bool, pieces: np.ndarray, piece_radius: float, extent: np.ndarray, cylinder: bool,
     lower: np.ndarray, upper: np.ndarray, stands_on: np.ndarray, within: float, pairs: np.ndarray, self_within: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    left_out: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Bodies, housing frames, obstacle distances, the housing pieces' bounds and the self distances of joint
     vectors ``q`` (N, n), for a base placed at ``rotation`` (3, 3) and ``origin`` (3,) in the cabinet frame.
 
@@ -44,8 +45,12 @@ def scene_pass(
     a sensor); (N, B, O) signed distances to boxes [lower, upper] (O, 3), +inf for the base column on a box it
     ``stands_on``, the broad phase's bound for pairs ``within`` mm or more apart, the sensor's raised to its
     pieces' bound; (N, O) that pieces' bound where measured, NaN elsewhere; (N, O) there too the housing's
-    :func:`face_bound`; (N, P) distances of body ``pairs`` (P, 2), bounds from ``self_within`` on. The housing's
-    half ``extent`` is (x, y, along its axis), x its radius if it is a ``cylinder``.
+    :func:`face_bound`; (N, P) distances of body ``pairs`` (P, 2), bounds from ``self_within`` on; and (N, 2) each
+    pose's *floors*, the least of min(distance, ``within``) over the bodies but the tool body, and over the tool
+    body against the boxes not ``left_out`` (O,), the housing by its enclosing capsule and by its :func:`face_bound`
+    on every box: functions of the pose that no point's motion changes by more than it moves, and never over what
+    :meth:`pdmission.planner.scene.Scene.closest` ranks a pose by (:meth:`~pdmission.planner.scene.Scene._pruned`).
+    The housing's half ``extent`` is (x, y, along its axis), x its radius if it is a ``cylinder``.
     """
     count, n = q.shape
     bodies_count = n + 1 if with_sensor else n
@@ -56,19 +61,33 @@ def scene_pass(
     bound = np.full((count, boxes), np.nan)
     face = np.full((count, boxes), np.nan)
     own = np.empty((count, pair_count))
+    floors = np.empty((count, 2))
     frames = np.empty((n + 1, 4, 4))
     origins = np.empty((n + 1, 3))
     axis = np.empty(3)
     ends = np.empty((piece_count, 2, 3))
     scratch = np.empty(SCRATCH)
+    tool = bodies_count - 1
     for k in range(count):
         _place(q[k], dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies[k], housing[k])
-        _to_boxes(
-            bodies[k], housing[k], radii, with_sensor, pieces, piece_radius, extent, cylinder, lower, upper, stands_on,
-            within, obstacles[k], bound[k], face[k], ends, scratch,
-        )  # fmt: skip
+        _capsules_to_boxes(bodies[k], radii, lower, upper, stands_on, within, obstacles[k], scratch)
+        others, tool_floor = np.inf, np.inf
+        for j in range(bodies_count):
+            for o in range(boxes):
+                if j != tool:
+                    others = min(others, min(obstacles[k, j, o], within))
+                elif not left_out[o]:
+                    tool_floor = min(tool_floor, min(obstacles[k, j, o], within))
+                    if with_sensor:
+                        tool_floor = min(tool_floor, face_bound(housing[k], extent, cylinder, lower[o], upper[o]))
+        floors[k, 0], floors[k, 1] = others, tool_floor
+        if with_sensor and piece_count:
+            _pieces_to_boxes(
+                housing[k], pieces, piece_radius, extent, cylinder, lower, upper, within, obstacles[k, tool], bound[k],
+                face[k], ends, scratch,
+            )  # fmt: skip
         _apart(bodies[k], radii, pairs, self_within, own[k])
-    return bodies, housing, obstacles, bound, face, own
+    return bodies, housing, obstacles, bound, face, own, floors
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -122,10 +141,12 @@ def move_pass(
         for i in range(n):
             q[i] = start[i] + s * (end[i] - start[i])
         _place(q, dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies, housing)
-        _to_boxes(
-            bodies, housing, radii, with_sensor, pieces, piece_radius, no_extent, False, lower, upper, stands_on,
-            margin, obstacles, bound, face, ends, scratch,
-        )  # fmt: skip
+        _capsules_to_boxes(bodies, radii, lower, upper, stands_on, margin, obstacles, scratch)
+        if with_sensor and piece_count:
+            _pieces_to_boxes(
+                housing, pieces, piece_radius, no_extent, False, lower, upper, margin, obstacles[bodies_count - 1], bound,
+                face, ends, scratch,
+            )  # fmt: skip
         _apart(bodies, radii, pairs, self_margin, own)  # as Scene.clear measures them: a bound from the margin on
         measured += 1
         slack = np.inf
@@ -201,46 +222,51 @@ def _place(
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _to_boxes(
-    bodies: np.ndarray, housing: np.ndarray, radii: np.ndarray, with_sensor: bool, pieces: np.ndarray,
-    piece_radius: float, extent: np.ndarray, cylinder: bool, lower: np.ndarray, upper: np.ndarray,
-    stands_on: np.ndarray, within: float, obstacles: np.ndarray, bound: np.ndarray, face: np.ndarray,
-    ends: np.ndarray, scratch: np.ndarray,
+def _capsules_to_boxes(
+    bodies: np.ndarray, radii: np.ndarray, lower: np.ndarray, upper: np.ndarray, stands_on: np.ndarray, within: float,
+    obstacles: np.ndarray, scratch: np.ndarray,
 ) -> None:  # fmt: skip
-    """One pose's rows of :func:`scene_pass`: each body's distance to each box into ``obstacles`` (B, O), and where
-    the sensor's enclosing capsule comes within ``within`` of a box, its pieces' bound into ``bound`` (O,) (NaN
-    elsewhere, the sensor's distance raised to it) and the :func:`face_bound` into ``face`` (O,)."""
-    bodies_count, boxes, piece_count = bodies.shape[0], lower.shape[0], pieces.shape[0]
-    tool = bodies_count - 1
-    for j in range(bodies_count):
-        for o in range(boxes):
+    """One pose's rows of :func:`scene_pass`: each body's distance to each box into ``obstacles`` (B, O), the
+    broad phase's bound from ``within`` on."""
+    for j in range(bodies.shape[0]):
+        for o in range(lower.shape[0]):
             if j == 0 and stands_on[o]:  # the base column stands on the floor and the chassis
                 obstacles[j, o] = np.inf
             else:
                 obstacles[j, o] = capsule_box(bodies[j, 0], bodies[j, 1], radii[j], lower[o], upper[o], within, scratch)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _pieces_to_boxes(
+    housing: np.ndarray, pieces: np.ndarray, piece_radius: float, extent: np.ndarray, cylinder: bool,
+    lower: np.ndarray, upper: np.ndarray, within: float, sensor: np.ndarray, bound: np.ndarray, face: np.ndarray,
+    ends: np.ndarray, scratch: np.ndarray,
+) -> None:  # fmt: skip
+    """Where the sensor's enclosing capsule comes within ``within`` of a box (its distances ``sensor`` (O,)), the
+    housing's pieces' bound into ``bound`` (O,) (NaN elsewhere), ``sensor`` raised to it, and the :func:`face_bound`
+    into ``face`` (O,)."""
     bound[:] = np.nan
     face[:] = np.nan
-    if with_sensor and piece_count:
-        placed = False
-        for o in range(boxes):
-            if not obstacles[tool, o] < within:
-                continue
-            if not placed:  # the housing's pieces in the cabinet frame, once a pose
-                for p in range(piece_count):
-                    for s in range(2):
-                        for r in range(3):
-                            ends[p, s, r] = (
-                                housing[r, 0] * pieces[p, s, 0] + housing[r, 1] * pieces[p, s, 1]
-                                + housing[r, 2] * pieces[p, s, 2]
-                            ) + housing[r, 3]  # fmt: skip
-                placed = True
-            nearest = np.inf
-            for p in range(piece_count):
-                piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within, scratch)
-                nearest = min(nearest, piece)
-            bound[o] = nearest
-            obstacles[tool, o] = max(obstacles[tool, o], nearest)
-            face[o] = face_bound(housing, extent, cylinder, lower[o], upper[o])
+    placed = False
+    for o in range(lower.shape[0]):
+        if not sensor[o] < within:
+            continue
+        if not placed:  # the housing's pieces in the cabinet frame, once a pose
+            for p in range(pieces.shape[0]):
+                for s in range(2):
+                    for r in range(3):
+                        ends[p, s, r] = (
+                            housing[r, 0] * pieces[p, s, 0] + housing[r, 1] * pieces[p, s, 1]
+                            + housing[r, 2] * pieces[p, s, 2]
+                        ) + housing[r, 3]  # fmt: skip
+            placed = True
+        nearest = np.inf
+        for p in range(pieces.shape[0]):
+            piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within, scratch)
+            nearest = min(nearest, piece)
+        bound[o] = nearest
+        sensor[o] = max(sensor[o], nearest)
+        face[o] = face_bound(housing, extent, cylinder, lower[o], upper[o])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

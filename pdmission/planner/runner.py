@@ -53,7 +53,7 @@ from .chassis import chassis_boxes
 from .checks import check_trajectory
 from .motion import plan_move
 from .pipeline import Plan, check_mission
-from .scene import CONTACT_TOLERANCE_MM, SELF_MARGIN_MM, Scene, scene_boxes
+from .scene import CONTACT_TOLERANCE_MM, Scene, scene_boxes
 from .slow_moves import slow_moves
 from ..roles import SolverContext
 from .stages import Staged, in_contact, stage_targets
@@ -327,15 +327,15 @@ def check(plan: Plan, tour: Tour, routed: Route, timed: Timed) -> Checked:
     for a, b, stage in zip(knots[:-1], knots[1:], routed.stages):
         samples = scene.path_samples(trajectory.q[a : b + 1])
         contact = in_contact(stage)
-        closest, own = scene.closest(samples, within=scene.margin + NEAR_MM, contact=contact)
+        closest, folded = scene.closest(samples, within=scene.margin + NEAR_MM, contact=contact)
         value, hit = scene.report(samples[closest], contact)
         gap = np.inf
         if contact:
             gap, deepest = scene.closest_touch(samples)
             if gap < -CONTACT_TOLERANCE_MM:  # the sensor goes into the surface: say so first
                 hit = scene.report(samples[deepest], contact)[1]
-        if own.min() < SELF_MARGIN_MM:  # two bodies of the arm overlap somewhere on the move: that first of all
-            hit = scene.report(samples[int(np.argmin(own))], contact)[1]
+        if folded is not None:  # two bodies of the arm overlap somewhere on the move: that first of all
+            hit = scene.report(samples[folded], contact)[1]
         clearance.append(value)
         collisions.append(hit)
         gaps.append(gap)

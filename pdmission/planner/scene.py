@@ -46,6 +46,11 @@ TOUCH_TOLERANCE_MM = 1e-6
 distances and the face bound, exact on a panel, differ by up to 7e-7 mm in the shipped missions)."""
 MOTION_STEP_MM = 5.0
 """The most any point of the arm moves between two checks of a move."""
+PRUNE_STRIDE = 8
+"""A move's closest pose (:meth:`Scene.closest`, :meth:`Scene.closest_touch`) is looked for by measuring every 8th
+of its samples first: each bounds the poses between them from below (:meth:`Scene._pruned`)."""
+CERTIFIED_MM = 1e-6
+"""What a lower bound from the reach bound is lowered by, for the round-off of the figures it comes from."""
 COARSE_STRIDE = 8
 """A move's check looks at every 8th pose first, so that a blocked move is told cheaply."""
 SELF_MARGIN_MM = 0.0
@@ -112,6 +117,9 @@ class Placed:
     """(N, O) there, the housing's bound from the boxes' face normals (:func:`~pdmission.kinematics.bodies.face_bound`)."""
     own: np.ndarray
     """(N, P) the distance of each pair of :attr:`Scene.self_pairs` (a bound from ``self_within`` on)."""
+    floors: np.ndarray
+    """(N, 2) lower bounds of the bodies' but the tool body's distances and of the tool body's, that change no faster
+    than a point moves (:func:`~pdmission.kinematics.bodies.scene_pass`)."""
 
 
 class Scene:
@@ -160,12 +168,13 @@ class Scene:
         return self._measure(q, None, None)
 
     def _measure(
-        self, q: np.ndarray, within: float | None, self_within: float | None, boxes: np.ndarray | None = None
-    ) -> Placed:
+        self, q: np.ndarray, within: float | None, self_within: float | None, boxes: np.ndarray | None = None,
+        left_out: np.ndarray | None = None,
+    ) -> Placed:  # fmt: skip
         """One compiled pass over ``q``: the bodies, and their distances to the obstacles (unless ``within`` is None;
         only to ``boxes``, indices, if given) and between the pairs that can meet (unless ``self_within`` is None),
         bounds from ``within`` and ``self_within`` on; the sensor's to the obstacles raised to its pieces' bound
-        where it comes within."""
+        where it comes within; the floors with the tool body's against the boxes ``left_out`` (a mask) left out."""
         q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
         if q.shape[-1] != self.arm.n_joints:
             raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.arm.n_joints}")
@@ -175,12 +184,14 @@ class Scene:
         elif boxes is not None:
             lower, upper, stands_on = lower[boxes], upper[boxes], stands_on[boxes]
         pairs = self.self_pairs if self_within is not None else self._no_pairs
-        bodies, housing, obstacles, bound, face, own = scene_pass(
+        if left_out is None:
+            left_out = np.zeros(len(lower), dtype=bool)
+        bodies, housing, obstacles, bound, face, own, floors = scene_pass(
             q, self._dh, self._rotation, self._origin, self.radii, float(self.sensor_length), self.has_sensor,
             self._pieces, float(self._piece_radius), self._extent, self._cylinder, lower, upper, stands_on,
-            np.inf if within is None else within, pairs, np.inf if self_within is None else self_within,
+            np.inf if within is None else within, pairs, np.inf if self_within is None else self_within, left_out,
         )  # fmt: skip
-        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, face, own)
+        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, face, own, floors)
 
     def segments(self, q: np.ndarray) -> np.ndarray:
         """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor's enclosing capsule if any.
@@ -271,40 +282,106 @@ class Scene:
             obstacles[:, self.tool, self.cabinets] = np.inf
         return obstacles.min(axis=(1, 2)), self._self_nearest(placed, near_self)
 
-    def closest(self, q: np.ndarray, within: float = np.inf, contact: bool = False) -> tuple[int, np.ndarray]:
+    def closest(self, q: np.ndarray, within: float = np.inf, contact: bool = False) -> tuple[int, int | None]:
         """A pose of ``q`` (N, n) whose :meth:`nearest` obstacle distance is least (to within
-        :data:`TOUCH_TOLERANCE_MM`), and (N,) the distances between two bodies :meth:`nearest` gives, from one pass.
+        :data:`TOUCH_TOLERANCE_MM`), and the pose where two bodies of the arm overlap most (None: nowhere).
 
         The housing is measured exactly (coal) only in the poses whose lower bound could still be under the best
         found less that tolerance, in the order of their bounds (as :meth:`closest_touch`), not in every pose
-        near an obstacle: what a move's check needs to pick the pose a report then measures."""
+        near an obstacle: what a move's check needs to pick the pose a report then measures. The compiled pass
+        measures only the poses that could matter (:meth:`_pruned`): the answer of measuring every one."""
+        q = np.atleast_2d(q)
         near_self = min(within, SELF_MARGIN_MM + NEAR_SELF_MM)
-        placed = self._measure(q, within, near_self)
-        own = self._self_nearest(placed, near_self)
-        obstacles = placed.obstacles
-        if contact:
-            obstacles[:, self.tool, self.cabinets] = np.inf
+        count, boxes = len(q), len(self.boxes)
+        left_out = self._is_cabinet if contact else np.zeros(boxes, dtype=bool)
+        bounds, others, own = np.full(count, np.nan), np.full(count, np.nan), np.full(count, np.nan)
+        floor, apart = np.full(count, np.nan), np.full(count, np.nan)
+        sensor, exact, housing = np.full((count, boxes), np.nan), np.zeros((count, boxes), dtype=bool), {}
+
+        def measure(rows: np.ndarray) -> None:
+            placed = self._measure(q[rows], within, near_self, left_out=left_out)
+            floor[rows] = placed.floors.min(axis=1)
+            apart[rows] = np.minimum(placed.own, near_self).min(axis=1, initial=np.inf)  # before coal raises them
+            own[rows] = self._self_nearest(placed, near_self)
+            obstacles = placed.obstacles
+            if contact:
+                obstacles[:, self.tool, self.cabinets] = np.inf
+            if self._exact is None:
+                bounds[rows] = obstacles.min(axis=(1, 2))
+                return
+            near = ~np.isnan(placed.pieces) & (placed.pieces < self.margin) & ~(left_out[None])
+            rest = np.delete(obstacles, self.tool, axis=1).min(axis=(1, 2))
+            bounds[rows] = np.minimum(rest, np.where(near, placed.face, obstacles[:, self.tool]).min(axis=1))
+            others[rows], sensor[rows], exact[rows] = rest, obstacles[:, self.tool], near
+            housing.update(zip(rows.tolist(), placed.housing))
+
+        values: dict[int, float] = {}
+
+        def value(i: int) -> float:  # the pose's distance, the housing's exact where its pieces come near
+            if i not in values:
+                out = others[i]
+                for k in range(boxes):
+                    out = min(out, self._exact.to_box(housing[i], self._lower[k], self._upper[k]) if exact[i, k] else sensor[i, k])
+                values[i] = out
+            return values[i]
+
         if self._exact is None:
-            return int(np.argmin(obstacles.min(axis=(1, 2)))), own
-        sensor = obstacles[:, self.tool]
-        exact = ~np.isnan(placed.pieces) & (placed.pieces < self.margin)
-        if contact:
-            exact &= ~self._is_cabinet[None]
-        others = np.delete(obstacles, self.tool, axis=1).min(axis=(1, 2))
-        bounds = np.minimum(others, np.where(exact, placed.face, sensor).min(axis=1))  # see closest_touch
+            measured = self._pruned(q, measure, bounds, floor, None, apart)
+            at = int(np.flatnonzero(measured)[np.argmin(bounds[measured])])
+        else:
+            measured = self._pruned(q, measure, bounds, floor, value, apart)
+            at = self._least(measured, bounds, value)[1]
+        rows = np.flatnonzero(measured)
+        folded = int(rows[np.argmin(own[rows])]) if own[rows].min() < SELF_MARGIN_MM else None
+        return at, folded
+
+    def _pruned(self, q: np.ndarray, measure, bounds: np.ndarray, floor: np.ndarray, value, apart=None) -> np.ndarray:
+        """(N,) which of the poses ``q`` ``measure(rows)`` measured (it fills ``bounds``, ``floor`` and ``apart``): all
+        that :meth:`_least` over every pose would look at, and every pose where two bodies could overlap.
+
+        A pose's floor (:attr:`Placed.floors`) is under its bound and changes by at most what its points move, the
+        reach bound (and ``apart``, the bodies' distance to each other, by twice that), so the poses measured first,
+        every :data:`PRUNE_STRIDE`-th, bound the others from below. Then those that could hold the least bound are
+        measured, which tells the pose ranked first and its ``value`` (None: the bound is the value), and then every
+        pose whose floor could be under that value: the others rank after the first, and :meth:`_least` stops before
+        them."""
+        count = len(q)
+        measured = np.zeros(count, dtype=bool)
+        first = np.unique(np.append(np.arange(0, count, PRUNE_STRIDE), count - 1))
+        measure(first)
+        measured[first] = True
+        place = np.searchsorted(first, np.arange(count), side="right") - 1
+        either = (first[place], first[np.minimum(place + 1, len(first) - 1)])
+        moved = [(np.abs(q - q[k]) * self._certified_reach).sum(axis=1) + CERTIFIED_MM for k in either]
+        below = np.maximum(*(floor[k] - m for k, m in zip(either, moved)))
+        ask = ~measured & (below <= bounds[measured].min())
+        if apart is not None:
+            ask |= ~measured & (np.maximum(*(apart[k] - 2 * m for k, m in zip(either, moved))) < SELF_MARGIN_MM)
+        if ask.any():
+            measure(np.flatnonzero(ask))
+            measured |= ask
+        if value is None:
+            return measured
+        rows = np.flatnonzero(measured)
+        ask = ~measured & (below < value(int(rows[np.argsort(bounds[rows], kind="stable")[0]])))
+        if ask.any():
+            measure(np.flatnonzero(ask))
+            measured |= ask
+        return measured
+
+    def _least(self, measured: np.ndarray, bounds: np.ndarray, value) -> tuple[float, int]:
+        """The least ``value`` of the ``measured`` poses (mask) to within :data:`TOUCH_TOLERANCE_MM`, and its pose:
+        poses in the order of their ``bounds`` (each under its value), until the next bound is not under the best
+        found less that tolerance."""
         best, at = np.inf, 0
-        for i in np.argsort(bounds, kind="stable"):
+        rows = np.flatnonzero(measured)
+        for i in rows[np.argsort(bounds[rows], kind="stable")]:
             if bounds[i] >= best - TOUCH_TOLERANCE_MM:
                 break
-            value = others[i]
-            for k in range(len(self.boxes)):
-                part = sensor[i, k]
-                if exact[i, k]:
-                    part = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
-                value = min(value, part)
-            if value < best:
-                best, at = value, int(i)
-        return at, own
+            found = value(int(i))
+            if found < best:
+                best, at = found, int(i)
+        return best, at
 
     def touch(self, q: np.ndarray) -> np.ndarray:
         """(N,) the tool body's distance to the cabinet, mm (negative: inside it), exact within the margin (a lower
@@ -321,35 +398,50 @@ class Scene:
         (coal) only in the poses whose lower bound (the face bound where coal answers, never over coal's figure,
         inside a box too, and on a panel the distance itself) could still be under the best found less that
         tolerance: poses in the order of their bounds, until the
-        next bound is not. A contact's samples lie on the panel by the hundred; this measures a few of them."""
+        next bound is not. A contact's samples lie on the panel by the hundred; this measures a few of them, and
+        the compiled pass only those that could matter (:meth:`_pruned`)."""
         q = np.atleast_2d(q)
         if not len(self.cabinets):
             return np.inf, 0
-        placed = self._measure(q, np.inf, None, self.cabinets)  # against the cabinets alone
-        bounds = placed.obstacles[:, self.tool]
-        if self._exact is not None:  # where coal answers, the face bound: the pieces' is none inside a box
-            bounds = np.where(placed.pieces < self.margin, placed.face, bounds)
-        bounds = bounds.min(axis=1)
+        count = len(q)
+        bounds, floor, frames = np.full(count, np.nan), np.full(count, np.nan), {}
+        touches = np.full((count, len(self.cabinets)), np.nan)
+        pieces = np.full((count, len(self.cabinets)), np.nan)
+
+        def measure(rows: np.ndarray) -> None:
+            placed = self._measure(q[rows], np.inf, None, self.cabinets)  # against the cabinets alone
+            floor[rows] = placed.floors[:, 1]
+            sensor = placed.obstacles[:, self.tool]
+            if self._exact is not None:  # where coal answers, the face bound: the pieces' is none inside a box
+                bounds[rows] = np.where(placed.pieces < self.margin, placed.face, sensor).min(axis=1)
+                touches[rows], pieces[rows] = sensor, placed.pieces
+                frames.update(zip(rows.tolist(), placed.housing))
+            else:
+                bounds[rows] = sensor.min(axis=1)
+
         if self._exact is None:
-            at = int(np.argmin(bounds))
+            measured = self._pruned(q, measure, bounds, floor, None)
+            at = int(np.flatnonzero(measured)[np.argmin(bounds[measured])])
             return float(bounds[at]), at
-        best, at = np.inf, 0
-        for i in np.argsort(bounds, kind="stable"):
-            if bounds[i] >= best - TOUCH_TOLERANCE_MM:
-                break
-            value = self._touch_of(placed, int(i))
-            if value < best:
-                best, at = value, int(i)
+        values: dict[int, float] = {}
+
+        def value(i: int) -> float:
+            if i not in values:
+                values[i] = self._touch_of(touches[i], pieces[i], frames[i])
+            return values[i]
+
+        best, at = self._least(self._pruned(q, measure, bounds, floor, value), bounds, value)
         return float(best), at
 
-    def _touch_of(self, placed: Placed, i: int) -> float:
-        """The tool body's distance to the cabinet in pose ``i`` of ``placed`` (measured against :attr:`cabinets`
-        alone), as :meth:`touch` measures it."""
+    def _touch_of(self, sensor: np.ndarray, pieces: np.ndarray, housing: np.ndarray) -> float:
+        """The tool body's distance to the cabinet in a pose measured against :attr:`cabinets` alone (its distances
+        ``sensor`` and pieces' bounds ``pieces``, one a cabinet, and its ``housing`` frame), as :meth:`touch`
+        measures it."""
         out = np.inf
         for column, k in enumerate(self.cabinets):
-            value = placed.obstacles[i, self.tool, column]
-            if placed.pieces[i, column] < self.margin:
-                value = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+            value = sensor[column]
+            if pieces[column] < self.margin:
+                value = self._exact.to_box(housing, self._lower[k], self._upper[k])
             out = min(out, value)
         return float(out)
 
