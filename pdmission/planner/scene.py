@@ -337,7 +337,8 @@ class Scene:
 
     def _pruned(self, q: np.ndarray, measure, bounds: np.ndarray, floor: np.ndarray, value, apart=None) -> np.ndarray:
         """(N,) which of the poses ``q`` ``measure(rows)`` measured (it fills ``bounds``, ``floor`` and ``apart``): all
-        that :meth:`_least` over every pose would look at, and every pose where two bodies could overlap.
+        that :meth:`_least` over every pose would look at, and every pose where two bodies could overlap, but a pose
+        that repeats the one before it (which ranks first of the two and gives what it would).
 
         A pose's floor (:attr:`Placed.floors`) is under its bound and changes by at most what its points move, the
         reach bound (and ``apart``, the bodies' distance to each other, by twice that), so the poses measured first,
@@ -347,23 +348,27 @@ class Scene:
         them."""
         count = len(q)
         measured = np.zeros(count, dtype=bool)
-        first = np.unique(np.append(np.arange(0, count, PRUNE_STRIDE), count - 1))
+        again = np.zeros(count, dtype=bool)  # a pose the one before repeats (a dwell): it ranks after that one
+        again[1:] = (q[1:] == q[:-1]).all(axis=1)
+        distinct = np.flatnonzero(~again)
+        first = np.unique(np.append(distinct[::PRUNE_STRIDE], distinct[-1]))
         measure(first)
         measured[first] = True
         place = np.searchsorted(first, np.arange(count), side="right") - 1
-        either = (first[place], first[np.minimum(place + 1, len(first) - 1)])
+        either = (first[place], first[np.minimum(place + 1, len(first) - 1)])  # the poses measured either side
         moved = [(np.abs(q - q[k]) * self._certified_reach).sum(axis=1) + CERTIFIED_MM for k in either]
         below = np.maximum(*(floor[k] - m for k, m in zip(either, moved)))
-        ask = ~measured & (below <= bounds[measured].min())
+        open_ = ~measured & ~again
+        ask = open_ & (below <= bounds[measured].min())
         if apart is not None:
-            ask |= ~measured & (np.maximum(*(apart[k] - 2 * m for k, m in zip(either, moved))) < SELF_MARGIN_MM)
+            ask |= open_ & (np.maximum(*(apart[k] - 2 * m for k, m in zip(either, moved))) < SELF_MARGIN_MM)
         if ask.any():
             measure(np.flatnonzero(ask))
             measured |= ask
         if value is None:
             return measured
         rows = np.flatnonzero(measured)
-        ask = ~measured & (below < value(int(rows[np.argsort(bounds[rows], kind="stable")[0]])))
+        ask = open_ & ~measured & (below < value(int(rows[np.argsort(bounds[rows], kind="stable")[0]])))
         if ask.any():
             measure(np.flatnonzero(ask))
             measured |= ask
