@@ -109,3 +109,15 @@ def test_a_batch_of_slides_is_each_pose_slid_on_its_own():
             assert np.allclose(batch[row], alone, atol=1e-12)
             assert np.allclose(arm.frames(batch[row])[-1][:3, 3], arm.frames(q[row])[-1][:3, 3] + shift[row], atol=1e-6)
     assert 0 < ok.sum() < len(ok)
+
+
+@pytest.mark.parametrize("mission", ["kyn28a.yaml", "ur5e-demo.yaml", "iiwa14-demo.yaml"])
+def test_the_slides_jacobian_from_the_frames_is_the_arms_bit_for_bit(mission):
+    from helpers import ROOT
+
+    from pdmission.model.loader import load_mission
+    from pdmission.planner.stages import _jacobian
+
+    arm = load_mission(ROOT / "missions" / mission).arm
+    q = np.random.default_rng(0).uniform(arm.lower, arm.upper, (200, arm.n_joints))
+    assert np.array_equal(_jacobian(arm.frames(q)), arm.jacobian(q))

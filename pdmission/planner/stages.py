@@ -226,8 +226,20 @@ def _newton(arm: Arm, q: np.ndarray, rotation: np.ndarray, point: np.ndarray) ->
         done[rows[converged]] = True
         moving = rows[~converged]
         if moving.size:
-            q[moving] += _least_squares(arm.jacobian(q[moving]), error[~converged])
+            q[moving] += _least_squares(_jacobian(frames[~converged]), error[~converged])
     return q, done
+
+
+def _jacobian(frames: np.ndarray) -> np.ndarray:
+    """(R, 6, n) the geometric Jacobian of each row from its frames (R, n+1, 4, 4): :meth:`Arm.jacobian`'s numbers
+    (the cross product written out as ``np.cross`` computes it), without computing the frames again."""
+    z = frames[:, :-1, :3, 2]
+    reach = frames[:, -1:, :3, 3] - frames[:, :-1, :3, 3]
+    linear = np.empty_like(z)
+    linear[..., 0] = z[..., 1] * reach[..., 2] - z[..., 2] * reach[..., 1]
+    linear[..., 1] = z[..., 2] * reach[..., 0] - z[..., 0] * reach[..., 2]
+    linear[..., 2] = z[..., 0] * reach[..., 1] - z[..., 1] * reach[..., 0]
+    return np.concatenate([np.swapaxes(linear, -1, -2), np.swapaxes(z, -1, -2)], axis=-2)
 
 
 def _least_squares(jacobian: np.ndarray, error: np.ndarray) -> np.ndarray:
