@@ -48,7 +48,8 @@ def scene_pass(
     :func:`face_bound`; (N, P) distances of body ``pairs`` (P, 2), bounds from ``self_within`` on; and (N, 2) each
     pose's *floors*, the least of min(distance, ``within``) over the bodies but the tool body, and over the tool
     body against the boxes not ``left_out`` (O,), the housing by its enclosing capsule and by its :func:`face_bound`
-    on every box: functions of the pose that no point's motion changes by more than it moves, and never over what
+    on every box: lower bounds of functions of the pose that no point's motion changes by more than it moves (-inf
+    where a body's segment goes into a box, whose depth the distance only bounds), and never over what
     :meth:`pdmission.planner.scene.Scene.closest` ranks a pose by (:meth:`~pdmission.planner.scene.Scene._pruned`).
     The housing's half ``extent`` is (x, y, along its axis), x its radius if it is a ``cylinder``.
     """
@@ -74,10 +75,12 @@ def scene_pass(
         others, tool_floor = np.inf, np.inf
         for j in range(bodies_count):
             for o in range(boxes):
+                value = obstacles[k, j, o]  # exact where the segment stays outside the box, else only no deeper
+                floor = min(value, within) if value >= -radii[j] else -np.inf
                 if j != tool:
-                    others = min(others, min(obstacles[k, j, o], within))
+                    others = min(others, floor)
                 elif not left_out[o]:
-                    tool_floor = min(tool_floor, min(obstacles[k, j, o], within))
+                    tool_floor = min(tool_floor, floor)
                     if with_sensor:
                         tool_floor = min(tool_floor, face_bound(housing[k], extent, cylinder, lower[o], upper[o]))
         floors[k, 0], floors[k, 1] = others, tool_floor
