@@ -25,6 +25,7 @@ from functools import partial
 
 import numpy as np
 
+from ..kinematics.chain import dh_frames
 from ..model.arm import Arm
 from ..model.frames import Target
 from ..model.methods import DetectionMethod
@@ -212,17 +213,21 @@ def _newton(arm: Arm, q: np.ndarray, rotation: np.ndarray, point: np.ndarray) ->
     """Newton steps on each row's tool pose towards ``rotation`` (R, 3, 3) at ``point`` (R, 3): the joints, and
     whether each row converged within :data:`SLIDE_ITERATIONS` steps (a row stops where it converges)."""
     q, done = q.copy(), np.zeros(len(q), dtype=bool)
+    a, d, cos_alpha, sin_alpha, offset = arm._dh  # once: the compiled chain, as Arm.frames calls it for a batch
     for _ in range(SLIDE_ITERATIONS):
         rows = np.flatnonzero(~done)
         if not rows.size:
             break
-        frames = arm.frames(q[rows])
+        frames = dh_frames(np.ascontiguousarray(q[rows]), a, d, cos_alpha, sin_alpha, offset)
         frame = frames[:, -1]
         turn = rotation[rows] @ np.swapaxes(frame[:, :3, :3], 1, 2)
-        error = np.concatenate([point[rows] - frame[:, :3, 3], 0.5 * np.stack(
-            [turn[:, 2, 1] - turn[:, 1, 2], turn[:, 0, 2] - turn[:, 2, 0], turn[:, 1, 0] - turn[:, 0, 1]], axis=1)],
-            axis=1)  # fmt: skip
-        converged = (np.abs(error[:, :3]).max(axis=1) < SLIDE_MM) & (np.abs(error[:, 3:]).max(axis=1) < SLIDE_RAD)
+        error = np.empty((len(rows), 6))
+        error[:, :3] = point[rows] - frame[:, :3, 3]
+        error[:, 3] = 0.5 * (turn[:, 2, 1] - turn[:, 1, 2])
+        error[:, 4] = 0.5 * (turn[:, 0, 2] - turn[:, 2, 0])
+        error[:, 5] = 0.5 * (turn[:, 1, 0] - turn[:, 0, 1])
+        size = np.abs(error)
+        converged = (size[:, :3].max(axis=1) < SLIDE_MM) & (size[:, 3:].max(axis=1) < SLIDE_RAD)
         done[rows[converged]] = True
         moving = rows[~converged]
         if moving.size:
