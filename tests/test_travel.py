@@ -169,3 +169,25 @@ def test_the_default_chassis_and_home_give_the_robot_its_reach():
     chassis = chassis_of(mission)
     corner = math.hypot(chassis.length / 2 - chassis.offset, chassis.width / 2)  # the back corners, 500 and 250 mm off
     assert robot.radius(0.0) == pytest.approx(max(corner, 477.0 + 45.0))  # the forearm's wrist sphere reaches 522 mm
+
+
+def test_a_paths_clearance_measuring_few_poses_is_the_least_of_all_its_poses():
+    """The travel's check measures every 8th pose and those the robot's motion bound cannot rule out: the figure,
+    the pair and the pose are those of measuring every pose, also where the drive runs through the cabinet."""
+    from pdmission.planner.chassis import obstacle_boxes
+    from pdmission.planner.travel import _clearance, _distances, dense
+
+    mission = parse_mission(kyn28a_normal_data())
+    robot = stowed(mission, None)
+    rng = np.random.default_rng(4)
+    inside = 0
+    for _ in range(40):
+        a, b = rng.uniform([-3000, -2500, -180], [2000, 2500, 180], (2, 3))
+        poses = [tuple(a), (b[0], b[1], a[2]), tuple(b)]
+        path = dense(poses, robot.radius(0.0))
+        every, names, _ = _distances(robot, path, 0.0, obstacle_boxes(mission))
+        n, k = np.unravel_index(int(np.argmin(every)), every.shape)
+        value, what, where = _clearance(robot, poses, [0.0])
+        assert (value, what) == (every[n, k], names[k]) and np.array_equal(where, path[n])
+        inside += value < 0
+    assert 0 < inside < 40

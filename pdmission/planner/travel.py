@@ -43,6 +43,10 @@ PAD_MM = 1.0
 """How far outside the grown footprints the graph's nodes stand, so that its edges run outside them."""
 MAX_RETREAT_MM = 5000.0
 """How far the base may back out of its station before it counts as boxed in."""
+PRUNE_STRIDE = 8
+"""A path's clearance measures every 8th of its poses first: each bounds the poses between them from below."""
+CERTIFIED_MM = 1e-6
+"""What a lower bound from the robot's motion is lowered by, for the round-off of the figures it comes from."""
 
 
 @dataclass(frozen=True)
@@ -275,28 +279,60 @@ def dense(poses: list[tuple[float, float, float]], radius: float) -> np.ndarray:
 
 def _clearance(robot: Robot, poses: list, heights: list[float]) -> tuple[float, str, np.ndarray]:
     """The smallest distance along the path from the chassis, pedestal or stowed arm to any obstacle, what
-    it is between, and the pose (x, y, heading°) where."""
+    it is between, and the pose (x, y, heading°) where.
+
+    The path's poses are measured every :data:`PRUNE_STRIDE`-th first; no point of the robot moves more than
+    |Δxy| + its radius · |Δheading| between two poses, so each bounds the distances of the poses between them from
+    below, and only the poses whose bound could reach the least found are measured: the figure, the pair and the
+    pose of measuring all."""
     mission = robot.mission
     boxes = obstacle_boxes(mission)
     best = (np.inf, "", np.zeros(3))
     for z in heights:
-        path = dense(poses, robot.radius(z))
+        radius = robot.radius(z)
+        path = dense(poses, radius)
+        count = len(path)
+        first = np.unique(np.append(np.arange(0, count, PRUNE_STRIDE), count - 1))
+        measured, names, exact_from = _distances(robot, path[first], z, boxes)
+        every = np.full((count, measured.shape[1]), np.inf)
+        every[first] = measured
+        floor = np.full(count, -np.inf)  # a distance is a figure that moves no faster than a point where it is exact
+        floor[first] = np.where(measured >= exact_from, measured, -np.inf).min(axis=1, initial=np.inf)
+        place = np.searchsorted(first, np.arange(count), side="right") - 1
         heading = np.radians(path[:, 2])
-        values, names = base_clearance(mission, path[:, :2], heading, z)
-        c, s = np.cos(heading), np.sin(heading)
-        turn = np.zeros((len(path), 3, 3))
-        turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1], turn[:, 2, 2] = c, -s, s, c, 1.0
-        place = np.concatenate([path[:, :2], np.full((len(path), 1), z)], axis=1)
-        ends = np.einsum("nij,bkj->nbki", turn, robot.bodies) + place[:, None, None]  # (N, B, 2, 3)
-        lower, upper = np.stack([b.lower for b in boxes]), np.stack([b.upper for b in boxes])
-        arm = segment_box_distance(
-            ends[:, :, None, 0], ends[:, :, None, 1], lower[None, None], upper[None, None]
-        ) - robot.radii[None, :, None]  # (N, B, O)
-        arm_names = [
-            f"{body} and {'the ' if box.name == 'cabinet' else ''}{box.name}" for body in robot.names for box in boxes
-        ]
-        every = np.concatenate([values, arm.reshape(len(path), -1)], axis=1)
+        below = np.full(count, -np.inf)
+        for k in (first[place], first[np.minimum(place + 1, len(first) - 1)]):  # the poses measured either side
+            moved = np.linalg.norm(path[:, :2] - path[k, :2], axis=1) + radius * np.abs(heading - heading[k])
+            below = np.maximum(below, floor[k] - moved - CERTIFIED_MM)
+        done = np.zeros(count, dtype=bool)
+        done[first] = True
+        ask = np.flatnonzero(~done & (below <= measured.min(initial=np.inf)))
+        if len(ask):
+            every[ask] = _distances(robot, path[ask], z, boxes)[0]
         n, k = np.unravel_index(int(np.argmin(every)), every.shape)
         if every[n, k] < best[0]:
-            best = (float(every[n, k]), ([*names, *arm_names])[k], path[n])
+            best = (float(every[n, k]), names[k], path[n])
     return best
+
+
+def _distances(robot: Robot, path: np.ndarray, z: float, boxes: list[Box]) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """(N, K) the distances at base poses ``path`` (N, 3) from the chassis, pedestal and stowed arm's bodies to every
+    obstacle, each column's name, and (K,) from what figure on each column's is exact (the prisms' where they are
+    apart, a capsule's where its segment stays outside the box)."""
+    mission = robot.mission
+    heading = np.radians(path[:, 2])
+    values, names = base_clearance(mission, path[:, :2], heading, z)
+    c, s = np.cos(heading), np.sin(heading)
+    turn = np.zeros((len(path), 3, 3))
+    turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1], turn[:, 2, 2] = c, -s, s, c, 1.0
+    place = np.concatenate([path[:, :2], np.full((len(path), 1), z)], axis=1)
+    ends = np.einsum("nij,bkj->nbki", turn, robot.bodies) + place[:, None, None]  # (N, B, 2, 3)
+    lower, upper = np.stack([b.lower for b in boxes]), np.stack([b.upper for b in boxes])
+    arm = segment_box_distance(
+        ends[:, :, None, 0], ends[:, :, None, 1], lower[None, None], upper[None, None]
+    ) - robot.radii[None, :, None]  # (N, B, O)
+    arm_names = [
+        f"{body} and {'the ' if box.name == 'cabinet' else ''}{box.name}" for body in robot.names for box in boxes
+    ]
+    exact_from = np.concatenate([np.zeros(values.shape[1]), np.repeat(-robot.radii, len(boxes))])
+    return np.concatenate([values, arm.reshape(len(path), -1)], axis=1), [*names, *arm_names], exact_from
