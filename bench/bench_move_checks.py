@@ -88,7 +88,8 @@ def main() -> None:
         rows[name] = answers
         poses = sum(m for _, m in answers)
         clear = sum(v for v, _ in answers)
-        print(f"{name:20s} {best_cpu:7.3f} s CPU {best_wall:7.3f} s wall  {poses:8d} poses measured  {clear} clear of {len(moves)}")
+        what = "poses on the moves" if name.startswith("dense") else "poses measured"
+        print(f"{name:20s} {best_cpu:7.3f} s CPU {best_wall:7.3f} s wall  {poses:8d} {what}  {clear} clear of {len(moves)}")
     same = [v for v, _ in rows["certified"]] == [v for v, _ in rows["dense (every pose)"]]
     print(f"same verdicts on every move: {'yes' if same else 'NO'} (no point moves more than {MOTION_STEP_MM:g} mm between poses)")
     cpus, walls = [], []

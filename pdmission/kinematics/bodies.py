@@ -69,26 +69,32 @@ def scene_pass(
     ends = np.empty((piece_count, 2, 3))
     scratch = np.empty(SCRATCH)
     tool = bodies_count - 1
+    capsule = np.empty(boxes)
+    held = np.empty(boxes)  # the pieces' lower bound of their true distance, -inf where one goes into the box
     for k in range(count):
         _place(q[k], dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies[k], housing[k])
         _capsules_to_boxes(bodies[k], radii, lower, upper, stands_on, within, obstacles[k], scratch)
-        others, tool_floor = np.inf, np.inf
-        for j in range(bodies_count):
-            for o in range(boxes):
-                value = obstacles[k, j, o]  # exact where the segment stays outside the box, else only no deeper
-                floor = min(value, within) if value >= -radii[j] else -np.inf
-                if j != tool:
-                    others = min(others, floor)
-                elif not left_out[o]:
-                    tool_floor = min(tool_floor, floor)
-                    if with_sensor:
-                        tool_floor = min(tool_floor, face_bound(housing[k], extent, cylinder, lower[o], upper[o]))
-        floors[k, 0], floors[k, 1] = others, tool_floor
+        capsule[:] = obstacles[k, tool]
+        held[:] = np.nan
         if with_sensor and piece_count:
             _pieces_to_boxes(
                 housing[k], pieces, piece_radius, extent, cylinder, lower, upper, within, obstacles[k, tool], bound[k],
-                face[k], ends, scratch,
+                face[k], ends, scratch, held,
             )  # fmt: skip
+        others, tool_floor = np.inf, np.inf
+        for j in range(bodies_count):
+            for o in range(boxes):
+                value = capsule[o] if j == tool else obstacles[k, j, o]
+                floor = min(value, within) if value >= -radii[j] else -np.inf  # exact where the segment stays out
+                if j != tool:
+                    others = min(others, floor)
+                elif not left_out[o]:
+                    if with_sensor:  # the housing holds within its capsule and its pieces; its shadows bound it too
+                        if not np.isnan(held[o]):
+                            floor = min(max(floor, held[o]), within)
+                        floor = min(floor, face_bound(housing[k], extent, cylinder, lower[o], upper[o]))
+                    tool_floor = min(tool_floor, floor)
+        floors[k, 0], floors[k, 1] = others, tool_floor
         _apart(bodies[k], radii, pairs, self_within, own[k])
     return bodies, housing, obstacles, bound, face, own, floors
 
@@ -127,6 +133,7 @@ def move_pass(
     ends = np.empty((piece_count, 2, 3))
     scratch = np.empty(SCRATCH)
     no_extent = np.zeros(3)
+    held = np.empty(boxes)
     q = np.empty(n)
     motion = 0.0  # mm any point moves per unit of the move's fraction
     for i in range(n):
@@ -148,7 +155,7 @@ def move_pass(
         if with_sensor and piece_count:
             _pieces_to_boxes(
                 housing, pieces, piece_radius, no_extent, False, lower, upper, margin, obstacles[bodies_count - 1], bound,
-                face, ends, scratch,
+                face, ends, scratch, held,
             )  # fmt: skip
         _apart(bodies, radii, pairs, self_margin, own)  # as Scene.clear measures them: a bound from the margin on
         measured += 1
@@ -243,11 +250,12 @@ def _capsules_to_boxes(
 def _pieces_to_boxes(
     housing: np.ndarray, pieces: np.ndarray, piece_radius: float, extent: np.ndarray, cylinder: bool,
     lower: np.ndarray, upper: np.ndarray, within: float, sensor: np.ndarray, bound: np.ndarray, face: np.ndarray,
-    ends: np.ndarray, scratch: np.ndarray,
+    ends: np.ndarray, scratch: np.ndarray, held: np.ndarray,
 ) -> None:  # fmt: skip
     """Where the sensor's enclosing capsule comes within ``within`` of a box (its distances ``sensor`` (O,)), the
     housing's pieces' bound into ``bound`` (O,) (NaN elsewhere), ``sensor`` raised to it, and the :func:`face_bound`
-    into ``face`` (O,)."""
+    into ``face`` (O,); into ``held`` (O,) there the same bound but -inf where a piece's segment goes into the box
+    (whose depth the distance only bounds)."""
     bound[:] = np.nan
     face[:] = np.nan
     placed = False
@@ -263,11 +271,13 @@ def _pieces_to_boxes(
                             + housing[r, 2] * pieces[p, s, 2]
                         ) + housing[r, 3]  # fmt: skip
             placed = True
-        nearest = np.inf
+        nearest, exact = np.inf, np.inf
         for p in range(pieces.shape[0]):
             piece = capsule_box(ends[p, 0], ends[p, 1], piece_radius, lower[o], upper[o], within, scratch)
             nearest = min(nearest, piece)
+            exact = min(exact, piece if piece >= -piece_radius else -np.inf)
         bound[o] = nearest
+        held[o] = exact
         sensor[o] = max(sensor[o], nearest)
         face[o] = face_bound(housing, extent, cylinder, lower[o], upper[o])
 

@@ -78,7 +78,11 @@ def _ompl_path(scene: Scene, a: np.ndarray, b: np.ndarray, seed: int) -> list[np
     def vector(state) -> np.ndarray:
         return np.array([state[i] for i in range(n)])
 
-    setup.setStateValidityChecker(lambda state: bool(scene.clear(vector(state))[0]))
+    def valid(state) -> bool:  # the pose as a move that stays there: one compiled call, remembered
+        q = vector(state)
+        return scene.move_clear(q, q)
+
+    setup.setStateValidityChecker(valid)
 
     class Validator(ob.MotionValidator):
         def checkMotion(self, s1, s2) -> bool:  # noqa: N802 - OMPL's name
