@@ -23,7 +23,8 @@ import time
 import numpy as np
 from timing import command, load
 
-from pdmission.kinematics.bodies import UNDECIDED, move_pass
+from pdmission.kinematics.move_answers import UNDECIDED
+from pdmission.kinematics.native import native
 from pdmission.model.loader import load_mission
 from pdmission.planner.pipeline import check_mission
 from pdmission.planner.runner import run_plan
@@ -59,7 +60,7 @@ def recorded_moves() -> list[tuple[Scene, np.ndarray, np.ndarray]]:
 def certified(scene: Scene, a: np.ndarray, b: np.ndarray) -> tuple[bool, int]:
     """:meth:`Scene.move_clear` without the scene's memory: the verdict and the poses measured."""
     steps = int(scene.steps(a, b)[0])
-    status, _, measured = move_pass(
+    status, _, measured = native("move_pass")(
         a, b, steps, scene._certified_reach, scene._dh, scene._rotation, scene._origin, scene.radii,
         float(scene.sensor_length), scene.has_sensor, scene._pieces, float(scene._piece_radius), scene._lower,
         scene._upper, scene._stands_on, float(scene.margin), scene.self_pairs, SELF_MARGIN_MM, scene._sensor_pairs,

@@ -20,15 +20,7 @@ from numba import njit
 
 from .chain import dh_pose
 from .distances import SCRATCH, capsule_box, capsule_capsule
-
-CERTIFY_SLACK_MM = 1e-6
-"""How much of a measured pose's clearance :func:`move_pass` keeps back when it certifies the poses around it: far
-more than the round-off of a distance or of a sample's joints (about 1e-12 mm), so that a pose it leaves out is
-clear by the measure :func:`scene_pass` would give it."""
-CLEAR, BLOCKED, UNDECIDED = 1, 0, 2
-""":func:`move_pass`'s answers: every pose of the move clear; a pose not clear; a pose whose sensor's enclosing
-capsule overlaps a link, which only the housing's exact shape (coal) decides."""
-
+from .move_answers import BLOCKED, CERTIFY_SLACK_MM, CLEAR, UNDECIDED
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def scene_pass(
@@ -108,13 +100,13 @@ def move_pass(
 ) -> tuple[int, int, int]:  # fmt: skip
     """Whether every pose of the straight move ``start`` → ``end`` at fractions k / ``steps`` (k = 0 … steps, as
     ``np.linspace`` places them) keeps ``margin`` from every box and its body ``pairs`` ``self_margin`` apart, outside a contact
-    stage, by the measure of :func:`scene_pass` (the sensor by its pieces): (:data:`CLEAR`, -1, measured),
-    (:data:`BLOCKED`, a pose that is not, measured) or (:data:`UNDECIDED`, the pose, measured) where a pair of
+    stage, by the measure of :func:`scene_pass` (the sensor by its pieces): (:data:`~.move_answers.CLEAR`, -1, measured),
+    (:data:`~.move_answers.BLOCKED`, a pose that is not, measured) or (:data:`~.move_answers.UNDECIDED`, the pose, measured) where a pair of
     ``sensor_pairs`` (P,) overlaps by its enclosing capsule and no other pair fails there.
 
     A measured pose certifies its neighbours: no point of any body (the housing's pieces included) moves more
     than ``reach`` · |Δq| between two poses (``reach`` (n,): the farthest any point beyond joint i lies from its
-    axis), so a pose within (slack − :data:`CERTIFY_SLACK_MM`) / (``reach`` · |end − start|) of a measured one, its
+    axis), so a pose within (slack − :data:`~.move_answers.CERTIFY_SLACK_MM`) / (``reach`` · |end − start|) of a measured one, its
     slack the least of its distances less the margin and half its pairs' (both bodies move), is clear by the same
     measure and is not measured. The ends first, then the middles of what is left, coarse to fine, so that a
     blocked move is told after few poses."""

@@ -34,8 +34,8 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
-from ..kinematics.bodies import CLEAR, UNDECIDED, move_pass, scene_pass
-from ..kinematics.distances import pair_distances
+from ..kinematics.move_answers import CLEAR, UNDECIDED
+from ..kinematics.native import native
 from .sensor_body import ExactBody, capsule_shape, pieces
 
 CONTACT_TOLERANCE_MM = 1e-3
@@ -97,7 +97,7 @@ def segment_box_distance(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper:
     shape = a.shape[:-1]
     flat = [v.reshape(-1, 3) for v in (a, b, lower, upper)]
     none = np.zeros(len(flat[0]))
-    return pair_distances(flat[0], flat[1], none, none.astype(bool), flat[2], flat[3], np.inf).reshape(shape)
+    return native("pair_distances")(flat[0], flat[1], none, none.astype(bool), flat[2], flat[3], np.inf).reshape(shape)
 
 
 @dataclass(frozen=True)
@@ -188,7 +188,7 @@ class Scene:
         pairs = self.self_pairs if self_within is not None else self._no_pairs
         if left_out is None:
             left_out = np.zeros(len(lower), dtype=bool)
-        bodies, housing, obstacles, bound, face, own, floors = scene_pass(
+        bodies, housing, obstacles, bound, face, own, floors = native("scene_pass")(
             q, self._dh, self._rotation, self._origin, self.radii, float(self.sensor_length), self.has_sensor,
             self._pieces, float(self._piece_radius), self._extent, self._cylinder, lower, upper, stands_on,
             np.inf if within is None else within, pairs, np.inf if self_within is None else self_within, left_out,
@@ -539,7 +539,7 @@ class Scene:
         if pieces_too and len(self._pieces):  # from the tool point, (0, 0, length / 2) in the housing's centre frame
             tip = np.array([0.0, 0.0, self.sensor_length / 2])
             reach = max(reach, float(np.linalg.norm(self._pieces - tip, axis=-1).max()) + self._piece_radius)
-        return beyond + reach
+        return np.ascontiguousarray(beyond + reach)  # (beyond is a reversed view: so would the sum be)
 
     def steps(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(P,) checks each straight joint move a → b (P, n) needs so that no point moves > MOTION_STEP_MM between them."""
@@ -568,7 +568,7 @@ class Scene:
         if known is not None:
             return known
         steps = max(math.ceil(float((np.abs(b - a) * self._reach).sum()) / MOTION_STEP_MM), 1)  # as :meth:`steps`
-        status, _, _ = move_pass(
+        status, _, _ = native("move_pass")(
             a, b, steps, self._certified_reach, self._dh, self._rotation, self._origin, self.radii,
             float(self.sensor_length), self.has_sensor, self._pieces, float(self._piece_radius), self._lower,
             self._upper, self._stands_on, float(self.margin), self.self_pairs, SELF_MARGIN_MM, self._sensor_pairs,

@@ -25,7 +25,7 @@ from functools import partial
 
 import numpy as np
 
-from ..kinematics.chain import dh_frames
+from ..kinematics.native import native
 from ..model.arm import Arm
 from ..model.frames import Target
 from ..model.methods import DetectionMethod
@@ -214,6 +214,7 @@ def _newton(arm: Arm, q: np.ndarray, rotation: np.ndarray, point: np.ndarray) ->
     whether each row converged within :data:`SLIDE_ITERATIONS` steps (a row stops where it converges)."""
     q, done = q.copy(), np.zeros(len(q), dtype=bool)
     a, d, cos_alpha, sin_alpha, offset = arm._dh  # once: the compiled chain, as Arm.frames calls it for a batch
+    dh_frames = native("dh_frames")
     for _ in range(SLIDE_ITERATIONS):
         rows = np.flatnonzero(~done)
         if not rows.size:
