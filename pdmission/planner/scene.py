@@ -150,8 +150,6 @@ class Scene:
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
         self._certified_reach = self._reach_per_joint(pieces_too=True)
-        self._housing_reach = max(float(np.linalg.norm(self._extent)), float(np.linalg.norm(self._pieces, axis=-1).max(initial=0.0)))
-        """mm from the housing's centre to its farthest corner (a cylinder's rim, at most) or piece's end."""
         self._sensor_pairs = (self.self_pairs[:, 1] == self.tool) & (self._exact is not None)
         self._moves: dict[bytes, bool] = {}
         self._required = {contact: self._required_for(contact) for contact in (False, True)}
@@ -358,8 +356,7 @@ class Scene:
         measured[first] = True
         place = np.searchsorted(first, np.arange(count), side="right") - 1
         either = (first[place], first[np.minimum(place + 1, len(first) - 1)])  # the poses measured either side
-        placed = self.place(q)
-        moved = [self._moved(placed, k) for k in either]
+        moved = [(np.abs(q - q[k]) * self._certified_reach).sum(axis=1) + CERTIFIED_MM for k in either]
         below = np.maximum(*(floor[k] - m for k, m in zip(either, moved)))
         open_ = ~measured & ~again
         ask = open_ & (below <= bounds[measured].min())
@@ -376,20 +373,6 @@ class Scene:
             measure(np.flatnonzero(ask))
             measured |= ask
         return measured
-
-    def _moved(self, placed: Placed, to: np.ndarray) -> np.ndarray:
-        """(N,) how far any body moves between each pose of ``placed`` and the pose ``to`` (N,) (indices) at most,
-        as its distances see it: the farthest a segment's end moves (a capsule's distance to a box changes by no
-        more), and for the housing and its pieces their centre's move plus its turn (Frobenius) times the reach of
-        their farthest corner or piece's end."""
-        ends = placed.bodies
-        out = np.sqrt(((ends - ends[to]) ** 2).sum(axis=-1)).max(axis=(1, 2))
-        if placed.housing is not None:
-            frame = placed.housing
-            centre = np.sqrt(((frame[:, :3, 3] - frame[to, :3, 3]) ** 2).sum(axis=-1))
-            turn = np.sqrt(((frame[:, :3, :3] - frame[to, :3, :3]) ** 2).sum(axis=(1, 2)))
-            out = np.maximum(out, centre + turn * self._housing_reach)
-        return out + CERTIFIED_MM
 
     def _least(self, measured: np.ndarray, bounds: np.ndarray, value) -> tuple[float, int]:
         """The least ``value`` of the ``measured`` poses (mask) to within :data:`TOUCH_TOLERANCE_MM`, and its pose:
