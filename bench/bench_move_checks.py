@@ -79,8 +79,10 @@ def main() -> None:
     for scene, a, b in moves[:50]:  # warm both paths
         certified(scene, a, b), scene._sampled_clear(a, b, False)
     rows = {}
-    for name, check in (("dense (every pose)", lambda s, a, b: (s._sampled_clear(a, b, False), int(s.steps(a, b)[0]) + 1)),
-                        ("certified", certified)):  # fmt: skip
+    def dense(s: Scene, a: np.ndarray, b: np.ndarray) -> tuple[bool, int]:
+        return s._sampled_clear(a, b, False), int(s.steps(a, b)[0]) + 1
+
+    for name, check in (("dense (every pose)", dense), ("certified", certified)):
         best_cpu, best_wall = np.inf, np.inf
         for _ in range(repeats):
             start_cpu, start_wall = cpu(), time.perf_counter()
@@ -90,9 +92,11 @@ def main() -> None:
         poses = sum(m for _, m in answers)
         clear = sum(v for v, _ in answers)
         what = "poses on the moves" if name.startswith("dense") else "poses measured"
-        print(f"{name:20s} {best_cpu:7.3f} s CPU {best_wall:7.3f} s wall  {poses:8d} {what}  {clear} clear of {len(moves)}")
+        print(f"{name:20s} {best_cpu:7.3f} s CPU {best_wall:7.3f} s wall  {poses:8d} {what}  "
+              f"{clear} clear of {len(moves)}")  # fmt: skip
     same = [v for v, _ in rows["certified"]] == [v for v, _ in rows["dense (every pose)"]]
-    print(f"same verdicts on every move: {'yes' if same else 'NO'} (no point moves more than {MOTION_STEP_MM:g} mm between poses)")
+    print(f"same verdicts on every move: {'yes' if same else 'NO'} "
+          f"(no point moves more than {MOTION_STEP_MM:g} mm between poses)")  # fmt: skip
     cpus, walls = [], []
     for _ in range(repeats):
         spent, wall, code = command("run", MISSION)

@@ -302,7 +302,8 @@ def test_the_closest_pose_of_a_path_is_found_measuring_few_of_its_samples(method
     starts = rng.uniform(MISSION.arm.lower, MISSION.arm.upper, (2000, 6))
     folding = starts[s.self_distances(starts).min(axis=1) < 0][:6]  # some paths start folded onto itself
     for a in np.vstack([folding, starts[:24]]):
-        samples = s.path_samples(np.stack([a, np.clip(a + rng.normal(0, 0.5, 6), MISSION.arm.lower, MISSION.arm.upper)]))
+        b = np.clip(a + rng.normal(0, 0.5, 6), MISSION.arm.lower, MISSION.arm.upper)
+        samples = s.path_samples(np.stack([a, b]))
         for contact in (False, True):
             nearest, own = s.nearest(samples, within=within, contact=contact)
             at, folded = s.closest(samples, within=within, contact=contact)

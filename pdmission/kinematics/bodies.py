@@ -64,7 +64,9 @@ def scene_pass(
     capsule = np.empty(boxes)
     held = np.empty(boxes)  # the pieces' lower bound of their true distance, -inf where one goes into the box
     for k in range(count):
-        _place(q[k], dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies[k], housing[k])
+        _place(
+            q[k], dh, rotation, origin, radii, sensor_length, with_sensor, frames, origins, axis, bodies[k], housing[k]
+        )
         _capsules_to_boxes(bodies[k], radii, lower, upper, stands_on, within, obstacles[k], scratch)
         capsule[:] = obstacles[k, tool]
         held[:] = np.nan
@@ -99,17 +101,18 @@ def move_pass(
     pairs: np.ndarray, self_margin: float, sensor_pairs: np.ndarray,
 ) -> tuple[int, int, int]:  # fmt: skip
     """Whether every pose of the straight move ``start`` → ``end`` at fractions k / ``steps`` (k = 0 … steps, as
-    ``np.linspace`` places them) keeps ``margin`` from every box and its body ``pairs`` ``self_margin`` apart, outside a contact
-    stage, by the measure of :func:`scene_pass` (the sensor by its pieces): (:data:`~.move_answers.CLEAR`, -1, measured),
-    (:data:`~.move_answers.BLOCKED`, a pose that is not, measured) or (:data:`~.move_answers.UNDECIDED`, the pose, measured) where a pair of
-    ``sensor_pairs`` (P,) overlaps by its enclosing capsule and no other pair fails there.
+    ``np.linspace`` places them) keeps ``margin`` from every box and its body ``pairs`` ``self_margin`` apart,
+    outside a contact stage, by the measure of :func:`scene_pass` (the sensor by its pieces):
+    (:data:`~.move_answers.CLEAR`, -1, measured), (:data:`~.move_answers.BLOCKED`, a pose that is not, measured)
+    or (:data:`~.move_answers.UNDECIDED`, the pose, measured) where a pair of ``sensor_pairs`` (P,) overlaps by its
+    enclosing capsule and no other pair fails there.
 
     A measured pose certifies its neighbours: no point of any body (the housing's pieces included) moves more
     than ``reach`` · |Δq| between two poses (``reach`` (n,): the farthest any point beyond joint i lies from its
-    axis), so a pose within (slack − :data:`~.move_answers.CERTIFY_SLACK_MM`) / (``reach`` · |end − start|) of a measured one, its
-    slack the least of its distances less the margin and half its pairs' (both bodies move), is clear by the same
-    measure and is not measured. The ends first, then the middles of what is left, coarse to fine, so that a
-    blocked move is told after few poses."""
+    axis), so a pose within (slack − :data:`~.move_answers.CERTIFY_SLACK_MM`) / (``reach`` · |end − start|) of a
+    measured one, its slack the least of its distances less the margin and half its pairs' (both bodies move),
+    is clear by the same measure and is not measured. The ends first, then the middles of what is left, coarse
+    to fine, so that a blocked move is told after few poses."""
     n = start.shape[0]
     bodies_count = n + 1 if with_sensor else n
     boxes, pair_count, piece_count = lower.shape[0], pairs.shape[0], pieces.shape[0]
@@ -146,8 +149,8 @@ def move_pass(
         _capsules_to_boxes(bodies, radii, lower, upper, stands_on, margin, obstacles, scratch)
         if with_sensor and piece_count:
             _pieces_to_boxes(
-                housing, pieces, piece_radius, no_extent, False, lower, upper, margin, obstacles[bodies_count - 1], bound,
-                face, ends, scratch, held,
+                housing, pieces, piece_radius, no_extent, False, lower, upper, margin, obstacles[bodies_count - 1],
+                bound, face, ends, scratch, held,
             )  # fmt: skip
         _apart(bodies, radii, pairs, self_margin, own)  # as Scene.clear measures them: a bound from the margin on
         measured += 1
@@ -216,8 +219,9 @@ def _place(
             bodies[n, 1, r] = origins[n, r] - sensor_length * axis[r]
             for c in range(3):
                 housing[r, c] = (
-                    rotation[r, 0] * frames[n, 0, c] + rotation[r, 1] * frames[n, 1, c] + rotation[r, 2] * frames[n, 2, c]
-                )
+                    rotation[r, 0] * frames[n, 0, c] + rotation[r, 1] * frames[n, 1, c]
+                    + rotation[r, 2] * frames[n, 2, c]
+                )  # fmt: skip
         for r in range(3):
             housing[r, 3] = origins[n, r] - 0.5 * sensor_length * housing[r, 2]
         housing[3, 3] = 1.0

@@ -321,7 +321,10 @@ class Scene:
             if i not in values:
                 out = others[i]
                 for k in range(boxes):
-                    out = min(out, self._exact.to_box(housing[i], self._lower[k], self._upper[k]) if exact[i, k] else sensor[i, k])
+                    part = sensor[i, k]
+                    if exact[i, k]:
+                        part = self._exact.to_box(housing[i], self._lower[k], self._upper[k])
+                    out = min(out, part)
                 values[i] = out
             return values[i]
 
