@@ -63,7 +63,7 @@ def certified(scene: Scene, a: np.ndarray, b: np.ndarray) -> tuple[bool, int]:
     status, _, measured = native("move_pass")(
         a, b, steps, scene._certified_reach, scene._dh, scene._rotation, scene._origin, scene.radii,
         float(scene.sensor_length), scene.has_sensor, scene._pieces, float(scene._piece_radius), scene._lower,
-        scene._upper, scene._stands_on, float(scene.margin), scene.self_pairs, SELF_MARGIN_MM, scene._sensor_pairs,
+        scene._upper, scene._stands_on, float(scene.margin), scene.self_pairs, SELF_MARGIN_MM, scene._sensor_pairs(),
     )  # fmt: skip
     if status == UNDECIDED:
         return scene._sampled_clear(a, b, False), measured + steps + 1

@@ -68,7 +68,7 @@ def test_the_check_measures_few_poses_of_a_move_far_from_everything():
     verdict, _, measured = move_pass(
         home, away, steps, s._certified_reach, s._dh, s._rotation, s._origin, s.radii, float(s.sensor_length),
         s.has_sensor, s._pieces, float(s._piece_radius), s._lower, s._upper, s._stands_on, float(s.margin),
-        s.self_pairs, SELF_MARGIN_MM, s._sensor_pairs,
+        s.self_pairs, SELF_MARGIN_MM, s._sensor_pairs(),
     )  # fmt: skip
     assert verdict == CLEAR and s.clear(s.along(home, away)).all()
     assert steps > 50 and measured < steps / 5

@@ -150,7 +150,6 @@ class Scene:
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
         self._certified_reach = self._reach_per_joint(pieces_too=True)
-        self._sensor_pairs = (self.self_pairs[:, 1] == self.tool) & (self._exact is not None)
         self._moves: dict[bytes, bool] = {}
         self._required = {contact: self._required_for(contact) for contact in (False, True)}
 
@@ -557,11 +556,16 @@ class Scene:
         status, _, _ = native("move_pass")(
             a, b, steps, self._certified_reach, self._dh, self._rotation, self._origin, self.radii,
             float(self.sensor_length), self.has_sensor, self._pieces, float(self._piece_radius), self._lower,
-            self._upper, self._stands_on, float(self.margin), self.self_pairs, SELF_MARGIN_MM, self._sensor_pairs,
+            self._upper, self._stands_on, float(self.margin), self.self_pairs, SELF_MARGIN_MM, self._sensor_pairs(),
         )  # fmt: skip
         verdict = self._sampled_clear(a, b, contact) if status == UNDECIDED else status == CLEAR
         self._moves[key] = verdict
         return verdict
+
+    def _sensor_pairs(self) -> np.ndarray:
+        """(P,) which of :attr:`self_pairs` pair a link with the sensor's housing, which coal decides where its
+        enclosing capsule overlaps the link."""
+        return (self.self_pairs[:, 1] == self.tool) & (self._exact is not None)
 
     def _sampled_clear(self, a: np.ndarray, b: np.ndarray, contact: bool) -> bool:
         """:meth:`move_clear` measuring every pose of :meth:`along`, every :data:`COARSE_STRIDE`-th first."""
