@@ -206,7 +206,8 @@ def _test(kind: str, value: str) -> str:
         return f"(type({value}) is int or isinstance({value}, integer))"
     if kind == "b1":
         return f"(type({value}) is bool or type({value}) is bool_)"
-    dtype, ndim = kind.split("[")[0], kind.count(",") + 1  # an array made from a compiled kernel's answer has a dtype
-    # equal to numpy's float64 but not numpy's own object, so "is" first (fast), then "=="
-    return (f"(type({value}) is ndarray and ({value}.dtype is {dtype} or {value}.dtype == {dtype}) and {value}.ndim == "
-            f"{ndim} and {value}.flags.c_contiguous)")
+    dtype, ndim = kind.split("[")[0], kind.count(",") + 1
+    # the dtype by identity first (the usual case, fastest), else by equality: an array unpickled (a Dask worker's
+    # arguments) carries an equal dtype that is not numpy's own object, and would otherwise go to the JIT
+    same = f"({value}.dtype is {dtype} or {value}.dtype == {dtype})"
+    return f"(type({value}) is ndarray and {same} and {value}.ndim == {ndim} and {value}.flags.c_contiguous)"
