@@ -23,7 +23,7 @@ MISSION = kyn28a_normal()
 JIT = {
     "dh_frames": chain.dh_frames, "scene_pass": bodies.scene_pass, "pair_distances": distances.pair_distances,
     "tool_poses": tool.tool_poses, "tool_points": tool.tool_points, "line_energies": paper_formula.line_energies,
-    "move_parts": paper_formula.move_parts,
+    "move_parts": paper_formula.move_parts, "move_pass": bodies.move_pass,
 }  # fmt: skip
 
 
@@ -34,16 +34,19 @@ def _inputs(name: str, rng: np.random.Generator) -> tuple:
     dh = dh_table(arm)
     if name == "dh_frames":
         return (q, *arm._dh)
-    if name == "scene_pass":
+    if name in ("scene_pass", "move_pass"):
         calls = []
         scene = Scene(arm, Pose.from_station(derived_station(MISSION, MISSION.surfaces[0])), scene_boxes(MISSION),
                       MISSION.clearance_margin, load_registry().method("tev"))  # fmt: skip
-        real = native("scene_pass")
-        CORE._kernels["scene_pass"] = lambda *args: calls.append(args) or real(*args)
+        real = native(name)
+        CORE._kernels[name] = lambda *args: calls.append(args) or real(*args)
         try:
-            scene._measure(q, scene.margin, SELF_MARGIN_MM)  # the arguments a clearance check passes
+            if name == "scene_pass":
+                scene._measure(q, scene.margin, SELF_MARGIN_MM)  # the arguments a clearance check passes
+            else:
+                scene.move_clear(q[0], q[1])  # and a move's check
         finally:
-            CORE._kernels["scene_pass"] = real
+            CORE._kernels[name] = real
         return calls[0]
     if name == "pair_distances":
         a, b, lower = rng.uniform(-500, 500, (3, 40, 3))
@@ -60,6 +63,8 @@ def _inputs(name: str, rng: np.random.Generator) -> tuple:
 def _same(a, b) -> bool:
     if isinstance(a, tuple):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if not isinstance(a, np.ndarray):  # a count or an answer
+        return type(a) is type(b) and a == b
     return a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
 
 

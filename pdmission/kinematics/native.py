@@ -130,9 +130,14 @@ CORE = CompiledKernels(
         ),
         "scene_pass": (
             "pdmission.kinematics.bodies",
-            "Tuple((f8[:,:,:,::1], f8[:,:,::1], f8[:,:,::1], f8[:,::1], f8[:,::1], f8[:,::1]))",
+            "Tuple((f8[:,:,:,::1], f8[:,:,::1], f8[:,:,::1], f8[:,::1], f8[:,::1], f8[:,::1], f8[:,::1]))",
             "f8[:,::1] UniTuple(f8[::1],5) f8[:,::1] f8[::1] f8[::1] f8 b1 f8[:,:,::1] f8 f8[::1] b1 f8[:,::1] "
-            "f8[:,::1] b1[::1] f8 i8[:,::1] f8",
+            "f8[:,::1] b1[::1] f8 i8[:,::1] f8 b1[::1]",
+        ),
+        "move_pass": (
+            "pdmission.kinematics.bodies", "UniTuple(i8,3)",
+            "f8[::1] f8[::1] i8 f8[::1] UniTuple(f8[::1],5) f8[:,::1] f8[::1] f8[::1] f8 b1 f8[:,:,::1] f8 f8[:,::1] "
+            "f8[:,::1] b1[::1] f8 i8[:,::1] f8 b1[::1]",
         ),
         "pair_distances": (
             "pdmission.kinematics.distances", "f8[::1]", "f8[:,::1] f8[:,::1] f8[::1] b1[::1] f8[:,::1] f8[:,::1] f8",
@@ -146,8 +151,8 @@ CORE = CompiledKernels(
         ),
     },
     Path(__file__).resolve().parent.parent,
-    ("kinematics/chain.py", "kinematics/bodies.py", "kinematics/distances.py", "kinematics/tool.py",
-     "energy/paper_formula.py"),
+    ("kinematics/chain.py", "kinematics/bodies.py", "kinematics/distances.py", "kinematics/move_answers.py",
+     "kinematics/tool.py", "energy/paper_formula.py"),
 )  # fmt: skip
 """The core's batch kernels, built by the root ``setup.py`` into ``pdmission.kinematics._native``."""
 

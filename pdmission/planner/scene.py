@@ -24,6 +24,7 @@ and obstacle or of two bodies, for the figures a report prints.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,7 @@ from ..model.arm import Arm
 from ..model.frames import Pose, serves, stations_for, targets_for
 from ..model.methods import DetectionMethod
 from ..model.mission import Mission
+from ..kinematics.move_answers import CLEAR, UNDECIDED
 from ..kinematics.native import native
 from .sensor_body import ExactBody, capsule_shape, pieces
 
@@ -44,6 +46,11 @@ TOUCH_TOLERANCE_MM = 1e-6
 distances and the face bound, exact on a panel, differ by up to 7e-7 mm in the shipped missions)."""
 MOTION_STEP_MM = 5.0
 """The most any point of the arm moves between two checks of a move."""
+PRUNE_STRIDE = 8
+"""A move's closest pose (:meth:`Scene.closest`, :meth:`Scene.closest_touch`) is looked for by measuring every 8th
+of its samples first: each bounds the poses between them from below (:meth:`Scene._pruned`)."""
+CERTIFIED_MM = 1e-6
+"""What a lower bound from the reach bound is lowered by, for the round-off of the figures it comes from."""
 COARSE_STRIDE = 8
 """A move's check looks at every 8th pose first, so that a blocked move is told cheaply."""
 SELF_MARGIN_MM = 0.0
@@ -51,6 +58,9 @@ SELF_MARGIN_MM = 0.0
 the arm's own envelopes, placed by its kinematics; the clearance margin allows for where the cabinet really is."""
 NEAR_SELF_MM = 50.0
 """Two bodies further apart than this (bounding spheres) are not measured exactly when only the nearest matters."""
+REPORT_SLACK_MM = 1.0
+"""How far coal's distance of a capsule to a box may be under the compiled pass's for :meth:`Scene.report` to
+find coal's least: far more than they differ (about 1e-6 mm, a test)."""
 FLOOR_MM = (20000.0, 1000.0)
 """The floor as a box: half its extent in x and y, and its thickness below z = 0."""
 BASE_BOXES = ("floor", "chassis", "pedestal")
@@ -107,6 +117,9 @@ class Placed:
     """(N, O) there, the housing's bound from the boxes' face normals (:func:`~pdmission.kinematics.bodies.face_bound`)."""
     own: np.ndarray
     """(N, P) the distance of each pair of :attr:`Scene.self_pairs` (a bound from ``self_within`` on)."""
+    floors: np.ndarray
+    """(N, 2) lower bounds of the bodies' but the tool body's distances and of the tool body's, that change no faster
+    than a point moves (:func:`~pdmission.kinematics.bodies.scene_pass`)."""
 
 
 class Scene:
@@ -136,6 +149,8 @@ class Scene:
         self._no_boxes, self._no_pairs = np.zeros((0, 3)), np.zeros((0, 2), dtype=np.int64)
         self._reach = self._reach_per_joint()
         self.self_pairs = self._pairs_that_can_meet()
+        self._certified_reach = self._reach_per_joint(pieces_too=True)
+        self._moves: dict[bytes, bool] = {}
         self._required = {contact: self._required_for(contact) for contact in (False, True)}
 
     @property
@@ -152,12 +167,13 @@ class Scene:
         return self._measure(q, None, None)
 
     def _measure(
-        self, q: np.ndarray, within: float | None, self_within: float | None, boxes: np.ndarray | None = None
-    ) -> Placed:
+        self, q: np.ndarray, within: float | None, self_within: float | None, boxes: np.ndarray | None = None,
+        left_out: np.ndarray | None = None,
+    ) -> Placed:  # fmt: skip
         """One compiled pass over ``q``: the bodies, and their distances to the obstacles (unless ``within`` is None;
         only to ``boxes``, indices, if given) and between the pairs that can meet (unless ``self_within`` is None),
         bounds from ``within`` and ``self_within`` on; the sensor's to the obstacles raised to its pieces' bound
-        where it comes within."""
+        where it comes within; the floors with the tool body's against the boxes ``left_out`` (a mask) left out."""
         q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
         if q.shape[-1] != self.arm.n_joints:
             raise ValueError(f"joint vectors have {q.shape[-1]} entries, the arm has {self.arm.n_joints}")
@@ -167,12 +183,14 @@ class Scene:
         elif boxes is not None:
             lower, upper, stands_on = lower[boxes], upper[boxes], stands_on[boxes]
         pairs = self.self_pairs if self_within is not None else self._no_pairs
-        bodies, housing, obstacles, bound, face, own = native("scene_pass")(
+        if left_out is None:
+            left_out = np.zeros(len(lower), dtype=bool)
+        bodies, housing, obstacles, bound, face, own, floors = native("scene_pass")(
             q, self._dh, self._rotation, self._origin, self.radii, float(self.sensor_length), self.has_sensor,
             self._pieces, float(self._piece_radius), self._extent, self._cylinder, lower, upper, stands_on,
-            np.inf if within is None else within, pairs, np.inf if self_within is None else self_within,
+            np.inf if within is None else within, pairs, np.inf if self_within is None else self_within, left_out,
         )  # fmt: skip
-        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, face, own)
+        return Placed(bodies, housing if self.has_sensor else None, obstacles, bound, face, own, floors)
 
     def segments(self, q: np.ndarray) -> np.ndarray:
         """(N, B, 2, 3) each body's segment, cabinet frame: the links, then the sensor's enclosing capsule if any.
@@ -263,40 +281,114 @@ class Scene:
             obstacles[:, self.tool, self.cabinets] = np.inf
         return obstacles.min(axis=(1, 2)), self._self_nearest(placed, near_self)
 
-    def closest(self, q: np.ndarray, within: float = np.inf, contact: bool = False) -> tuple[int, np.ndarray]:
+    def closest(self, q: np.ndarray, within: float = np.inf, contact: bool = False) -> tuple[int, int | None]:
         """A pose of ``q`` (N, n) whose :meth:`nearest` obstacle distance is least (to within
-        :data:`TOUCH_TOLERANCE_MM`), and (N,) the distances between two bodies :meth:`nearest` gives, from one pass.
+        :data:`TOUCH_TOLERANCE_MM`), and the pose where two bodies of the arm overlap most (None: nowhere).
 
         The housing is measured exactly (coal) only in the poses whose lower bound could still be under the best
         found less that tolerance, in the order of their bounds (as :meth:`closest_touch`), not in every pose
-        near an obstacle: what a move's check needs to pick the pose a report then measures."""
+        near an obstacle: what a move's check needs to pick the pose a report then measures. The compiled pass
+        measures only the poses that could matter (:meth:`_pruned`): the answer of measuring every one."""
+        q = np.atleast_2d(q)
         near_self = min(within, SELF_MARGIN_MM + NEAR_SELF_MM)
-        placed = self._measure(q, within, near_self)
-        own = self._self_nearest(placed, near_self)
-        obstacles = placed.obstacles
-        if contact:
-            obstacles[:, self.tool, self.cabinets] = np.inf
+        count, boxes = len(q), len(self.boxes)
+        left_out = self._is_cabinet if contact else np.zeros(boxes, dtype=bool)
+        bounds, others, own = np.full(count, np.nan), np.full(count, np.nan), np.full(count, np.nan)
+        floor, apart = np.full(count, np.nan), np.full(count, np.nan)
+        sensor, exact, housing = np.full((count, boxes), np.nan), np.zeros((count, boxes), dtype=bool), {}
+
+        def measure(rows: np.ndarray) -> None:
+            placed = self._measure(q[rows], within, near_self, left_out=left_out)
+            floor[rows] = placed.floors.min(axis=1)
+            apart[rows] = np.minimum(placed.own, near_self).min(axis=1, initial=np.inf)  # before coal raises them
+            own[rows] = self._self_nearest(placed, near_self)
+            obstacles = placed.obstacles
+            if contact:
+                obstacles[:, self.tool, self.cabinets] = np.inf
+            if self._exact is None:
+                bounds[rows] = obstacles.min(axis=(1, 2))
+                return
+            near = ~np.isnan(placed.pieces) & (placed.pieces < self.margin) & ~(left_out[None])
+            rest = np.delete(obstacles, self.tool, axis=1).min(axis=(1, 2))
+            bounds[rows] = np.minimum(rest, np.where(near, placed.face, obstacles[:, self.tool]).min(axis=1))
+            others[rows], sensor[rows], exact[rows] = rest, obstacles[:, self.tool], near
+            housing.update(zip(rows.tolist(), placed.housing))
+
+        values: dict[int, float] = {}
+
+        def value(i: int) -> float:  # the pose's distance, the housing's exact where its pieces come near
+            if i not in values:
+                out = others[i]
+                for k in range(boxes):
+                    part = sensor[i, k]
+                    if exact[i, k]:
+                        part = self._exact.to_box(housing[i], self._lower[k], self._upper[k])
+                    out = min(out, part)
+                values[i] = out
+            return values[i]
+
         if self._exact is None:
-            return int(np.argmin(obstacles.min(axis=(1, 2)))), own
-        sensor = obstacles[:, self.tool]
-        exact = ~np.isnan(placed.pieces) & (placed.pieces < self.margin)
-        if contact:
-            exact &= ~self._is_cabinet[None]
-        others = np.delete(obstacles, self.tool, axis=1).min(axis=(1, 2))
-        bounds = np.minimum(others, np.where(exact, placed.face, sensor).min(axis=1))  # see closest_touch
+            measured = self._pruned(q, measure, bounds, floor, None, apart)
+            at = int(np.flatnonzero(measured)[np.argmin(bounds[measured])])
+        else:
+            measured = self._pruned(q, measure, bounds, floor, value, apart)
+            at = self._least(measured, bounds, value)[1]
+        rows = np.flatnonzero(measured)
+        folded = int(rows[np.argmin(own[rows])]) if own[rows].min() < SELF_MARGIN_MM else None
+        return at, folded
+
+    def _pruned(self, q: np.ndarray, measure, bounds: np.ndarray, floor: np.ndarray, value, apart=None) -> np.ndarray:
+        """(N,) which of the poses ``q`` ``measure(rows)`` measured (it fills ``bounds``, ``floor`` and ``apart``): all
+        that :meth:`_least` over every pose would look at, and every pose where two bodies could overlap, but a pose
+        that repeats the one before it (which ranks first of the two and gives what it would).
+
+        A pose's floor (:attr:`Placed.floors`) is under its bound and changes by at most what its points move, the
+        reach bound (and ``apart``, the bodies' distance to each other, by twice that), so the poses measured first,
+        every :data:`PRUNE_STRIDE`-th, bound the others from below. Then those that could hold the least bound are
+        measured, which tells the pose ranked first and its ``value`` (None: the bound is the value), and then every
+        pose whose floor could be under that value: the others rank after the first, and :meth:`_least` stops before
+        them."""
+        count = len(q)
+        measured = np.zeros(count, dtype=bool)
+        again = np.zeros(count, dtype=bool)  # a pose the one before repeats (a dwell): it ranks after that one
+        again[1:] = (q[1:] == q[:-1]).all(axis=1)
+        distinct = np.flatnonzero(~again)
+        first = np.unique(np.append(distinct[::PRUNE_STRIDE], distinct[-1]))
+        measure(first)
+        measured[first] = True
+        place = np.searchsorted(first, np.arange(count), side="right") - 1
+        either = (first[place], first[np.minimum(place + 1, len(first) - 1)])  # the poses measured either side
+        moved = [(np.abs(q - q[k]) * self._certified_reach).sum(axis=1) + CERTIFIED_MM for k in either]
+        below = np.maximum(*(floor[k] - m for k, m in zip(either, moved)))
+        open_ = ~measured & ~again
+        ask = open_ & (below <= bounds[measured].min())
+        if apart is not None:
+            ask |= open_ & (np.maximum(*(apart[k] - 2 * m for k, m in zip(either, moved))) < SELF_MARGIN_MM)
+        if ask.any():
+            measure(np.flatnonzero(ask))
+            measured |= ask
+        if value is None:
+            return measured
+        rows = np.flatnonzero(measured)
+        ask = open_ & ~measured & (below < value(int(rows[np.argsort(bounds[rows], kind="stable")[0]])))
+        if ask.any():
+            measure(np.flatnonzero(ask))
+            measured |= ask
+        return measured
+
+    def _least(self, measured: np.ndarray, bounds: np.ndarray, value) -> tuple[float, int]:
+        """The least ``value`` of the ``measured`` poses (mask) to within :data:`TOUCH_TOLERANCE_MM`, and its pose:
+        poses in the order of their ``bounds`` (each under its value), until the next bound is not under the best
+        found less that tolerance."""
         best, at = np.inf, 0
-        for i in np.argsort(bounds, kind="stable"):
+        rows = np.flatnonzero(measured)
+        for i in rows[np.argsort(bounds[rows], kind="stable")]:
             if bounds[i] >= best - TOUCH_TOLERANCE_MM:
                 break
-            value = others[i]
-            for k in range(len(self.boxes)):
-                part = sensor[i, k]
-                if exact[i, k]:
-                    part = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
-                value = min(value, part)
-            if value < best:
-                best, at = value, int(i)
-        return at, own
+            found = value(int(i))
+            if found < best:
+                best, at = found, int(i)
+        return best, at
 
     def touch(self, q: np.ndarray) -> np.ndarray:
         """(N,) the tool body's distance to the cabinet, mm (negative: inside it), exact within the margin (a lower
@@ -313,35 +405,50 @@ class Scene:
         (coal) only in the poses whose lower bound (the face bound where coal answers, never over coal's figure,
         inside a box too, and on a panel the distance itself) could still be under the best found less that
         tolerance: poses in the order of their bounds, until the
-        next bound is not. A contact's samples lie on the panel by the hundred; this measures a few of them."""
+        next bound is not. A contact's samples lie on the panel by the hundred; this measures a few of them, and
+        the compiled pass only those that could matter (:meth:`_pruned`)."""
         q = np.atleast_2d(q)
         if not len(self.cabinets):
             return np.inf, 0
-        placed = self._measure(q, np.inf, None, self.cabinets)  # against the cabinets alone
-        bounds = placed.obstacles[:, self.tool]
-        if self._exact is not None:  # where coal answers, the face bound: the pieces' is none inside a box
-            bounds = np.where(placed.pieces < self.margin, placed.face, bounds)
-        bounds = bounds.min(axis=1)
+        count = len(q)
+        bounds, floor, frames = np.full(count, np.nan), np.full(count, np.nan), {}
+        touches = np.full((count, len(self.cabinets)), np.nan)
+        pieces = np.full((count, len(self.cabinets)), np.nan)
+
+        def measure(rows: np.ndarray) -> None:
+            placed = self._measure(q[rows], np.inf, None, self.cabinets)  # against the cabinets alone
+            floor[rows] = placed.floors[:, 1]
+            sensor = placed.obstacles[:, self.tool]
+            if self._exact is not None:  # where coal answers, the face bound: the pieces' is none inside a box
+                bounds[rows] = np.where(placed.pieces < self.margin, placed.face, sensor).min(axis=1)
+                touches[rows], pieces[rows] = sensor, placed.pieces
+                frames.update(zip(rows.tolist(), placed.housing))
+            else:
+                bounds[rows] = sensor.min(axis=1)
+
         if self._exact is None:
-            at = int(np.argmin(bounds))
+            measured = self._pruned(q, measure, bounds, floor, None)
+            at = int(np.flatnonzero(measured)[np.argmin(bounds[measured])])
             return float(bounds[at]), at
-        best, at = np.inf, 0
-        for i in np.argsort(bounds, kind="stable"):
-            if bounds[i] >= best - TOUCH_TOLERANCE_MM:
-                break
-            value = self._touch_of(placed, int(i))
-            if value < best:
-                best, at = value, int(i)
+        values: dict[int, float] = {}
+
+        def value(i: int) -> float:
+            if i not in values:
+                values[i] = self._touch_of(touches[i], pieces[i], frames[i])
+            return values[i]
+
+        best, at = self._least(self._pruned(q, measure, bounds, floor, value), bounds, value)
         return float(best), at
 
-    def _touch_of(self, placed: Placed, i: int) -> float:
-        """The tool body's distance to the cabinet in pose ``i`` of ``placed`` (measured against :attr:`cabinets`
-        alone), as :meth:`touch` measures it."""
+    def _touch_of(self, sensor: np.ndarray, pieces: np.ndarray, housing: np.ndarray) -> float:
+        """The tool body's distance to the cabinet in a pose measured against :attr:`cabinets` alone (its distances
+        ``sensor`` and pieces' bounds ``pieces``, one a cabinet, and its ``housing`` frame), as :meth:`touch`
+        measures it."""
         out = np.inf
         for column, k in enumerate(self.cabinets):
-            value = placed.obstacles[i, self.tool, column]
-            if placed.pieces[i, column] < self.margin:
-                value = self._exact.to_box(placed.housing[i], self._lower[k], self._upper[k])
+            value = sensor[column]
+            if pieces[column] < self.margin:
+                value = self._exact.to_box(housing, self._lower[k], self._upper[k])
             out = min(out, value)
         return float(out)
 
@@ -406,12 +513,18 @@ class Scene:
             dtype=np.int64,
         ).reshape(-1, 2)
 
-    def _reach_per_joint(self) -> np.ndarray:
-        """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm."""
+    def _reach_per_joint(self, pieces_too: bool = False) -> np.ndarray:
+        """(n,) an upper bound of how far any point of a body beyond joint i lies from joint i's axis, mm (a DH
+        link's length does not change with the joints); ``pieces_too``, of the housing's pieces as well, which may
+        reach a little beyond its enclosing capsule (:func:`~.sensor_body.pieces`)."""
         origins = self.arm.frames(self.arm.home_rad[None])[0, :, :3, 3]
         lengths = np.linalg.norm(np.diff(origins, axis=0), axis=-1)
         beyond = np.cumsum(lengths[::-1])[::-1]
-        return beyond + self.sensor_length + self.radii.max()
+        reach = self.sensor_length + self.radii.max()
+        if pieces_too and len(self._pieces):  # from the tool point, (0, 0, length / 2) in the housing's centre frame
+            tip = np.array([0.0, 0.0, self.sensor_length / 2])
+            reach = max(reach, float(np.linalg.norm(self._pieces - tip, axis=-1).max()) + self._piece_radius)
+        return np.ascontiguousarray(beyond + reach)  # (beyond is a reversed view: so would the sum be)
 
     def steps(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(P,) checks each straight joint move a → b (P, n) needs so that no point moves > MOTION_STEP_MM between them."""
@@ -424,7 +537,38 @@ class Scene:
         return a + s * (b - a)
 
     def move_clear(self, a: np.ndarray, b: np.ndarray, contact: bool = False) -> bool:
-        """Whether the straight joint move a → b keeps the clearance at the motion resolution (coarse samples first)."""
+        """Whether the straight joint move a → b keeps the clearance at the motion resolution: every pose of
+        :meth:`along` :meth:`clear`.
+
+        Outside a contact stage one compiled pass (:func:`~pdmission.kinematics.bodies.move_pass`) answers it, ends
+        first and coarse to fine, measuring only the poses that the clearance of those measured does not already
+        certify; a move asked again (OMPL's simplifier asks a path's lines more than once) is answered from the
+        scene's memory of it. Where the sensor's enclosing capsule overlaps a link, which only its exact shape
+        decides, and in a contact stage, the poses are measured one batch after another (:meth:`_sampled_clear`)."""
+        if contact:
+            return self._sampled_clear(a, b, contact)
+        a, b = (np.ascontiguousarray(v, dtype=float) for v in (a, b))
+        key = a.tobytes() + b.tobytes()
+        known = self._moves.get(key)
+        if known is not None:
+            return known
+        steps = max(math.ceil(float((np.abs(b - a) * self._reach).sum()) / MOTION_STEP_MM), 1)  # as :meth:`steps`
+        status, _, _ = native("move_pass")(
+            a, b, steps, self._certified_reach, self._dh, self._rotation, self._origin, self.radii,
+            float(self.sensor_length), self.has_sensor, self._pieces, float(self._piece_radius), self._lower,
+            self._upper, self._stands_on, float(self.margin), self.self_pairs, SELF_MARGIN_MM, self._sensor_pairs(),
+        )  # fmt: skip
+        verdict = self._sampled_clear(a, b, contact) if status == UNDECIDED else status == CLEAR
+        self._moves[key] = verdict
+        return verdict
+
+    def _sensor_pairs(self) -> np.ndarray:
+        """(P,) which of :attr:`self_pairs` pair a link with the sensor's housing, which coal decides where its
+        enclosing capsule overlaps the link."""
+        return (self.self_pairs[:, 1] == self.tool) & (self._exact is not None)
+
+    def _sampled_clear(self, a: np.ndarray, b: np.ndarray, contact: bool) -> bool:
+        """:meth:`move_clear` measuring every pose of :meth:`along`, every :data:`COARSE_STRIDE`-th first."""
         q = self.along(a, b)
         coarse = np.zeros(len(q), dtype=bool)
         coarse[::COARSE_STRIDE] = True
@@ -442,16 +586,16 @@ class Scene:
     def report(self, q: np.ndarray, contact: bool = False) -> tuple[float, str]:
         """The clearance of one pose, from coal (in a contact stage, the tool body against the cabinet left out),
         and '' or what overlaps (two of its bodies first), goes into the surface, or comes closer than the margin
-        to what."""
-        distances = coal_distances(self, q[None])[0]
+        to what.
+
+        coal is asked about the pairs in the order of the compiled pass's bounds, until the next bound is over the
+        least coal has given (:meth:`_coal_nearest`): the figure and the pair of :func:`coal_distances`' least."""
+        placed = self._measure(q, np.inf, NEAR_SELF_MM)
+        coal_pair = CoalPairs(self, placed)
         touching = contact and len(self.cabinets) > 0
-        gap = float(distances[self.tool, self.cabinets].min()) if touching else np.inf
-        if touching:
-            distances[self.tool, self.cabinets] = np.inf
-        body, box = np.unravel_index(np.argmin(distances), distances.shape)
-        value = float(distances[body, box])
+        gap = min(coal_pair(0, self.tool, k) for k in self.cabinets) if touching else np.inf
+        value, body, box = self._coal_nearest(placed, coal_pair, touching)
         what = f"{self.names[body]} and the {self.boxes[box].name}" if box < 2 else f"{self.names[body]} and {self.boxes[box].name}"
-        placed = self._measure(q, None, NEAR_SELF_MM)
         if self._self_nearest(placed, NEAR_SELF_MM)[0] < NEAR_SELF_MM:  # coal only where two come near
             own = coal_self_distances(self, q[None])[0]
             pair = int(np.argmin(own))
@@ -466,29 +610,70 @@ class Scene:
             return value, f"{what} overlap by {-value:.1f} mm"
         return value, f"{what} are {value:.1f} mm apart (margin {self.margin:g} mm)"
 
+    def _coal_nearest(self, placed: Placed, coal_pair: CoalPairs, touching: bool) -> tuple[float, int, int]:
+        """The least of coal's distances between a body and an obstacle in the one pose of ``placed`` (measured
+        exactly by the pass, ``within`` inf), and its body and obstacle, as ``np.argmin`` picks them from
+        :func:`coal_distances` (``touching``: the tool body against the cabinets left out).
+
+        The pass's figure is the capsules' exact distance (coal's to about 1e-6 mm) and, for the housing, a lower
+        bound of it; less :data:`REPORT_SLACK_MM`, it bounds coal's from below where the pair is apart (where it
+        overlaps, coal's depth may be deeper, so such a pair is always asked)."""
+        bounds = placed.obstacles[0].copy()
+        if touching:
+            bounds[self.tool, self.cabinets] = np.inf
+        lower = np.where(bounds > 0, bounds - REPORT_SLACK_MM, -np.inf)
+        lower[np.isinf(bounds) & (bounds > 0)] = np.inf  # exempt, or left out
+        best, at = np.inf, 0
+        for flat in np.argsort(lower, axis=None, kind="stable"):
+            if not lower.flat[flat] <= best or lower.flat[flat] == np.inf:
+                break
+            body, box = divmod(int(flat), bounds.shape[1])
+            value = coal_pair(0, body, box)
+            if value < best or (value == best and flat < at):
+                best, at = value, int(flat)
+        body, box = divmod(at, bounds.shape[1])
+        return float(best), body, box
+
 
 def coal_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
     """(N, B, O) the same distances as :meth:`Scene.distances`, each pair one coal query (the reference): the
     links as capsules, the sensor as its exact body."""
-    import coal
-
     placed = scene.place(np.atleast_2d(q))
-    a, b, exempt = scene._pairs(placed.bodies)
-    boxes = []
-    for box in scene.boxes:
-        where = coal.Transform3s()
-        where.setTranslation((box.lower + box.upper) / 2)
-        boxes.append((coal.Box(*(box.upper - box.lower)), where))
+    coal_pair = CoalPairs(scene, placed)
+    exempt = scene._pairs(placed.bodies)[2]
     out = np.full(exempt.shape, np.inf)
-    request = coal.DistanceRequest()
     for i, j, k in zip(*np.nonzero(~exempt)):
-        if scene._exact is not None and j == scene.tool:
-            out[i, j, k] = scene._exact.to_box(placed.housing[i], scene.boxes[k].lower, scene.boxes[k].upper)
-            continue
-        capsule, where = capsule_shape(coal, a[i, j, k], b[i, j, k], float(scene.radii[j]))
-        shape, box_where = boxes[k]
-        out[i, j, k] = coal.distance(capsule, where, shape, box_where, request, coal.DistanceResult())
+        out[i, j, k] = coal_pair(i, j, k)
     return out
+
+
+class CoalPairs:
+    """coal's distance between a body and an obstacle box in a pose of ``placed``, one query a call: a link as its
+    capsule, the sensor as its exact body (the boxes made once)."""
+
+    def __init__(self, scene: Scene, placed: Placed) -> None:
+        import coal
+
+        self._coal, self._scene, self._placed = coal, scene, placed
+        self._boxes = []
+        for box in scene.boxes:
+            where = coal.Transform3s()
+            where.setTranslation((box.lower + box.upper) / 2)
+            self._boxes.append((coal.Box(*(box.upper - box.lower)), where))
+        self._request = coal.DistanceRequest()
+
+    def __call__(self, pose: int, body: int, box: int) -> float:
+        """Pose ``pose``'s body ``body`` against box ``box``, mm (negative: overlap); +inf for the base column on
+        what it stands on."""
+        scene, coal = self._scene, self._coal
+        if body == 0 and scene._stands_on[box]:
+            return np.inf
+        if scene._exact is not None and body == scene.tool:
+            return scene._exact.to_box(self._placed.housing[pose], scene.boxes[box].lower, scene.boxes[box].upper)
+        a, b = self._placed.bodies[pose, body]
+        capsule, where = capsule_shape(coal, a, b, float(scene.radii[body]))
+        shape, box_where = self._boxes[box]
+        return float(coal.distance(capsule, where, shape, box_where, self._request, coal.DistanceResult()))
 
 
 def coal_self_distances(scene: Scene, q: np.ndarray) -> np.ndarray:
