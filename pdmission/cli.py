@@ -325,6 +325,9 @@ def run(
         with open_executor(workers, scheduler) as executor, Progress("training") as progress:
             if executor.local:
                 context.progress = progress.update
+            elif workers:  # the local cluster starts here, in a second or so: say so rather than sit silent
+                with progress.stage(f"starting {workers} Dask worker{'s' if workers > 1 else ''}"):
+                    executor.connected()
             if isinstance(plan, Lineup):
                 planned: list[str] = []
 

@@ -132,6 +132,8 @@ def test_a_kernel_numba_compiles_is_told_once_and_one_it_keeps_is_not(tmp_path, 
          ["checking the mission and its plugins", "tours planned", "writing the 3-D viewer"]),
         (["export", "{mission}", "-o", "{out}/tours.csv"],
          ["checking the mission and its plugins", "tours planned", "writing the trajectories at 250 Hz (csv)"]),
+        pytest.param(["run", "{mission}", "--workers", "1", "-f", "json"], ["starting 1 Dask worker"],
+                     marks=pytest.mark.slow),  # the local cluster's start, before any unit is done
     ],
 )  # fmt: skip
 def test_every_slow_command_tells_its_stages_on_a_terminal_and_keeps_stdout_clean(tmp_path, command, stages):
