@@ -191,3 +191,48 @@ def test_a_paths_clearance_measuring_few_poses_is_the_least_of_all_its_poses():
         assert (value, what) == (every[n, k], names[k]) and np.array_equal(where, path[n])
         inside += value < 0
     assert 0 < inside < 40
+
+
+def test_the_grown_footprint_is_scipys_hull_of_the_16_gon_at_each_corner():
+    from scipy.spatial import ConvexHull
+
+    from pdmission.planner.scene import Box
+    from pdmission.planner.travel import SIDES, _grow
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        lower = rng.uniform(-2000, 2000, 3)
+        box = Box("b", lower, lower + rng.uniform(1, 1500, 3))
+        radius = float(rng.uniform(50, 600))
+        vertices, normals, offsets = _grow(box, radius)
+        angles = (np.arange(SIDES) + 0.5) * 2 * np.pi / SIDES
+        ring = radius / math.cos(math.pi / SIDES) * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        lo, hi = box.lower[:2], box.upper[:2]
+        corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+        points = (corners[:, None] + ring[None]).reshape(-1, 2)
+        hull = points[ConvexHull(points).vertices]
+        assert sorted(map(tuple, hull)) == sorted(map(tuple, vertices))
+        assert (points @ normals.T - offsets <= 1e-9).all()  # every swept point inside every edge
+        edge, next_edge = np.roll(vertices, -1, axis=0) - vertices, np.roll(vertices, -2, axis=0) - vertices
+        assert (edge[:, 0] * next_edge[:, 1] - edge[:, 1] * next_edge[:, 0]).min() > 0  # counter-clockwise, convex
+
+
+def test_the_shortest_paths_are_scipys_dijkstra():
+    from scipy.sparse.csgraph import dijkstra
+
+    from pdmission.planner.travel import _shortest_paths
+
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        count = int(rng.integers(2, 40))
+        weights = np.triu(rng.uniform(1, 100, (count, count)) * (rng.random((count, count)) < 0.3), 1)
+        weights = weights + weights.T
+        distance, _ = dijkstra(weights, directed=False, indices=0, return_predecessors=True)
+        previous = _shortest_paths(weights, 0, 1)
+        assert (previous is None) == (not np.isfinite(distance[1]))
+        if previous is not None:  # the chain it gives back is a path of scipy's shortest length
+            length, k = 0.0, 1
+            while previous[k] >= 0:
+                assert weights[previous[k], k] > 0
+                length, k = length + weights[previous[k], k], previous[k]
+            assert k == 0 and length == pytest.approx(distance[1], rel=1e-12)
