@@ -102,18 +102,23 @@ class _AfterImport(importlib.abc.MetaPathFinder):
 def cold_kernels(modules: list[ModuleType] | None = None) -> list[str]:
     """The names (module.function) of the cached kernels in ``modules`` (default: the core's, and every loaded
     module of pdmission or a ``pdmission_*`` plugin) that numba has not compiled and kept yet."""
-    from numba.core.registry import CPUDispatcher
-
     if modules is None:
         for name in CORE_KERNELS:
             importlib.import_module(name)
+    return sorted({f"{module.__name__}.{name}" for module, name, kernel in _kernels(modules) if not _kept(kernel)})
+
+
+def _kernels(modules: list[ModuleType] | None):
+    """(module, name, dispatcher) of each numba kernel defined in ``modules`` (default: every loaded module of
+    pdmission or a ``pdmission_*`` plugin)."""
+    from numba.core.registry import CPUDispatcher
+
+    if modules is None:
         modules = [m for name, m in list(sys.modules.items()) if _ours(name) and m is not None]
-    cold = []
     for module in modules:
         for name, value in list(vars(module).items()):
-            if isinstance(value, CPUDispatcher) and value.__module__ == module.__name__ and not _kept(value):
-                cold.append(f"{module.__name__}.{name}")
-    return sorted(set(cold))
+            if isinstance(value, CPUDispatcher) and value.__module__ == module.__name__:
+                yield module, name, value
 
 
 def compile_notice(cold: list[str]) -> str:
@@ -129,14 +134,20 @@ def _ours(name: str) -> bool:
 def _kept(dispatcher) -> bool:
     """Whether numba's cache holds a compiled copy of ``dispatcher`` for its current source (True where the
     dispatcher keeps no cache, or numba's layout is not the one this reads: then nothing is said)."""
-    cache = getattr(dispatcher, "_cache", None)
-    index = getattr(getattr(cache, "_cache_file", None), "_load_index", None)
+    index = _index(dispatcher)[1]
     if index is None:
         return True
     try:
         return bool(index())
     except Exception:  # an unreadable index: numba compiles again, but that is no reason to stop the run
         return True
+
+
+def _index(dispatcher):
+    """The kernel's numba cache and the reader of its index file (None, None where numba's layout is not the one
+    this reads)."""
+    cache = getattr(dispatcher, "_cache", None)
+    return cache, getattr(getattr(cache, "_cache_file", None), "_load_index", None)
 
 
 def load_kept(modules: list[ModuleType] | None = None) -> int:
@@ -147,22 +158,12 @@ def load_kept(modules: list[ModuleType] | None = None) -> int:
     server of local Dask workers, :mod:`pdmission.studies.warm`)."""
     if "numba" not in sys.modules:
         return 0  # no kernel of numba's loaded: nothing to load (and numba not imported for it)
-    from numba.core.registry import CPUDispatcher
-
-    if modules is None:
-        modules = [m for name, m in list(sys.modules.items()) if _ours(name) and m is not None]
-    loaded = 0
-    for module in modules:
-        for value in list(vars(module).values()):
-            if isinstance(value, CPUDispatcher) and value.__module__ == module.__name__:
-                loaded += _load_copies(value)
-    return loaded
+    return sum(_load_copies(kernel) for _, _, kernel in _kernels(modules))
 
 
 def _load_copies(dispatcher) -> int:
     """How many of ``dispatcher``'s kept copies were loaded (none where numba's layout is not the one this reads)."""
-    cache = getattr(dispatcher, "_cache", None)
-    index = getattr(getattr(cache, "_cache_file", None), "_load_index", None)
+    cache, index = _index(dispatcher)
     if index is None or not hasattr(cache, "_index_key"):
         return 0
     codegen, loaded = dispatcher.targetctx.codegen(), 0
